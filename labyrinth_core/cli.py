@@ -1,0 +1,65 @@
+"""The `labyrinth` command line.
+
+Each feature module owns its subcommands: it defines `add_commands(subparsers)`, which adds
+parsers whose `func` is called with the parsed arguments. User mistakes raise
+`LabyrinthError` (or argparse errors) and print one line, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from .errors import LabyrinthError
+
+# Modules that contribute subcommands, in the order `--help` lists them.
+COMMAND_MODULES = [
+    "labyrinth_core.cli_mazes",
+    "labyrinth_core.cli_play",
+]
+
+
+def print_json(data: Any) -> None:
+    json.dump(data, sys.stdout, indent=2, sort_keys=False, default=str)
+    sys.stdout.write("\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="labyrinth",
+        description=(
+            "Teach a marble maze to a learning agent by playing it, then watch it learn from "
+            "observation and practice (Bentivegna, Atkeson & Cheng). Every command runs headless "
+            "except `serve`, which opens the web app."
+        ),
+    )
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"labyrinth {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name in COMMAND_MODULES:
+        importlib.import_module(name).add_commands(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        result = args.func(args)
+    except LabyrinthError as exc:
+        print(f"labyrinth: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("labyrinth: interrupted", file=sys.stderr)
+        return 130
+    return int(result or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
