@@ -1,0 +1,143 @@
+"""Action generation learned from observation: per primitive type, how the commands relate to the
+state and the subgoal, expressed in the canonical frame of the wall or corner involved.
+
+Every observed instance of a type contributes one training pair per control step: the input is
+(subgoal position - ball position, ball velocity, board tilt, subgoal velocity) in the instance's
+canonical frame, the output is the tilt the player commanded next, in the same frame. The
+regressor is locally weighted regression: a weighted linear fit around each of a set of centres
+(chosen by k-means on the inputs), and a prediction that blends the local models with the same
+Gaussian kernel (the receptive-field form LWPR uses). Fitting happens once per memory; one
+prediction is a few small array operations, so it runs inside the 60 Hz loop.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..primitives import PrimitiveInstance, PrimitiveType
+from .config import ActionConfig
+from .frames import frame_matrix, snap_to_axes, to_canonical
+
+N_FEATURES = 8
+
+
+def instance_frame(inst: PrimitiveInstance) -> np.ndarray:
+    """The canonical frame of an observed instance (from what the observer saw at its start)."""
+    return primitive_frame(inst.normals, inst.state, inst.subgoal)
+
+
+def primitive_frame(normals: Sequence[Sequence[float]], state: np.ndarray, subgoal: np.ndarray) -> np.ndarray:
+    r = frame_matrix(normals, state[:2], subgoal[:2], state[2:4])
+    return snap_to_axes(r) if len(normals) else r
+
+
+def features(r: np.ndarray, states: np.ndarray, subgoal: np.ndarray) -> np.ndarray:
+    """(n, 8) inputs of the action regressor for board-frame states (n, 6) and a subgoal (6,)."""
+    states = np.atleast_2d(np.asarray(states, dtype=float))
+    g = np.asarray(subgoal, dtype=float)
+    rel = np.empty((len(states), N_FEATURES))
+    rel[:, 0:2] = g[None, 0:2] - states[:, 0:2]
+    rel[:, 2:6] = states[:, 2:6]
+    rel[:, 6:8] = g[None, 2:4]
+    return to_canonical(r, rel)
+
+
+def training_pairs(instances: Iterable[PrimitiveInstance]) -> tuple[np.ndarray, np.ndarray]:
+    """Inputs (n, 8) and canonical commands (n, 2): the state after step k with the command of step k+1."""
+    xs, ys = [], []
+    for inst in instances:
+        states = np.asarray(inst.states, dtype=float).reshape(-1, 6)
+        cmds = np.asarray(inst.commands, dtype=float).reshape(-1, 2)
+        if len(states) < 2:
+            continue
+        r = instance_frame(inst)
+        xs.append(features(r, states[:-1], inst.subgoal))
+        ys.append(to_canonical(r, cmds[1:]))
+    if not xs:
+        return np.empty((0, N_FEATURES)), np.empty((0, 2))
+    return np.concatenate(xs), np.concatenate(ys)
+
+
+def _kmeans(z: np.ndarray, k: int, rng: np.random.Generator, iterations: int = 12) -> np.ndarray:
+    if len(z) <= k:
+        return z.copy()
+    c = z[rng.choice(len(z), size=k, replace=False)]
+    for _ in range(iterations):
+        d2 = ((z[:, None, :] - c[None, :, :]) ** 2).sum(-1)
+        lab = d2.argmin(1)
+        for j in range(k):
+            members = z[lab == j]
+            if len(members):
+                c[j] = members.mean(0)
+    return c
+
+
+@dataclass
+class LocalLinearModel:
+    """Blended local linear models: y(x) = sum_m w_m (b_m + H_m z) / sum_m w_m, z standardised x."""
+
+    mean: np.ndarray  # (8,)
+    inv_std: np.ndarray  # (8,)
+    centres: np.ndarray  # (M, 8) in standardised units
+    offsets: np.ndarray  # (M, 2)
+    gains: np.ndarray  # (2M, 8)
+    inv_two_h2: float
+    samples: int
+
+    @classmethod
+    def fit(cls, x: np.ndarray, y: np.ndarray, config: ActionConfig, seed: int = 0) -> "LocalLinearModel":
+        if len(x) == 0:
+            raise ValueError("no training pairs")
+        mean = x.mean(0)
+        std = x.std(0)
+        inv_std = 1.0 / np.where(std > 1e-9, std, 1.0)
+        z = (x - mean) * inv_std
+        centres = _kmeans(z, config.centres, np.random.default_rng(seed))
+        h2 = config.bandwidth**2
+        m = len(centres)
+        offsets = np.empty((m, 2))
+        gains = np.empty((m, 2, N_FEATURES))
+        design = np.concatenate([np.ones((len(z), 1)), z], axis=1)
+        penalty = np.eye(N_FEATURES + 1)
+        penalty[0, 0] = 0.0  # the intercept is not shrunk
+        for j, c in enumerate(centres):
+            w = np.exp(-((z - c) ** 2).sum(1) / (2 * h2))
+            sw = w.sum()
+            xtw = design.T * w
+            a = xtw @ design + (config.ridge * sw + 1e-9) * penalty
+            beta = np.linalg.solve(a, xtw @ y)  # (9, 2): y = beta0 + z @ beta[1:]
+            offsets[j] = beta[0]
+            gains[j] = beta[1:].T
+        return cls(mean, inv_std, centres, offsets, gains.reshape(2 * m, N_FEATURES), 1.0 / (2 * h2), len(x))
+
+    def predict(self, x: np.ndarray) -> np.ndarray:
+        """Command (2,) in the canonical frame for one input (8,)."""
+        z = (x - self.mean) * self.inv_std
+        diff = self.centres - z
+        d2 = np.einsum("ij,ij->i", diff, diff)
+        w = np.exp((d2.min() - d2) * self.inv_two_h2)
+        local = self.offsets + (self.gains @ z).reshape(-1, 2)
+        return (w @ local) / w.sum()
+
+    def predict_many(self, x: np.ndarray) -> np.ndarray:
+        return np.array([self.predict(row) for row in np.atleast_2d(x)])
+
+
+class ActionGenerator:
+    """One learned action model per primitive type present in the observed instances."""
+
+    def __init__(self, instances: Sequence[PrimitiveInstance], config: ActionConfig | None = None, seed: int = 0):
+        self.config = config or ActionConfig()
+        self.models: dict[PrimitiveType, LocalLinearModel] = {}
+        for kind in PrimitiveType:
+            x, y = training_pairs(p for p in instances if PrimitiveType(p.kind) == kind)
+            if len(x):
+                self.models[kind] = LocalLinearModel.fit(x, y, self.config, seed)
+
+    def command(self, kind: PrimitiveType, r: np.ndarray, state: np.ndarray, subgoal: np.ndarray) -> np.ndarray:
+        """The board-frame command for `state` (6,) running a `kind` primitive to `subgoal` in frame r."""
+        c = self.models[kind].predict(features(r, state, subgoal)[0])
+        return c @ r

@@ -1,0 +1,228 @@
+"""The agent that learned from observation: selects a primitive, generates its subgoal, performs
+it with the learned action generator, and selects again when it ends.
+
+A primitive ends when
+- its subgoal is reached (within a tolerance; a Corner also waits for the ball to settle), or
+  the ball has gone past it along the way from the primitive's start;
+- a critical event ends it, seen as an observer sees it (the ball's distance to the walls drawn
+  on the board): the wall contact a Roll To Corner or Roll Off Wall runs along ends; a Guide or
+  a Roll From Wall touches a wall it did not start on; the ball was moved (a hole fall or a
+  no-progress reset puts it elsewhere with the board level, which no tilt can do in one step);
+- or it has run for 4 s.
+
+The agent logs, per step, which primitive ran (an index into `records`), and per primitive its
+type, subgoal, the stored experiences it used and why it ended.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..game import Observation
+from ..maze import Maze
+from ..physics import PhysicsConfig
+from ..primitives import PrimitiveInstance, PrimitiveType
+from .actions import ActionGenerator, primitive_frame
+from .config import LearnerConfig
+from .contact import WallProximity
+from .memory import PrimitiveMemory
+from .subgoal import Decision, decide
+
+WALL_RIDING = (PrimitiveType.ROLL_TO_CORNER, PrimitiveType.ROLL_OFF_WALL)
+PASSABLE = (PrimitiveType.GUIDE, PrimitiveType.ROLL_OFF_WALL, PrimitiveType.ROLL_FROM_WALL)
+
+
+@dataclass
+class PrimitiveRecord:
+    """One primitive the agent performed."""
+
+    kind: PrimitiveType
+    start_step: int
+    start_state: np.ndarray
+    subgoal: np.ndarray
+    nearest: int  # the stored experience that chose the type
+    used: np.ndarray  # the stored experiences averaged into the subgoal
+    weights: np.ndarray
+    frame: np.ndarray  # canonical frame (2x2)
+    end_step: int = -1
+    reason: str = ""
+
+    def to_dict(self) -> dict:
+        return {
+            "kind": self.kind.value,
+            "start_step": self.start_step,
+            "end_step": self.end_step,
+            "reason": self.reason,
+            "start_state": [round(float(v), 6) for v in self.start_state],
+            "subgoal": [round(float(v), 6) for v in self.subgoal],
+            "nearest": self.nearest,
+            "used": [int(i) for i in self.used],
+            "weights": [round(float(w), 6) for w in self.weights],
+        }
+
+
+@dataclass
+class AgentLog:
+    records: list[PrimitiveRecord] = field(default_factory=list)
+    step_primitive: list[int] = field(default_factory=list)  # per step: index into records
+
+    def per_step(self, k: int) -> PrimitiveRecord:
+        return self.records[self.step_primitive[k]]
+
+
+class PrimitiveAgent:
+    """A `Policy` built from a memory of observed primitive instances."""
+
+    def __init__(
+        self,
+        maze: Maze,
+        memory: PrimitiveMemory,
+        actions: ActionGenerator,
+        config: LearnerConfig | None = None,
+        physics: PhysicsConfig | None = None,
+        name: str = "agent",
+    ) -> None:
+        self.maze = maze
+        self.memory = memory
+        self.actions = actions
+        self.config = config or LearnerConfig()
+        physics = physics or PhysicsConfig()
+        self.name = name
+        self.dt = physics.dt
+        self.max_tilt = physics.max_tilt
+        self._tilt_jump = 1.5 * physics.max_tilt_rate * physics.dt + 1e-9
+        term = self.config.termination
+        self._timeout_steps = int(round(term.timeout / self.dt))
+        self._walls = WallProximity(maze, term.contact_tolerance)
+        self.reset()
+
+    @classmethod
+    def from_instances(
+        cls, maze: Maze, instances: list[PrimitiveInstance], config: LearnerConfig | None = None, seed: int = 0,
+        **kw,
+    ) -> "PrimitiveAgent":
+        config = config or LearnerConfig()
+        memory = PrimitiveMemory(instances, config.metric)
+        return cls(maze, memory, ActionGenerator(instances, config.action, seed), config, **kw)
+
+    # --- the Policy protocol -------------------------------------------------------------------
+    def reset(self, seed: int | None = None) -> None:
+        self._rng = np.random.default_rng(seed)
+        self._noise = np.empty((0, 2))
+        self._noise_at = 0
+        self.log = AgentLog()
+        self._step = 0
+        self._prev: tuple[float, ...] | None = None
+        self._rec: PrimitiveRecord | None = None
+
+    def act(self, obs: Observation) -> tuple[float, float]:
+        x, y = obs.position
+        vx, vy = obs.velocity
+        tx, ty = obs.tilt
+        s = (x, y, vx, vy, tx, ty)
+        rec = self._rec
+        if rec is None:
+            self._begin(s)
+        else:
+            reason = self._ended(s)
+            if reason:
+                rec.end_step = self._step
+                rec.reason = reason
+                self._begin(s)
+        self._prev = s
+        c0, c1 = self._command(s)
+        noise = self.config.command_noise
+        if noise > 0:
+            if self._noise_at >= len(self._noise):
+                self._noise = self._rng.normal(0.0, noise, (4096, 2))
+                self._noise_at = 0
+            n = self._noise[self._noise_at]
+            self._noise_at += 1
+            c0 += n[0]
+            c1 += n[1]
+        m = self.max_tilt
+        self.log.step_primitive.append(len(self.log.records) - 1)
+        self._step += 1
+        return (m if c0 > m else -m if c0 < -m else c0, m if c1 > m else -m if c1 < -m else c1)
+
+    # --- choosing and ending primitives ------------------------------------------------------
+    def decide(self, state: np.ndarray) -> Decision:
+        sg = self.config.subgoal
+        return decide(self.memory, state, sg.neighbours, sg.kernel_width)
+
+    def _begin(self, s: tuple[float, ...]) -> None:
+        state = np.array(s)
+        dec = self.decide(state)
+        normals = self.memory.instances[int(dec.used[0])].normals if len(dec.used) else ()
+        r = primitive_frame(normals, state, dec.subgoal)
+        rec = PrimitiveRecord(dec.kind, self._step, state, dec.subgoal, dec.nearest, dec.used, dec.weights, r)
+        self.log.records.append(rec)
+        self._rec = rec
+        self._model = self.actions.models[dec.kind]
+        self._r = (float(r[0, 0]), float(r[0, 1]), float(r[1, 0]), float(r[1, 1]))
+        g = dec.subgoal
+        self._g = (float(g[0]), float(g[1]), float(g[2]), float(g[3]), float(g[4]), float(g[5]))
+        ux, uy = self._g[0] - s[0], self._g[1] - s[1]
+        norm = math.hypot(ux, uy)
+        self._u = (ux / norm, uy / norm) if norm > 1e-6 else None
+        self._start_walls = {k for k, _, _ in self._walls.contacts(s[0], s[1])}
+        self._touched = bool(self._start_walls)
+
+    def _ended(self, s: tuple[float, ...]) -> str:
+        p = self._prev
+        if p is not None:
+            jump = (s[0] - p[0] - p[2] * self.dt) ** 2 + (s[1] - p[1] - p[3] * self.dt) ** 2
+            if jump > 0.005**2 or abs(s[4] - p[4]) > self._tilt_jump or abs(s[5] - p[5]) > self._tilt_jump:
+                return "moved"  # the ball was put back on the path: a fall or a reset
+        rec = self._rec
+        n = self._step - rec.start_step
+        if n < self.config.termination.min_steps:
+            return ""
+        if n >= self._timeout_steps:
+            return "timeout"
+        term = self.config.termination
+        kind = rec.kind
+        g = self._g
+        dx, dy = s[0] - g[0], s[1] - g[1]
+        speed2 = s[2] * s[2] + s[3] * s[3]
+        near = dx * dx + dy * dy <= term.reach_tolerance**2
+        contacts = self._walls.contacts(s[0], s[1])
+        if kind is PrimitiveType.CORNER:
+            if (near or len(contacts) >= 2) and speed2 <= term.settle_speed**2:
+                return "subgoal"
+            return ""
+        if near:
+            return "subgoal"
+        u = self._u
+        if u is not None and kind in PASSABLE and dx * u[0] + dy * u[1] > 0:
+            return "passed"
+        walls = {k for k, _, _ in contacts}
+        if kind in WALL_RIDING:
+            if walls:
+                self._touched = True
+                if kind is PrimitiveType.ROLL_TO_CORNER and len(walls) >= 2 and speed2 <= term.settle_speed**2:
+                    return "corner"
+            elif self._touched:
+                return "contact_end"
+        elif walls - self._start_walls:
+            return "contact_start"
+        return ""
+
+    def _command(self, s: tuple[float, ...]) -> tuple[float, float]:
+        r00, r01, r10, r11 = self._r
+        g = self._g
+        a, b = g[0] - s[0], g[1] - s[1]
+        f = np.array(
+            (
+                r00 * a + r01 * b, r10 * a + r11 * b,
+                r00 * s[2] + r01 * s[3], r10 * s[2] + r11 * s[3],
+                r00 * s[4] + r01 * s[5], r10 * s[4] + r11 * s[5],
+                r00 * g[2] + r01 * g[3], r10 * g[2] + r11 * g[3],
+            )
+        )
+        c = self._model.predict(f)
+        c0, c1 = float(c[0]), float(c[1])
+        return r00 * c0 + r10 * c1, r01 * c0 + r11 * c1

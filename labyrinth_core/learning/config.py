@@ -1,0 +1,55 @@
+"""The learner's settings: one pydantic model, saved with every experiment's results."""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class MetricConfig(_Strict):
+    """Weights of the memory's distance on each (scaled to -1..1) state dimension (the paper's Eq. 1)."""
+
+    position: float = Field(100.0, ge=0, description="weight on marble x and y")
+    velocity: float = Field(10.0, ge=0, description="weight on marble vx and vy")
+    tilt: float = Field(1.0, ge=0, description="weight on board tilt x and y")
+
+    def weights(self) -> tuple[float, float, float, float, float, float]:
+        return (self.position, self.position, self.velocity, self.velocity, self.tilt, self.tilt)
+
+
+class SubgoalConfig(_Strict):
+    """Kernel regression over the N nearest experiences of the selected type (the paper's Eq. 2)."""
+
+    neighbours: int = Field(4, ge=2, le=6, description="N: experiences averaged into a subgoal")
+    kernel_width: float = Field(4.0, gt=0, description="s in K(d) = exp(-d^2 / s), d the weighted distance")
+
+
+class ActionConfig(_Strict):
+    """Locally weighted regression of commands on (state, subgoal) in the canonical frame."""
+
+    centres: int = Field(48, ge=1, le=512, description="local linear models per primitive type")
+    bandwidth: float = Field(1.0, gt=0, description="kernel width in standardised feature units")
+    ridge: float = Field(1e-2, ge=0, description="ridge penalty of each local fit")
+
+
+class TerminationConfig(_Strict):
+    """When a running primitive ends: subgoal reached, a critical event, or a timeout."""
+
+    timeout: float = Field(4.0, gt=0, description="s: the paper ends every primitive after 4 s")
+    reach_tolerance: float = Field(0.006, gt=0, description="m: the subgoal is reached within this distance")
+    settle_speed: float = Field(0.02, gt=0, description="m/s: below this a ball in a corner has settled")
+    contact_tolerance: float = Field(0.0015, ge=0, description="m: ball-to-wall gap still counted as contact")
+    min_steps: int = Field(3, ge=1, description="control steps every primitive runs at least")
+
+
+class LearnerConfig(_Strict):
+    metric: MetricConfig = Field(default_factory=MetricConfig)
+    subgoal: SubgoalConfig = Field(default_factory=SubgoalConfig)
+    action: ActionConfig = Field(default_factory=ActionConfig)
+    termination: TerminationConfig = Field(default_factory=TerminationConfig)
+    command_noise: float = Field(
+        0.002, ge=0, le=0.05, description="rad: seeded noise on every command, so test games differ as a hand's do"
+    )

@@ -1,0 +1,62 @@
+"""Subgoal generation: kernel regression over the N nearest experiences of the selected type (Eq. 2).
+
+theta(q) = sum_i theta_i K(d_i) / sum_i K(d_i) with K(d) = exp(-d^2 / s), d the (scaled)
+distance of Eq. 1. The weights are computed relative to the nearest one, exp(-(d_i^2 - d_min^2)/s),
+which is the same ratio but never underflows to 0/0 far from the data.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..primitives import PrimitiveType
+from .memory import KIND_CODE, PrimitiveMemory
+from .selection import select_primitive
+
+
+def kernel_weights(d: np.ndarray, s: float) -> np.ndarray:
+    """Normalised weights K(d_i) / sum K(d) for distances d, K(d) = exp(-d^2/s)."""
+    d2 = np.asarray(d, dtype=float) ** 2
+    k = np.exp(-(d2 - d2.min()) / s)
+    return k / k.sum()
+
+
+def kernel_regression(values: np.ndarray, d: np.ndarray, s: float) -> np.ndarray:
+    """The kernel-weighted mean of `values` (rows) given their distances d to the query."""
+    return kernel_weights(d, s) @ np.asarray(values, dtype=float)
+
+
+def nearest_of_kind(memory: PrimitiveMemory, distances: np.ndarray, kind: PrimitiveType, n: int) -> np.ndarray:
+    """Indices (into memory) of the n nearest experiences of `kind`, nearest first."""
+    idx = memory.by_kind.get(KIND_CODE[kind])
+    if idx is None:
+        return np.empty(0, dtype=np.int64)
+    d = distances[idx]
+    if len(idx) > n:
+        part = np.argpartition(d, n - 1)[:n]
+        return idx[part[np.argsort(d[part])]]
+    return idx[np.argsort(d)]
+
+
+@dataclass(frozen=True)
+class Decision:
+    """A selected primitive and its subgoal, with the experiences that produced them."""
+
+    kind: PrimitiveType
+    subgoal: np.ndarray  # (6,)
+    nearest: int  # the experience that chose the type
+    used: np.ndarray  # indices of the experiences averaged into the subgoal, nearest first
+    weights: np.ndarray  # their kernel weights (sum to 1)
+    distances: np.ndarray  # their scaled distances
+
+
+def decide(memory: PrimitiveMemory, query: np.ndarray, neighbours: int = 4, kernel_width: float = 4.0) -> Decision:
+    """Select a primitive for state `query` and generate its subgoal: one pass over the memory."""
+    d = memory.distances(query)
+    sel = select_primitive(memory, query, d)
+    used = nearest_of_kind(memory, d, sel.kind, neighbours)
+    du = d[used]
+    w = kernel_weights(du, kernel_width)
+    return Decision(sel.kind, w @ memory.subgoals[used], sel.nearest, used, w, du)
