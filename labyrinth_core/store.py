@@ -170,7 +170,7 @@ class DemoStore:
                 f"game played on a board named {meta.maze!r} whose geometry ({meta.maze_hash}) is not the built-in "
                 f"{meta.maze!r} ({builtin.geometry_hash()}): rename that maze before storing its games"
             )
-        game_id = game_id or self.new_id(meta)
+        game_id = self.new_id(meta) if game_id is None else game_id
         self.check_id(game_id)
         path = self.folder(meta.maze) / f"{game_id}.npz"
         if path.exists() and not overwrite:
