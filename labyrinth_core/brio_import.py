@@ -12,6 +12,17 @@ from pathlib import Path
 
 from .maze import DEFAULT_HOLE_RADIUS, GoalRegion, Hole, Maze, Wall
 
+# Measured walls that leave the marked path narrower than the ball: (layout, wall index) →
+# (end, new point), and the note recorded in the maze's `source`.
+CORRECTIONS: dict[tuple[str, int], tuple[str, tuple[float, float], str]] = {
+    ("medium", 23): (
+        "b",
+        (0.0455, 0.04),
+        "Wall 23 (x 0.0455) ends at y 0.040, not 0.042: the measured 12.2 mm gap between it and wall 22 "
+        "on the marked path is narrower than the 12.7 mm ball.",
+    ),
+}
+
 DESCRIPTIONS = {
     "easy": "BRIO Labyrinth, easy board: 8 holes.",
     "medium": "BRIO Labyrinth, medium board: 16 holes. The default maze.",
@@ -27,6 +38,11 @@ def convert(layouts_file: Path) -> list[Maze]:
     for key, layout in data["layouts"].items():
         walls = [Wall(a=(x0, y), b=(x1, y), thickness=thickness) for x0, x1, y in layout["walls_h"]]
         walls += [Wall(a=(x, y0), b=(x, y1), thickness=thickness) for y0, y1, x in layout["walls_v"]]
+        notes = []
+        for (layout_key, index), (end, point, note) in CORRECTIONS.items():
+            if layout_key == key:
+                walls[index] = walls[index].model_copy(update={end: point})
+                notes.append(note)
         path = [tuple(p) for p in layout["waypoints"]]
         mazes.append(
             Maze(
@@ -35,7 +51,7 @@ def convert(layouts_file: Path) -> list[Maze]:
                 source=(
                     f"{data['source']}; converted from shared/mazes/brio_layouts.json layout {key!r}. "
                     f"Hole radius {DEFAULT_HOLE_RADIUS} m (15 mm holes) and the goal region are ours; "
-                    "the start is the first waypoint, the goal the last."
+                    "the start is the first waypoint, the goal the last." + "".join(f" {n}" for n in notes)
                 ),
                 field_size=(width, height),
                 walls=walls,
