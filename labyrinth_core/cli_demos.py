@@ -127,6 +127,10 @@ def _open_game(args: argparse.Namespace) -> tuple[GameFile, Maze]:
     return game, _maze_for(game.meta.maze, game.meta.maze_hash, args.maze)
 
 
+def _n(count: int, noun: str) -> str:
+    return f"{count} {noun}{'s' * (count != 1)}"
+
+
 def _row(entry: DemoEntry) -> dict:
     m, r = entry.meta, entry.meta.result
     return {
@@ -189,7 +193,7 @@ def run_show(args: argparse.Namespace) -> int:
         print(f"  maze {m.maze} (geometry {m.maze_hash}), played by {m.player} on {m.created}, "
               f"software {m.software_version}, format {m.format_version}")
         print(f"  {status} in {r.time:.2f} s: {r.play_time:.2f} s of play + {r.penalties} x "
-              f"{m.rules.penalty_seconds:g} s penalties ({r.hole_falls} hole falls, {r.resets} resets); "
+              f"{m.rules.penalty_seconds:g} s penalties ({_n(r.hole_falls, 'hole fall')}, {_n(r.resets, 'reset')}); "
               f"{r.steps} steps at {m.control_hz} Hz")
         for kind, ev in (("hole fall", Event.HOLE), ("reset", Event.RESET)):
             for k in game.steps_with(ev):

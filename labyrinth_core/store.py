@@ -105,6 +105,9 @@ class DemoStore:
         """Every game file in the store (or one maze's folder): the good ones and the bad ones."""
         good: list[DemoEntry] = []
         bad: list[BadFile] = []
+        if maze is None and self.root.is_dir():
+            for path in sorted(self.root.glob("*.npz")):
+                bad.append(BadFile(path, f"{path}: not filed under a maze folder (<root>/<maze>/<id>.npz)"))
         for folder in self._folders(maze):
             if not folder.is_dir():
                 continue

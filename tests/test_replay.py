@@ -131,3 +131,45 @@ def test_wall_mesh_faces_point_outwards(maze):
             a, b, c = verts[f]
             normal = np.cross(b - a, c - a)
             assert np.dot(normal, (a + b + c) / 3 - centre) > 0
+
+
+CHROMIUM = "/usr/bin/chromium"
+BROWSER_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+@pytest.mark.browser
+@pytest.mark.skipif(not os.path.exists(CHROMIUM), reason="needs Debian's chromium")
+def test_page_plays_offline_in_a_browser(tmp_path, game, maze):
+    import io
+    import time
+
+    from PIL import Image
+    from playwright.sync_api import sync_playwright
+
+    out = write_replay_html(game, maze, tmp_path / "replay.html").path
+    with sync_playwright() as p:
+        ctx = p.chromium.launch_persistent_context(str(tmp_path / "profile"), executable_path=CHROMIUM, headless=True,
+                                                   args=BROWSER_FLAGS, viewport={"width": 800, "height": 600})
+        try:
+            page = ctx.new_page()
+            requests: list[str] = []
+            page.on("request", lambda r: requests.append(r.url))
+            page.goto(out.as_uri())
+            page.wait_for_selector("canvas", timeout=20_000)
+            # The offline player's time box: the first number input of its bottom bar.
+            clock = "() => { const v = Array.from(document.querySelectorAll('input')).map(e => parseFloat(e.value))" \
+                    ".filter(x => !isNaN(x)); return v.length ? Math.max(...v) : -1; }"
+            page.wait_for_function(f"({clock})() >= 0", timeout=20_000)
+            deadline = time.time() + 20
+            first = page.evaluate(clock)
+            while page.evaluate(clock) < first + 0.5 and time.time() < deadline:
+                time.sleep(0.2)
+            assert page.evaluate(clock) >= first + 0.5  # the player's clock runs: the game plays back
+            shot = Image.open(io.BytesIO(page.screenshot())).convert("RGB")
+        finally:
+            ctx.close()
+    pixels = np.asarray(shot.crop((200, 150, 600, 450)), dtype=int)
+    drawn = np.abs(pixels - 255).sum(axis=2) > 60  # not the white background
+    assert drawn.mean() > 0.3  # the board fills the middle of the view
+    assert all(u.startswith(("file:", "data:", "blob:")) for u in requests), requests

@@ -148,9 +148,11 @@ def test_bad_files_are_skipped_by_list_and_reported_by_validate(store, games):
     save_game(folder / "misfiled.npz", games["easy"], _meta(games["easy"]))  # a brio-easy game
     (folder / ".tmp-left.npz").write_bytes(raw)  # not a valid id
     (folder / "notes.txt").write_text("ignored: not a game file")
+    (store.root / "loose.npz").write_bytes(raw)  # not under a maze folder
     assert [e.id for e in store.list(maze="brio-medium")] == ["ann-1", "t1", "t12"]
     bad = {b.path.name: b.reason for b in store.validate()}
-    assert set(bad) == {"junk.npz", "cut.npz", "misfiled.npz", ".tmp-left.npz"}
+    assert set(bad) == {"junk.npz", "cut.npz", "misfiled.npz", ".tmp-left.npz", "loose.npz"}
+    assert "not filed under a maze folder" in bad["loose.npz"]
     assert "truncated or corrupted" in bad["junk.npz"] and "truncated or corrupted" in bad["cut.npz"]
     assert "not on 'brio-medium'" in bad["misfiled.npz"]
     assert "not a valid demonstration id" in bad[".tmp-left.npz"]
