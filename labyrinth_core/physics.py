@@ -12,6 +12,12 @@ The model (see shared/notes/physics.md):
 The tilt acceleration is applied once per control step (as gravity here, as a per-body
 force in the batched simulator). With a unit mass both are the same floating-point
 numbers, so the two simulators give identical trajectories.
+
+Speed: the step calls Chipmunk through pymunk's cffi `lib` directly (`cpSpaceStep`,
+`cpBodyGetPosition`, ...). pymunk's Python wrappers cost ≈ 2 µs per `Space.step` and
+≈ 1 µs per property, more than the C step of one ball (≈ 0.3 µs); the space is ours
+alone, so none of the wrapper's bookkeeping (adding and removing objects during a step,
+post-step callbacks) is needed.
 """
 
 from __future__ import annotations
@@ -21,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pymunk
+from pymunk._chipmunk_cffi import lib as _cp
 from pydantic import BaseModel, ConfigDict, Field
 
 from .maze import Maze
@@ -48,19 +55,58 @@ class PhysicsConfig(BaseModel):
         return 1.0 / self.control_hz
 
 
-def sin_small(x):  # noqa: ANN001 - float or ndarray
-    """sin(x) for |x| ≤ 0.5 by a fixed polynomial (error < 1e-12).
+# Taylor series of sin(x)/x and cos(x) in u = x², truncated where the first omitted term of
+# cos (the larger) is below TILT_SERIES_TOLERANCE at the tilt limit: 4 terms at 0.14 rad.
+# The truncation is ~1e-10 relative to the tilt's pull: far below anything physical, and
+# every dropped term saves numpy calls in the batched simulator.
+TILT_SERIES_TOLERANCE = 1e-10
 
-    Written with + and * only so a float and a numpy array give bit-identical results
-    (libm's sin and numpy's vectorised sin may differ in the last bit).
+
+def _series_terms(max_tilt: float) -> int:
+    terms = 2
+    while max_tilt ** (2 * terms) / math.factorial(2 * terms) > TILT_SERIES_TOLERANCE:
+        terms += 1
+    return terms
+
+
+def tilt_coefficients(cfg: PhysicsConfig) -> np.ndarray:
+    """Polynomial coefficients (terms, 4), lowest power first, for the tilt accelerations.
+
+    With u = tilt² per axis, the columns are g₅₇·sin(x)/x (for x and y), g₅₇·μ_rr·cos(x)
+    and cos(y), so that gx = tx·P₀(tx²), gy = ty·P₁(ty²), rr = P₂(tx²)·P₃(ty²).
+    The evaluation uses + and * only, in Horner order, so a Python float and a numpy
+    array give bit-identical results (libm's sin and numpy's vectorised sin may differ
+    in the last bit).
     """
-    x2 = x * x
-    return x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0 * (1.0 - x2 / 110.0)))))
+    g57 = 5.0 / 7.0 * cfg.gravity
+    g57mu = g57 * cfg.rolling_resistance
+    rows = []
+    for j in range(_series_terms(cfg.max_tilt)):
+        s = (-1) ** j / math.factorial(2 * j + 1)
+        c = (-1) ** j / math.factorial(2 * j)
+        rows.append([g57 * s, g57 * s, g57mu * c, c])
+    return np.array(rows)
 
 
-def cos_small(x):  # noqa: ANN001
-    x2 = x * x
-    return 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0 * (1.0 - x2 / 90.0))))
+def tilt_accelerations(tx: float, ty: float, rows_desc: list[list[float]]) -> tuple[float, float, float]:
+    """(gx, gy, rr) for one board: the tilt's pull per axis and the rolling resistance.
+
+    rows_desc: tilt_coefficients(cfg) highest power first, as lists (`k[::-1].tolist()`).
+    """
+    ux = tx * tx
+    uy = ty * ty
+    top, nxt = rows_desc[0], rows_desc[1]
+    px = top[0] * ux + nxt[0]
+    py = top[1] * uy + nxt[1]
+    pr = top[2] * ux + nxt[2]
+    pc = top[3] * uy + nxt[3]
+    for i in range(2, len(rows_desc)):
+        row = rows_desc[i]
+        px = px * ux + row[0]
+        py = py * uy + row[1]
+        pr = pr * ux + row[2]
+        pc = pc * uy + row[3]
+    return tx * px, ty * py, pr * pc
 
 
 @dataclass(frozen=True)
@@ -137,7 +183,11 @@ class HoleLookup:
 
 
 class BoardSim:
-    """One board. `step(cmd)` advances one control step (1/control_hz s)."""
+    """One board. `step(cmd)` advances one control step (1/control_hz s).
+
+    Set the ball's state through `reset()`: the step keeps Chipmunk's pointers and reads
+    the body through them, and `state` reports what the last step or reset left.
+    """
 
     def __init__(self, maze: Maze, config: PhysicsConfig | None = None) -> None:
         self.maze = maze
@@ -145,11 +195,17 @@ class BoardSim:
         self.space = _new_space(cfg)
         self._wall_index = _add_walls(self.space, maze, cfg)
         self.body = _new_ball(self.space, maze)
+        self.space.step(0.0)  # lets pymunk run its checks of the new body once (a zero step moves nothing)
+        self._space_ptr = self.space._space
+        self._body_ptr = self.body._body
         self.holes = HoleLookup(maze)
         self._h = cfg.dt / cfg.substeps
-        self._g57 = 5.0 / 7.0 * cfg.gravity
+        self._k = tilt_coefficients(cfg)[::-1].tolist()
         self._rate = cfg.max_tilt_rate * cfg.dt
+        self._rest_speed_factor = cfg.dt
         self.tilt = (0.0, 0.0)
+        self.position = (0.0, 0.0)
+        self.velocity = (0.0, 0.0)
         self.hole = -1  # index of the hole the ball is in, or -1
         self.reset()
 
@@ -157,14 +213,16 @@ class BoardSim:
         state = state or BoardState(position=self.maze.start)
         self.body.position = state.position
         self.body.velocity = state.velocity
+        p, v = self.body.position, self.body.velocity
+        self.position = (p.x, p.y)
+        self.velocity = (v.x, v.y)
         self.tilt = (float(state.tilt[0]), float(state.tilt[1]))
-        self.hole = self.holes.find(*self.body.position)
+        self.hole = self.holes.find(p.x, p.y)
         self.space.reindex_shapes_for_body(self.body)
 
     @property
     def state(self) -> BoardState:
-        p, v = self.body.position, self.body.velocity
-        return BoardState((p.x, p.y), (v.x, v.y), self.tilt)
+        return BoardState(self.position, self.velocity, self.tilt)
 
     def step(self, cmd_x: float, cmd_y: float) -> int:
         """One control step with the commanded tilt. Returns the hole the ball fell in, or -1."""
@@ -176,36 +234,41 @@ class BoardSim:
         tx = min(max(tx + min(max(cx - tx, -r), r), -m), m)
         ty = min(max(ty + min(max(cy - ty, -r), r), -m), m)
         self.tilt = (tx, ty)
-        body = self.body
-        g57 = self._g57
-        gx = g57 * sin_small(tx)
-        gy = g57 * sin_small(ty)
-        rr = g57 * cfg.rolling_resistance * cos_small(tx) * cos_small(ty)
-        vx, vy = body.velocity
+        gx, gy, rr = tilt_accelerations(tx, ty, self._k)
+        vx, vy = self.velocity
         speed = math.sqrt(vx * vx + vy * vy)
+        bp = self._body_ptr
         if self.hole >= 0:  # a fallen ball stays put until the game moves it
             ax = ay = 0.0
-            body.velocity = (0.0, 0.0)
-        elif speed > rr * cfg.dt:
+            _cp.cpBodySetVelocity(bp, (0.0, 0.0))
+        elif speed > rr * self._rest_speed_factor:
             ax = gx - rr * vx / speed
             ay = gy - rr * vy / speed
         else:
             gmag = math.sqrt(gx * gx + gy * gy)
             if gmag <= rr:  # rolling resistance holds the ball at rest
                 ax = ay = 0.0
-                body.velocity = (0.0, 0.0)
+                _cp.cpBodySetVelocity(bp, (0.0, 0.0))
             else:
                 ax = gx - rr * gx / gmag
                 ay = gy - rr * gy / gmag
-        self.space.gravity = (ax, ay)
+        sp = self._space_ptr
+        _cp.cpSpaceSetGravity(sp, (ax, ay))
         h = self._h
+        space_step = _cp.cpSpaceStep
         for _ in range(cfg.substeps):
-            self.space.step(h)
-        x, y = body.position
-        self.hole = self.holes.find(x, y)
-        if self.hole >= 0:
-            body.velocity = (0.0, 0.0)
-        return self.hole
+            space_step(sp, h)
+        p = _cp.cpBodyGetPosition(bp)
+        x, y = p.x, p.y
+        self.position = (x, y)
+        self.hole = hole = self.holes.find(x, y)
+        if hole >= 0:
+            _cp.cpBodySetVelocity(bp, (0.0, 0.0))
+            self.velocity = (0.0, 0.0)
+        else:
+            v = _cp.cpBodyGetVelocity(bp)
+            self.velocity = (v.x, v.y)
+        return hole
 
     def contacts(self) -> list[WallContact]:
         """The walls the ball touches after the last step, with normals from wall to ball."""
