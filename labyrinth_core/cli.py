@@ -20,6 +20,7 @@ from .errors import LabyrinthError
 COMMAND_MODULES = [
     "labyrinth_core.cli_mazes",
     "labyrinth_core.cli_play",
+    "labyrinth_core.bench",
     "labyrinth_core.cli_demos",
 ]
 
