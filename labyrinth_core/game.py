@@ -33,6 +33,10 @@ class Event(IntFlag):
     GOAL = 4  # the ball reached the goal region
 
 
+_HOLE, _RESET, _GOAL = int(Event.HOLE), int(Event.RESET), int(Event.GOAL)
+_EVENTS = [Event(i) for i in range(8)]  # every combination, made once
+
+
 class GameRules(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
@@ -117,6 +121,8 @@ class Game:
         self.dt = self.sim.config.dt
         self._record = record
         self._clearance = maze.ball_radius + 0.002
+        self._goal_centre = maze.goal.centre
+        self._goal_radius_sq = maze.goal.radius**2
         self.reset()
 
     def reset(self, start: BoardState | None = None) -> Observation:
@@ -126,7 +132,7 @@ class Game:
         self.resets = 0
         self.completed = False
         self.recording = GameRecording()
-        x, y = self.sim.state.position
+        x, y = self.sim.position
         self._best_s = self.progress.arc_length(x, y)
         self._last_progress_step = 0
         return self.observation()
@@ -145,11 +151,15 @@ class Game:
 
     @property
     def given_up(self) -> bool:
-        return not self.completed and self.clock >= self.rules.max_game_seconds - 1e-9
+        # The clock, written out: this runs twice per control step.
+        return not self.completed and (
+            self.steps * self.dt + self.rules.penalty_seconds * (self.hole_falls + self.resets)
+            >= self.rules.max_game_seconds - 1e-9
+        )
 
     def observation(self) -> Observation:
-        st = self.sim.state
-        return Observation(st.position, st.velocity, st.tilt, self.play_time)
+        sim = self.sim
+        return Observation(sim.position, sim.velocity, sim.tilt, self.steps * self.dt)
 
     def step(self, cmd_x: float, cmd_y: float) -> Event:
         """Advance one control step with the commanded tilt; returns this step's events."""
@@ -158,36 +168,36 @@ class Game:
         if not (math.isfinite(cmd_x) and math.isfinite(cmd_y)):
             raise ValueError(f"tilt command must be finite, got ({cmd_x}, {cmd_y})")
         sim = self.sim
+        rules = self.rules
         hole = sim.step(cmd_x, cmd_y)
-        self.steps += 1
-        st = sim.state
-        x, y = st.position
-        events = Event(0)
+        self.steps = steps = self.steps + 1
+        x, y = pos = sim.position
+        events = 0  # a plain int until the end: IntFlag arithmetic costs microseconds
         s = self.progress.arc_length(x, y)
-        if s >= self._best_s + self.rules.progress_step:
+        if s >= self._best_s + rules.progress_step:
             self._best_s = s
-            self._last_progress_step = self.steps
-        gx, gy = self.maze.goal.centre
+            self._last_progress_step = steps
+        gx, gy = self._goal_centre
         if hole >= 0:
-            events |= Event.HOLE
+            events = _HOLE
             self.hole_falls += 1
-        elif (x - gx) ** 2 + (y - gy) ** 2 <= self.maze.goal.radius**2:
-            events |= Event.GOAL
+        elif (x - gx) ** 2 + (y - gy) ** 2 <= self._goal_radius_sq:
+            events = _GOAL
             self.completed = True
-        elif (self.steps - self._last_progress_step) * self.dt >= self.rules.no_progress_seconds:
-            events |= Event.RESET
+        elif (steps - self._last_progress_step) * self.dt >= rules.no_progress_seconds:
+            events = _RESET
             self.resets += 1
         if self._record:
             rec = self.recording
-            rec.time.append(self.play_time)
+            rec.time.append(steps * self.dt)
             rec.command.append((float(cmd_x), float(cmd_y)))
-            rec.tilt.append(st.tilt)
-            rec.position.append(st.position)
-            rec.velocity.append(st.velocity)
-            rec.events.append(int(events))
-        if events & (Event.HOLE | Event.RESET):
-            self._move_forward(max(s, self._best_s) if events & Event.RESET else s)
-        return events
+            rec.tilt.append(sim.tilt)
+            rec.position.append(pos)
+            rec.velocity.append(sim.velocity)
+            rec.events.append(events)
+        if events & (_HOLE | _RESET):
+            self._move_forward(max(s, self._best_s) if events & _RESET else s)
+        return _EVENTS[events]
 
     def _move_forward(self, failed_at: float) -> None:
         """Put the ball at rest on the path past `failed_at`, clear of holes, board level."""

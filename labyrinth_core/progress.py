@@ -29,6 +29,13 @@ class PathProgress:
         self._nx = int(np.ceil(width / cell))
         self._ny = int(np.ceil(height / cell))
         self._table = self._build_table(maze, candidates)
+        # Python copies for the scalar lookups: indexing a numpy array costs ~100 ns a time.
+        self._flat = self._table.ravel().tolist()
+        self._a_l = self._a.tolist()
+        self._d_l = self._d.tolist()
+        self._len_sq_l = self._len_sq.tolist()
+        self._s0_l = self._s0.tolist()
+        self._seg_len_l = self._seg_len.tolist()
 
     def _build_table(self, maze: Maze, candidates: int) -> np.ndarray:
         xs = (np.arange(self._nx) + 0.5) * self.cell
@@ -59,12 +66,16 @@ class PathProgress:
 
     def arc_length(self, x: float, y: float) -> float:
         """Distance travelled along the path at the projection of (x, y), in metres."""
-        k = self._segment_for(x, y)
-        ax, ay = self._a[k]
-        dx, dy = self._d[k]
-        t = ((x - ax) * dx + (y - ay) * dy) / self._len_sq[k]
+        i = int(x / self.cell)
+        j = int(y / self.cell)
+        i = 0 if i < 0 else self._nx - 1 if i >= self._nx else i
+        j = 0 if j < 0 else self._ny - 1 if j >= self._ny else j
+        k = self._flat[i * self._ny + j]
+        ax, ay = self._a_l[k]
+        dx, dy = self._d_l[k]
+        t = ((x - ax) * dx + (y - ay) * dy) / self._len_sq_l[k]
         t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
-        return float(self._s0[k] + t * self._seg_len[k])
+        return self._s0_l[k] + t * self._seg_len_l[k]
 
     def to_go(self, x: float, y: float) -> float:
         """Distance still to go along the path to the goal, in metres."""
