@@ -1,0 +1,29 @@
+"""Finding primitives in observed games (the paper's "Finding Primitives In The Observation Data").
+
+- `noise`: the camera model (`observe_with_noise`) and the smoothing the segmenter applies;
+- `walls`: the maze's walls as arrays;
+- `events`: wall contacts and other critical events, from geometry and the rolling model;
+- `pieces`: the event sequence as free flight, rides along walls and stays in corners;
+- `recognizers`: one search per primitive;
+- `segmenter`: `segment_game(game, maze) -> Segmentation`;
+- `figure`: the paper's Figure 3; `overlay`: the same for a 3D view; `stats`: measurement.
+"""
+
+from .events import ContactInterval, CriticalEvent, DetectorConfig
+from .noise import observe_with_noise
+from .overlay import overlay_data, overlay_for_game
+from .recognizers import SegmenterConfig
+from .segmenter import KINDS, Segmentation, segment_game
+
+__all__ = [
+    "KINDS",
+    "ContactInterval",
+    "CriticalEvent",
+    "DetectorConfig",
+    "SegmenterConfig",
+    "Segmentation",
+    "observe_with_noise",
+    "overlay_data",
+    "overlay_for_game",
+    "segment_game",
+]

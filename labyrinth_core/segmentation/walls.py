@@ -1,0 +1,74 @@
+"""The maze's walls as the segmenter sees them: segments with thickness, ends, and normals."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry import point_segment_distance
+from ..maze import Maze
+
+
+@dataclass(frozen=True)
+class WallSet:
+    """All walls (the maze's, then the frame's) as arrays, with which of their ends are free.
+
+    An end is free when the ball can roll round it: no other wall within a ball's diameter.
+    Wall indices match `physics.WallContact.wall` and `PrimitiveInstance.walls`.
+    """
+
+    a: np.ndarray  # (M, 2)
+    b: np.ndarray  # (M, 2)
+    half_thickness: np.ndarray  # (M,)
+    ball_radius: float
+    maze_walls: int  # walls [0, maze_walls) are the maze's, the rest the frame's
+    free_end: np.ndarray  # (M, 2) bool: end a, end b
+
+    @classmethod
+    def from_maze(cls, maze: Maze) -> "WallSet":
+        walls = maze.walls + maze.frame_walls()
+        a = np.array([w.a for w in walls], dtype=float)
+        b = np.array([w.b for w in walls], dtype=float)
+        half = np.array([w.thickness / 2 for w in walls], dtype=float)
+        r = float(maze.ball_radius)
+        ends = np.concatenate([a, b])  # (2M, 2)
+        surface = point_segment_distance(ends, a, b) - half[None, :]  # (2M, M)
+        m = len(walls)
+        own = np.concatenate([np.arange(m), np.arange(m)])
+        surface[np.arange(2 * m), own] = np.inf
+        end_surface = surface - np.concatenate([half, half])[:, None]  # gap between the end cap and other walls
+        free = (end_surface.min(axis=1) > 2 * r + 5e-4).reshape(2, m).T
+        return cls(a, b, half, r, len(maze.walls), free)
+
+    def __len__(self) -> int:
+        return len(self.a)
+
+    def is_frame(self, wall: int) -> bool:
+        return wall >= self.maze_walls
+
+    def measure(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """For each point and wall: projection parameter t (0..1), gap between ball and wall
+        surface (m, negative when pressed in), and unit normal from the wall to the ball.
+
+        Returns t (P, M), gap (P, M), normal (P, M, 2).
+        """
+        p = np.asarray(points, dtype=float).reshape(-1, 2)
+        d = self.b - self.a
+        len_sq = np.maximum(np.einsum("ij,ij->i", d, d), 1e-18)
+        rel = p[:, None, :] - self.a[None, :, :]
+        t = np.clip(np.einsum("psk,sk->ps", rel, d) / len_sq, 0.0, 1.0)
+        off = rel - t[..., None] * d[None, :, :]
+        dist = np.sqrt(np.einsum("psk,psk->ps", off, off))
+        normal = off / np.maximum(dist, 1e-12)[..., None]
+        gap = dist - self.half_thickness[None, :] - self.ball_radius
+        return t, gap, normal
+
+    def direction(self, wall: int) -> np.ndarray:
+        d = self.b[wall] - self.a[wall]
+        return d / max(float(np.linalg.norm(d)), 1e-12)
+
+    def segments(self, walls: list[int] | None = None) -> np.ndarray:
+        """(K, 2, 2) end points of the given walls (all by default)."""
+        idx = np.arange(len(self)) if walls is None else np.asarray(walls, dtype=int)
+        return np.stack([self.a[idx], self.b[idx]], axis=1)
