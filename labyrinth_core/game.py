@@ -133,7 +133,7 @@ class Game:
         self.completed = False
         self.recording = GameRecording()
         x, y = self.sim.position
-        self._best_s = self.progress.arc_length(x, y)
+        self._best_s = self.last_arc_length = self.progress.arc_length(x, y)
         self._last_progress_step = 0
         return self.observation()
 
@@ -173,7 +173,7 @@ class Game:
         self.steps = steps = self.steps + 1
         x, y = pos = sim.position
         events = 0  # a plain int until the end: IntFlag arithmetic costs microseconds
-        s = self.progress.arc_length(x, y)
+        self.last_arc_length = s = self.progress.arc_length(x, y)  # where this step ended, before any move
         if s >= self._best_s + rules.progress_step:
             self._best_s = s
             self._last_progress_step = steps
