@@ -114,6 +114,13 @@ class Maze(_Strict):
                 raise ValueError(f"path segment {s} (path[{s}] to path[{s + 1}]) crosses holes[{h}]")
         return self
 
+    def __eq__(self, other: object) -> bool:
+        # pydantic compares __dict__, where the cached numpy views below also live (and
+        # `array == array` has no truth value): compare the fields only.
+        if not isinstance(other, Maze):
+            return NotImplemented
+        return all(getattr(self, f) == getattr(other, f) for f in type(self).model_fields)
+
     # Array views for the simulator and geometry code (computed once per maze object).
     @cached_property
     def wall_a(self) -> np.ndarray:
