@@ -96,7 +96,8 @@ class PrimitiveAgent:
         self._tilt_jump = 1.5 * physics.max_tilt_rate * physics.dt + 1e-9
         term = self.config.termination
         self._timeout_steps = int(round(term.timeout / self.dt))
-        self._walls = WallProximity(maze, term.contact_tolerance)
+        self._walls = WallProximity(maze, term.release_tolerance)
+        self._on_tol = term.contact_tolerance
         self.reset()
 
     @classmethod
@@ -168,8 +169,10 @@ class PrimitiveAgent:
         ux, uy = self._g[0] - s[0], self._g[1] - s[1]
         norm = math.hypot(ux, uy)
         self._u = (ux / norm, uy / norm) if norm > 1e-6 else None
-        self._start_walls = {k for k, _, _ in self._walls.contacts(s[0], s[1])}
-        self._touched = bool(self._start_walls)
+        contacts = self._walls.contacts(s[0], s[1])
+        self._start_walls = {c[0] for c in contacts}
+        self._touching = {c[0] for c in contacts if c[3] <= self._on_tol}
+        self._touched = bool(self._touching)
 
     def _ended(self, s: tuple[float, ...]) -> str:
         p = self._prev
@@ -189,9 +192,14 @@ class PrimitiveAgent:
         dx, dy = s[0] - g[0], s[1] - g[1]
         speed2 = s[2] * s[2] + s[3] * s[3]
         near = dx * dx + dy * dy <= term.reach_tolerance**2
+        # Contact with hysteresis: a wall is touched within contact_tolerance and let go beyond
+        # release_tolerance, so a ball skimming a wall does not flicker in and out of contact.
         contacts = self._walls.contacts(s[0], s[1])
+        on = {c[0] for c in contacts if c[3] <= self._on_tol}
+        touching = (self._touching & {c[0] for c in contacts}) | on
+        self._touching = touching
         if kind is PrimitiveType.CORNER:
-            if (near or len(contacts) >= 2) and speed2 <= term.settle_speed**2:
+            if (near or len(touching) >= 2) and speed2 <= term.settle_speed**2:
                 return "subgoal"
             return ""
         if near:
@@ -199,15 +207,15 @@ class PrimitiveAgent:
         u = self._u
         if u is not None and kind in PASSABLE and dx * u[0] + dy * u[1] > 0:
             return "passed"
-        walls = {k for k, _, _ in contacts}
         if kind in WALL_RIDING:
-            if walls:
+            if touching:
                 self._touched = True
-                if kind is PrimitiveType.ROLL_TO_CORNER and len(walls) >= 2 and speed2 <= term.settle_speed**2:
-                    return "corner"
+                if (kind is PrimitiveType.ROLL_TO_CORNER and len(touching) >= 2 and touching - self._start_walls
+                        and speed2 <= term.settle_speed**2):
+                    return "corner"  # stopped against a wall it did not start on
             elif self._touched:
                 return "contact_end"
-        elif walls - self._start_walls:
+        elif on - self._start_walls:
             return "contact_start"
         return ""
 

@@ -41,8 +41,17 @@ class TerminationConfig(_Strict):
     timeout: float = Field(4.0, gt=0, description="s: the paper ends every primitive after 4 s")
     reach_tolerance: float = Field(0.006, gt=0, description="m: the subgoal is reached within this distance")
     settle_speed: float = Field(0.02, gt=0, description="m/s: below this a ball in a corner has settled")
-    contact_tolerance: float = Field(0.0015, ge=0, description="m: ball-to-wall gap still counted as contact")
+    contact_tolerance: float = Field(0.0015, ge=0, description="m: a ball this close to a wall's face touches it")
+    release_tolerance: float = Field(0.004, ge=0, description="m: ... and has left it only beyond this gap")
     min_steps: int = Field(3, ge=1, description="control steps every primitive runs at least")
+
+
+class PiecesConfig(_Strict):
+    """Curved observed primitives are stored as chains of straight pieces (see pieces.py)."""
+
+    split: bool = True
+    tolerance: float = Field(0.005, gt=0, description="m: how far a piece's path may stray from its chord")
+    min_steps: int = Field(8, ge=2, description="shortest piece, in control steps")
 
 
 class LearnerConfig(_Strict):
@@ -50,6 +59,7 @@ class LearnerConfig(_Strict):
     subgoal: SubgoalConfig = Field(default_factory=SubgoalConfig)
     action: ActionConfig = Field(default_factory=ActionConfig)
     termination: TerminationConfig = Field(default_factory=TerminationConfig)
+    pieces: PiecesConfig = Field(default_factory=PiecesConfig)
     command_noise: float = Field(
         0.002, ge=0, le=0.05, description="rad: seeded noise on every command, so test games differ as a hand's do"
     )

@@ -11,8 +11,11 @@ from ..maze import Maze
 
 
 class WallProximity:
+    """Walls within `tolerance` (m, gap between ball and wall face) of a ball centre."""
+
     def __init__(self, maze: Maze, tolerance: float = 0.0015, cell: float = 0.004) -> None:
         self.cell = cell
+        self.tolerance = tolerance
         walls = maze.walls + maze.frame_walls()
         self._walls = []
         for w in walls:
@@ -37,11 +40,12 @@ class WallProximity:
         ex, ey = x - (ax + t * dx), y - (ay + t * dy)
         return math.sqrt(ex * ex + ey * ey), ex, ey
 
-    def contacts(self, x: float, y: float) -> list[tuple[int, float, float]]:
-        """(wall index, unit normal from the wall towards the ball) for every wall in contact."""
+    def contacts(self, x: float, y: float) -> list[tuple[int, float, float, float]]:
+        """(wall index, unit normal from the wall towards the ball, gap) for every wall within tolerance."""
         out = []
         for k in self._grid.get((int(x // self.cell), int(y // self.cell)), ()):
             d, ex, ey = self._distance(k, x, y)
-            if d <= self._walls[k][5] and d > 1e-12:
-                out.append((k, ex / d, ey / d))
+            reach = self._walls[k][5]
+            if d <= reach and d > 1e-12:
+                out.append((k, ex / d, ey / d, d - reach + self.tolerance))
         return out

@@ -1,0 +1,75 @@
+"""`labyrinth experiment observe` (learning from observation, Figures 4 and 5) and `bench agent`."""
+
+from __future__ import annotations
+
+import argparse
+
+from .errors import LabyrinthError
+from .maze import DEFAULT_MAZE
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    from .learning import policy  # noqa: F401 - registers `--policy agent:...`
+
+    exp = sub.add_parser("experiment", help="run one of the paper's experiments",
+                         description="Run one of the paper's experiments; each writes a results table, "
+                                     "summary.json and its figures into --out.")
+    esub = exp.add_subparsers(dest="experiment", metavar="EXPERIMENT")
+    esub.required = True
+    p = esub.add_parser(
+        "observe",
+        help="learning from observation with 1..5 demonstrations (Figure 4, left bars of Figure 5)",
+        description="For each number of demonstrations k and each trial, pick k games at random (seeded) from "
+        "the database, learn from them (segment into primitives, memory, action generator) and play test games "
+        "under the game protocol. Writes results.csv, summary.json, observe_bars.png and observe_games.png "
+        "into --out, prints mean ± std of the game time with penalties, hole falls and resets per k. "
+        "Finished trials are kept in --out/trials: run the same command again to resume.",
+    )
+    p.add_argument("--maze", default=DEFAULT_MAZE, help="built-in maze name or maze file (default: %(default)s)")
+    p.add_argument("--demos", default="1..5", help="numbers of demonstrations: N, A..B or A,B,C (default: %(default)s)")
+    p.add_argument("--trials", type=int, default=30, help="random picks of demonstrations per k (default: %(default)s)")
+    p.add_argument("--games", type=int, default=10, help="test games per trial (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0, help="seed of every pick and test game (default: %(default)s)")
+    p.add_argument("--out", required=True, help="folder for the results (created; reused to resume)")
+    p.add_argument("--jobs", type=int, default=2, help="parallel worker processes (default: %(default)s)")
+    p.add_argument("--player", help="use only these demonstrations: a player id, a kind (teacher, human) or a prefix")
+    p.add_argument("--demos-dir", help="demonstration database folder (default: the shipped demos/)")
+    p.add_argument("--figure-demos", type=int, default=3,
+                   help="k whose first trial the Figure-4 picture shows (default: %(default)s, or the largest k)")
+    p.add_argument("--max-seconds", type=float, default=None,
+                   help="give a test game up when its clock reaches this (default: the protocol's 180 s)")
+    p.add_argument("--neighbours", type=int, default=None, help="N experiences per subgoal, 2..6 (default: 4)")
+    p.add_argument("--fresh", action="store_true", help="discard finished trials in --out and start again")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print summary.json instead of the table")
+    p.set_defaults(func=run_observe)
+
+
+def run_observe(args: argparse.Namespace) -> int:
+    from .cli import print_json
+    from .experiments.observe import ObserveConfig, format_summary, parse_demos, run_experiment
+    from .learning.config import LearnerConfig, SubgoalConfig
+
+    for name in ("trials", "games"):
+        if getattr(args, name) < 1:
+            raise LabyrinthError(f"--{name} must be at least 1, got {getattr(args, name)}")
+    learner = LearnerConfig()
+    if args.neighbours is not None:
+        if not 2 <= args.neighbours <= 6:
+            raise LabyrinthError(f"--neighbours must be 2..6, got {args.neighbours}")
+        learner = learner.model_copy(update={"subgoal": SubgoalConfig(neighbours=args.neighbours)})
+    extra = {}
+    if args.max_seconds is not None:
+        if not args.max_seconds > 0:
+            raise LabyrinthError(f"--max-seconds must be positive, got {args.max_seconds}")
+        extra["max_game_seconds"] = args.max_seconds
+    cfg = ObserveConfig(maze=args.maze, demos=parse_demos(args.demos), trials=args.trials, games=args.games,
+                        seed=args.seed, player=args.player, demos_dir=args.demos_dir,
+                        figure_demos=max(1, args.figure_demos), learner=learner, **extra)
+    summary = run_experiment(cfg, args.out, jobs=args.jobs, fresh=args.fresh, progress=not args.no_progress)
+    if args.json:
+        print_json(summary)
+    else:
+        print(format_summary(summary))
+        print(f"wrote {args.out}/results.csv, summary.json, observe_bars.png, observe_games.png")
+    return 0

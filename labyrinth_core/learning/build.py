@@ -1,0 +1,73 @@
+"""Building an agent from observed games: segment each game into primitive instances, store them
+in memory, learn the action generator. Only what an observer sees goes in: the games' arrays
+and the maze (never the teacher's intent labels in the metadata)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..errors import LabyrinthError
+from ..gamefile import GameFile
+from ..maze import Maze
+from ..primitives import PrimitiveInstance
+from ..store import DemoEntry, DemoStore
+from .agent import PrimitiveAgent
+from .config import LearnerConfig
+from .pieces import straight_pieces
+
+
+class LearningError(LabyrinthError):
+    """Demonstrations that cannot make an agent (none, too few, of another maze)."""
+
+
+def observed_instances(games: Sequence[GameFile], maze: Maze) -> list[PrimitiveInstance]:
+    """Every primitive instance the segmenter finds in the games, except those that ended in a
+    hole fall or a reset (their subgoal is where the player failed: nothing to imitate)."""
+    from ..segmentation import segment_game
+
+    out: list[PrimitiveInstance] = []
+    for game in games:
+        found = segment_game(game, maze, game_id=getattr(game, "id", "")).instances
+        out.extend(p for p in found if not p.extra.get("failed"))
+    return out
+
+
+def agent_from_instances(
+    maze: Maze, instances: Sequence[PrimitiveInstance], config: LearnerConfig | None = None, name: str = "agent"
+) -> PrimitiveAgent:
+    if not instances:
+        raise LearningError("the demonstrations contain no recognisable primitive: nothing to learn from")
+    config = config or LearnerConfig()
+    pieces = straight_pieces(instances, config.pieces.tolerance, config.pieces.min_steps) if config.pieces.split \
+        else list(instances)
+    return PrimitiveAgent.from_instances(maze, pieces, config, name=name)
+
+
+def agent_from_games(
+    maze: Maze, games: Sequence[GameFile], config: LearnerConfig | None = None, name: str = "agent"
+) -> PrimitiveAgent:
+    if not games:
+        raise LearningError("no demonstrations to learn from")
+    return agent_from_instances(maze, observed_instances(games, maze), config, name)
+
+
+def pick_demos(entries: Sequence[DemoEntry], k: int, rng: np.random.Generator) -> list[DemoEntry]:
+    """k different demonstrations at random."""
+    if k < 1:
+        raise LearningError(f"the number of demonstrations must be at least 1, got {k}")
+    if k > len(entries):
+        raise LearningError(f"asked for {k} demonstrations but the database has only {len(entries)}")
+    idx = rng.choice(len(entries), size=k, replace=False)
+    return [entries[int(i)] for i in sorted(idx)]
+
+
+def database(store: DemoStore, maze: Maze, player: str | None = None) -> list[DemoEntry]:
+    """The maze's completed demonstrations (optionally one player's, or a prefix like 'teacher:')."""
+    entries = [e for e in store.list(maze.name, player=player) if e.meta.result.completed]
+    entries = [e for e in entries if e.meta.maze_hash == maze.geometry_hash()]
+    if not entries:
+        who = f" by {player!r}" if player else ""
+        raise LearningError(f"no completed demonstrations{who} for maze {maze.name!r} in {store.root}")
+    return entries

@@ -1,0 +1,53 @@
+"""`--policy agent:...`: the agent that learned from observation, as a built-in policy.
+
+The spec is comma-separated key=value pairs, all optional:
+  k=N         learn from N demonstrations picked at random (default 5)
+  seed=S      seed of that pick (default 0)
+  demos=A+B   learn from these demonstration ids instead
+  maze=NAME   the maze whose demonstrations to use (default brio-medium): use the maze you play
+  dir=PATH    the demonstration database (default: the shipped demos/)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import PolicyError
+from ..maze import DEFAULT_MAZE, load_maze
+from ..policies import register_policy
+from ..store import DemoStore
+
+KEYS = ("k", "seed", "demos", "maze", "dir")
+
+
+def parse_spec(args: str) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for part in filter(None, (p.strip() for p in args.split(","))):
+        key, eq, value = part.partition("=")
+        if not eq or key not in KEYS or not value:
+            raise PolicyError(f"agent policy takes key=value pairs with keys {', '.join(KEYS)} (got {part!r})")
+        out[key] = value
+    return out
+
+
+@register_policy("agent", "agent[:k=N,seed=S,demos=ID+ID,maze=M,dir=D]  the agent learned from N demonstrations")
+def make_agent_policy(args: str):  # noqa: ANN201 - a Policy
+    from .build import agent_from_games, database, pick_demos
+
+    spec = parse_spec(args)
+    maze = load_maze(spec.get("maze", DEFAULT_MAZE))
+    store = DemoStore(spec.get("dir"))
+    if "demos" in spec:
+        if "k" in spec:
+            raise PolicyError("give either k= or demos=, not both")
+        ids = spec["demos"].split("+")
+        games = [store.load(i, maze) for i in ids]
+    else:
+        try:
+            k, seed = int(spec.get("k", 5)), int(spec.get("seed", 0))
+        except ValueError:
+            raise PolicyError("agent k= and seed= must be integers") from None
+        entries = pick_demos(database(store, maze), k, np.random.default_rng(seed))
+        ids = [e.id for e in entries]
+        games = [store.load(e.id, maze) for e in entries]
+    return agent_from_games(maze, games, name="agent:observe")
