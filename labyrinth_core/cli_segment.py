@@ -48,7 +48,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     sp.add_argument("--maze", metavar="M", default=DEFAULT_MAZE, help="maze name (default: %(default)s)")
     sp.add_argument("--player", metavar="P", help="only this player's games (teacher:7, teacher, human, ...)")
     sp.add_argument("--json", action="store_true",
-                    help="print JSON: instances_per_type, coverage, agreement, agreement_by_manoeuvre, ms_per_game, ...")
+                    help="print JSON: instances_per_type, coverage, agreement, agreement_one_to_one, ms_per_game, ...")
     sp.set_defaults(func=run_stats)
 
 
@@ -150,7 +150,7 @@ def run_stats(args: argparse.Namespace) -> int:
     if stats.agreement is None:
         print("  agreement: no game carries the teacher's intent labels")
     else:
-        print(f"  agreement with the teacher's labels ({stats.labelled_games} games): {stats.agreement:.1%} one-to-one, "
-              f"{stats.agreement_by_manoeuvre:.1%} by manoeuvre")
+        print(f"  agreement with the teacher's labels ({stats.labelled_games} games): {stats.agreement:.1%} "
+              f"(label for label: {stats.agreement_one_to_one:.1%})")
     print(f"  {stats.ms_per_game:.1f} ms per game (max {stats.ms_max:.1f} ms)")
     return 0

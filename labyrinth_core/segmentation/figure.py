@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from ..drawing import draw_maze, plt, save_figure
 from ..maze import Maze
 from ..primitives import SYMBOLS, PrimitiveType
@@ -61,11 +63,18 @@ def draw_contacts(ax, maze: Maze, seg: Segmentation) -> None:
 def draw_primitives(ax, maze: Maze, seg: Segmentation, legend: bool = True) -> None:
     draw_maze(ax, maze, path=False)
     p = seg.position * 100
+    moved = {e.step for e in seg.events if e.kind == "break"}  # rows where the ball was put elsewhere
+
+    def stretch(a: int, b: int) -> np.ndarray:
+        # Join each piece to the next one's first point, except across a move.
+        return p[a:b + 1 if b < seg.steps and b not in moved else b]
+
     for a, b in seg.gaps:
-        ax.plot(p[a:min(b + 1, seg.steps), 0], p[a:min(b + 1, seg.steps), 1], color=GAP, linewidth=1.0, zorder=4)
+        q = stretch(a, b)
+        ax.plot(q[:, 0], q[:, 1], color=GAP, linewidth=1.0, zorder=4)
     for inst in seg.instances:
         kind = PrimitiveType(inst.kind)
-        q = p[inst.start:min(inst.end + 1, seg.steps)]
+        q = stretch(inst.start, inst.end)
         ax.plot(q[:, 0], q[:, 1], color=COLOURS[kind], linewidth=1.4, zorder=4)
     seen: set[PrimitiveType] = set()
     for inst in seg.instances:

@@ -38,6 +38,10 @@ class Piece:
         return self.end - self.start
 
 
+def _cross(u: np.ndarray, v: np.ndarray) -> float:
+    return float(u[0] * v[1] - u[1] * v[0])
+
+
 def _mean_normal(normals: np.ndarray) -> tuple[float, float]:
     n = normals.mean(axis=0)
     n = n / max(float(np.linalg.norm(n)), 1e-12)
@@ -45,13 +49,15 @@ def _mean_normal(normals: np.ndarray) -> tuple[float, float]:
 
 
 def build_pieces(track: Track, contacts: Contacts, walls: WallSet, corner_bridge: int = 3, end_reach: float = 0.006,
-                 corner_radius: float = 0.008, corner_gap: float = 0.0035, settle_speed: float = 0.03) -> list[Piece]:
+                 corner_radius: float = 0.008, corner_gap: float = 0.0035, settle_speed: float = 0.03,
+                 bounce_seconds: float = 0.5, bounce_gap: float = 0.006) -> list[Piece]:
     """The pieces of a game, in time order.
 
     `end_reach`: a ride that loses its wall within this distance (m, along the wall) of a free end
     has rolled off that end. `corner_radius`: after reaching a corner, the ball is still in it
     while it stays this close to where it arrived, touching one of the corner's walls.
-    `corner_gap`, `settle_speed`: see `corner_stays`.
+    `corner_gap`, `settle_speed`: see `corner_stays`. `bounce_seconds`, `bounce_gap`: see
+    `_merge_bounces`.
     """
     mask, normal = contacts.mask, contacts.normals
     any_c = mask.any(axis=1)
@@ -94,6 +100,7 @@ def build_pieces(track: Track, contacts: Contacts, walls: WallSet, corner_bridge
                         exit_ = "free_end" if _near_free_end(p, track, contacts, walls, end_reach) else "side"
                 p = _replace(p, exit=exit_)
             pieces.append(p)
+    pieces = _merge_bounces(pieces, track, contacts, walls, int(round(bounce_seconds / track.dt)), bounce_gap)
     return _extend_corners(pieces, track, contacts, walls, corner_radius)
 
 
@@ -158,6 +165,37 @@ def _near_free_end(p: Piece, track: Track, contacts: Contacts, walls: WallSet, r
     return s <= reach or s >= length - reach
 
 
+def _merge_bounces(pieces: list[Piece], track: Track, contacts: Contacts, walls: WallSet, max_steps: int,
+                   max_gap: float) -> list[Piece]:
+    """A ball that bounces off a wall while the tilt keeps pushing it back, and returns to the same
+    wall within `max_steps` and `max_gap`, was never manoeuvred off it: one ride, not three pieces."""
+    out: list[Piece] = []
+    i = 0
+    while i < len(pieces):
+        p = pieces[i]
+        while (p.kind == "ride" and not p.ends_run and i + 2 < len(pieces)
+               and pieces[i + 1].kind == "free" and not pieces[i + 1].ends_run and pieces[i + 2].kind == "ride"):
+            f, q = pieces[i + 1], pieces[i + 2]
+            j = p.walls[-1]
+            same = q.walls[0] in p.walls or (
+                abs(_cross(walls.direction(j), walls.direction(q.walls[0]))) < 0.2
+                and float(np.dot(p.normals[-1], q.normals[0])) > 0.9)
+            if not same or f.steps > max_steps:
+                break
+            g_n = track.tilt_accel[f.start:f.end] @ np.asarray(p.normals[-1])
+            if float(g_n.mean()) >= 0.0 or float(contacts.gap[f.start:f.end, j].max()) > max_gap:
+                break
+            ws = list(p.walls) + [w for w in q.walls if w not in p.walls]
+            ns = list(p.normals) + [n for w, n in zip(q.walls, q.normals) if w not in p.walls]
+            along = track.pos[p.start:q.end] @ walls.direction(p.walls[0])
+            p = Piece("ride", p.start, q.end, tuple(ws), tuple(ns), q.exit, float(along.max() - along.min()),
+                      q.ends_run)
+            i += 2
+        out.append(p)
+        i += 1
+    return out
+
+
 def _extend_corners(pieces: list[Piece], track: Track, contacts: Contacts, walls: WallSet, radius: float
                     ) -> list[Piece]:
     """A ball that bounces a little way out of a corner along one of its walls is still in it."""
@@ -207,7 +245,7 @@ def _rides(s: int, e: int, track: Track, contacts: Contacts, walls: WallSet) -> 
             pj, _, _ = groups[-1][-1]
             n0 = normal[x - 1, pj]
             n1 = normal[x, j]
-            parallel = abs(float(np.cross(walls.direction(pj), walls.direction(j)))) < 0.2
+            parallel = abs(_cross(walls.direction(pj), walls.direction(j))) < 0.2
             if pj == j or (parallel and float(n0 @ n1) > 0.9):
                 groups[-1].append((j, x, y))
                 continue

@@ -2,11 +2,12 @@
 
 The patterns, from the paper's definitions:
 - Roll To Corner: a ride along a wall (sliding at least `min_slide`) that ends in a corner,
-  i.e. it stops when it hits another wall. It ends when the ball arrives in the corner.
-- Corner: the ball is moved into a corner (directly, not by a ride: the last `approach`
-  metres of free flight, or a brief touch of one of the corner's walls) and the board is then
-  almost levelled. It ends when the next manoeuvre begins: the board leaves the level band
-  (or the ball leaves the corner).
+  i.e. it stops when it hits another wall. It ends when the ball arrives in the corner, or
+  where a Corner primitive takes over.
+- Corner: the ball is moved into a corner (its last `approach` metres before arriving, rolling
+  free or along a wall) and the board is then almost levelled. It ends when the next manoeuvre
+  begins: the board leaves the level band (or the ball leaves the corner). A Roll To Corner
+  that ends in a Corner ends where the Corner's approach begins.
 - Roll Off Wall: a ride that ends off a free end of its wall (one a ball can roll round).
   It ends when the ball is clear of the wall (`clear_gap`).
 - Roll From Wall: the ball hits, or is on, a wall and is manoeuvred off it: a contact that
@@ -43,6 +44,12 @@ class SegmenterConfig(BaseModel):
     min_guide_steps: int = Field(6, ge=1)
     min_guide_travel: float = Field(0.003, ge=0, description="m the ball must travel in a Guide")
     min_steps: int = Field(2, ge=1, description="shorter instances are left as gaps")
+    end_reach: float = Field(0.006, ge=0, description="m: a ride lost this close to a wall's end rolled off it")
+    corner_gap: float = Field(0.0035, ge=0, description="m: within this of two walls at an angle is in their corner")
+    corner_radius: float = Field(0.008, ge=0, description="m: a ball this close to where it reached a corner is in it")
+    settle_speed: float = Field(0.03, ge=0, description="m/s: a ball slower than this in a corner zone has settled")
+    bounce_seconds: float = Field(0.5, ge=0, description="s: a bounce off a wall and back within this is not a primitive")
+    bounce_gap: float = Field(0.006, ge=0, description="m: ... if the ball stays within this of the wall")
     detector: DetectorConfig = Field(default_factory=DetectorConfig)
 
 
@@ -139,23 +146,35 @@ def _walls_of(*pieces: Piece) -> tuple[tuple[int, ...], tuple[tuple[float, float
 def find_corners(ctx: Context) -> list[Claim]:
     out = []
     cfg = ctx.config
+    pos = ctx.track.pos
     for i, p in enumerate(ctx.pieces):
         if p.kind != "corner":
             continue
         levelled, move = corner_release(ctx, i)
         if not levelled:
             continue
+        # Moving into the corner: the last `approach` metres before arriving, in free flight or
+        # along a wall; a ride left shorter than `min_slide` by that goes with it.
         start, parts, j = p.start, [p], i
-        prev = _prev(ctx, j)
-        if prev is not None and prev.kind == "ride" and prev.slide < cfg.min_slide:
-            start, j = prev.start, j - 1  # a brief touch of one wall on the way in
-            parts.append(prev)
+        target = pos[p.start]
+        while cfg.approach > 0:
             prev = _prev(ctx, j)
-        if prev is not None and prev.kind == "free" and cfg.approach > 0:
-            target = ctx.track.pos[p.start]
-            d = np.hypot(*(ctx.track.pos[prev.start:prev.end] - target).T)
+            if prev is None or prev.kind == "corner":
+                break
+            d = np.hypot(*(pos[prev.start:prev.end] - target).T)
             far = np.flatnonzero(d >= cfg.approach)
-            start = prev.start + (int(far[-1]) + 1 if len(far) else 0)
+            if len(far) == 0:
+                start, j = prev.start, j - 1  # the whole piece is within reach: keep walking back
+                if prev.kind == "ride":
+                    parts.append(prev)
+                continue
+            start = prev.start + int(far[-1]) + 1
+            if prev.kind == "ride":
+                parts.append(prev)
+                along = pos[prev.start:start + 1] @ ctx.walls.direction(prev.walls[0])
+                if float(along.max() - along.min()) < cfg.min_slide:
+                    start = start_of(ctx, j - 1)
+            break
         walls, normals = _walls_of(*parts)
         out.append(Claim(PrimitiveType.CORNER, start, move, 0, walls, normals, {"arrival": p.start}))
     return out

@@ -2,21 +2,27 @@
 
 Agreement compares, step by step, the primitive the segmenter found with the manoeuvre the
 teacher says it intended (`GameMeta.intent`). This module is the only place that reads those
-labels; the segmenter never does. The mapping between the five primitives and the teacher's
-five labels is one-to-one:
+labels; the segmenter never does.
 
-    Roll To Corner  <->  wall_roll      (rolling along a wall; the teacher's rides end in corners
-                                         or turns, the segmenter's in the corner they reach)
-    Corner          <->  into_corner    (moving into a corner and settling there)
-    Roll Off Wall   <->  off_wall_end   (rolling off the end of a wall)
-    Roll From Wall  <->  off_wall       (manoeuvring the ball off a wall it is on)
-    Guide           <->  guide          (free rolling, no wall)
+The teacher names the phases of what it does (`wall_roll`: riding along a wall; `into_corner`:
+into a corner and settling; `off_wall_end`: off a wall's end; `off_wall`: leaving a wall it
+is on; `guide`: free), while a primitive is named for its whole manoeuvre, and the paper names a
+ride along a wall by how it ends. So the labels are translated into primitives first
+(`reference_kinds`), run by run:
 
-A step agrees when the segmenter's primitive maps to the teacher's label there; steps in a gap
-never agree. The teacher labels a whole ride along a wall `wall_roll` whatever ends it and only
-the last centimetre or two by how it ends, while a primitive is named for its whole manoeuvre;
-`agreement_by_manoeuvre` therefore also counts the ride part of a Roll Off Wall (`wall_roll`)
-and the approach of a Roll To Corner (`into_corner`) as agreeing. Both are reported.
+    guide         -> Guide
+    into_corner   -> Corner
+    off_wall_end  -> Roll Off Wall
+    off_wall      -> Roll From Wall
+    wall_roll     -> by what ends the ride: followed by into_corner -> Roll To Corner;
+                     by off_wall_end -> Roll Off Wall; by the end of the game -> Roll To Corner;
+                     otherwise (the ball leaves the wall's side) -> Roll From Wall
+
+`agreement` is the fraction of labelled steps where the segmenter's primitive equals that
+reference; steps in a gap never agree. `agreement_one_to_one` is the plain label-for-label
+version (Roll To Corner = wall_roll, Corner = into_corner, Roll Off Wall = off_wall_end,
+Roll From Wall = off_wall, Guide = guide), which counts the ride of a Roll Off Wall or a
+Roll From Wall as wrong.
 """
 
 from __future__ import annotations
@@ -42,12 +48,16 @@ TEACHER_LABEL: dict[PrimitiveType, str] = {
     PrimitiveType.ROLL_FROM_WALL: "off_wall",
     PrimitiveType.GUIDE: "guide",
 }
-BY_MANOEUVRE: dict[PrimitiveType, frozenset[str]] = {
-    PrimitiveType.ROLL_TO_CORNER: frozenset({"wall_roll", "into_corner"}),
-    PrimitiveType.CORNER: frozenset({"into_corner"}),
-    PrimitiveType.ROLL_OFF_WALL: frozenset({"wall_roll", "off_wall_end"}),
-    PrimitiveType.ROLL_FROM_WALL: frozenset({"off_wall"}),
-    PrimitiveType.GUIDE: frozenset({"guide"}),
+PRIMITIVE_OF_LABEL: dict[str, PrimitiveType] = {
+    "guide": PrimitiveType.GUIDE,
+    "into_corner": PrimitiveType.CORNER,
+    "off_wall_end": PrimitiveType.ROLL_OFF_WALL,
+    "off_wall": PrimitiveType.ROLL_FROM_WALL,
+}
+RIDE_ENDED_BY: dict[str | None, PrimitiveType] = {
+    "into_corner": PrimitiveType.ROLL_TO_CORNER,
+    "off_wall_end": PrimitiveType.ROLL_OFF_WALL,
+    None: PrimitiveType.ROLL_TO_CORNER,  # the game ended during the ride (the goal is reached on a wall)
 }
 
 
@@ -61,17 +71,38 @@ def intent_labels(game: GameFile) -> np.ndarray | None:
     return out
 
 
+def reference_kinds(labels: np.ndarray) -> np.ndarray:
+    """(N,) index into `KINDS` of the primitive each labelled step belongs to (see the module
+    docstring), -1 where there is no label or an unknown one."""
+    labels = np.asarray(labels, dtype=object)
+    out = np.full(len(labels), -1, dtype=np.int8)
+    if len(labels) == 0:
+        return out
+    edges = [0, *(np.flatnonzero(labels[1:] != labels[:-1]) + 1).tolist(), len(labels)]
+    runs = [(a, b, labels[a]) for a, b in zip(edges[:-1], edges[1:])]
+    for i, (a, b, label) in enumerate(runs):
+        if label == "wall_roll":
+            following = runs[i + 1][2] if i + 1 < len(runs) else None
+            kind = RIDE_ENDED_BY.get(following, PrimitiveType.ROLL_FROM_WALL)
+        elif label in PRIMITIVE_OF_LABEL:
+            kind = PRIMITIVE_OF_LABEL[label]
+        else:
+            continue
+        out[a:b] = KINDS.index(kind)
+    return out
+
+
 def step_agreement(seg: Segmentation, labels: np.ndarray) -> tuple[int, int, int]:
-    """(steps agreeing one-to-one, steps agreeing by manoeuvre, labelled steps)."""
+    """(steps agreeing with the translated labels, steps agreeing one-to-one, labelled steps)."""
     kinds = seg.step_kinds()
+    labels = np.asarray(labels, dtype=object)
     labelled = labels != ""
+    ref = reference_kinds(labels)
+    by_manoeuvre = (kinds >= 0) & (kinds == ref)
     strict = np.zeros(len(labels), dtype=bool)
-    loose = np.zeros(len(labels), dtype=bool)
     for i, kind in enumerate(KINDS):
-        here = kinds == i
-        strict |= here & (labels == TEACHER_LABEL[kind])
-        loose |= here & np.isin(labels, list(BY_MANOEUVRE[kind]))
-    return int((strict & labelled).sum()), int((loose & labelled).sum()), int(labelled.sum())
+        strict |= (kinds == i) & (labels == TEACHER_LABEL[kind])
+    return int((by_manoeuvre & labelled).sum()), int((strict & labelled).sum()), int(labelled.sum())
 
 
 class SegmentStats(BaseModel):
@@ -87,8 +118,9 @@ class SegmentStats(BaseModel):
     seed: int
     instances_per_type: dict[str, int]
     coverage: float = Field(description="fraction of game time covered by primitives (0-1)")
-    agreement: float | None = Field(description="per-step agreement with the teacher's labels, one-to-one (0-1)")
-    agreement_by_manoeuvre: float | None = Field(description="the same, counting a ride's parts (0-1)")
+    agreement: float | None = Field(description="per-step agreement with the teacher's labels translated into "
+                                    "primitives (0-1); None without labelled games")
+    agreement_one_to_one: float | None = Field(description="the same, label for label (0-1)")
     gap_fraction: float
     ms_per_game: float = Field(description="mean time to segment one game (ms), loading excluded")
     ms_max: float
@@ -108,7 +140,7 @@ def segment_many(
         raise ValueError("no games to segment")
     walls = WallSet.from_maze(maze)
     counts = {k.value: 0 for k in KINDS}
-    covered = total = strict = loose = labelled = labelled_games = 0
+    covered = total = agree = strict = labelled = labelled_games = 0
     ms: list[float] = []
     seconds = 0.0
     rng = np.random.default_rng(seed)
@@ -127,8 +159,8 @@ def segment_many(
         seconds += seg.steps * seg.dt
         labels = intent_labels(game)
         if labels is not None:
-            s, lo, n = step_agreement(seg, labels)
-            strict, loose, labelled = strict + s, loose + lo, labelled + n
+            a, s, n = step_agreement(seg, labels)
+            agree, strict, labelled = agree + a, strict + s, labelled + n
             labelled_games += 1
     return SegmentStats(
         maze=maze.name,
@@ -139,8 +171,8 @@ def segment_many(
         seed=seed,
         instances_per_type=counts,
         coverage=round(covered / total, 4),
-        agreement=round(strict / labelled, 4) if labelled else None,
-        agreement_by_manoeuvre=round(loose / labelled, 4) if labelled else None,
+        agreement=round(agree / labelled, 4) if labelled else None,
+        agreement_one_to_one=round(strict / labelled, 4) if labelled else None,
         gap_fraction=round(1 - covered / total, 4),
         ms_per_game=round(float(np.mean(ms)), 3),
         ms_max=round(float(np.max(ms)), 3),
