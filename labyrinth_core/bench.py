@@ -13,7 +13,8 @@
 of the single board (`BoardSim`) driven by a constant policy, and board-steps per second
 of the batched simulator at B = 30 and B = 256 driven by a random policy, each as a ratio
 to the single board. Each figure is the best of several short timed rounds, taken in turn
-so that other load on the machine hits all of them alike.
+so that other load on the machine hits all of them alike; short rounds and the best of
+them make the figures robust to other processes sharing the cores.
 """
 
 from __future__ import annotations
@@ -82,8 +83,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 
 def _configure_sim(p: argparse.ArgumentParser) -> None:
     p.add_argument("--maze", default=DEFAULT_MAZE, help="built-in maze name or maze JSON file (default: %(default)s)")
-    p.add_argument("--rounds", type=int, default=5, help="timed rounds per figure; the best counts (default: %(default)s)")
-    p.add_argument("--round-seconds", type=float, default=0.4,
+    p.add_argument("--rounds", type=int, default=15, help="timed rounds per figure; the best counts (default: %(default)s)")
+    p.add_argument("--round-seconds", type=float, default=0.1,
                    help="approximate length of one timed round (default: %(default)s)")
     p.add_argument("--constant", default="0.02,0.01", metavar="BX,BY",
                    help="the single board's constant tilt command in radians (default: %(default)s)")
@@ -159,39 +160,51 @@ class _BatchedRun:
         return elapsed
 
 
-def _chipmunk_share_single(run: _SingleRun, n: int = 2000) -> float:
-    """µs per control step spent in cpSpaceStep, timed on the board's current state."""
+def _best_of(repeats: int, fn: Callable[[], float]) -> float:
+    return min(fn() for _ in range(repeats))
+
+
+def _chipmunk_share_single(run: _SingleRun, n: int = 500, repeats: int = 7) -> float:
+    """µs per control step spent in cpSpaceStep, timed on the board's current state (best of repeats)."""
     from pymunk._chipmunk_cffi import lib
 
     sim = run.sim
     state = sim.state
     sp, h, subs = sim._space_ptr, sim._h, sim.config.substeps
-    t0 = time.perf_counter()
-    for _ in range(n):
-        for _ in range(subs):
-            lib.cpSpaceStep(sp, h)
-    elapsed = time.perf_counter() - t0
+
+    def once() -> float:
+        t0 = time.perf_counter()
+        for _ in range(n):
+            for _ in range(subs):
+                lib.cpSpaceStep(sp, h)
+        return (time.perf_counter() - t0) / n * 1e6
+
+    share = _best_of(repeats, once)
     sim.reset(state)
-    return elapsed / n * 1e6
+    return share
 
 
-def _chipmunk_share_batched(run: _BatchedRun, n: int = 300) -> float:
+def _chipmunk_share_batched(run: _BatchedRun, n: int = 20, repeats: int = 7) -> float:
     """µs per control step spent in Chipmunk (forces in, substeps, states out), all spaces."""
     from pymunk._chipmunk_cffi import lib
 
     sim = run.sim
     h, subs = sim._h, sim.config.substeps
     states = [sim.state(b) for b in range(sim.n)]
-    t0 = time.perf_counter()
-    for _ in range(n):
-        for grp in sim.groups:
-            for _ in range(subs):
-                grp.force_io.set()
-                lib.cpSpaceStep(grp.space_ptr, h)
-            grp.state_io.get()
-    elapsed = time.perf_counter() - t0
+
+    def once() -> float:
+        t0 = time.perf_counter()
+        for _ in range(n):
+            for grp in sim.groups:
+                for _ in range(subs):
+                    grp.force_io.set()
+                    lib.cpSpaceStep(grp.space_ptr, h)
+                grp.state_io.get()
+        return (time.perf_counter() - t0) / n * 1e6
+
+    share = _best_of(repeats, once)
     sim.reset(states)
-    return elapsed / n * 1e6
+    return share
 
 
 def _parse_constant(text: str) -> tuple[float, float]:
@@ -206,8 +219,8 @@ def _parse_constant(text: str) -> tuple[float, float]:
 
 def measure_sim(
     maze: Maze,
-    rounds: int = 5,
-    round_seconds: float = 0.4,
+    rounds: int = 15,
+    round_seconds: float = 0.1,
     constant: tuple[float, float] = (0.02, 0.01),
     balls_per_space: int | None = None,
     seed: int = 0,
