@@ -7,10 +7,11 @@ the crowd. `pymunk.batch`'s iterators write the forces of all bodies of a space,
 back their positions and velocities, in one C call each; the rest of the model is the
 same arithmetic as `BoardSim.step`, on numpy arrays.
 
-Where the time goes (see `labyrinth bench sim`): a control step costs a fixed ≈ 15 µs of
-numpy calls (about 40 of them, on preallocated arrays) plus ≈ 5 µs of calls into
-Chipmunk per space, plus Chipmunk's own work, ≈ 0.05–0.1 µs per ball per substep when
-the balls are spread out. So the per-board cost falls with B until Chipmunk dominates.
+Where the time goes (`labyrinth bench sim` prints it): Chipmunk's own work, ≈ 0.3 µs per
+ball per substep for a ball touching walls (most do, under a random policy), is the floor;
+around it, a control step costs ≈ 30 µs of numpy calls (about 45, on preallocated
+contiguous arrays) plus ≈ 5 µs of calls into Chipmunk per space. So at B = 30 the two
+halves are about equal, and at B = 256 Chipmunk is ~85 % of the time.
 
 The common case (every ball rolling, none in a hole) is done for all boards at once; the
 rare ones (a ball at rest, a ball in a hole) are patched on the few rows they concern,

@@ -12,7 +12,8 @@
 `bench sim` measures the simulators in one run on this machine: control steps per second
 of the single board (`BoardSim`) driven by a constant policy, and board-steps per second
 of the batched simulator at B = 30 and B = 256 driven by a random policy, each as a ratio
-to the single board. Each figure is the best of several short timed rounds, taken in turn
+to the single board; also the single board inside the full game protocol (`Game`), and
+how much of each step is Chipmunk's own work (the rest is Python and numpy around it). Each figure is the best of several short timed rounds, taken in turn
 so that other load on the machine hits all of them alike; short rounds and the best of
 them make the figures robust to other processes sharing the cores.
 """
@@ -125,6 +126,37 @@ class _SingleRun:
         return elapsed
 
 
+class _GameRun:
+    """The whole game protocol (rules, recording) around the single board, as `run_game` plays it."""
+
+    def __init__(self, maze: Maze, command: tuple[float, float]) -> None:
+        from .game import Game, GameRules
+        from .policies import ConstantPolicy
+
+        self.game = Game(maze, GameRules(max_game_seconds=1e9))  # never given up: the clock is not the point
+        self.policy = ConstantPolicy(*command)
+        self.steps = 0
+        self.falls = 0
+
+    def run(self, n: int) -> float:
+        game, act = self.game, self.policy.act
+        if game.steps > 200_000:  # keep the recording's memory bounded
+            game.reset()
+        step, observe = game.step, game.observation
+        obs = observe()
+        t0 = time.perf_counter()
+        for _ in range(n):
+            cx, cy = act(obs)
+            step(cx, cy)
+            obs = observe()
+            if game.completed:
+                game.reset()
+                obs = observe()
+        elapsed = time.perf_counter() - t0
+        self.steps += n
+        return elapsed
+
+
 class _BatchedRun:
     """BatchedBoardSim driven by a vectorised `random` policy (a seeded random walk of each
     board's command, as policies.RandomPolicy); fallen boards restart at the start."""
@@ -229,12 +261,13 @@ def measure_sim(
     """Run the simulator benchmark; returns the flat figures `bench sim --json` prints."""
     from tqdm import tqdm
 
-    runs: dict[str, _SingleRun | _BatchedRun] = {
+    runs: dict[str, _SingleRun | _GameRun | _BatchedRun] = {
         "single": _SingleRun(maze, constant),
+        "game": _GameRun(maze, constant),
         "b30": _BatchedRun(maze, 30, seed, balls_per_space),
         "b256": _BatchedRun(maze, 256, seed + 1, balls_per_space),
     }
-    boards = {"single": 1, "b30": 30, "b256": 256}
+    boards = {"single": 1, "game": 1, "b30": 30, "b256": 256}
     # Calibrate: how many steps make one round of about round_seconds (also warms up).
     steps: dict[str, int] = {}
     for key, run in runs.items():
@@ -255,6 +288,7 @@ def measure_sim(
         "b256_board_steps_per_s": round(best["b256"]),
         "b256_ratio": round(best["b256"] / single, 3),
         "single_us_per_step": round(1e6 / single, 3),
+        "game_steps_per_s": round(best["game"]),
         "single_chipmunk_us_per_step": round(single_chip, 3),
     }
     for key in ("b30", "b256"):
@@ -302,6 +336,7 @@ def run_sim(args: argparse.Namespace) -> int:
     print(f"{f['maze']}: best of {f['rounds']} rounds, {f['substeps']} substeps per control step")
     print(f"  single board ({f['single_policy']}): {f['single_steps_per_s']:>10,} steps/s"
           f"   {f['single_us_per_step']:.2f} us/step, of which Chipmunk {f['single_chipmunk_us_per_step']:.2f}")
+    print(f"  the same in a Game (rules, recording): {f['game_steps_per_s']:>8,} steps/s")
     for key, b in (("b30", 30), ("b256", 256)):
         print(f"  batched B={b:<3} (random):  {f[f'{key}_board_steps_per_s']:>10,} board-steps/s"
               f"  = {f[f'{key}_ratio']:.2f}x single   {f[f'{key}_us_per_step']:.1f} us/step, of which Chipmunk "
