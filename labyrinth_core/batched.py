@@ -13,9 +13,9 @@ around it, a control step costs ≈ 30 µs of numpy calls (about 45, on prealloc
 contiguous arrays) plus ≈ 5 µs of calls into Chipmunk per space. So at B = 30 the two
 halves are about equal, and at B = 256 Chipmunk is ~85 % of the time.
 
-The common case (every ball rolling, none in a hole) is done for all boards at once; the
-rare ones (a ball at rest, a ball in a hole) are patched on the few rows they concern,
-with the same formulas as the single board.
+Every branch of `BoardSim.step` is computed for all boards at once and selected with masks
+(a ball pressed into a corner is "too slow to roll" at every step: that is common); the
+rare cases (a ball in a hole, a ball held at rest) are patched on the rows they concern.
 """
 
 from __future__ import annotations
