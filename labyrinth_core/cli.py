@@ -22,6 +22,7 @@ COMMAND_MODULES = [
     "labyrinth_core.cli_play",
     "labyrinth_core.bench",
     "labyrinth_core.cli_demos",
+    "labyrinth_core.cli_teacher",
 ]
 
 
