@@ -239,12 +239,15 @@ def detect_contacts(track: Track, walls: WallSet, config: DetectorConfig | None 
         # The change of velocity away from each wall, less what a tilt pulling the ball off it
         # explains. (A tilt pressing it in would have made the change negative.)
         jump = v1 - v0 - np.maximum(g_n[k], 0.0) * (2 * h * track.dt)
-        if track.window > 1:
-            _, raw_gap, _ = walls.measure(track.position[k])
-            close = np.minimum(raw_gap, gap[k]) < raw_tol
+        cand = (jump > dv_min) & (v0 < -0.5 * dv_min)
+        if not cand.any():
+            continue
+        if track.window > 1:  # the smoothed track rounds an impact off: also look at the raw one
+            ci, cj = np.nonzero(cand)
+            raw_gap = walls.gaps(track.position[k[ci]])[np.arange(len(ci)), cj]
+            cand[ci, cj] = np.minimum(raw_gap, gap[k[ci], cj]) < raw_tol
         else:
-            close = gap[k] < gap_tol
-        cand = close & (jump > dv_min) & (v0 < -0.5 * dv_min)
+            cand &= gap[k] < gap_tol
         if not cand.any():
             continue
         # Keep the strongest jump within ±h steps (the smoothed jump is spread over the window).

@@ -38,8 +38,8 @@ class SegmenterConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     min_slide: float = Field(0.012, gt=0, description="m along a wall that make a ride (about a ball diameter)")
-    clear_gap: float = Field(0.004, ge=0, description="m from the wall at which a ball is clear of it")
-    approach: float = Field(0.02, ge=0, description="m of free flight before a corner that belong to Corner")
+    clear_gap: float = Field(0.003, ge=0, description="m from the wall at which a ball is clear of it")
+    approach: float = Field(0.015, ge=0, description="m of free flight before a corner that belong to Corner")
     level_tilt: float = Field(0.02, gt=0, description="rad: the board counts as almost level below this tilt")
     min_guide_steps: int = Field(6, ge=1)
     min_guide_travel: float = Field(0.003, ge=0, description="m the ball must travel in a Guide")

@@ -123,6 +123,7 @@ class SegmentStats(BaseModel):
     agreement_one_to_one: float | None = Field(description="the same, label for label (0-1)")
     gap_fraction: float
     ms_per_game: float = Field(description="mean time to segment one game (ms), loading excluded")
+    ms_median: float
     ms_max: float
     seconds_per_game: float = Field(description="mean game length (s of play)")
 
@@ -144,6 +145,7 @@ def segment_many(
     ms: list[float] = []
     seconds = 0.0
     rng = np.random.default_rng(seed)
+    segment_game(games[0].arrays, maze, config, walls=walls)  # warm-up: first-call costs are not per game
     iterator = progress if progress is not None else games
     for game in iterator:
         arrays = game.arrays
@@ -175,6 +177,7 @@ def segment_many(
         agreement_one_to_one=round(strict / labelled, 4) if labelled else None,
         gap_fraction=round(1 - covered / total, 4),
         ms_per_game=round(float(np.mean(ms)), 3),
+        ms_median=round(float(np.median(ms)), 3),
         ms_max=round(float(np.max(ms)), 3),
         seconds_per_game=round(seconds / len(games), 3),
     )

@@ -54,15 +54,31 @@ class WallSet:
         Returns t (P, M), gap (P, M), normal (P, M, 2).
         """
         p = np.asarray(points, dtype=float).reshape(-1, 2)
-        d = self.b - self.a
-        len_sq = np.maximum(np.einsum("ij,ij->i", d, d), 1e-18)
-        rel = p[:, None, :] - self.a[None, :, :]
-        t = np.clip(np.einsum("psk,sk->ps", rel, d) / len_sq, 0.0, 1.0)
-        off = rel - t[..., None] * d[None, :, :]
-        dist = np.sqrt(np.einsum("psk,psk->ps", off, off))
-        normal = off / np.maximum(dist, 1e-12)[..., None]
-        gap = dist - self.half_thickness[None, :] - self.ball_radius
-        return t, gap, normal
+        t, offx, offy = self._offsets(p)
+        dist = np.sqrt(offx * offx + offy * offy)
+        inv = 1.0 / np.maximum(dist, 1e-12)
+        normal = np.empty(dist.shape + (2,))
+        np.multiply(offx, inv, out=normal[..., 0])
+        np.multiply(offy, inv, out=normal[..., 1])
+        return t, dist - self._reach[None, :], normal
+
+    def gaps(self, points: np.ndarray) -> np.ndarray:
+        """(P, M) gap between ball and wall surface only (see `measure`)."""
+        _, offx, offy = self._offsets(np.asarray(points, dtype=float).reshape(-1, 2))
+        return np.sqrt(offx * offx + offy * offy) - self._reach[None, :]
+
+    @property
+    def _reach(self) -> np.ndarray:
+        return self.half_thickness + self.ball_radius
+
+    def _offsets(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        # Plain per-axis arithmetic: several times faster than einsum over a last axis of 2.
+        dx, dy = self.b[:, 0] - self.a[:, 0], self.b[:, 1] - self.a[:, 1]
+        len_sq = np.maximum(dx * dx + dy * dy, 1e-18)
+        rx = p[:, 0:1] - self.a[None, :, 0]
+        ry = p[:, 1:2] - self.a[None, :, 1]
+        t = np.clip((rx * dx + ry * dy) / len_sq, 0.0, 1.0)
+        return t, rx - t * dx, ry - t * dy
 
     def direction(self, wall: int) -> np.ndarray:
         d = self.b[wall] - self.a[wall]
