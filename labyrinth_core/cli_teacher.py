@@ -49,7 +49,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="the scripted teacher plays games and stores the clean ones as demonstrations",
         description="The scripted teacher plays the maze as a person does (follows the marked path, rolls the "
         "ball along walls, settles it in corners, guides it between holes; reaction delay, tilt noise and "
-        "boldness vary with each game's seed). It keeps the first GAMES games that reach the goal without a "
+        "boldness vary with each game's seed). It keeps the first N games that reach the goal without a "
         "hole fall or reset, writes them as DEMOS_DIR/<maze>/teacher-SEED-<k>.npz (k = 000, 001, ...; existing "
         "files with those ids are replaced) and prints how many it played and kept. The same seed gives "
         "byte-identical files.",

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import LabyrinthError
 from .game import Observation
 from .geometry import point_segment_distance
 from .maze import Maze
@@ -358,7 +359,7 @@ class Teacher:
         self.dt = 1.0 / control_hz  # a person knows how often they look, not the simulator's clock
         self.legs = legs if legs is not None else plan_legs(maze)
         if not self.legs:
-            raise ValueError(f"maze {maze.name!r}: the marked path gives the teacher no legs to play")
+            raise LabyrinthError(f"maze {maze.name!r}: the marked path gives the teacher no legs to play")
         self._holes = [(float(c[0]), float(c[1]), float(r)) for c, r in zip(maze.hole_centres, maze.hole_radii)]
         self.reset(0)
 
