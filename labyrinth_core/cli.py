@@ -23,6 +23,7 @@ COMMAND_MODULES = [
     "labyrinth_core.bench",
     "labyrinth_core.cli_demos",
     "labyrinth_core.cli_teacher",
+    "labyrinth_core.cli_segment",
 ]
 
 
