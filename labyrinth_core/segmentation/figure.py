@@ -57,7 +57,9 @@ def draw_contacts(ax, maze: Maze, seg: Segmentation) -> None:
                     label="wall contact" if k == 0 else None)
     ax.set_title(f"wall contact ({len(seg.contacts)} contacts)")
     if seg.contacts:
-        ax.legend(loc="upper right", fontsize=7, framealpha=0.9)
+        handles, labels = ax.get_legend_handles_labels()
+        keep = [(h, lab) for h, lab in zip(handles, labels) if lab == "wall contact"]
+        ax.legend([h for h, _ in keep], [lab for _, lab in keep], loc="lower right", fontsize=8, framealpha=0.9)
 
 
 def draw_primitives(ax, maze: Maze, seg: Segmentation, legend: bool = True) -> None:
@@ -89,10 +91,11 @@ def draw_primitives(ax, maze: Maze, seg: Segmentation, legend: bool = True) -> N
         handles, labels = ax.get_legend_handles_labels()
         order = [PrimitiveType.ROLL_TO_CORNER.title, PrimitiveType.ROLL_OFF_WALL.title, PrimitiveType.GUIDE.title,
                  PrimitiveType.ROLL_FROM_WALL.title, PrimitiveType.CORNER.title]
-        pairs = sorted(zip(labels, handles), key=lambda lh: order.index(lh[0]) if lh[0] in order else 99)
+        pairs = sorted(((lab, h) for lab, h in zip(labels, handles) if lab in order), key=lambda lh: order.index(lh[0]))
         if seg.gaps:
             pairs.append(("gap", plt.Line2D([], [], color=GAP, linewidth=1.0)))
-        ax.legend([h for _, h in pairs], [lab for lab, _ in pairs], loc="upper right", fontsize=7, framealpha=0.92)
+        ax.legend([h for _, h in pairs], [lab for lab, _ in pairs], loc="upper left", bbox_to_anchor=(1.02, 1.0),
+                  fontsize=9, framealpha=0.95, title="start of each primitive", title_fontsize=9)
 
 
 def figure3(maze: Maze, seg: Segmentation, title: str = "") -> "plt.Figure":
