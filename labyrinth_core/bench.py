@@ -34,6 +34,10 @@ from .errors import LabyrinthError
 from .maze import DEFAULT_MAZE, Maze, load_maze
 
 BenchFunc = Callable[[argparse.Namespace], int]
+
+# The figures time the CPU this process used (`time.process_time`): on a machine shared with
+# other work, wall time measures the other work too. `--wall-clock` switches to wall time.
+CLOCKS: dict[str, Callable[[], float]] = {"process": time.process_time, "wall": time.perf_counter}
 Configure = Callable[[argparse.ArgumentParser], None]
 
 
@@ -43,22 +47,29 @@ class _BenchCommand:
     help: str
     func: BenchFunc
     configure: Configure | None
+    description: str | None
 
 
 _REGISTRY: dict[str, _BenchCommand] = {}
 _current: dict[str, object] = {"sub": None, "added": set()}  # the `bench` parser being built
 
 
-def add_bench_command(name: str, help: str, func: BenchFunc, configure: Configure | None = None) -> None:
-    """Register `labyrinth bench NAME`: `configure(parser)` adds its options, `func(args)` runs it."""
-    _REGISTRY[name] = _BenchCommand(name, help, func, configure)
+def add_bench_command(
+    name: str, help: str, func: BenchFunc, configure: Configure | None = None, description: str | None = None
+) -> None:
+    """Register `labyrinth bench NAME`: `configure(parser)` adds its options, `func(args)` runs it.
+
+    `help` is the one-line summary in `labyrinth bench --help`; `description` (default: help)
+    heads `labyrinth bench NAME --help`.
+    """
+    _REGISTRY[name] = _BenchCommand(name, help, func, configure, description)
     sub = _current["sub"]
     if sub is not None and name not in _current["added"]:  # bench's parser is already built
         _add_parser(sub, _REGISTRY[name])
 
 
 def _add_parser(sub: argparse._SubParsersAction, cmd: _BenchCommand) -> None:
-    p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.help)
+    p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.description or cmd.help)
     if cmd.configure:
         cmd.configure(p)
     p.set_defaults(func=cmd.func)
@@ -92,13 +103,15 @@ def _configure_sim(p: argparse.ArgumentParser) -> None:
     p.add_argument("--balls-per-space", type=int, default=None,
                    help="batched simulator: balls per pymunk space (default: the simulator's)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random policy (default: %(default)s)")
+    p.add_argument("--wall-clock", action="store_true",
+                   help="time by the wall clock instead of this process's CPU time (default: CPU time)")
     p.add_argument("--json", action="store_true", help="print the figures as one JSON object")
 
 
 class _SingleRun:
     """BoardSim driven through the Policy protocol by a constant policy; a fall restarts the ball."""
 
-    def __init__(self, maze: Maze, command: tuple[float, float]) -> None:
+    def __init__(self, maze: Maze, command: tuple[float, float], timer: Callable[[], float]) -> None:
         from .game import Observation
         from .physics import BoardSim
         from .policies import ConstantPolicy
@@ -108,20 +121,22 @@ class _SingleRun:
         self._obs = Observation
         self.steps = 0
         self.falls = 0
+        self.timer = timer
 
     def run(self, n: int) -> float:
         sim, act, obs_type = self.sim, self.policy.act, self._obs
         dt = sim.config.dt
         k0 = self.steps
         obs = obs_type(sim.position, sim.velocity, sim.tilt, k0 * dt)
-        t0 = time.perf_counter()
+        clock = self.timer
+        t0 = clock()
         for k in range(k0 + 1, k0 + n + 1):
             cx, cy = act(obs)
             if sim.step(cx, cy) >= 0:
                 sim.reset()
                 self.falls += 1
             obs = obs_type(sim.position, sim.velocity, sim.tilt, k * dt)
-        elapsed = time.perf_counter() - t0
+        elapsed = clock() - t0
         self.steps += n
         return elapsed
 
@@ -129,7 +144,7 @@ class _SingleRun:
 class _GameRun:
     """The whole game protocol (rules, recording) around the single board, as `run_game` plays it."""
 
-    def __init__(self, maze: Maze, command: tuple[float, float]) -> None:
+    def __init__(self, maze: Maze, command: tuple[float, float], timer: Callable[[], float]) -> None:
         from .game import Game, GameRules
         from .policies import ConstantPolicy
 
@@ -137,6 +152,7 @@ class _GameRun:
         self.policy = ConstantPolicy(*command)
         self.steps = 0
         self.falls = 0
+        self.timer = timer
 
     def run(self, n: int) -> float:
         game, act = self.game, self.policy.act
@@ -144,7 +160,8 @@ class _GameRun:
             game.reset()
         step, observe = game.step, game.observation
         obs = observe()
-        t0 = time.perf_counter()
+        clock = self.timer
+        t0 = clock()
         for _ in range(n):
             cx, cy = act(obs)
             step(cx, cy)
@@ -152,7 +169,7 @@ class _GameRun:
             if game.completed:
                 game.reset()
                 obs = observe()
-        elapsed = time.perf_counter() - t0
+        elapsed = clock() - t0
         self.steps += n
         return elapsed
 
@@ -161,7 +178,9 @@ class _BatchedRun:
     """BatchedBoardSim driven by a vectorised `random` policy (a seeded random walk of each
     board's command, as policies.RandomPolicy); fallen boards restart at the start."""
 
-    def __init__(self, maze: Maze, n_boards: int, seed: int, balls_per_space: int | None) -> None:
+    def __init__(
+        self, maze: Maze, n_boards: int, seed: int, balls_per_space: int | None, timer: Callable[[], float]
+    ) -> None:
         from .batched import BatchedBoardSim
         from .policies import MAX_TILT, RandomPolicy
 
@@ -174,11 +193,13 @@ class _BatchedRun:
         self.max_tilt = MAX_TILT
         self.steps = 0
         self.falls = 0
+        self.timer = timer
 
     def run(self, n: int) -> float:
         sim, rng, cmd, n_boards = self.sim, self.rng, self.cmd, self.n
         sigma, m = self.step_size, self.max_tilt
-        t0 = time.perf_counter()
+        clock = self.timer
+        t0 = clock()
         for _ in range(n):
             cmd += rng.normal(0.0, sigma, (n_boards, 2))
             np.clip(cmd, -m, m, out=cmd)
@@ -187,7 +208,7 @@ class _BatchedRun:
                 fallen = np.flatnonzero(hole >= 0)
                 sim.reset(boards=fallen)
                 self.falls += len(fallen)
-        elapsed = time.perf_counter() - t0
+        elapsed = clock() - t0
         self.steps += n
         return elapsed
 
@@ -205,11 +226,12 @@ def _chipmunk_share_single(run: _SingleRun, n: int = 500, repeats: int = 7) -> f
     sp, h, subs = sim._space_ptr, sim._h, sim.config.substeps
 
     def once() -> float:
-        t0 = time.perf_counter()
+        clock = run.timer
+        t0 = clock()
         for _ in range(n):
             for _ in range(subs):
                 lib.cpSpaceStep(sp, h)
-        return (time.perf_counter() - t0) / n * 1e6
+        return (clock() - t0) / n * 1e6
 
     share = _best_of(repeats, once)
     sim.reset(state)
@@ -225,14 +247,15 @@ def _chipmunk_share_batched(run: _BatchedRun, n: int = 20, repeats: int = 7) -> 
     states = [sim.state(b) for b in range(sim.n)]
 
     def once() -> float:
-        t0 = time.perf_counter()
+        clock = run.timer
+        t0 = clock()
         for _ in range(n):
             for grp in sim.groups:
                 for _ in range(subs):
                     grp.force_io.set()
                     lib.cpSpaceStep(grp.space_ptr, h)
                 grp.state_io.get()
-        return (time.perf_counter() - t0) / n * 1e6
+        return (clock() - t0) / n * 1e6
 
     share = _best_of(repeats, once)
     sim.reset(states)
@@ -257,15 +280,18 @@ def measure_sim(
     balls_per_space: int | None = None,
     seed: int = 0,
     progress: bool = False,
+    clock: str = "process",
 ) -> dict:
     """Run the simulator benchmark; returns the flat figures `bench sim --json` prints."""
     from tqdm import tqdm
 
+    timer = CLOCKS[clock]
+
     runs: dict[str, _SingleRun | _GameRun | _BatchedRun] = {
-        "single": _SingleRun(maze, constant),
-        "game": _GameRun(maze, constant),
-        "b30": _BatchedRun(maze, 30, seed, balls_per_space),
-        "b256": _BatchedRun(maze, 256, seed + 1, balls_per_space),
+        "single": _SingleRun(maze, constant, timer),
+        "game": _GameRun(maze, constant, timer),
+        "b30": _BatchedRun(maze, 30, seed, balls_per_space, timer),
+        "b256": _BatchedRun(maze, 256, seed + 1, balls_per_space, timer),
     }
     boards = {"single": 1, "game": 1, "b30": 30, "b256": 256}
     # Calibrate: how many steps make one round of about round_seconds (also warms up).
@@ -307,6 +333,7 @@ def measure_sim(
             "single_hole_falls": runs["single"].falls,
             "rounds": rounds,
             "round_seconds": round_seconds,
+            "clock": clock,
             "substeps": runs["single"].sim.config.substeps,
             "python": platform.python_version(),
             "machine": platform.machine(),
@@ -327,13 +354,20 @@ def run_sim(args: argparse.Namespace) -> int:
     constant = _parse_constant(args.constant)
     maze = load_maze(args.maze)
     figures = measure_sim(
-        maze, args.rounds, args.round_seconds, constant, args.balls_per_space, args.seed, progress=sys.stderr.isatty()
+        maze,
+        args.rounds,
+        args.round_seconds,
+        constant,
+        args.balls_per_space,
+        args.seed,
+        progress=sys.stderr.isatty(),
+        clock="wall" if args.wall_clock else "process",
     )
     if args.json:
         print_json(figures)
         return 0
     f = figures
-    print(f"{f['maze']}: best of {f['rounds']} rounds, {f['substeps']} substeps per control step")
+    print(f"{f['maze']}: best of {f['rounds']} rounds ({f['clock']} time), {f['substeps']} substeps per control step")
     print(f"  single board ({f['single_policy']}): {f['single_steps_per_s']:>10,} steps/s"
           f"   {f['single_us_per_step']:.2f} us/step, of which Chipmunk {f['single_chipmunk_us_per_step']:.2f}")
     print(f"  the same in a Game (rules, recording): {f['game_steps_per_s']:>8,} steps/s")
@@ -344,4 +378,16 @@ def run_sim(args: argparse.Namespace) -> int:
     return 0
 
 
-add_bench_command("sim", "simulator throughput: single board vs batched at B=30 and B=256", run_sim, _configure_sim)
+add_bench_command(
+    "sim",
+    "simulator throughput: single board vs batched at B=30 and B=256",
+    run_sim,
+    _configure_sim,
+    description=(
+        "Measure, in one run: control steps per second of the single board (BoardSim) under a constant "
+        "policy, of the same inside the game protocol, and board-steps per second of the batched "
+        "simulator at B=30 and B=256 under a random policy, with each batched rate as a ratio to the "
+        "single board's, and how much of each step is Chipmunk's own work. Each figure is the best of "
+        "--rounds short rounds, taken in turn, timed by this process's CPU time unless --wall-clock. Takes 10-20 s."
+    ),
+)
