@@ -41,6 +41,12 @@ class WallSet:
         free = (end_surface.min(axis=1) > 2 * r + 5e-4).reshape(2, m).T
         return cls(a, b, half, r, len(maze.walls), free)
 
+    def subset(self, walls: np.ndarray) -> "WallSet":
+        """The given walls only (indices into this set); their ends keep their free/blocked status."""
+        idx = np.asarray(walls, dtype=int)
+        return WallSet(self.a[idx], self.b[idx], self.half_thickness[idx], self.ball_radius,
+                       int((idx < self.maze_walls).sum()), self.free_end[idx])
+
     def __len__(self) -> int:
         return len(self.a)
 
