@@ -360,6 +360,8 @@ def _corner_mask(mask: np.ndarray, normal: np.ndarray, angle_deg: float) -> np.n
     cos_max = np.cos(np.radians(angle_deg))
     found = np.zeros(len(multi), dtype=bool)
     for i, j in ((0, 1), (0, 2), (1, 2)):
+        if j >= top.shape[1]:  # fewer than three walls near the ball in this game
+            continue
         cos = (nrm[:, i] * nrm[:, j]).sum(axis=1)
         found |= on[:, i] & on[:, j] & (cos < cos_max)
     corner[multi] = found
