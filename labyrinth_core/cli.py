@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import os
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -24,6 +25,7 @@ COMMAND_MODULES = [
     "labyrinth_core.cli_demos",
     "labyrinth_core.cli_teacher",
     "labyrinth_core.cli_segment",
+    "labyrinth_core.cli_serve",
 ]
 
 
@@ -62,6 +64,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("labyrinth: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `labyrinth ... | head`: the reader left; that is not an error
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit
+        return 0
     return int(result or 0)
 
 

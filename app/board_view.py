@@ -1,0 +1,110 @@
+"""The scene side of one tab: the board in `client.scene`, grabbed and pushed with the mouse.
+
+The board is drawn by `labyrinth_core.scene` (the same board as the replay pages). A left
+drag anywhere on it becomes a tilt command through `DragTilt`; drags on empty space orbit
+the camera as usual.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections.abc import Callable
+from typing import Any
+
+from labyrinth_core.maze import Maze
+from labyrinth_core.scene import BoardScene, add_marker, build_board_scene, set_board_pose
+
+from .tilt import DragTilt
+
+FALL_MARK = (214, 48, 49)
+RESET_MARK = (230, 126, 34)
+MAX_MARKS = 60
+
+
+def app_camera(maze: Maze) -> tuple[tuple[float, float, float], tuple[float, float, float], float]:
+    """(position, look_at, vertical fov in rad): above and a little in front of the board, looking
+    to the right of its centre so that the GUI panel on the right of the page does not cover it."""
+    w, h = maze.field_size
+    size = max(w, h)
+    side = 0.27 * size
+    return (side, -0.57 * size, 1.29 * size), (side, 0.0, 0.0), math.radians(50.0)
+
+
+class BoardView:
+    def __init__(
+        self,
+        client: Any,
+        maze: Maze,
+        max_tilt: float,
+        command: Callable[[], tuple[float, float]],
+        on_tilt: Callable[[float, float], None],
+        on_grab: Callable[[], None],
+    ) -> None:
+        self.client = client
+        self.drag = DragTilt(max_tilt)
+        self._command = command
+        self._on_tilt = on_tilt
+        self._on_grab = on_grab
+        self._lock = threading.Lock()
+        self._marks: list[Any] = []
+        self._shown: tuple | None = None
+        self.board: BoardScene | None = None
+        self.build(maze)
+
+    def build(self, maze: Maze, move_camera: bool = True) -> None:
+        """(Re)draw the board for `maze`, replacing any board already in the scene."""
+        with self._lock:
+            if self.board is not None:
+                self.board.root.remove()
+            self._marks = []
+            self._shown = None
+            self.drag.end()
+            # Shadows halve the frame rate of software WebGL and add little to a board seen from above.
+            self.client.scene.configure_default_lights(True, cast_shadow=False)
+            self.board = build_board_scene(self.client.scene, maze)
+            self.board.root.on_drag(self._handle_drag)
+        if move_camera:
+            position, look_at, fov = app_camera(maze)
+            camera = self.client.camera
+            camera.fov = fov
+            camera.position = position
+            camera.look_at = look_at  # after the position: setting the position moves look_at along
+
+    async def _handle_drag(self, event: Any) -> None:
+        # async: viser runs these in order on its event loop, so "start" always precedes "update".
+        camera = event.client.camera.position
+        if event.phase == "start":
+            self.drag.begin(event.start_position, camera, self._command())
+            self._on_grab()
+        elif event.phase == "update" and self.drag.active:
+            self._on_tilt(*self.drag.update(event.end_position, camera))
+        elif event.phase == "end":
+            if self.drag.active:
+                self._on_tilt(*self.drag.update(event.end_position, camera))
+            self.drag.end()
+
+    def show(self, tilt: tuple[float, float], ball: tuple[float, float]) -> None:
+        """Draw the board at this tilt with the ball here; nothing is sent if nothing changed."""
+        key = (tilt, ball)
+        with self._lock:
+            if key == self._shown or self.board is None:
+                return
+            self._shown = key
+            with self.client.atomic():
+                set_board_pose(self.board, tilt, ball)
+        self.client.flush()
+
+    def mark(self, kind: str, where: tuple[float, float]) -> None:
+        """A small disc where the ball fell into a hole (red) or was moved on for no progress (orange)."""
+        with self._lock:
+            if self.board is None or len(self._marks) >= MAX_MARKS:
+                return
+            color = FALL_MARK if kind == "hole" else RESET_MARK
+            self._marks.append(add_marker(self.client.scene, self.board, f"mark{len(self._marks)}", where, color))
+
+    def clear_marks(self) -> None:
+        with self._lock:
+            for m in self._marks:
+                m.remove()
+            self._marks = []

@@ -1,0 +1,167 @@
+"""The web app: a viser server where every browser tab plays, records and replays its own games.
+
+    python -m app.server [--host H] [--port P] [--maze M] [--demos-dir D] [--mazes-dir DIR]
+
+(`labyrinth serve` is the same with the project's CLI conventions.)
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import logging
+import signal
+import sys
+import threading
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from labyrinth_core.cli_serve import add_arguments, default_replays_dir
+from labyrinth_core.errors import LabyrinthError
+from labyrinth_core.maze import DEFAULT_MAZE
+from labyrinth_core.store import DemoStore, default_demos_dir
+
+from .board_view import app_camera
+from .mazes import MazeCatalog
+from .recording import DemoLibrary
+from .tab import Tab
+
+log = logging.getLogger(__name__)
+POLL_SECONDS = 1.0  # how often the demonstration folders are checked for changes made elsewhere
+
+
+@dataclass(frozen=True)
+class AppConfig:
+    host: str = "127.0.0.1"
+    port: int = 8080
+    maze: str = DEFAULT_MAZE
+    demos_dir: Path | None = None
+    mazes_dir: Path | None = None
+    replays_dir: Path | None = None
+    poll_seconds: float = POLL_SECONDS
+
+
+class LabyrinthApp:
+    """Owns the viser server, the shared demonstration library and one `Tab` per client."""
+
+    def __init__(self, config: AppConfig) -> None:
+        self.config = config
+        maze_is_file = config.maze not in MazeCatalog().choices()
+        self.catalog = MazeCatalog(config.mazes_dir, extra=[config.maze] if maze_is_file else None)
+        self.maze_label = str(Path(config.maze)) if maze_is_file else config.maze
+        self.maze = self.catalog.load(self.maze_label)  # a bad --maze stops here, before the server starts
+        self.library = DemoLibrary(DemoStore(config.demos_dir or default_demos_dir()))
+        self.replays_dir = config.replays_dir or default_replays_dir()
+        self.tabs: dict[int, Tab] = {}
+        self._lock = threading.Lock()
+        self._stopped = threading.Event()
+        import viser
+
+        with contextlib.redirect_stdout(io.StringIO()):  # viser prints a banner; we print our own line
+            self.server = viser.ViserServer(host=config.host, port=config.port, label="Labyrinth", verbose=False)
+        position, look_at, fov = app_camera(self.maze)
+        self.server.initial_camera.position = position
+        self.server.initial_camera.look_at = look_at
+        self.server.initial_camera.fov = fov
+        self.server.gui.configure_theme(control_width="large", dark_mode=False, show_share_button=False)
+        self.server.on_client_connect(self._connect)
+        self.server.on_client_disconnect(self._disconnect)
+        self._poller = threading.Thread(target=self._poll, name="demo-poll", daemon=True)
+        self._poller.start()
+
+    @property
+    def port(self) -> int:
+        return self.server.get_port()
+
+    @property
+    def url(self) -> str:
+        host = self.config.host
+        shown = "127.0.0.1" if host in ("0.0.0.0", "") else f"[{host}]" if ":" in host else host
+        return f"http://{shown}:{self.port}/"
+
+    def _connect(self, client: Any) -> None:
+        maze = self.maze
+        tab = Tab(client, self.maze_label, maze, self.catalog, self.library, self.replays_dir)
+        with self._lock:
+            self.tabs[client.client_id] = tab
+
+    def _disconnect(self, client: Any) -> None:
+        with self._lock:
+            tab = self.tabs.pop(client.client_id, None)
+        if tab is not None:
+            tab.close()
+
+    def _poll(self) -> None:
+        while not self._stopped.wait(self.config.poll_seconds):
+            try:
+                self.library.poll()
+            except Exception:  # never let a bad file stop the watcher
+                log.exception("polling the demonstrations failed")
+
+    def stop(self) -> None:
+        if self._stopped.is_set():
+            return
+        self._stopped.set()
+        with self._lock:
+            tabs = list(self.tabs.values())
+            self.tabs.clear()
+        for tab in tabs:
+            tab.close()
+        with contextlib.redirect_stdout(io.StringIO()):
+            self.server.stop()
+        self._poller.join(2.0)
+
+
+def serve(config: AppConfig, ready: threading.Event | None = None) -> int:
+    """Run the app until Ctrl-C or SIGTERM; prints the URL. Returns the exit code."""
+    try:
+        app = LabyrinthApp(config)
+    except OSError as exc:  # the port is taken, the host is not ours, ...
+        raise LabyrinthError(f"cannot listen on {config.host}:{config.port}: {exc.strerror or exc}") from None
+    stop = threading.Event()
+    previous = {}
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            previous[sig] = signal.signal(sig, lambda *_: stop.set())
+    if config.port and app.port != config.port:
+        print(f"port {config.port} is busy: using {app.port} instead", flush=True)
+    print(f"Labyrinth is running at {app.url}  (maze {app.maze_label}, demonstrations in {app.library.store.root}; "
+          "Ctrl-C to stop)", flush=True)
+    if ready is not None:
+        ready.set()
+    try:
+        while not stop.wait(0.5):
+            pass
+    finally:
+        app.stop()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        print("Labyrinth stopped.", flush=True)
+    return 0
+
+
+def config_from_args(args: argparse.Namespace) -> AppConfig:
+    if not 0 <= args.port <= 65535:
+        raise LabyrinthError(f"--port must be between 0 and 65535, got {args.port}")
+    if args.demos_dir is not None and args.demos_dir.exists() and not args.demos_dir.is_dir():
+        raise LabyrinthError(f"--demos-dir {args.demos_dir} is a file, not a folder")
+    return AppConfig(args.host, args.port, args.maze, args.demos_dir, args.mazes_dir, args.replays_dir)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m app.server", description=__doc__.splitlines()[0])
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return serve(config_from_args(args))
+    except LabyrinthError as exc:
+        print(f"labyrinth: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
