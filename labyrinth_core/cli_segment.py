@@ -152,5 +152,6 @@ def run_stats(args: argparse.Namespace) -> int:
     else:
         print(f"  agreement with the teacher's labels ({stats.labelled_games} games): {stats.agreement:.1%} "
               f"(label for label: {stats.agreement_one_to_one:.1%})")
-    print(f"  {stats.ms_per_game:.1f} ms per game (max {stats.ms_max:.1f} ms)")
+    print(f"  {stats.ms_per_game:.1f} ms per game (median {stats.ms_median:.1f}, max {stats.ms_max:.1f}; "
+          f"CPU {stats.cpu_ms_per_game:.1f} ms)")
     return 0

@@ -39,6 +39,8 @@ class DetectorConfig(BaseModel):
     hover_seconds: float = Field(0.25, ge=0, description="s: longer losses are bridged if the ball stays close ...")
     hover_gap: float = Field(7e-4, ge=0, description="m: ... within this (plus the contact tolerance) of the wall")
     min_contact_steps: int = Field(2, ge=1, description="shorter contacts without an impact are dropped")
+    end_reach: float = Field(0.006, ge=0, description="m: contact lost this close to a wall's end (along it) was "
+                             "lost off that end")
     corner_angle_deg: float = Field(45.0, gt=0, lt=180, description="two walls whose normals differ this much form a corner")
     gravity: float = Field(9.81, gt=0)
 
@@ -318,7 +320,7 @@ def _detect(track: Track, walls: WallSet, cfg: DetectorConfig) -> Contacts:
                 if e - s < cfg.min_contact_steps and not hit:
                     mask[s:e, j] = False
                     continue
-                intervals.append(_interval(int(j), s, e, hit, track, walls, normal, t, break_steps))
+                intervals.append(_interval(int(j), s, e, hit, track, walls, normal, t, break_steps, cfg.end_reach))
     intervals.sort(key=lambda c: (c.start, c.wall))
     corner = _corner_mask(mask, normal, cfg.corner_angle_deg)
     return Contacts(mask, intervals, corner, sorted(impacts), _critical_events(mask, corner, impacts, track),
@@ -326,7 +328,7 @@ def _detect(track: Track, walls: WallSet, cfg: DetectorConfig) -> Contacts:
 
 
 def _interval(j: int, s: int, e: int, hit: bool, track: Track, walls: WallSet, normal: np.ndarray, t: np.ndarray,
-              break_steps: set[int]) -> ContactInterval:
+              break_steps: set[int], end_reach: float) -> ContactInterval:
     nrm = normal[s:e, j].mean(axis=0)
     nrm = nrm / max(float(np.linalg.norm(nrm)), 1e-12)
     along = track.pos[s:e] @ walls.direction(j)
@@ -336,8 +338,8 @@ def _interval(j: int, s: int, e: int, hit: bool, track: Track, walls: WallSet, n
         exit_ = "break"
     elif e >= track.steps:
         exit_ = "game_end"
-    elif (t_end <= 1e-6 and walls.free_end[j, 0]) or (t_end >= 1 - 1e-6 and walls.free_end[j, 1]):
-        exit_ = "free_end"
+    elif walls.at_end(j, track.pos[e - 1], end_reach):
+        exit_ = "free_end"  # had another wall blocked that end, the ball would touch it now
     else:
         exit_ = "side"
     return ContactInterval(j, s, e, (float(nrm[0]), float(nrm[1])), hit, float(t[s, j]), t_end, slide, exit_)

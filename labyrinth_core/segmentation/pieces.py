@@ -97,7 +97,9 @@ def build_pieces(track: Track, contacts: Contacts, walls: WallSet, corner_bridge
                     elif nxt.kind == "ride":
                         exit_ = "wall"
                     else:
-                        exit_ = "free_end" if _near_free_end(p, track, contacts, walls, end_reach) else "side"
+                        # Lost near an end: off that end (a blocked end would leave the ball touching
+                        # the wall that blocks it, and the ride would end in a corner or on that wall).
+                        exit_ = "free_end" if walls.at_end(p.walls[-1], track.pos[p.end - 1], end_reach) else "side"
                 p = _replace(p, exit=exit_)
             pieces.append(p)
     pieces = _merge_bounces(pieces, track, contacts, walls, int(round(bounce_seconds / track.dt)), bounce_gap)
@@ -149,20 +151,6 @@ def corner_stays(track: Track, contacts: Contacts, corner_gap: float, settle_spe
             fill = pair[s:e, 0] < 0
             pair[s:e][fill] = js
     return stay, pair
-
-
-def _near_free_end(p: Piece, track: Track, contacts: Contacts, walls: WallSet, reach: float) -> bool:
-    """The ride lost its wall at (within `reach` of, or round) one of the wall's ends.
-
-    Whether the end is free shows in what follows: had another wall blocked it, the ball would
-    be touching that wall now, and the ride would have ended in a corner or on that wall.
-    """
-    j = p.walls[-1]
-    x = track.pos[p.end - 1]
-    d = walls.direction(j)
-    s = float((x - walls.a[j]) @ d)
-    length = float((walls.b[j] - walls.a[j]) @ d)
-    return s <= reach or s >= length - reach
 
 
 def _merge_bounces(pieces: list[Piece], track: Track, contacts: Contacts, walls: WallSet, max_steps: int,

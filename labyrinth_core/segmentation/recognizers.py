@@ -44,7 +44,6 @@ class SegmenterConfig(BaseModel):
     min_guide_steps: int = Field(6, ge=1)
     min_guide_travel: float = Field(0.003, ge=0, description="m the ball must travel in a Guide")
     min_steps: int = Field(2, ge=1, description="shorter instances are left as gaps")
-    end_reach: float = Field(0.006, ge=0, description="m: a ride lost this close to a wall's end rolled off it")
     corner_gap: float = Field(0.0035, ge=0, description="m: within this of two walls at an angle is in their corner")
     corner_radius: float = Field(0.008, ge=0, description="m: a ball this close to where it reached a corner is in it")
     settle_speed: float = Field(0.03, ge=0, description="m/s: a ball slower than this in a corner zone has settled")

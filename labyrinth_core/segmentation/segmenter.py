@@ -130,7 +130,7 @@ def segment_game(
     wallset = walls or WallSet.from_maze(maze)
     track = Track.from_arrays(arrays, gravity=gravity)
     contacts = detect_contacts(track, wallset, cfg.detector)
-    pieces = build_pieces(track, contacts, wallset, end_reach=cfg.end_reach, corner_radius=cfg.corner_radius,
+    pieces = build_pieces(track, contacts, wallset, end_reach=cfg.detector.end_reach, corner_radius=cfg.corner_radius,
                           corner_gap=cfg.corner_gap, settle_speed=cfg.settle_speed,
                           bounce_seconds=cfg.bounce_seconds, bounce_gap=cfg.bounce_gap)
     ctx = Context(track, contacts, wallset, pieces, cfg)

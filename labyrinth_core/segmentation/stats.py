@@ -125,6 +125,8 @@ class SegmentStats(BaseModel):
     ms_per_game: float = Field(description="mean time to segment one game (ms), loading excluded")
     ms_median: float
     ms_max: float
+    cpu_ms_per_game: float = Field(description="mean CPU time of this process per game (ms): what other work on a "
+                                   "shared machine does not inflate")
     seconds_per_game: float = Field(description="mean game length (s of play)")
 
 
@@ -143,6 +145,7 @@ def segment_many(
     counts = {k.value: 0 for k in KINDS}
     covered = total = agree = strict = labelled = labelled_games = 0
     ms: list[float] = []
+    cpu: list[float] = []
     seconds = 0.0
     rng = np.random.default_rng(seed)
     segment_game(games[0].arrays, maze, config, walls=walls)  # warm-up: first-call costs are not per game
@@ -151,9 +154,10 @@ def segment_many(
         arrays = game.arrays
         if noise_m > 0:
             arrays = observe_with_noise(arrays, noise_m, int(rng.integers(2**32)))
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         seg = segment_game(arrays, maze, config, game_id=game.id, walls=walls)
         ms.append((time.perf_counter() - t0) * 1000)
+        cpu.append((time.process_time() - c0) * 1000)
         for k, v in seg.counts().items():
             counts[k] += v
         covered += sum(i.duration_steps for i in seg.instances)
@@ -179,5 +183,6 @@ def segment_many(
         ms_per_game=round(float(np.mean(ms)), 3),
         ms_median=round(float(np.median(ms)), 3),
         ms_max=round(float(np.max(ms)), 3),
+        cpu_ms_per_game=round(float(np.mean(cpu)), 3),
         seconds_per_game=round(seconds / len(games), 3),
     )

@@ -6,15 +6,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geometry import point_segment_distance
 from ..maze import Maze
 
 
 @dataclass(frozen=True)
 class WallSet:
-    """All walls (the maze's, then the frame's) as arrays, with which of their ends are free.
+    """All walls (the maze's, then the frame's) as arrays.
 
-    An end is free when the ball can roll round it: no other wall within a ball's diameter.
     Wall indices match `physics.WallContact.wall` and `PrimitiveInstance.walls`.
     """
 
@@ -23,7 +21,6 @@ class WallSet:
     half_thickness: np.ndarray  # (M,)
     ball_radius: float
     maze_walls: int  # walls [0, maze_walls) are the maze's, the rest the frame's
-    free_end: np.ndarray  # (M, 2) bool: end a, end b
 
     @classmethod
     def from_maze(cls, maze: Maze) -> "WallSet":
@@ -31,21 +28,20 @@ class WallSet:
         a = np.array([w.a for w in walls], dtype=float)
         b = np.array([w.b for w in walls], dtype=float)
         half = np.array([w.thickness / 2 for w in walls], dtype=float)
-        r = float(maze.ball_radius)
-        ends = np.concatenate([a, b])  # (2M, 2)
-        surface = point_segment_distance(ends, a, b) - half[None, :]  # (2M, M)
-        m = len(walls)
-        own = np.concatenate([np.arange(m), np.arange(m)])
-        surface[np.arange(2 * m), own] = np.inf
-        end_surface = surface - np.concatenate([half, half])[:, None]  # gap between the end cap and other walls
-        free = (end_surface.min(axis=1) > 2 * r + 5e-4).reshape(2, m).T
-        return cls(a, b, half, r, len(maze.walls), free)
+        return cls(a, b, half, float(maze.ball_radius), len(maze.walls))
+
+    def at_end(self, wall: int, point: np.ndarray, reach: float) -> bool:
+        """Is `point` (a ball centre) within `reach` of one of the wall's ends, along the wall, or past it?"""
+        d = self.direction(wall)
+        s = float((np.asarray(point) - self.a[wall]) @ d)
+        length = float((self.b[wall] - self.a[wall]) @ d)
+        return s <= reach or s >= length - reach
 
     def subset(self, walls: np.ndarray) -> "WallSet":
-        """The given walls only (indices into this set); their ends keep their free/blocked status."""
+        """The given walls only (indices into this set, ascending)."""
         idx = np.asarray(walls, dtype=int)
         return WallSet(self.a[idx], self.b[idx], self.half_thickness[idx], self.ball_radius,
-                       int((idx < self.maze_walls).sum()), self.free_end[idx])
+                       int((idx < self.maze_walls).sum()))
 
     def __len__(self) -> int:
         return len(self.a)
