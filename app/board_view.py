@@ -28,7 +28,7 @@ def app_camera(maze: Maze) -> tuple[tuple[float, float, float], tuple[float, flo
     w, h = maze.field_size
     size = max(w, h)
     side = 0.27 * size
-    return (side, -0.57 * size, 1.29 * size), (side, 0.0, 0.0), math.radians(50.0)
+    return (side, -0.39 * size, 1.32 * size), (side, 0.0, 0.0), math.radians(50.0)
 
 
 class BoardView:

@@ -87,6 +87,8 @@ class LabyrinthApp:
         tab = Tab(client, self.maze_label, maze, self.catalog, self.library, self.replays_dir)
         with self._lock:
             self.tabs[client.client_id] = tab
+        if client.client_id not in self.server.get_clients():  # the tab closed while it was being set up
+            self._disconnect(client)
 
     def _disconnect(self, client: Any) -> None:
         with self._lock:

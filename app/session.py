@@ -17,11 +17,28 @@ from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.game import Event, Game, GameResult, GameRules
 from labyrinth_core.maze import Maze
 from labyrinth_core.physics import PhysicsConfig
+from labyrinth_core.progress import PathProgress
 
 MAX_NAME_LENGTH = 40  # what the game file's `human:` player pattern allows
 _NAME_CHARS = re.compile(r"^[A-Za-z0-9 _.\-]+$")
 # A long stall (a suspended laptop, a busy machine) is skipped rather than replayed at once.
 MAX_CATCH_UP_STEPS = 6
+
+
+_progress_cache: dict[str, PathProgress] = {}
+_progress_lock = threading.Lock()
+
+
+def shared_progress(maze: Maze) -> PathProgress:
+    """The maze's path-progress table, built once per geometry and shared by every tab (it is read-only)."""
+    key = maze.geometry_hash()
+    with _progress_lock:
+        progress = _progress_cache.get(key)
+        if progress is None:
+            if len(_progress_cache) >= 16:
+                _progress_cache.pop(next(iter(_progress_cache)))
+            progress = _progress_cache[key] = PathProgress(maze)
+        return progress
 
 
 class PlayerNameError(LabyrinthError):
@@ -88,7 +105,7 @@ class PlaySession:
         """Switch to another maze: a fresh game on it (an unsaved game is dropped)."""
         with self.lock:
             self.maze = maze
-            self.game = Game(maze, self._rules, self._physics)
+            self.game = Game(maze, self._rules, self._physics, progress=shared_progress(maze))
             self.max_tilt = self.game.sim.config.max_tilt
             self._new_game()
 

@@ -7,6 +7,7 @@ folders, and closes its pages; the browser is shared by the module and closed at
 from __future__ import annotations
 
 import json
+import os
 import time
 from pathlib import Path
 
@@ -120,6 +121,26 @@ def play_to_goal_by_dragging(page, tab) -> None:
     wait_for(lambda: tab.session.phase is Phase.FINISHED, 8, "the goal")
 
 
+def save_screenshot(page, path: Path, min_changed: float = 0.01) -> None:
+    """Write the page's picture for the README, unless it differs from the committed one only in
+    details that change from run to run (the clock, where the marble is): no churn, yet a
+    change to the app's look (more than `min_changed` of the pixels) is always picked up."""
+    import io
+
+    from PIL import Image
+
+    png = page.screenshot()
+    if path.exists():
+        old = np.asarray(Image.open(path).convert("RGB"), dtype=np.int16)
+        new = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
+        if old.shape == new.shape and np.mean(np.abs(old - new).sum(axis=2) > 30) < min_changed:
+            return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_bytes(png)
+    os.replace(tmp, path)
+
+
 def text_of(page) -> str:
     return page.inner_text("body")
 
@@ -157,12 +178,11 @@ def test_drag_tilts_the_board_and_the_ball_moves(ctx, make_app, pages, capsys):
     wait_for(lambda: tab.session.snapshot().steps > steps, 5, "the game to resume")
     page.get_by_role("button", name="Reset").click()
     wait_for(lambda: tab.session.phase is Phase.READY and tab.session.snapshot().steps == 0, 5, "reset")
-    # the README's picture: the board tilted mid-game
-    push(page, tab, at=(w * 0.6, h * 0.5), by=(0.02, -0.015), hold=1.2)
+    # the README's picture: the board tilted, the marble rolling along the first corridor
+    push(page, tab, at=(w * 0.6, h * 0.5), by=(-0.02, 0.0), hold=0.8)
     close_notices(page)
     time.sleep(0.3)
-    SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
-    page.screenshot(path=str(SCREENSHOT))
+    save_screenshot(page, SCREENSHOT)
     # input-to-screen latency (`python -m app.latency` prints it for any window size)
     from app.latency import measure
 
@@ -234,6 +254,9 @@ def test_play_save_list_load_replay_and_export(ctx, make_app, pages, folders):
         shots.append(screenshot_array(page))
     moved = np.count_nonzero(np.abs(board_region(shots[1]) - board_region(shots[0])).sum(axis=2) > 30)
     assert moved > 200, f"only {moved} pixels differ between the start and the end of the replay"
+    page.get_by_role("combobox", name="Speed").click()
+    page.get_by_role("option", name="4×").click()
+    wait_for(lambda: pb.speed == 4.0, 5, "the replay speed")
     page.get_by_role("button", name="Play replay").click()
     wait_for(lambda: pb.playing and pb.head < pb.duration, 5, "the replay to play again from the start")
     page.get_by_role("button", name="Stop replay").click()
@@ -324,7 +347,15 @@ def test_bad_maze_file_and_deleted_demonstrations(ctx, make_app, pages, folders)
     menu.click()
     page.get_by_role("option", name=str(folders["mazes"] / "open.json")).click()
     wait_for(lambda: tab.session.maze.name == "test-open", 5, "the good maze file")
-    assert tab.session.phase is Phase.READY and "Maze not loaded" not in text_of(page)
+    assert tab.session.phase is Phase.READY
+    wait_for(lambda: "Maze not loaded" not in text_of(page), 5, "the maze message to go")
+    # a finished game that is not wanted: discarded, nothing written
+    push(page, tab, at=(0.14, 0.16), by=(0.06, 0.0))
+    wait_for(lambda: tab.session.phase is Phase.FINISHED, 8, "the goal")
+    page.get_by_role("button", name="Discard").click()
+    wait_for(lambda: tab.session.phase is Phase.READY, 5, "a fresh game")
+    wait_for(lambda: "Save this game" not in text_of(page), 5, "the save form to go")
+    assert len(list(folders["demos"].rglob("*.npz"))) == 2
     page.get_by_role("tab", name="Demonstrations").click()
     wait_for(lambda: "2 demonstrations" in text_of(page), 5, "the list")
     # the file goes while it is listed: replaying it says so, and the list follows

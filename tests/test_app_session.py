@@ -163,7 +163,7 @@ def test_commands_from_other_threads_while_the_loop_runs(maze):
     def push() -> None:
         k = 0
         while not stop.is_set():
-            s.set_command(0.01 * (k % 5), -0.01 * (k % 3))
+            s.set_command(-0.01 * (k % 5), 0.001 * (k % 3))  # towards the left wall: no goal, no hole
             k += 1
 
     th = threading.Thread(target=push)
