@@ -22,8 +22,7 @@ def draw_maze(ax: Axes, maze: Maze, path: bool = True) -> None:
     w, h = maze.field_size
     ax.add_patch(matplotlib.patches.Rectangle((0, 0), w * 100, h * 100, color=WOOD, zorder=0))
     for wall in maze.walls + maze.frame_walls():
-        ax.plot([wall.a[0] * 100, wall.b[0] * 100], [wall.a[1] * 100, wall.b[1] * 100], color=WALL,
-                linewidth=wall.thickness * 100 * 5.2, solid_capstyle="round", zorder=2)
+        _draw_wall(ax, wall.a, wall.b, wall.thickness)
     for k, hole in enumerate(maze.holes):
         ax.add_patch(Circle((hole.centre[0] * 100, hole.centre[1] * 100), hole.radius * 100, color="#1a1a1a", zorder=1))
         ax.text(hole.centre[0] * 100, hole.centre[1] * 100, str(k), color="white", fontsize=5, ha="center",
@@ -41,6 +40,20 @@ def draw_maze(ax: Axes, maze: Maze, path: bool = True) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel("x (cm)")
     ax.set_ylabel("y (cm)")
+
+
+def _draw_wall(ax: Axes, a: tuple[float, float], b: tuple[float, float], thickness: float) -> None:
+    """A wall at its true width (in data units, so it scales with the figure): a stadium shape."""
+    ax_, ay_ = a[0] * 100, a[1] * 100
+    bx, by = b[0] * 100, b[1] * 100
+    r = thickness * 100 / 2
+    dx, dy = bx - ax_, by - ay_
+    length = (dx * dx + dy * dy) ** 0.5 or 1.0
+    nx, ny = -dy / length * r, dx / length * r
+    corners = [(ax_ + nx, ay_ + ny), (bx + nx, by + ny), (bx - nx, by - ny), (ax_ - nx, ay_ - ny)]
+    ax.add_patch(matplotlib.patches.Polygon(corners, closed=True, color=WALL, zorder=2, linewidth=0))
+    for cx, cy in ((ax_, ay_), (bx, by)):
+        ax.add_patch(Circle((cx, cy), r, color=WALL, zorder=2, linewidth=0))
 
 
 def save_maze_png(maze: Maze, out: str | Path) -> Path:

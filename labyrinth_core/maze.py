@@ -121,6 +121,12 @@ class Maze(_Strict):
             return NotImplemented
         return all(getattr(self, f) == getattr(other, f) for f in type(self).model_fields)
 
+    def model_copy(self, *, update: dict | None = None, deep: bool = False) -> "Maze":
+        """A validated copy; never carries the cached arrays of the original over."""
+        data = {name: getattr(self, name) for name in type(self).model_fields}
+        data.update(update or {})
+        return type(self).model_validate(data)
+
     # Array views for the simulator and geometry code (computed once per maze object).
     @cached_property
     def wall_a(self) -> np.ndarray:
