@@ -49,6 +49,7 @@ class BoardView:
         self._lock = threading.Lock()
         self._marks: list[Any] = []
         self._shown: tuple | None = None
+        self.drags_ended = 0  # finished drags on the board (lets a test wait for the last one)
         self.board: BoardScene | None = None
         self.build(maze)
 
@@ -65,11 +66,16 @@ class BoardView:
             self.board = build_board_scene(self.client.scene, maze)
             self.board.root.on_drag(self._handle_drag)
         if move_camera:
-            position, look_at, fov = app_camera(maze)
-            camera = self.client.camera
-            camera.fov = fov
-            camera.position = position
-            camera.look_at = look_at  # after the position: setting the position moves look_at along
+            self.reset_camera()
+
+    def reset_camera(self) -> None:
+        """The opening view of the board."""
+        assert self.board is not None
+        position, look_at, fov = app_camera(self.board.maze)
+        camera = self.client.camera
+        camera.fov = fov
+        camera.position = position
+        camera.look_at = look_at  # after the position: setting the position moves look_at along
 
     async def _handle_drag(self, event: Any) -> None:
         # async: viser runs these in order on its event loop, so "start" always precedes "update".
@@ -83,6 +89,7 @@ class BoardView:
             if self.drag.active:
                 self._on_tilt(*self.drag.update(event.end_position, camera))
             self.drag.end()
+            self.drags_ended += 1
 
     def show(self, tilt: tuple[float, float], ball: tuple[float, float]) -> None:
         """Draw the board at this tilt with the ball here; nothing is sent if nothing changed."""

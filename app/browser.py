@@ -125,7 +125,7 @@ def drag(page: Any, start: tuple[float, float], end: tuple[float, float], steps:
 def text_input(page: Any, label: str) -> Any:
     """The text box of a viser `add_text` field (its <label for> does not point at the input)."""
     return page.locator(
-        f"xpath=//label[normalize-space(text())='{label}']/ancestor::div[contains(@class, 'mantine-Flex-root')][1]//input"
+        f"xpath=//label[normalize-space(text())='{label}']/ancestor::div[contains(@class, 'mantine-Flex-root')][1]//input[not(@type='hidden')]"
     )
 
 

@@ -194,8 +194,12 @@ class Tab:
         self.view.clear_marks()
 
     def set_tilt(self, tx: float, ty: float) -> None:
+        """From the sliders: like a push on the board, this starts (or resumes) the game."""
         if self.playback is None:
-            self.session.set_command(tx, ty)
+            with self.session.lock:
+                self.session.set_command(tx, ty)
+                if self.session.phase in (Phase.READY, Phase.PAUSED):
+                    self.session.start(time.perf_counter())
 
     def level(self) -> None:
         self.session.level()
@@ -208,8 +212,7 @@ class Tab:
             return
         with self.session.lock:
             game = self.session.finished_game()
-            if game is None:
-                self.controls.show_save_message("there is no finished game to save", error=True)
+            if game is None:  # e.g. a second click on Save: the game is already saved
                 return
             try:
                 entry = self.library.save(game, player)

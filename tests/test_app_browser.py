@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from app.board_view import app_camera
 from app.browser import board_point, browser, chromium_path, close_notices, open_app, screenshot_array, text_input, wait_for
 from app.server import AppConfig, LabyrinthApp
 from app.session import Phase
@@ -98,6 +99,7 @@ def push(page, tab, at: tuple[float, float], by: tuple[float, float], hold: floa
     """Grab the board at board point `at` and push the pointer `by` metres across the board."""
     x0, y0 = board_point(tab, *at)
     x1, y1 = board_point(tab, at[0] + by[0], at[1] + by[1])
+    ended = tab.view.drags_ended
     page.mouse.move(x0, y0)
     page.mouse.down()
     for k in range(1, steps + 1):
@@ -106,6 +108,7 @@ def push(page, tab, at: tuple[float, float], by: tuple[float, float], hold: floa
     if hold:
         time.sleep(hold)
     page.mouse.up()
+    wait_for(lambda: tab.view.drags_ended > ended, 5, "the server to see the end of the drag")
 
 
 def board_region(img: np.ndarray) -> np.ndarray:
@@ -178,7 +181,18 @@ def test_drag_tilts_the_board_and_the_ball_moves(ctx, make_app, pages, capsys):
     wait_for(lambda: tab.session.snapshot().steps > steps, 5, "the game to resume")
     page.get_by_role("button", name="Reset").click()
     wait_for(lambda: tab.session.phase is Phase.READY and tab.session.snapshot().steps == 0, 5, "reset")
-    # the README's picture: the board tilted, the marble rolling along the first corridor
+    # the sliders tilt the board too (and start the game)
+    # (typed into the slider's box: arrow keys on the slider would also move viser's camera)
+    box = text_input(page, "Tilt x (°)")
+    box.fill("0.5")
+    box.press("Enter")
+    wait_for(lambda: tab.session.command[0] == pytest.approx(np.radians(0.5)), 5, "the slider's tilt")
+    assert tab.session.phase is Phase.RUNNING
+    page.get_by_role("button", name="Reset").click()
+    wait_for(lambda: tab.session.phase is Phase.READY and tab.session.snapshot().steps == 0, 5, "reset")
+    # the README's picture: the opening view, the board tilted, the marble rolling along the first corridor
+    tab.view.reset_camera()
+    wait_for(lambda: np.allclose(tab.client.camera.look_at, app_camera(tab.session.maze)[1], atol=1e-4), 5, "the view")
     push(page, tab, at=(w * 0.6, h * 0.5), by=(-0.02, 0.0), hold=0.8)
     close_notices(page)
     time.sleep(0.3)
@@ -290,7 +304,7 @@ def test_two_tabs_record_at_once(ctx, make_app, pages, folders):
     # both games start (the marbles rest against the left wall), then each tab plays its own to the goal
     for page, tab in ((page_a, tab_a), (page_b, tab_b)):
         push(page, tab, at=(0.14, 0.16), by=(-0.01, 0.0))
-    assert tab_a.session.phase is Phase.RUNNING and tab_b.session.phase is Phase.RUNNING
+    wait_for(lambda: tab_a.session.phase is Phase.RUNNING and tab_b.session.phase is Phase.RUNNING, 5, "both games")
     push(page_a, tab_a, at=(0.14, 0.16), by=(0.06, 0.0))
     wait_for(lambda: tab_a.session.phase is Phase.FINISHED, 8, "the goal in tab A")
     assert tab_b.session.phase is Phase.RUNNING and tab_b.session.snapshot().position[0] < 0.1
