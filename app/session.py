@@ -77,6 +77,7 @@ class Notice:
     kind: str  # "hole", "reset", "goal", "gave_up"
     clock: float
     message: str
+    where: tuple[float, float] | None = None  # the ball's place when it happened (board frame, m)
 
 
 @dataclass(frozen=True)
@@ -182,18 +183,16 @@ class PlaySession:
                 if self.phase is not Phase.RUNNING:
                     break
                 events = game.step(*self.command)
-                if events & Event.HOLE:
-                    notices.append(Notice("hole", game.clock, f"Fell into a hole: +{game.rules.penalty_seconds:g} s"))
-                if events & Event.RESET:
-                    notices.append(
-                        Notice(
-                            "reset",
-                            game.clock,
-                            f"No progress for {game.rules.no_progress_seconds:g} s: moved on, "
-                            f"+{game.rules.penalty_seconds:g} s",
-                        )
-                    )
                 if events & (Event.HOLE | Event.RESET):
+                    where = game.recording.position[-1]  # where it failed: the ball has been moved on since
+                    pen = game.rules.penalty_seconds
+                    if events & Event.HOLE:
+                        notices.append(Notice("hole", game.clock, f"Fell into a hole: +{pen:g} s", where))
+                    if events & Event.RESET:
+                        quiet = game.rules.no_progress_seconds
+                        notices.append(
+                            Notice("reset", game.clock, f"No progress for {quiet:g} s: moved on, +{pen:g} s", where)
+                        )
                     # The ball was put back at rest on a level board: level the knobs too, as a person would.
                     self.command = (0.0, 0.0)
                 if game.done:

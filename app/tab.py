@@ -129,11 +129,8 @@ class Tab:
             self._finished_shown = False
 
     def _tell(self, notice: Notice) -> None:
-        if notice.kind in ("hole", "reset"):
-            # the recording's last row is where it happened (the ball has been moved on since)
-            rec = self.session.game.recording
-            if rec.position:
-                self.view.mark(notice.kind, rec.position[-1])
+        if notice.where is not None and notice.kind in ("hole", "reset"):
+            self.view.mark(notice.kind, notice.where)
         title = {"hole": "Hole", "reset": "No progress", "goal": "Goal!", "gave_up": "Time is up"}[notice.kind]
         color = {"hole": "red", "reset": "orange", "goal": "green", "gave_up": "gray"}[notice.kind]
         auto = 3.0 if notice.kind in ("hole", "reset") else 8.0

@@ -127,6 +127,8 @@ def test_hole_fall_is_told_levels_the_board_and_counts(maze):
         notices = s.catch_up(t)
     assert [n.kind for n in notices] == ["hole"]
     assert "+10 s" in notices[0].message
+    hx, hy = maze.holes[0].centre
+    assert np.hypot(notices[0].where[0] - hx, notices[0].where[1] - hy) < maze.holes[0].radius  # where it fell
     snap = s.snapshot()
     assert snap.hole_falls == 1 and snap.clock == pytest.approx(snap.play_time + 10)
     assert snap.command == (0.0, 0.0) and snap.tilt == (0.0, 0.0)
@@ -311,3 +313,14 @@ def test_maze_menu_lists_files_and_reports_bad_ones(tmp_path):
         cat.load("/etc/passwd")
     with pytest.raises(MazeError, match="does not exist"):
         MazeCatalog(tmp_path / "nope")
+
+
+def test_no_progress_reset_is_told(maze):
+    s = PlaySession(maze, rules=GameRules(no_progress_seconds=0.5))
+    s.start(0.0)
+    notices = []
+    for k in range(1, 40):
+        notices += s.catch_up(k * DT + 1e-6)
+    assert [n.kind for n in notices] == ["reset"] and "No progress for 0.5 s" in notices[0].message
+    assert notices[0].where == tuple(maze.start) and s.snapshot().resets == 1
+    assert s.snapshot().position[0] > maze.start[0]  # moved on along the path
