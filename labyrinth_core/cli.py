@@ -26,6 +26,7 @@ COMMAND_MODULES = [
     "labyrinth_core.cli_teacher",
     "labyrinth_core.cli_segment",
     "labyrinth_core.cli_maze_check",
+    "labyrinth_core.cli_learning",
     "labyrinth_core.cli_serve",
 ]
 

@@ -9,7 +9,12 @@ from .maze import DEFAULT_MAZE
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
+    from .bench import add_bench_command
     from .learning import policy  # noqa: F401 - registers `--policy agent:...`
+
+    add_bench_command("agent", "learner speed: one primitive selection with subgoal over 1,500 stored instances, "
+                      "one action step, and a whole headless agent game (x real time)", run_bench_agent,
+                      configure_bench_agent)
 
     exp = sub.add_parser("experiment", help="run one of the paper's experiments",
                          description="Run one of the paper's experiments; each writes a results table, "
@@ -72,4 +77,33 @@ def run_observe(args: argparse.Namespace) -> int:
     else:
         print(format_summary(summary))
         print(f"wrote {args.out}/results.csv, summary.json, observe_bars.png, observe_games.png")
+    return 0
+
+
+def configure_bench_agent(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--maze", default=DEFAULT_MAZE, help="built-in maze name or maze file (default: %(default)s)")
+    p.add_argument("--demos", type=int, default=5, help="demonstrations the timed agent learns from (default: %(default)s)")
+    p.add_argument("--games", type=int, default=3, help="timed agent games (default: %(default)s)")
+    p.add_argument("--memory", type=int, default=1500, help="instances in the memory for the selection timing (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the picks and games (default: %(default)s)")
+    p.add_argument("--demos-dir", help="demonstration database folder (default: the shipped demos/)")
+    p.add_argument("--json", action="store_true", help="print the figures as one JSON object")
+
+
+def run_bench_agent(args: argparse.Namespace) -> int:
+    from .cli import print_json
+    from .learning.bench import bench_agent
+
+    for name in ("demos", "games", "memory"):
+        if getattr(args, name) < 1:
+            raise LabyrinthError(f"--{name} must be at least 1, got {getattr(args, name)}")
+    f = bench_agent(args.maze, args.demos, args.games, args.seed, args.demos_dir, args.memory)
+    if args.json:
+        print_json(f)
+        return 0
+    print(f"{f['maze']}: agent learned from {f['agent_demos']} demonstrations ({f['agent_instances']} stored experiences)")
+    print(f"  selection + subgoal over {f['memory_instances']} instances: {f['selection_us']:8.1f} us   (target <= 100)")
+    print(f"  one action step:                          {f['action_us']:8.1f} us   (target <= 30)")
+    print(f"  headless agent game:                      {f['realtime_factor']:8.1f} x real time (target >= 200), "
+          f"{f['steps_per_s']:,} steps/s, {f['games_completed']}/{f['games']} games completed")
     return 0

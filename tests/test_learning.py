@@ -176,8 +176,12 @@ def test_frames_are_orthogonal_and_put_the_wall_below() -> None:
         assert (r @ (goal - start))[0] > 0  # the motion is towards canonical +x
         v = np.array([0.3, -0.2, 0.1, 0.05])
         assert np.allclose(to_board(r, to_canonical(r, v)), v)
-    # a corner: the floor is the wall the ball moves along, the other wall stands at +x
-    r = frame_matrix([(1.0, 0.0), (0.0, -1.0)], (0.1, 0.1), (0.1, 0.05), (0.0, -0.1))
+    # two walls: the floor is the wall the ball moves along, and +x is the way it moves ...
+    walls = [(1.0, 0.0), (0.0, -1.0)]  # a left wall and a wall above: the top-left corner
+    r = frame_matrix(walls, (0.1, 0.1), (0.1, 0.05), (0.0, -0.1))  # rolling down, out of the corner
+    assert np.allclose(r @ np.array([1.0, 0.0]), [0, 1]) and np.allclose(r @ np.array([0.0, -1.0]), [1, 0])
+    # ... unless it hardly moves (settling in a corner): then the other wall stands at +x
+    r = frame_matrix(walls, (0.1, 0.1), (0.101, 0.102), (0.0, 0.05))
     assert np.allclose(r @ np.array([1.0, 0.0]), [0, 1]) and np.allclose(r @ np.array([0.0, -1.0]), [-1, 0])
 
 

@@ -2,7 +2,7 @@
 state and the subgoal, expressed in the canonical frame of the wall or corner involved.
 
 Every observed instance of a type contributes one training pair per control step: the input is
-(subgoal position - ball position, ball velocity, board tilt, subgoal velocity) in the instance's
+(subgoal position - ball position, ball velocity, board tilt, subgoal velocity and tilt) in the instance's
 canonical frame, the output is the tilt the player commanded next, in the same frame. The
 regressor is locally weighted regression: a weighted linear fit around each of a set of centres
 (chosen by k-means on the inputs), and a prediction that blends the local models with the same
@@ -21,7 +21,9 @@ from ..primitives import PrimitiveInstance, PrimitiveType
 from .config import ActionConfig
 from .frames import frame_matrix, snap_to_axes, to_canonical
 
-N_FEATURES = 8
+N_FEATURES = 10
+# The input blocks (each an x, y pair in the canonical frame), in order.
+FEATURE_BLOCKS = ("offset", "velocity", "tilt", "goal_velocity", "goal_tilt")
 
 
 def instance_frame(inst: PrimitiveInstance) -> np.ndarray:
@@ -35,18 +37,19 @@ def primitive_frame(normals: Sequence[Sequence[float]], state: np.ndarray, subgo
 
 
 def features(r: np.ndarray, states: np.ndarray, subgoal: np.ndarray) -> np.ndarray:
-    """(n, 8) inputs of the action regressor for board-frame states (n, 6) and a subgoal (6,)."""
+    """(n, 10) inputs of the action regressor for board-frame states (n, 6) and a subgoal (6,):
+    subgoal position - ball position, ball velocity, board tilt, subgoal velocity, subgoal tilt."""
     states = np.atleast_2d(np.asarray(states, dtype=float))
     g = np.asarray(subgoal, dtype=float)
     rel = np.empty((len(states), N_FEATURES))
     rel[:, 0:2] = g[None, 0:2] - states[:, 0:2]
     rel[:, 2:6] = states[:, 2:6]
-    rel[:, 6:8] = g[None, 2:4]
+    rel[:, 6:10] = g[None, 2:6]
     return to_canonical(r, rel)
 
 
 def training_pairs(instances: Iterable[PrimitiveInstance]) -> tuple[np.ndarray, np.ndarray]:
-    """Inputs (n, 8) and canonical commands (n, 2): the state after step k with the command of step k+1."""
+    """Inputs (n, 10) and canonical commands (n, 2): the state after step k with the command of step k+1."""
     xs, ys = [], []
     for inst in instances:
         states = np.asarray(inst.states, dtype=float).reshape(-1, 6)
@@ -79,21 +82,27 @@ def _kmeans(z: np.ndarray, k: int, rng: np.random.Generator, iterations: int = 1
 class LocalLinearModel:
     """Blended local linear models: y(x) = sum_m w_m (b_m + H_m z) / sum_m w_m, z standardised x."""
 
-    mean: np.ndarray  # (8,)
-    inv_std: np.ndarray  # (8,)
-    centres: np.ndarray  # (M, 8) in standardised units
+    mean: np.ndarray  # (F,)
+    inv_std: np.ndarray  # (F,)
+    centres: np.ndarray  # (M, F) in standardised units
     offsets: np.ndarray  # (M, 2)
-    gains: np.ndarray  # (2M, 8)
+    gains: np.ndarray  # (2M, F)
     inv_two_h2: float
     samples: int
 
     @classmethod
     def fit(cls, x: np.ndarray, y: np.ndarray, config: ActionConfig, seed: int = 0) -> "LocalLinearModel":
+        """Fit on the configured input blocks; inputs left out get a zero scale, so the model still
+        takes the full input vector and ignores them at no cost."""
         if len(x) == 0:
             raise ValueError("no training pairs")
-        mean = x.mean(0)
+        used = np.zeros(x.shape[1], dtype=bool)
+        for name in config.features:
+            b = FEATURE_BLOCKS.index(name)
+            used[2 * b:2 * b + 2] = True
+        mean = np.where(used, x.mean(0), 0.0)
         std = x.std(0)
-        inv_std = 1.0 / np.where(std > 1e-9, std, 1.0)
+        inv_std = np.where(used, 1.0 / np.where(std > 1e-9, std, 1.0), 0.0)
         z = (x - mean) * inv_std
         centres = _kmeans(z, config.centres, np.random.default_rng(seed))
         h2 = config.bandwidth**2
@@ -114,7 +123,7 @@ class LocalLinearModel:
         return cls(mean, inv_std, centres, offsets, gains.reshape(2 * m, N_FEATURES), 1.0 / (2 * h2), len(x))
 
     def predict(self, x: np.ndarray) -> np.ndarray:
-        """Command (2,) in the canonical frame for one input (8,)."""
+        """Command (2,) in the canonical frame for one input (F,)."""
         z = (x - self.mean) * self.inv_std
         diff = self.centres - z
         d2 = np.einsum("ij,ij->i", diff, diff)

@@ -25,6 +25,7 @@ from ..game import Observation
 from ..maze import Maze
 from ..physics import PhysicsConfig
 from ..primitives import PrimitiveInstance, PrimitiveType
+from ..progress import PathProgress
 from .actions import ActionGenerator, primitive_frame
 from .config import LearnerConfig
 from .contact import WallProximity
@@ -97,16 +98,21 @@ class PrimitiveAgent:
         term = self.config.termination
         self._timeout_steps = int(round(term.timeout / self.dt))
         self._walls = WallProximity(maze, term.release_tolerance)
+        self._path = PathProgress(maze)
+        if self.memory.progress is None:
+            self.memory.set_progress(self._path.arc_length_many(self.memory.states[:, :2]))
         self._on_tol = term.contact_tolerance
         self.reset()
 
     @classmethod
     def from_instances(
         cls, maze: Maze, instances: list[PrimitiveInstance], config: LearnerConfig | None = None, seed: int = 0,
-        **kw,
+        memory_instances: list[PrimitiveInstance] | None = None, **kw,
     ) -> "PrimitiveAgent":
+        """Memory and action generator from observed instances (the memory may hold more entries,
+        e.g. continuations of the same instances, than the action generator learns from)."""
         config = config or LearnerConfig()
-        memory = PrimitiveMemory(instances, config.metric)
+        memory = PrimitiveMemory(memory_instances if memory_instances is not None else instances, config.metric)
         return cls(maze, memory, ActionGenerator(instances, config.action, seed), config, **kw)
 
     # --- the Policy protocol -------------------------------------------------------------------
@@ -115,6 +121,9 @@ class PrimitiveAgent:
         self._noise = np.empty((0, 2))
         self._noise_at = 0
         self.log = AgentLog()
+        # Per game: experiences that led to a fall or reset look farther away for the rest of the
+        # game, so the agent does not repeat one failure until the clock runs out.
+        self._avoid = np.ones(len(self.memory)) if self.config.failure_scale else None
         self._step = 0
         self._prev: tuple[float, ...] | None = None
         self._rec: PrimitiveRecord | None = None
@@ -132,6 +141,9 @@ class PrimitiveAgent:
             if reason:
                 rec.end_step = self._step
                 rec.reason = reason
+                if reason == "moved" and self._avoid is not None:
+                    self._avoid[rec.used] *= self.config.failure_scale
+                    self._avoid[rec.nearest] *= self.config.failure_scale
                 self._begin(s)
         self._prev = s
         c0, c1 = self._command(s)
@@ -152,13 +164,14 @@ class PrimitiveAgent:
     # --- choosing and ending primitives ------------------------------------------------------
     def decide(self, state: np.ndarray) -> Decision:
         sg = self.config.subgoal
-        return decide(self.memory, state, sg.neighbours, sg.kernel_width)
+        s = None if sg.progress_window is None else self._path.arc_length(float(state[0]), float(state[1]))
+        return decide(self.memory, state, sg.neighbours, sg.kernel_width, s, sg.progress_window, self._avoid)
 
     def _begin(self, s: tuple[float, ...]) -> None:
         state = np.array(s)
         dec = self.decide(state)
-        normals = self.memory.instances[int(dec.used[0])].normals if len(dec.used) else ()
-        r = primitive_frame(normals, state, dec.subgoal)
+        contacts = self._walls.contacts(s[0], s[1])
+        r = primitive_frame(self._normals(dec, contacts), state, dec.subgoal)
         rec = PrimitiveRecord(dec.kind, self._step, state, dec.subgoal, dec.nearest, dec.used, dec.weights, r)
         self.log.records.append(rec)
         self._rec = rec
@@ -166,13 +179,31 @@ class PrimitiveAgent:
         self._r = (float(r[0, 0]), float(r[0, 1]), float(r[1, 0]), float(r[1, 1]))
         g = dec.subgoal
         self._g = (float(g[0]), float(g[1]), float(g[2]), float(g[3]), float(g[4]), float(g[5]))
+        r00, r01, r10, r11 = self._r
+        self._g_features = (r00 * g[2] + r01 * g[3], r10 * g[2] + r11 * g[3],
+                            r00 * g[4] + r01 * g[5], r10 * g[4] + r11 * g[5])
         ux, uy = self._g[0] - s[0], self._g[1] - s[1]
         norm = math.hypot(ux, uy)
         self._u = (ux / norm, uy / norm) if norm > 1e-6 else None
-        contacts = self._walls.contacts(s[0], s[1])
+        self._reach2 = self.config.termination.reach_tolerance ** 2
         self._start_walls = {c[0] for c in contacts}
         self._touching = {c[0] for c in contacts if c[3] <= self._on_tol}
         self._touched = bool(self._touching)
+
+    def _normals(self, dec: Decision, contacts: list) -> list[tuple[float, float]]:
+        """The walls that define the primitive's frame: those the ball touches now, and any other
+        wall of the experience it imitates (e.g. the wall ahead a Roll To Corner stops at)."""
+        if dec.kind is PrimitiveType.GUIDE:
+            return []
+        seen = list(self.memory.instances[int(dec.used[0])].normals) if len(dec.used) else []
+        here = [(c[1], c[2]) for c in contacts if c[3] <= self._on_tol]
+        if not here:
+            return seen
+        out = list(here)
+        for n in seen:
+            if all(abs(n[0] * m[0] + n[1] * m[1]) < 0.9 for m in out):
+                out.append(n)
+        return out
 
     def _ended(self, s: tuple[float, ...]) -> str:
         p = self._prev
@@ -191,15 +222,17 @@ class PrimitiveAgent:
         g = self._g
         dx, dy = s[0] - g[0], s[1] - g[1]
         speed2 = s[2] * s[2] + s[3] * s[3]
-        near = dx * dx + dy * dy <= term.reach_tolerance**2
+        near = dx * dx + dy * dy <= self._reach2
         # Contact with hysteresis: a wall is touched within contact_tolerance and let go beyond
         # release_tolerance, so a ball skimming a wall does not flicker in and out of contact.
         contacts = self._walls.contacts(s[0], s[1])
         on = {c[0] for c in contacts if c[3] <= self._on_tol}
         touching = (self._touching & {c[0] for c in contacts}) | on
         self._touching = touching
-        if kind is PrimitiveType.CORNER:
-            if (near or len(touching) >= 2) and speed2 <= term.settle_speed**2:
+        if kind is PrimitiveType.CORNER:  # settled in the corner with the board as levelled as observed
+            tol = term.tilt_tolerance
+            if ((near or len(touching) >= 2) and speed2 <= term.settle_speed**2
+                    and (tol is None or (abs(s[4] - g[4]) <= tol and abs(s[5] - g[5]) <= tol))):
                 return "subgoal"
             return ""
         if near:
@@ -228,7 +261,7 @@ class PrimitiveAgent:
                 r00 * a + r01 * b, r10 * a + r11 * b,
                 r00 * s[2] + r01 * s[3], r10 * s[2] + r11 * s[3],
                 r00 * s[4] + r01 * s[5], r10 * s[4] + r11 * s[5],
-                r00 * g[2] + r01 * g[3], r10 * g[2] + r11 * g[3],
+                *self._g_features,
             )
         )
         c = self._model.predict(f)

@@ -15,7 +15,7 @@ from ..primitives import PrimitiveInstance
 from ..store import DemoEntry, DemoStore
 from .agent import PrimitiveAgent
 from .config import LearnerConfig
-from .pieces import straight_pieces
+from .pieces import continuations, straight_pieces, without_nudges
 
 
 class LearningError(LabyrinthError):
@@ -40,9 +40,12 @@ def agent_from_instances(
     if not instances:
         raise LearningError("the demonstrations contain no recognisable primitive: nothing to learn from")
     config = config or LearnerConfig()
-    pieces = straight_pieces(instances, config.pieces.tolerance, config.pieces.min_steps) if config.pieces.split \
-        else list(instances)
-    return PrimitiveAgent.from_instances(maze, pieces, config, name=name)
+    pc = config.pieces
+    pieces = straight_pieces(instances, pc.tolerance, pc.min_steps) if pc.split else list(instances)
+    if pc.min_displacement > 0:
+        pieces = without_nudges(pieces, pc.min_displacement) or pieces
+    stored = pieces + continuations(pieces, pc.continuation_every) if pc.continuation_every else pieces
+    return PrimitiveAgent.from_instances(maze, pieces, config, name=name, memory_instances=stored)
 
 
 def agent_from_games(

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import BaseModel, ConfigDict, Field
 
 
@@ -25,6 +27,11 @@ class SubgoalConfig(_Strict):
 
     neighbours: int = Field(4, ge=2, le=6, description="N: experiences averaged into a subgoal")
     kernel_width: float = Field(4.0, gt=0, description="s in K(d) = exp(-d^2 / s), d the weighted distance")
+    progress_window: float | None = Field(
+        0.06, gt=0,
+        description="m: only experiences that started within this distance along the marked path of the "
+        "ball take part in a lookup (None: the whole memory, as in the paper)",
+    )
 
 
 class ActionConfig(_Strict):
@@ -33,6 +40,10 @@ class ActionConfig(_Strict):
     centres: int = Field(48, ge=1, le=512, description="local linear models per primitive type")
     bandwidth: float = Field(1.0, gt=0, description="kernel width in standardised feature units")
     ridge: float = Field(1e-2, ge=0, description="ridge penalty of each local fit")
+    features: tuple[Literal["offset", "velocity", "tilt", "goal_velocity", "goal_tilt"], ...] = Field(
+        ("offset", "velocity", "tilt", "goal_velocity"), min_length=1,
+        description="inputs: subgoal minus ball position, ball velocity, board tilt, subgoal velocity, subgoal tilt",
+    )
 
 
 class TerminationConfig(_Strict):
@@ -41,6 +52,9 @@ class TerminationConfig(_Strict):
     timeout: float = Field(4.0, gt=0, description="s: the paper ends every primitive after 4 s")
     reach_tolerance: float = Field(0.006, gt=0, description="m: the subgoal is reached within this distance")
     settle_speed: float = Field(0.02, gt=0, description="m/s: below this a ball in a corner has settled")
+    tilt_tolerance: float | None = Field(
+        None, gt=0, description="rad: a Corner also waits for the board tilt this close to its subgoal's (None: no)"
+    )
     contact_tolerance: float = Field(0.0015, ge=0, description="m: a ball this close to a wall's face touches it")
     release_tolerance: float = Field(0.004, ge=0, description="m: ... and has left it only beyond this gap")
     min_steps: int = Field(3, ge=1, description="control steps every primitive runs at least")
@@ -52,6 +66,12 @@ class PiecesConfig(_Strict):
     split: bool = True
     tolerance: float = Field(0.005, gt=0, description="m: how far a piece's path may stray from its chord")
     min_steps: int = Field(8, ge=2, description="shortest piece, in control steps")
+    min_displacement: float = Field(
+        0.0, ge=0, description="m: primitives (but Corner) that move the ball less than this are not stored"
+    )
+    continuation_every: int = Field(
+        10, ge=0, description="steps between the states from which the rest of a primitive is also stored (0: none)"
+    )
 
 
 class LearnerConfig(_Strict):
@@ -60,6 +80,11 @@ class LearnerConfig(_Strict):
     action: ActionConfig = Field(default_factory=ActionConfig)
     termination: TerminationConfig = Field(default_factory=TerminationConfig)
     pieces: PiecesConfig = Field(default_factory=PiecesConfig)
+    failure_scale: float | None = Field(
+        10.0, gt=1,
+        description="within one game, the distances of the experiences that chose and shaped a primitive that "
+        "ended in a fall or reset are multiplied by this (None: never; the memory itself is not changed)",
+    )
     command_noise: float = Field(
         0.002, ge=0, le=0.05, description="rad: seeded noise on every command, so test games differ as a hand's do"
     )

@@ -9,10 +9,9 @@ board's axes onto axes (the tilt limits are per axis): walls of BRIO boards are 
 so wall and corner frames are exact symmetries.
 
 The canonical layouts:
-- one wall: the wall is the floor (its normal, from wall to ball, is +y) and the primitive
-  moves the ball towards +x along it;
-- two walls (a corner, or the wall a Roll To Corner stops at): the floor is the wall the
-  ball moves along, the other wall stands at +x (its normal is -x);
+- walls: the floor is the wall the motion runs along (its normal, from wall to ball, is +y)
+  and the primitive moves the ball towards +x along it; when it hardly moves along it (a
+  Corner), the other wall of the corner stands at +x (its normal is -x);
 - no wall (Guide): +x points from the start to the subgoal, and the start velocity has +y >= 0.
 """
 
@@ -23,6 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 
 EPS = 1e-9
+ALONG_MIN = 0.005  # m: displacement along the floor wall below which the other wall orients the frame
 
 
 def _unit(v: np.ndarray) -> np.ndarray | None:
@@ -56,19 +56,18 @@ def frame_matrix(
     # The floor: the wall the motion runs along (the smallest displacement along its normal).
     order = sorted(range(len(ns)), key=lambda i: (abs(float(u @ ns[i])), i))
     floor = ns[order[0]]
-    t = None
-    for i in order[1:]:  # another wall: +x points at it (its normal points back, towards -x)
-        other = ns[i]
-        t = _unit(-(other - (other @ floor) * floor))
-        if t is not None:
-            break
-    if t is None:
-        t = _perp(floor)
-        along = float(u @ t)
+    t = _perp(floor)
+    along = float(u @ t)
+    if abs(along) < ALONG_MIN:  # hardly any motion along the floor (a Corner): +x points at the other wall
+        for i in order[1:]:
+            other = ns[i]
+            towards = _unit(-(other - (other @ floor) * floor))
+            if towards is not None:
+                return np.array([towards, floor])
         if abs(along) <= 1e-6:
             along = float(v @ t)
-        if along < 0:
-            t = -t
+    if along < 0:
+        t = -t
     return np.array([t, floor])
 
 

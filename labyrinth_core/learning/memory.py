@@ -47,6 +47,9 @@ class PrimitiveMemory:
         self.factor = 2.0 * np.sqrt(self.weights) / self.span
         self.keys = self.states * self.factor
         self.scale = np.ones(len(self.instances))  # per-experience distance scale factors (practice)
+        # Optional: how far along the maze's marked path each experience started (m), so a lookup
+        # can leave out experiences from another part of the game (where the path passes twice).
+        self.progress: np.ndarray | None = None
         self.by_kind: dict[int, np.ndarray] = {
             code: np.flatnonzero(self.kinds == code) for code in range(len(KINDS)) if np.any(self.kinds == code)
         }
@@ -72,6 +75,12 @@ class PrimitiveMemory:
         if scale.shape != self.scale.shape or not np.all(np.isfinite(scale)) or np.any(scale <= 0):
             raise ValueError(f"scale factors must be {len(self)} positive finite numbers")
         self.scale[:] = scale
+
+    def set_progress(self, progress: np.ndarray) -> None:
+        progress = np.asarray(progress, dtype=float)
+        if progress.shape != (len(self),):
+            raise ValueError(f"progress must have one value per experience ({len(self)})")
+        self.progress = progress
 
     def kind_of(self, index: int) -> PrimitiveType:
         return KINDS[int(self.kinds[index])]

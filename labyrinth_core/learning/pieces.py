@@ -54,3 +54,36 @@ def straight_pieces(instances: Iterable[PrimitiveInstance], tolerance: float = 0
     for inst in instances:
         out.extend(split_instance(inst, tolerance, min_steps))
     return out
+
+
+def continuations(instances: Iterable[PrimitiveInstance], every: int = 10, min_remaining: int = 12,
+                  min_distance: float = 0.015) -> list[PrimitiveInstance]:
+    """What is left of each observed primitive, seen from every `every`-th of its states: the same
+    primitive towards the same subgoal, from a state the ball passed through on the way. Stored
+    beside the instances, they let a lookup from the middle of a demonstrated path (or from where
+    the ball was put back after a fall) find how that path went on. States within `min_distance`
+    or `min_remaining` steps of the subgoal are left out: from there the next primitive matters."""
+    out: list[PrimitiveInstance] = []
+    for inst in instances:
+        states = np.asarray(inst.states, dtype=float)
+        cmds = np.asarray(inst.commands, dtype=float)
+        goal = np.asarray(inst.subgoal, dtype=float)[:2]
+        for j in range(every, len(states) - min_remaining + 1, every):
+            if np.hypot(*(goal - states[j, :2])) < min_distance:
+                continue  # nearly there: from here the next primitive is what matters
+            out.append(PrimitiveInstance(inst.kind, inst.start + j, inst.end, states[j].copy(), inst.subgoal,
+                                         states[j:], cmds[j:], inst.walls, inst.normals, inst.game_id,
+                                         dict(inst.extra, continuation=j)))
+    return out
+
+
+def without_nudges(instances: Iterable[PrimitiveInstance], min_displacement: float) -> list[PrimitiveInstance]:
+    """Leave out primitives (other than Corner) that move the ball less than `min_displacement`
+    (m) from start to subgoal: nudges of a few millimetres have no direction to learn a frame
+    from, and as subgoals they make the agent dither on the spot."""
+    out = []
+    for inst in instances:
+        d = np.asarray(inst.subgoal, dtype=float)[:2] - np.asarray(inst.state, dtype=float)[:2]
+        if PrimitiveType(inst.kind) in KEEP_WHOLE or float(np.hypot(d[0], d[1])) >= min_displacement:
+            out.append(inst)
+    return out

@@ -52,11 +52,33 @@ class Decision:
     distances: np.ndarray  # their scaled distances
 
 
-def decide(memory: PrimitiveMemory, query: np.ndarray, neighbours: int = 4, kernel_width: float = 4.0) -> Decision:
-    """Select a primitive for state `query` and generate its subgoal: one pass over the memory."""
+def decide(
+    memory: PrimitiveMemory,
+    query: np.ndarray,
+    neighbours: int = 4,
+    kernel_width: float = 4.0,
+    progress: float | None = None,
+    window: float | None = None,
+    extra_scale: np.ndarray | None = None,
+) -> Decision:
+    """Select a primitive for state `query` and generate its subgoal: one pass over the memory.
+
+    With `progress` (the query's distance along the marked path) and `window`, only experiences
+    that started within `window` of it along the path take part, when there are any (see
+    `PrimitiveMemory.progress`). `extra_scale` multiplies the distances once more (the agent's
+    own, per game, on top of the memory's scale factors)."""
     d = memory.distances(query)
+    if extra_scale is not None:
+        d *= extra_scale
+    if window is not None and progress is not None and memory.progress is not None:
+        far = np.abs(memory.progress - progress) > window
+        if not far.all():
+            d[far] = np.inf
     sel = select_primitive(memory, query, d)
     used = nearest_of_kind(memory, d, sel.kind, neighbours)
     du = d[used]
+    if not np.isfinite(du[-1]):
+        keep = np.isfinite(du)
+        used, du = used[keep], du[keep]
     w = kernel_weights(du, kernel_width)
     return Decision(sel.kind, w @ memory.subgoals[used], sel.nearest, used, w, du)
