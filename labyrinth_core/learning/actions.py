@@ -122,17 +122,52 @@ class LocalLinearModel:
             gains[j] = beta[1:].T
         return cls(mean, inv_std, centres, offsets, gains.reshape(2 * m, N_FEATURES), 1.0 / (2 * h2), len(x))
 
+    def __post_init__(self) -> None:
+        # One matrix product gives everything a prediction needs from the raw input x:
+        # - the kernel's log-weights, -|z - c_m|^2 / 2h^2 up to a term common to all m,
+        #   = z.c_m / h^2 - |c_m|^2 / 2h^2;
+        # - each local model's output and a 1 (so the same product also sums the weights).
+        m = len(self.centres)
+        k = self.inv_two_h2
+        logit_w = 2.0 * k * self.centres  # (M, F) acting on z
+        logit_b = -k * np.einsum("ij,ij->i", self.centres, self.centres)
+        local_w = np.zeros((m, 3, self.centres.shape[1]))
+        local_w[:, :2, :] = self.gains.reshape(m, 2, -1)
+        local_b = np.ones((m, 3))
+        local_b[:, :2] = self.offsets
+        w = np.concatenate([logit_w, local_w.reshape(3 * m, -1)])
+        b = np.concatenate([logit_b, local_b.ravel()])
+        # z = (x - mean) * inv_std, folded in
+        self._big = w * self.inv_std
+        self._bias = b - self._big @ self.mean
+        self._m = m
+
     def predict(self, x: np.ndarray) -> np.ndarray:
         """Command (2,) in the canonical frame for one input (F,)."""
-        z = (x - self.mean) * self.inv_std
+        out = self._big @ x + self._bias
+        m = self._m
+        logits = out[:m]
+        w = np.exp(logits - logits.max())
+        r = w @ out[m:].reshape(m, 3)
+        return r[:2] / r[2]
+
+    def predict_many(self, x: np.ndarray) -> np.ndarray:
+        """Predictions for many inputs (n, F) at once (the same numbers as `predict`)."""
+        out = np.atleast_2d(x) @ self._big.T + self._bias
+        m = self._m
+        logits = out[:, :m]
+        w = np.exp(logits - logits.max(axis=1, keepdims=True))
+        r = np.einsum("nm,nmk->nk", w, out[:, m:].reshape(len(out), m, 3))
+        return r[:, :2] / r[:, 2:3]
+
+    def predict_reference(self, x: np.ndarray) -> np.ndarray:
+        """The blend written out (for tests): sum_m w_m (b_m + H_m z) / sum_m w_m."""
+        z = (np.asarray(x, dtype=float) - self.mean) * self.inv_std
         diff = self.centres - z
         d2 = np.einsum("ij,ij->i", diff, diff)
         w = np.exp((d2.min() - d2) * self.inv_two_h2)
         local = self.offsets + (self.gains @ z).reshape(-1, 2)
         return (w @ local) / w.sum()
-
-    def predict_many(self, x: np.ndarray) -> np.ndarray:
-        return np.array([self.predict(row) for row in np.atleast_2d(x)])
 
 
 class ActionGenerator:

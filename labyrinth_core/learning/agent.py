@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import PolicyError
 from ..game import Observation
 from ..maze import Maze
 from ..physics import PhysicsConfig
@@ -92,6 +93,7 @@ class PrimitiveAgent:
         self.config = config or LearnerConfig()
         physics = physics or PhysicsConfig()
         self.name = name
+        self.check_start = False  # the `--policy agent:` factory sets this: games must start at the maze's start
         self.dt = physics.dt
         self.max_tilt = physics.max_tilt
         self._tilt_jump = 1.5 * physics.max_tilt_rate * physics.dt + 1e-9
@@ -135,6 +137,11 @@ class PrimitiveAgent:
         s = (x, y, vx, vy, tx, ty)
         rec = self._rec
         if rec is None:
+            if self.check_start and math.dist((x, y), self.maze.start) > 0.01:
+                raise PolicyError(
+                    f"this agent learned on maze {self.maze.name!r}, but the game starts at ({x:.3f}, {y:.3f}), not at "
+                    f"its start {tuple(self.maze.start)}: learn on the maze you play (agent:maze=NAME)"
+                )
             self._begin(s)
         else:
             reason = self._ended(s)

@@ -72,7 +72,8 @@ def time_agent_game(maze: Maze, agent: PrimitiveAgent, seed: int) -> dict:
 
 
 def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, seed: int = 0,
-                demos_dir: str | None = None, memory_size: int = 1500, queries: int = 2000) -> dict:
+                demos_dir: str | None = None, memory_size: int = 1500, queries: int = 2000,
+                database_games: int | None = None) -> dict:
     """The figures of `labyrinth bench agent`: selection_us, action_us, realtime_factor, and context."""
     from ..maze import load_maze
     from ..store import DemoStore
@@ -80,7 +81,7 @@ def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, 
 
     maze = load_maze(maze_name)
     store = DemoStore(demos_dir)
-    entries = database(store, maze)
+    entries = database(store, maze)[:database_games]
     rng = np.random.default_rng(seed)
     all_games = [store.load(e.id, maze) for e in entries]
     pool = observed_instances(all_games, maze)

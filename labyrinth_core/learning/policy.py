@@ -50,4 +50,6 @@ def make_agent_policy(args: str):  # noqa: ANN201 - a Policy
         entries = pick_demos(database(store, maze), k, np.random.default_rng(seed))
         ids = [e.id for e in entries]
         games = [store.load(e.id, maze) for e in entries]
-    return agent_from_games(maze, games, name="agent:observe")
+    agent = agent_from_games(maze, games, name="agent:observe")
+    agent.check_start = True
+    return agent
