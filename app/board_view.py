@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import math
 import threading
+
+import numpy as np
 from collections.abc import Callable
 from typing import Any
 
 from labyrinth_core.maze import Maze
-from labyrinth_core.scene import BoardScene, add_marker, build_board_scene, set_board_pose
+from labyrinth_core.scene import PATH, BoardScene, add_marker, build_board_scene, set_board_pose
 
 from .tilt import DragTilt
 
@@ -51,6 +53,7 @@ class BoardView:
         self._shown: tuple | None = None
         self.drags_ended = 0  # finished drags on the board (lets a test wait for the last one)
         self.board: BoardScene | None = None
+        self.path: Any = None  # the marked path (hidden under the Segmentation overlay, as in Figure 3)
         self.build(maze)
 
     def build(self, maze: Maze, move_camera: bool = True) -> None:
@@ -63,7 +66,13 @@ class BoardView:
             self.drag.end()
             # Shadows halve the frame rate of software WebGL and add little to a board seen from above.
             self.client.scene.configure_default_lights(True, cast_shadow=False)
-            self.board = build_board_scene(self.client.scene, maze)
+            self.board = build_board_scene(self.client.scene, maze, path=False)
+            self.path = None
+            if len(maze.path) >= 2:  # drawn here, as labyrinth_core.scene draws it, so that it can be hidden
+                pts = np.column_stack([maze.path_points, np.full(len(maze.path), 0.0006)])
+                self.path = self.client.scene.add_line_segments(
+                    f"{self.board.prefix}/path", np.stack([pts[:-1], pts[1:]], axis=1), colors=PATH, thickness=0.0015
+                )
             self.board.root.on_drag(self._handle_drag)
         if move_camera:
             self.reset_camera()
@@ -101,6 +110,11 @@ class BoardView:
             with self.client.atomic():
                 set_board_pose(self.board, tilt, ball)
         self.client.flush()
+
+    def show_path(self, visible: bool) -> None:
+        with self._lock:
+            if self.path is not None and self.path.visible != visible:
+                self.path.visible = visible
 
     def mark(self, kind: str, where: tuple[float, float]) -> None:
         """A small disc where the ball fell into a hole (red) or was moved on for no progress (orange)."""

@@ -145,3 +145,25 @@ def screenshot_array(page: Any, **kwargs: Any) -> np.ndarray:
     from PIL import Image
 
     return np.asarray(Image.open(io.BytesIO(page.screenshot(**kwargs))).convert("RGB"), dtype=np.int16)
+
+
+def save_screenshot(page: Any, path: Path, min_changed: float = 0.01) -> bool:
+    """Write the page's picture (for the README) unless it differs from the one already there only
+    in details that change from run to run (the clock, where the marble is): no churn, yet a change
+    to the app's look (more than `min_changed` of the pixels) is always picked up. True if written."""
+    import io
+    import os
+
+    from PIL import Image
+
+    png = page.screenshot()
+    if path.exists():
+        old = np.asarray(Image.open(path).convert("RGB"), dtype=np.int16)
+        new = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
+        if old.shape == new.shape and np.mean(np.abs(old - new).sum(axis=2) > 30) < min_changed:
+            return False
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_bytes(png)
+    os.replace(tmp, path)
+    return True

@@ -1,9 +1,11 @@
-"""The GUI side of one tab: the Play and Demonstrations panels (viser's `client.gui`).
+"""The GUI side of one tab: the Play, Demonstrations, Segmentation and Watch panels (viser's `client.gui`).
 
 Widgets only: every callback forwards to the tab's `TabActions` (implemented by
 `app.tab.Tab`), and the tab pushes state back through the `show_*` methods. Values set
 from Python fire viser's update callbacks too, with `event.client` None: those are ignored.
-More panels (segmentation, learning) add a builder to `PANELS`.
+More panels add a builder to `PANELS`; the Segmentation and Watch panels live in their own
+modules (`segmentation_panel`, `watch_panel`) and are reached as `controls.segmentation` and
+`controls.watch`.
 """
 
 from __future__ import annotations
@@ -15,7 +17,9 @@ from typing import Any, Protocol
 from labyrinth_core.store import DemoEntry
 
 from .playback import SPEEDS
+from .segmentation_panel import SegmentationActions, SegmentationPanel
 from .session import Phase, Snapshot
+from .watch_panel import WatchActions, WatchPanel
 
 HOW_TO_PLAY = """\
 **Grab the board and push it** towards where the marble should roll: the board tilts as
@@ -27,7 +31,7 @@ and adds 10 s. At the gold ring, save your game as a demonstration or discard it
 """
 
 
-class TabActions(Protocol):
+class TabActions(SegmentationActions, WatchActions, Protocol):
     def choose_maze(self, label: str) -> None: ...
     def start(self) -> None: ...
     def pause(self) -> None: ...
@@ -63,6 +67,27 @@ def demo_label(entry: DemoEntry) -> str:
     return f"{who} · {done} · {r.hole_falls} falls · {when}"
 
 
+def demo_choices(entries: list[DemoEntry]) -> dict[str, str]:
+    """Menu label -> demonstration id, in the entries' order (labels made unique with the id)."""
+    out: dict[str, str] = {}
+    for e in entries:
+        label = demo_label(e)
+        if label in out:
+            label = f"{label} ({e.id})"
+        out[label] = e.id
+    return out
+
+
+def demo_id_choices(entries: list[DemoEntry]) -> dict[str, str]:
+    """Menu label -> demonstration id, labels led by the id (for picking a game to study)."""
+    out: dict[str, str] = {}
+    for e in entries:
+        r = e.meta.result
+        done = f"{r.time:.1f} s" if r.completed else f"gave up {r.time:.0f} s"
+        out[f"{e.id} · {e.meta.player.split(':', 1)[-1]} · {done} · {r.hole_falls} falls"] = e.id
+    return out
+
+
 def demo_table(entries: list[DemoEntry]) -> str:
     if not entries:
         return "No demonstrations for this maze yet: play a game and save it."
@@ -78,6 +103,9 @@ def demo_table(entries: list[DemoEntry]) -> str:
 
 
 class Controls:
+    segmentation: SegmentationPanel
+    watch: WatchPanel
+
     def __init__(self, gui: Any, actions: TabActions, maze_choices: list[str], maze_label: str, max_tilt: float) -> None:
         self.gui = gui
         self.actions = actions
@@ -217,20 +245,16 @@ class Controls:
 
     def show_demos(self, entries: list[DemoEntry]) -> None:
         self.demo_list.content = demo_table(entries)
-        labels = []
-        self._demo_ids = {}
-        for e in entries:
-            label = demo_label(e)
-            if label in self._demo_ids:
-                label = f"{label} ({e.id})"
-            self._demo_ids[label] = e.id
-            labels.append(label)
+        self._demo_ids = demo_choices(entries)
+        labels = list(self._demo_ids)
         keep = self.demo_pick.value if self.demo_pick.value in self._demo_ids else None
         if labels:
             self.demo_pick.options = tuple(labels)
             self.demo_pick.value = keep or labels[0]
         for w in (self.demo_pick, *self.demo_buttons):
             w.visible = bool(labels)
+        self.segmentation.show_demos(entries)
+        self.watch.show_demos(entries)
 
     def show_demo_message(self, text: str | None, error: bool = False) -> None:
         if not text:
@@ -255,8 +279,19 @@ class Controls:
         self.replay_status.content = text
 
 
-# (title, icon, builder): the tab group's panels, in order.
-PANELS: list[tuple[str, str, Callable[[Controls, list[str], str], None]]] = [
-    ("Play", "player-play", Controls._build_play),
-    ("Demonstrations", "database", Controls._build_demos),
+def _build_segmentation(controls: Controls, maze_choices: list[str], maze_label: str) -> None:
+    controls.segmentation = SegmentationPanel(controls.gui, controls.actions, demo_id_choices)
+
+
+def _build_watch(controls: Controls, maze_choices: list[str], maze_label: str) -> None:
+    controls.watch = WatchPanel(controls.gui, controls.actions)
+
+
+# (title, icon, builder): the tab group's panels, in order. (Four titles with icons do not fit
+# on one row of the panel: the tabs have none.)
+PANELS: list[tuple[str, str | None, Callable[[Controls, list[str], str], None]]] = [
+    ("Play", None, Controls._build_play),
+    ("Demonstrations", None, Controls._build_demos),
+    ("Segmentation", None, _build_segmentation),
+    ("Watch", None, _build_watch),
 ]

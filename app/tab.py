@@ -3,6 +3,11 @@
 Each tab (a viser client) gets its own `PlaySession`, `BoardView` (client.scene) and
 `Controls` (client.gui), and a thread that steps the game on the latest tilt command and
 draws it. `close()` (on disconnect) stops that thread; an unsaved game goes with it.
+
+The board shows one of three things: a replay (Demonstrations), the agent's game (Watch),
+or the tab's own game (Play), in that order. The Segmentation overlay lies on top of any of
+them until it is hidden or the maze changes. The agent's game is stepped by the same loop,
+so a tab that closes stops its agent with it.
 """
 
 from __future__ import annotations
@@ -16,13 +21,17 @@ from typing import Any
 from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.maze import Maze
 from labyrinth_core.replay import write_replay_html
+from labyrinth_core.segmentation import Segmentation, overlay_data, segment_game
 
 from .board_view import BoardView
 from .controls import Controls
 from .mazes import MazeCatalog
 from .playback import Playback
 from .recording import DemoLibrary
+from .segmentation_view import SegmentationOverlay, figure3_image, instances_table, legend_html, summary_text
 from .session import Notice, Phase, PlaySession, describe_result, player_id
+from .watch import AgentBuilder, AgentRun, WatchChoice, choose_demos, watch_text
+from .watch_view import AgentMarks
 
 log = logging.getLogger(__name__)
 FRAME_HZ = 60
@@ -52,6 +61,18 @@ class Tab:
         self._finished_shown = False
         self._demos_dirty = threading.Event()
         self._drag_epoch: tuple[int, int] = (0, 0)
+        # Segmentation: the overlay on the board and the segmented game it shows
+        self._seg_lock = threading.RLock()
+        self.seg_overlay: SegmentationOverlay | None = None
+        self._seg: tuple[str, Segmentation] | None = None
+        # Watch: the agent's game on the board; `_watch_gen` counts Watch/Stop presses, so an
+        # agent whose building finishes after a Stop (or another Watch) is dropped
+        self._watch_lock = threading.RLock()
+        self.builder = AgentBuilder(library)
+        self.watch_run: AgentRun | None = None
+        self.agent_marks: AgentMarks | None = None
+        self._watch_gen = 0
+        self._watch_done_shown = False
         self.view = BoardView(
             client,
             maze,
@@ -77,6 +98,10 @@ class Tab:
         self._stop.set()
         if threading.current_thread() is not self._thread:
             self._thread.join(timeout)
+        with self._watch_lock:  # the page is gone: drop the agent's game without drawing anything
+            self._watch_gen += 1
+            self.watch_run = None
+            self.agent_marks = None
 
     def _run(self) -> None:
         dt = 1.0 / FRAME_HZ
@@ -109,6 +134,11 @@ class Tab:
                 self._gui_due = now + 1.0 / GUI_HZ
                 self.controls.show_replay_head(fr.time, pb.playing, self._replay_text(pb, fr))
             return
+        with self._watch_lock:
+            run = self.watch_run
+            if run is not None:
+                self._watch_frame(run, now)
+                return
         for notice in self.session.catch_up(now):
             self._tell(notice)
         snap = self.session.snapshot()
@@ -117,6 +147,32 @@ class Tab:
             self._gui_due = now + 1.0 / GUI_HZ
             self.controls.show_snapshot(snap)
             self._show_finished(snap.phase is Phase.FINISHED)
+
+    def _watch_frame(self, run: AgentRun, now: float) -> None:
+        for notice in run.catch_up(now):
+            self._tell_agent(notice)
+        fr = run.frame()
+        self.view.show(fr.tilt, fr.position)
+        if self.agent_marks is not None and self.agent_marks.show(fr):
+            self.client.flush()
+        if now >= self._gui_due or fr.done and not self._watch_done_shown:
+            self._gui_due = now + 1.0 / GUI_HZ
+            self._watch_done_shown = fr.done
+            self.controls.watch.show_status(watch_text(run, fr))
+
+    def _tell_agent(self, notice: Notice) -> None:
+        if notice.where is not None and notice.kind in ("hole", "reset"):
+            self.view.mark(notice.kind, notice.where)
+        title, color = {
+            "hole": ("Agent: hole", "red"),
+            "reset": ("Agent: no progress", "orange"),
+            "goal": ("Agent: goal!", "green"),
+            "gave_up": ("Agent: time is up", "gray"),
+            "failed": ("Agent stopped", "red"),
+        }[notice.kind]
+        auto = 3.0 if notice.kind in ("hole", "reset") else 8.0
+        text = f"{notice.message} (clock {notice.clock:.1f} s)"
+        self.client.add_notification(title, text, auto_close_seconds=auto, color=color)
 
     def _show_finished(self, finished: bool) -> None:
         if finished and not self._finished_shown:
@@ -142,13 +198,15 @@ class Tab:
         return g.hole_falls + g.resets
 
     def _grabbed(self) -> None:
+        if self.watch_run is not None:  # the agent has the board
+            return
         with self.session.lock:
             self._drag_epoch = (self.session.generation, self._penalties())
             if self.playback is None and self.session.phase in (Phase.READY, Phase.PAUSED):
                 self.session.start(time.perf_counter())
 
     def _drag_tilt(self, tx: float, ty: float) -> None:
-        if self.playback is not None:
+        if self.playback is not None or self.watch_run is not None:
             return
         with self.session.lock:
             epoch = (self.session.generation, self._penalties())
@@ -172,14 +230,19 @@ class Tab:
             return
         self.controls.show_maze_message(None)
         self._stop_replay()
-        self.maze_label = label
-        self.session.load_maze(maze)
-        self.view.build(maze)
+        with self._watch_lock, self._seg_lock:
+            self._watch_gen += 1
+            self._end_watch()
+            self._remove_segmentation()
+            self.maze_label = label
+            self.session.load_maze(maze)
+            self.view.build(maze)
         self.controls.show_maze(self.catalog.choices(), label)
         self._refresh_demos()
 
     def start(self) -> None:
         self._stop_replay()
+        self._end_watch()
         self.session.start(time.perf_counter())
 
     def pause(self) -> None:
@@ -187,12 +250,13 @@ class Tab:
 
     def reset(self) -> None:
         self._stop_replay()
+        self._end_watch()
         self.session.reset()
         self.view.clear_marks()
 
     def set_tilt(self, tx: float, ty: float) -> None:
         """From the sliders: like a push on the board, this starts (or resumes) the game."""
-        if self.playback is None:
+        if self.playback is None and self.watch_run is None:
             with self.session.lock:
                 self.session.set_command(tx, ty)
                 if self.session.phase in (Phase.READY, Phase.PAUSED):
@@ -233,6 +297,7 @@ class Tab:
             self.controls.show_demo_message(str(exc), error=True)
             return
         self.session.pause()
+        self._end_watch()
         pb = Playback(game)
         pb.play()
         self._replay_id = game_id
@@ -308,3 +373,110 @@ class Tab:
             self.controls.show_demo_message(str(exc), error=True)
             entries = []
         self.controls.show_demos(entries)
+
+    # --- Segmentation (SegmentationActions) ---------------------------------------------
+    def seg_show(self, game_id: str) -> None:
+        panel = self.controls.segmentation
+        maze = self.session.maze
+        try:
+            game = self.library.load(game_id, maze)
+            seg = segment_game(game, maze, game_id=game.id)
+        except LabyrinthError as exc:
+            panel.show_message(str(exc))
+            return
+        data = overlay_data(seg)
+        with self._seg_lock:
+            if maze is not self.session.maze or self.view.board is None:  # the maze changed meanwhile
+                return
+            self._remove_segmentation()
+            self.seg_overlay = SegmentationOverlay(self.client.scene, self.view.board, data)
+            self.view.show_path(False)  # Figure 3 leaves out the marked path (its blue is Roll Off Wall's)
+            self._seg = (game_id, seg)
+        self.client.flush()
+        summary = summary_text(data, game_id, seg.elapsed_ms)
+        panel.show_result(game_id, summary, legend_html(data), instances_table(data, maze))
+
+    def seg_hide(self) -> None:
+        with self._seg_lock:
+            self._remove_segmentation()
+
+    def seg_layer(self, layer: str, visible: bool) -> None:
+        with self._seg_lock:
+            if self.seg_overlay is not None:
+                self.seg_overlay.set_visible(layer, visible)
+
+    def seg_figure(self, game_id: str) -> None:
+        with self._seg_lock:
+            seg = self._seg[1] if self._seg is not None and self._seg[0] == game_id else None
+        if seg is None:
+            return
+        image = figure3_image(self.session.maze, seg, f"{game_id} on {self.session.maze.name}")
+        self.controls.segmentation.show_figure(image)
+
+    def _remove_segmentation(self) -> None:
+        if self.seg_overlay is not None:
+            self.seg_overlay.remove()
+            self.seg_overlay = None
+            self.view.show_path(True)
+        self._seg = None
+        self.controls.segmentation.show_hidden()
+
+    # --- Watch the agent (WatchActions) --------------------------------------------------
+    def watch(self, choice: WatchChoice) -> None:
+        panel = self.controls.watch
+        maze = self.session.maze
+        try:
+            demos = choose_demos(self.library.entries(maze), choice)
+        except LabyrinthError as exc:
+            panel.show_message(str(exc))
+            return
+        self._stop_replay()
+        self.session.pause()
+        with self._watch_lock:
+            self._watch_gen += 1
+            gen = self._watch_gen
+            self._end_watch()
+        panel.show_message(None)
+        n = len(demos)
+        panel.show_status(f"**Learning** from {n} demonstration{'s' * (n != 1)}: {', '.join(e.id for e in demos)} …")
+        try:
+            agent = self.builder.build(maze, demos)  # segments the games and fits the action generator
+        except LabyrinthError as exc:
+            with self._watch_lock:
+                if gen == self._watch_gen:
+                    panel.show_status("")
+                    panel.show_message(str(exc))
+            return
+        with self._watch_lock:
+            stale = gen != self._watch_gen or self._stop.is_set() or maze is not self.session.maze
+            if stale or self.view.board is None:
+                return  # stopped, restarted, closed or on another maze while the agent was being built
+            run = AgentRun(maze, agent, [e.id for e in demos], seed=choice.seed, speed=panel.speed_value())
+            self.view.clear_marks()
+            self.agent_marks = AgentMarks(self.client, self.view.board, run.memory_positions())
+            self._watch_done_shown = False
+            self.watch_run = run
+            panel.show_running(True)
+
+    def watch_stop(self) -> None:
+        with self._watch_lock:
+            self._watch_gen += 1
+            stopped = self.watch_run is not None
+            self._end_watch()
+        self.controls.watch.show_status("Stopped: the board is yours again." if stopped else "")
+
+    def watch_speed(self, speed: float) -> None:
+        with self._watch_lock:
+            if self.watch_run is not None:
+                self.watch_run.set_speed(speed, time.perf_counter())
+
+    def _end_watch(self) -> None:
+        with self._watch_lock:
+            if self.watch_run is None and self.agent_marks is None:
+                return
+            self.watch_run = None
+            if self.agent_marks is not None:
+                self.agent_marks.remove()
+                self.agent_marks = None
+            self.view.clear_marks()
+            self.controls.watch.show_running(False)

@@ -242,7 +242,7 @@ def test_play_save_list_load_replay_and_export(ctx, make_app, pages, folders):
     for key, arr in recorded.items():
         np.testing.assert_array_equal(back.arrays[key], arr, err_msg=key)
     assert back.meta.player == "human:Ada" and back.meta.result == result
-    assert tab.session.phase is Phase.READY  # a fresh game
+    wait_for(lambda: tab.session.phase is Phase.READY, 5, "a fresh game")  # the file is written just before
     # the Demonstrations panel lists it
     page.get_by_role("tab", name="Demonstrations").click()
     wait_for(lambda: "1 demonstration" in text_of(page) and "Ada" in text_of(page), 5, "the list")

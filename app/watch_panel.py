@@ -1,0 +1,125 @@
+"""The Watch panel (GUI side): pick demonstrations, press Watch, see the agent's primitive.
+
+Widgets only: the tab builds the agent and runs its game; this panel turns the widgets into a
+`WatchChoice` and shows the status the tab pushes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, Protocol
+
+from labyrinth_core.store import DemoEntry
+
+from .watch import WATCH_SPEEDS, WatchChoice
+
+INTRO = """\
+The agent **learns from observation**: it segments the demonstrations into primitives, keeps
+them in memory, and plays by picking the primitive of the nearest stored experience, a
+subgoal averaged over the nearest of that type, and commands learned from how the
+demonstrators performed that primitive. On the board: the **subgoal** (ring, in the
+primitive's colour), the **experiences it came from** (dots, with a line to their own
+subgoal) and the whole memory (small grey dots).
+"""
+RANDOM, CHOSEN = "k at random", "the ones ticked below"
+
+
+def checkbox_label(e: DemoEntry) -> str:
+    r = e.meta.result
+    done = f"{r.time:.1f} s" if r.completed else "gave up"
+    return f"{e.id} · {done} · {r.hole_falls} falls"
+
+
+class WatchActions(Protocol):
+    def watch(self, choice: WatchChoice) -> None: ...
+    def watch_stop(self) -> None: ...
+    def watch_speed(self, speed: float) -> None: ...
+
+
+def _user(fn: Callable[[Any], None]) -> Callable[[Any], None]:
+    def cb(event: Any) -> None:
+        if event.client is not None:  # not an echo of a value set from Python
+            fn(event)
+
+    return cb
+
+
+class WatchPanel:
+    def __init__(self, gui: Any, actions: WatchActions) -> None:
+        self.gui = gui
+        self.actions = actions
+        self._boxes: dict[str, Any] = {}  # demonstration id -> checkbox
+        self._ticked: set[str] = set()
+        gui.add_markdown(INTRO)
+        self.mode = gui.add_dropdown("Learn from", (RANDOM, CHOSEN), initial_value=RANDOM)
+        self.k = gui.add_number("k (demonstrations)", 2, min=1, max=50, step=1,
+                                hint="how many of this maze's finished demonstrations to pick at random")
+        self.seed = gui.add_number("Seed", 0, min=0, max=2**31 - 1, step=1,
+                                   hint="seeds the random pick and the agent's command noise")
+        self.picker = gui.add_folder("Demonstrations to learn from", expand_by_default=False)
+        with self.picker:
+            self.none = gui.add_markdown("No demonstrations for this maze yet.")
+        self.speed = gui.add_dropdown("Watch speed", tuple(f"{s:g}×" for s in WATCH_SPEEDS), initial_value="1×")
+        self.speed.on_update(_user(lambda e: actions.watch_speed(self.speed_value())))
+        self.watch_button = gui.add_button("Watch", icon="eye", color="green")
+        self.watch_button.on_click(lambda e: self._watch())
+        self.stop_button = gui.add_button("Stop", icon="player-stop", disabled=True)
+        self.stop_button.on_click(lambda e: actions.watch_stop())
+        self.status = gui.add_markdown("")
+        self.message = gui.add_markdown("", visible=False)
+
+    def speed_value(self) -> float:
+        return float(self.speed.value.rstrip("×"))
+
+    def choice(self) -> WatchChoice:
+        ids = tuple(i for i, box in self._boxes.items() if box.value)
+        return WatchChoice(mode="chosen" if self.mode.value == CHOSEN else "random", k=int(self.k.value),
+                           seed=int(self.seed.value), ids=ids)
+
+    def _watch(self) -> None:
+        try:
+            choice = self.choice()
+        except (ValueError, TypeError) as exc:  # k or the seed out of range or empty (the boxes take any typing)
+            self.show_message(f"k must be a whole number of at least 1, and the seed at least 0 ({type(exc).__name__})")
+            return
+        self.actions.watch(choice)
+
+    def _ticked_changed(self, game_id: str) -> None:
+        box = self._boxes.get(game_id)
+        if box is None:
+            return
+        if box.value:
+            self._ticked.add(game_id)
+            self.mode.value = CHOSEN  # ticking a game means: learn from the ticked ones
+        else:
+            self._ticked.discard(game_id)
+
+    # --- state pushed by the tab ------------------------------------------------------
+    def show_demos(self, entries: list[DemoEntry]) -> None:
+        for box in self._boxes.values():
+            box.remove()
+        self._boxes = {}
+        self._ticked &= {e.id for e in entries}
+        with self.picker:
+            for e in sorted(entries, key=lambda e: e.id):
+                box = self.gui.add_checkbox(checkbox_label(e), e.id in self._ticked)
+                box.on_update(_user(lambda ev, game_id=e.id: self._ticked_changed(game_id)))
+                self._boxes[e.id] = box
+        self.none.visible = not entries
+
+    def tick(self, game_ids: list[str]) -> None:
+        """Tick these demonstrations (and only these); for tests and scripts."""
+        for game_id, box in self._boxes.items():
+            box.value = game_id in game_ids
+        self._ticked = {i for i in game_ids if i in self._boxes}
+
+    def show_running(self, running: bool) -> None:
+        self.stop_button.disabled = not running
+        self.watch_button.label = "Watch again" if running else "Watch"
+
+    def show_status(self, text: str) -> None:
+        self.status.content = text
+
+    def show_message(self, text: str | None, error: bool = True) -> None:
+        self.message.content = f"**{'Error' if error else 'Note'}:** {text}" if text else ""
+        self.message.visible = bool(text)
