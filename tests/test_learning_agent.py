@@ -143,3 +143,19 @@ def test_bench_agent_reports_the_contract_keys() -> None:
     for key in ("selection_us", "action_us", "realtime_factor"):
         assert f[key] > 0
     assert f["memory_instances"] == 300
+
+
+def test_live_agent_run_for_the_app() -> None:
+    from labyrinth_core.learning.live import AgentRun
+
+    run = AgentRun.start(MAZE, k=2, seed=1)
+    first = run.step(1)
+    assert first.step == 1 and first.primitive and len(first.memory_points) >= 1
+    assert np.isclose(sum(first.memory_weights), 1.0)
+    json.dumps(first.to_dict())  # plain data the app can send to a browser
+    frame = first
+    while not run.done and frame.step < 600:
+        frame = run.step(4)
+    assert frame.step > first.step and frame.clock >= frame.step / 60 - 1e-9
+    again = run.restart(2)
+    assert again.step == 0 and not run.done

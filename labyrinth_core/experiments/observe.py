@@ -19,6 +19,7 @@ import io
 import json
 import multiprocessing as mp
 import os
+import signal
 import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -132,6 +133,11 @@ def run_trial(cfg: ObserveConfig, k: int, trial: int, figure_dir: Path | None = 
             "games": games}
 
 
+def _ignore_sigint() -> None:
+    """Workers leave Ctrl-C to the parent, which stops them (finished trials are already saved)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _unit(job: tuple[str, int, int, str | None]) -> dict:
     cfg_json, k, trial, figure_dir = job
     cfg = ObserveConfig.model_validate_json(cfg_json)
@@ -214,7 +220,7 @@ def run_experiment(
             results = map(_unit, todo)
             pool = None
         else:
-            pool = mp.get_context("fork").Pool(min(jobs, len(todo)))
+            pool = mp.get_context("fork").Pool(min(jobs, len(todo)), initializer=_ignore_sigint)
             results = pool.imap_unordered(_unit, todo)
         for rec in results:
             _write_atomic(_unit_path(out, rec["demos"], rec["trial"]), json.dumps(rec))
@@ -317,8 +323,8 @@ def draw_bars(summary: dict, out: Path) -> Path:
     fig, ax = plt.subplots(figsize=(6, 4), dpi=120)
     ax.bar(ks, mean, yerr=std, capsize=4, color="#6a8fc7", label="learning from observation")
     ax.axhline(summary["teacher_mean_time"], color="#c0392b", linestyle="--", label="teacher (database mean)")
-    for i, (m, p) in enumerate(zip(mean, falls)):
-        ax.text(i, m / 2, f"{p:.1f}\npen.", ha="center", va="center", fontsize=7, color="white")
+    for i, p in enumerate(falls):
+        ax.text(i, 1.0, f"{p:.2f}\npenalties", ha="center", va="bottom", fontsize=7, color="white")
     ax.set_xlabel("observed games")
     ax.set_ylabel("game time with penalties (s)")
     c = summary["config"]
@@ -357,7 +363,7 @@ def draw_games(cfg: ObserveConfig, record: dict, figure_dir: Path, out: Path) ->
     draw_maze(top, maze, path=False)
     for i, gid in enumerate(record["demo_ids"]):
         _draw_track(top, store.load(gid, maze), colors[i % 10], 0.9)
-    top.set_title(f"the {len(record['demo_ids'])} observed games")
+    top.set_title(f"the {len(record['demo_ids'])} observed games: " + ", ".join(record["demo_ids"]), fontsize=9)
     draw_maze(bottom, maze, path=False)
     games = record["games"]
     for j in range(len(games)):
@@ -365,6 +371,7 @@ def draw_games(cfg: ObserveConfig, record: dict, figure_dir: Path, out: Path) ->
                     colors[j % 10], 0.7)
     done = sum(g["completed"] for g in games)
     falls = sum(g["hole_falls"] for g in games)
-    bottom.set_title(f"the agent's {len(games)} games learned from them: {done} reached the goal, "
-                     f"{falls} hole falls (circles)", fontsize=9)
+    fall_text = "1 hole fall" if falls == 1 else f"{falls} hole falls"
+    bottom.set_title(f"the agent's {len(games)} games after observing them: {done} reached the goal, "
+                     f"{fall_text} (red circles)", fontsize=9)
     return save_figure(fig, out)
