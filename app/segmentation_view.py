@@ -141,7 +141,7 @@ def summary_text(data: dict[str, Any], game_id: str, elapsed_ms: float) -> str:
     return (
         f"**{game_id}**: {n} primitive{'s' * (n != 1)} over {data['steps'] * data['dt']:.1f} s of play, "
         f"{data['coverage']:.0%} of it covered, {len(data['contacts'])} wall contacts, "
-        f"{len(data['gaps'])} gaps (segmented in {elapsed_ms:.0f} ms)"
+        f"{len(data['gaps'])} gaps.\n\nSegmented in {elapsed_ms:.0f} ms."
     )
 
 

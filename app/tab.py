@@ -390,8 +390,8 @@ class Tab:
                 return
             self._remove_segmentation()
             self.seg_overlay = SegmentationOverlay(self.client.scene, self.view.board, data)
-            self.view.show_path(False)  # Figure 3 leaves out the marked path (its blue is Roll Off Wall's)
             self._seg = (game_id, seg)
+            self._update_path()
         self.client.flush()
         summary = summary_text(data, game_id, seg.elapsed_ms)
         panel.show_result(game_id, summary, legend_html(data), instances_table(data, maze))
@@ -413,11 +413,15 @@ class Tab:
         image = figure3_image(self.session.maze, seg, f"{game_id} on {self.session.maze.name}")
         self.controls.segmentation.show_figure(image)
 
+    def _update_path(self) -> None:
+        # The marked path is left out under the overlays, as in the paper's Figure 3: its blue is Roll Off Wall's.
+        self.view.show_path(self.seg_overlay is None and self.agent_marks is None)
+
     def _remove_segmentation(self) -> None:
         if self.seg_overlay is not None:
             self.seg_overlay.remove()
             self.seg_overlay = None
-            self.view.show_path(True)
+            self._update_path()
         self._seg = None
         self.controls.segmentation.show_hidden()
 
@@ -454,6 +458,7 @@ class Tab:
             run = AgentRun(maze, agent, [e.id for e in demos], seed=choice.seed, speed=panel.speed_value())
             self.view.clear_marks()
             self.agent_marks = AgentMarks(self.client, self.view.board, run.memory_positions())
+            self._update_path()
             self._watch_done_shown = False
             self.watch_run = run
             panel.show_running(True)
@@ -478,5 +483,6 @@ class Tab:
             if self.agent_marks is not None:
                 self.agent_marks.remove()
                 self.agent_marks = None
+                self._update_path()
             self.view.clear_marks()
             self.controls.watch.show_running(False)

@@ -193,6 +193,7 @@ def test_segmentation_view_in_the_browser(tmp_path, maze):
             seg = truth[GAMES[0]]
             assert tab._seg[0] == GAMES[0]
             assert set(overlay.node_names()) <= nodes(tab.client.scene)  # the overlay's nodes are in the tab's scene
+            assert not tab.view.path.visible  # as in Figure 3, the marked path is left out
             # the table lists every instance, in order
             table = page.locator("table").filter(has_text="Roll To Corner").last
             wait_for(lambda: table.locator("tbody tr").count() == len(seg.instances), 10, "the table of instances")
@@ -229,5 +230,6 @@ def test_segmentation_view_in_the_browser(tmp_path, maze):
             page.get_by_role("button", name="Hide segmentation").click()
             wait_for(lambda: tab.seg_overlay is None, 5, "the overlay to go")
             assert not any("/segmentation" in n for n in nodes(tab.client.scene))
+            assert tab.view.path.visible
     finally:
         app.stop()

@@ -16,6 +16,7 @@ import pytest
 
 from app.browser import browser, chromium_path, close_notices, open_app, save_screenshot, wait_for
 from app.recording import DemoLibrary
+from app.session import describe_result
 from app.watch import AgentBuilder, AgentRun, WatchChoice, choose_demos, watch_text
 from app.watch_view import AgentMarks
 from labyrinth_core.errors import LabyrinthError
@@ -235,6 +236,7 @@ def test_watch_the_agent_in_the_browser(tmp_path, demos_dir):
             assert run.speed == 4.0 and run.demo_ids == list(GAMES)
             marks = tab.agent_marks
             assert set(marks.node_names()) <= set(tab.client.scene._handle_from_node_name)
+            assert not tab.view.path.visible  # the marked path's blue would pass for Roll Off Wall's
             # it plays: the ball moves, the primitive shown changes, the subgoal marker is on the board
             start, t0, s0 = run.frame().position, time.monotonic(), run.frame().steps
             labels = set()
@@ -249,12 +251,19 @@ def test_watch_the_agent_in_the_browser(tmp_path, demos_dir):
             assert len(labels) >= 2, labels
             assert marks.subgoal.visible and marks.label.text.endswith(f"#{marks._shown}")
             assert f"learned from 2 demonstrations ({GAMES[0]}, {GAMES[1]})" in page.inner_text("body")
+            # the game ends under the game protocol, and says how (a seeded game: the same picture every run)
+            wait_for(lambda: run.done, 40, "the agent's game to end")
+            res = run.result()
+            wait_for(lambda: f"The agent {describe_result(res)}." in page.inner_text("body"), 5, "the result")
+            time.sleep(0.5)
             close_notices(page)
+            time.sleep(0.5)
             save_screenshot(page, SCREENSHOT)
             # stop: the board is the player's again
             page.get_by_role("button", name="Stop").click()
             wait_for(lambda: tab.watch_run is None, 5, "the agent to stop")
             assert not any("/agent" in n for n in tab.client.scene._handle_from_node_name)
+            assert tab.view.path.visible
             steps = run.game.steps
             time.sleep(0.3)
             assert run.game.steps == steps
