@@ -10,26 +10,28 @@ from .maze import DEFAULT_MAZE
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
     from .bench import add_bench_command
+    from .experiments import add_experiment_command, add_experiment_parser
     from .learning import policy  # noqa: F401 - registers `--policy agent:...`
 
     add_bench_command("agent", "learner speed: one primitive selection with subgoal over 1,500 stored instances, "
                       "one action step, and a whole headless agent game (x real time)", run_bench_agent,
                       configure_bench_agent)
 
-    exp = sub.add_parser("experiment", help="run one of the paper's experiments",
-                         description="Run one of the paper's experiments; each writes a results table, "
-                                     "summary.json and its figures into --out.")
-    esub = exp.add_subparsers(dest="experiment", metavar="EXPERIMENT")
-    esub.required = True
-    p = esub.add_parser(
+    add_experiment_command(
         "observe",
-        help="learning from observation with 1..5 demonstrations (Figure 4, left bars of Figure 5)",
+        "learning from observation with 1..5 demonstrations (Figure 4, left bars of Figure 5)",
+        run_observe,
+        configure_observe,
         description="For each number of demonstrations k and each trial, pick k games at random (seeded) from "
         "the database, learn from them (segment into primitives, memory, action generator) and play test games "
         "under the game protocol. Writes results.csv, summary.json, observe_bars.png and observe_games.png "
         "into --out, prints mean ± std of the game time with penalties, hole falls and resets per k. "
         "Finished trials are kept in --out/trials: run the same command again to resume.",
     )
+    add_experiment_parser(sub)
+
+
+def configure_observe(p: argparse.ArgumentParser) -> None:
     p.add_argument("--maze", default=DEFAULT_MAZE, help="built-in maze name or maze file (default: %(default)s)")
     p.add_argument("--demos", default="1..5", help="numbers of demonstrations: N, A..B or A,B,C (default: %(default)s)")
     p.add_argument("--trials", type=int, default=30, help="random picks of demonstrations per k (default: %(default)s)")
@@ -44,25 +46,61 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--max-seconds", type=float, default=None,
                    help="give a test game up when its clock reaches this (default: the protocol's 180 s)")
     p.add_argument("--neighbours", type=int, default=None, help="N experiences per subgoal, 2..6 (default: 4)")
+    p.add_argument("--learner", metavar="JSON", default=None,
+                   help="override learner settings, e.g. '{\"metric\": {\"velocity\": 1}}' or, for the paper's plain "
+                   "memory lookup, '{\"subgoal\": {\"progress_window\": null}, \"failure_scale\": null}' "
+                   "(see labyrinth_core/learning/config.py)")
     p.add_argument("--fresh", action="store_true", help="discard finished trials in --out and start again")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print summary.json instead of the table")
-    p.set_defaults(func=run_observe)
+
+
+def learner_config(text: str | None):  # noqa: ANN201 - LearnerConfig
+    """The default learner settings with the overrides of a JSON object (nested like LearnerConfig)."""
+    import json
+
+    from pydantic import ValidationError
+
+    from .learning.config import LearnerConfig
+
+    if not text:
+        return LearnerConfig()
+    try:
+        update = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise LabyrinthError(f"--learner is not valid JSON: {exc.msg} at column {exc.colno}") from None
+    if not isinstance(update, dict):
+        raise LabyrinthError("--learner must be a JSON object, e.g. '{\"metric\": {\"position\": 50}}'")
+    base = LearnerConfig().model_dump()
+
+    def merge(into: dict, new: dict) -> None:
+        for key, value in new.items():
+            if isinstance(value, dict) and isinstance(into.get(key), dict):
+                merge(into[key], value)
+            else:
+                into[key] = value
+
+    merge(base, update)
+    try:
+        return LearnerConfig.model_validate(base)
+    except ValidationError as err:
+        e = err.errors()[0]
+        loc = ".".join(str(x) for x in e["loc"])
+        raise LabyrinthError(f"--learner: {loc}: {e['msg']}") from None
 
 
 def run_observe(args: argparse.Namespace) -> int:
     from .cli import print_json
     from .experiments.observe import ObserveConfig, format_summary, parse_demos, run_experiment
-    from .learning.config import LearnerConfig, SubgoalConfig
 
     for name in ("trials", "games"):
         if getattr(args, name) < 1:
             raise LabyrinthError(f"--{name} must be at least 1, got {getattr(args, name)}")
-    learner = LearnerConfig()
+    learner = learner_config(args.learner)
     if args.neighbours is not None:
         if not 2 <= args.neighbours <= 6:
             raise LabyrinthError(f"--neighbours must be 2..6, got {args.neighbours}")
-        learner = learner.model_copy(update={"subgoal": SubgoalConfig(neighbours=args.neighbours)})
+        learner = learner.model_copy(update={"subgoal": learner.subgoal.model_copy(update={"neighbours": args.neighbours})})
     extra = {}
     if args.max_seconds is not None:
         if not args.max_seconds > 0:

@@ -236,10 +236,8 @@ class PrimitiveAgent:
         on = {c[0] for c in contacts if c[3] <= self._on_tol}
         touching = (self._touching & {c[0] for c in contacts}) | on
         self._touching = touching
-        if kind is PrimitiveType.CORNER:  # settled in the corner with the board as levelled as observed
-            tol = term.tilt_tolerance
-            if ((near or len(touching) >= 2) and speed2 <= term.settle_speed**2
-                    and (tol is None or (abs(s[4] - g[4]) <= tol and abs(s[5] - g[5]) <= tol))):
+        if kind is PrimitiveType.CORNER:  # the ball has settled at the subgoal, or against both walls
+            if (near or len(touching) >= 2) and speed2 <= term.settle_speed**2:
                 return "subgoal"
             return ""
         if near:

@@ -15,7 +15,7 @@ from ..primitives import PrimitiveInstance
 from ..store import DemoEntry, DemoStore
 from .agent import PrimitiveAgent
 from .config import LearnerConfig
-from .pieces import continuations, straight_pieces, without_nudges
+from .pieces import continuations, straight_pieces
 
 
 class LearningError(LabyrinthError):
@@ -42,8 +42,6 @@ def agent_from_instances(
     config = config or LearnerConfig()
     pc = config.pieces
     pieces = straight_pieces(instances, pc.tolerance, pc.min_steps) if pc.split else list(instances)
-    if pc.min_displacement > 0:
-        pieces = without_nudges(pieces, pc.min_displacement) or pieces
     stored = pieces + continuations(pieces, pc.continuation_every) if pc.continuation_every else pieces
     return PrimitiveAgent.from_instances(maze, pieces, config, name=name, memory_instances=stored)
 

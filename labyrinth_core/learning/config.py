@@ -52,9 +52,6 @@ class TerminationConfig(_Strict):
     timeout: float = Field(4.0, gt=0, description="s: the paper ends every primitive after 4 s")
     reach_tolerance: float = Field(0.006, gt=0, description="m: the subgoal is reached within this distance")
     settle_speed: float = Field(0.02, gt=0, description="m/s: below this a ball in a corner has settled")
-    tilt_tolerance: float | None = Field(
-        None, gt=0, description="rad: a Corner also waits for the board tilt this close to its subgoal's (None: no)"
-    )
     contact_tolerance: float = Field(0.0015, ge=0, description="m: a ball this close to a wall's face touches it")
     release_tolerance: float = Field(0.004, ge=0, description="m: ... and has left it only beyond this gap")
     min_steps: int = Field(3, ge=1, description="control steps every primitive runs at least")
@@ -66,9 +63,6 @@ class PiecesConfig(_Strict):
     split: bool = True
     tolerance: float = Field(0.005, gt=0, description="m: how far a piece's path may stray from its chord")
     min_steps: int = Field(8, ge=2, description="shortest piece, in control steps")
-    min_displacement: float = Field(
-        0.0, ge=0, description="m: primitives (but Corner) that move the ball less than this are not stored"
-    )
     continuation_every: int = Field(
         10, ge=0, description="steps between the states from which the rest of a primitive is also stored (0: none)"
     )

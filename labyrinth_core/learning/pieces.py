@@ -76,14 +76,3 @@ def continuations(instances: Iterable[PrimitiveInstance], every: int = 10, min_r
                                          dict(inst.extra, continuation=j)))
     return out
 
-
-def without_nudges(instances: Iterable[PrimitiveInstance], min_displacement: float) -> list[PrimitiveInstance]:
-    """Leave out primitives (other than Corner) that move the ball less than `min_displacement`
-    (m) from start to subgoal: nudges of a few millimetres have no direction to learn a frame
-    from, and as subgoals they make the agent dither on the spot."""
-    out = []
-    for inst in instances:
-        d = np.asarray(inst.subgoal, dtype=float)[:2] - np.asarray(inst.state, dtype=float)[:2]
-        if PrimitiveType(inst.kind) in KEEP_WHOLE or float(np.hypot(d[0], d[1])) >= min_displacement:
-            out.append(inst)
-    return out
