@@ -159,3 +159,18 @@ def test_live_agent_run_for_the_app() -> None:
     assert frame.step > first.step and frame.clock >= frame.step / 60 - 1e-9
     again = run.restart(2)
     assert again.step == 0 and not run.done
+
+
+def test_observe_options_are_checked(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    from labyrinth_core.experiments.observe import ExperimentError, parse_demos
+
+    assert parse_demos("5") == [5] and parse_demos("1..5") == [1, 2, 3, 4, 5] and parse_demos("1,3") == [1, 3]
+    for bad in ("0", "3..1", "a", "1..x"):
+        with pytest.raises(ExperimentError):
+            parse_demos(bad)
+    out = str(tmp_path / "o")
+    for extra in (["--learner", '{"metric": {"velocity": -1}}'], ["--learner", "[1"], ["--neighbours", "9"],
+                  ["--trials", "0"], ["--demos", "60"]):
+        assert main(["experiment", "observe", "--out", out, "--no-progress", *extra]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("labyrinth: error:") and err.count("\n") == 1

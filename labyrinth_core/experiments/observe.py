@@ -205,7 +205,7 @@ def run_experiment(
         for t in range(cfg.trials):
             p = _unit_path(out, k, t)
             fig = (k, t) == (fig_k, 0)
-            if p.exists() and not (fig and not figure_dir.exists()):
+            if p.exists() and not (fig and not (figure_dir / f"agent-k{k}-t0-g0.npz").exists()):
                 try:
                     records[(k, t)] = json.loads(p.read_text())
                     continue
@@ -215,10 +215,10 @@ def run_experiment(
     if records and todo:
         log(f"resuming: {len(records)} of {len(records) + len(todo)} trials already done")
     bar = tqdm(total=len(todo), desc="observe trials", unit="trial", disable=not progress or not todo)
+    pool = None
     try:
         if jobs == 1 or len(todo) <= 1:
             results = map(_unit, todo)
-            pool = None
         else:
             pool = mp.get_context("fork").Pool(min(jobs, len(todo)), initializer=_ignore_sigint)
             results = pool.imap_unordered(_unit, todo)
