@@ -205,19 +205,27 @@ def test_segmentation_view_in_the_browser(tmp_path, maze):
                 assert kind.title in body  # the legend
             # the browser drew it: the contact colour and each type's colour are on the board
             close_notices(page)
-            time.sleep(1.0)
-            shot = screenshot_array(page)[:, :860]
-            assert colour_pixels(shot, hex_rgb(CONTACT)) > 300 + colour_pixels(before[:, :860], hex_rgb(CONTACT))
+            was = colour_pixels(before[:, :860], hex_rgb(CONTACT))
+
+            def board() -> np.ndarray:
+                return screenshot_array(page)[:, :860]
+
+            def with_contacts() -> list[np.ndarray]:
+                img = board()
+                return [img] if colour_pixels(img, hex_rgb(CONTACT)) > 300 + was else []
+
+            shot = wait_for(with_contacts, 10, "the contacts on the board")[0]
             for kind in PrimitiveType:
                 if seg.counts()[kind.value]:
                     assert colour_pixels(shot, hex_rgb(COLOURS[kind]), 60) > 30, kind
+            page.mouse.move(1050, 35)  # onto the panel's title: its scroll bar fades, the camera stays
+            time.sleep(1.0)
             save_screenshot(page, SCREENSHOT)
             # a layer off: the contacts go from the picture
             page.get_by_role("checkbox", name="Wall contacts").uncheck()
             wait_for(lambda: not overlay.layers["contacts"][0].visible, 5, "the contacts hidden")
-            time.sleep(0.8)
-            shot2 = screenshot_array(page)[:, :860]
-            assert colour_pixels(shot2, hex_rgb(CONTACT)) < colour_pixels(shot, hex_rgb(CONTACT)) / 3
+            shown = colour_pixels(shot, hex_rgb(CONTACT))
+            wait_for(lambda: colour_pixels(board(), hex_rgb(CONTACT)) < shown / 3, 10, "the contacts gone from the picture")
             # the Figure-3 picture in the panel
             page.get_by_role("button", name="Figure 3 picture").click()
             wait_for(lambda: tab.controls.segmentation.figure.visible, 10, "the picture")

@@ -258,6 +258,8 @@ def test_watch_the_agent_in_the_browser(tmp_path, demos_dir):
             time.sleep(0.5)
             close_notices(page)
             time.sleep(0.5)
+            page.mouse.move(1050, 35)  # onto the panel's title: its scroll bar fades, the camera stays
+            time.sleep(1.0)
             save_screenshot(page, SCREENSHOT)
             # stop: the board is the player's again
             page.get_by_role("button", name="Stop").click()
