@@ -75,12 +75,25 @@ def _random(args: str) -> Policy:
     return RandomPolicy()
 
 
+# Modules that register more policies when imported (imported lazily: they import this module).
+PLUGIN_MODULES = ("labyrinth_core.learning.policy",)
+
+
+def _load_plugins() -> None:
+    import importlib
+
+    for name in PLUGIN_MODULES:
+        importlib.import_module(name)
+
+
 def policy_help() -> str:
+    _load_plugins()
     return "; ".join(text for _, text in _FACTORIES.values())
 
 
 def make_policy(spec: str) -> Policy:
     """Build a policy from `NAME` or `NAME:ARGS`."""
+    _load_plugins()
     name, _, args = spec.partition(":")
     if name not in _FACTORIES:
         known = ", ".join(sorted(_FACTORIES))
