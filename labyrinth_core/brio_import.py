@@ -11,6 +11,7 @@ import json
 from pathlib import Path
 from typing import NamedTuple
 
+from .atomic import atomic_write_text
 from .maze import DEFAULT_HOLE_RADIUS, GoalRegion, Hole, Maze, Wall
 
 
@@ -124,9 +125,7 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     for maze in convert(args.layouts):
         out = args.out / f"{maze.name}.json"
-        tmp = out.with_name(f".{out.name}.tmp")
-        tmp.write_text(maze.to_json())
-        tmp.replace(out)  # atomic: a reader never sees half a maze
+        atomic_write_text(out, maze.to_json())
         print(f"wrote {maze.name}: {len(maze.walls)} walls, {len(maze.holes)} holes, path {maze.path_length:.3f} m")
 
 

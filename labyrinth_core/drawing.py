@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
+from .atomic import atomic_output  # noqa: E402
 from .maze import Maze  # noqa: E402
 
 WOOD = "#e8cf9f"
@@ -66,9 +67,9 @@ def save_maze_png(maze: Maze, out: str | Path) -> Path:
 
 def save_figure(fig: plt.Figure, out: str | Path) -> Path:
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp.png")
-    fig.savefig(tmp, bbox_inches="tight")
-    plt.close(fig)
-    tmp.replace(out)
+    try:
+        with atomic_output(out) as fh:
+            fig.savefig(fh, format=out.suffix.lstrip(".") or "png", bbox_inches="tight")
+    finally:
+        plt.close(fig)
     return out

@@ -21,9 +21,7 @@ from __future__ import annotations
 import io
 import json
 import math
-import os
 import re
-import tempfile
 import zipfile
 from datetime import datetime, timezone
 from pathlib import Path
@@ -32,6 +30,7 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints, ValidationError, field_validator, model_validator
 
+from .atomic import atomic_output
 from .errors import GameFileError
 from .game import Event, Game, GameResult, GameRules
 from .maze import Maze
@@ -273,49 +272,15 @@ def save_game(
     if not overwrite and path.exists():
         raise GameFileError(f"{path} already exists")
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    except OSError as exc:
-        raise GameFileError(f"cannot write {path}: {exc.strerror or exc}") from None
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.fchmod(fd, 0o666 & ~umask)  # mkstemp makes 0600; a game file is an ordinary file
-        with os.fdopen(fd, "wb") as fh:
+        with atomic_output(path, overwrite) as fh:
             np.savez_compressed(fh, **payload)
-            fh.flush()
-            os.fsync(fh.fileno())
-        if overwrite:
-            os.replace(tmp, path)
-        else:
-            try:
-                os.link(tmp, path)  # fails if the name exists: no window for a racing writer
-            finally:
-                Path(tmp).unlink(missing_ok=True)
-        _fsync_dir(path.parent)
     except FileExistsError:
         raise GameFileError(f"{path} already exists") from None
     except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
         raise GameFileError(f"cannot write {path}: {exc.strerror or exc}") from None
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return path
 
 
-def _fsync_dir(folder: Path) -> None:
-    """Make the rename itself durable (best effort: not every file system allows it)."""
-    try:
-        fd = os.open(folder, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
 
 
 def _read_container(raw: bytes, origin: str) -> dict[str, np.ndarray]:

@@ -12,13 +12,12 @@ from __future__ import annotations
 
 import contextlib
 import io
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import atomic_write_bytes
 from .errors import LabyrinthError
 from .game import Event
 from .gamefile import GameFile
@@ -124,23 +123,7 @@ def write_replay_html(game: GameFile, maze: Maze, out: str | Path, fps: float = 
     html, n = replay_html(game, maze, fps)
     data = html.encode("utf-8")
     try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
+        atomic_write_bytes(out, data)
     except OSError as exc:
         raise LabyrinthError(f"cannot write {out}: {exc.strerror or exc}") from None
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.fchmod(fd, 0o666 & ~umask)
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, out)
-    except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
-        raise LabyrinthError(f"cannot write {out}: {exc.strerror or exc}") from None
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return ReplayInfo(path=out, frames=n, seconds=float(game.time[-1]), bytes=len(data))

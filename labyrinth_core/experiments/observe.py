@@ -18,15 +18,14 @@ import hashlib
 import io
 import json
 import multiprocessing as mp
-import os
 import signal
-import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from ..atomic import atomic_write_text
 from ..errors import LabyrinthError
 from ..game import GameRules
 from ..learning.config import LearnerConfig
@@ -147,17 +146,7 @@ def _unit(job: tuple[str, int, int, str | None]) -> dict:
 # --- the whole experiment ------------------------------------------------------------------------
 
 def _write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write_text(path, text)
 
 
 def _unit_path(out: Path, k: int, trial: int) -> Path:

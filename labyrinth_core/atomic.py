@@ -1,0 +1,77 @@
+"""Atomic file writes: a crash, a full disk or Ctrl-C never leaves half a file under the final name.
+
+Data goes to a temporary file beside the target, is flushed and fsynced, then renamed over
+the target (or hard-linked, when an existing file must not be replaced).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import BinaryIO
+
+
+def _read_umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+# Read once: os.umask is process-wide, so toggling it per write would race with other threads.
+_UMASK = _read_umask()
+
+
+def fsync_dir(folder: Path) -> None:
+    """Make a rename durable (best effort: not every file system allows it)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+@contextmanager
+def atomic_output(path: str | Path, overwrite: bool = True) -> Iterator[BinaryIO]:
+    """Write `path` through the yielded binary file; it appears only if the block succeeds.
+
+    With `overwrite=False` an existing file is never replaced, even by a racing writer
+    (raises FileExistsError). Other failures raise OSError; the temporary file is removed.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        os.fchmod(fd, 0o666 & ~_UMASK)  # mkstemp makes 0600; these are ordinary files
+        with os.fdopen(fd, "wb") as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        if overwrite:
+            os.replace(tmp, path)
+        else:
+            try:
+                os.link(tmp, path)  # fails if the name exists: no window for a racing writer
+            finally:
+                Path(tmp).unlink(missing_ok=True)
+        fsync_dir(path.parent)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def atomic_write_bytes(path: str | Path, data: bytes, overwrite: bool = True) -> Path:
+    with atomic_output(path, overwrite) as fh:
+        fh.write(data)
+    return Path(path)
+
+
+def atomic_write_text(path: str | Path, text: str, overwrite: bool = True) -> Path:
+    return atomic_write_bytes(path, text.encode("utf-8"), overwrite)
