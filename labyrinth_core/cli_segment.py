@@ -78,6 +78,20 @@ def _maze_of(game: GameFile, option: str | None) -> Maze:
     return maze
 
 
+def _check_png(path: str | None) -> None:
+    """Fail before segmenting when --png cannot be written (a folder, or under a file)."""
+    if not path:
+        return
+    out = Path(path)
+    if out.is_dir():
+        raise LabyrinthError(f"--png {out} is a folder: give a file name such as {out / 'segments.png'}")
+    for parent in out.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise LabyrinthError(f"--png {out}: {parent} is a file, not a folder")
+            break
+
+
 def open_game(text: str, maze_option: str | None, store: DemoStore) -> tuple[GameFile, Maze]:
     """A game by store id or by path, and the maze to segment it on."""
     if text.endswith(".npz") or "/" in text or Path(text).is_file():
@@ -92,6 +106,7 @@ def run_segment(args: argparse.Namespace) -> int:
     from .segmentation import observe_with_noise, segment_game
 
     noise = _noise_m(args)
+    _check_png(args.png)
     game, maze = open_game(args.game, args.maze, _store(args))
     arrays = observe_with_noise(game.arrays, noise, args.seed) if noise > 0 else game
     seg = segment_game(arrays, maze, game_id=game.id)
@@ -100,7 +115,12 @@ def run_segment(args: argparse.Namespace) -> int:
         from .segmentation.figure import save_figure3
 
         title = f"{game.id or Path(args.game).name} on {maze.name}" + (f", {args.noise_mm:g} mm noise" if noise else "")
-        out = save_figure3(maze, seg, args.png, title=title)
+        try:
+            out = save_figure3(maze, seg, args.png, title=title)
+        except OSError as exc:
+            raise LabyrinthError(f"cannot write --png {args.png}: {exc.strerror or exc}") from None
+        except ValueError as exc:  # matplotlib: a suffix it cannot write
+            raise LabyrinthError(f"--png {args.png}: {exc}") from None
     if args.json:
         print_json(seg.to_dict(full=args.full))
         return 0

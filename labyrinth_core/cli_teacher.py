@@ -140,6 +140,8 @@ def run(args: argparse.Namespace) -> int:
 
     attempts = _check_args(args)
     maze = load_maze(args.maze)
+    if args.demos_dir is not None and args.demos_dir.exists() and not args.demos_dir.is_dir():
+        raise LabyrinthError(f"--demos-dir {args.demos_dir} is a file, not a folder")
     store = DemoStore(args.demos_dir)
     store.folder(maze.name)  # a maze name that cannot be a folder fails here, before any play
     summary = play(maze, args.games, args.seed, attempts, store, progress_bar=not args.json)

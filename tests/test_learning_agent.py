@@ -174,3 +174,12 @@ def test_observe_options_are_checked(tmp_path: Path, capsys: pytest.CaptureFixtu
         assert main(["experiment", "observe", "--out", out, "--no-progress", *extra]) == 2
         err = capsys.readouterr().err
         assert err.startswith("labyrinth: error:") and err.count("\n") == 1
+    with pytest.raises(ExperimentError, match="write the smaller number first"):
+        parse_demos("5..1")
+    a_file = tmp_path / "a-file"
+    a_file.write_text("x")
+    for where, text in ((a_file, "exists and is not a folder"), (a_file / "sub", "cannot create --out")):
+        assert main(["experiment", "observe", "--out", str(where), "--no-progress", "--demos", "1", "--trials", "1",
+                     "--games", "1"]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("labyrinth: error:") and err.count("\n") == 1 and text in err, err

@@ -157,3 +157,17 @@ def test_segment_game_takes_a_game_file_or_arrays(demos):
     assert [(i.kind, i.start, i.end) for i in a.instances] == [(i.kind, i.start, i.end) for i in b.instances]
     with pytest.raises(ValueError):
         segment_game({"time": game.time}, BOX)
+
+
+def test_a_bad_png_path_is_one_line(demos, capsys, tmp_path):
+    root, maze_file, _ = demos
+    a_file = tmp_path / "a-file"
+    a_file.write_text("x")
+    base = ("segment", "tour", "--demos-dir", root / "demos", "--maze", maze_file, "--png")
+    code, _, err = run(capsys, *base, a_file / "x.png")
+    one_line_error(code, err, "is a file, not a folder")
+    code, _, err = run(capsys, *base, tmp_path)
+    one_line_error(code, err, "is a folder")
+    code, _, err = run(capsys, *base, tmp_path / "x.nosuchformat")
+    one_line_error(code, err, "not supported")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file"]  # no temporary file left behind

@@ -147,6 +147,12 @@ def test_teacher_command_reports_a_shortfall_and_bad_options(tmp_path: Path, cap
     assert main(["teacher", "--games", "0", "--demos-dir", str(root)]) == 2
     assert "--games must be at least 1" in capsys.readouterr().err
     assert main(["teacher", "--maze", "no-such-maze", "--demos-dir", str(root)]) == 2
+    capsys.readouterr()
+    a_file = tmp_path / "a-file"
+    a_file.write_text("x")
+    assert main(["teacher", "--games", "1", "--demos-dir", str(a_file)]) == 2
+    err = capsys.readouterr().err
+    assert "is a file, not a folder" in err and err.count("\n") == 1 and "teacher on" not in err  # before any play
 
 
 @pytest.mark.skipif(not (default_demos_dir() / DEFAULT_MAZE).is_dir(), reason="no shipped database")

@@ -65,7 +65,8 @@ def parse_demos(text: str) -> list[int]:
             if sep:
                 a, b = int(lo), int(hi)
                 if b < a:
-                    raise ValueError
+                    raise ExperimentError(f"--demos range {part.strip()!r} is empty: write the smaller number first, "
+                                          f"e.g. {b}..{a}")
                 out.extend(range(a, b + 1))
             else:
                 out.append(int(lo))
@@ -173,6 +174,10 @@ def run_experiment(
         raise ExperimentError(f"--jobs must be at least 1, got {jobs}")
     if out.exists() and not out.is_dir():
         raise ExperimentError(f"--out {out} exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ExperimentError(f"cannot create --out {out}: {exc.strerror or exc}") from None
     state_path = out / "config.json"
     if state_path.exists() and not fresh:
         try:
