@@ -55,6 +55,11 @@ def configure_observe(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print summary.json instead of the table")
 
 
+def _check_seed(seed: int) -> None:
+    if seed < 0:  # numpy's SeedSequence takes non-negative integers only
+        raise LabyrinthError(f"--seed must be 0 or more, got {seed}")
+
+
 def learner_config(text: str | None):  # noqa: ANN201 - LearnerConfig
     """The default learner settings with the overrides of a JSON object (nested like LearnerConfig)."""
     import json
@@ -96,6 +101,7 @@ def run_observe(args: argparse.Namespace) -> int:
     for name in ("trials", "games"):
         if getattr(args, name) < 1:
             raise LabyrinthError(f"--{name} must be at least 1, got {getattr(args, name)}")
+    _check_seed(args.seed)
     learner = learner_config(args.learner)
     if args.neighbours is not None:
         if not 2 <= args.neighbours <= 6:
@@ -135,6 +141,7 @@ def run_bench_agent(args: argparse.Namespace) -> int:
     for name in ("demos", "games", "memory"):
         if getattr(args, name) < 1:
             raise LabyrinthError(f"--{name} must be at least 1, got {getattr(args, name)}")
+    _check_seed(args.seed)
     f = bench_agent(args.maze, args.demos, args.games, args.seed, args.demos_dir, args.memory)
     if args.json:
         print_json(f)

@@ -55,6 +55,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 def _noise_m(args: argparse.Namespace) -> float:
     if not (math.isfinite(args.noise_mm) and 0 <= args.noise_mm <= 10):
         raise LabyrinthError(f"--noise-mm must be between 0 and 10, got {args.noise_mm}")
+    if args.seed < 0:  # numpy's SeedSequence takes non-negative integers only
+        raise LabyrinthError(f"--seed must be 0 or more, got {args.seed}")
     return args.noise_mm / 1000.0
 
 

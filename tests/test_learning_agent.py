@@ -103,7 +103,7 @@ def test_agent_policy_spec() -> None:
     run_game(MAZE, agent, seed=0, game=game)
     assert game.steps > 0
     for bad in ("agent:k=x", "agent:k=2,demos=a", "agent:colour=red", "agent:k=0", "agent:maze=nowhere",
-                "agent:demos=no-such-game", "agent:k=51"):
+                "agent:demos=no-such-game", "agent:k=51", "agent:seed=-1"):
         with pytest.raises(LabyrinthError):
             make_policy(bad)
     easy = load_maze("brio-easy")
@@ -183,3 +183,8 @@ def test_observe_options_are_checked(tmp_path: Path, capsys: pytest.CaptureFixtu
                      "--games", "1"]) == 2
         err = capsys.readouterr().err
         assert err.startswith("labyrinth: error:") and err.count("\n") == 1 and text in err, err
+    for argv in (["experiment", "observe", "--out", out, "--no-progress", "--seed", "-1"],
+                 ["bench", "agent", "--seed", "-1"]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("labyrinth: error:") and err.count("\n") == 1 and "--seed must be 0 or more" in err, err

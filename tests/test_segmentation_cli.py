@@ -112,6 +112,11 @@ def test_user_mistakes_are_one_line(demos, capsys, tmp_path):
     one_line_error(code, err, "no demonstration 'nosuch'")
     code, _, err = run(capsys, "segment", "tour", "--demos-dir", root / "demos", "--maze", maze_file, "--noise-mm", "-1")
     one_line_error(code, err, "--noise-mm")
+    code, _, err = run(capsys, "segment", "tour", "--demos-dir", root / "demos", "--maze", maze_file, "--noise-mm", "1",
+                       "--seed", "-1")
+    one_line_error(code, err, "--seed must be 0 or more")
+    code, _, err = run(capsys, "segment-stats", "--maze", maze_file, "--demos-dir", root / "demos", "--seed", "-1")
+    one_line_error(code, err, "--seed must be 0 or more")
     code, _, err = run(capsys, "segment-stats", "--maze", "brio-medium", "--demos-dir", tmp_path / "empty")
     one_line_error(code, err, "no games for maze 'brio-medium'")
     code, _, err = run(capsys, "segment", "tour", "--demos-dir", root / "demos", "--maze", "brio-medium")

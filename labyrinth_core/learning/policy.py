@@ -47,6 +47,8 @@ def make_agent_policy(args: str):  # noqa: ANN201 - a Policy
             k, seed = int(spec.get("k", 5)), int(spec.get("seed", 0))
         except ValueError:
             raise PolicyError("agent k= and seed= must be integers") from None
+        if seed < 0:  # numpy's SeedSequence takes non-negative integers only
+            raise PolicyError(f"agent seed= must be 0 or more, got {seed}")
         entries = pick_demos(database(store, maze), k, np.random.default_rng(seed))
         ids = [e.id for e in entries]
         games = [store.load(e.id, maze) for e in entries]
