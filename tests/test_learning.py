@@ -193,6 +193,10 @@ def test_action_generation_is_the_same_on_a_mirrored_wall() -> None:
     x, y = training_pairs(insts)
     fit = model.predict_many(x)
     assert np.abs(fit - y).max() < 2e-3  # the known law is linear: LWR recovers it
+    # the folded one-product predictions equal the blend written out
+    for xi, fi in zip(x[::37], fit[::37]):
+        assert np.allclose(model.predict(xi), model.predict_reference(xi), atol=1e-12)
+        assert np.allclose(model.predict(xi), fi, atol=1e-12)
     probe = wall_roll(np.random.default_rng(99), 0)
     r0 = instance_frame(probe)
     k = 10

@@ -169,9 +169,6 @@ class Contacts:
             self.tolerance,
         )
 
-    def walls_at(self, step: int) -> tuple[int, ...]:
-        return tuple(int(j) for j in np.flatnonzero(self.mask[step]))
-
 
 def true_runs(flags: np.ndarray) -> list[tuple[int, int]]:
     """Half-open runs of True in a 1-D bool array."""

@@ -115,9 +115,4 @@ def save_figure3(maze: Maze, seg: Segmentation, out: str | Path, title: str = ""
     return save_figure(figure3(maze, seg, title), out)
 
 
-def primitive_legend_symbols() -> dict[str, str]:
-    """Primitive name -> matplotlib marker (the paper's symbols)."""
-    return {k.value: SYMBOLS[k] for k in PrimitiveType}
-
-
 __all__ = ["figure3", "save_figure3", "draw_raw", "draw_contacts", "draw_primitives", "COLOURS"]

@@ -22,7 +22,7 @@ from ..game import Event
 from ..gamefile import GameFile
 from ..maze import Maze, load_maze
 from ..primitives import PrimitiveInstance, PrimitiveType, game_states
-from .events import Contacts, ContactInterval, CriticalEvent, Track, detect_contacts, true_runs
+from .events import ContactInterval, CriticalEvent, Track, detect_contacts, true_runs
 from .pieces import Piece, build_pieces
 from .recognizers import RECOGNIZERS, Claim, Context, SegmenterConfig, guide_ok
 from .walls import WallSet
@@ -194,9 +194,3 @@ def _resolve(claims: list[Claim], ctx: Context, game_id: str) -> list[PrimitiveI
         )
     return out
 
-
-def contacts_of(game: GameFile | dict[str, np.ndarray], maze: Maze, config: SegmenterConfig | None = None) -> Contacts:
-    """Only the contact detection (for tests and diagnostics)."""
-    cfg = config or SegmenterConfig()
-    track = Track.from_arrays(_arrays_of(game), gravity=cfg.detector.gravity)
-    return detect_contacts(track, WallSet.from_maze(maze), cfg.detector)

@@ -46,9 +46,6 @@ class WallSet:
     def __len__(self) -> int:
         return len(self.a)
 
-    def is_frame(self, wall: int) -> bool:
-        return wall >= self.maze_walls
-
     def measure(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """For each point and wall: projection parameter t (0..1), gap between ball and wall
         surface (m, negative when pressed in), and unit normal from the wall to the ball.
