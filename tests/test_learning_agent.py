@@ -188,3 +188,15 @@ def test_observe_options_are_checked(tmp_path: Path, capsys: pytest.CaptureFixtu
         assert main(argv) == 2
         err = capsys.readouterr().err
         assert err.startswith("labyrinth: error:") and err.count("\n") == 1 and "--seed must be 0 or more" in err, err
+
+
+def test_an_agent_given_the_mazes_path_progress_shares_it(demos: list[GameFile]) -> None:
+    from labyrinth_core.learning.build import agent_from_instances
+    from labyrinth_core.progress import PathProgress
+
+    instances = observed_instances(demos[:1], MAZE)
+    shared = PathProgress(MAZE)
+    agent = agent_from_instances(MAZE, instances, progress=shared)
+    own = agent_from_instances(MAZE, instances)
+    assert agent._path is shared and own._path is not shared
+    assert np.array_equal(agent.memory.progress, own.memory.progress)

@@ -93,13 +93,16 @@ def _worker_context(cfg: ObserveConfig) -> dict:
     if _WORKER.get("key") != cfg.fingerprint():
         from ..learning.build import database
         from ..maze import load_maze
+        from ..progress import PathProgress
         from ..store import DemoStore
 
         maze = load_maze(cfg.maze)
         store = DemoStore(cfg.demos_dir)
         _WORKER.clear()
+        # One PathProgress per process (building its table takes longer than an agent game): it only
+        # answers lookups, so every test game and agent can share it.
         _WORKER.update(key=cfg.fingerprint(), maze=maze, store=store, entries=database(store, maze, cfg.player),
-                       instances={})
+                       instances={}, progress=PathProgress(maze))
     return _WORKER
 
 
@@ -117,11 +120,13 @@ def run_trial(cfg: ObserveConfig, k: int, trial: int, figure_dir: Path | None = 
         if e.id not in ctx["instances"]:
             ctx["instances"][e.id] = observed_instances([store.load(e.id, maze)], maze)
         instances.extend(ctx["instances"][e.id])
-    agent = agent_from_instances(maze, instances, cfg.learner, name=f"agent:observe-k{k}-t{trial}")
+    agent = agent_from_instances(maze, instances, cfg.learner, name=f"agent:observe-k{k}-t{trial}",
+                                 progress=ctx["progress"])
     rules = GameRules(max_game_seconds=cfg.max_game_seconds)
     games = []
     for j, s in enumerate(seeds):
-        game = run_game(maze, agent, seed=s, game=Game(maze, rules, record=figure_dir is not None))
+        game = run_game(maze, agent, seed=s, game=Game(maze, rules, record=figure_dir is not None,
+                                                       progress=ctx["progress"]))
         r = game.result()
         games.append({"game": j, "seed": s, **r.model_dump(), "primitives": len(agent.log.records)})
         if figure_dir is not None:

@@ -86,6 +86,7 @@ class PrimitiveAgent:
         config: LearnerConfig | None = None,
         physics: PhysicsConfig | None = None,
         name: str = "agent",
+        progress: PathProgress | None = None,  # the maze's, if the caller has one: building it takes ~0.2 s
     ) -> None:
         self.maze = maze
         self.memory = memory
@@ -100,7 +101,7 @@ class PrimitiveAgent:
         term = self.config.termination
         self._timeout_steps = int(round(term.timeout / self.dt))
         self._walls = WallProximity(maze, term.release_tolerance)
-        self._path = PathProgress(maze)
+        self._path = progress or PathProgress(maze)
         if self.memory.progress is None:
             self.memory.set_progress(self._path.arc_length_many(self.memory.states[:, :2]))
         self._on_tol = term.contact_tolerance

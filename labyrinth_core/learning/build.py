@@ -12,6 +12,7 @@ from ..errors import LabyrinthError
 from ..gamefile import GameFile
 from ..maze import Maze
 from ..primitives import PrimitiveInstance
+from ..progress import PathProgress
 from ..store import DemoEntry, DemoStore
 from .agent import PrimitiveAgent
 from .config import LearnerConfig
@@ -35,7 +36,8 @@ def observed_instances(games: Sequence[GameFile], maze: Maze) -> list[PrimitiveI
 
 
 def agent_from_instances(
-    maze: Maze, instances: Sequence[PrimitiveInstance], config: LearnerConfig | None = None, name: str = "agent"
+    maze: Maze, instances: Sequence[PrimitiveInstance], config: LearnerConfig | None = None, name: str = "agent",
+    progress: PathProgress | None = None,
 ) -> PrimitiveAgent:
     if not instances:
         raise LearningError("the demonstrations contain no recognisable primitive: nothing to learn from")
@@ -43,7 +45,8 @@ def agent_from_instances(
     pc = config.pieces
     pieces = straight_pieces(instances, pc.tolerance, pc.min_steps) if pc.split else list(instances)
     stored = pieces + continuations(pieces, pc.continuation_every) if pc.continuation_every else pieces
-    return PrimitiveAgent.from_instances(maze, pieces, config, name=name, memory_instances=stored)
+    return PrimitiveAgent.from_instances(maze, pieces, config, name=name, memory_instances=stored,
+                                       progress=progress)
 
 
 def agent_from_games(
