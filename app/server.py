@@ -12,6 +12,7 @@ import contextlib
 import io
 import logging
 import signal
+import socket
 import sys
 import threading
 from collections.abc import Sequence
@@ -145,9 +146,27 @@ def serve(config: AppConfig, ready: threading.Event | None = None) -> int:
     return 0
 
 
+def check_host(host: str) -> None:
+    """Fail in one line when `host` is not an address of this machine.
+
+    viser answers any bind error by trying the next port, so without this check a mistyped or
+    foreign --host makes `serve` hang silently instead of saying what is wrong.
+    """
+    try:
+        family, kind, proto, _, address = socket.getaddrinfo(
+            host or None, 0, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)[0]
+        with socket.socket(family, kind, proto) as probe:
+            probe.bind(address)
+    except OSError as exc:
+        raise LabyrinthError(f"cannot listen on --host {host}: {exc.strerror or exc}") from None
+
+
 def config_from_args(args: argparse.Namespace) -> AppConfig:
     if not 0 <= args.port <= 65535:
         raise LabyrinthError(f"--port must be between 0 and 65535, got {args.port}")
+    check_host(args.host)
+    if args.replays_dir is not None and args.replays_dir.exists() and not args.replays_dir.is_dir():
+        raise LabyrinthError(f"--replays-dir {args.replays_dir} is a file, not a folder")
     if args.demos_dir is not None and args.demos_dir.exists() and not args.demos_dir.is_dir():
         raise LabyrinthError(f"--demos-dir {args.demos_dir} is a file, not a folder")
     return AppConfig(args.host, args.port, args.maze, args.demos_dir, args.mazes_dir, args.replays_dir)

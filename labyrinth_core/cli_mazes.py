@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from .errors import LabyrinthError
 from .maze import builtin_maze_names, load_maze
 
 
@@ -53,7 +54,12 @@ def run_show(args: argparse.Namespace) -> int:
     if args.png:
         from .drawing import save_maze_png
 
-        save_maze_png(load_maze(args.maze), args.png)
+        try:
+            save_maze_png(load_maze(args.maze), args.png)
+        except OSError as exc:  # a folder, a path under a file, a folder we cannot write
+            raise LabyrinthError(f"cannot write --png {args.png}: {exc.strerror or exc}") from None
+        except ValueError as exc:  # matplotlib: a suffix it cannot write
+            raise LabyrinthError(f"--png {args.png}: {exc}") from None
     if args.json:
         print_json(summary)
     else:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 from .errors import LabyrinthError
 from .game import GameRules, run_game
@@ -30,8 +31,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from .cli import print_json
 
-    if not args.max_seconds > 0:
-        raise LabyrinthError(f"--max-seconds must be positive, got {args.max_seconds}")
+    if not 0 < args.max_seconds < math.inf:
+        raise LabyrinthError(f"--max-seconds must be a positive finite number, got {args.max_seconds}")
     maze = load_maze(args.maze)
     policy = make_policy(args.policy)
     game = run_game(maze, policy, seed=args.seed, rules=GameRules(max_game_seconds=args.max_seconds))
