@@ -6,6 +6,7 @@ the target (or hard-linked, when an existing file must not be replaced).
 
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
 from collections.abc import Iterator
@@ -46,7 +47,10 @@ def atomic_output(path: str | Path, overwrite: bool = True) -> Iterator[BinaryIO
     (raises FileExistsError). Other failures raise OSError; the temporary file is removed.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:  # a folder on the way is a file; callers read FileExistsError as "target exists"
+        raise NotADirectoryError(errno.ENOTDIR, "a folder on the path is a file", str(path.parent)) from None
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         os.fchmod(fd, 0o666 & ~_UMASK)  # mkstemp makes 0600; these are ordinary files

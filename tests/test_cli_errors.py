@@ -20,7 +20,7 @@ def test_mazes_show_reports_an_unwritable_png_in_one_line(capsys, tmp_path):
     a_file.write_text("x")
     for target, words in [
         (tmp_path, "Is a directory"),  # a folder, not a file name
-        (a_file / "maze.png", "cannot write"),  # under a file
+        (a_file / "maze.png", "a folder on the path is a file"),
         (tmp_path / "maze.nosuchformat", "not supported"),
     ]:
         line = one_line_error(capsys, "mazes", "show", "brio-easy", "--png", str(target))
@@ -48,3 +48,10 @@ def test_serve_accepts_local_hosts_and_rejects_a_replays_dir_that_is_a_file(tmp_
     a_file.write_text("x")
     with pytest.raises(LabyrinthError, match="--replays-dir .* is a file"):
         config_from_args(_serve_args(tmp_path, replays_dir=a_file))
+
+
+def test_a_game_file_under_a_file_is_not_reported_as_already_existing(capsys, tmp_path):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    line = one_line_error(capsys, "play", "--max-seconds", "1", "--out", str(a_file / "game.npz"))
+    assert "cannot write" in line and "a folder on the path is a file" in line and "already exists" not in line
