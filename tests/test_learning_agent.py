@@ -200,3 +200,28 @@ def test_an_agent_given_the_mazes_path_progress_shares_it(demos: list[GameFile])
     own = agent_from_instances(MAZE, instances)
     assert agent._path is shared and own._path is not shared
     assert np.array_equal(agent.memory.progress, own.memory.progress)
+
+
+def test_learners_and_segmenter_see_only_what_an_observer_sees() -> None:
+    """Source check: no learner or segmenter module reads the teacher's intent labels (only the
+    segmenter's scoring does) or the simulator (BoardSim, pymunk, its contact reports)."""
+    import ast
+
+    import labyrinth_core
+
+    root = Path(labyrinth_core.__file__).parent
+    files = [*root.glob("learning/*.py"), *root.glob("segmentation/*.py"), *root.glob("experiments/*.py")]
+    assert len(files) > 15
+    for f in files:
+        tree = ast.parse(f.read_text())
+        names = {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)}
+        names |= {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+        modules = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+        modules |= {n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+        imported = {a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) for a in n.names}
+        rel = f.relative_to(root).as_posix()
+        if rel != "segmentation/stats.py":  # the agreement score compares with the labels
+            assert "intent" not in names and "IntentSpan" not in imported, rel
+        assert not any("pymunk" in m for m in modules), rel
+        assert not ({"BoardSim", "WallContact"} & (names | imported)), rel
+        assert "sim" not in names or rel == "learning/live.py", rel  # live.py reads the ball to draw it
