@@ -19,10 +19,10 @@ from labyrinth_core.maze import Maze
 from labyrinth_core.physics import PhysicsConfig
 from labyrinth_core.progress import PathProgress
 
+from .pacing import MAX_CATCH_UP_STEPS, WallClockPacer  # noqa: F401 (MAX_CATCH_UP_STEPS: re-exported)
+
 MAX_NAME_LENGTH = 40  # what the game file's `human:` player pattern allows
 _NAME_CHARS = re.compile(r"^[A-Za-z0-9 _.\-]+$")
-# A long stall (a suspended laptop, a busy machine) is skipped rather than replayed at once.
-MAX_CATCH_UP_STEPS = 6
 
 
 _progress_cache: dict[str, PathProgress] = {}
@@ -99,6 +99,7 @@ class PlaySession:
         self.generation = 0  # counts new games: lets a held drag notice that the board was reset under it
         self._rules = rules
         self._physics = physics
+        self._pacer = WallClockPacer()
         self.load_maze(maze)
 
     # --- set-up -----------------------------------------------------------------------
@@ -115,8 +116,7 @@ class PlaySession:
         self.game.reset()
         self.phase = Phase.READY
         self.command = (0.0, 0.0)
-        self._anchor_time: float | None = None
-        self._anchor_steps = 0
+        self._pacer.clear()
 
     # --- commands from the page ---------------------------------------------------------
     def set_command(self, cx: float, cy: float) -> tuple[float, float]:
@@ -154,25 +154,21 @@ class PlaySession:
 
     # --- the clock ---------------------------------------------------------------------
     def _anchor(self, now: float) -> None:
-        self._anchor_time = now
-        self._anchor_steps = self.game.steps
+        self._pacer.anchor(now, self.game.steps)
 
     def steps_due(self, now: float) -> int:
+        """Steps the game is behind the wall clock (uncapped)."""
         with self.lock:
-            if self.phase is not Phase.RUNNING or self._anchor_time is None:
+            if self.phase is not Phase.RUNNING:
                 return 0
-            target = self._anchor_steps + int((now - self._anchor_time) / self.game.dt)
-            return max(0, target - self.game.steps)
+            return self._pacer.behind(now, self.game.steps, self.game.dt)
 
     def catch_up(self, now: float) -> list[Notice]:
         """Step the game until its play time matches the wall clock since Start (minus pauses)."""
         with self.lock:
-            due = self.steps_due(now)
-            if due > MAX_CATCH_UP_STEPS:
-                due = MAX_CATCH_UP_STEPS
-                self._anchor_time = now
-                self._anchor_steps = self.game.steps + due
-            return self.advance(due)
+            if self.phase is not Phase.RUNNING:
+                return []
+            return self.advance(self._pacer.due(now, self.game.steps, self.game.dt))
 
     def advance(self, steps: int) -> list[Notice]:
         """Run `steps` control steps on the latest command (only while running)."""

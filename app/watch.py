@@ -25,8 +25,9 @@ from labyrinth_core.maze import Maze
 from labyrinth_core.primitives import PrimitiveType
 from labyrinth_core.store import DemoEntry
 
+from .pacing import WallClockPacer
 from .recording import DemoLibrary
-from .session import MAX_CATCH_UP_STEPS, Notice, describe_result, shared_progress
+from .session import Notice, describe_result, shared_progress
 
 log = logging.getLogger(__name__)
 WATCH_SPEEDS = (1.0, 2.0, 4.0)
@@ -120,10 +121,9 @@ class AgentRun:
         self.seed = seed
         self.game = Game(maze, progress=shared_progress(maze))
         self.agent.reset(seed)
+        self._pacer = WallClockPacer()
         self.set_speed(speed)
         self.error: str | None = None
-        self._anchor_time: float | None = None
-        self._anchor_steps = 0
 
     @property
     def done(self) -> bool:
@@ -135,29 +135,18 @@ class AgentRun:
             raise ValueError(f"watch speed must be positive, got {speed}")
         with self.lock:
             self.speed = float(speed)
-            if now is not None and self._anchor_time is not None:
-                self._anchor(now)
-
-    def _anchor(self, now: float) -> None:
-        self._anchor_time = now
-        self._anchor_steps = self.game.steps
+            if now is not None and self._pacer.time is not None:
+                self._pacer.anchor(now, self.game.steps)
 
     def catch_up(self, now: float) -> list[Notice]:
         """Step the agent's game until its play time matches the wall clock since the start times the speed."""
         with self.lock:
             if self.done:
                 return []
-            if self._anchor_time is None:
-                self._anchor(now)
+            if self._pacer.time is None:  # the first frame starts the clock
+                self._pacer.anchor(now, self.game.steps)
                 return []
-            target = self._anchor_steps + int((now - self._anchor_time) * self.speed / self.game.dt)
-            due = target - self.game.steps
-            most = int(MAX_CATCH_UP_STEPS * self.speed)
-            if due > most:  # a stall (a busy machine): skip it rather than race through it
-                due = most
-                self._anchor_time = now
-                self._anchor_steps = self.game.steps + due
-            return self.advance(due)
+            return self.advance(self._pacer.due(now, self.game.steps, self.game.dt, self.speed))
 
     def advance(self, steps: int) -> list[Notice]:
         notices: list[Notice] = []
