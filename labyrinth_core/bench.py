@@ -351,6 +351,8 @@ def run_sim(args: argparse.Namespace) -> int:
         raise LabyrinthError(f"--round-seconds must be a positive number, got {args.round_seconds}")
     if args.balls_per_space is not None and args.balls_per_space < 1:
         raise LabyrinthError(f"--balls-per-space must be at least 1, got {args.balls_per_space}")
+    if args.seed < 0:  # numpy's generators take no negative seeds
+        raise LabyrinthError(f"--seed must be 0 or more, got {args.seed}")
     constant = _parse_constant(args.constant)
     maze = load_maze(args.maze)
     figures = measure_sim(

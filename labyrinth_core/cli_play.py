@@ -33,6 +33,8 @@ def run(args: argparse.Namespace) -> int:
 
     if not 0 < args.max_seconds < math.inf:
         raise LabyrinthError(f"--max-seconds must be a positive finite number, got {args.max_seconds}")
+    if args.seed < 0:  # numpy's generators take no negative seeds
+        raise LabyrinthError(f"--seed must be 0 or more, got {args.seed}")
     maze = load_maze(args.maze)
     policy = make_policy(args.policy)
     game = run_game(maze, policy, seed=args.seed, rules=GameRules(max_game_seconds=args.max_seconds))

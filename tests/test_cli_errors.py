@@ -15,6 +15,11 @@ def test_play_rejects_an_infinite_max_seconds(capsys):
     assert "--max-seconds" in one_line_error(capsys, "play", "--max-seconds", "inf")
 
 
+@pytest.mark.parametrize("argv", [["play", "--policy", "random"], ["bench", "sim", "--rounds", "1"]])
+def test_a_negative_seed_is_one_line_not_a_numpy_traceback(capsys, argv):
+    assert "--seed must be 0 or more" in one_line_error(capsys, *argv, "--seed", "-1")
+
+
 def test_mazes_show_reports_an_unwritable_png_in_one_line(capsys, tmp_path):
     a_file = tmp_path / "a_file"
     a_file.write_text("x")
