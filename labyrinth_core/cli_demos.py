@@ -153,6 +153,8 @@ def run_list(args: argparse.Namespace) -> int:
     from .cli import print_json
 
     store = _store(args)
+    if not store.root.exists():  # most likely a mistyped --demos-dir: say so rather than list nothing
+        raise LabyrinthError(f"no demonstration database at {store.root}")
     if args.maze:
         store.folder(args.maze)  # a bad name is a user mistake, not an empty list
     good, bad = store.scan(args.maze)

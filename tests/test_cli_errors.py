@@ -60,3 +60,8 @@ def test_a_game_file_under_a_file_is_not_reported_as_already_existing(capsys, tm
     a_file.write_text("x")
     line = one_line_error(capsys, "play", "--max-seconds", "1", "--out", str(a_file / "game.npz"))
     assert "cannot write" in line and "a folder on the path is a file" in line and "already exists" not in line
+
+
+def test_demos_list_of_a_missing_database_is_an_error_not_an_empty_list(capsys, tmp_path):
+    line = one_line_error(capsys, "demos", "list", "--demos-dir", str(tmp_path / "mistyped"))
+    assert "no demonstration database" in line and "mistyped" in line
