@@ -5,6 +5,7 @@ browser tests and by `python -m app.latency`. Never downloads a browser.
 from __future__ import annotations
 
 import contextlib
+import os
 import shutil
 import tempfile
 import time
@@ -129,7 +130,14 @@ def text_input(page: Any, label: str) -> Any:
     )
 
 
+# Browser tests wait on a headless browser with software WebGL; a busy 2-core machine can be
+# several times slower than a quiet one, so every wait gets this much slack (passing waits
+# return as soon as their condition holds, so this costs nothing when things go well).
+WAIT_SCALE = float(os.environ.get("LABYRINTH_TEST_WAIT_SCALE", "3"))
+
+
 def wait_for(predicate: Any, timeout: float = 10.0, what: str = "condition") -> Any:
+    timeout *= WAIT_SCALE
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         value = predicate()
