@@ -26,67 +26,30 @@ import platform
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import LabyrinthError
 from .maze import DEFAULT_MAZE, Maze, load_maze
+from .subcommands import SubcommandGroup
 
-BenchFunc = Callable[[argparse.Namespace], int]
 
 # The figures time the CPU this process used (`time.process_time`): on a machine shared with
 # other work, wall time measures the other work too. `--wall-clock` switches to wall time.
 CLOCKS: dict[str, Callable[[], float]] = {"process": time.process_time, "wall": time.perf_counter}
-Configure = Callable[[argparse.ArgumentParser], None]
-
-
-@dataclass(frozen=True)
-class _BenchCommand:
-    name: str
-    help: str
-    func: BenchFunc
-    configure: Configure | None
-    description: str | None
-
-
-_REGISTRY: dict[str, _BenchCommand] = {}
-_current: dict[str, object] = {"sub": None, "added": set()}  # the `bench` parser being built
-
-
-def add_bench_command(
-    name: str, help: str, func: BenchFunc, configure: Configure | None = None, description: str | None = None
-) -> None:
-    """Register `labyrinth bench NAME`: `configure(parser)` adds its options, `func(args)` runs it.
-
-    `help` is the one-line summary in `labyrinth bench --help`; `description` (default: help)
-    heads `labyrinth bench NAME --help`.
-    """
-    _REGISTRY[name] = _BenchCommand(name, help, func, configure, description)
-    sub = _current["sub"]
-    if sub is not None and name not in _current["added"]:  # bench's parser is already built
-        _add_parser(sub, _REGISTRY[name])
-
-
-def _add_parser(sub: argparse._SubParsersAction, cmd: _BenchCommand) -> None:
-    p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.description or cmd.help)
-    if cmd.configure:
-        cmd.configure(p)
-    p.set_defaults(func=cmd.func)
-    _current["added"].add(cmd.name)
+BENCH = SubcommandGroup(
+    "bench",
+    help="measure throughput (simulators, learners) on this machine",
+    description="Throughput benchmarks. Each prints its figures, or JSON with --json.",
+    dest="bench_command",
+    metavar="BENCHMARK",
+)
+# `labyrinth bench NAME`: add_bench_command(name, help, func, configure=None, description=None)
+add_bench_command = BENCH.add
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "bench",
-        help="measure throughput (simulators, learners) on this machine",
-        description="Throughput benchmarks. Each prints its figures, or JSON with --json.",
-    )
-    bsub = p.add_subparsers(dest="bench_command", metavar="BENCHMARK")
-    bsub.required = True
-    _current["sub"], _current["added"] = bsub, set()
-    for cmd in list(_REGISTRY.values()):
-        _add_parser(bsub, cmd)
+    BENCH.build(sub)
 
 
 # ---------------------------------------------------------------------------------------
