@@ -14,10 +14,10 @@ import numpy as np
 from collections.abc import Callable
 from typing import Any
 
-from labyrinth_core.maze import Maze
-from labyrinth_core.scene import PATH, BoardScene, add_marker, build_board_scene, set_board_pose
+from labyrinth_core.sim.maze import Maze
+from labyrinth_core.viz.scene import PATH, BoardScene, add_marker, build_board_scene, set_board_pose
 
-from .tilt import DragTilt
+from app.tilt import DragTilt
 
 FALL_MARK = (214, 48, 49)
 RESET_MARK = (230, 126, 34)

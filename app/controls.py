@@ -14,12 +14,12 @@ import math
 from collections.abc import Callable
 from typing import Any, Protocol
 
-from labyrinth_core.store import DemoEntry
+from labyrinth_core.demos.store import DemoEntry
 
-from .playback import SPEEDS
-from .segmentation_panel import SegmentationActions, SegmentationPanel
-from .session import Phase, Snapshot
-from .watch_panel import WatchActions, WatchPanel
+from app.playback import SPEEDS
+from app.segmentation_panel import SegmentationActions, SegmentationPanel
+from app.session import Phase, Snapshot
+from app.watch_panel import WatchActions, WatchPanel
 
 HOW_TO_PLAY = """\
 **Grab the board and push it** towards where the marble should roll: the board tilts as

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from labyrinth_core.primitives import PrimitiveType
+from labyrinth_core.segmentation.primitives import PrimitiveType
 
 
 def hex_rgb(colour: str) -> tuple[int, int, int]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from labyrinth_core.errors import MazeError
-from labyrinth_core.maze import Maze, builtin_maze_names, load_maze
+from labyrinth_core.sim.maze import Maze, builtin_maze_names, load_maze
 
 
 class MazeCatalog:

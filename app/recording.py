@@ -14,10 +14,10 @@ from collections.abc import Callable
 from pathlib import Path
 
 from labyrinth_core.errors import GameFileError
-from labyrinth_core.game import Game
-from labyrinth_core.gamefile import GameFile, GameMeta
-from labyrinth_core.maze import Maze
-from labyrinth_core.store import DemoEntry, DemoStore
+from labyrinth_core.sim.game import Game
+from labyrinth_core.demos.gamefile import GameFile, GameMeta
+from labyrinth_core.sim.maze import Maze
+from labyrinth_core.demos.store import DemoEntry, DemoStore
 
 log = logging.getLogger(__name__)
 Listener = Callable[[str], None]

@@ -11,9 +11,9 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from labyrinth_core.store import DemoEntry
+from labyrinth_core.demos.store import DemoEntry
 
-from .segmentation_view import LAYERS
+from app.segmentation_view import LAYERS
 
 INTRO = """\
 The paper's Figure 3 for one demonstration, on the board: the **raw trajectory**, the

@@ -16,13 +16,13 @@ from typing import Any
 
 import numpy as np
 
-from labyrinth_core.maze import Maze
-from labyrinth_core.primitives import PrimitiveType
-from labyrinth_core.scene import BoardScene
+from labyrinth_core.sim.maze import Maze
+from labyrinth_core.segmentation.primitives import PrimitiveType
+from labyrinth_core.viz.scene import BoardScene
 from labyrinth_core.segmentation import Segmentation
-from labyrinth_core.segmentation.figure import CONTACT, RAW, figure3
+from labyrinth_core.viz.figure3 import CONTACT, RAW, figure3
 
-from .marks import SVG_SYMBOL, hex_rgb, polyline_segments, svg_icon, symbol_segments
+from app.marks import SVG_SYMBOL, hex_rgb, polyline_segments, svg_icon, symbol_segments
 
 LAYERS = ("trajectory", "contacts", "starts", "subgoals")
 # heights above the playing surface (m): over the marked path (0.6 mm) and the fall marks (0.9 mm)
@@ -161,7 +161,7 @@ _figure_lock = threading.Lock()  # matplotlib's pyplot keeps global state: one f
 
 def figure3_image(maze: Maze, seg: Segmentation, title: str = "", dpi: int = 60) -> np.ndarray:
     """The three-panel Figure 3 of `labyrinth segment --png`, as an (H, W, 3) uint8 picture."""
-    from labyrinth_core.drawing import plt
+    from labyrinth_core.viz.maze_picture import plt
 
     with _figure_lock:
         fig = figure3(maze, seg, title)

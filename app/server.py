@@ -20,15 +20,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from labyrinth_core.cli_serve import add_arguments, default_replays_dir
+from labyrinth_core.cli.serve import add_arguments, default_replays_dir
 from labyrinth_core.errors import LabyrinthError
-from labyrinth_core.maze import DEFAULT_MAZE
-from labyrinth_core.store import DemoStore, default_demos_dir
+from labyrinth_core.sim.maze import DEFAULT_MAZE
+from labyrinth_core.demos.store import DemoStore, default_demos_dir
 
-from .board_view import app_camera
-from .mazes import MazeCatalog
-from .recording import DemoLibrary
-from .tab import Tab
+from app.board_view import app_camera
+from app.mazes import MazeCatalog
+from app.recording import DemoLibrary
+from app.tab import Tab
 
 log = logging.getLogger(__name__)
 POLL_SECONDS = 1.0  # how often the demonstration folders are checked for changes made elsewhere

@@ -14,12 +14,12 @@ from dataclasses import dataclass
 from enum import Enum
 
 from labyrinth_core.errors import LabyrinthError
-from labyrinth_core.game import Event, Game, GameResult, GameRules
-from labyrinth_core.maze import Maze
-from labyrinth_core.physics import PhysicsConfig
-from labyrinth_core.progress import PathProgress
+from labyrinth_core.sim.game import Event, Game, GameResult, GameRules
+from labyrinth_core.sim.maze import Maze
+from labyrinth_core.sim.physics import PhysicsConfig
+from labyrinth_core.sim.progress import PathProgress
 
-from .pacing import MAX_CATCH_UP_STEPS, WallClockPacer  # noqa: F401 (MAX_CATCH_UP_STEPS: re-exported)
+from app.pacing import MAX_CATCH_UP_STEPS, WallClockPacer  # noqa: F401 (MAX_CATCH_UP_STEPS: re-exported)
 
 MAX_NAME_LENGTH = 40  # what the game file's `human:` player pattern allows
 _NAME_CHARS = re.compile(r"^[A-Za-z0-9 _.\-]+$")

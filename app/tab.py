@@ -19,19 +19,20 @@ from pathlib import Path
 from typing import Any
 
 from labyrinth_core.errors import LabyrinthError
-from labyrinth_core.maze import Maze
-from labyrinth_core.replay import write_replay_html
-from labyrinth_core.segmentation import Segmentation, overlay_data, segment_game
+from labyrinth_core.sim.maze import Maze
+from labyrinth_core.viz.replay import write_replay_html
+from labyrinth_core.segmentation import Segmentation, segment_game
+from labyrinth_core.viz.overlay import overlay_data
 
-from .board_view import BoardView
-from .controls import Controls
-from .mazes import MazeCatalog
-from .playback import Playback
-from .recording import DemoLibrary
-from .segmentation_view import SegmentationOverlay, figure3_image, instances_table, legend_html, summary_text
-from .session import Notice, Phase, PlaySession, describe_result, player_id
-from .watch import AgentBuilder, AgentRun, WatchChoice, choose_demos, watch_text
-from .watch_view import AgentMarks
+from app.board_view import BoardView
+from app.controls import Controls
+from app.mazes import MazeCatalog
+from app.playback import Playback
+from app.recording import DemoLibrary
+from app.segmentation_view import SegmentationOverlay, figure3_image, instances_table, legend_html, summary_text
+from app.session import Notice, Phase, PlaySession, describe_result, player_id
+from app.watch import AgentBuilder, AgentRun, WatchChoice, choose_demos, watch_text
+from app.watch_view import AgentMarks
 
 log = logging.getLogger(__name__)
 FRAME_HZ = 60

@@ -18,16 +18,16 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from labyrinth_core.game import Event, Game, GameResult
+from labyrinth_core.sim.game import Event, Game, GameResult
 from labyrinth_core.learning.agent import PrimitiveAgent
 from labyrinth_core.learning.build import LearningError, agent_from_games, pick_demos
-from labyrinth_core.maze import Maze
-from labyrinth_core.primitives import PrimitiveType
-from labyrinth_core.store import DemoEntry
+from labyrinth_core.sim.maze import Maze
+from labyrinth_core.segmentation.primitives import PrimitiveType
+from labyrinth_core.demos.store import DemoEntry
 
-from .pacing import WallClockPacer
-from .recording import DemoLibrary
-from .session import Notice, describe_result, shared_progress
+from app.pacing import WallClockPacer
+from app.recording import DemoLibrary
+from app.session import Notice, describe_result, shared_progress
 
 log = logging.getLogger(__name__)
 WATCH_SPEEDS = (1.0, 2.0, 4.0)

@@ -9,9 +9,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any, Protocol
 
-from labyrinth_core.store import DemoEntry
+from labyrinth_core.demos.store import DemoEntry
 
-from .watch import WATCH_SPEEDS, WatchChoice
+from app.watch import WATCH_SPEEDS, WatchChoice
 
 INTRO = """\
 The agent **learns from observation**: it segments the demonstrations into primitives, keeps

@@ -14,11 +14,11 @@ from typing import Any
 
 import numpy as np
 
-from labyrinth_core.scene import BoardScene
-from labyrinth_core.segmentation.figure import COLOURS
+from labyrinth_core.viz.scene import BoardScene
+from labyrinth_core.viz.figure3 import COLOURS
 
-from .marks import hex_rgb, ring_segments
-from .watch import WatchFrame
+from app.marks import hex_rgb, ring_segments
+from app.watch import WatchFrame
 
 MEMORY_RGB = (120, 120, 120)
 Z_MEMORY, Z_USED, Z_SUBGOAL = 0.0011, 0.0013, 0.0017

@@ -11,9 +11,9 @@ try:
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0+src"
 
-from .game import Event, Game, GameResult, GameRules, Observation, Policy, run_game  # noqa: E402
-from .maze import DEFAULT_MAZE, Maze, builtin_maze_names, load_maze  # noqa: E402
-from .physics import BoardSim, BoardState, PhysicsConfig  # noqa: E402
+from .sim.game import Event, Game, GameResult, GameRules, Observation, Policy, run_game  # noqa: E402
+from .sim.maze import DEFAULT_MAZE, Maze, builtin_maze_names, load_maze  # noqa: E402
+from .sim.physics import BoardSim, BoardState, PhysicsConfig  # noqa: E402
 
 __all__ = [
     "DEFAULT_MAZE",

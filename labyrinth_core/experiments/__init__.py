@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..subcommands import Configure, Func, SubcommandGroup
+from ..cli.subcommands import Configure, Func, SubcommandGroup
 
 EXPERIMENTS = SubcommandGroup(
     "experiment",

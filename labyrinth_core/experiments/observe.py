@@ -25,9 +25,9 @@ from pathlib import Path
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from ..atomic import atomic_write_text
+from ..demos.atomic import atomic_write_text
 from ..errors import LabyrinthError
-from ..game import GameRules
+from ..sim.game import GameRules
 from ..learning.config import LearnerConfig
 
 SUMMARY_FORMAT = 1
@@ -92,9 +92,9 @@ _WORKER: dict = {}
 def _worker_context(cfg: ObserveConfig) -> dict:
     if _WORKER.get("key") != cfg.fingerprint():
         from ..learning.build import database
-        from ..maze import load_maze
-        from ..progress import PathProgress
-        from ..store import DemoStore
+        from ..sim.maze import load_maze
+        from ..sim.progress import PathProgress
+        from ..demos.store import DemoStore
 
         maze = load_maze(cfg.maze)
         store = DemoStore(cfg.demos_dir)
@@ -108,7 +108,7 @@ def _worker_context(cfg: ObserveConfig) -> dict:
 
 def run_trial(cfg: ObserveConfig, k: int, trial: int, figure_dir: Path | None = None) -> dict:
     """Learn from k random demonstrations and play the test games; the unit's record."""
-    from ..game import Game, run_game
+    from ..sim.game import Game, run_game
     from ..learning.build import agent_from_instances, observed_instances, pick_demos
 
     ctx = _worker_context(cfg)
@@ -130,7 +130,7 @@ def run_trial(cfg: ObserveConfig, k: int, trial: int, figure_dir: Path | None = 
         r = game.result()
         games.append({"game": j, "seed": s, **r.model_dump(), "primitives": len(agent.log.records)})
         if figure_dir is not None:
-            from ..gamefile import GameMeta, save_game
+            from ..demos.gamefile import GameMeta, save_game
 
             meta = GameMeta.for_game(game, player=f"agent:observe-k{k}-t{trial}", created="2000-01-01T00:00:00+00:00")
             save_game(figure_dir / f"agent-k{k}-t{trial}-g{j}.npz", game, meta)
@@ -167,8 +167,8 @@ def run_experiment(
     from tqdm import tqdm
 
     from ..learning.build import database
-    from ..maze import load_maze
-    from ..store import DemoStore
+    from ..sim.maze import load_maze
+    from ..demos.store import DemoStore
 
     out = Path(out)
     maze = load_maze(cfg.maze)
@@ -313,7 +313,7 @@ def format_summary(summary: dict) -> str:
 def draw_bars(summary: dict, out: Path) -> Path:
     import matplotlib.pyplot as plt
 
-    from ..drawing import save_figure
+    from ..viz.maze_picture import save_figure
 
     ks = list(summary["by_demos"])
     mean = [summary["by_demos"][k]["mean_time"] for k in ks]
@@ -333,7 +333,7 @@ def draw_bars(summary: dict, out: Path) -> Path:
 
 
 def _draw_track(ax, game, color: str, alpha: float) -> None:  # noqa: ANN001
-    from ..game import Event
+    from ..sim.game import Event
 
     pos = game.position * 100
     ev = game.events
@@ -350,10 +350,10 @@ def _draw_track(ax, game, color: str, alpha: float) -> None:  # noqa: ANN001
 def draw_games(cfg: ObserveConfig, record: dict, figure_dir: Path, out: Path) -> Path:
     import matplotlib.pyplot as plt
 
-    from ..drawing import draw_maze, save_figure
-    from ..gamefile import load_game
-    from ..maze import load_maze
-    from ..store import DemoStore
+    from ..viz.maze_picture import draw_maze, save_figure
+    from ..demos.gamefile import load_game
+    from ..sim.maze import load_maze
+    from ..demos.store import DemoStore
 
     maze = load_maze(cfg.maze)
     store = DemoStore(cfg.demos_dir)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..primitives import PrimitiveInstance, PrimitiveType
+from ..segmentation.primitives import PrimitiveInstance, PrimitiveType
 from .config import ActionConfig
 from .frames import frame_matrix, snap_to_axes, to_canonical
 

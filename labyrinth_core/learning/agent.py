@@ -22,11 +22,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import PolicyError
-from ..game import Observation
-from ..maze import Maze
-from ..physics import PhysicsConfig
-from ..primitives import PrimitiveInstance, PrimitiveType
-from ..progress import PathProgress
+from ..sim.game import Observation
+from ..sim.maze import Maze
+from ..sim.physics import PhysicsConfig
+from ..segmentation.primitives import PrimitiveInstance, PrimitiveType
+from ..sim.progress import PathProgress
 from .actions import ActionGenerator, primitive_frame
 from .config import LearnerConfig
 from .contact import WallProximity

@@ -9,11 +9,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..errors import LabyrinthError
-from ..gamefile import GameFile
-from ..maze import Maze
-from ..primitives import PrimitiveInstance
-from ..progress import PathProgress
-from ..store import DemoEntry, DemoStore
+from ..demos.gamefile import GameFile
+from ..sim.maze import Maze
+from ..segmentation.primitives import PrimitiveInstance
+from ..sim.progress import PathProgress
+from ..demos.store import DemoEntry, DemoStore
 from .agent import PrimitiveAgent
 from .config import LearnerConfig
 from .pieces import continuations, straight_pieces

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 
-from ..maze import Maze
+from ..sim.maze import Maze
 
 
 class WallProximity:

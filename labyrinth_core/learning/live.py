@@ -18,9 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..game import Game, GameResult, GameRules
-from ..maze import Maze
-from ..store import DemoStore
+from ..sim.game import Game, GameResult, GameRules
+from ..sim.maze import Maze
+from ..demos.store import DemoStore
 from .agent import PrimitiveAgent
 from .build import agent_from_games, database, pick_demos
 from .config import LearnerConfig

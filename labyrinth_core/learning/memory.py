@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..primitives import STATE_DIM, PrimitiveInstance, PrimitiveType
+from ..segmentation.primitives import STATE_DIM, PrimitiveInstance, PrimitiveType
 from .config import MetricConfig
 
 KINDS: tuple[PrimitiveType, ...] = tuple(PrimitiveType)

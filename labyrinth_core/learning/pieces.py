@@ -13,7 +13,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from ..primitives import PrimitiveInstance, PrimitiveType
+from ..segmentation.primitives import PrimitiveInstance, PrimitiveType
 
 KEEP_WHOLE = (PrimitiveType.CORNER,)  # settling in a corner moves the ball a few millimetres: never split
 

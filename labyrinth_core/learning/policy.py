@@ -13,9 +13,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import PolicyError
-from ..maze import DEFAULT_MAZE, load_maze
+from ..sim.maze import DEFAULT_MAZE, load_maze
 from ..policies import register_policy
-from ..store import DemoStore
+from ..demos.store import DemoStore
 
 KEYS = ("k", "seed", "demos", "maze", "dir")
 

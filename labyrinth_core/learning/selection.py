@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..primitives import PrimitiveType
+from ..segmentation.primitives import PrimitiveType
 from .memory import PrimitiveMemory
 
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..primitives import PrimitiveType
+from ..segmentation.primitives import PrimitiveType
 from .memory import KIND_CODE, PrimitiveMemory
 from .selection import select_primitive
 

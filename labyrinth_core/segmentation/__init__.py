@@ -6,12 +6,12 @@
 - `pieces`: the event sequence as free flight, rides along walls and stays in corners;
 - `recognizers`: one search per primitive;
 - `segmenter`: `segment_game(game, maze) -> Segmentation`;
-- `figure`: the paper's Figure 3; `overlay`: the same for a 3D view; `stats`: measurement.
+- `primitives`: the five primitive types and `PrimitiveInstance`;
+- `stats`: measurement against the teacher's labels. (Pictures of a segmentation are in `viz`.)
 """
 
 from .events import ContactInterval, CriticalEvent, DetectorConfig
 from .noise import observe_with_noise
-from .overlay import overlay_data, overlay_for_game
 from .recognizers import SegmenterConfig
 from .segmenter import KINDS, Segmentation, segment_game
 
@@ -23,7 +23,5 @@ __all__ = [
     "SegmenterConfig",
     "Segmentation",
     "observe_with_noise",
-    "overlay_data",
-    "overlay_for_game",
     "segment_game",
 ]

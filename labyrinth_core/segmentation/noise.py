@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import savgol_filter
 
-from ..game import Event
+from ..sim.game import Event
 
 BREAK_EVENTS = int(Event.HOLE | Event.RESET)
 

@@ -18,10 +18,10 @@ from typing import Any
 
 import numpy as np
 
-from ..game import Event
-from ..gamefile import GameFile
-from ..maze import Maze, load_maze
-from ..primitives import PrimitiveInstance, PrimitiveType, game_states
+from ..sim.game import Event
+from ..demos.gamefile import GameFile
+from ..sim.maze import Maze, load_maze
+from .primitives import PrimitiveInstance, PrimitiveType, game_states
 from .events import ContactInterval, CriticalEvent, Track, detect_contacts, true_runs
 from .pieces import Piece, build_pieces
 from .recognizers import RECOGNIZERS, Claim, Context, SegmenterConfig, guide_ok

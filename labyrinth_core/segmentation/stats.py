@@ -33,9 +33,9 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from ..gamefile import GameFile
-from ..maze import Maze
-from ..primitives import PrimitiveType
+from ..demos.gamefile import GameFile
+from ..sim.maze import Maze
+from .primitives import PrimitiveType
 from .noise import observe_with_noise
 from .recognizers import SegmenterConfig
 from .segmenter import KINDS, Segmentation, segment_game

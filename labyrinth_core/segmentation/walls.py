@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..maze import Maze
+from ..sim.maze import Maze
 
 
 @dataclass(frozen=True)

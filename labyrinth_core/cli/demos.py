@@ -1,0 +1,409 @@
+"""`labyrinth demos list|show|validate|stats|delete|replay`: the demonstration database."""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import statistics
+import sys
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import GameFileError, LabyrinthError
+from ..sim.game import Event
+from ..demos.gamefile import GameFile, load_game
+from ..sim.maze import DEFAULT_MAZE, Maze, builtin_maze_names, load_maze
+from ..demos.store import DemoEntry, DemoStore, default_demos_dir, player_matches
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "demos",
+        help="list, inspect, check, replay and delete recorded games",
+        description="The demonstration database: one game per .npz file under DEMOS_DIR/<maze>/<id>.npz "
+        "(the shipped database is the repository's demos/ folder).",
+    )
+    dsub = p.add_subparsers(dest="demos_command", metavar="ACTION")
+    dsub.required = True
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--demos-dir", metavar="D", type=Path, default=None,
+                        help=f"root of the database (default: {default_demos_dir()})")
+    maze_help = "built-in maze name or maze JSON file"
+
+    lp = dsub.add_parser("list", parents=[common], help="list the stored games",
+                         description="List the usable games, sorted by maze and id. Unreadable files are "
+                         "skipped (and counted on stderr); `demos validate` says why.")
+    lp.add_argument("--maze", metavar="M", help="only this maze's games (a maze name)")
+    lp.add_argument("--player", metavar="P",
+                    help="only this player: a whole id (teacher:7), a kind (human, teacher, agent, policy) "
+                    "or a prefix ending in ':'")
+    lp.add_argument("--json", action="store_true", help="print a JSON list of games")
+    lp.set_defaults(func=run_list)
+
+    sp = dsub.add_parser("show", parents=[common], help="describe one game and draw its trajectory",
+                         description="Describe one game (by store id, or a path to a .npz file) and "
+                         "optionally draw the trajectory on the maze, hole falls and resets marked.")
+    sp.add_argument("game", metavar="ID", help="store id, or the path of a .npz game file")
+    sp.add_argument("--maze", metavar="M", help=f"{maze_help} (default: the maze the game names)")
+    sp.add_argument("--png", metavar="OUT.png", help="write a top view of the trajectory on the maze")
+    sp.add_argument("--json", action="store_true", help="print the metadata as JSON")
+    sp.set_defaults(func=run_show)
+
+    vp = dsub.add_parser("validate", parents=[common], help="check game files; exit 1 listing the bad ones",
+                         description="Check game files: readable, complete, consistent and played on the "
+                         "maze's current geometry. Without PATHs, every file in the database. Exits 1 "
+                         "and lists each bad file with the reason if any is bad.")
+    vp.add_argument("paths", nargs="*", metavar="PATH", type=Path, help="game files or folders of them")
+    vp.add_argument("--maze", metavar="M",
+                    help=f"{maze_help}: check the games against it (default: the built-in maze each game names)")
+    vp.add_argument("--json", action="store_true", help="print {checked, ok, bad: [{path, reason}]} as JSON")
+    vp.set_defaults(func=run_validate)
+
+    tp = dsub.add_parser("stats", parents=[common], help="counts, completions, falls and times of a maze's games",
+                         description="Summarise the stored games of one maze. Times are on the game clock "
+                         "(play time plus the penalties), in seconds.")
+    tp.add_argument("--maze", metavar="M", default=DEFAULT_MAZE, help="maze name (default: %(default)s)")
+    tp.add_argument("--player", metavar="P", help="only this player (as for `demos list`)")
+    tp.add_argument("--json", action="store_true",
+                    help="print flat JSON: games, completed, hole_falls, resets, time_min, time_median, time_max, ...")
+    tp.set_defaults(func=run_stats)
+
+    xp = dsub.add_parser("delete", parents=[common], help="delete one stored game",
+                         description="Delete one stored game by id (asks first unless --yes).")
+    xp.add_argument("game", metavar="ID", help="store id")
+    xp.add_argument("--maze", metavar="M", help="the maze's name, if the id is stored for several mazes")
+    xp.add_argument("--yes", "-y", action="store_true", help="do not ask for confirmation")
+    xp.set_defaults(func=run_delete)
+
+    rp = dsub.add_parser("replay", parents=[common], help="write a 3D replay page that plays offline",
+                         description="Write a self-contained HTML page that plays the game back in 3D "
+                         "(viser's offline player: pause, scrub, speed). Open it from disk in a browser.")
+    rp.add_argument("game", metavar="ID", help="store id, or the path of a .npz game file")
+    rp.add_argument("--html", metavar="OUT.html", required=True, type=Path, help="the page to write")
+    rp.add_argument("--maze", metavar="M", help=f"{maze_help} (default: the maze the game names)")
+    rp.add_argument("--fps", type=float, default=30.0, help="frames per second in the page (default: %(default)s)")
+    rp.set_defaults(func=run_replay)
+
+
+# -- helpers -----------------------------------------------------------------------------
+def _store(args: argparse.Namespace) -> DemoStore:
+    root = args.demos_dir
+    if root is not None and root.exists() and not root.is_dir():
+        raise LabyrinthError(f"--demos-dir {root} is a file, not a folder")
+    return DemoStore(root)
+
+
+def _maze_for(meta_maze: str, meta_hash: str, option: str | None) -> Maze:
+    """The maze a game is shown on: --maze if given, else the built-in maze the game names."""
+    if option:
+        maze = load_maze(option)
+    elif meta_maze in builtin_maze_names():
+        maze = load_maze(meta_maze)
+    else:
+        raise LabyrinthError(f"the game was played on maze {meta_maze!r}, which is not built in: pass --maze FILE")
+    if maze.geometry_hash() != meta_hash:
+        raise GameFileError(
+            f"the game was played on maze {meta_maze!r} (geometry {meta_hash}), "
+            f"not on {maze.name!r} as it is now (geometry {maze.geometry_hash()})"
+        )
+    return maze
+
+
+def _is_path(text: str) -> bool:
+    return text.endswith(".npz") or "/" in text or Path(text).is_file()
+
+
+def _open_game(args: argparse.Namespace) -> tuple[GameFile, Maze]:
+    """A game by store id or by path, and the maze it was played on."""
+    if _is_path(args.game):
+        game = load_game(args.game)
+    else:
+        maze_name = None
+        if args.maze:
+            maze_name = load_maze(args.maze).name
+        game = _store(args).load(args.game, maze_name)
+    return game, _maze_for(game.meta.maze, game.meta.maze_hash, args.maze)
+
+
+def _n(count: int, noun: str) -> str:
+    return f"{count} {noun}{'s' * (count != 1)}"
+
+
+def _row(entry: DemoEntry) -> dict:
+    m, r = entry.meta, entry.meta.result
+    return {
+        "id": entry.id,
+        "maze": m.maze,
+        "player": m.player,
+        "completed": r.completed,
+        "time": r.time,
+        "play_time": r.play_time,
+        "hole_falls": r.hole_falls,
+        "resets": r.resets,
+        "steps": r.steps,
+        "created": m.created,
+        "path": str(entry.path),
+    }
+
+
+# -- list --------------------------------------------------------------------------------
+def run_list(args: argparse.Namespace) -> int:
+    from .main import print_json
+
+    store = _store(args)
+    if not store.root.exists():  # most likely a mistyped --demos-dir: say so rather than list nothing
+        raise LabyrinthError(f"no demonstration database at {store.root}")
+    if args.maze:
+        store.folder(args.maze)  # a bad name is a user mistake, not an empty list
+    good, bad = store.scan(args.maze)
+    rows = [_row(e) for e in good if player_matches(e.meta.player, args.player)]
+    if args.json:
+        print_json(rows)
+    elif not rows:
+        what = f" for maze {args.maze!r}" if args.maze else ""
+        who = f" by {args.player}" if args.player else ""
+        print(f"no games{what}{who} in {store.root}")
+    else:
+        width = max(len(r["id"]) for r in rows)
+        print(f"{'ID':<{width}}  {'MAZE':<12} {'PLAYER':<16} {'RESULT':<9} {'TIME':>8} {'FALLS':>5} {'RESETS':>6}  CREATED")
+        for r in rows:
+            result = "completed" if r["completed"] else "gave up"
+            print(f"{r['id']:<{width}}  {r['maze']:<12} {r['player']:<16} {result:<9} {r['time']:>6.2f} s "
+                  f"{r['hole_falls']:>5} {r['resets']:>6}  {r['created']}")
+        print(f"{len(rows)} game{'s' * (len(rows) != 1)}")
+    if bad:
+        print(f"labyrinth: skipped {len(bad)} unreadable file(s); run `labyrinth demos validate` for why",
+              file=sys.stderr)
+    return 0
+
+
+# -- show --------------------------------------------------------------------------------
+def run_show(args: argparse.Namespace) -> int:
+    from .main import print_json
+
+    game, maze = _open_game(args)
+    m, r = game.meta, game.meta.result
+    if args.png:
+        out = draw_game_png(game, maze, args.png)
+    if args.json:
+        print_json({"id": game.id, "path": str(game.path), "steps": game.steps, **m.model_dump(mode="json")})
+    else:
+        status = "completed" if r.completed else "gave up"
+        print(f"{game.id} ({game.path})")
+        print(f"  maze {m.maze} (geometry {m.maze_hash}), played by {m.player} on {m.created}, "
+              f"software {m.software_version}, format {m.format_version}")
+        print(f"  {status} in {r.time:.2f} s: {r.play_time:.2f} s of play + {r.penalties} x "
+              f"{m.rules.penalty_seconds:g} s penalties ({_n(r.hole_falls, 'hole fall')}, {_n(r.resets, 'reset')}); "
+              f"{r.steps} steps at {m.control_hz} Hz")
+        for kind, ev in (("hole fall", Event.HOLE), ("reset", Event.RESET)):
+            for k in game.steps_with(ev):
+                x, y = game.position[k]
+                print(f"  {kind} at {game.time[k]:.2f} s (step {k}) at ({x * 100:.1f}, {y * 100:.1f}) cm")
+        if m.intent:
+            counts = Counter(s.label for s in m.intent)
+            print("  intended manoeuvres: " + ", ".join(f"{label} x{n}" for label, n in sorted(counts.items())))
+        if m.notes:
+            print("  notes: " + "; ".join(f"{k}: {v}" for k, v in m.notes.items()))
+        if args.png:
+            print(f"wrote {out}")
+    return 0
+
+
+def draw_game_png(game: GameFile, maze: Maze, out: str | Path) -> Path:
+    """Top view: the maze, the trajectory coloured by time, hole falls and resets marked."""
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
+
+    from ..viz.maze_picture import draw_maze, save_figure
+
+    fig, ax = plt.subplots(figsize=(8, 7), dpi=120)
+    draw_maze(ax, maze)
+    start = np.asarray(game.meta.start.position, float)
+    pos = np.vstack([start, game.position]) * 100
+    t = np.concatenate([[0.0], game.time])
+    fail = game.events & int(Event.HOLE | Event.RESET)
+    # Row k + 1 of `pos` is step k; after a failure at step k the ball jumps: drop that segment.
+    seg_ok = np.ones(len(pos) - 1, dtype=bool)
+    seg_ok[1:] = fail[:-1] == 0
+    segs = np.stack([pos[:-1], pos[1:]], axis=1)[seg_ok]
+    lc = LineCollection(segs, cmap="viridis", linewidths=1.6, zorder=4)
+    lc.set_array(t[1:][seg_ok])
+    ax.add_collection(lc)
+    fig.colorbar(lc, ax=ax, fraction=0.04, pad=0.02, label="time of play (s)")
+    for ev, marker, color, label in ((Event.HOLE, "X", "#d62728", "hole fall"), (Event.RESET, "s", "#ff7f0e", "no-progress reset")):
+        steps = game.steps_with(ev)
+        if len(steps):
+            p = game.position[steps] * 100
+            ax.scatter(p[:, 0], p[:, 1], marker=marker, s=70, color=color, edgecolor="black", linewidth=0.6,
+                       zorder=6, label=f"{label} ({len(steps)})")
+            nxt = game.position[np.minimum(steps + 1, game.steps - 1)] * 100
+            for a, b in zip(p, nxt):
+                ax.annotate("", xy=b, xytext=a, zorder=5,
+                            arrowprops={"arrowstyle": "->", "color": color, "linestyle": "--", "linewidth": 1})
+    r = game.meta.result
+    status = "completed" if r.completed else "gave up"
+    ax.set_title(f"{game.id or 'game'}: {game.meta.player} on {maze.name}, {status} in {r.time:.1f} s "
+                 f"({r.hole_falls} falls, {r.resets} resets)", fontsize=9)
+    ax.legend(loc="upper right", fontsize=7, framealpha=0.9)
+    try:
+        return save_figure(fig, out)
+    except OSError as exc:
+        plt.close(fig)
+        raise LabyrinthError(f"cannot write {out}: {exc.strerror or exc}") from None
+
+
+# -- validate ----------------------------------------------------------------------------
+def _check_file(path: Path, maze: Maze | None) -> str | None:
+    """None if the file is good, else the reason."""
+    try:
+        game = load_game(path, maze)
+        if maze is None and game.meta.maze in builtin_maze_names():
+            _maze_for(game.meta.maze, game.meta.maze_hash, None)
+    except LabyrinthError as exc:
+        text = str(exc)
+        return text if text.startswith(str(path)) else f"{path}: {text}"
+    return None
+
+
+def run_validate(args: argparse.Namespace) -> int:
+    from .main import print_json
+
+    maze = load_maze(args.maze) if args.maze else None
+    bad: list[tuple[str, str]] = []
+    checked = 0
+    if not args.paths:
+        store = _store(args)
+        name = maze.name if maze else None
+        if name:
+            store.folder(name)
+        good, bad_files = store.scan(name)
+        checked = len(good) + len(bad_files)
+        bad = [(str(b.path), b.reason) for b in bad_files]
+        if maze is not None:  # a custom maze file: also check each good game against it
+            for e in good:
+                reason = _check_file(e.path, maze)
+                if reason:
+                    bad.append((str(e.path), reason))
+        where = str(store.root if name is None else store.folder(name))
+    else:
+        files: list[Path] = []
+        for p in args.paths:
+            if p.is_dir():
+                files.extend(sorted(p.rglob("*.npz")))
+            else:
+                files.append(p)
+        for f in files:
+            reason = _check_file(f, maze)
+            if reason:
+                bad.append((str(f), reason))
+        checked = len(files)
+        where = ", ".join(str(p) for p in args.paths)
+    if args.json:
+        print_json({"checked": checked, "ok": checked - len(bad), "bad": [{"path": p, "reason": r} for p, r in bad]})
+    else:
+        for _, reason in bad:
+            print(f"BAD {reason}")
+        if checked == 0:
+            print(f"no game files in {where}")
+        else:
+            print(f"{checked - len(bad)} of {checked} game file{'s' * (checked != 1)} ok in {where}")
+    return 1 if bad else 0
+
+
+# -- stats -------------------------------------------------------------------------------
+def demo_stats(store: DemoStore, maze: str, player: str | None = None) -> dict:
+    """The summary `demos stats` prints (flat; times on the game clock in seconds)."""
+    good, bad = store.scan(maze)
+    entries = [e for e in good if player_matches(e.meta.player, player)]
+    if not entries:
+        who = f" by {player}" if player else ""
+        raise LabyrinthError(f"no usable games{who} for maze {maze!r} in {store.root}")
+    results = [e.meta.result for e in entries]
+    times = [r.time for r in results]
+    play = [r.play_time for r in results]
+    digests = set()
+    for e in entries:
+        g = load_game(e.path)
+        h = hashlib.sha256()
+        for key in ("command", "position"):
+            h.update(np.ascontiguousarray(g.arrays[key]).tobytes())
+        digests.add(h.hexdigest())
+    return {
+        "maze": maze,
+        "maze_hash": entries[0].meta.maze_hash,
+        "games": len(entries),
+        "completed": sum(r.completed for r in results),
+        "hole_falls": sum(r.hole_falls for r in results),
+        "resets": sum(r.resets for r in results),
+        "games_without_failure": sum(r.penalties == 0 for r in results),
+        "time_min": min(times),
+        "time_median": statistics.median(times),
+        "time_max": max(times),
+        "play_time_min": min(play),
+        "play_time_median": statistics.median(play),
+        "play_time_max": max(play),
+        "distinct_games": len(digests),
+        "players": len({e.meta.player for e in entries}),
+        "bad_files": len(bad),
+        "demos_dir": str(store.root),
+    }
+
+
+def run_stats(args: argparse.Namespace) -> int:
+    from .main import print_json
+
+    store = _store(args)
+    store.folder(args.maze)
+    s = demo_stats(store, args.maze, args.player)
+    if args.json:
+        print_json(s)
+    else:
+        print(f"{s['maze']}: {s['games']} games ({s['players']} player{'s' * (s['players'] != 1)}, "
+              f"{s['distinct_games']} distinct) in {store.folder(args.maze)}")
+        print(f"  {s['completed']} completed, {s['games_without_failure']} without a fall or reset; "
+              f"{s['hole_falls']} hole falls, {s['resets']} resets in all")
+        print(f"  time (penalties included): min {s['time_min']:.2f} s, median {s['time_median']:.2f} s, "
+              f"max {s['time_max']:.2f} s")
+        if s["bad_files"]:
+            print(f"  {s['bad_files']} unreadable file(s) skipped: run `labyrinth demos validate --maze {args.maze}`")
+    return 0
+
+
+# -- delete ------------------------------------------------------------------------------
+def run_delete(args: argparse.Namespace) -> int:
+    store = _store(args)
+    maze_name = load_maze(args.maze).name if args.maze else None
+    path = store.path_of(args.game, maze_name)
+    if not args.yes:
+        try:
+            meta = load_game(path).meta
+            what = f"{meta.player}, {meta.result.time:.2f} s, {meta.created}"
+        except GameFileError:
+            what = "unreadable file"
+        try:
+            answer = input(f"delete {path} ({what})? [y/N] ")
+        except EOFError:
+            answer = ""
+        if answer.strip().lower() not in ("y", "yes"):
+            print("not deleted")
+            return 1
+    store.delete(args.game, path.parent.name)
+    print(f"deleted {path}")
+    return 0
+
+
+# -- replay ------------------------------------------------------------------------------
+def run_replay(args: argparse.Namespace) -> int:
+    from ..viz.replay import write_replay_html
+
+    if not args.fps > 0 or args.fps > 240:
+        raise LabyrinthError(f"--fps must be in (0, 240], got {args.fps}")
+    if args.html.is_dir():
+        raise LabyrinthError(f"--html {args.html} is a folder; give the page's file name")
+    game, maze = _open_game(args)
+    info = write_replay_html(game, maze, args.html, fps=args.fps)
+    print(f"wrote {info.path}: {info.frames} frames, {info.seconds:.1f} s of play, {info.bytes / 1024:.0f} KiB "
+          f"(open it in a browser; it plays offline)")
+    return 0

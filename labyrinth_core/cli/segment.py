@@ -1,0 +1,179 @@
+"""`labyrinth segment` and `labyrinth segment-stats`: primitives found in observed games."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from ..errors import GameFileError, LabyrinthError
+from ..demos.gamefile import GameFile, load_game
+from ..sim.maze import DEFAULT_MAZE, Maze, builtin_maze_names, load_maze
+from ..demos.store import DemoStore, default_demos_dir, player_matches
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    demos_dir = argparse.ArgumentParser(add_help=False)
+    demos_dir.add_argument("--demos-dir", metavar="D", type=Path, default=None,
+                           help=f"root of the game database (default: {default_demos_dir()})")
+    noise = argparse.ArgumentParser(add_help=False)
+    noise.add_argument("--noise-mm", type=float, default=0.0, metavar="MM",
+                       help="observe the ball as a camera would: add Gaussian noise of this many mm to each "
+                       "position coordinate and re-estimate velocities from the noisy positions (default: 0)")
+    noise.add_argument("--seed", type=int, default=0, help="seed of the noise (default: %(default)s)")
+
+    p = sub.add_parser(
+        "segment", parents=[demos_dir, noise],
+        help="find the primitives in one game and draw the paper's Figure 3",
+        description="Segment one observed game into primitive instances (Roll To Corner, Corner, Roll Off "
+        "Wall, Roll From Wall, Guide) from what an observer sees: ball position and velocity, board tilt and "
+        "the maze's walls. Prints the instances with their start, end and subgoal; --png draws the raw "
+        "trajectory, the wall contacts as thick segments, and a symbol where each primitive starts.",
+    )
+    p.add_argument("game", metavar="GAME_OR_ID", help="a store id, or the path of a .npz game file")
+    p.add_argument("--maze", metavar="M", help="built-in maze name or maze JSON file (default: the maze the game names)")
+    p.add_argument("--png", metavar="OUT.png", help="write the Figure-3 picture here")
+    p.add_argument("--json", action="store_true", help="print the segmentation as JSON")
+    p.add_argument("--full", action="store_true", help="with --json: include each instance's states and commands")
+    p.set_defaults(func=run_segment)
+
+    sp = sub.add_parser(
+        "segment-stats", parents=[demos_dir, noise],
+        help="segment every stored game of a maze and measure the result",
+        description="Segment every stored game of one maze and print the instances per primitive type, the "
+        "fraction of game time covered by primitives, the per-step agreement with the teacher's intent labels "
+        "(teacher games only; see labyrinth_core/segmentation/stats.py for the label mapping) and the time "
+        "to segment one game.",
+    )
+    sp.add_argument("--maze", metavar="M", default=DEFAULT_MAZE, help="maze name (default: %(default)s)")
+    sp.add_argument("--player", metavar="P", help="only this player's games (teacher:7, teacher, human, ...)")
+    sp.add_argument("--json", action="store_true",
+                    help="print JSON: instances_per_type, coverage, agreement, agreement_one_to_one, ms_per_game, ...")
+    sp.set_defaults(func=run_stats)
+
+
+def _noise_m(args: argparse.Namespace) -> float:
+    if not (math.isfinite(args.noise_mm) and 0 <= args.noise_mm <= 10):
+        raise LabyrinthError(f"--noise-mm must be between 0 and 10, got {args.noise_mm}")
+    if args.seed < 0:  # numpy's SeedSequence takes non-negative integers only
+        raise LabyrinthError(f"--seed must be 0 or more, got {args.seed}")
+    return args.noise_mm / 1000.0
+
+
+def _store(args: argparse.Namespace) -> DemoStore:
+    root = args.demos_dir
+    if root is not None and root.exists() and not root.is_dir():
+        raise LabyrinthError(f"--demos-dir {root} is a file, not a folder")
+    return DemoStore(root)
+
+
+def _maze_of(game: GameFile, option: str | None) -> Maze:
+    if option:
+        maze = load_maze(option)
+    elif game.meta.maze in builtin_maze_names():
+        maze = load_maze(game.meta.maze)
+    else:
+        raise LabyrinthError(f"the game was played on maze {game.meta.maze!r}, which is not built in: pass --maze FILE")
+    if maze.geometry_hash() != game.meta.maze_hash:
+        raise GameFileError(f"the game was played on maze {game.meta.maze!r} (geometry {game.meta.maze_hash}), "
+                            f"not on {maze.name!r} as it is now (geometry {maze.geometry_hash()})")
+    return maze
+
+
+def _check_png(path: str | None) -> None:
+    """Fail before segmenting when --png cannot be written (a folder, or under a file)."""
+    if not path:
+        return
+    out = Path(path)
+    if out.is_dir():
+        raise LabyrinthError(f"--png {out} is a folder: give a file name such as {out / 'segments.png'}")
+    for parent in out.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise LabyrinthError(f"--png {out}: {parent} is a file, not a folder")
+            break
+
+
+def open_game(text: str, maze_option: str | None, store: DemoStore) -> tuple[GameFile, Maze]:
+    """A game by store id or by path, and the maze to segment it on."""
+    if text.endswith(".npz") or "/" in text or Path(text).is_file():
+        game = load_game(text)
+    else:
+        game = store.load(text, load_maze(maze_option).name if maze_option else None)
+    return game, _maze_of(game, maze_option)
+
+
+def run_segment(args: argparse.Namespace) -> int:
+    from .main import print_json
+    from ..segmentation import observe_with_noise, segment_game
+
+    noise = _noise_m(args)
+    _check_png(args.png)
+    game, maze = open_game(args.game, args.maze, _store(args))
+    arrays = observe_with_noise(game.arrays, noise, args.seed) if noise > 0 else game
+    seg = segment_game(arrays, maze, game_id=game.id)
+    out = None
+    if args.png:
+        from ..viz.figure3 import save_figure3
+
+        title = f"{game.id or Path(args.game).name} on {maze.name}" + (f", {args.noise_mm:g} mm noise" if noise else "")
+        try:
+            out = save_figure3(maze, seg, args.png, title=title)
+        except OSError as exc:
+            raise LabyrinthError(f"cannot write --png {args.png}: {exc.strerror or exc}") from None
+        except ValueError as exc:  # matplotlib: a suffix it cannot write
+            raise LabyrinthError(f"--png {args.png}: {exc}") from None
+    if args.json:
+        print_json(seg.to_dict(full=args.full))
+        return 0
+    print(f"{game.id or args.game}: {seg.steps} steps ({seg.steps * seg.dt:.2f} s), {len(seg.contacts)} wall contacts, "
+          f"{len(seg.instances)} primitives covering {seg.coverage:.1%} of the game "
+          f"(measured position noise {seg.noise * 1000:.2f} mm; {seg.elapsed_ms:.1f} ms)")
+    print(f"  {'#':>3} {'primitive':<15} {'start':>6} {'end':>6} {'time s':>7} {'dur s':>6}  "
+          f"{'from (cm)':>13}  {'subgoal (cm)':>13}  {'v goal (cm/s)':>13}  walls")
+    for k, inst in enumerate(seg.instances):
+        x, y = inst.state[:2] * 100
+        gx, gy, gvx, gvy = inst.subgoal[:4] * 100
+        walls = ",".join(str(w) for w in inst.walls) or "-"
+        print(f"  {k:>3} {inst.kind.title:<15} {inst.start:>6} {inst.end:>6} {inst.start * seg.dt:>7.2f} "
+              f"{inst.duration_steps * seg.dt:>6.2f}  ({x:5.1f},{y:5.1f})  ({gx:5.1f},{gy:5.1f})  ({gvx:5.1f},{gvy:5.1f})  {walls}")
+    if seg.gaps:
+        print("  gaps: " + ", ".join(f"{a}-{b}" for a, b in seg.gaps))
+    counts = ", ".join(f"{n} {k.replace('_', ' ')}" for k, n in seg.counts().items())
+    print(f"  per type: {counts}")
+    if out:
+        print(f"wrote {out}")
+    return 0
+
+
+def run_stats(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from .main import print_json
+    from ..segmentation.stats import segment_many
+
+    noise = _noise_m(args)
+    maze = load_maze(args.maze)
+    store = _store(args)
+    entries = [e for e in store.list(maze.name) if player_matches(e.meta.player, args.player)]
+    if not entries:
+        who = f" by {args.player}" if args.player else ""
+        raise LabyrinthError(f"no games for maze {maze.name!r}{who} in {store.root}")
+    games = [load_game(e.path, maze) for e in entries]
+    bar = tqdm(games, desc="segmenting", unit="game", disable=None, leave=False)
+    stats = segment_many(games, maze, noise, args.seed, progress=bar)
+    if args.json:
+        print_json(stats.model_dump())
+        return 0
+    print(f"{stats.games} games on {stats.maze} ({stats.seconds_per_game:.1f} s each on average), "
+          f"noise {stats.noise_mm:g} mm (seed {stats.seed})")
+    print("  instances per type: " + ", ".join(f"{k.replace('_', ' ')} {n}" for k, n in stats.instances_per_type.items()))
+    print(f"  coverage {stats.coverage:.1%} of game time (gaps {stats.gap_fraction:.1%})")
+    if stats.agreement is None:
+        print("  agreement: no game carries the teacher's intent labels")
+    else:
+        print(f"  agreement with the teacher's labels ({stats.labelled_games} games): {stats.agreement:.1%} "
+              f"(label for label: {stats.agreement_one_to_one:.1%})")
+    print(f"  {stats.ms_per_game:.1f} ms per game (median {stats.ms_median:.1f}, max {stats.ms_max:.1f}; "
+          f"CPU {stats.cpu_ms_per_game:.1f} ms)")
+    return 0

@@ -1,0 +1,46 @@
+"""`labyrinth serve`: the web app (play by tilting the board, record and replay demonstrations)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..sim.maze import DEFAULT_MAZE
+from ..demos.store import default_demos_dir
+
+
+def default_replays_dir() -> Path:
+    """`static/replays/` beside the package: where the app's 'Export replay page' writes."""
+    return Path(__file__).resolve().parents[2] / "static" / "replays"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default: %(default)s; 0.0.0.0 for all)")
+    p.add_argument("--port", type=int, default=8080,
+                   help="port to listen on, 0 for any free one; if it is busy the next free one is used (default: %(default)s)")
+    p.add_argument("--maze", default=DEFAULT_MAZE, help="built-in maze name or maze JSON file to open (default: %(default)s)")
+    p.add_argument("--demos-dir", type=Path, default=None,
+                   help=f"demonstration store to list and save into (default: {default_demos_dir()})")
+    p.add_argument("--mazes-dir", type=Path, default=None,
+                   help="a folder of maze JSON files to offer in the maze menu besides the built-in mazes")
+    p.add_argument("--replays-dir", type=Path, default=None,
+                   help=f"where 'Export replay page' writes HTML replays (default: {default_replays_dir()})")
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "serve",
+        help="open the web app: play the maze in the browser, record and replay demonstrations",
+        description="Run the web app (http://127.0.0.1:8080 by default). Each browser tab plays its own "
+        "game: grab the board with the mouse and push it to tilt it, or use the sliders. Finished games "
+        "can be saved as demonstrations, listed, replayed in 3D, exported as HTML pages or deleted. "
+        "Stop with Ctrl-C (or SIGTERM).",
+    )
+    add_arguments(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from app.server import config_from_args, serve
+
+    return serve(config_from_args(args))

@@ -1,0 +1,115 @@
+"""Speed of the learner: one selection with subgoal, one action step, a whole headless game."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..sim.maze import Maze
+from ..segmentation.primitives import PrimitiveInstance
+from ..learning.agent import PrimitiveAgent
+from ..learning.config import LearnerConfig
+from ..learning.memory import PrimitiveMemory
+from ..learning.subgoal import decide
+
+
+def memory_of_size(instances: list[PrimitiveInstance], size: int, rng: np.random.Generator) -> PrimitiveMemory:
+    """A memory of exactly `size` instances drawn from the observed ones (repeated, with their
+    start states jittered by 1 mm and 1 cm/s so no two are tied, when there are fewer)."""
+    pick = rng.permutation(len(instances))
+    out = [instances[i] for i in pick[:size]]
+    while len(out) < size:
+        src = instances[int(rng.integers(len(instances)))]
+        jitter = rng.normal(0.0, [0.001, 0.001, 0.01, 0.01, 0.001, 0.001])
+        out.append(PrimitiveInstance(src.kind, src.start, src.end, src.state + jitter, src.subgoal, src.states,
+                                     src.commands, src.walls, src.normals, src.game_id))
+    return PrimitiveMemory(out)
+
+
+def time_selection(memory: PrimitiveMemory, queries: np.ndarray, config: LearnerConfig, repeats: int = 5) -> float:
+    """µs per selection + subgoal (median over repeats of the mean over the queries)."""
+    sg = config.subgoal
+    runs = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for q in queries:
+            decide(memory, q, sg.neighbours, sg.kernel_width)
+        runs.append((time.perf_counter() - t0) / len(queries) * 1e6)
+    return float(np.median(runs))
+
+
+def time_agent_game(maze: Maze, agent: PrimitiveAgent, seed: int) -> dict:
+    """One headless game under the game protocol (recorded, like `labyrinth play`), timing every act()."""
+    from ..sim.game import Game
+
+    game = Game(maze)
+    obs = game.reset()
+    agent.reset(seed)
+    act_times: list[float] = []
+    began: list[bool] = []
+    clock = time.perf_counter
+    t_start = clock()
+    while not game.done:
+        n = len(agent.log.records)
+        t0 = clock()
+        cx, cy = agent.act(obs)
+        act_times.append(clock() - t0)
+        began.append(len(agent.log.records) != n)
+        game.step(cx, cy)
+        obs = game.observation()
+    wall = clock() - t_start
+    a = np.array(act_times) * 1e6
+    b = np.array(began)
+    return {
+        "wall_s": wall,
+        "play_time": game.play_time,
+        "steps": game.steps,
+        "completed": game.completed,
+        "action_us": float(a[~b].mean()) if (~b).any() else float("nan"),
+        "act_with_selection_us": float(a[b].mean()) if b.any() else float("nan"),
+    }
+
+
+def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, seed: int = 0,
+                demos_dir: str | None = None, memory_size: int = 1500, queries: int = 2000,
+                database_games: int | None = None) -> dict:
+    """The figures of `labyrinth bench agent`: selection_us, action_us, realtime_factor, and context."""
+    from ..sim.maze import load_maze
+    from ..demos.store import DemoStore
+    from ..learning.build import agent_from_instances, database, observed_instances, pick_demos
+
+    maze = load_maze(maze_name)
+    store = DemoStore(demos_dir)
+    entries = database(store, maze)[:database_games]
+    rng = np.random.default_rng(seed)
+    all_games = [store.load(e.id, maze) for e in entries]
+    pool = observed_instances(all_games, maze)
+    config = LearnerConfig()
+    memory = memory_of_size(pool, memory_size, rng)
+    states = np.concatenate([np.concatenate([g.position, g.velocity, g.tilt], axis=1) for g in all_games])
+    q = states[rng.choice(len(states), size=min(queries, len(states)), replace=False)]
+    selection_us = time_selection(memory, q, config)
+
+    picked = {e.id for e in pick_demos(entries, demos, np.random.default_rng(seed))}
+    instances = [p for p in pool if p.game_id in picked] or observed_instances(
+        [g for g in all_games if g.id in picked], maze)
+    agent = agent_from_instances(maze, instances, config)
+    runs = [time_agent_game(maze, agent, seed + i) for i in range(games)]
+    wall = sum(r["wall_s"] for r in runs)
+    play = sum(r["play_time"] for r in runs)
+    return {
+        "selection_us": round(selection_us, 2),
+        "action_us": round(float(np.median([r["action_us"] for r in runs])), 2),
+        "realtime_factor": round(play / wall, 1),
+        "act_with_selection_us": round(float(np.median([r["act_with_selection_us"] for r in runs])), 2),
+        "steps_per_s": round(sum(r["steps"] for r in runs) / wall),
+        "memory_instances": len(memory),
+        "observed_instances": len(pool),
+        "agent_instances": len(agent.memory),
+        "agent_demos": demos,
+        "games": games,
+        "games_completed": sum(r["completed"] for r in runs),
+        "maze": maze.name,
+        "targets": {"selection_us": "<= 100", "action_us": "<= 30", "realtime_factor": ">= 200"},
+    }

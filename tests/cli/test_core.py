@@ -1,0 +1,141 @@
+"""The core CLI: `mazes`, `play`, `bench sim`, their --json contracts, and user mistakes."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from labyrinth_core.cli.bench import add_bench_command
+from labyrinth_core.cli.main import build_parser, main
+from labyrinth_core.demos.gamefile import load_game
+from labyrinth_core.sim.maze import builtin_maze_names, load_maze
+
+
+def run(capsys, *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def one_line_error(capsys, *argv: str) -> str:
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("labyrinth: error: "), err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+def test_mazes_list_json_contract(capsys):
+    code, out, _ = run(capsys, "mazes", "list", "--json")
+    rows = json.loads(out)
+    assert code == 0 and [r["name"] for r in rows] == builtin_maze_names()
+    for r in rows:
+        assert {"name", "holes", "walls", "path_length_m"} <= set(r)
+        maze = load_maze(r["name"])
+        assert (r["holes"], r["walls"]) == (len(maze.holes), len(maze.walls))
+        assert r["path_length_m"] == pytest.approx(maze.path_length, abs=1e-4)
+    code, out, _ = run(capsys, "mazes", "list")
+    assert code == 0 and all(name in out for name in builtin_maze_names())
+
+
+def test_mazes_show_draws_a_png(capsys, tmp_path):
+    png = tmp_path / "medium.png"
+    code, out, _ = run(capsys, "mazes", "show", "brio-medium", "--png", str(png))
+    assert code == 0 and "brio-medium" in out and str(png) in out
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    code, out, _ = run(capsys, "mazes", "show", "brio-easy", "--json")
+    assert json.loads(out)["name"] == "brio-easy"
+
+
+def test_play_json_and_game_file(capsys, tmp_path):
+    out_file = tmp_path / "game.npz"
+    argv = ["play", "--maze", "brio-easy", "--policy", "random", "--seed", "3", "--max-seconds", "8", "--json"]
+    code, out, _ = run(capsys, *argv, "--out", str(out_file))
+    result = json.loads(out)
+    assert code == 0
+    assert {"maze", "policy", "seed", "completed", "time", "play_time", "penalties", "hole_falls", "resets", "steps"} <= set(
+        result
+    )
+    assert result["maze"] == "brio-easy" and result["seed"] == 3 and result["time"] >= 8.0 - 1e-9
+    assert result["penalties"] == result["hole_falls"] + result["resets"]
+    game = load_game(out_file, load_maze("brio-easy"))
+    assert game.steps == result["steps"]
+    assert np.all(np.abs(game.tilt) <= 0.14)
+    # The same seed plays the same game.
+    code, again, _ = run(capsys, *argv)
+    assert json.loads(again) == result
+    code, text, _ = run(capsys, "play", "--maze", "brio-easy", "--max-seconds", "1")
+    assert code == 0 and "gave up" in text
+
+
+def test_bench_sim_json_contract(capsys):
+    code, out, _ = run(capsys, "bench", "sim", "--json", "--rounds", "1", "--round-seconds", "0.02")
+    figures = json.loads(out)
+    assert code == 0
+    for key in ("single_steps_per_s", "b30_board_steps_per_s", "b256_board_steps_per_s"):
+        assert isinstance(figures[key], int) and figures[key] > 1000
+    for key in ("b30", "b256"):
+        ratio = figures[f"{key}_board_steps_per_s"] / figures["single_steps_per_s"]
+        assert figures[f"{key}_ratio"] == pytest.approx(ratio, rel=1e-3)
+    assert figures["b256_spaces"] > 1  # 256 balls never share one crowded space
+    code, text, _ = run(capsys, "bench", "sim", "--rounds", "1", "--round-seconds", "0.02")
+    assert code == 0 and "board-steps/s" in text
+
+
+def test_other_modules_can_add_bench_commands(capsys):
+    seen = []
+    add_bench_command("probe-bench", "a test benchmark", lambda args: seen.append(args.size) or 0,
+                      lambda p: p.add_argument("--size", type=int, default=1))
+    code, _, _ = run(capsys, "bench", "probe-bench", "--size", "4")
+    assert code == 0 and seen == [4]
+    parser = build_parser()  # registered once, present in every parser built later
+    assert parser.parse_args(["bench", "probe-bench"]).size == 1
+
+
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["mazes", "show", "no-such-maze"], ["no-such-maze", "not a built-in"]),
+        (["play", "--maze", "no-such-maze"], ["no-such-maze"]),
+        (["play", "--policy", "wobble"], ["unknown policy", "wobble"]),
+        (["play", "--policy", "constant:1,2"], ["out of range"]),
+        (["play", "--policy", "constant:x"], ["two numbers"]),
+        (["play", "--max-seconds", "-3"], ["--max-seconds"]),
+        (["bench", "sim", "--rounds", "0"], ["--rounds"]),
+        (["bench", "sim", "--round-seconds", "nan"], ["--round-seconds"]),
+        (["bench", "sim", "--constant", "a,b"], ["--constant"]),
+        (["bench", "sim", "--maze", "nowhere.json"], ["nowhere.json"]),
+    ],
+)
+def test_user_mistakes_exit_2_with_one_line(capsys, argv, words):
+    line = one_line_error(capsys, *argv)
+    for w in words:
+        assert w in line
+
+
+def test_bad_maze_files_exit_2_with_one_line(capsys, tmp_path):
+    broken = tmp_path / "broken.json"
+    broken.write_text('{"name": "x",')
+    assert "not valid JSON" in one_line_error(capsys, "mazes", "show", str(broken))
+    outside = tmp_path / "outside.json"
+    maze = json.loads(load_maze("brio-easy").to_json())
+    maze["holes"][0]["centre"] = [5.0, 5.0]
+    outside.write_text(json.dumps(maze))
+    line = one_line_error(capsys, "play", "--maze", str(outside))
+    assert "holes[0].centre" in line and "outside" in line
+    assert "is a folder" in one_line_error(capsys, "play", "--maze", str(tmp_path))
+
+
+def test_the_installed_command_reports_mistakes_without_a_traceback():
+    out = subprocess.run(
+        [sys.executable, "-m", "labyrinth_core.cli", "play", "--maze", "missing.json"], capture_output=True, text=True
+    )
+    assert out.returncode == 2 and out.stdout == ""
+    assert out.stderr.strip().splitlines() == [out.stderr.strip()] and "missing.json" in out.stderr
+    out = subprocess.run([sys.executable, "-m", "labyrinth_core.cli", "play", "--seed", "x"], capture_output=True, text=True)
+    assert out.returncode == 2 and "Traceback" not in out.stderr and "--seed" in out.stderr

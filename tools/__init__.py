@@ -1,0 +1,1 @@
+"""Tools for developers of labyrinth (not part of the installed library)."""
