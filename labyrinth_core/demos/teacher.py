@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import LabyrinthError
 from ..sim.game import Observation
-from ..sim.geometry import point_segment_distance
+from ..sim.geometry import closest_on_segments, point_segment_distance
 from ..sim.maze import Maze
 
 # The teacher's own names for its manoeuvres (close to, but not, the segmenter's primitives).
@@ -90,7 +90,7 @@ class _Geometry:
     """The maze as a person sees it: wall capsules (frame included), holes, the ball's size."""
 
     def __init__(self, maze: Maze) -> None:
-        walls = maze.walls + maze.frame_walls()
+        walls = maze.all_walls
         self.a = np.array([w.a for w in walls], dtype=float)
         self.b = np.array([w.b for w in walls], dtype=float)
         self.half = np.array([w.thickness / 2 for w in walls])
@@ -115,16 +115,11 @@ class _Geometry:
         touching = np.nonzero(gap < 1e-3)[0]
         if len(touching) < 2:
             return False
-        for k in touching:
-            d = self.b[k] - self.a[k]
-            t = float((p - self.a[k]) @ d / (d @ d))
-            if not 0.0 < t < 1.0:
-                continue
-            normal = p - (self.a[k] + t * d)
-            normal /= max(float(np.linalg.norm(normal)), 1e-12)
-            if float(normal @ u) < -0.85:
-                return True
-        return False
+        t, closest = closest_on_segments(p, self.a[touching], self.b[touching])
+        face = (t[0] > 0.0) & (t[0] < 1.0)  # t is clamped to [0, 1]: strictly inside is the flat face
+        normal = p - closest[0]
+        normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
+        return bool((face & (normal @ u < -0.85)).any())
 
     def free_line(self, a: np.ndarray, b: np.ndarray, skip: int = -1) -> bool:
         """A ball can roll along a→b without passing through a wall (touching is fine)."""

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 
+from ..sim.geometry import MIN_LENGTH_SQ, segment_param
 from ..sim.maze import Maze
 
 
@@ -16,12 +17,12 @@ class WallProximity:
     def __init__(self, maze: Maze, tolerance: float = 0.0015, cell: float = 0.004) -> None:
         self.cell = cell
         self.tolerance = tolerance
-        walls = maze.walls + maze.frame_walls()
         self._walls = []
-        for w in walls:
+        for w in maze.all_walls:
             (ax, ay), (bx, by) = w.a, w.b
             dx, dy = bx - ax, by - ay
-            self._walls.append((ax, ay, dx, dy, max(dx * dx + dy * dy, 1e-18), maze.ball_radius + w.thickness / 2 + tolerance))
+            self._walls.append((ax, ay, dx, dy, max(dx * dx + dy * dy, MIN_LENGTH_SQ),
+                                maze.ball_radius + w.thickness / 2 + tolerance))
         self._grid: dict[tuple[int, int], tuple[int, ...]] = {}
         pad = cell * 1.5
         for k, (ax, ay, dx, dy, _, reach) in enumerate(self._walls):
@@ -35,8 +36,7 @@ class WallProximity:
 
     def _distance(self, k: int, x: float, y: float) -> tuple[float, float, float]:
         ax, ay, dx, dy, l2, _ = self._walls[k]
-        t = ((x - ax) * dx + (y - ay) * dy) / l2
-        t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
+        t = segment_param(x, y, ax, ay, dx, dy, l2)
         ex, ey = x - (ax + t * dx), y - (ay + t * dy)
         return math.sqrt(ex * ex + ey * ey), ex, ey
 

@@ -13,18 +13,10 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from ..sim.geometry import point_segment_distance
 from ..segmentation.primitives import PrimitiveInstance, PrimitiveType
 
 KEEP_WHOLE = (PrimitiveType.CORNER,)  # settling in a corner moves the ball a few millimetres: never split
-
-
-def _deviation(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    d = b - a
-    l2 = float(d @ d)
-    if l2 < 1e-12:
-        return np.linalg.norm(points - a, axis=1)
-    t = np.clip((points - a) @ d / l2, 0.0, 1.0)
-    return np.linalg.norm(points - (a + t[:, None] * d), axis=1)
 
 
 def split_instance(inst: PrimitiveInstance, tolerance: float, min_steps: int) -> list[PrimitiveInstance]:
@@ -33,7 +25,7 @@ def split_instance(inst: PrimitiveInstance, tolerance: float, min_steps: int) ->
     if PrimitiveType(inst.kind) in KEEP_WHOLE or n < 2 * min_steps:
         return [inst]
     pos = np.asarray(inst.states, dtype=float)[:, :2]
-    dev = _deviation(pos, pos[0], np.asarray(inst.subgoal, dtype=float)[:2])
+    dev = point_segment_distance(pos, pos[0], np.asarray(inst.subgoal, dtype=float)[:2])[:, 0]
     dev[:min_steps] = 0.0
     dev[n - min_steps + 1:] = 0.0
     j = int(np.argmax(dev))

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..sim.geometry import segment_offsets
 from ..sim.maze import Maze
 
 
@@ -24,7 +25,7 @@ class WallSet:
 
     @classmethod
     def from_maze(cls, maze: Maze) -> "WallSet":
-        walls = maze.walls + maze.frame_walls()
+        walls = maze.all_walls
         a = np.array([w.a for w in walls], dtype=float)
         b = np.array([w.b for w in walls], dtype=float)
         half = np.array([w.thickness / 2 for w in walls], dtype=float)
@@ -72,12 +73,8 @@ class WallSet:
 
     def _offsets(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         # Plain per-axis arithmetic: several times faster than einsum over a last axis of 2.
-        dx, dy = self.b[:, 0] - self.a[:, 0], self.b[:, 1] - self.a[:, 1]
-        len_sq = np.maximum(dx * dx + dy * dy, 1e-18)
-        rx = p[:, 0:1] - self.a[None, :, 0]
-        ry = p[:, 1:2] - self.a[None, :, 1]
-        t = np.clip((rx * dx + ry * dy) / len_sq, 0.0, 1.0)
-        return t, rx - t * dx, ry - t * dy
+        d = self.b - self.a
+        return segment_offsets(p[:, 0:1], p[:, 1:2], self.a[:, 0], self.a[:, 1], d[:, 0], d[:, 1])
 
     def direction(self, wall: int) -> np.ndarray:
         d = self.b[wall] - self.a[wall]

@@ -1,14 +1,27 @@
-"""Small vectorised 2-D geometry helpers shared by the maze, the path and the segmenter."""
+"""2-D geometry shared by the maze, the path, the teacher, the segmenter and the learner.
+
+Projection of points onto segments comes in three forms, one per kind of caller; each keeps
+the arithmetic its callers always had, so results stay the same to the last bit:
+- `closest_on_segments` / `project_onto_segments` / `point_segment_distance`: every point
+  against every segment, as (P, 2) and (S, 2) arrays;
+- `segment_offsets`: the same with x and y as separate broadcasting arrays (several times
+  faster for large grids and many walls);
+- `segment_param`: one point and one segment as plain floats, for per-step lookups, where a
+  numpy call would cost more than the arithmetic.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
+MIN_LENGTH_SQ = 1e-18  # m²: a shorter segment is a point (avoids dividing by zero)
 
-def point_segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distance from each point to each segment.
 
-    points: (P, 2); a, b: (S, 2) segment ends. Returns (P, S).
+def closest_on_segments(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Clamped projection parameter t in [0, 1] and closest point of each segment to each point.
+
+    points: (P, 2); a, b: (S, 2) segment ends. Returns t (P, S) and closest (P, S, 2); a
+    segment of zero length projects every point onto its end a.
     """
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     a = np.asarray(a, dtype=float).reshape(-1, 2)
@@ -19,8 +32,7 @@ def point_segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> 
     with np.errstate(invalid="ignore", divide="ignore"):
         t = np.where(length_sq > 0, np.einsum("psk,sk->ps", rel, d) / length_sq, 0.0)
     t = np.clip(t, 0.0, 1.0)
-    closest = a[None, :, :] + t[..., None] * d[None, :, :]
-    return np.linalg.norm(points[:, None, :] - closest, axis=-1)
+    return t, a[None, :, :] + t[..., None] * d[None, :, :]
 
 
 def project_onto_segments(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -29,14 +41,40 @@ def project_onto_segments(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> t
     Returns (t, dist), both (P, S).
     """
     points = np.asarray(points, dtype=float).reshape(-1, 2)
-    d = b - a
-    length_sq = np.einsum("ij,ij->i", d, d)
-    rel = points[:, None, :] - a[None, :, :]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = np.where(length_sq > 0, np.einsum("psk,sk->ps", rel, d) / length_sq, 0.0)
-    t = np.clip(t, 0.0, 1.0)
-    closest = a[None, :, :] + t[..., None] * d[None, :, :]
+    t, closest = closest_on_segments(points, a, b)
     return t, np.linalg.norm(points[:, None, :] - closest, axis=-1)
+
+
+def point_segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance from each point to each segment.
+
+    points: (P, 2); a, b: (S, 2) segment ends. Returns (P, S).
+    """
+    return project_onto_segments(points, a, b)[1]
+
+
+def segment_offsets(
+    x: np.ndarray, y: np.ndarray, ax: np.ndarray, ay: np.ndarray, dx: np.ndarray, dy: np.ndarray,
+    length_sq: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Clamped projection parameter t and offset (x, y) from the closest point of each segment.
+
+    Points (x, y) and segments (start (ax, ay), direction (dx, dy) = end - start) broadcast
+    against each other, e.g. x of shape (P, 1) against ax of shape (S,) gives (P, S).
+    `length_sq` (dx² + dy², at least MIN_LENGTH_SQ) may be given when the caller keeps it.
+    """
+    if length_sq is None:
+        length_sq = np.maximum(dx * dx + dy * dy, MIN_LENGTH_SQ)
+    rx, ry = x - ax, y - ay
+    t = np.clip((rx * dx + ry * dy) / length_sq, 0.0, 1.0)
+    return t, rx - t * dx, ry - t * dy
+
+
+def segment_param(x: float, y: float, ax: float, ay: float, dx: float, dy: float, length_sq: float) -> float:
+    """Clamped projection parameter t in [0, 1] of the point (x, y) on the segment from (ax, ay)
+    along (dx, dy); `length_sq` is dx² + dy² (at least MIN_LENGTH_SQ), computed once by the caller."""
+    t = ((x - ax) * dx + (y - ay) * dy) / length_sq
+    return 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
 
 
 def segments_intersect(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -168,6 +168,11 @@ class Maze(_Strict):
             Wall(a=(w + o, -t), b=(w + o, h + t), thickness=t),
         ]
 
+    @cached_property
+    def all_walls(self) -> tuple[Wall, ...]:
+        """The maze's walls, then the frame's: the order every wall index (contacts, primitives) counts in."""
+        return (*self.walls, *self.frame_walls())
+
     def geometry_hash(self) -> str:
         """A hash of everything that shapes play (not the name or description)."""
         geometry = self.model_dump(include={"field_size", "ball_radius", "walls", "holes", "path", "start", "goal"})

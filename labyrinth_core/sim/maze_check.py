@@ -26,7 +26,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict
 from scipy import ndimage
 
-from .geometry import point_segment_distance, segments_intersect
+from .geometry import closest_on_segments, point_segment_distance, segment_offsets, segments_intersect
 from .maze import Maze
 
 DEFAULT_CELL = 0.001
@@ -162,9 +162,7 @@ def pair_room(maze: Maze, u: str, v: str, near: tuple[float, float]) -> float | 
 def _direction(maze: Maze, label: str, at: np.ndarray) -> np.ndarray:
     """Unit vector from `at` to the nearest point of an obstacle (zero if `at` is on it)."""
     a, b, _ = _shape(maze, label, (float(at[0]), float(at[1])))
-    d = b - a
-    t = 0.0 if not d.any() else float(np.clip(np.dot(at - a, d) / np.dot(d, d), 0.0, 1.0))
-    v = a + t * d - at
+    v = closest_on_segments(at, a, b)[1][0, 0] - at
     n = float(np.linalg.norm(v))
     return v / n if n > 1e-12 else v
 
@@ -219,9 +217,8 @@ def _near_polyline(cx: np.ndarray, cy: np.ndarray, knots: np.ndarray, reach: flo
     gx, gy = cx[:, None], cy[None, :]
     near = np.zeros((len(cx), len(cy)), dtype=bool)
     for (ax, ay), (bx, by) in zip(knots[:-1], knots[1:]):
-        dx, dy = bx - ax, by - ay
-        t = np.clip(((gx - ax) * dx + (gy - ay) * dy) / max(dx * dx + dy * dy, 1e-18), 0.0, 1.0)
-        near |= (gx - ax - t * dx) ** 2 + (gy - ay - t * dy) ** 2 <= reach * reach
+        _, ox, oy = segment_offsets(gx, gy, ax, ay, bx - ax, by - ay)
+        near |= ox**2 + oy**2 <= reach * reach
     return near
 
 

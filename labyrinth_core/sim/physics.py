@@ -126,7 +126,7 @@ class BoardState:
 
 def _add_walls(space: pymunk.Space, maze: Maze, cfg: PhysicsConfig) -> dict[pymunk.Shape, int]:
     index = {}
-    for i, wall in enumerate(maze.walls + maze.frame_walls()):
+    for i, wall in enumerate(maze.all_walls):
         seg = pymunk.Segment(space.static_body, wall.a, wall.b, wall.thickness / 2)
         seg.elasticity = cfg.wall_restitution
         seg.friction = cfg.wall_friction

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import project_onto_segments, segments_intersect
+from .geometry import MIN_LENGTH_SQ, project_onto_segments, segment_offsets, segment_param, segments_intersect
 from .maze import Maze
 
 
@@ -22,7 +22,7 @@ class PathProgress:
         self._a = pts[:-1].copy()
         self._d = np.diff(pts, axis=0)
         self._seg_len = np.linalg.norm(self._d, axis=1)
-        self._len_sq = np.maximum(self._seg_len**2, 1e-18)
+        self._len_sq = np.maximum(self._seg_len**2, MIN_LENGTH_SQ)
         self._s0 = np.concatenate([[0.0], np.cumsum(self._seg_len)[:-1]])
         self.length = float(self._seg_len.sum())
         width, height = maze.field_size
@@ -46,7 +46,7 @@ class PathProgress:
         order = np.argsort(dist, axis=1)[:, :candidates]
         chosen = order[:, 0].copy()
         found = np.zeros(len(centres), dtype=bool)
-        walls = maze.walls + maze.frame_walls()
+        walls = maze.all_walls
         wa = np.array([w.a for w in walls])[None, :, :]
         wb = np.array([w.b for w in walls])[None, :, :]
         for k in range(order.shape[1]):
@@ -73,9 +73,7 @@ class PathProgress:
         k = self._flat[i * self._ny + j]
         ax, ay = self._a_l[k]
         dx, dy = self._d_l[k]
-        t = ((x - ax) * dx + (y - ay) * dy) / self._len_sq_l[k]
-        t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
-        return self._s0_l[k] + t * self._seg_len_l[k]
+        return self._s0_l[k] + segment_param(x, y, ax, ay, dx, dy, self._len_sq_l[k]) * self._seg_len_l[k]
 
     def to_go(self, x: float, y: float) -> float:
         """Distance still to go along the path to the goal, in metres."""
@@ -86,8 +84,8 @@ class PathProgress:
         i = np.clip((xy[:, 0] / self.cell).astype(int), 0, self._nx - 1)
         j = np.clip((xy[:, 1] / self.cell).astype(int), 0, self._ny - 1)
         k = self._table[i, j].astype(int)
-        rel = xy - self._a[k]
-        t = np.clip(np.einsum("ij,ij->i", rel, self._d[k]) / self._len_sq[k], 0.0, 1.0)
+        a, d = self._a[k], self._d[k]
+        t, _, _ = segment_offsets(xy[:, 0], xy[:, 1], a[:, 0], a[:, 1], d[:, 0], d[:, 1], self._len_sq[k])
         return self._s0[k] + t * self._seg_len[k]
 
     def point_at(self, s: float) -> tuple[float, float]:

@@ -22,7 +22,7 @@ def draw_maze(ax: Axes, maze: Maze, path: bool = True) -> None:
     """Field, frame, walls, holes, marked path, start and goal, in centimetres."""
     w, h = maze.field_size
     ax.add_patch(matplotlib.patches.Rectangle((0, 0), w * 100, h * 100, color=WOOD, zorder=0))
-    for wall in maze.walls + maze.frame_walls():
+    for wall in maze.all_walls:
         _draw_wall(ax, wall.a, wall.b, wall.thickness)
     for k, hole in enumerate(maze.holes):
         ax.add_patch(Circle((hole.centre[0] * 100, hole.centre[1] * 100), hole.radius * 100, color="#1a1a1a", zorder=1))

@@ -80,7 +80,7 @@ def build_board_scene(scene: Any, maze: Maze, root: str = "/board", path: bool =
         position=(w / 2, h / 2, -BASE_DEPTH / 2),
         flat_shading=True,
     )
-    verts, faces = wall_mesh(maze.walls + maze.frame_walls(), WALL_HEIGHT)
+    verts, faces = wall_mesh(maze.all_walls, WALL_HEIGHT)
     scene.add_mesh_simple(f"{prefix}/walls", verts, faces, color=WALL_WOOD, flat_shading=True)
     if maze.holes:
         verts, faces = disc_mesh(maze.hole_centres, maze.hole_radii, z=0.0004)

@@ -79,7 +79,7 @@ def test_intent_labels_cover_the_game_with_the_five_labels():
 def test_wall_roll_and_corner_intents_match_what_the_ball_does():
     """The labels are ground truth for a segmenter: when the teacher means to roll along a wall
     or sit in a corner, the ball is (mostly) there: within 1 mm of one wall, or of two."""
-    walls = MAZE.walls + MAZE.frame_walls()
+    walls = MAZE.all_walls
     a = np.array([w.a for w in walls])
     b = np.array([w.b for w in walls])
     reach = np.array([w.thickness / 2 for w in walls]) + MAZE.ball_radius + 0.001
