@@ -97,6 +97,7 @@ def learner_config(text: str | None):  # noqa: ANN201 - LearnerConfig
 def run_observe(args: argparse.Namespace) -> int:
     from .main import print_json
     from ..experiments.observe import ObserveConfig, format_summary, parse_demos, run_experiment
+    from ..viz.observe_figures import draw_observe_figures
 
     for name in ("trials", "games"):
         if getattr(args, name) < 1:
@@ -115,7 +116,8 @@ def run_observe(args: argparse.Namespace) -> int:
     cfg = ObserveConfig(maze=args.maze, demos=parse_demos(args.demos), trials=args.trials, games=args.games,
                         seed=args.seed, player=args.player, demos_dir=args.demos_dir,
                         figure_demos=max(1, args.figure_demos), learner=learner, **extra)
-    summary = run_experiment(cfg, args.out, jobs=args.jobs, fresh=args.fresh, progress=not args.no_progress)
+    summary = run_experiment(cfg, args.out, jobs=args.jobs, fresh=args.fresh, progress=not args.no_progress,
+                             draw=draw_observe_figures)
     if args.json:
         print_json(summary)
     else:

@@ -2,39 +2,35 @@
 
 For each number of demonstrations k and each trial, k games are picked at random (seeded) from
 the database, an agent learns from them, and it plays test games under the game protocol.
-Every (k, trial) is one unit of work, run in parallel processes; each finished unit is written
-to `trials/` at once, so an interrupted run resumes where it stopped.
+Every (k, trial) is one trial of `trials.run_trials`, run in parallel processes; each finished
+trial is written to `trials/` at once, so an interrupted run resumes where it stopped.
 
 Outputs in the folder: `results.csv` (one row per test game), `summary.json` (config, seeds,
-per-k statistics), `observe_bars.png` (mean game time with penalties, ± std, per k, against the
-teacher), `observe_games.png` (Figure-4 style: observed games above, the agent's games below,
-hole falls marked) and the agent's games drawn there as game files in `figure/`.
+per-k statistics) and the agent's games of the Figure-4 trial as game files in `figure/`; the
+caller's `draw` makes the pictures from them (`viz.observe_figures`: observe_bars.png and
+observe_games.png).
 """
 
 from __future__ import annotations
 
 import csv
+import functools
 import hashlib
 import io
 import json
-import multiprocessing as mp
-import signal
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from ..demos.atomic import atomic_write_text
-from ..errors import LabyrinthError
 from ..sim.game import GameRules
 from ..learning.config import LearnerConfig
+from .trials import ExperimentError, TrialFolder, run_trials, trial_seeds
 
 SUMMARY_FORMAT = 1
-
-
-class ExperimentError(LabyrinthError):
-    pass
 
 
 class ObserveConfig(BaseModel):
@@ -77,14 +73,7 @@ def parse_demos(text: str) -> list[int]:
     return sorted(set(out))
 
 
-def trial_seeds(seed: int, k: int, trial: int, games: int) -> tuple[np.random.Generator, list[int]]:
-    """The generator that picks the trial's demonstrations, and its test games' seeds."""
-    ss = np.random.SeedSequence([seed, k, trial])
-    pick, games_ss = ss.spawn(2)
-    return np.random.default_rng(pick), [int(s) for s in games_ss.generate_state(games)]
-
-
-# --- one unit of work (runs in a worker process) -------------------------------------------------
+# --- one trial (runs in a worker process) ---------------------------------------------------------
 
 _WORKER: dict = {}
 
@@ -113,7 +102,7 @@ def run_trial(cfg: ObserveConfig, k: int, trial: int, figure_dir: Path | None = 
 
     ctx = _worker_context(cfg)
     maze, store = ctx["maze"], ctx["store"]
-    rng, seeds = trial_seeds(cfg.seed, k, trial, cfg.games)
+    rng, seeds = trial_seeds(cfg.seed, (k, trial), cfg.games)
     picked = pick_demos(ctx["entries"], k, rng)
     instances = []
     for e in picked:  # each process segments a demonstration once
@@ -138,34 +127,31 @@ def run_trial(cfg: ObserveConfig, k: int, trial: int, figure_dir: Path | None = 
             "games": games}
 
 
-def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the parent, which stops them (finished trials are already saved)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+class ObserveTrial(NamedTuple):
+    demos: int
+    trial: int
+    figure_dir: Path | None  # where to save the test games, for the trial the Figure-4 picture shows
 
 
-def _unit(job: tuple[str, int, int, str | None]) -> dict:
-    cfg_json, k, trial, figure_dir = job
-    cfg = ObserveConfig.model_validate_json(cfg_json)
-    return run_trial(cfg, k, trial, Path(figure_dir) if figure_dir else None)
+def _run_observe_trial(cfg: ObserveConfig, spec: ObserveTrial) -> dict:
+    return run_trial(cfg, spec.demos, spec.trial, spec.figure_dir)
+
+
+def _trial_name(k: int, trial: int) -> str:
+    return f"k{k}-t{trial}"
 
 
 # --- the whole experiment ------------------------------------------------------------------------
 
-def _write_atomic(path: Path, text: str) -> None:
-    atomic_write_text(path, text)
-
-
-def _unit_path(out: Path, k: int, trial: int) -> Path:
-    return out / "trials" / f"k{k}-t{trial}.json"
+DrawFigures = Callable[[ObserveConfig, dict, dict, Path], object]
+"""draw(cfg, summary, record of the Figure-4 trial, out folder): the caller's pictures."""
 
 
 def run_experiment(
     cfg: ObserveConfig, out: str | Path, jobs: int = 2, fresh: bool = False, progress: bool = True,
-    log: Callable[[str], None] = print,
+    log: Callable[[str], None] = print, draw: DrawFigures | None = None,
 ) -> dict:
-    """Run (or resume) the experiment into `out`; returns the summary."""
-    from tqdm import tqdm
-
+    """Run (or resume) the experiment into `out`, then `draw` its figures; returns the summary."""
     from ..learning.build import database
     from ..sim.maze import load_maze
     from ..demos.store import DemoStore
@@ -177,70 +163,43 @@ def run_experiment(
         raise ExperimentError(f"--demos goes up to {max(cfg.demos)} but the database has {len(entries)} games")
     if jobs < 1:
         raise ExperimentError(f"--jobs must be at least 1, got {jobs}")
-    if out.exists() and not out.is_dir():
-        raise ExperimentError(f"--out {out} exists and is not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ExperimentError(f"cannot create --out {out}: {exc.strerror or exc}") from None
-    state_path = out / "config.json"
-    if state_path.exists() and not fresh:
-        try:
-            old = json.loads(state_path.read_text()).get("fingerprint")
-        except (OSError, json.JSONDecodeError):
-            old = None
-        if old != cfg.fingerprint():
-            raise ExperimentError(f"{out} holds an experiment with other settings: use another --out, or --fresh to discard it")
-    if fresh and (out / "trials").exists():
-        for p in (out / "trials").glob("*.json"):
-            p.unlink()
-    _write_atomic(state_path, json.dumps({"fingerprint": cfg.fingerprint(), "config": cfg.model_dump(mode="json")}, indent=1))
+    folder = TrialFolder(out, cfg.fingerprint(), cfg.model_dump(mode="json"), fresh)
 
     fig_k = cfg.figure_demos if cfg.figure_demos in cfg.demos else max(cfg.demos)
-    figure_dir = out / "figure"
+    figure_dir = figure_folder(out)
     records: dict[tuple[int, int], dict] = {}
     todo = []
     for k in cfg.demos:
         for t in range(cfg.trials):
-            p = _unit_path(out, k, t)
             fig = (k, t) == (fig_k, 0)
-            if p.exists() and not (fig and not (figure_dir / f"agent-k{k}-t0-g0.npz").exists()):
-                try:
-                    records[(k, t)] = json.loads(p.read_text())
+            # The Figure-4 trial runs again if its games are gone; a trial that did not finish
+            # writing runs again too.
+            if not (fig and not (figure_dir / f"agent-k{k}-t0-g0.npz").exists()):
+                rec = folder.load(_trial_name(k, t))
+                if rec is not None:
+                    records[(k, t)] = rec
                     continue
-                except (OSError, json.JSONDecodeError):
-                    pass  # a unit that did not finish writing: run it again
-            todo.append((cfg.model_dump_json(), k, t, str(figure_dir) if fig else None))
+            todo.append(ObserveTrial(k, t, figure_dir if fig else None))
     if records and todo:
         log(f"resuming: {len(records)} of {len(records) + len(todo)} trials already done")
-    bar = tqdm(total=len(todo), desc="observe trials", unit="trial", disable=not progress or not todo)
-    pool = None
-    try:
-        if jobs == 1 or len(todo) <= 1:
-            results = map(_unit, todo)
-        else:
-            pool = mp.get_context("fork").Pool(min(jobs, len(todo)), initializer=_ignore_sigint)
-            results = pool.imap_unordered(_unit, todo)
-        for rec in results:
-            _write_atomic(_unit_path(out, rec["demos"], rec["trial"]), json.dumps(rec))
-            records[(rec["demos"], rec["trial"])] = rec
-            bar.update(1)
-        if pool is not None:
-            pool.close()
-            pool.join()
-    except BaseException:
-        if pool is not None:
-            pool.terminate()
-            pool.join()
-        raise
-    finally:
-        bar.close()
+
+    def keep(rec: dict) -> None:
+        folder.save(_trial_name(rec["demos"], rec["trial"]), rec)
+        records[(rec["demos"], rec["trial"])] = rec
+
+    run_trials(todo, functools.partial(_run_observe_trial, cfg), keep, jobs=jobs, progress=progress,
+               desc="observe trials")
     summary = summarise(cfg, records, entries)
     write_results_csv(out / "results.csv", records)
-    _write_atomic(out / "summary.json", json.dumps(summary, indent=1) + "\n")
-    draw_bars(summary, out / "observe_bars.png")
-    draw_games(cfg, records[(fig_k, 0)], figure_dir, out / "observe_games.png")
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+    if draw is not None:
+        draw(cfg, summary, records[(fig_k, 0)], out)
     return summary
+
+
+def figure_folder(out: Path) -> Path:
+    """Where the experiment in `out` keeps the test games of the trial the Figure-4 picture shows."""
+    return out / "figure"
 
 
 def summarise(cfg: ObserveConfig, records: dict[tuple[int, int], dict], entries: Sequence) -> dict:
@@ -294,7 +253,7 @@ def write_results_csv(path: Path, records: dict[tuple[int, int], dict]) -> None:
         rec = records[(k, t)]
         for g in rec["games"]:
             w.writerow({"demos": k, "trial": t, "demo_ids": "+".join(rec["demo_ids"]), **g})
-    _write_atomic(path, buf.getvalue())
+    atomic_write_text(path, buf.getvalue())
 
 
 def format_summary(summary: dict) -> str:
@@ -306,71 +265,3 @@ def format_summary(summary: dict) -> str:
     lines.append(f"teacher (database of {summary['database_games']}): {summary['teacher_mean_time']:.1f} ± "
                  f"{summary['teacher_std_time']:.1f} s")
     return "\n".join(lines)
-
-
-# --- pictures --------------------------------------------------------------------------------------
-
-def draw_bars(summary: dict, out: Path) -> Path:
-    import matplotlib.pyplot as plt
-
-    from ..viz.maze_picture import save_figure
-
-    ks = list(summary["by_demos"])
-    mean = [summary["by_demos"][k]["mean_time"] for k in ks]
-    std = [summary["by_demos"][k]["std_time"] for k in ks]
-    falls = [summary["by_demos"][k]["mean_penalties"] for k in ks]
-    fig, ax = plt.subplots(figsize=(6, 4), dpi=120)
-    ax.bar(ks, mean, yerr=std, capsize=4, color="#6a8fc7", label="learning from observation")
-    ax.axhline(summary["teacher_mean_time"], color="#c0392b", linestyle="--", label="teacher (database mean)")
-    for i, p in enumerate(falls):
-        ax.text(i, 1.0, f"{p:.2f}\npenalties", ha="center", va="bottom", fontsize=7, color="white")
-    ax.set_xlabel("observed games")
-    ax.set_ylabel("game time with penalties (s)")
-    c = summary["config"]
-    ax.set_title(f"{summary['maze']}: {c['trials']} trials x {c['games']} games per bar")
-    ax.legend(fontsize=8)
-    return save_figure(fig, out)
-
-
-def _draw_track(ax, game, color: str, alpha: float) -> None:  # noqa: ANN001
-    from ..sim.game import Event
-
-    pos = game.position * 100
-    ev = game.events
-    cut = np.flatnonzero(ev & int(Event.HOLE | Event.RESET)) + 1
-    for part in np.split(np.arange(len(pos)), cut):
-        if len(part) > 1:
-            ax.plot(pos[part, 0], pos[part, 1], color=color, linewidth=0.8, alpha=alpha, zorder=4)
-    holes = np.flatnonzero(ev & int(Event.HOLE))
-    if len(holes):
-        ax.scatter(pos[holes, 0], pos[holes, 1], s=60, facecolors="none", edgecolors="#e02020", linewidths=1.5,
-                   zorder=6)
-
-
-def draw_games(cfg: ObserveConfig, record: dict, figure_dir: Path, out: Path) -> Path:
-    import matplotlib.pyplot as plt
-
-    from ..viz.maze_picture import draw_maze, save_figure
-    from ..demos.gamefile import load_game
-    from ..sim.maze import load_maze
-    from ..demos.store import DemoStore
-
-    maze = load_maze(cfg.maze)
-    store = DemoStore(cfg.demos_dir)
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7, 11.5), dpi=120)
-    colors = plt.get_cmap("tab10").colors
-    draw_maze(top, maze, path=False)
-    for i, gid in enumerate(record["demo_ids"]):
-        _draw_track(top, store.load(gid, maze), colors[i % 10], 0.9)
-    top.set_title(f"the {len(record['demo_ids'])} observed games: " + ", ".join(record["demo_ids"]), fontsize=9)
-    draw_maze(bottom, maze, path=False)
-    games = record["games"]
-    for j in range(len(games)):
-        _draw_track(bottom, load_game(figure_dir / f"agent-k{record['demos']}-t{record['trial']}-g{j}.npz"),
-                    colors[j % 10], 0.7)
-    done = sum(g["completed"] for g in games)
-    falls = sum(g["hole_falls"] for g in games)
-    fall_text = "1 hole fall" if falls == 1 else f"{falls} hole falls"
-    bottom.set_title(f"the agent's {len(games)} games after observing them: {done} reached the goal, "
-                     f"{fall_text} (red circles)", fontsize=9)
-    return save_figure(fig, out)
