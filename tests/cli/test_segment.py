@@ -17,7 +17,7 @@ from labyrinth_core.viz.overlay import overlay_data, overlay_for_game
 from labyrinth_core.segmentation.stats import reference_kinds
 from labyrinth_core.demos.store import DemoStore
 
-from tests.segmentation.test_segmenter import BOX, ON_WALL, R
+from tests.helpers import BOX, ON_WALL, R
 
 CREATED = "2025-01-31T12:00:00+00:00"
 CONTRACT = {"instances_per_type", "coverage", "agreement", "ms_per_game"}

@@ -18,22 +18,22 @@ from labyrinth_core.cli.teacher import TEACHER_EPOCH, game_seed
 from labyrinth_core.sim.game import Game, run_game
 from labyrinth_core.demos.gamefile import load_game
 from labyrinth_core.sim.geometry import point_segment_distance
-from labyrinth_core.sim.maze import DEFAULT_MAZE, load_maze
+from labyrinth_core.sim.maze import DEFAULT_MAZE
 from labyrinth_core.demos.store import DemoStore, default_demos_dir
 from labyrinth_core.demos.teacher import LABELS, Teacher, plan_legs
 
-MAZE = load_maze(DEFAULT_MAZE)
+from tests.helpers import MEDIUM
 
 
 def play(seed: int, teacher: Teacher | None = None) -> tuple[Game, Teacher]:
-    teacher = teacher or Teacher(MAZE)
-    return run_game(MAZE, teacher, seed=seed), teacher
+    teacher = teacher or Teacher(MEDIUM)
+    return run_game(MEDIUM, teacher, seed=seed), teacher
 
 
 def test_plan_follows_the_path_using_walls_and_corners():
-    legs = plan_legs(MAZE)
-    assert len(legs) >= len(MAZE.path) - 2
-    assert legs[0].start == tuple(MAZE.start) and legs[-1].end == tuple(MAZE.goal.centre)
+    legs = plan_legs(MEDIUM)
+    assert len(legs) >= len(MEDIUM.path) - 2
+    assert legs[0].start == tuple(MEDIUM.start) and legs[-1].end == tuple(MEDIUM.goal.centre)
     for a, b in zip(legs, legs[1:]):
         assert a.end == b.start  # one continuous route
     assert sum(leg.wall_side != 0 for leg in legs) >= 8
@@ -44,7 +44,7 @@ def test_plan_follows_the_path_using_walls_and_corners():
 
 def test_same_seed_same_game_other_seed_other_game():
     a, ta = play(11)
-    b, tb = play(11, Teacher(MAZE))  # a fresh teacher: nothing carries over but the seed
+    b, tb = play(11, Teacher(MEDIUM))  # a fresh teacher: nothing carries over but the seed
     c, _ = play(12)
     for key, value in a.recording.arrays().items():
         np.testing.assert_array_equal(value, b.recording.arrays()[key])
@@ -79,12 +79,12 @@ def test_intent_labels_cover_the_game_with_the_five_labels():
 def test_wall_roll_and_corner_intents_match_what_the_ball_does():
     """The labels are ground truth for a segmenter: when the teacher means to roll along a wall
     or sit in a corner, the ball is (mostly) there: within 1 mm of one wall, or of two."""
-    walls = MAZE.all_walls
+    walls = MEDIUM.all_walls
     a = np.array([w.a for w in walls])
     b = np.array([w.b for w in walls])
-    reach = np.array([w.thickness / 2 for w in walls]) + MAZE.ball_radius + 0.001
-    teacher = Teacher(MAZE)
-    game = Game(MAZE)
+    reach = np.array([w.thickness / 2 for w in walls]) + MEDIUM.ball_radius + 0.001
+    teacher = Teacher(MEDIUM)
+    game = Game(MEDIUM)
     obs = game.reset()
     teacher.reset(game_seed(0, 2))
     near = {"wall_roll": [], "settle": [], "guide": []}
@@ -103,9 +103,9 @@ def test_wall_roll_and_corner_intents_match_what_the_ball_does():
 def test_the_teacher_plays_from_observations_alone():
     """Given bare objects holding only what a person sees, it plays the same game."""
     reference, _ = play(5)
-    teacher = Teacher(MAZE)
+    teacher = Teacher(MEDIUM)
     teacher.reset(5)
-    game = Game(MAZE)
+    game = Game(MEDIUM)
     obs = game.reset()
     commands = []
     while not game.done:
@@ -159,7 +159,7 @@ def test_teacher_command_reports_a_shortfall_and_bad_options(tmp_path: Path, cap
 def test_the_shipped_database_meets_the_targets():
     paths = sorted((default_demos_dir() / DEFAULT_MAZE).glob("teacher-0-*.npz"))
     assert len(paths) == 50
-    games = [load_game(p, MAZE) for p in paths]
+    games = [load_game(p, MEDIUM) for p in paths]
     digests = {g.arrays["command"].tobytes() for g in games}
     assert len(digests) == 50  # no two games identical
     labels_seen = set()

@@ -19,22 +19,13 @@ from labyrinth_core.learning.pieces import continuations, split_instance
 from labyrinth_core.sim.maze import load_maze
 from labyrinth_core.policies import make_policy
 from labyrinth_core.segmentation.primitives import PrimitiveInstance, PrimitiveType
-from labyrinth_core.demos.store import DemoStore
 
-MAZE = load_maze("brio-medium")
-
-
-@pytest.fixture(scope="module")
-def demos() -> list[GameFile]:
-    store = DemoStore()
-    entries = store.list("brio-medium")
-    assert len(entries) >= 5, "the shipped database demos/brio-medium is missing"
-    return [store.load(e.id, MAZE) for e in entries[:5]]
+from tests.helpers import MEDIUM
 
 
-def test_agent_from_shipped_demos_completes_the_default_maze(demos: list[GameFile]) -> None:
-    agent = agent_from_games(MAZE, demos)
-    game = run_game(MAZE, agent, seed=3)
+def test_agent_from_shipped_demos_completes_the_default_maze(shipped_demos: list[GameFile]) -> None:
+    agent = agent_from_games(MEDIUM, shipped_demos)
+    game = run_game(MEDIUM, agent, seed=3)
     result = game.result()
     assert result.completed, result
     assert result.time < 60.0, result  # the teacher takes about 23 s
@@ -50,21 +41,24 @@ def test_agent_from_shipped_demos_completes_the_default_maze(demos: list[GameFil
         assert np.isclose(rec.weights.sum(), 1.0)
 
 
-def test_the_learner_never_reads_the_teachers_intent_labels(demos: list[GameFile]) -> None:
-    assert any(g.meta.intent for g in demos)
-    blind = [GameFile(meta=g.meta.model_copy(update={"intent": None}), arrays=g.arrays, path=g.path) for g in demos]
-    a = observed_instances(demos[:2], MAZE)
-    b = observed_instances(blind[:2], MAZE)
+def test_the_learner_never_reads_the_teachers_intent_labels(shipped_demos: list[GameFile]) -> None:
+    assert any(g.meta.intent for g in shipped_demos)
+    blind = [GameFile(meta=g.meta.model_copy(update={"intent": None}), arrays=g.arrays, path=g.path)
+             for g in shipped_demos]
+    a = observed_instances(shipped_demos[:2], MEDIUM)
+    b = observed_instances(blind[:2], MEDIUM)
     assert [(p.kind, p.start, p.end) for p in a] == [(p.kind, p.start, p.end) for p in b]
-    r1 = run_game(MAZE, agent_from_games(MAZE, demos[:2]), seed=5).result()
-    r2 = run_game(MAZE, agent_from_games(MAZE, blind[:2]), seed=5).result()
+    r1 = run_game(MEDIUM, agent_from_games(MEDIUM, shipped_demos[:2]), seed=5).result()
+    r2 = run_game(MEDIUM, agent_from_games(MEDIUM, blind[:2]), seed=5).result()
     assert r1 == r2
 
 
-def test_a_fall_makes_the_experiences_behind_it_look_farther_for_the_rest_of_the_game(demos: list[GameFile]) -> None:
-    agent = agent_from_games(MAZE, demos[:1])
+def test_a_fall_makes_the_experiences_behind_it_look_farther_for_the_rest_of_the_game(
+    shipped_demos: list[GameFile],
+) -> None:
+    agent = agent_from_games(MEDIUM, shipped_demos[:1])
     agent.reset(0)
-    x, y = MAZE.start
+    x, y = MEDIUM.start
     agent.act(Observation((x, y), (0.0, 0.0), (0.0, 0.0), 0.0))
     first = agent.log.records[0]
     for k in range(1, 4):  # rolling on a little
@@ -99,8 +93,8 @@ def test_curved_primitives_become_chains_of_straight_pieces() -> None:
 
 def test_agent_policy_spec() -> None:
     agent = make_policy("agent:k=2,seed=4")
-    game = Game(MAZE, record=False)
-    run_game(MAZE, agent, seed=0, game=game)
+    game = Game(MEDIUM, record=False)
+    run_game(MEDIUM, agent, seed=0, game=game)
     assert game.steps > 0
     for bad in ("agent:k=x", "agent:k=2,demos=a", "agent:colour=red", "agent:k=0", "agent:maze=nowhere",
                 "agent:demos=no-such-game", "agent:k=51", "agent:seed=-1"):
@@ -148,7 +142,7 @@ def test_bench_agent_reports_the_contract_keys() -> None:
 def test_live_agent_run_for_the_app() -> None:
     from labyrinth_core.learning.live import AgentRun
 
-    run = AgentRun.start(MAZE, k=2, seed=1)
+    run = AgentRun.start(MEDIUM, k=2, seed=1)
     first = run.step(1)
     assert first.step == 1 and first.primitive and len(first.memory_points) >= 1
     assert np.isclose(sum(first.memory_weights), 1.0)
@@ -190,14 +184,14 @@ def test_observe_options_are_checked(tmp_path: Path, capsys: pytest.CaptureFixtu
         assert err.startswith("labyrinth: error:") and err.count("\n") == 1 and "--seed must be 0 or more" in err, err
 
 
-def test_an_agent_given_the_mazes_path_progress_shares_it(demos: list[GameFile]) -> None:
+def test_an_agent_given_the_mazes_path_progress_shares_it(shipped_demos: list[GameFile]) -> None:
     from labyrinth_core.learning.build import agent_from_instances
     from labyrinth_core.sim.progress import PathProgress
 
-    instances = observed_instances(demos[:1], MAZE)
-    shared = PathProgress(MAZE)
-    agent = agent_from_instances(MAZE, instances, progress=shared)
-    own = agent_from_instances(MAZE, instances)
+    instances = observed_instances(shipped_demos[:1], MEDIUM)
+    shared = PathProgress(MEDIUM)
+    agent = agent_from_instances(MEDIUM, instances, progress=shared)
+    own = agent_from_instances(MEDIUM, instances)
     assert agent._path is shared and own._path is not shared
     assert np.array_equal(agent.memory.progress, own.memory.progress)
 

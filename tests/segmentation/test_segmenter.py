@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from labyrinth_core import BoardState, Game, GameRules, load_maze
+from labyrinth_core import BoardState, Game, GameRules
 from labyrinth_core.sim.game import Event
-from labyrinth_core.sim.maze import GoalRegion, Hole, Maze, Wall
+from labyrinth_core.sim.maze import Maze
 from labyrinth_core.policies import RandomPolicy
 from labyrinth_core.segmentation.primitives import PrimitiveType as P
 from labyrinth_core.segmentation import SegmenterConfig, observe_with_noise, segment_game
@@ -17,18 +17,8 @@ from labyrinth_core.segmentation.events import Track, detect_contacts
 from labyrinth_core.segmentation.noise import estimate_noise, finite_difference_velocity, run_bounds
 from labyrinth_core.segmentation.walls import WallSet
 
-R = 0.0127 / 2
-# A small board: the frame, one free-standing wall with two free ends, one hole.
-BOX = Maze(
-    name="test-box",
-    field_size=(0.2, 0.16),
-    walls=[Wall(a=(0.06, 0.08), b=(0.14, 0.08))],
-    holes=[Hole(centre=(0.17, 0.04))],
-    path=[(0.02, 0.02), (0.18, 0.14)],
-    start=(0.03, 0.03),
-    goal=GoalRegion(centre=(0.18, 0.14), radius=0.01),
-)
-ON_WALL = 0.08 + 0.0025 + R  # ball centre y when it rests on top of the wall
+from tests.helpers import BOX, MEDIUM, ON_WALL, R
+
 CFG = SegmenterConfig()
 WALL_KINDS = {P.ROLL_TO_CORNER, P.CORNER, P.ROLL_OFF_WALL, P.ROLL_FROM_WALL}
 NOISE = 0.0005
@@ -233,7 +223,7 @@ def test_runs_break_where_the_ball_was_moved():
 
 @pytest.fixture(scope="module")
 def random_games():
-    maze = load_maze("brio-medium")
+    maze = MEDIUM
     out = []
     for seed in (0, 1):
         game = Game(maze, rules=GameRules(max_game_seconds=1000))

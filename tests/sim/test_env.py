@@ -13,21 +13,9 @@ from gymnasium.utils.env_checker import check_env
 
 from labyrinth_core.sim.env import ENV_ID, REWARD_HOLE, LabyrinthEnv, step_reward
 from labyrinth_core.sim.game import Event, GameRules
-from labyrinth_core.sim.maze import Maze
 from labyrinth_core.sim.physics import BoardState
 
-
-def corridor() -> Maze:
-    return Maze.model_validate(
-        {
-            "name": "corridor",
-            "field_size": [0.3, 0.2],
-            "holes": [{"centre": [0.1, 0.13], "radius": 0.0075}],
-            "path": [[0.03, 0.1], [0.27, 0.1]],
-            "start": [0.03, 0.1],
-            "goal": {"centre": [0.27, 0.1], "radius": 0.012},
-        }
-    )
+from tests.helpers import corridor
 
 
 def test_passes_the_gymnasium_checker_without_a_warning():

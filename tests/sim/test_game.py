@@ -13,21 +13,7 @@ from labyrinth_core.sim.physics import BoardState
 from labyrinth_core.policies import ConstantPolicy, make_policy
 from labyrinth_core.sim.progress import PathProgress
 
-HOLE_C = (0.1, 0.13)
-
-
-def corridor() -> Maze:
-    """A straight path along y = 0.1 with a hole beside it."""
-    return Maze.model_validate(
-        {
-            "name": "corridor",
-            "field_size": [0.3, 0.2],
-            "holes": [{"centre": list(HOLE_C), "radius": 0.0075}],
-            "path": [[0.03, 0.1], [0.27, 0.1]],
-            "start": [0.03, 0.1],
-            "goal": {"centre": [0.27, 0.1], "radius": 0.012},
-        }
-    )
+from tests.helpers import CORRIDOR_HOLE, corridor
 
 
 def play(game: Game, cmd: tuple[float, float], steps: int) -> list[Event]:
@@ -50,13 +36,13 @@ def test_a_fall_counts_moves_the_ball_forward_and_adds_the_penalty():
     assert game.clock == pytest.approx(game.play_time + 10.0)
     rec = game.recording.arrays()
     failed = rec["position"][k]
-    assert math.dist(failed, HOLE_C) < 0.0075  # the recording shows where it fell
+    assert math.dist(failed, CORRIDOR_HOLE) < 0.0075  # the recording shows where it fell
     assert rec["events"][k] == int(Event.HOLE)
     # Moved forward along the path, past the failure point, clear of the hole, at rest, board level.
     progress = game.progress
     x, y = game.sim.position
     assert progress.arc_length(x, y) >= progress.arc_length(*failed) + GameRules().advance_after_failure - 1e-9
-    assert y == pytest.approx(0.1) and math.dist((x, y), HOLE_C) > 0.0075 + maze.ball_radius
+    assert y == pytest.approx(0.1) and math.dist((x, y), CORRIDOR_HOLE) > 0.0075 + maze.ball_radius
     assert game.sim.velocity == (0.0, 0.0) and game.sim.tilt == (0.0, 0.0) and game.sim.hole == -1
     # Play goes on from there.
     assert game.step(0.0, 0.0) == Event(0)

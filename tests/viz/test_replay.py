@@ -11,25 +11,18 @@ import numpy as np
 import pytest
 import zstandard
 
-from labyrinth_core import Event, GameRules, load_maze, run_game
+from labyrinth_core import Event, load_maze
 from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.demos.gamefile import GameMeta, load_game, save_game
-from labyrinth_core.policies import RandomPolicy
 from labyrinth_core.viz.replay import replay_frames, write_replay_html
 from labyrinth_core.viz.scene import tilt_wxyz, wall_mesh
 
 
 @pytest.fixture(scope="module")
-def maze():
-    return load_maze("brio-medium")
-
-
-@pytest.fixture(scope="module")
-def game(maze, tmp_path_factory):
+def game(falls_game, tmp_path_factory):
     """A saved game with hole falls, loaded back as the replay command would."""
-    played = run_game(maze, RandomPolicy(0.02), seed=1, rules=GameRules(max_game_seconds=25))
     path = tmp_path_factory.mktemp("g") / "falls.npz"
-    save_game(path, played, GameMeta.for_game(played, "teacher:1", created="2025-01-31T12:00:00+00:00"))
+    save_game(path, falls_game, GameMeta.for_game(falls_game, "teacher:1", created="2025-01-31T12:00:00+00:00"))
     loaded = load_game(path)
     assert len(loaded.steps_with(Event.HOLE)) > 0
     return loaded
