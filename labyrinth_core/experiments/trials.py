@@ -109,9 +109,6 @@ class TrialFolder:
     def _path(self, name: str) -> Path:
         return self.out / "trials" / f"{name}.json"
 
-    def has(self, name: str) -> bool:
-        return self._path(name).exists()
-
     def load(self, name: str) -> dict | None:
         """The trial's record, or None if it has not finished (or did not finish writing)."""
         try:
