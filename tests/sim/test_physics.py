@@ -41,6 +41,13 @@ def open_board(size: float = 1.0, walls: list | None = None, holes: list | None 
     )
 
 
+def placed(maze: Maze, cfg: PhysicsConfig | None = None, **state) -> BoardSim:
+    """A simulator on `maze` with the ball put at BoardState(**state)."""
+    sim = BoardSim(maze, cfg)
+    sim.reset(BoardState(**state))
+    return sim
+
+
 @pytest.mark.parametrize("theta", [0.02, 0.07, 0.14])
 @pytest.mark.parametrize("axis, sign", [(0, 1), (1, 1), (0, -1), (1, -1)])
 def test_free_roll_covers_the_rolling_ball_distance(theta, axis, sign):
@@ -65,8 +72,7 @@ def test_free_roll_covers_the_rolling_ball_distance(theta, axis, sign):
 
 def test_free_roll_without_rolling_resistance_is_the_textbook_formula():
     cfg = PhysicsConfig(rolling_resistance=0.0)
-    sim = BoardSim(open_board(), cfg)
-    sim.reset(BoardState(position=(0.1, 0.5), tilt=(0.1, 0.0)))
+    sim = placed(open_board(), cfg, position=(0.1, 0.5), tilt=(0.1, 0.0))
     for _ in range(60):
         sim.step(0.1, 0.0)
     expected = 0.5 * G57 * math.sin(0.1) * 1.0**2
@@ -95,8 +101,7 @@ def test_rolling_resistance_slows_and_stops_a_ball_on_a_level_board():
 def test_rolling_resistance_holds_a_ball_on_a_very_small_tilt():
     cfg = PhysicsConfig()
     theta = 0.5 * math.atan(cfg.rolling_resistance)  # sin θ < μ_rr·cos θ
-    sim = BoardSim(open_board(), cfg)
-    sim.reset(BoardState(position=(0.5, 0.5), tilt=(theta, theta / 2)))
+    sim = placed(open_board(), cfg, position=(0.5, 0.5), tilt=(theta, theta / 2))
     for _ in range(120):
         sim.step(theta, theta / 2)
     assert sim.position == (0.5, 0.5) and sim.velocity == (0.0, 0.0)
@@ -110,8 +115,7 @@ def head_on_wall() -> Maze:
 @pytest.mark.parametrize("speed", [0.05, 0.3])
 def test_head_on_bounce_comes_back_with_the_configured_restitution(restitution, speed):
     cfg = PhysicsConfig(wall_restitution=restitution, rolling_resistance=0.0)
-    sim = BoardSim(head_on_wall(), cfg)
-    sim.reset(BoardState(position=(0.5, 0.5), velocity=(speed, 0.0)))
+    sim = placed(head_on_wall(), cfg, position=(0.5, 0.5), velocity=(speed, 0.0))
     for _ in range(600):
         sim.step(0.0, 0.0)
         if sim.velocity[0] < 0:
@@ -124,8 +128,7 @@ def test_head_on_bounce_comes_back_with_the_configured_restitution(restitution, 
 
 def test_oblique_bounce_keeps_most_of_the_tangential_speed():
     cfg = PhysicsConfig(rolling_resistance=0.0)
-    sim = BoardSim(head_on_wall(), cfg)
-    sim.reset(BoardState(position=(0.5, 0.45), velocity=(0.2, 0.1)))
+    sim = placed(head_on_wall(), cfg, position=(0.5, 0.45), velocity=(0.2, 0.1))
     for _ in range(600):
         sim.step(0.0, 0.0)
         if sim.velocity[0] < 0:
@@ -137,8 +140,7 @@ def test_oblique_bounce_keeps_most_of_the_tangential_speed():
 
 def test_wall_contacts_name_the_wall_and_the_normal():
     maze = head_on_wall()
-    sim = BoardSim(maze)
-    sim.reset(BoardState(position=(0.55, 0.5), tilt=(0.05, 0.0)))
+    sim = placed(maze, position=(0.55, 0.5), tilt=(0.05, 0.0))
     for _ in range(120):
         sim.step(0.05, 0.0)
     contacts = sim.contacts()
@@ -162,8 +164,7 @@ def hole_board() -> Maze:
 
 
 def test_a_ball_rolled_over_a_hole_falls_in_and_stays():
-    sim = BoardSim(hole_board())
-    sim.reset(BoardState(position=(0.3, 0.5), tilt=(0.05, 0.0)))
+    sim = placed(hole_board(), position=(0.3, 0.5), tilt=(0.05, 0.0))
     fell_at = None
     for k in range(300):
         hole = sim.step(0.05, 0.0)
@@ -194,8 +195,7 @@ def test_a_ball_passing_beside_a_hole_does_not_fall():
 
 
 def test_a_ball_starting_in_a_hole_is_in_it():
-    sim = BoardSim(hole_board())
-    sim.reset(BoardState(position=(0.501, 0.5)))
+    sim = placed(hole_board(), position=(0.501, 0.5))
     assert sim.hole == 0
 
 
@@ -220,8 +220,7 @@ def test_tilt_never_exceeds_the_limit_or_the_rate(cfg):
 
 def test_tilt_follows_a_reachable_command():
     cfg = PhysicsConfig()
-    sim = BoardSim(open_board(), cfg)
-    sim.reset(BoardState(position=(0.5, 0.5)))
+    sim = placed(open_board(), cfg, position=(0.5, 0.5))
     steps = math.ceil(0.05 / (cfg.max_tilt_rate * cfg.dt))
     for _ in range(steps - 1):
         sim.step(0.05, -0.02)
