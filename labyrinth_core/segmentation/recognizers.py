@@ -188,8 +188,7 @@ def heading_into_corner(ctx: Context, p: Piece) -> bool:
     if abs(v) < 1e-3:
         return False
     u = d if v > 0 else -d
-    s = float((x - ctx.walls.a[j]) @ d)
-    length = float((ctx.walls.b[j] - ctx.walls.a[j]) @ d)
+    s, length = ctx.walls.along(j, x)
     ahead = (length - s if v > 0 else s) + ctx.walls.ball_radius
     pts = x + np.linspace(0.0, max(ahead, 0.0), 40)[:, None] * u
     _, gap, _ = ctx.walls.measure(pts)

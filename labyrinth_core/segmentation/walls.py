@@ -31,11 +31,14 @@ class WallSet:
         half = np.array([w.thickness / 2 for w in walls], dtype=float)
         return cls(a, b, half, float(maze.ball_radius), len(maze.walls))
 
+    def along(self, wall: int, point: np.ndarray) -> tuple[float, float]:
+        """How far `point` lies along the wall from its end a (m; negative before it), and the wall's length."""
+        d = self.direction(wall)
+        return float((np.asarray(point) - self.a[wall]) @ d), float((self.b[wall] - self.a[wall]) @ d)
+
     def at_end(self, wall: int, point: np.ndarray, reach: float) -> bool:
         """Is `point` (a ball centre) within `reach` of one of the wall's ends, along the wall, or past it?"""
-        d = self.direction(wall)
-        s = float((np.asarray(point) - self.a[wall]) @ d)
-        length = float((self.b[wall] - self.a[wall]) @ d)
+        s, length = self.along(wall, point)
         return s <= reach or s >= length - reach
 
     def subset(self, walls: np.ndarray) -> "WallSet":
