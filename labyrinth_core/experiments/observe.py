@@ -122,7 +122,7 @@ def run_trial(cfg: ObserveConfig, k: int, trial: int, figure_dir: Path | None = 
             from ..demos.gamefile import GameMeta, save_game
 
             meta = GameMeta.for_game(game, player=f"agent:observe-k{k}-t{trial}", created="2000-01-01T00:00:00+00:00")
-            save_game(figure_dir / f"agent-k{k}-t{trial}-g{j}.npz", game, meta)
+            save_game(figure_game(figure_dir, k, trial, j), game, meta)
     return {"demos": k, "trial": trial, "demo_ids": [e.id for e in picked], "instances": len(instances),
             "games": games}
 
@@ -143,7 +143,7 @@ def _trial_name(k: int, trial: int) -> str:
 
 # --- the whole experiment ------------------------------------------------------------------------
 
-DrawFigures = Callable[[ObserveConfig, dict, dict, Path], object]
+DrawFigures = Callable[[ObserveConfig, dict, dict, Path], None]
 """draw(cfg, summary, record of the Figure-4 trial, out folder): the caller's pictures."""
 
 
@@ -174,7 +174,7 @@ def run_experiment(
             fig = (k, t) == (fig_k, 0)
             # The Figure-4 trial runs again if its games are gone; a trial that did not finish
             # writing runs again too.
-            if not (fig and not (figure_dir / f"agent-k{k}-t0-g0.npz").exists()):
+            if not (fig and not figure_game(figure_dir, k, 0, 0).exists()):
                 rec = folder.load(_trial_name(k, t))
                 if rec is not None:
                     records[(k, t)] = rec
@@ -200,6 +200,11 @@ def run_experiment(
 def figure_folder(out: Path) -> Path:
     """Where the experiment in `out` keeps the test games of the trial the Figure-4 picture shows."""
     return out / "figure"
+
+
+def figure_game(figure_dir: Path, k: int, trial: int, game: int) -> Path:
+    """The file of one test game in the figure folder."""
+    return figure_dir / f"agent-k{k}-t{trial}-g{game}.npz"
 
 
 def summarise(cfg: ObserveConfig, records: dict[tuple[int, int], dict], entries: Sequence) -> dict:

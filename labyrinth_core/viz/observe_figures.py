@@ -9,7 +9,7 @@ import numpy as np
 
 from ..demos.gamefile import GameFile, load_game
 from ..demos.store import DemoStore
-from ..experiments.observe import ObserveConfig, figure_folder
+from ..experiments.observe import ObserveConfig, figure_folder, figure_game
 from ..sim.game import Event
 from ..sim.maze import load_maze
 from .maze_picture import draw_maze, plt, save_figure
@@ -64,8 +64,7 @@ def draw_games(cfg: ObserveConfig, record: dict, figure_dir: Path, out: Path) ->
     draw_maze(bottom, maze, path=False)
     games = record["games"]
     for j in range(len(games)):
-        _draw_track(bottom, load_game(figure_dir / f"agent-k{record['demos']}-t{record['trial']}-g{j}.npz"),
-                    colors[j % 10], 0.7)
+        _draw_track(bottom, load_game(figure_game(figure_dir, record["demos"], record["trial"], j)), colors[j % 10], 0.7)
     done = sum(g["completed"] for g in games)
     falls = sum(g["hole_falls"] for g in games)
     fall_text = "1 hole fall" if falls == 1 else f"{falls} hole falls"
