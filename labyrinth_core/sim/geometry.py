@@ -1,7 +1,8 @@
 """2-D geometry shared by the maze, the path, the teacher, the segmenter and the learner.
 
-Projection of points onto segments comes in three forms, one per kind of caller; each keeps
-the arithmetic its callers always had, so results stay the same to the last bit:
+Projection of points onto segments comes in three forms, one per kind of caller, each with the
+order of floating-point operations its callers relied on (the teacher's games and the learner's
+results depend on them to the last bit):
 - `closest_on_segments` / `project_onto_segments` / `point_segment_distance`: every point
   against every segment, as (P, 2) and (S, 2) arrays;
 - `segment_offsets`: the same with x and y as separate broadcasting arrays (several times
