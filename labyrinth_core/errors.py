@@ -15,5 +15,15 @@ class GameFileError(LabyrinthError):
     """A game (demonstration) file that cannot be read or does not fit the maze."""
 
 
+class GameFileExistsError(GameFileError):
+    """A game file would replace one that exists (the store then takes the next free id)."""
+
+
 class PolicyError(LabyrinthError):
     """A policy specification that cannot be parsed."""
+
+
+def one_line(exc: BaseException | str) -> str:
+    """An error's text on one line: every message the library raises is one line, and some causes are not."""
+    text = " ".join(str(exc).split())
+    return text or (type(exc).__name__ if isinstance(exc, BaseException) else "")

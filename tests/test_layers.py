@@ -17,6 +17,8 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "labyrinth_core"
 RANKS = {
     "errors": 0,
+    "files": 0,
+    "strict_json": 0,
     "sim": 1,
     "demos": 2,
     "policies": 3,

@@ -18,8 +18,8 @@ half a file under the final name; the same game and metadata give byte-identical
 
 from __future__ import annotations
 
+import hashlib
 import io
-import json
 import math
 import re
 import zipfile
@@ -31,9 +31,11 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints, ValidationError, field_validator, model_validator
 
 from .atomic import atomic_output
-from ..errors import GameFileError
+from ..errors import GameFileError, GameFileExistsError, one_line
+from ..files import read_regular_file
+from ..strict_json import parse_json
 from ..sim.game import Event, Game, GameResult, GameRules
-from ..sim.maze import Maze
+from ..sim.maze import MAX_FIELD_SIDE, Maze
 from ..sim.physics import PhysicsConfig
 
 GAME_FORMAT_VERSION = 1
@@ -49,7 +51,17 @@ ARRAY_DTYPES: dict[str, type] = {"events": np.uint8}  # every other array is flo
 KNOWN_EVENTS = int(Event.HOLE | Event.RESET | Event.GOAL)
 # A one-hour game is ≈ 16 MB of arrays; anything far beyond that is not a game file (or a zip bomb).
 MAX_FILE_BYTES = 256 * 1024 * 1024
-PLAYER_PATTERN = r"^(human:[A-Za-z0-9 _.\-]{1,40}|teacher:\d{1,12}|agent:[A-Za-z0-9_.:\-]{1,80}|policy:.{1,80})$"
+# How far (m) a recorded ball centre may be beyond the field's edge: the ball never reaches the
+# edge (its radius keeps it off the frame), so this is room for rounding, not for play.
+ON_BOARD_SLACK = 0.001
+# The metadata of a shipped game is ≈ 5 KB (intent labels included).
+MAX_META_BYTES = 1024 * 1024
+# `policy:` is what `play --policy NAME[:ARGS]` writes: NAME:ARGS:SEED, where ARGS are numbers,
+# key=value pairs, ids and paths; never markup or control characters. [0-9], not \d: that is any Unicode digit.
+PLAYER_PATTERN = (
+    r"^(human:[A-Za-z0-9 _.\-]{1,40}|teacher:[0-9]{1,12}|agent:[A-Za-z0-9_.:\-]{1,80}"
+    r"|policy:[a-z][A-Za-z0-9 _.,:=+/~\-]{0,79})$"
+)
 Player = Annotated[str, StringConstraints(pattern=PLAYER_PATTERN)]
 
 
@@ -157,6 +169,7 @@ class GameFile(BaseModel):
     meta: GameMeta
     arrays: dict[str, np.ndarray]
     path: Path | None = None
+    content_hash: str = Field("", description="SHA-256 (hex) of the file's bytes as read; '' if not read from a file")
 
     @property
     def id(self) -> str:
@@ -249,6 +262,34 @@ def _check_against_meta(arrays: dict[str, np.ndarray], meta: GameMeta, origin: s
         )
     if not math.isclose(float(arrays["time"][-1]), r.play_time, rel_tol=0, abs_tol=1e-6):
         raise GameFileError(f"{origin}: metadata says {r.play_time} s of play, time ends at {arrays['time'][-1]} s")
+    clock = r.play_time + r.penalties * meta.rules.penalty_seconds
+    if not math.isclose(r.time, clock, rel_tol=0, abs_tol=1e-6):
+        raise GameFileError(
+            f"{origin}: metadata says {r.time} s on the clock, but {r.play_time} s of play + {r.penalties} penalties "
+            f"x {meta.rules.penalty_seconds:g} s make {clock:g} s"
+        )
+
+
+def _check_on_board(arrays: dict[str, np.ndarray], meta: GameMeta, origin: str, maze: Maze | None) -> None:
+    """The ball stays on the board (the maze's field, or the largest field a maze may have) and the
+    board within its tilt limit: a position of 1e300 m is finite, but no game of this software."""
+    width, height = maze.field_size if maze is not None else (MAX_FIELD_SIDE, MAX_FIELD_SIDE)
+    where = f"the {width:g} x {height:g} m field" if maze is not None else "any board"
+    slack = ON_BOARD_SLACK
+    points = np.vstack([np.asarray(meta.start.position, float)[None, :], arrays["position"]])
+    off = (points < -slack).any(axis=1) | (points[:, 0] > width + slack) | (points[:, 1] > height + slack)
+    if np.any(off):
+        k = int(np.argmax(off))
+        label = "the start position" if k == 0 else f"position at step {k - 1}"
+        raise GameFileError(f"{origin}: {label} {tuple(points[k].tolist())} m is off {where}")
+    limit = meta.physics.max_tilt * (1 + 1e-9)
+    steep = np.abs(arrays["tilt"]).max(axis=1) > limit
+    if np.any(steep):
+        k = int(np.argmax(steep))
+        raise GameFileError(
+            f"{origin}: tilt at step {k} {tuple(arrays['tilt'][k].tolist())} rad is beyond the "
+            f"board's limit of {meta.physics.max_tilt:g} rad"
+        )
 
 
 def game_arrays(game: Game) -> dict[str, np.ndarray]:
@@ -260,36 +301,46 @@ def save_game(
 ) -> Path:
     """Write a game file atomically (temporary file, fsync, rename). Returns the path.
 
-    With `overwrite=False` an existing file is never replaced, even by a racing writer.
+    With `overwrite=False` an existing file is never replaced, even by a racing writer
+    (raises GameFileExistsError).
     """
     path = Path(path)
+    maze = game.maze if isinstance(game, Game) else None
     arrays = game_arrays(game) if isinstance(game, Game) else game
     arrays = {k: np.asarray(v) for k, v in arrays.items()}
     _check_arrays(arrays, str(path))
     _check_against_meta(arrays, meta, str(path))
+    _check_on_board(arrays, meta, str(path), maze)
     payload = {k: np.ascontiguousarray(arrays[k]) for k in ARRAY_SHAPES}
     payload["meta"] = np.frombuffer(meta.model_dump_json().encode("utf-8"), dtype=np.uint8)
     if not overwrite and path.exists():
-        raise GameFileError(f"{path} already exists")
+        raise GameFileExistsError(f"{path} already exists")
     try:
         with atomic_output(path, overwrite) as fh:
             np.savez_compressed(fh, **payload)
     except FileExistsError:
-        raise GameFileError(f"{path} already exists") from None
+        raise GameFileExistsError(f"{path} already exists") from None
     except OSError as exc:
         raise GameFileError(f"cannot write {path}: {exc.strerror or exc}") from None
     return path
 
 
+def _check_members(zf: zipfile.ZipFile, origin: str) -> None:
+    """Unambiguous members within the size limit, checked before anything is decompressed."""
+    infos = zf.infolist()
+    names = [i.filename for i in infos]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:  # readers disagree on which copy counts: refuse rather than pick one
+        raise GameFileError(f"{origin}: the zip holds member {twice[0]!r} more than once")
+    if sum(i.file_size for i in infos) > MAX_FILE_BYTES:
+        raise GameFileError(f"{origin}: too large to be a game file (over {MAX_FILE_BYTES >> 20} MiB unpacked)")
 
 
 def _read_container(raw: bytes, origin: str) -> dict[str, np.ndarray]:
     """The arrays of an `.npz`, refusing anything that is not plain arrays in an intact zip."""
     try:
         with zipfile.ZipFile(io.BytesIO(raw)) as zf:
-            infos = zf.infolist()
-            if sum(i.file_size for i in infos) > MAX_FILE_BYTES:
-                raise GameFileError(f"{origin}: too large to be a game file (over {MAX_FILE_BYTES >> 20} MiB unpacked)")
+            _check_members(zf, origin)
             if zf.testzip() is not None:
                 raise zipfile.BadZipFile("a member fails its CRC check")
         with np.load(io.BytesIO(raw), allow_pickle=False) as npz:
@@ -299,37 +350,20 @@ def _read_container(raw: bytes, origin: str) -> dict[str, np.ndarray]:
     except ValueError as exc:
         if "pickle" in str(exc):
             raise GameFileError(f"{origin}: holds Python objects (pickled data); game files hold plain arrays only") from None
-        raise GameFileError(f"{origin}: not a readable game file (truncated or corrupted: {exc})") from None
+        raise GameFileError(f"{origin}: not a readable game file (truncated or corrupted: {one_line(exc)})") from None
     except Exception as exc:  # noqa: BLE001 - zlib, zip and .npy header errors all mean a damaged file
-        reason = str(exc) or type(exc).__name__
-        raise GameFileError(f"{origin}: not a readable game file (truncated or corrupted: {reason})") from None
+        raise GameFileError(f"{origin}: not a readable game file (truncated or corrupted: {one_line(exc)})") from None
 
 
-def load_game(path: str | Path, maze: Maze | None = None) -> GameFile:
-    """Read and check a game file; with `maze`, also check it was played on that geometry."""
-    path = Path(path)
-    origin = str(path)
-    try:
-        size = path.stat().st_size
-        if path.is_dir():
-            raise GameFileError(f"{origin} is a folder, not a game file")
-        if size > MAX_FILE_BYTES:
-            raise GameFileError(f"{origin}: too large to be a game file ({size >> 20} MiB)")
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise GameFileError(f"{origin}: no such game file") from None
-    except OSError as exc:
-        raise GameFileError(f"{origin}: cannot read: {exc.strerror or exc}") from None
-    arrays = _read_container(raw, origin)
-    if "meta" not in arrays:
-        raise GameFileError(f"{origin}: missing the 'meta' record")
-    meta_arr = arrays.pop("meta")
+def _parse_meta(meta_arr: np.ndarray, origin: str) -> GameMeta:
     if meta_arr.dtype != np.uint8 or meta_arr.ndim != 1:
         raise GameFileError(f"{origin}: the 'meta' record is not UTF-8 bytes (dtype {meta_arr.dtype}, shape {meta_arr.shape})")
+    if meta_arr.nbytes > MAX_META_BYTES:
+        raise GameFileError(f"{origin}: the 'meta' record is over the {MAX_META_BYTES >> 20} MiB limit")
     try:
-        meta_json = json.loads(meta_arr.tobytes().decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError):
-        raise GameFileError(f"{origin}: the 'meta' record is not valid JSON") from None
+        meta_json = parse_json(meta_arr.tobytes())
+    except ValueError as exc:
+        raise GameFileError(f"{origin}: the 'meta' record is not valid JSON ({exc})") from None
     if not isinstance(meta_json, dict):
         raise GameFileError(f"{origin}: the 'meta' record is not a JSON object")
     version = meta_json.get("format_version")
@@ -338,12 +372,35 @@ def load_game(path: str | Path, maze: Maze | None = None) -> GameFile:
             f"{origin}: format version {version} is newer than this software reads ({GAME_FORMAT_VERSION}); upgrade labyrinth"
         )
     try:
-        meta = GameMeta.model_validate(meta_json)
+        return GameMeta.model_validate(meta_json)
     except ValidationError as err:
         e = err.errors()[0]
         loc = ".".join(str(x) for x in e["loc"]) or "(top level)"
         msg = "unknown field" if e["type"] == "extra_forbidden" else e["msg"].removeprefix("Value error, ")
-        raise GameFileError(f"{origin}: bad metadata at {loc}: {msg}") from None
+        raise GameFileError(f"{origin}: bad metadata at {loc}: {one_line(msg)}") from None
+
+
+def load_game(path: str | Path, maze: Maze | None = None) -> GameFile:
+    """Read and check a game file; with `maze`, also check it was played on that geometry.
+
+    Whatever the file holds, the only error raised is GameFileError (one line, naming the file).
+    """
+    path = Path(path)
+    try:
+        return _load_game(path, maze)
+    except GameFileError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a reader of untrusted files must fail in one known way
+        raise GameFileError(f"{path}: not a readable game file ({type(exc).__name__}: {one_line(exc)})") from None
+
+
+def _load_game(path: Path, maze: Maze | None) -> GameFile:
+    origin = str(path)
+    raw = read_regular_file(path, MAX_FILE_BYTES, "game file", GameFileError)
+    arrays = _read_container(raw, origin)
+    if "meta" not in arrays:
+        raise GameFileError(f"{origin}: missing the 'meta' record")
+    meta = _parse_meta(arrays.pop("meta"), origin)
     _check_arrays(arrays, origin)
     _check_against_meta(arrays, meta, origin)
     if maze is not None and meta.maze_hash != maze.geometry_hash():
@@ -351,12 +408,13 @@ def load_game(path: str | Path, maze: Maze | None = None) -> GameFile:
             f"{origin}: recorded on maze {meta.maze!r} (geometry {meta.maze_hash}), "
             f"not on {maze.name!r} (geometry {maze.geometry_hash()})"
         )
+    _check_on_board(arrays, meta, origin, maze)
     out = {}
     for k in ARRAY_SHAPES:
         a = arrays[k]
         a.setflags(write=False)  # a loaded game is a record: learners must not edit it in place
         out[k] = a
-    return GameFile(meta=meta, arrays=out, path=path)
+    return GameFile(meta=meta, arrays=out, path=path, content_hash=hashlib.sha256(raw).hexdigest())
 
 
 def safe_id(text: str) -> str:

@@ -17,7 +17,9 @@ from typing import Annotated
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from ..errors import MazeError
+from ..errors import MazeError, one_line
+from ..files import read_regular_file
+from ..strict_json import parse_json
 from .geometry import point_segment_distance
 
 DEFAULT_MAZE = "brio-medium"
@@ -26,8 +28,26 @@ DEFAULT_BALL_RADIUS = 0.0127 / 2
 DEFAULT_HOLE_RADIUS = 0.0075
 DEFAULT_WALL_THICKNESS = 0.005
 
+# Load-time limits. A maze file is data from anywhere: without them a 1e300 m field or 100,000
+# walls passes validation and then exhausts memory in the simulator. The BRIO boards are
+# 0.276 x 0.231 m with at most 53 walls, 40 holes and 71 path points (files of 12 KB).
+MAX_MAZE_FILE_BYTES = 1024 * 1024
+MAX_FIELD_SIDE = 2.0  # m: no tabletop board is larger; every coordinate lies inside the field
+MAX_WALLS = 1000
+MAX_HOLES = 500
+MAX_PATH_POINTS = 1000
+MAX_BALL_RADIUS = 0.05  # m, like every radius and thickness below: boards are centimetres, not metres
+MAX_HOLE_RADIUS = 0.05
+MAX_GOAL_RADIUS = 0.1
+MAX_WALL_THICKNESS = 0.05
+# The path-progress table projects each cell of a 2 mm grid over the field onto every path
+# segment, then tests its sight line against every wall: (cells x segments) and (cells x walls)
+# arrays of ~50 bytes an entry. 6 M entries keep that under ~300 MB; brio-hard needs 1.1 M.
+GRID_CELL = 0.002
+MAX_GRID_ENTRIES = 6_000_000
+
 Point = tuple[float, float]
-Positive = Annotated[float, Field(gt=0)]
+FieldSide = Annotated[float, Field(gt=0, le=MAX_FIELD_SIDE)]
 
 
 class _Strict(BaseModel):
@@ -39,19 +59,19 @@ class Wall(_Strict):
 
     a: Point
     b: Point
-    thickness: Positive = DEFAULT_WALL_THICKNESS
+    thickness: float = Field(DEFAULT_WALL_THICKNESS, gt=0, le=MAX_WALL_THICKNESS)
 
 
 class Hole(_Strict):
     centre: Point
-    radius: Positive = DEFAULT_HOLE_RADIUS
+    radius: float = Field(DEFAULT_HOLE_RADIUS, gt=0, le=MAX_HOLE_RADIUS)
 
 
 class GoalRegion(_Strict):
     """The ball has finished when its centre is within `radius` of `centre`."""
 
     centre: Point
-    radius: Positive = 0.012
+    radius: float = Field(0.012, gt=0, le=MAX_GOAL_RADIUS)
 
 
 class Maze(_Strict):
@@ -59,11 +79,11 @@ class Maze(_Strict):
     name: str = Field(min_length=1, max_length=100)
     description: str = ""
     source: str = ""
-    field_size: tuple[Positive, Positive]
-    ball_radius: Positive = DEFAULT_BALL_RADIUS
-    walls: list[Wall] = Field(default_factory=list)
-    holes: list[Hole] = Field(default_factory=list)
-    path: list[Point]
+    field_size: tuple[FieldSide, FieldSide]
+    ball_radius: float = Field(DEFAULT_BALL_RADIUS, gt=0, le=MAX_BALL_RADIUS)
+    walls: list[Wall] = Field(default_factory=list, max_length=MAX_WALLS)
+    holes: list[Hole] = Field(default_factory=list, max_length=MAX_HOLES)
+    path: list[Point] = Field(max_length=MAX_PATH_POINTS)
     start: Point
     goal: GoalRegion
 
@@ -88,6 +108,7 @@ class Maze(_Strict):
                 raise ValueError(f"holes[{i}].centre {hole.centre} is outside the {width}x{height} m field")
         if len(self.path) < 2:
             raise ValueError(f"path has {len(self.path)} point(s); it needs at least two (start and goal)")
+        self._check_grid_size()
         for i, p in enumerate(self.path):
             if not inside(p):
                 raise ValueError(f"path[{i}] {p} is outside the field")
@@ -113,6 +134,17 @@ class Maze(_Strict):
                 h, s = bad[0]
                 raise ValueError(f"path segment {s} (path[{s}] to path[{s + 1}]) crosses holes[{h}]")
         return self
+
+    def _check_grid_size(self) -> None:
+        width, height = self.field_size
+        nx, ny = math.ceil(width / GRID_CELL), math.ceil(height / GRID_CELL)
+        for label, count in (("path segments", len(self.path) - 1), ("walls (with the frame's 4)", len(self.walls) + 4)):
+            if nx * ny * count > MAX_GRID_ENTRIES:
+                raise ValueError(
+                    f"field_size {width:g} x {height:g} m with {count} {label} is too much to simulate: "
+                    f"{nx} x {ny} grid cells x {count} = {nx * ny * count:,} entries, over the limit of "
+                    f"{MAX_GRID_ENTRIES:,} (use a smaller field or fewer {label.split()[0]})"
+                )
 
     def __eq__(self, other: object) -> bool:
         # pydantic compares __dict__, where the cached numpy views below also live (and
@@ -178,15 +210,17 @@ class Maze(_Strict):
         return self.model_dump_json(indent=1) + "\n"
 
 
-def _format_validation_error(err: ValidationError, origin: str) -> str:
+def _format_validation_error(err: ValidationError, origin: str, most: int = 10) -> str:
     lines = []
-    for e in err.errors():
+    errors = err.errors()
+    for e in errors[:most]:
         loc = ".".join(str(x) for x in e["loc"]) or "(top level)"
         msg = e["msg"].removeprefix("Value error, ")
         if e["type"] == "extra_forbidden":
             msg = "unknown field"
-        lines.append(f"{loc}: {msg}")
-    return f"{origin} is not a valid maze: " + "; ".join(lines)
+        lines.append(one_line(f"{loc[:100]}: {msg}"))
+    more = f"; and {len(errors) - most} more" if len(errors) > most else ""
+    return f"{origin} is not a valid maze: " + "; ".join(lines) + more
 
 
 def builtin_maze_names() -> list[str]:
@@ -194,32 +228,36 @@ def builtin_maze_names() -> list[str]:
     return sorted(p.name.removesuffix(".json") for p in folder.iterdir() if p.name.endswith(".json"))
 
 
-def maze_from_json(text: str, origin: str = "maze") -> Maze:
+def maze_from_json(text: str | bytes, origin: str = "maze") -> Maze:
+    """A maze from JSON text; whatever the text holds, the only error raised is MazeError (one line)."""
+    if len(text) > MAX_MAZE_FILE_BYTES:
+        raise MazeError(f"{origin}: over the {MAX_MAZE_FILE_BYTES >> 20} MiB limit for a maze file")
     try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise MazeError(f"{origin} is not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
+        data = parse_json(text)
+    except ValueError as exc:
+        raise MazeError(f"{origin} is not valid JSON: {exc}") from None
     if not isinstance(data, dict):
         raise MazeError(f"{origin} is not a valid maze: the top level must be a JSON object")
     try:
         return Maze.model_validate(data)
     except ValidationError as err:
         raise MazeError(_format_validation_error(err, origin)) from None
+    except Exception as exc:  # noqa: BLE001 - e.g. MemoryError: a loader of untrusted files fails one known way
+        raise MazeError(f"{origin} is not a valid maze ({type(exc).__name__}: {one_line(exc)})") from None
 
 
 def load_maze(name_or_path: str | Path = DEFAULT_MAZE) -> Maze:
-    """A built-in maze by name (`brio-medium`) or a maze JSON file by path."""
+    """A built-in maze by name (`brio-medium`) or a maze JSON file by path; MazeError for anything else."""
     name = str(name_or_path)
     if name in builtin_maze_names():
         text = (resources.files("labyrinth_core.sim") / "mazes" / f"{name}.json").read_text()
         return maze_from_json(text, f"built-in maze {name!r}")
     path = Path(name)
-    if not path.exists():
-        raise MazeError(f"no maze {name!r}: not a built-in ({', '.join(builtin_maze_names())}) and no such file")
-    if path.is_dir():
-        raise MazeError(f"{path} is a folder, not a maze file")
     try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MazeError(f"cannot read maze file {path}: {exc}") from None
-    return maze_from_json(text, str(path))
+        if not path.exists():
+            raise MazeError(f"no maze {name!r}: not a built-in ({', '.join(builtin_maze_names())}) and no such file")
+        if path.is_dir():
+            raise MazeError(f"{path} is a folder, not a maze file")
+    except (OSError, ValueError) as exc:  # a name too long for the file system, a NUL byte in it
+        raise MazeError(f"no maze {one_line(name)[:200]!r}: {one_line(exc)}") from None
+    return maze_from_json(read_regular_file(path, MAX_MAZE_FILE_BYTES, "maze file", MazeError), str(path))
