@@ -8,11 +8,14 @@ from __future__ import annotations
 
 import errno
 import os
+import stat
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import BinaryIO
+
+from ..files import not_regular_reason
 
 
 def _read_umask() -> int:
@@ -39,14 +42,32 @@ def fsync_dir(folder: Path) -> None:
         os.close(fd)
 
 
+def refuse_non_regular_target(path: Path) -> None:
+    """OSError if `path` exists and is not a regular file (links followed).
+
+    Renaming over a device, a FIFO or a folder would replace it (as root, `/dev/full` became
+    a file); and the temporary file would be made beside it, in `/dev`.
+    """
+    try:
+        mode = os.stat(path).st_mode
+    except (FileNotFoundError, NotADirectoryError):  # nothing there (or a dangling link): a new file
+        return
+    kind = not_regular_reason(mode)
+    if kind is not None:
+        code = errno.EISDIR if stat.S_ISDIR(mode) else errno.EINVAL
+        raise OSError(code, f"it is {kind}, not a regular file", str(path))
+
+
 @contextmanager
 def atomic_output(path: str | Path, overwrite: bool = True) -> Iterator[BinaryIO]:
     """Write `path` through the yielded binary file; it appears only if the block succeeds.
 
     With `overwrite=False` an existing file is never replaced, even by a racing writer
-    (raises FileExistsError). Other failures raise OSError; the temporary file is removed.
+    (raises FileExistsError). A target that exists and is not a regular file is refused
+    (OSError). Other failures raise OSError; the temporary file is removed.
     """
     path = Path(path)
+    refuse_non_regular_target(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
     except FileExistsError:  # a folder on the way is a file; callers read FileExistsError as "target exists"
@@ -59,6 +80,7 @@ def atomic_output(path: str | Path, overwrite: bool = True) -> Iterator[BinaryIO
             fh.flush()
             os.fsync(fh.fileno())
         if overwrite:
+            refuse_non_regular_target(path)  # again: something may have appeared while writing
             os.replace(tmp, path)
         else:
             try:
