@@ -52,10 +52,11 @@ def refuse_non_regular_target(path: Path) -> None:
         mode = os.stat(path).st_mode
     except (FileNotFoundError, NotADirectoryError):  # nothing there (or a dangling link): a new file
         return
+    if stat.S_ISDIR(mode):  # what os.replace would say, said before a temporary file is made
+        raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(path))
     kind = not_regular_reason(mode)
     if kind is not None:
-        code = errno.EISDIR if stat.S_ISDIR(mode) else errno.EINVAL
-        raise OSError(code, f"it is {kind}, not a regular file", str(path))
+        raise OSError(errno.EINVAL, f"it is {kind}, not a regular file", str(path))
 
 
 @contextmanager
