@@ -21,19 +21,12 @@ from labyrinth_core.sim.maze import (
     maze_from_json,
 )
 
-from .bad_files import DEEP_JSON, LONG_NUMBER, make_fifo, one_line, returns_within
+from .bad_files import DEEP_JSON, LONG_NUMBER, json_with, make_fifo, one_line, returns_within
 
 
 def base() -> dict:
-    return {
-        "name": "probe",
-        "field_size": [0.3, 0.2],
-        "walls": [{"a": [0.15, 0.0], "b": [0.15, 0.08], "thickness": 0.005}],
-        "holes": [{"centre": [0.1, 0.15], "radius": 0.0075}],
-        "path": [[0.03, 0.1], [0.27, 0.1]],
-        "start": [0.03, 0.1],
-        "goal": {"centre": [0.27, 0.1], "radius": 0.012},
-    }
+    """brio-medium as plain JSON data, to spoil one field at a time."""
+    return json.loads(load_maze("brio-medium").to_json())
 
 
 def refused(text: str, *words: str) -> str:
@@ -53,7 +46,7 @@ def test_deep_nesting():
 
 
 def test_a_5001_digit_number():
-    refused(json.dumps(base()).replace('"field_size": [0.3', '"field_size": [' + LONG_NUMBER), "a number is too long")
+    refused(json_with(base(), ("format_version",), LONG_NUMBER), "a number is too long")
 
 
 def test_odd_names_are_a_maze_error(tmp_path):
@@ -101,15 +94,15 @@ def test_sizes_far_outside_a_board(mutate, field):
 
 
 def _tiny_walls(n: int) -> list[dict]:
-    """n short walls along the bottom edge, clear of the path."""
-    return [{"a": [0.01 + 0.25 * k / n, 0.0], "b": [0.01 + 0.25 * k / n, 0.002], "thickness": 0.0001} for k in range(n)]
+    """n short walls along the field's top edge."""
+    return [{"a": [0.01 + 0.25 * k / n, 0.231], "b": [0.01 + 0.25 * k / n, 0.229], "thickness": 0.0001} for k in range(n)]
 
 
 def test_too_many_walls_holes_or_path_points():
     refused(json.dumps(base() | {"walls": _tiny_walls(MAX_WALLS + 1)}), f"walls: List should have at most {MAX_WALLS} items")
-    holes = [{"centre": [0.01 + 0.28 * k / (MAX_HOLES + 1), 0.19], "radius": 0.0001} for k in range(MAX_HOLES + 1)]
+    holes = [{"centre": [0.01 + 0.25 * k / (MAX_HOLES + 1), 0.23], "radius": 0.0001} for k in range(MAX_HOLES + 1)]
     refused(json.dumps(base() | {"holes": holes}), f"holes: List should have at most {MAX_HOLES} items")
-    path = [[0.03 + 0.24 * k / MAX_PATH_POINTS, 0.1] for k in range(MAX_PATH_POINTS + 1)]
+    path = [[0.03 + 0.24 * k / MAX_PATH_POINTS, 0.2] for k in range(MAX_PATH_POINTS + 1)]
     refused(json.dumps(base() | {"path": path, "start": path[0]}), f"path: List should have at most {MAX_PATH_POINTS} items")
 
 
