@@ -42,7 +42,8 @@ MAX_GOAL_RADIUS = 0.1
 MAX_WALL_THICKNESS = 0.05
 # The path-progress table projects each cell of a 2 mm grid over the field onto every path
 # segment, then tests its sight line against every wall: (cells x segments) and (cells x walls)
-# arrays of ~50 bytes an entry. 6 M entries keep that under ~300 MB; brio-hard needs 1.1 M.
+# arrays of ~70 bytes an entry (measured). 6 M entries keep that near 0.4 GB and a few seconds
+# of building; brio-hard needs 1.1 M (path) and 1.0 M (walls).
 GRID_CELL = 0.002
 MAX_GRID_ENTRIES = 6_000_000
 
