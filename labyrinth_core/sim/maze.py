@@ -7,7 +7,6 @@ x along its width, y along its height. The field is enclosed by a frame the simu
 from __future__ import annotations
 
 import hashlib
-import json
 import math
 from functools import cached_property
 from importlib import resources
@@ -19,7 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from ..errors import MazeError, one_line
 from ..files import read_regular_file
-from ..strict_json import parse_json
+from ..strict_json import dumps_json, parse_json
 from .geometry import point_segment_distance
 
 DEFAULT_MAZE = "brio-medium"
@@ -204,7 +203,7 @@ class Maze(_Strict):
     def geometry_hash(self) -> str:
         """A hash of everything that shapes play (not the name or description)."""
         geometry = self.model_dump(include={"field_size", "ball_radius", "walls", "holes", "path", "start", "goal"})
-        blob = json.dumps(geometry, sort_keys=True, separators=(",", ":")).encode()
+        blob = dumps_json(geometry, sort_keys=True, separators=(",", ":")).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 
     def to_json(self) -> str:
