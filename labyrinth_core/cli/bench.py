@@ -1,231 +1,56 @@
-"""`labyrinth bench ...`: throughput benchmarks that print the figures the project quotes.
+"""`labyrinth bench sim|agent`: throughput benchmarks that print the figures the project quotes.
 
-`bench` owns the parser; each benchmark is a subcommand registered with
-`add_bench_command`. Another module adds its own (say `bench agent`) from its
-`add_commands(sub)` (the one cli.COMMAND_MODULES calls), before or after this module's:
-
-    from .bench import add_bench_command
-
-    def add_commands(sub):
-        add_bench_command("agent", "time a learner's updates", run_agent, configure=add_agent_options)
-
-`bench sim` measures the simulators in one run on this machine: control steps per second
-of the single board (`BoardSim`) driven by a constant policy, and board-steps per second
-of the batched simulator at B = 30 and B = 256 driven by a random policy, each as a ratio
-to the single board; also the single board inside the full game protocol (`Game`), and
-how much of each step is Chipmunk's own work (the rest is Python and numpy around it). Each figure is the best of several short timed rounds, taken in turn
-so that other load on the machine hits all of them alike; short rounds and the best of
-them make the figures robust to other processes sharing the cores.
+The measuring is the library's (experiments.bench_sim, experiments.bench_agent); this module
+declares the commands, checks their options and prints the figures.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import platform
 import sys
-import time
-from collections.abc import Callable
-
-import numpy as np
 
 from ..errors import LabyrinthError
-from ..sim.maze import DEFAULT_MAZE, Maze, load_maze
-from .subcommands import SubcommandGroup
-
-
-# The figures time the CPU this process used (`time.process_time`): on a machine shared with
-# other work, wall time measures the other work too. `--wall-clock` switches to wall time.
-CLOCKS: dict[str, Callable[[], float]] = {"process": time.process_time, "wall": time.perf_counter}
-BENCH = SubcommandGroup(
-    "bench",
-    help="measure throughput (simulators, learners) on this machine",
-    description="Throughput benchmarks. Each prints its figures, or JSON with --json.",
-    dest="bench_command",
-    metavar="BENCHMARK",
+from .options import (
+    MAZE_HELP,
+    add_demos_dir,
+    add_json,
+    add_maze,
+    add_seed,
+    print_json,
+    require_at_least_one,
 )
-# `labyrinth bench NAME`: add_bench_command(name, help, func, configure=None, description=None)
-add_bench_command = BENCH.add
+
+SIM_DESCRIPTION = (
+    "Measure, in one run: control steps per second of the single board (BoardSim) under a constant "
+    "policy, of the same inside the game protocol, and board-steps per second of the batched "
+    "simulator at B=30 and B=256 under a random policy, with each batched rate as a ratio to the "
+    "single board's, and how much of each step is Chipmunk's own work. Each figure is the best of "
+    "--rounds short rounds, taken in turn, timed by this process's CPU time unless --wall-clock. Takes 10-20 s."
+)
+AGENT_HELP = (
+    "learner speed: one primitive selection with subgoal over 1,500 stored instances, "
+    "one action step, and a whole headless agent game (x real time)"
+)
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
-    BENCH.build(sub)
+    p = sub.add_parser("bench", help="measure throughput (simulators, learners) on this machine",
+                       description="Throughput benchmarks. Each prints its figures, or JSON with --json.")
+    bsub = p.add_subparsers(dest="bench_command", metavar="BENCHMARK")
+    bsub.required = True
+    sim = bsub.add_parser("sim", help="simulator throughput: single board vs batched at B=30 and B=256",
+                          description=SIM_DESCRIPTION)
+    _add_sim_options(sim)
+    sim.set_defaults(func=run_sim)
+    agent = bsub.add_parser("agent", help=AGENT_HELP, description=AGENT_HELP)
+    _add_agent_options(agent)
+    agent.set_defaults(func=run_agent)
 
 
-# ---------------------------------------------------------------------------------------
-# bench sim
-
-
-def _configure_sim(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--maze", default=DEFAULT_MAZE, help="built-in maze name or maze JSON file (default: %(default)s)")
-    p.add_argument("--rounds", type=int, default=15, help="timed rounds per figure; the best counts (default: %(default)s)")
-    p.add_argument("--round-seconds", type=float, default=0.1,
-                   help="approximate length of one timed round (default: %(default)s)")
-    p.add_argument("--constant", default="0.02,0.01", metavar="BX,BY",
-                   help="the single board's constant tilt command in radians (default: %(default)s)")
-    p.add_argument("--balls-per-space", type=int, default=None,
-                   help="batched simulator: balls per pymunk space (default: the simulator's)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random policy (default: %(default)s)")
-    p.add_argument("--wall-clock", action="store_true",
-                   help="time by the wall clock instead of this process's CPU time (default: CPU time)")
-    p.add_argument("--json", action="store_true", help="print the figures as one JSON object")
-
-
-class _SingleRun:
-    """BoardSim driven through the Policy protocol by a constant policy; a fall restarts the ball."""
-
-    def __init__(self, maze: Maze, command: tuple[float, float], timer: Callable[[], float]) -> None:
-        from ..sim.game import Observation
-        from ..sim.physics import BoardSim
-        from ..policies import ConstantPolicy
-
-        self.sim = BoardSim(maze)
-        self.policy = ConstantPolicy(*command)
-        self._obs = Observation
-        self.steps = 0
-        self.falls = 0
-        self.timer = timer
-
-    def run(self, n: int) -> float:
-        sim, act, obs_type = self.sim, self.policy.act, self._obs
-        dt = sim.config.dt
-        k0 = self.steps
-        obs = obs_type(sim.position, sim.velocity, sim.tilt, k0 * dt)
-        clock = self.timer
-        t0 = clock()
-        for k in range(k0 + 1, k0 + n + 1):
-            cx, cy = act(obs)
-            if sim.step(cx, cy) >= 0:
-                sim.reset()
-                self.falls += 1
-            obs = obs_type(sim.position, sim.velocity, sim.tilt, k * dt)
-        elapsed = clock() - t0
-        self.steps += n
-        return elapsed
-
-
-class _GameRun:
-    """The whole game protocol (rules, recording) around the single board, as `run_game` plays it."""
-
-    def __init__(self, maze: Maze, command: tuple[float, float], timer: Callable[[], float]) -> None:
-        from ..sim.game import Game, GameRules
-        from ..policies import ConstantPolicy
-
-        self.game = Game(maze, GameRules(max_game_seconds=1e9))  # never given up: the clock is not the point
-        self.policy = ConstantPolicy(*command)
-        self.steps = 0
-        self.falls = 0
-        self.timer = timer
-
-    def run(self, n: int) -> float:
-        game, act = self.game, self.policy.act
-        if game.steps > 200_000:  # keep the recording's memory bounded
-            game.reset()
-        step, observe = game.step, game.observation
-        obs = observe()
-        clock = self.timer
-        t0 = clock()
-        for _ in range(n):
-            cx, cy = act(obs)
-            step(cx, cy)
-            obs = observe()
-            if game.completed:
-                game.reset()
-                obs = observe()
-        elapsed = clock() - t0
-        self.steps += n
-        return elapsed
-
-
-class _BatchedRun:
-    """BatchedBoardSim driven by a vectorised `random` policy (a seeded random walk of each
-    board's command, as policies.RandomPolicy); fallen boards restart at the start."""
-
-    def __init__(
-        self, maze: Maze, n_boards: int, seed: int, balls_per_space: int | None, timer: Callable[[], float]
-    ) -> None:
-        from ..sim.batched import BatchedBoardSim
-        from ..policies import MAX_TILT, RandomPolicy
-
-        kw = {} if balls_per_space is None else {"balls_per_space": balls_per_space}
-        self.sim = BatchedBoardSim(maze, n_boards, **kw)
-        self.n = n_boards
-        self.rng = np.random.default_rng(seed)
-        self.cmd = np.zeros((n_boards, 2))
-        self.step_size = RandomPolicy().step_size
-        self.max_tilt = MAX_TILT
-        self.steps = 0
-        self.falls = 0
-        self.timer = timer
-
-    def run(self, n: int) -> float:
-        sim, rng, cmd, n_boards = self.sim, self.rng, self.cmd, self.n
-        sigma, m = self.step_size, self.max_tilt
-        clock = self.timer
-        t0 = clock()
-        for _ in range(n):
-            cmd += rng.normal(0.0, sigma, (n_boards, 2))
-            np.clip(cmd, -m, m, out=cmd)
-            hole = sim.step(cmd)
-            if sim.n_fallen:
-                fallen = np.flatnonzero(hole >= 0)
-                sim.reset(boards=fallen)
-                self.falls += len(fallen)
-        elapsed = clock() - t0
-        self.steps += n
-        return elapsed
-
-
-def _best_of(repeats: int, fn: Callable[[], float]) -> float:
-    return min(fn() for _ in range(repeats))
-
-
-def _chipmunk_share_single(run: _SingleRun, n: int = 500, repeats: int = 7) -> float:
-    """µs per control step spent in cpSpaceStep, timed on the board's current state (best of repeats)."""
-    from pymunk._chipmunk_cffi import lib
-
-    sim = run.sim
-    state = sim.state
-    sp, h, subs = sim._space_ptr, sim._h, sim.config.substeps
-
-    def once() -> float:
-        clock = run.timer
-        t0 = clock()
-        for _ in range(n):
-            for _ in range(subs):
-                lib.cpSpaceStep(sp, h)
-        return (clock() - t0) / n * 1e6
-
-    share = _best_of(repeats, once)
-    sim.reset(state)
-    return share
-
-
-def _chipmunk_share_batched(run: _BatchedRun, n: int = 20, repeats: int = 7) -> float:
-    """µs per control step spent in Chipmunk (forces in, substeps, states out), all spaces."""
-    from pymunk._chipmunk_cffi import lib
-
-    sim = run.sim
-    h, subs = sim._h, sim.config.substeps
-    states = [sim.state(b) for b in range(sim.n)]
-
-    def once() -> float:
-        clock = run.timer
-        t0 = clock()
-        for _ in range(n):
-            for grp in sim.groups:
-                for _ in range(subs):
-                    grp.force_io.set()
-                    lib.cpSpaceStep(grp.space_ptr, h)
-                grp.state_io.get()
-        return (clock() - t0) / n * 1e6
-
-    share = _best_of(repeats, once)
-    sim.reset(states)
-    return share
-
-
-def _parse_constant(text: str) -> tuple[float, float]:
+# -- bench sim -----------------------------------------------------------------------------
+def tilt_pair(text: str) -> tuple[float, float]:
+    """`--constant BX,BY`: two finite numbers."""
     try:
         bx, by = (float(v) for v in text.split(","))
     except ValueError:
@@ -235,103 +60,36 @@ def _parse_constant(text: str) -> tuple[float, float]:
     return bx, by
 
 
-def measure_sim(
-    maze: Maze,
-    rounds: int = 15,
-    round_seconds: float = 0.1,
-    constant: tuple[float, float] = (0.02, 0.01),
-    balls_per_space: int | None = None,
-    seed: int = 0,
-    progress: bool = False,
-    clock: str = "process",
-) -> dict:
-    """Run the simulator benchmark; returns the flat figures `bench sim --json` prints."""
-    from tqdm import tqdm
-
-    timer = CLOCKS[clock]
-
-    runs: dict[str, _SingleRun | _GameRun | _BatchedRun] = {
-        "single": _SingleRun(maze, constant, timer),
-        "game": _GameRun(maze, constant, timer),
-        "b30": _BatchedRun(maze, 30, seed, balls_per_space, timer),
-        "b256": _BatchedRun(maze, 256, seed + 1, balls_per_space, timer),
-    }
-    boards = {"single": 1, "game": 1, "b30": 30, "b256": 256}
-    # Calibrate: how many steps make one round of about round_seconds (also warms up).
-    steps: dict[str, int] = {}
-    for key, run in runs.items():
-        n = max(1, 2000 // boards[key])
-        elapsed = run.run(n)
-        steps[key] = max(10, int(n * round_seconds / max(elapsed, 1e-9)))
-    best = {key: 0.0 for key in runs}
-    for _ in tqdm(range(rounds), desc="bench sim", unit="round", disable=not progress, leave=False):
-        for key, run in runs.items():
-            rate = steps[key] * boards[key] / run.run(steps[key])
-            best[key] = max(best[key], rate)
-    single = best["single"]
-    single_chip = _chipmunk_share_single(runs["single"])
-    out: dict = {
-        "single_steps_per_s": round(single),
-        "b30_board_steps_per_s": round(best["b30"]),
-        "b30_ratio": round(best["b30"] / single, 3),
-        "b256_board_steps_per_s": round(best["b256"]),
-        "b256_ratio": round(best["b256"] / single, 3),
-        "single_us_per_step": round(1e6 / single, 3),
-        "game_steps_per_s": round(best["game"]),
-        "single_chipmunk_us_per_step": round(single_chip, 3),
-    }
-    for key in ("b30", "b256"):
-        run = runs[key]
-        step_us = boards[key] * 1e6 / best[key]
-        chip = _chipmunk_share_batched(run)
-        out[f"{key}_us_per_step"] = round(step_us, 3)
-        out[f"{key}_chipmunk_us_per_step"] = round(chip, 3)
-        out[f"{key}_spaces"] = len(run.sim.groups)
-        out[f"{key}_hole_falls"] = run.falls
-    out.update(
-        {
-            "maze": maze.name,
-            "single_policy": f"constant:{constant[0]},{constant[1]}",
-            "batched_policy": "random",
-            "single_hole_falls": runs["single"].falls,
-            "rounds": rounds,
-            "round_seconds": round_seconds,
-            "clock": clock,
-            "substeps": runs["single"].sim.config.substeps,
-            "python": platform.python_version(),
-            "machine": platform.machine(),
-        }
-    )
-    return out
+def _add_sim_options(p: argparse.ArgumentParser) -> None:
+    add_maze(p, f"{MAZE_HELP} (default: %(default)s)")
+    p.add_argument("--rounds", type=int, default=15, help="timed rounds per figure; the best counts (default: %(default)s)")
+    p.add_argument("--round-seconds", type=float, default=0.1,
+                   help="approximate length of one timed round (default: %(default)s)")
+    p.add_argument("--constant", type=tilt_pair, default="0.02,0.01", metavar="BX,BY",
+                   help="the single board's constant tilt command in radians (default: %(default)s)")
+    p.add_argument("--balls-per-space", type=int, default=None,
+                   help="batched simulator: balls per pymunk space (default: the simulator's)")
+    add_seed(p, "seed of the random policy (default: %(default)s)")
+    p.add_argument("--wall-clock", action="store_true",
+                   help="time by the wall clock instead of this process's CPU time (default: CPU time)")
+    add_json(p, "print the figures as one JSON object")
 
 
 def run_sim(args: argparse.Namespace) -> int:
-    from .main import print_json
+    from ..experiments.bench_sim import measure_sim
+    from ..sim.maze import load_maze
 
-    if args.rounds < 1:
-        raise LabyrinthError(f"--rounds must be at least 1, got {args.rounds}")
+    require_at_least_one(args, "rounds")
     if not (args.round_seconds > 0 and math.isfinite(args.round_seconds)):
         raise LabyrinthError(f"--round-seconds must be a positive number, got {args.round_seconds}")
-    if args.balls_per_space is not None and args.balls_per_space < 1:
-        raise LabyrinthError(f"--balls-per-space must be at least 1, got {args.balls_per_space}")
-    if args.seed < 0:  # numpy's generators take no negative seeds
-        raise LabyrinthError(f"--seed must be 0 or more, got {args.seed}")
-    constant = _parse_constant(args.constant)
+    if args.balls_per_space is not None:
+        require_at_least_one(args, "balls_per_space")
     maze = load_maze(args.maze)
-    figures = measure_sim(
-        maze,
-        args.rounds,
-        args.round_seconds,
-        constant,
-        args.balls_per_space,
-        args.seed,
-        progress=sys.stderr.isatty(),
-        clock="wall" if args.wall_clock else "process",
-    )
+    f = measure_sim(maze, args.rounds, args.round_seconds, args.constant, args.balls_per_space, args.seed,
+                    progress=sys.stderr.isatty(), clock="wall" if args.wall_clock else "process")
     if args.json:
-        print_json(figures)
+        print_json(f)
         return 0
-    f = figures
     print(f"{f['maze']}: best of {f['rounds']} rounds ({f['clock']} time), {f['substeps']} substeps per control step")
     print(f"  single board ({f['single_policy']}): {f['single_steps_per_s']:>10,} steps/s"
           f"   {f['single_us_per_step']:.2f} us/step, of which Chipmunk {f['single_chipmunk_us_per_step']:.2f}")
@@ -343,16 +101,29 @@ def run_sim(args: argparse.Namespace) -> int:
     return 0
 
 
-add_bench_command(
-    "sim",
-    "simulator throughput: single board vs batched at B=30 and B=256",
-    run_sim,
-    _configure_sim,
-    description=(
-        "Measure, in one run: control steps per second of the single board (BoardSim) under a constant "
-        "policy, of the same inside the game protocol, and board-steps per second of the batched "
-        "simulator at B=30 and B=256 under a random policy, with each batched rate as a ratio to the "
-        "single board's, and how much of each step is Chipmunk's own work. Each figure is the best of "
-        "--rounds short rounds, taken in turn, timed by this process's CPU time unless --wall-clock. Takes 10-20 s."
-    ),
-)
+# -- bench agent ---------------------------------------------------------------------------
+def _add_agent_options(p: argparse.ArgumentParser) -> None:
+    add_maze(p, "built-in maze name or maze file (default: %(default)s)")
+    p.add_argument("--demos", type=int, default=5, help="demonstrations the timed agent learns from (default: %(default)s)")
+    p.add_argument("--games", type=int, default=3, help="timed agent games (default: %(default)s)")
+    p.add_argument("--memory", type=int, default=1500, help="instances in the memory for the selection timing (default: %(default)s)")
+    add_seed(p, "seed of the picks and games (default: %(default)s)")
+    add_demos_dir(p, "demonstration database folder (default: the shipped demos/)")
+    add_json(p, "print the figures as one JSON object")
+
+
+def run_agent(args: argparse.Namespace) -> int:
+    from ..experiments.bench_agent import bench_agent
+
+    require_at_least_one(args, "demos", "games", "memory")
+    demos_dir = None if args.demos_dir is None else str(args.demos_dir)
+    f = bench_agent(args.maze, args.demos, args.games, args.seed, demos_dir, args.memory)
+    if args.json:
+        print_json(f)
+        return 0
+    print(f"{f['maze']}: agent learned from {f['agent_demos']} demonstrations ({f['agent_instances']} stored experiences)")
+    print(f"  selection + subgoal over {f['memory_instances']} instances: {f['selection_us']:8.1f} us   (target <= 100)")
+    print(f"  one action step:                          {f['action_us']:8.1f} us   (target <= 30)")
+    print(f"  headless agent game:                      {f['realtime_factor']:8.1f} x real time (target >= 200), "
+          f"{f['steps_per_s']:,} steps/s, {f['games_completed']}/{f['games']} games completed")
+    return 0

@@ -14,8 +14,10 @@ import numpy as np
 from ..errors import GameFileError, LabyrinthError
 from ..sim.game import Event
 from ..demos.gamefile import GameFile, load_game
-from ..sim.maze import DEFAULT_MAZE, Maze, builtin_maze_names, load_maze
-from ..demos.store import DemoEntry, DemoStore, default_demos_dir, player_matches
+from ..sim.maze import Maze, builtin_maze_names, load_maze
+from ..demos.store import DemoEntry, DemoStore, player_matches
+from .open_game import maze_of, open_game
+from .options import MAZE_HELP, add_demos_dir, add_json, add_maze, default_demos_help, print_json
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -27,28 +29,26 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     dsub = p.add_subparsers(dest="demos_command", metavar="ACTION")
     dsub.required = True
-    common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--demos-dir", metavar="D", type=Path, default=None,
-                        help=f"root of the database (default: {default_demos_dir()})")
-    maze_help = "built-in maze name or maze JSON file"
+    common = argparse.ArgumentParser(add_help=False)  # every action's first option
+    add_demos_dir(common, default_demos_help("root of the database"), metavar="D")
 
     lp = dsub.add_parser("list", parents=[common], help="list the stored games",
                          description="List the usable games, sorted by maze and id. Unreadable files are "
                          "skipped (and counted on stderr); `demos validate` says why.")
-    lp.add_argument("--maze", metavar="M", help="only this maze's games (a maze name)")
+    add_maze(lp, "only this maze's games (a maze name)", default=None, metavar="M")
     lp.add_argument("--player", metavar="P",
                     help="only this player: a whole id (teacher:7), a kind (human, teacher, agent, policy) "
                     "or a prefix ending in ':'")
-    lp.add_argument("--json", action="store_true", help="print a JSON list of games")
+    add_json(lp, "print a JSON list of games")
     lp.set_defaults(func=run_list)
 
     sp = dsub.add_parser("show", parents=[common], help="describe one game and draw its trajectory",
                          description="Describe one game (by store id, or a path to a .npz file) and "
                          "optionally draw the trajectory on the maze, hole falls and resets marked.")
     sp.add_argument("game", metavar="ID", help="store id, or the path of a .npz game file")
-    sp.add_argument("--maze", metavar="M", help=f"{maze_help} (default: the maze the game names)")
+    add_maze(sp, f"{MAZE_HELP} (default: the maze the game names)", default=None, metavar="M")
     sp.add_argument("--png", metavar="OUT.png", help="write a top view of the trajectory on the maze")
-    sp.add_argument("--json", action="store_true", help="print the metadata as JSON")
+    add_json(sp, "print the metadata as JSON")
     sp.set_defaults(func=run_show)
 
     vp = dsub.add_parser("validate", parents=[common], help="check game files; exit 1 listing the bad ones",
@@ -56,24 +56,23 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
                          "maze's current geometry. Without PATHs, every file in the database. Exits 1 "
                          "and lists each bad file with the reason if any is bad.")
     vp.add_argument("paths", nargs="*", metavar="PATH", type=Path, help="game files or folders of them")
-    vp.add_argument("--maze", metavar="M",
-                    help=f"{maze_help}: check the games against it (default: the built-in maze each game names)")
-    vp.add_argument("--json", action="store_true", help="print {checked, ok, bad: [{path, reason}]} as JSON")
+    add_maze(vp, f"{MAZE_HELP}: check the games against it (default: the built-in maze each game names)",
+             default=None, metavar="M")
+    add_json(vp, "print {checked, ok, bad: [{path, reason}]} as JSON")
     vp.set_defaults(func=run_validate)
 
     tp = dsub.add_parser("stats", parents=[common], help="counts, completions, falls and times of a maze's games",
                          description="Summarise the stored games of one maze. Times are on the game clock "
                          "(play time plus the penalties), in seconds.")
-    tp.add_argument("--maze", metavar="M", default=DEFAULT_MAZE, help="maze name (default: %(default)s)")
+    add_maze(tp, "maze name (default: %(default)s)", metavar="M")
     tp.add_argument("--player", metavar="P", help="only this player (as for `demos list`)")
-    tp.add_argument("--json", action="store_true",
-                    help="print flat JSON: games, completed, hole_falls, resets, time_min, time_median, time_max, ...")
+    add_json(tp, "print flat JSON: games, completed, hole_falls, resets, time_min, time_median, time_max, ...")
     tp.set_defaults(func=run_stats)
 
     xp = dsub.add_parser("delete", parents=[common], help="delete one stored game",
                          description="Delete one stored game by id (asks first unless --yes).")
     xp.add_argument("game", metavar="ID", help="store id")
-    xp.add_argument("--maze", metavar="M", help="the maze's name, if the id is stored for several mazes")
+    add_maze(xp, "the maze's name, if the id is stored for several mazes", default=None, metavar="M")
     xp.add_argument("--yes", "-y", action="store_true", help="do not ask for confirmation")
     xp.set_defaults(func=run_delete)
 
@@ -82,51 +81,12 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
                          "(viser's offline player: pause, scrub, speed). Open it from disk in a browser.")
     rp.add_argument("game", metavar="ID", help="store id, or the path of a .npz game file")
     rp.add_argument("--html", metavar="OUT.html", required=True, type=Path, help="the page to write")
-    rp.add_argument("--maze", metavar="M", help=f"{maze_help} (default: the maze the game names)")
+    add_maze(rp, f"{MAZE_HELP} (default: the maze the game names)", default=None, metavar="M")
     rp.add_argument("--fps", type=float, default=30.0, help="frames per second in the page (default: %(default)s)")
     rp.set_defaults(func=run_replay)
 
 
 # -- helpers -----------------------------------------------------------------------------
-def _store(args: argparse.Namespace) -> DemoStore:
-    root = args.demos_dir
-    if root is not None and root.exists() and not root.is_dir():
-        raise LabyrinthError(f"--demos-dir {root} is a file, not a folder")
-    return DemoStore(root)
-
-
-def _maze_for(meta_maze: str, meta_hash: str, option: str | None) -> Maze:
-    """The maze a game is shown on: --maze if given, else the built-in maze the game names."""
-    if option:
-        maze = load_maze(option)
-    elif meta_maze in builtin_maze_names():
-        maze = load_maze(meta_maze)
-    else:
-        raise LabyrinthError(f"the game was played on maze {meta_maze!r}, which is not built in: pass --maze FILE")
-    if maze.geometry_hash() != meta_hash:
-        raise GameFileError(
-            f"the game was played on maze {meta_maze!r} (geometry {meta_hash}), "
-            f"not on {maze.name!r} as it is now (geometry {maze.geometry_hash()})"
-        )
-    return maze
-
-
-def _is_path(text: str) -> bool:
-    return text.endswith(".npz") or "/" in text or Path(text).is_file()
-
-
-def _open_game(args: argparse.Namespace) -> tuple[GameFile, Maze]:
-    """A game by store id or by path, and the maze it was played on."""
-    if _is_path(args.game):
-        game = load_game(args.game)
-    else:
-        maze_name = None
-        if args.maze:
-            maze_name = load_maze(args.maze).name
-        game = _store(args).load(args.game, maze_name)
-    return game, _maze_for(game.meta.maze, game.meta.maze_hash, args.maze)
-
-
 def _n(count: int, noun: str) -> str:
     return f"{count} {noun}{'s' * (count != 1)}"
 
@@ -150,9 +110,7 @@ def _row(entry: DemoEntry) -> dict:
 
 # -- list --------------------------------------------------------------------------------
 def run_list(args: argparse.Namespace) -> int:
-    from .main import print_json
-
-    store = _store(args)
+    store = DemoStore(args.demos_dir)
     if not store.root.exists():  # most likely a mistyped --demos-dir: say so rather than list nothing
         raise LabyrinthError(f"no demonstration database at {store.root}")
     if args.maze:
@@ -181,9 +139,7 @@ def run_list(args: argparse.Namespace) -> int:
 
 # -- show --------------------------------------------------------------------------------
 def run_show(args: argparse.Namespace) -> int:
-    from .main import print_json
-
-    game, maze = _open_game(args)
+    game, maze = open_game(args.game, args.maze, DemoStore(args.demos_dir))
     m, r = game.meta, game.meta.result
     if args.png:
         out = draw_game_png(game, maze, args.png)
@@ -260,7 +216,7 @@ def _check_file(path: Path, maze: Maze | None) -> str | None:
     try:
         game = load_game(path, maze)
         if maze is None and game.meta.maze in builtin_maze_names():
-            _maze_for(game.meta.maze, game.meta.maze_hash, None)
+            maze_of(game.meta, None)
     except LabyrinthError as exc:
         text = str(exc)
         return text if text.startswith(str(path)) else f"{path}: {text}"
@@ -268,13 +224,11 @@ def _check_file(path: Path, maze: Maze | None) -> str | None:
 
 
 def run_validate(args: argparse.Namespace) -> int:
-    from .main import print_json
-
     maze = load_maze(args.maze) if args.maze else None
     bad: list[tuple[str, str]] = []
     checked = 0
     if not args.paths:
-        store = _store(args)
+        store = DemoStore(args.demos_dir)
         name = maze.name if maze else None
         if name:
             store.folder(name)
@@ -352,9 +306,7 @@ def demo_stats(store: DemoStore, maze: str, player: str | None = None) -> dict:
 
 
 def run_stats(args: argparse.Namespace) -> int:
-    from .main import print_json
-
-    store = _store(args)
+    store = DemoStore(args.demos_dir)
     store.folder(args.maze)
     s = demo_stats(store, args.maze, args.player)
     if args.json:
@@ -373,7 +325,7 @@ def run_stats(args: argparse.Namespace) -> int:
 
 # -- delete ------------------------------------------------------------------------------
 def run_delete(args: argparse.Namespace) -> int:
-    store = _store(args)
+    store = DemoStore(args.demos_dir)
     maze_name = load_maze(args.maze).name if args.maze else None
     path = store.path_of(args.game, maze_name)
     if not args.yes:
@@ -402,7 +354,7 @@ def run_replay(args: argparse.Namespace) -> int:
         raise LabyrinthError(f"--fps must be in (0, 240], got {args.fps}")
     if args.html.is_dir():
         raise LabyrinthError(f"--html {args.html} is a folder; give the page's file name")
-    game, maze = _open_game(args)
+    game, maze = open_game(args.game, args.maze, DemoStore(args.demos_dir))
     info = write_replay_html(game, maze, args.html, fps=args.fps)
     print(f"wrote {info.path}: {info.frames} frames, {info.seconds:.1f} s of play, {info.bytes / 1024:.0f} KiB "
           f"(open it in a browser; it plays offline)")

@@ -1,39 +1,20 @@
-"""The `labyrinth` command line.
+"""The `labyrinth` command line: one parser tree, built here in the order `--help` lists it.
 
-Each feature module owns its subcommands: it defines `add_commands(subparsers)`, which adds
-parsers whose `func` is called with the parsed arguments. User mistakes raise
-`LabyrinthError` (or argparse errors) and print one line, never a traceback.
+Each command group's module adds its parsers with `add_commands(subparsers)`; every leaf
+parser's `func` is called with the parsed arguments. User mistakes raise `LabyrinthError`
+(or are argparse's usage errors) and print one line, never a traceback; both exit 2.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
-import json
 import os
 import sys
 from collections.abc import Sequence
-from typing import Any
 
+from .. import __version__
 from ..errors import LabyrinthError
-
-# Modules that contribute subcommands, in the order `--help` lists them.
-COMMAND_MODULES = [
-    "labyrinth_core.cli.mazes",
-    "labyrinth_core.cli.play",
-    "labyrinth_core.cli.bench",
-    "labyrinth_core.cli.demos",
-    "labyrinth_core.cli.teacher",
-    "labyrinth_core.cli.segment",
-    "labyrinth_core.cli.maze_check",
-    "labyrinth_core.cli.learning",
-    "labyrinth_core.cli.serve",
-]
-
-
-def print_json(data: Any) -> None:
-    json.dump(data, sys.stdout, indent=2, sort_keys=False, default=str)
-    sys.stdout.write("\n")
+from . import bench, demos, experiment, maze_check, mazes, play, segment, serve, teacher
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -45,22 +26,24 @@ def build_parser() -> argparse.ArgumentParser:
             "except `serve`, which opens the web app."
         ),
     )
-    from .. import __version__
-
     parser.add_argument("--version", action="version", version=f"labyrinth {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    # Import every module first: some register policies (e.g. `agent:`) that others' help lists.
-    modules = [importlib.import_module(name) for name in COMMAND_MODULES]
-    for module in modules:
-        module.add_commands(sub)
+    mazes.add_commands(sub)
+    play.add_commands(sub)
+    bench.add_commands(sub)
+    demos.add_commands(sub)
+    teacher.add_commands(sub)
+    segment.add_commands(sub)  # segment, segment-stats
+    maze_check.add_commands(sub)
+    experiment.add_commands(sub)
+    serve.add_commands(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
     try:
+        args = build_parser().parse_args(argv)  # the options' checking types raise LabyrinthError
         result = args.func(args)
     except LabyrinthError as exc:
         print(f"labyrinth: error: {exc}", file=sys.stderr)
@@ -72,4 +55,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit
         return 0
     return int(result or 0)
-

@@ -7,6 +7,7 @@ import argparse
 from ..errors import LabyrinthError
 from ..sim.maze import builtin_maze_names, load_maze
 from ..sim.maze_check import DEFAULT_CELL, DEFAULT_CORRIDOR, passage_blockages
+from .options import add_json, print_json
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -27,13 +28,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
                    help="grid spacing in millimetres (default: %(default)s)")
     p.add_argument("--corridor", type=float, default=DEFAULT_CORRIDOR * 1000, metavar="MM",
                    help="how far from the marked path the ball may stray, millimetres (default: %(default)s)")
-    p.add_argument("--json", action="store_true", help="print a JSON list, one entry per maze")
+    add_json(p, "print a JSON list, one entry per maze")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from .main import print_json
-
     if not 0 <= args.margin <= 20:
         raise LabyrinthError(f"--margin must be between 0 and 20 mm, got {args.margin}")
     if not 0.2 <= args.cell <= 5:

@@ -6,6 +6,7 @@ import argparse
 
 from ..errors import LabyrinthError
 from ..sim.maze import builtin_maze_names, load_maze
+from .options import add_json, print_json
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -13,12 +14,12 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     msub = p.add_subparsers(dest="mazes_command", metavar="ACTION")
     msub.required = True
     lp = msub.add_parser("list", help="list the built-in mazes")
-    lp.add_argument("--json", action="store_true", help="print a JSON list")
+    add_json(lp, "print a JSON list")
     lp.set_defaults(func=run_list)
     sp = msub.add_parser("show", help="describe a maze and optionally draw it")
     sp.add_argument("maze", metavar="NAME_OR_FILE", help="built-in maze name or maze JSON file")
     sp.add_argument("--png", metavar="OUT.png", help="write a top-view picture (walls, holes, path, start, goal)")
-    sp.add_argument("--json", action="store_true", help="print the summary as JSON")
+    add_json(sp, "print the summary as JSON")
     sp.set_defaults(func=run_show)
 
 
@@ -36,8 +37,6 @@ def _summary(name: str) -> dict:
 
 
 def run_list(args: argparse.Namespace) -> int:
-    from .main import print_json
-
     rows = [_summary(n) for n in builtin_maze_names()]
     if args.json:
         print_json(rows)
@@ -48,8 +47,6 @@ def run_list(args: argparse.Namespace) -> int:
 
 
 def run_show(args: argparse.Namespace) -> int:
-    from .main import print_json
-
     summary = _summary(args.maze)
     if args.png:
         from ..viz.maze_picture import save_maze_png

@@ -7,8 +7,9 @@ import math
 
 from ..errors import LabyrinthError
 from ..sim.game import GameRules, run_game
-from ..sim.maze import DEFAULT_MAZE, load_maze
 from ..policies import make_policy, policy_help
+from ..sim.maze import load_maze
+from .options import MAZE_HELP, add_json, add_maze, add_seed, print_json
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -18,23 +19,19 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         description="Play one game headless under the paper's rules (hole falls and 15 s without "
         "progress move the ball forward and add 10 s) and print its result.",
     )
-    p.add_argument("--maze", default=DEFAULT_MAZE, help="built-in maze name or maze JSON file (default: %(default)s)")
+    add_maze(p, f"{MAZE_HELP} (default: %(default)s)")
     p.add_argument("--policy", default="constant:0,0", help=f"policy to play: {policy_help()} (default: %(default)s)")
-    p.add_argument("--seed", type=int, default=0, help="seed for the policy's random choices (default: %(default)s)")
+    add_seed(p, "seed for the policy's random choices (default: %(default)s)")
     p.add_argument("--max-seconds", type=float, default=GameRules().max_game_seconds,
                    help="give up when the game clock (penalties included) reaches this (default: %(default)s)")
     p.add_argument("--out", help="write the game to this .npz file")
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_json(p, "print the result as JSON")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from .main import print_json
-
     if not 0 < args.max_seconds < math.inf:
         raise LabyrinthError(f"--max-seconds must be a positive finite number, got {args.max_seconds}")
-    if args.seed < 0:  # numpy's generators take no negative seeds
-        raise LabyrinthError(f"--seed must be 0 or more, got {args.seed}")
     maze = load_maze(args.maze)
     policy = make_policy(args.policy)
     game = run_game(maze, policy, seed=args.seed, rules=GameRules(max_game_seconds=args.max_seconds))

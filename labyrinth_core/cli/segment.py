@@ -6,21 +6,32 @@ import argparse
 import math
 from pathlib import Path
 
-from ..errors import GameFileError, LabyrinthError
-from ..demos.gamefile import GameFile, load_game
-from ..sim.maze import DEFAULT_MAZE, Maze, builtin_maze_names, load_maze
-from ..demos.store import DemoStore, default_demos_dir, player_matches
+from ..errors import LabyrinthError
+from ..demos.gamefile import load_game
+from ..sim.maze import load_maze
+from ..demos.store import DemoStore, player_matches
+from .open_game import open_game
+from .options import (
+    MAZE_HELP,
+    add_demos_dir,
+    add_json,
+    add_maze,
+    add_seed,
+    default_demos_help,
+    file_on_the_path,
+    print_json,
+)
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
+    # Both commands lead with the same options: --demos-dir, then the camera noise and its seed.
     demos_dir = argparse.ArgumentParser(add_help=False)
-    demos_dir.add_argument("--demos-dir", metavar="D", type=Path, default=None,
-                           help=f"root of the game database (default: {default_demos_dir()})")
+    add_demos_dir(demos_dir, default_demos_help("root of the game database"), metavar="D")
     noise = argparse.ArgumentParser(add_help=False)
     noise.add_argument("--noise-mm", type=float, default=0.0, metavar="MM",
                        help="observe the ball as a camera would: add Gaussian noise of this many mm to each "
                        "position coordinate and re-estimate velocities from the noisy positions (default: 0)")
-    noise.add_argument("--seed", type=int, default=0, help="seed of the noise (default: %(default)s)")
+    add_seed(noise, "seed of the noise (default: %(default)s)")
 
     p = sub.add_parser(
         "segment", parents=[demos_dir, noise],
@@ -31,9 +42,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "trajectory, the wall contacts as thick segments, and a symbol where each primitive starts.",
     )
     p.add_argument("game", metavar="GAME_OR_ID", help="a store id, or the path of a .npz game file")
-    p.add_argument("--maze", metavar="M", help="built-in maze name or maze JSON file (default: the maze the game names)")
+    add_maze(p, f"{MAZE_HELP} (default: the maze the game names)", default=None, metavar="M")
     p.add_argument("--png", metavar="OUT.png", help="write the Figure-3 picture here")
-    p.add_argument("--json", action="store_true", help="print the segmentation as JSON")
+    add_json(p, "print the segmentation as JSON")
     p.add_argument("--full", action="store_true", help="with --json: include each instance's states and commands")
     p.set_defaults(func=run_segment)
 
@@ -45,39 +56,16 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "(teacher games only; see labyrinth_core/segmentation/stats.py for the label mapping) and the time "
         "to segment one game.",
     )
-    sp.add_argument("--maze", metavar="M", default=DEFAULT_MAZE, help="maze name (default: %(default)s)")
+    add_maze(sp, "maze name (default: %(default)s)", metavar="M")
     sp.add_argument("--player", metavar="P", help="only this player's games (teacher:7, teacher, human, ...)")
-    sp.add_argument("--json", action="store_true",
-                    help="print JSON: instances_per_type, coverage, agreement, agreement_one_to_one, ms_per_game, ...")
+    add_json(sp, "print JSON: instances_per_type, coverage, agreement, agreement_one_to_one, ms_per_game, ...")
     sp.set_defaults(func=run_stats)
 
 
 def _noise_m(args: argparse.Namespace) -> float:
     if not (math.isfinite(args.noise_mm) and 0 <= args.noise_mm <= 10):
         raise LabyrinthError(f"--noise-mm must be between 0 and 10, got {args.noise_mm}")
-    if args.seed < 0:  # numpy's SeedSequence takes non-negative integers only
-        raise LabyrinthError(f"--seed must be 0 or more, got {args.seed}")
     return args.noise_mm / 1000.0
-
-
-def _store(args: argparse.Namespace) -> DemoStore:
-    root = args.demos_dir
-    if root is not None and root.exists() and not root.is_dir():
-        raise LabyrinthError(f"--demos-dir {root} is a file, not a folder")
-    return DemoStore(root)
-
-
-def _maze_of(game: GameFile, option: str | None) -> Maze:
-    if option:
-        maze = load_maze(option)
-    elif game.meta.maze in builtin_maze_names():
-        maze = load_maze(game.meta.maze)
-    else:
-        raise LabyrinthError(f"the game was played on maze {game.meta.maze!r}, which is not built in: pass --maze FILE")
-    if maze.geometry_hash() != game.meta.maze_hash:
-        raise GameFileError(f"the game was played on maze {game.meta.maze!r} (geometry {game.meta.maze_hash}), "
-                            f"not on {maze.name!r} as it is now (geometry {maze.geometry_hash()})")
-    return maze
 
 
 def _check_png(path: str | None) -> None:
@@ -87,29 +75,17 @@ def _check_png(path: str | None) -> None:
     out = Path(path)
     if out.is_dir():
         raise LabyrinthError(f"--png {out} is a folder: give a file name such as {out / 'segments.png'}")
-    for parent in out.parents:
-        if parent.exists():
-            if not parent.is_dir():
-                raise LabyrinthError(f"--png {out}: {parent} is a file, not a folder")
-            break
-
-
-def open_game(text: str, maze_option: str | None, store: DemoStore) -> tuple[GameFile, Maze]:
-    """A game by store id or by path, and the maze to segment it on."""
-    if text.endswith(".npz") or "/" in text or Path(text).is_file():
-        game = load_game(text)
-    else:
-        game = store.load(text, load_maze(maze_option).name if maze_option else None)
-    return game, _maze_of(game, maze_option)
+    blocker = file_on_the_path(out)
+    if blocker is not None:
+        raise LabyrinthError(f"--png {out}: {blocker} is a file, not a folder")
 
 
 def run_segment(args: argparse.Namespace) -> int:
-    from .main import print_json
     from ..segmentation import observe_with_noise, segment_game
 
     noise = _noise_m(args)
     _check_png(args.png)
-    game, maze = open_game(args.game, args.maze, _store(args))
+    game, maze = open_game(args.game, args.maze, DemoStore(args.demos_dir))
     arrays = observe_with_noise(game.arrays, noise, args.seed) if noise > 0 else game
     seg = segment_game(arrays, maze, game_id=game.id)
     out = None
@@ -149,12 +125,11 @@ def run_segment(args: argparse.Namespace) -> int:
 def run_stats(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from .main import print_json
     from ..segmentation.stats import segment_many
 
     noise = _noise_m(args)
     maze = load_maze(args.maze)
-    store = _store(args)
+    store = DemoStore(args.demos_dir)
     entries = [e for e in store.list(maze.name) if player_matches(e.meta.player, args.player)]
     if not entries:
         who = f" by {args.player}" if args.player else ""

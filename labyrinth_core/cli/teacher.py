@@ -16,7 +16,6 @@ import statistics
 import sys
 import time
 from datetime import datetime, timedelta, timezone
-from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
@@ -24,10 +23,20 @@ from tqdm import tqdm
 from ..errors import LabyrinthError
 from ..sim.game import Game, run_game
 from ..demos.gamefile import GameMeta, IntentSpan
-from ..sim.maze import DEFAULT_MAZE, Maze, load_maze
+from ..sim.maze import Maze, load_maze
 from ..sim.progress import PathProgress
-from ..demos.store import DemoStore, default_demos_dir
+from ..demos.store import DemoStore
 from ..demos.teacher import Teacher
+from .options import (
+    MAZE_HELP,
+    add_demos_dir,
+    add_json,
+    add_maze,
+    add_seed,
+    default_demos_help,
+    print_json,
+    require_at_least_one,
+)
 
 # Teacher games are synthetic: they carry this fixed time (plus the attempt number in seconds)
 # rather than the wall-clock time, so that regenerating them gives identical files.
@@ -54,22 +63,20 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "files with those ids are replaced) and prints how many it played and kept. The same seed gives "
         "byte-identical files.",
     )
-    p.add_argument("--maze", default=DEFAULT_MAZE, help="built-in maze name or maze JSON file (default: %(default)s)")
+    add_maze(p, f"{MAZE_HELP} (default: %(default)s)")
     p.add_argument("--games", type=int, default=50, metavar="N", help="games to keep (default: %(default)s)")
-    p.add_argument("--seed", type=int, default=0, metavar="S",
-                   help="seed of the whole run; game k is played with a seed derived from (S, k) (default: %(default)s)")
-    p.add_argument("--demos-dir", type=Path, default=None, metavar="D",
-                   help=f"root of the demonstration database (default: {default_demos_dir()})")
+    add_seed(p, "seed of the whole run; game k is played with a seed derived from (S, k) (default: %(default)s)",
+             metavar="S")
+    add_demos_dir(p, default_demos_help("root of the demonstration database"), metavar="D")
     p.add_argument("--max-attempts", type=int, default=None, metavar="K",
                    help="stop after playing K games even if fewer than N were kept (default: 10 x N)")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    add_json(p, "print the summary as JSON")
     p.set_defaults(func=run)
 
 
 def _check_args(args: argparse.Namespace) -> int:
-    if args.games < 1:
-        raise LabyrinthError(f"--games must be at least 1, got {args.games}")
-    if not 0 <= args.seed < 10**9:
+    require_at_least_one(args, "games")
+    if args.seed >= 10**9:  # --seed's own type has checked it is not negative
         raise LabyrinthError(f"--seed must be between 0 and 999999999, got {args.seed}")
     attempts = args.max_attempts if args.max_attempts is not None else 10 * args.games
     if attempts < 1:
@@ -136,12 +143,8 @@ def play(maze: Maze, games: int, seed: int, attempts: int, store: DemoStore, pro
 
 
 def run(args: argparse.Namespace) -> int:
-    from .main import print_json
-
     attempts = _check_args(args)
     maze = load_maze(args.maze)
-    if args.demos_dir is not None and args.demos_dir.exists() and not args.demos_dir.is_dir():
-        raise LabyrinthError(f"--demos-dir {args.demos_dir} is a file, not a folder")
     store = DemoStore(args.demos_dir)
     store.folder(maze.name)  # a maze name that cannot be a folder fails here, before any play
     summary = play(maze, args.games, args.seed, attempts, store, progress_bar=not args.json)

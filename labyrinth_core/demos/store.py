@@ -142,7 +142,7 @@ class DemoStore:
         found = [f / f"{game_id}.npz" for f in self._folders(maze) if (f / f"{game_id}.npz").is_file()]
         if len(found) > 1:
             names = ", ".join(p.parent.name for p in found)
-            raise GameFileError(f"demonstration {game_id!r} exists for several mazes ({names}): say which with --maze")
+            raise GameFileError(f"demonstration {game_id!r} exists for several mazes ({names}): say which maze")
         if not found:
             where = f"maze {maze!r}" if maze else "any maze"
             raise GameFileError(f"no demonstration {game_id!r} for {where} in {self.root}")

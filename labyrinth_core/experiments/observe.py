@@ -56,27 +56,6 @@ class ObserveConfig(BaseModel):
         return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def parse_demos(text: str) -> list[int]:
-    """'5' -> [5]; '1..5' -> [1, 2, 3, 4, 5]; '1,3,5' -> [1, 3, 5]."""
-    try:
-        out: list[int] = []
-        for part in text.split(","):
-            lo, sep, hi = part.strip().partition("..")
-            if sep:
-                a, b = int(lo), int(hi)
-                if b < a:
-                    raise ExperimentError(f"--demos range {part.strip()!r} is empty: write the smaller number first, "
-                                          f"e.g. {b}..{a}")
-                out.extend(range(a, b + 1))
-            else:
-                out.append(int(lo))
-    except ValueError:
-        raise ExperimentError(f"--demos takes a number, a range like 1..5, or a list like 1,3,5 (got {text!r})") from None
-    if any(k < 1 for k in out):
-        raise ExperimentError(f"--demos must be at least 1 (got {text!r})")
-    return sorted(set(out))
-
-
 def trial_seeds(seed: int, k: int, trial: int, games: int) -> tuple[np.random.Generator, list[int]]:
     """The generator that picks the trial's demonstrations, and its test games' seeds."""
     ss = np.random.SeedSequence([seed, k, trial])
@@ -174,15 +153,15 @@ def run_experiment(
     maze = load_maze(cfg.maze)
     entries = database(DemoStore(cfg.demos_dir), maze, cfg.player)
     if max(cfg.demos) > len(entries):
-        raise ExperimentError(f"--demos goes up to {max(cfg.demos)} but the database has {len(entries)} games")
+        raise ExperimentError(f"demos goes up to {max(cfg.demos)} but the database has {len(entries)} games")
     if jobs < 1:
-        raise ExperimentError(f"--jobs must be at least 1, got {jobs}")
+        raise ExperimentError(f"jobs must be at least 1, got {jobs}")
     if out.exists() and not out.is_dir():
-        raise ExperimentError(f"--out {out} exists and is not a folder")
+        raise ExperimentError(f"the results folder {out} exists and is not a folder")
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise ExperimentError(f"cannot create --out {out}: {exc.strerror or exc}") from None
+        raise ExperimentError(f"cannot create the results folder {out}: {exc.strerror or exc}") from None
     state_path = out / "config.json"
     if state_path.exists() and not fresh:
         try:
@@ -190,7 +169,7 @@ def run_experiment(
         except (OSError, json.JSONDecodeError):
             old = None
         if old != cfg.fingerprint():
-            raise ExperimentError(f"{out} holds an experiment with other settings: use another --out, or --fresh to discard it")
+            raise ExperimentError(f"{out} holds an experiment with other settings: use another folder, or fresh=True to discard it")
     if fresh and (out / "trials").exists():
         for p in (out / "trials").glob("*.json"):
             p.unlink()

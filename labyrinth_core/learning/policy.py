@@ -1,6 +1,6 @@
-"""`--policy agent:...`: the agent that learned from observation, as a built-in policy.
+"""The `agent` policy (see labyrinth_core.policies): the agent that learned from observation.
 
-The spec is comma-separated key=value pairs, all optional:
+Its arguments are comma-separated key=value pairs, all optional:
   k=N         learn from N demonstrations picked at random (default 5)
   seed=S      seed of that pick (default 0)
   demos=A+B   learn from these demonstration ids instead
@@ -14,7 +14,6 @@ import numpy as np
 
 from ..errors import PolicyError
 from ..sim.maze import DEFAULT_MAZE, load_maze
-from ..policies import register_policy
 from ..demos.store import DemoStore
 
 KEYS = ("k", "seed", "demos", "maze", "dir")
@@ -30,8 +29,8 @@ def parse_spec(args: str) -> dict[str, str]:
     return out
 
 
-@register_policy("agent", "agent[:k=N,seed=S,demos=ID+ID,maze=M,dir=D]  the agent learned from N demonstrations")
 def make_agent_policy(args: str):  # noqa: ANN201 - a Policy
+    """`agent[:ARGS]`, as POLICIES names it."""
     from .build import agent_from_games, database, pick_demos
 
     spec = parse_spec(args)

@@ -41,7 +41,7 @@ class ReplayInfo:
 def replay_frames(game: GameFile, fps: float) -> np.ndarray:
     """Rows of the game to show: about `fps` per second, plus each failure step and the step after it."""
     if not fps > 0:
-        raise LabyrinthError(f"--fps must be positive, got {fps}")
+        raise LabyrinthError(f"fps must be positive, got {fps}")
     t = game.time
     slot = np.floor(t * fps + 1e-9).astype(np.int64)
     keep = np.ones(len(t), dtype=bool)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import subprocess
 import sys
@@ -9,7 +10,6 @@ import sys
 import numpy as np
 import pytest
 
-from labyrinth_core.cli.bench import add_bench_command
 from labyrinth_core.cli.main import build_parser, main
 from labyrinth_core.demos.gamefile import load_game
 from labyrinth_core.sim.maze import builtin_maze_names, load_maze
@@ -87,14 +87,20 @@ def test_bench_sim_json_contract(capsys):
     assert code == 0 and "board-steps/s" in text
 
 
-def test_other_modules_can_add_bench_commands(capsys):
-    seen = []
-    add_bench_command("probe-bench", "a test benchmark", lambda args: seen.append(args.size) or 0,
-                      lambda p: p.add_argument("--size", type=int, default=1))
-    code, _, _ = run(capsys, "bench", "probe-bench", "--size", "4")
-    assert code == 0 and seen == [4]
-    parser = build_parser()  # registered once, present in every parser built later
-    assert parser.parse_args(["bench", "probe-bench"]).size == 1
+def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
+    (action,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    return action.choices
+
+
+def test_one_parser_tree_lists_every_command_in_a_fixed_order():
+    commands = _subcommands(build_parser())
+    assert list(commands) == ["mazes", "play", "bench", "demos", "teacher", "segment", "segment-stats", "check-maze",
+                              "experiment", "serve"]
+    assert list(_subcommands(commands["bench"])) == ["sim", "agent"]
+    assert list(_subcommands(commands["experiment"])) == ["observe"]
+    assert list(_subcommands(commands["demos"])) == ["list", "show", "validate", "stats", "delete", "replay"]
+    # Every parser built is the same tree: nothing is registered on the side.
+    assert build_parser().format_help() == build_parser().format_help()
 
 
 @pytest.mark.parametrize(

@@ -1,5 +1,5 @@
 """The agent learned from observation, end to end: from the shipped demonstrations to a game,
-the `--policy agent:` spec, the observe experiment's CLI and the agent benchmark."""
+the `agent` policy spec, the observe experiment's CLI and the agent benchmark."""
 
 from __future__ import annotations
 
@@ -13,7 +13,6 @@ from labyrinth_core.cli.main import main
 from labyrinth_core.errors import LabyrinthError, PolicyError
 from labyrinth_core.sim.game import Game, Observation, run_game
 from labyrinth_core.demos.gamefile import GameFile
-from labyrinth_core.learning import PrimitiveMemory  # noqa: F401 - also registers `--policy agent:`
 from labyrinth_core.learning.build import agent_from_games, observed_instances
 from labyrinth_core.learning.pieces import continuations, split_instance
 from labyrinth_core.sim.maze import load_maze
@@ -161,35 +160,6 @@ def test_live_agent_run_for_the_app() -> None:
     assert again.step == 0 and not run.done
 
 
-def test_observe_options_are_checked(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
-    from labyrinth_core.experiments.observe import ExperimentError, parse_demos
-
-    assert parse_demos("5") == [5] and parse_demos("1..5") == [1, 2, 3, 4, 5] and parse_demos("1,3") == [1, 3]
-    for bad in ("0", "3..1", "a", "1..x"):
-        with pytest.raises(ExperimentError):
-            parse_demos(bad)
-    out = str(tmp_path / "o")
-    for extra in (["--learner", '{"metric": {"velocity": -1}}'], ["--learner", "[1"], ["--neighbours", "9"],
-                  ["--trials", "0"], ["--demos", "60"]):
-        assert main(["experiment", "observe", "--out", out, "--no-progress", *extra]) == 2
-        err = capsys.readouterr().err
-        assert err.startswith("labyrinth: error:") and err.count("\n") == 1
-    with pytest.raises(ExperimentError, match="write the smaller number first"):
-        parse_demos("5..1")
-    a_file = tmp_path / "a-file"
-    a_file.write_text("x")
-    for where, text in ((a_file, "exists and is not a folder"), (a_file / "sub", "cannot create --out")):
-        assert main(["experiment", "observe", "--out", str(where), "--no-progress", "--demos", "1", "--trials", "1",
-                     "--games", "1"]) == 2
-        err = capsys.readouterr().err
-        assert err.startswith("labyrinth: error:") and err.count("\n") == 1 and text in err, err
-    for argv in (["experiment", "observe", "--out", out, "--no-progress", "--seed", "-1"],
-                 ["bench", "agent", "--seed", "-1"]):
-        assert main(argv) == 2
-        err = capsys.readouterr().err
-        assert err.startswith("labyrinth: error:") and err.count("\n") == 1 and "--seed must be 0 or more" in err, err
-
-
 def test_an_agent_given_the_mazes_path_progress_shares_it(demos: list[GameFile]) -> None:
     from labyrinth_core.learning.build import agent_from_instances
     from labyrinth_core.sim.progress import PathProgress
@@ -211,6 +181,7 @@ def test_learners_and_segmenter_see_only_what_an_observer_sees() -> None:
 
     root = Path(labyrinth_core.__file__).parent
     files = [*root.glob("learning/*.py"), *root.glob("segmentation/*.py"), *root.glob("experiments/*.py")]
+    files.remove(root / "experiments" / "bench_sim.py")  # times the simulator itself; it learns nothing
     assert len(files) > 15
     for f in files:
         tree = ast.parse(f.read_text())
