@@ -11,15 +11,7 @@ import math
 import sys
 
 from ..errors import LabyrinthError
-from .options import (
-    MAZE_HELP,
-    add_demos_dir,
-    add_json,
-    add_maze,
-    add_seed,
-    print_json,
-    require_at_least_one,
-)
+from .options import MAZE_HELP, add_demos_dir, add_json, add_maze, add_seed, print_json, require_at_least_one
 
 SIM_DESCRIPTION = (
     "Measure, in one run: control steps per second of the single board (BoardSim) under a constant "

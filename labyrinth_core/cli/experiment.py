@@ -6,15 +6,7 @@ import argparse
 from pathlib import Path
 
 from ..errors import LabyrinthError
-from .options import (
-    add_demos_dir,
-    add_json,
-    add_maze,
-    add_seed,
-    file_on_the_path,
-    print_json,
-    require_at_least_one,
-)
+from .options import add_demos_dir, add_json, add_maze, add_seed, file_on_the_path, print_json, require_at_least_one
 
 OBSERVE_DESCRIPTION = (
     "For each number of demonstrations k and each trial, pick k games at random (seeded) from "

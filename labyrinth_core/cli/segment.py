@@ -12,14 +12,7 @@ from ..sim.maze import load_maze
 from ..demos.store import DemoStore, player_matches
 from .open_game import open_game
 from .options import (
-    MAZE_HELP,
-    add_demos_dir,
-    add_json,
-    add_maze,
-    add_seed,
-    default_demos_help,
-    file_on_the_path,
-    print_json,
+    MAZE_HELP, add_demos_dir, add_json, add_maze, add_seed, default_demos_help, file_on_the_path, print_json,
 )
 
 

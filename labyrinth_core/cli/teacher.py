@@ -28,14 +28,7 @@ from ..sim.progress import PathProgress
 from ..demos.store import DemoStore
 from ..demos.teacher import Teacher
 from .options import (
-    MAZE_HELP,
-    add_demos_dir,
-    add_json,
-    add_maze,
-    add_seed,
-    default_demos_help,
-    print_json,
-    require_at_least_one,
+    MAZE_HELP, add_demos_dir, add_json, add_maze, add_seed, default_demos_help, print_json, require_at_least_one,
 )
 
 # Teacher games are synthetic: they carry this fixed time (plus the attempt number in seconds)
