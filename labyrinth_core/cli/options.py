@@ -1,7 +1,10 @@
 """The options many commands share, each declared once: its flag, type, default and checks.
 
 A command passes its own help text (and metavar, where its --help has always shown one), so
-`--help` reads as before. Checking types raise `LabyrinthError`, which argparse lets through
+`--help` reads as before. The `add_*` functions add an option where the command lists it:
+argparse puts a parent parser's options before the command's own, so parents serve only the
+groups whose commands all lead with the same options (`demos`: --demos-dir; `segment`:
+--demos-dir, --noise-mm, --seed), while --json, for one, comes last everywhere. Checking types raise `LabyrinthError`, which argparse lets through
 (it catches only ValueError, TypeError and ArgumentTypeError), so `main` prints the mistake as
 one `labyrinth: error: ...` line rather than argparse's usage block. A value argparse cannot
 convert at all (`--seed x`) stays argparse's own usage error; both exit 2.
