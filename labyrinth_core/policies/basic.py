@@ -58,5 +58,5 @@ def make_constant(args: str) -> Policy:
 def make_random(args: str) -> Policy:
     """`random`: seeded by the game (run_game's seed resets it)."""
     if args:
-        raise PolicyError("random takes no arguments (the game's seed seeds it)")
+        raise PolicyError("random takes no arguments (each game seeds it)")
     return RandomPolicy()
