@@ -88,11 +88,11 @@ class TrialFolder:
     def __init__(self, out: Path, fingerprint: str, config: dict, fresh: bool = False) -> None:
         self.out = out
         if out.exists() and not out.is_dir():
-            raise ExperimentError(f"--out {out} exists and is not a folder")
+            raise ExperimentError(f"the results folder {out} exists and is not a folder")
         try:
             out.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            raise ExperimentError(f"cannot create --out {out}: {exc.strerror or exc}") from None
+            raise ExperimentError(f"cannot create the results folder {out}: {exc.strerror or exc}") from None
         state_path = out / "config.json"
         if state_path.exists() and not fresh:
             try:
@@ -100,7 +100,7 @@ class TrialFolder:
             except (OSError, json.JSONDecodeError):
                 old = None
             if old != fingerprint:
-                raise ExperimentError(f"{out} holds an experiment with other settings: use another --out, or --fresh to discard it")
+                raise ExperimentError(f"{out} holds an experiment with other settings: use another folder, or fresh=True to discard it")
         if fresh and (out / "trials").exists():
             for p in (out / "trials").glob("*.json"):
                 p.unlink()
