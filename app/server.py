@@ -1,48 +1,29 @@
 """The web app: a viser server where every browser tab plays, records and replays its own games.
 
-    python -m app.server [--host H] [--port P] [--maze M] [--demos-dir D] [--mazes-dir DIR]
-
-(`labyrinth serve` is the same with the project's CLI conventions.)
+Started by `labyrinth serve` (`serve(config_from_args(args))`, see `app.config`).
 """
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import io
 import logging
 import signal
-import socket
-import sys
 import threading
-from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from labyrinth_core.cli.serve import add_arguments, default_replays_dir
-from labyrinth_core.errors import LabyrinthError
-from labyrinth_core.sim.maze import DEFAULT_MAZE
 from labyrinth_core.demos.store import DemoStore, default_demos_dir
+from labyrinth_core.errors import LabyrinthError
+from labyrinth_core.viz.replay import default_replays_dir
 
-from app.board_view import app_camera
+from app.board.view import app_camera
+from app.config import AppConfig
 from app.mazes import MazeCatalog
 from app.recording import DemoLibrary
 from app.tab import Tab
 
 log = logging.getLogger(__name__)
-POLL_SECONDS = 1.0  # how often the demonstration folders are checked for changes made elsewhere
-
-
-@dataclass(frozen=True)
-class AppConfig:
-    host: str = "127.0.0.1"
-    port: int = 8080
-    maze: str = DEFAULT_MAZE
-    demos_dir: Path | None = None
-    mazes_dir: Path | None = None
-    replays_dir: Path | None = None
-    poll_seconds: float = POLL_SECONDS
 
 
 class LabyrinthApp:
@@ -144,45 +125,3 @@ def serve(config: AppConfig, ready: threading.Event | None = None) -> int:
             signal.signal(sig, handler)
         print("Labyrinth stopped.", flush=True)
     return 0
-
-
-def check_host(host: str) -> None:
-    """Fail in one line when `host` is not an address of this machine.
-
-    viser answers any bind error by trying the next port, so without this check a mistyped or
-    foreign --host makes `serve` hang silently instead of saying what is wrong.
-    """
-    try:
-        family, kind, proto, _, address = socket.getaddrinfo(
-            host or None, 0, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)[0]
-        with socket.socket(family, kind, proto) as probe:
-            probe.bind(address)
-    except OSError as exc:
-        raise LabyrinthError(f"cannot listen on --host {host}: {exc.strerror or exc}") from None
-
-
-def config_from_args(args: argparse.Namespace) -> AppConfig:
-    if not 0 <= args.port <= 65535:
-        raise LabyrinthError(f"--port must be between 0 and 65535, got {args.port}")
-    check_host(args.host)
-    if args.replays_dir is not None and args.replays_dir.exists() and not args.replays_dir.is_dir():
-        raise LabyrinthError(f"--replays-dir {args.replays_dir} is a file, not a folder")
-    if args.demos_dir is not None and args.demos_dir.exists() and not args.demos_dir.is_dir():
-        raise LabyrinthError(f"--demos-dir {args.demos_dir} is a file, not a folder")
-    return AppConfig(args.host, args.port, args.maze, args.demos_dir, args.mazes_dir, args.replays_dir)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m app.server", description=__doc__.splitlines()[0])
-    add_arguments(parser)
-    args = parser.parse_args(argv)
-    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
-    try:
-        return serve(config_from_args(args))
-    except LabyrinthError as exc:
-        print(f"labyrinth: error: {exc}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -131,7 +131,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--height", type=int, default=800, help="browser window height (default: %(default)s)")
     args = parser.parse_args(argv)
     from tools.browser import browser, chromium_path, open_app
-    from app.server import AppConfig, LabyrinthApp
+    from app.config import AppConfig
+    from app.server import LabyrinthApp
 
     if chromium_path() is None:
         print("labyrinth: error: chromium is not installed (apt-get install -y chromium)", file=sys.stderr)

@@ -5,13 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..sim.maze import DEFAULT_MAZE
 from ..demos.store import default_demos_dir
-
-
-def default_replays_dir() -> Path:
-    """`static/replays/` beside the package: where the app's 'Export replay page' writes."""
-    return Path(__file__).resolve().parents[2] / "static" / "replays"
+from ..sim.maze import DEFAULT_MAZE
+from ..viz.replay import default_replays_dir
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -41,6 +37,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.server import config_from_args, serve
+    from app.config import config_from_args
+    from app.server import serve
 
     return serve(config_from_args(args))

@@ -30,6 +30,11 @@ TRAIL = (220, 60, 160)
 TRAIL_SECONDS = 1.0  # one trail node per second of play: the path so far, without resending it
 
 
+def default_replays_dir() -> Path:
+    """`static/replays/` beside the package: where the web app's 'Export replay page' writes."""
+    return Path(__file__).resolve().parents[2] / "static" / "replays"
+
+
 @dataclass(frozen=True)
 class ReplayInfo:
     path: Path

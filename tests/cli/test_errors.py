@@ -7,7 +7,7 @@ import argparse
 import pytest
 from tests.cli.test_core import one_line_error
 
-from app.server import config_from_args
+from app.config import config_from_args
 from labyrinth_core.errors import LabyrinthError
 
 

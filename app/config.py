@@ -1,0 +1,54 @@
+"""The web app's options (`AppConfig`), and building them from `labyrinth serve`'s parsed flags.
+
+The CLI declares the flags (`labyrinth_core.cli.serve`); the app only reads the namespace they
+fill, so the app never imports the CLI.
+"""
+
+from __future__ import annotations
+
+import argparse
+import socket
+from dataclasses import dataclass
+from pathlib import Path
+
+from labyrinth_core.errors import LabyrinthError
+from labyrinth_core.sim.maze import DEFAULT_MAZE
+
+POLL_SECONDS = 1.0  # how often the demonstration folders are checked for changes made elsewhere
+
+
+@dataclass(frozen=True)
+class AppConfig:
+    host: str = "127.0.0.1"
+    port: int = 8080
+    maze: str = DEFAULT_MAZE
+    demos_dir: Path | None = None
+    mazes_dir: Path | None = None
+    replays_dir: Path | None = None
+    poll_seconds: float = POLL_SECONDS
+
+
+def check_host(host: str) -> None:
+    """Fail in one line when `host` is not an address of this machine.
+
+    viser answers any bind error by trying the next port, so without this check a mistyped or
+    foreign --host makes `serve` hang silently instead of saying what is wrong.
+    """
+    try:
+        family, kind, proto, _, address = socket.getaddrinfo(
+            host or None, 0, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)[0]
+        with socket.socket(family, kind, proto) as probe:
+            probe.bind(address)
+    except OSError as exc:
+        raise LabyrinthError(f"cannot listen on --host {host}: {exc.strerror or exc}") from None
+
+
+def config_from_args(args: argparse.Namespace) -> AppConfig:
+    """The options of `labyrinth serve`, checked; LabyrinthError says what is wrong."""
+    if not 0 <= args.port <= 65535:
+        raise LabyrinthError(f"--port must be between 0 and 65535, got {args.port}")
+    check_host(args.host)
+    for flag, folder in (("--replays-dir", args.replays_dir), ("--demos-dir", args.demos_dir)):
+        if folder is not None and folder.exists() and not folder.is_dir():
+            raise LabyrinthError(f"{flag} {folder} is a file, not a folder")
+    return AppConfig(args.host, args.port, args.maze, args.demos_dir, args.mazes_dir, args.replays_dir)
