@@ -1,11 +1,29 @@
-"""The mazes a player can pick: the built-ins, every `*.json` in the mazes folder, and `--maze FILE`."""
+"""The mazes a player can pick (the built-ins, every `*.json` in the mazes folder, and `--maze FILE`),
+and their path-progress tables, shared by every tab."""
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 from labyrinth_core.errors import MazeError
 from labyrinth_core.sim.maze import Maze, builtin_maze_names, load_maze
+from labyrinth_core.sim.progress import PathProgress
+
+_progress_cache: dict[str, PathProgress] = {}
+_progress_lock = threading.Lock()
+
+
+def shared_progress(maze: Maze) -> PathProgress:
+    """The maze's path-progress table, built once per geometry and shared by every tab (it is read-only)."""
+    key = maze.geometry_hash()
+    with _progress_lock:
+        progress = _progress_cache.get(key)
+        if progress is None:
+            if len(_progress_cache) >= 16:
+                _progress_cache.pop(next(iter(_progress_cache)))
+            progress = _progress_cache[key] = PathProgress(maze)
+        return progress
 
 
 class MazeCatalog:

@@ -107,7 +107,7 @@ def screen_point(camera: Any, world: np.ndarray) -> tuple[float, float]:
 
 def board_point(tab: Any, x: float, y: float) -> tuple[float, float]:
     """Pixel of the board point (x, y) in board coordinates (metres from the field's corner), board level."""
-    w, h = tab.session.maze.field_size
+    w, h = tab.maze.field_size
     return screen_point(tab.client.camera, np.array([x - w / 2, y - h / 2, 0.0]))
 
 

@@ -92,9 +92,9 @@ def measure(page: Any, tab: Any, trials: int = 5, jump_px: float = 60.0) -> Late
     view._on_tilt = timed
     screen_ms, server_ms, frame_ms = [], [], []
     try:
-        w, h = tab.session.maze.field_size
+        w, h = tab.maze.field_size
         for _ in range(trials):
-            tab.reset()
+            tab.play.reset()
             x0, y0 = board_point(tab, w * 0.5, h * 0.5)
             page.mouse.move(x0, y0)
             page.mouse.down()
@@ -120,7 +120,7 @@ def measure(page: Any, tab: Any, trials: int = 5, jump_px: float = 60.0) -> Late
     finally:
         view._on_tilt = original
         page.evaluate("() => { window.__latency.stopped = true; }")
-        tab.reset()
+        tab.play.reset()
     return LatencyResult(screen_ms, server_ms, frame_ms)
 
 

@@ -1,5 +1,6 @@
-"""Shapes drawn on the board (board frame, metres): the symbols of the paper's Figure 3 as line
-segments for viser's `add_line_segments`, and the same symbols as SVG for the GUI's legend."""
+"""Shapes drawn on the board (board frame, metres) by the features' overlays: the symbols of the
+paper's Figure 3 as line segments for viser's `add_line_segments`, rings, points lifted to a
+height, and the same symbols as SVG for the GUI's legend."""
 
 from __future__ import annotations
 
@@ -68,13 +69,18 @@ def lift(strokes: Sequence[tuple[Sequence[float], Sequence[float]]], z: float) -
     return np.concatenate([ab, np.full((len(ab), 2, 1), z)], axis=2).astype(np.float32)
 
 
+def at_height(points: Sequence[Sequence[float]] | np.ndarray, z: float) -> np.ndarray:
+    """(N, 3) float32 points: 2-D board points at height z (for point clouds)."""
+    p = np.asarray(points, float).reshape(-1, 2)
+    return np.column_stack([p, np.full(len(p), z)]).astype(np.float32)
+
+
 def polyline_segments(points: Sequence[Sequence[float]], z: float) -> np.ndarray:
     """(N-1, 2, 3) segments joining consecutive points of a polyline at height z."""
-    p = np.asarray(points, float).reshape(-1, 2)
-    if len(p) < 2:
+    q = at_height(points, z)
+    if len(q) < 2:
         return np.zeros((0, 2, 3), np.float32)
-    q = np.column_stack([p, np.full(len(p), z)])
-    return np.stack([q[:-1], q[1:]], axis=1).astype(np.float32)
+    return np.stack([q[:-1], q[1:]], axis=1)
 
 
 # SVG paths of the same symbols, for the legend in the GUI (a 16 x 16 box).

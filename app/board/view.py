@@ -1,23 +1,25 @@
 """The scene side of one tab: the board in `client.scene`, grabbed and pushed with the mouse.
 
-The board is drawn by `labyrinth_core.scene` (the same board as the replay pages). A left
+The board is drawn by `labyrinth_core.viz.scene` (the same board as the replay pages). A left
 drag anywhere on it becomes a tilt command through `DragTilt`; drags on empty space orbit
-the camera as usual.
+the camera as usual. Fall and reset marks are drawn here; the features' overlays
+(segmentation, the agent's marks) hang under `board.prefix` and cover the marked path while
+they are shown (`cover_path`), as in the paper's Figure 3, where its blue is Roll Off Wall's.
 """
 
 from __future__ import annotations
 
 import math
 import threading
-
-import numpy as np
 from collections.abc import Callable
 from typing import Any
+
+import numpy as np
 
 from labyrinth_core.sim.maze import Maze
 from labyrinth_core.viz.scene import PATH, BoardScene, add_marker, build_board_scene, set_board_pose
 
-from app.tilt import DragTilt
+from app.board.tilt import DragTilt
 
 FALL_MARK = (214, 48, 49)
 RESET_MARK = (230, 126, 34)
@@ -51,6 +53,7 @@ class BoardView:
         self._lock = threading.Lock()
         self._marks: list[Any] = []
         self._shown: tuple | None = None
+        self._path_covers: set[str] = set()  # the overlays shown over the board, each hiding the marked path
         self.drags_ended = 0  # finished drags on the board (lets a test wait for the last one)
         self.board: BoardScene | None = None
         self.path: Any = None  # the marked path (hidden under the Segmentation overlay, as in Figure 3)
@@ -71,7 +74,8 @@ class BoardView:
             if len(maze.path) >= 2:  # drawn here, as labyrinth_core.scene draws it, so that it can be hidden
                 pts = np.column_stack([maze.path_points, np.full(len(maze.path), 0.0006)])
                 self.path = self.client.scene.add_line_segments(
-                    f"{self.board.prefix}/path", np.stack([pts[:-1], pts[1:]], axis=1), colors=PATH, thickness=0.0015
+                    f"{self.board.prefix}/path", np.stack([pts[:-1], pts[1:]], axis=1), colors=PATH, thickness=0.0015,
+                    visible=not self._path_covers,
                 )
             self.board.root.on_drag(self._handle_drag)
         if move_camera:
@@ -111,8 +115,14 @@ class BoardView:
                 set_board_pose(self.board, tilt, ball)
         self.client.flush()
 
-    def show_path(self, visible: bool) -> None:
+    def cover_path(self, overlay: str, covered: bool) -> None:
+        """Overlay `overlay` is shown (covered) or gone: the marked path shows only under none."""
         with self._lock:
+            if covered:
+                self._path_covers.add(overlay)
+            else:
+                self._path_covers.discard(overlay)
+            visible = not self._path_covers
             if self.path is not None and self.path.visible != visible:
                 self.path.visible = visible
 

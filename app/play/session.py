@@ -1,4 +1,4 @@
-"""One browser tab's game: the game protocol paced by the wall clock, commanded by the latest tilt.
+"""One browser tab's own game: the game protocol paced by the wall clock, commanded by the latest tilt.
 
 No viser here: the tab's loop calls `catch_up(now)` about 60 times a second and draws
 `snapshot()`; the GUI and the drag handler call `set_command`, `start`, `pause`, ... from
@@ -16,29 +16,14 @@ from enum import Enum
 from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.sim.game import Event, Game, GameResult, GameRules
 from labyrinth_core.sim.maze import Maze
+from labyrinth_core.sim.notices import PLAYER, Notice, game_notices
 from labyrinth_core.sim.physics import PhysicsConfig
-from labyrinth_core.sim.progress import PathProgress
 
-from app.pacing import MAX_CATCH_UP_STEPS, WallClockPacer  # noqa: F401 (MAX_CATCH_UP_STEPS: re-exported)
+from app.mazes import shared_progress
+from app.pacing import WallClockPacer
 
 MAX_NAME_LENGTH = 40  # what the game file's `human:` player pattern allows
 _NAME_CHARS = re.compile(r"^[A-Za-z0-9 _.\-]+$")
-
-
-_progress_cache: dict[str, PathProgress] = {}
-_progress_lock = threading.Lock()
-
-
-def shared_progress(maze: Maze) -> PathProgress:
-    """The maze's path-progress table, built once per geometry and shared by every tab (it is read-only)."""
-    key = maze.geometry_hash()
-    with _progress_lock:
-        progress = _progress_cache.get(key)
-        if progress is None:
-            if len(_progress_cache) >= 16:
-                _progress_cache.pop(next(iter(_progress_cache)))
-            progress = _progress_cache[key] = PathProgress(maze)
-        return progress
 
 
 class PlayerNameError(LabyrinthError):
@@ -68,16 +53,6 @@ class Phase(str, Enum):
     RUNNING = "running"
     PAUSED = "paused"
     FINISHED = "finished"  # at the goal or given up: save or discard
-
-
-@dataclass(frozen=True)
-class Notice:
-    """Something the player must be told as it happens."""
-
-    kind: str  # "hole", "reset", "goal", "gave_up"
-    clock: float
-    message: str
-    where: tuple[float, float] | None = None  # the ball's place when it happened (board frame, m)
 
 
 @dataclass(frozen=True)
@@ -179,25 +154,12 @@ class PlaySession:
                 if self.phase is not Phase.RUNNING:
                     break
                 events = game.step(*self.command)
+                notices += game_notices(game, events, PLAYER)
                 if events & (Event.HOLE | Event.RESET):
-                    where = game.recording.position[-1]  # where it failed: the ball has been moved on since
-                    pen = game.rules.penalty_seconds
-                    if events & Event.HOLE:
-                        notices.append(Notice("hole", game.clock, f"Fell into a hole: +{pen:g} s", where))
-                    if events & Event.RESET:
-                        quiet = game.rules.no_progress_seconds
-                        notices.append(
-                            Notice("reset", game.clock, f"No progress for {quiet:g} s: moved on, +{pen:g} s", where)
-                        )
                     # The ball was put back at rest on a level board: level the knobs too, as a person would.
                     self.command = (0.0, 0.0)
                 if game.done:
                     self.phase = Phase.FINISHED
-                    res = game.result()
-                    if res.completed:
-                        notices.append(Notice("goal", game.clock, f"Goal! {describe_result(res)}"))
-                    else:
-                        notices.append(Notice("gave_up", game.clock, f"Time is up. {describe_result(res)}"))
         return notices
 
     # --- reading -----------------------------------------------------------------------
@@ -225,8 +187,3 @@ class PlaySession:
             self._new_game()
             return True
 
-
-def describe_result(res: GameResult) -> str:
-    how = "reached the goal" if res.completed else "gave up"
-    pens = f"{res.hole_falls} hole fall{'s' * (res.hole_falls != 1)}, {res.resets} no-progress reset{'s' * (res.resets != 1)}"
-    return f"{how} in {res.time:.1f} s ({res.play_time:.1f} s play, {pens})"

@@ -1,19 +1,24 @@
-"""The Segmentation panel (GUI side): pick a demonstration of this maze and see its primitives.
+"""The Segmentation panel (viser's `client.gui`): pick a demonstration of this maze and see its primitives.
 
-Widgets only: the tab segments the game and draws the overlay on the board; this panel shows
-the legend, a summary, the table of instances and, on request, the Figure-3 picture.
+Each widget's callback sits beside it and calls the Segmentation feature, which segments the game
+and draws the overlay on the board; this panel shows the legend, a summary, the table of
+instances and, on request, the Figure-3 picture.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from labyrinth_core.demos.store import DemoEntry
 
-from app.segmentation_view import LAYERS
+from app.gui import from_user
+from app.segmentation.overlay import LAYERS
+
+if TYPE_CHECKING:
+    from app.segmentation.feature import SegmentationFeature
 
 INTRO = """\
 The paper's Figure 3 for one demonstration, on the board: the **raw trajectory**, the
@@ -28,38 +33,28 @@ LAYER_LABELS = {
 }
 
 
-class SegmentationActions(Protocol):
-    def seg_show(self, game_id: str) -> None: ...
-    def seg_hide(self) -> None: ...
-    def seg_layer(self, layer: str, visible: bool) -> None: ...
-    def seg_figure(self, game_id: str) -> None: ...
-
-
-def _user(fn: Callable[[Any], None]) -> Callable[[Any], None]:
-    def cb(event: Any) -> None:
-        if event.client is not None:  # not an echo of a value set from Python
-            fn(event)
-
-    return cb
+def demo_id_choices(entries: list[DemoEntry]) -> dict[str, str]:
+    """Menu label -> demonstration id, labels led by the id (for picking a game to study)."""
+    out: dict[str, str] = {}
+    for e in entries:
+        r = e.meta.result
+        done = f"{r.time:.1f} s" if r.completed else f"gave up {r.time:.0f} s"
+        out[f"{e.id} · {e.meta.player.split(':', 1)[-1]} · {done} · {r.hole_falls} falls"] = e.id
+    return out
 
 
 class SegmentationPanel:
-    def __init__(
-        self, gui: Any, actions: SegmentationActions, choices: Callable[[list[DemoEntry]], dict[str, str]]
-    ) -> None:
-        """`choices(entries)` gives the menu: label -> demonstration id."""
-        self.gui = gui
-        self.actions = actions
-        self._choices = choices
+    def __init__(self, gui: Any, feature: SegmentationFeature) -> None:
+        self.feature = feature
         self._ids: dict[str, str] = {}
         self.shown: str | None = None  # the game id whose overlay is on the board
         gui.add_markdown(INTRO)
         self.pick = gui.add_dropdown("Game to segment", ("",), disabled=True)
-        self.pick.on_update(_user(lambda e: self._picked()))
+        self.pick.on_update(from_user(lambda e: self._picked()))
         self.show_button = gui.add_button("Show segmentation", icon="chart-dots-3", color="green", disabled=True)
-        self.show_button.on_click(lambda e: self._with_pick(actions.seg_show))
+        self.show_button.on_click(lambda e: self._with_pick(feature.show))
         self.hide_button = gui.add_button("Hide segmentation", icon="eye-off", visible=False)
-        self.hide_button.on_click(lambda e: actions.seg_hide())
+        self.hide_button.on_click(lambda e: feature.hide())
         self.message = gui.add_markdown("", visible=False)
         self.result = gui.add_folder("Primitives", visible=False)
         with self.result:
@@ -68,7 +63,7 @@ class SegmentationPanel:
             self.layers = {}
             for layer in LAYERS:
                 box = gui.add_checkbox(LAYER_LABELS[layer], True)
-                box.on_update(_user(lambda e, layer=layer: actions.seg_layer(layer, self.layers[layer].value)))
+                box.on_update(from_user(lambda e, layer=layer: feature.set_layer(layer, self.layers[layer].value)))
                 self.layers[layer] = box
             with gui.add_folder("Instances", expand_by_default=True):
                 self.table = gui.add_markdown("")
@@ -78,7 +73,7 @@ class SegmentationPanel:
 
     def _picked(self) -> None:
         if self.shown is not None:  # the overlay follows the menu
-            self._with_pick(self.actions.seg_show)
+            self._with_pick(self.feature.show)
 
     def _with_pick(self, act: Callable[[str], None]) -> None:
         game_id = self._ids.get(self.pick.value)
@@ -91,13 +86,13 @@ class SegmentationPanel:
         if self.shown is not None:
             self.figure_button.disabled = True
             try:
-                self.actions.seg_figure(self.shown)
+                self.feature.figure(self.shown)
             finally:
                 self.figure_button.disabled = False
 
     # --- state pushed by the tab ------------------------------------------------------
     def show_demos(self, entries: list[DemoEntry]) -> None:
-        self._ids = self._choices(entries)
+        self._ids = demo_id_choices(entries)
         labels = list(self._ids)
         if labels:
             keep = self.pick.value if self.pick.value in self._ids else labels[0]

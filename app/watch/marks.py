@@ -14,11 +14,11 @@ from typing import Any
 
 import numpy as np
 
-from labyrinth_core.viz.scene import BoardScene
+from labyrinth_core.learning.live import AgentFrame
 from labyrinth_core.viz.figure3 import COLOURS
+from labyrinth_core.viz.scene import BoardScene
 
-from app.marks import hex_rgb, ring_segments
-from app.watch import WatchFrame
+from app.board.shapes import at_height, hex_rgb, ring_segments
 
 MEMORY_RGB = (120, 120, 120)
 Z_MEMORY, Z_USED, Z_SUBGOAL = 0.0011, 0.0013, 0.0017
@@ -34,8 +34,7 @@ class AgentMarks:
         self._shown = -1  # the primitive number drawn
         r = board.maze.ball_radius
         self.root = scene.add_frame(self.root_name, show_axes=False)
-        pts = np.column_stack([memory_positions, np.full(len(memory_positions), Z_MEMORY)]).astype(np.float32)
-        self.memory = scene.add_point_cloud(f"{self.root_name}/memory", pts, colors=MEMORY_RGB, point_size=0.0018,
+        self.memory = scene.add_point_cloud(f"{self.root_name}/memory", at_height(memory_positions, Z_MEMORY), colors=MEMORY_RGB, point_size=0.0018,
                                             point_shape="circle", point_shading="flat", precision="float32")
         self.used = scene.add_point_cloud(f"{self.root_name}/used", np.zeros((1, 3), np.float32), colors=MEMORY_RGB,
                                           point_size=0.0045, point_shape="circle", point_shading="flat",
@@ -48,7 +47,7 @@ class AgentMarks:
         self.label = scene.add_label(f"{self.root_name}/subgoal/label", "", position=(0.0, 1.7 * r, 0.002),
                                      font_screen_scale=0.9, anchor="bottom-center", visible=False)
 
-    def show(self, fr: WatchFrame) -> bool:
+    def show(self, fr: AgentFrame) -> bool:
         """Draw the primitive of this frame if it is not the one drawn; True if anything was sent."""
         with self._lock:
             if fr.primitive == self._shown:
@@ -63,15 +62,14 @@ class AgentMarks:
                 self.subgoal.position = (fr.subgoal[0], fr.subgoal[1], Z_SUBGOAL)
                 self.subgoal.colors = np.array(rgb, np.uint8)
                 self.label.text = f"{fr.kind.title} #{fr.primitive}"
-                if len(fr.used):
-                    self.used.points = np.column_stack([fr.used, np.full(len(fr.used), Z_USED)]).astype(np.float32)
+                used = len(fr.memory_points) > 0
+                if used:
+                    a = at_height(fr.memory_points, Z_USED)
+                    self.used.points = a
                     self.used.colors = np.array(rgb, np.uint8)
-                    a = np.column_stack([fr.used, np.full(len(fr.used), Z_USED)])
-                    b = np.column_stack([fr.used_subgoals, np.full(len(fr.used), Z_USED)])
-                    self.used_lines.points = np.stack([a, b], axis=1).astype(np.float32)
+                    self.used_lines.points = np.stack([a, at_height(fr.memory_subgoals, Z_USED)], axis=1)
                     self.used_lines.colors = np.array(rgb, np.uint8)
-                for h, on in ((self.used, len(fr.used) > 0), (self.used_lines, len(fr.used) > 0),
-                              (self.subgoal, True), (self.label, True)):
+                for h, on in ((self.used, used), (self.used_lines, used), (self.subgoal, True), (self.label, True)):
                     h.visible = on
             return True
 

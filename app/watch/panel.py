@@ -1,17 +1,21 @@
-"""The Watch panel (GUI side): pick demonstrations, press Watch, see the agent's primitive.
+"""The Watch panel (viser's `client.gui`): pick demonstrations, press Watch, see the agent's primitive.
 
-Widgets only: the tab builds the agent and runs its game; this panel turns the widgets into a
-`WatchChoice` and shows the status the tab pushes.
+Each widget's callback sits beside it and calls the Watch feature, which builds the agent and
+runs its game; this panel turns the widgets into a `WatchChoice` and shows the status the
+feature pushes.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any
 
 from labyrinth_core.demos.store import DemoEntry
 
-from app.watch import WATCH_SPEEDS, WatchChoice
+from app.gui import from_user, parse_speed, speed_label
+from app.watch.run import WATCH_SPEEDS, WatchChoice
+
+if TYPE_CHECKING:
+    from app.watch.feature import WatchFeature
 
 INTRO = """\
 The agent **learns from observation**: it segments the demonstrations into primitives, keeps
@@ -30,24 +34,10 @@ def checkbox_label(e: DemoEntry) -> str:
     return f"{e.id} · {done} · {r.hole_falls} falls"
 
 
-class WatchActions(Protocol):
-    def watch(self, choice: WatchChoice) -> None: ...
-    def watch_stop(self) -> None: ...
-    def watch_speed(self, speed: float) -> None: ...
-
-
-def _user(fn: Callable[[Any], None]) -> Callable[[Any], None]:
-    def cb(event: Any) -> None:
-        if event.client is not None:  # not an echo of a value set from Python
-            fn(event)
-
-    return cb
-
-
 class WatchPanel:
-    def __init__(self, gui: Any, actions: WatchActions) -> None:
+    def __init__(self, gui: Any, watch: WatchFeature) -> None:
         self.gui = gui
-        self.actions = actions
+        self.feature = watch
         self._boxes: dict[str, Any] = {}  # demonstration id -> checkbox
         self._ticked: set[str] = set()
         gui.add_markdown(INTRO)
@@ -59,17 +49,17 @@ class WatchPanel:
         self.picker = gui.add_folder("Demonstrations to learn from", expand_by_default=False)
         with self.picker:
             self.none = gui.add_markdown("No demonstrations for this maze yet.")
-        self.speed = gui.add_dropdown("Watch speed", tuple(f"{s:g}×" for s in WATCH_SPEEDS), initial_value="1×")
-        self.speed.on_update(_user(lambda e: actions.watch_speed(self.speed_value())))
+        self.speed = gui.add_dropdown("Watch speed", tuple(speed_label(s) for s in WATCH_SPEEDS), initial_value="1×")
+        self.speed.on_update(from_user(lambda e: watch.set_speed(self.speed_value())))
         self.watch_button = gui.add_button("Watch", icon="eye", color="green")
         self.watch_button.on_click(lambda e: self._watch())
         self.stop_button = gui.add_button("Stop", icon="player-stop", disabled=True)
-        self.stop_button.on_click(lambda e: actions.watch_stop())
+        self.stop_button.on_click(lambda e: watch.stop())
         self.status = gui.add_markdown("")
         self.message = gui.add_markdown("", visible=False)
 
     def speed_value(self) -> float:
-        return float(self.speed.value.rstrip("×"))
+        return parse_speed(self.speed.value)
 
     def choice(self) -> WatchChoice:
         ids = tuple(i for i, box in self._boxes.items() if box.value)
@@ -82,7 +72,7 @@ class WatchPanel:
         except (ValueError, TypeError) as exc:  # k or the seed out of range or empty (the boxes take any typing)
             self.show_message(f"k must be a whole number of at least 1, and the seed at least 0 ({type(exc).__name__})")
             return
-        self.actions.watch(choice)
+        self.feature.watch(choice)
 
     def _ticked_changed(self, game_id: str) -> None:
         box = self._boxes.get(game_id)
@@ -94,7 +84,7 @@ class WatchPanel:
         else:
             self._ticked.discard(game_id)
 
-    # --- state pushed by the tab ------------------------------------------------------
+    # --- state pushed by the feature ------------------------------------------------------
     def show_demos(self, entries: list[DemoEntry]) -> None:
         for box in self._boxes.values():
             box.remove()
@@ -103,7 +93,7 @@ class WatchPanel:
         with self.picker:
             for e in sorted(entries, key=lambda e: e.id):
                 box = self.gui.add_checkbox(checkbox_label(e), e.id in self._ticked)
-                box.on_update(_user(lambda ev, game_id=e.id: self._ticked_changed(game_id)))
+                box.on_update(from_user(lambda ev, game_id=e.id: self._ticked_changed(game_id)))
                 self._boxes[e.id] = box
         self.none.visible = not entries
 

@@ -7,78 +7,41 @@ folders, and closes its pages; the browser is shared by the module and closed at
 from __future__ import annotations
 
 import json
-import os
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from app.board_view import app_camera
-from tools.browser import board_point, browser, chromium_path, close_notices, open_app, screenshot_array, text_input, wait_for
-from app.server import AppConfig, LabyrinthApp
-from app.session import Phase
-from labyrinth_core.sim.game import Game
+from app.board.view import app_camera
+from app.play.session import Phase
 from labyrinth_core.demos.gamefile import GameMeta, load_game
-from labyrinth_core.sim.maze import Maze
 from labyrinth_core.demos.store import DemoStore
+from labyrinth_core.sim.game import Game
+from labyrinth_core.sim.maze import Maze
+from tests.app.conftest import open_maze_json
+from tools.browser import (
+    board_point,
+    browser,
+    chromium_path,
+    close_notices,
+    open_app,
+    save_screenshot,
+    screenshot_array,
+    text_input,
+    wait_for,
+)
 
 pytestmark = [
     pytest.mark.browser,
     pytest.mark.skipif(chromium_path() is None, reason="needs Debian's chromium (apt-get install chromium)"),
 ]
-REPO = Path(__file__).resolve().parents[2]
-SCREENSHOT = REPO / "static" / "screenshots" / "app.png"
 SMALL = (960, 600)  # software WebGL draws this twice as fast as 1280x800: used where the picture does not matter
-
-
-def open_maze_json() -> dict:
-    """A board without inner walls: start on the left, the goal 7 cm to its right, a hole 5.5 cm below the start."""
-    return {
-        "name": "test-open",
-        "field_size": [0.28, 0.23],
-        "holes": [{"centre": [0.05, 0.06]}],
-        "path": [[0.05, 0.115], [0.25, 0.115]],
-        "start": [0.05, 0.115],
-        "goal": {"centre": [0.12, 0.115], "radius": 0.012},
-    }
 
 
 @pytest.fixture(scope="module")
 def ctx():
     with browser(1280, 800) as context:
         yield context
-
-
-@pytest.fixture
-def folders(tmp_path):
-    mazes = tmp_path / "mazes"
-    mazes.mkdir()
-    (mazes / "open.json").write_text(json.dumps(open_maze_json()))
-    return {"demos": tmp_path / "demos", "replays": tmp_path / "replays", "mazes": mazes}
-
-
-@pytest.fixture
-def make_app(folders):
-    apps: list[LabyrinthApp] = []
-
-    def make(maze: str = "brio-medium", **kw) -> LabyrinthApp:
-        app = LabyrinthApp(
-            AppConfig(
-                port=0,
-                maze=maze,
-                demos_dir=folders["demos"],
-                replays_dir=folders["replays"],
-                mazes_dir=folders["mazes"],
-                **kw,
-            )
-        )
-        apps.append(app)
-        return app
-
-    yield make
-    for app in apps:
-        app.stop()
 
 
 @pytest.fixture
@@ -118,30 +81,10 @@ def board_region(img: np.ndarray) -> np.ndarray:
 def play_to_goal_by_dragging(page, tab) -> None:
     """On the open test board: push the marble into the hole below the start, then to the goal."""
     push(page, tab, at=(0.14, 0.16), by=(0.0, -0.05))
-    wait_for(lambda: tab.session.snapshot().hole_falls >= 1, 8, "a fall into the hole")
+    wait_for(lambda: tab.play.session.snapshot().hole_falls >= 1, 8, "a fall into the hole")
     wait_for(lambda: "Fell into a hole: +10 s" in text_of(page), 5, "the fall told in the page")
     push(page, tab, at=(0.14, 0.16), by=(0.05, 0.0))
-    wait_for(lambda: tab.session.phase is Phase.FINISHED, 8, "the goal")
-
-
-def save_screenshot(page, path: Path, min_changed: float = 0.01) -> None:
-    """Write the page's picture for the README, unless it differs from the committed one only in
-    details that change from run to run (the clock, where the marble is): no churn, yet a
-    change to the app's look (more than `min_changed` of the pixels) is always picked up."""
-    import io
-
-    from PIL import Image
-
-    png = page.screenshot()
-    if path.exists():
-        old = np.asarray(Image.open(path).convert("RGB"), dtype=np.int16)
-        new = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
-        if old.shape == new.shape and np.mean(np.abs(old - new).sum(axis=2) > 30) < min_changed:
-            return
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_bytes(png)
-    os.replace(tmp, path)
+    wait_for(lambda: tab.play.session.phase is Phase.FINISHED, 8, "the goal")
 
 
 def text_of(page) -> str:
@@ -149,20 +92,20 @@ def text_of(page) -> str:
 
 
 # --- acceptance ---------------------------------------------------------------------------
-def test_drag_tilts_the_board_and_the_ball_moves(ctx, make_app, pages, capsys):
+def test_drag_tilts_the_board_and_the_ball_moves(ctx, make_app, pages, screenshots, capsys):
     app = make_app()
     page, tab = open_app(ctx, app)
     pages(page)
-    assert tab.session.phase is Phase.READY
-    before = tab.session.snapshot()
+    assert tab.play.session.phase is Phase.READY
+    before = tab.play.session.snapshot()
     shot0 = screenshot_array(page)
-    w, h = tab.session.maze.field_size
+    w, h = tab.play.session.maze.field_size
     push(page, tab, at=(w * 0.6, h * 0.5), by=(0.03, 0.03), hold=0.8)  # towards the right and away
-    snap = tab.session.snapshot()
+    snap = tab.play.session.snapshot()
     assert snap.phase is Phase.RUNNING  # grabbing the board started the game
     assert snap.command[0] > 0.03 and snap.command[1] > 0.03  # the tilt follows the push ...
     time.sleep(0.3)
-    assert tab.session.snapshot().command == snap.command  # ... and stays where it was let go
+    assert tab.play.session.snapshot().command == snap.command  # ... and stays where it was let go
     assert snap.tilt[0] > 0.03 and snap.tilt[1] > 0.03
     assert np.hypot(snap.position[0] - before.position[0], snap.position[1] - before.position[1]) > 0.002
     shot1 = screenshot_array(page)
@@ -171,32 +114,32 @@ def test_drag_tilts_the_board_and_the_ball_moves(ctx, make_app, pages, capsys):
     # the on-screen controls are the second way: the slider shows the tilt, the button levels it
     assert "Tilt x" in text_of(page)
     page.get_by_role("button", name="Level the board").click()
-    wait_for(lambda: tab.session.command == (0.0, 0.0), 5, "a level board")
+    wait_for(lambda: tab.play.session.command == (0.0, 0.0), 5, "a level board")
     page.get_by_role("button", name="Pause").click()
-    wait_for(lambda: tab.session.phase is Phase.PAUSED, 5, "pause")
-    steps = tab.session.snapshot().steps
+    wait_for(lambda: tab.play.session.phase is Phase.PAUSED, 5, "pause")
+    steps = tab.play.session.snapshot().steps
     time.sleep(0.3)
-    assert tab.session.snapshot().steps == steps
+    assert tab.play.session.snapshot().steps == steps
     page.get_by_role("button", name="Resume").click()
-    wait_for(lambda: tab.session.snapshot().steps > steps, 5, "the game to resume")
+    wait_for(lambda: tab.play.session.snapshot().steps > steps, 5, "the game to resume")
     page.get_by_role("button", name="Reset").click()
-    wait_for(lambda: tab.session.phase is Phase.READY and tab.session.snapshot().steps == 0, 5, "reset")
+    wait_for(lambda: tab.play.session.phase is Phase.READY and tab.play.session.snapshot().steps == 0, 5, "reset")
     # the sliders tilt the board too (and start the game)
     # (typed into the slider's box: arrow keys on the slider would also move viser's camera)
     box = text_input(page, "Tilt x (°)")
     box.fill("0.5")
     box.press("Enter")
-    wait_for(lambda: tab.session.command[0] == pytest.approx(np.radians(0.5)), 5, "the slider's tilt")
-    assert tab.session.phase is Phase.RUNNING
+    wait_for(lambda: tab.play.session.command[0] == pytest.approx(np.radians(0.5)), 5, "the slider's tilt")
+    assert tab.play.session.phase is Phase.RUNNING
     page.get_by_role("button", name="Reset").click()
-    wait_for(lambda: tab.session.phase is Phase.READY and tab.session.snapshot().steps == 0, 5, "reset")
+    wait_for(lambda: tab.play.session.phase is Phase.READY and tab.play.session.snapshot().steps == 0, 5, "reset")
     # the README's picture: the opening view, the board tilted, the marble rolling along the first corridor
     tab.view.reset_camera()
-    wait_for(lambda: np.allclose(tab.client.camera.look_at, app_camera(tab.session.maze)[1], atol=1e-4), 5, "the view")
+    wait_for(lambda: np.allclose(tab.client.camera.look_at, app_camera(tab.play.session.maze)[1], atol=1e-4), 5, "the view")
     push(page, tab, at=(w * 0.6, h * 0.5), by=(-0.02, 0.0), hold=0.8)
     close_notices(page)
     time.sleep(0.3)
-    save_screenshot(page, SCREENSHOT)
+    save_screenshot(page, screenshots / "app.png")
     # input-to-screen latency (`python -m tools.latency` prints it for any window size)
     from tools.latency import measure
 
@@ -214,7 +157,7 @@ def test_play_save_list_load_replay_and_export(ctx, make_app, pages, folders):
     page, tab = open_app(ctx, app, SMALL)
     pages(page)
     play_to_goal_by_dragging(page, tab)
-    game = tab.session.finished_game()
+    game = tab.play.session.finished_game()
     recorded = {k: v.copy() for k, v in game.recording.arrays().items()}
     result = game.result()
     assert result.completed and result.hole_falls == 1
@@ -231,24 +174,24 @@ def test_play_save_list_load_replay_and_export(ctx, make_app, pages, folders):
         time.sleep(0.3)  # viser sends text edits at most every ≈ 50 ms
         save.click()
         wait_for(lambda: message in text_of(page), 5, f"the message {message!r}")
-        assert tab.session.phase is Phase.FINISHED  # the game is kept
+        assert tab.play.session.phase is Phase.FINISHED  # the game is kept
     assert not folders["demos"].exists() or not list(folders["demos"].rglob("*.npz"))
     name.fill("Ada")
     time.sleep(0.3)
     save.click()
     files = wait_for(lambda: list(folders["demos"].rglob("*.npz")), 5, "the saved file")
     assert len(files) == 1 and files[0].parent.name == "test-open"
-    back = load_game(files[0], tab.session.maze)
+    back = load_game(files[0], tab.play.session.maze)
     for key, arr in recorded.items():
         np.testing.assert_array_equal(back.arrays[key], arr, err_msg=key)
     assert back.meta.player == "human:Ada" and back.meta.result == result
-    wait_for(lambda: tab.session.phase is Phase.READY, 5, "a fresh game")  # the file is written just before
+    wait_for(lambda: tab.play.session.phase is Phase.READY, 5, "a fresh game")  # the file is written just before
     # the Demonstrations panel lists it
     page.get_by_role("tab", name="Demonstrations").click()
     wait_for(lambda: "1 demonstration" in text_of(page) and "Ada" in text_of(page), 5, "the list")
     # replay it in the scene: it plays by itself, pauses, and scrubs
     page.get_by_role("button", name="Replay", exact=True).click()
-    pb = wait_for(lambda: tab.playback, 5, "the replay")
+    pb = wait_for(lambda: tab.replay.playback, 5, "the replay")
     wait_for(lambda: pb.frame().step > 20, 5, "the replay to play")
     fr = pb.frame()
     assert fr.position == tuple(back.position[fr.step])
@@ -274,7 +217,7 @@ def test_play_save_list_load_replay_and_export(ctx, make_app, pages, folders):
     page.get_by_role("button", name="Play replay").click()
     wait_for(lambda: pb.playing and pb.head < pb.duration, 5, "the replay to play again from the start")
     page.get_by_role("button", name="Stop replay").click()
-    wait_for(lambda: tab.playback is None, 5, "the replay to stop")
+    wait_for(lambda: tab.replay.playback is None, 5, "the replay to stop")
     # export a self-contained page, and watch it animate from file://
     page.get_by_role("button", name="Export replay page").click()
     html = folders["replays"] / f"{back.id}.html"
@@ -300,14 +243,14 @@ def test_two_tabs_record_at_once(ctx, make_app, pages, folders):
     app = make_app(maze=str(folders["mazes"] / "open.json"))
     (page_a, tab_a), (page_b, tab_b) = open_app(ctx, app, SMALL), open_app(ctx, app, SMALL)
     pages(page_a), pages(page_b)
-    assert tab_a is not tab_b and tab_a.session is not tab_b.session
+    assert tab_a is not tab_b and tab_a.play.session is not tab_b.play.session
     # both games start (the marbles rest against the left wall), then each tab plays its own to the goal
     for page, tab in ((page_a, tab_a), (page_b, tab_b)):
         push(page, tab, at=(0.14, 0.16), by=(-0.01, 0.0))
-    wait_for(lambda: tab_a.session.phase is Phase.RUNNING and tab_b.session.phase is Phase.RUNNING, 5, "both games")
+    wait_for(lambda: tab_a.play.session.phase is Phase.RUNNING and tab_b.play.session.phase is Phase.RUNNING, 5, "both games")
     push(page_a, tab_a, at=(0.14, 0.16), by=(0.06, 0.0))
-    wait_for(lambda: tab_a.session.phase is Phase.FINISHED, 8, "the goal in tab A")
-    assert tab_b.session.phase is Phase.RUNNING and tab_b.session.snapshot().position[0] < 0.1
+    wait_for(lambda: tab_a.play.session.phase is Phase.FINISHED, 8, "the goal in tab A")
+    assert tab_b.play.session.phase is Phase.RUNNING and tab_b.play.session.snapshot().position[0] < 0.1
     text_input(page_a, "Player name").fill("Ann")
     time.sleep(0.3)
     page_a.get_by_role("button", name="Save demonstration").click()
@@ -317,7 +260,7 @@ def test_two_tabs_record_at_once(ctx, make_app, pages, folders):
     wait_for(lambda: "Ann" in text_of(page_b), 5, "tab A's game in tab B's list")
     page_b.get_by_role("tab", name="Play").click()
     push(page_b, tab_b, at=(0.14, 0.16), by=(0.06, 0.0))
-    wait_for(lambda: tab_b.session.phase is Phase.FINISHED, 8, "the goal in tab B")
+    wait_for(lambda: tab_b.play.session.phase is Phase.FINISHED, 8, "the goal in tab B")
     text_input(page_b, "Player name").fill("Ben")
     time.sleep(0.3)
     page_b.get_by_role("button", name="Save demonstration").click()
@@ -354,20 +297,20 @@ def test_bad_maze_file_and_deleted_demonstrations(ctx, make_app, pages, folders)
     page.get_by_role("option", name=str(folders["mazes"] / "bad.json")).click()
     wait_for(lambda: "Maze not loaded" in text_of(page), 5, "the maze message")
     assert "bad.json is not a valid maze" in text_of(page) and "start (0.5, 0.5) is outside the field" in text_of(page)
-    assert tab.session.maze.name == "brio-medium" and tab.alive
+    assert tab.play.session.maze.name == "brio-medium" and tab.alive
     wait_for(lambda: menu.input_value() == "brio-medium", 5, "the menu back on the maze in play")
     push(page, tab, at=(0.17, 0.115), by=(0.02, 0.0))
-    assert tab.session.phase is Phase.RUNNING  # still playable
+    assert tab.play.session.phase is Phase.RUNNING  # still playable
     menu.click()
     page.get_by_role("option", name=str(folders["mazes"] / "open.json")).click()
-    wait_for(lambda: tab.session.maze.name == "test-open", 5, "the good maze file")
-    assert tab.session.phase is Phase.READY
+    wait_for(lambda: tab.play.session.maze.name == "test-open", 5, "the good maze file")
+    assert tab.play.session.phase is Phase.READY
     wait_for(lambda: "Maze not loaded" not in text_of(page), 5, "the maze message to go")
     # a finished game that is not wanted: discarded, nothing written
     push(page, tab, at=(0.14, 0.16), by=(0.06, 0.0))
-    wait_for(lambda: tab.session.phase is Phase.FINISHED, 8, "the goal")
+    wait_for(lambda: tab.play.session.phase is Phase.FINISHED, 8, "the goal")
     page.get_by_role("button", name="Discard").click()
-    wait_for(lambda: tab.session.phase is Phase.READY, 5, "a fresh game")
+    wait_for(lambda: tab.play.session.phase is Phase.READY, 5, "a fresh game")
     wait_for(lambda: "Save this game" not in text_of(page), 5, "the save form to go")
     assert len(list(folders["demos"].rglob("*.npz"))) == 2
     page.get_by_role("tab", name="Demonstrations").click()
@@ -379,7 +322,7 @@ def test_bad_maze_file_and_deleted_demonstrations(ctx, make_app, pages, folders)
     page.get_by_role("button", name="Replay", exact=True).click()
     wait_for(lambda: "no demonstration" in text_of(page), 5, "the error")
     wait_for(lambda: "1 demonstration:" in text_of(page), 5, "the list without the deleted game")
-    assert tab.playback is None and tab.alive
+    assert tab.replay.playback is None and tab.alive
     # delete the other one through the page, with confirmation
     page.get_by_role("button", name="Delete…").click()
     dialog = page.get_by_role("dialog")

@@ -2,50 +2,28 @@
 
 The fast tests draw into a headless viser server's scene (no browser); the browser test opens
 the app on a temporary copy of two shipped demonstrations, shows the segmentation of one and
-writes the README's picture static/screenshots/segmentation.png.
+takes the README's picture segmentation.png (see the `screenshots` fixture).
 """
 
 from __future__ import annotations
 
-import contextlib
-import io
 import re
-import shutil
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from tools.browser import browser, chromium_path, close_notices, open_app, save_screenshot, screenshot_array, wait_for
-from app.marks import hex_rgb, symbol_segments
-from app.segmentation_view import (
-    LAYERS,
-    SegmentationOverlay,
-    figure3_image,
-    instances_table,
-    legend_html,
-    summary_text,
-    wall_name,
-)
-from app.server import AppConfig, LabyrinthApp
-from labyrinth_core.sim.maze import load_maze
-from labyrinth_core.segmentation.primitives import PrimitiveType
-from labyrinth_core.viz.scene import build_board_scene
-from labyrinth_core.segmentation import segment_game
-from labyrinth_core.viz.overlay import overlay_data
-from labyrinth_core.viz.figure3 import COLOURS, CONTACT
+from app.board.shapes import hex_rgb, symbol_segments
+from app.segmentation.overlay import LAYERS, SegmentationOverlay
+from app.segmentation.report import figure3_image, instances_table, legend_html, summary_text, wall_name
 from labyrinth_core.demos.store import DemoStore
-
-REPO = Path(__file__).resolve().parents[2]
-SHIPPED = REPO / "demos" / "brio-medium"
-GAMES = ("teacher-0-000", "teacher-0-001")
-SCREENSHOT = REPO / "static" / "screenshots" / "segmentation.png"
-
-
-@pytest.fixture(scope="module")
-def maze():
-    return load_maze("brio-medium")
+from labyrinth_core.segmentation import segment_game
+from labyrinth_core.segmentation.primitives import PrimitiveType
+from labyrinth_core.viz.figure3 import COLOURS, CONTACT
+from labyrinth_core.viz.overlay import overlay_data
+from labyrinth_core.viz.scene import build_board_scene
+from tests.app.conftest import GAMES, copy_shipped
+from tools.browser import browser, chromium_path, close_notices, open_app, save_screenshot, screenshot_array, wait_for
 
 
 @pytest.fixture(scope="module")
@@ -53,17 +31,6 @@ def segmented(maze):
     game = DemoStore().load(GAMES[0], maze)
     seg = segment_game(game, maze, game_id=game.id)
     return seg, overlay_data(seg)
-
-
-@pytest.fixture
-def server():
-    import viser
-
-    with contextlib.redirect_stdout(io.StringIO()):
-        srv = viser.ViserServer(port=0, verbose=False)
-    yield srv
-    with contextlib.redirect_stdout(io.StringIO()):
-        srv.stop()
 
 
 def nodes(scene) -> set[str]:
@@ -173,72 +140,66 @@ def colour_pixels(img: np.ndarray, rgb: tuple[int, int, int], tol: int = 40) -> 
 
 @pytest.mark.browser
 @pytest.mark.skipif(chromium_path() is None, reason="needs Debian's chromium (apt-get install chromium)")
-def test_segmentation_view_in_the_browser(tmp_path, maze):
-    demos = tmp_path / "demos" / "brio-medium"
-    demos.mkdir(parents=True)
-    for game_id in GAMES:
-        shutil.copy(SHIPPED / f"{game_id}.npz", demos)
-    truth = {g: segment_game(DemoStore(tmp_path / "demos").load(g, maze), maze) for g in GAMES}
-    app = LabyrinthApp(AppConfig(port=0, demos_dir=tmp_path / "demos", replays_dir=tmp_path / "replays"))
-    try:
-        with browser(1280, 800) as ctx:
-            page, tab = open_app(ctx, app)
-            page.get_by_role("tab", name="Segmentation").click()
-            menu = page.get_by_role("combobox", name="Game to segment")
-            menu.click()
-            page.get_by_role("option", name=re.compile(f"^{GAMES[0]} ")).click()
-            time.sleep(0.3)
-            before = screenshot_array(page)
-            page.get_by_role("button", name="Show segmentation").click()
-            overlay = wait_for(lambda: tab.seg_overlay, 10, "the overlay")
-            seg = truth[GAMES[0]]
-            assert tab._seg[0] == GAMES[0]
-            assert set(overlay.node_names()) <= nodes(tab.client.scene)  # the overlay's nodes are in the tab's scene
-            assert not tab.view.path.visible  # as in Figure 3, the marked path is left out
-            # the table lists every instance, in order
-            table = page.locator("table").filter(has_text="Roll To Corner").last
-            wait_for(lambda: table.locator("tbody tr").count() == len(seg.instances), 10, "the table of instances")
-            first = table.locator("tbody tr").first.inner_text()
-            assert PrimitiveType(seg.instances[0].kind).title in first
-            body = page.inner_text("body")
-            assert f"{GAMES[0]}: {len(seg.instances)} primitives" in body
-            for kind in PrimitiveType:
-                assert kind.title in body  # the legend
-            # the browser drew it: the contact colour and each type's colour are on the board
-            close_notices(page)
-            was = colour_pixels(before[:, :860], hex_rgb(CONTACT))
+def test_segmentation_view_in_the_browser(maze, folders, make_app, screenshots):
+    demos = copy_shipped(folders["demos"])
+    truth = {g: segment_game(DemoStore(demos).load(g, maze), maze) for g in GAMES}
+    app = make_app()
+    with browser(1280, 800) as ctx:
+        page, tab = open_app(ctx, app)
+        page.get_by_role("tab", name="Segmentation").click()
+        menu = page.get_by_role("combobox", name="Game to segment")
+        menu.click()
+        page.get_by_role("option", name=re.compile(f"^{GAMES[0]} ")).click()
+        time.sleep(0.3)
+        before = screenshot_array(page)
+        page.get_by_role("button", name="Show segmentation").click()
+        overlay = wait_for(lambda: tab.segmentation.overlay, 10, "the overlay")
+        seg = truth[GAMES[0]]
+        assert tab.segmentation.segmented[0] == GAMES[0]
+        assert set(overlay.node_names()) <= nodes(tab.client.scene)  # the overlay's nodes are in the tab's scene
+        assert not tab.view.path.visible  # as in Figure 3, the marked path is left out
+        # the table lists every instance, in order
+        table = page.locator("table").filter(has_text="Roll To Corner").last
+        wait_for(lambda: table.locator("tbody tr").count() == len(seg.instances), 10, "the table of instances")
+        first = table.locator("tbody tr").first.inner_text()
+        assert PrimitiveType(seg.instances[0].kind).title in first
+        body = page.inner_text("body")
+        assert f"{GAMES[0]}: {len(seg.instances)} primitives" in body
+        for kind in PrimitiveType:
+            assert kind.title in body  # the legend
+        # the browser drew it: the contact colour and each type's colour are on the board
+        close_notices(page)
+        was = colour_pixels(before[:, :860], hex_rgb(CONTACT))
 
-            def board() -> np.ndarray:
-                return screenshot_array(page)[:, :860]
+        def board() -> np.ndarray:
+            return screenshot_array(page)[:, :860]
 
-            def with_contacts() -> list[np.ndarray]:
-                img = board()
-                return [img] if colour_pixels(img, hex_rgb(CONTACT)) > 300 + was else []
+        def with_contacts() -> list[np.ndarray]:
+            img = board()
+            return [img] if colour_pixels(img, hex_rgb(CONTACT)) > 300 + was else []
 
-            shot = wait_for(with_contacts, 10, "the contacts on the board")[0]
-            for kind in PrimitiveType:
-                if seg.counts()[kind.value]:
-                    assert colour_pixels(shot, hex_rgb(COLOURS[kind]), 60) > 30, kind
-            page.mouse.move(1050, 35)  # onto the panel's title: its scroll bar fades, the camera stays
-            time.sleep(1.0)
-            save_screenshot(page, SCREENSHOT)
-            # a layer off: the contacts go from the picture
-            page.get_by_role("checkbox", name="Wall contacts").uncheck()
-            wait_for(lambda: not overlay.layers["contacts"][0].visible, 5, "the contacts hidden")
-            shown = colour_pixels(shot, hex_rgb(CONTACT))
-            wait_for(lambda: colour_pixels(board(), hex_rgb(CONTACT)) < shown / 3, 10, "the contacts gone from the picture")
-            # the Figure-3 picture in the panel
-            page.get_by_role("button", name="Figure 3 picture").click()
-            wait_for(lambda: tab.controls.segmentation.figure.visible, 10, "the picture")
-            page.locator("img").last.wait_for(timeout=10000)
-            # another game: the overlay follows the menu
-            menu.click()
-            page.get_by_role("option", name=re.compile(f"^{GAMES[1]} ")).click()
-            wait_for(lambda: tab._seg is not None and tab._seg[0] == GAMES[1], 10, "the second game's overlay")
-            wait_for(lambda: table.locator("tbody tr").count() == len(truth[GAMES[1]].instances), 10, "its table")
-            page.get_by_role("button", name="Hide segmentation").click()
-            wait_for(lambda: tab.seg_overlay is None, 5, "the overlay to go")
-            assert not any("/segmentation" in n for n in nodes(tab.client.scene))
-            assert tab.view.path.visible
-    finally:
-        app.stop()
+        shot = wait_for(with_contacts, 10, "the contacts on the board")[0]
+        for kind in PrimitiveType:
+            if seg.counts()[kind.value]:
+                assert colour_pixels(shot, hex_rgb(COLOURS[kind]), 60) > 30, kind
+        page.mouse.move(1050, 35)  # onto the panel's title: its scroll bar fades, the camera stays
+        time.sleep(1.0)
+        save_screenshot(page, screenshots / "segmentation.png")
+        # a layer off: the contacts go from the picture
+        page.get_by_role("checkbox", name="Wall contacts").uncheck()
+        wait_for(lambda: not overlay.layers["contacts"][0].visible, 5, "the contacts hidden")
+        shown = colour_pixels(shot, hex_rgb(CONTACT))
+        wait_for(lambda: colour_pixels(board(), hex_rgb(CONTACT)) < shown / 3, 10, "the contacts gone from the picture")
+        # the Figure-3 picture in the panel
+        page.get_by_role("button", name="Figure 3 picture").click()
+        wait_for(lambda: tab.segmentation.panel.figure.visible, 10, "the picture")
+        page.locator("img").last.wait_for(timeout=10000)
+        # another game: the overlay follows the menu
+        menu.click()
+        page.get_by_role("option", name=re.compile(f"^{GAMES[1]} ")).click()
+        wait_for(lambda: tab.segmentation.segmented is not None and tab.segmentation.segmented[0] == GAMES[1], 10, "the second game's overlay")
+        wait_for(lambda: table.locator("tbody tr").count() == len(truth[GAMES[1]].instances), 10, "its table")
+        page.get_by_role("button", name="Hide segmentation").click()
+        wait_for(lambda: tab.segmentation.overlay is None, 5, "the overlay to go")
+        assert not any("/segmentation" in n for n in nodes(tab.client.scene))
+        assert tab.view.path.visible

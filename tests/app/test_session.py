@@ -8,35 +8,24 @@ import threading
 import numpy as np
 import pytest
 
+from app.board.tilt import DragTilt, on_plane
 from app.mazes import MazeCatalog
-from app.playback import Playback
+from app.pacing import MAX_CATCH_UP_STEPS
+from app.play.session import Phase, PlayerNameError, PlaySession, player_id
 from app.recording import DemoLibrary
-from app.session import MAX_CATCH_UP_STEPS, Phase, PlayerNameError, PlaySession, player_id
-from app.tilt import DragTilt, on_plane
+from app.replay.playback import Playback
+from labyrinth_core.demos.gamefile import load_game
+from labyrinth_core.demos.store import DemoStore
 from labyrinth_core.errors import GameFileError, MazeError
 from labyrinth_core.sim.game import GameRules
-from labyrinth_core.demos.gamefile import load_game
 from labyrinth_core.sim.maze import Maze, load_maze
-from labyrinth_core.demos.store import DemoStore
-
-DT = 1 / 60
-
-
-def open_maze(goal_x: float = 0.12, holes: list | None = None) -> dict:
-    """A wall-less board: start at the left, the goal a few cm to the right, a hole below the start."""
-    return {
-        "name": "test-open",
-        "field_size": [0.28, 0.23],
-        "holes": holes if holes is not None else [{"centre": [0.05, 0.06]}],
-        "path": [[0.05, 0.115], [0.25, 0.115]],
-        "start": [0.05, 0.115],
-        "goal": {"centre": [goal_x, 0.115], "radius": 0.012},
-    }
+from tests.app.conftest import DT, open_maze_json
 
 
 @pytest.fixture
 def maze() -> Maze:
-    return Maze.model_validate(open_maze())
+    """The open test board (this module's games need no walls)."""
+    return Maze.model_validate(open_maze_json())
 
 
 def play_to_goal(session: PlaySession, t0: float = 100.0) -> float:
@@ -48,6 +37,15 @@ def play_to_goal(session: PlaySession, t0: float = 100.0) -> float:
         session.catch_up(t)
         assert t - t0 < 10, "the ball never reached the goal"
     return t
+
+
+def play_left_alone(session: PlaySession, frames: int) -> list:
+    """Start at clock 0 and run `frames` 60 Hz frames on a level board; the notices told."""
+    session.start(0.0)
+    notices = []
+    for k in range(1, frames + 1):
+        notices += session.catch_up(k * DT + 1e-6)
+    return notices
 
 
 # --- player names ------------------------------------------------------------------------
@@ -137,10 +135,7 @@ def test_hole_fall_is_told_levels_the_board_and_counts(maze):
 
 def test_given_up_game_finishes(maze):
     s = PlaySession(maze, rules=GameRules(max_game_seconds=0.5))
-    s.start(0.0)
-    notices = []
-    for k in range(1, 40):
-        notices += s.catch_up(k * DT + 1e-6)
+    notices = play_left_alone(s, frames=39)
     assert [n.kind for n in notices] == ["gave_up"] and s.phase is Phase.FINISHED
     assert s.result().completed is False
 
@@ -295,8 +290,8 @@ def test_two_tabs_saving_at_once_get_two_files(maze, tmp_path):
 
 
 def test_maze_menu_lists_files_and_reports_bad_ones(tmp_path):
-    (tmp_path / "good.json").write_text(json.dumps(open_maze()))
-    bad = open_maze()
+    (tmp_path / "good.json").write_text(json.dumps(open_maze_json()))
+    bad = open_maze_json()
     bad["start"] = [0.5, 0.5]
     (tmp_path / "bad.json").write_text(json.dumps(bad))
     (tmp_path / "junk.json").write_text("{not json")
@@ -317,10 +312,7 @@ def test_maze_menu_lists_files_and_reports_bad_ones(tmp_path):
 
 def test_no_progress_reset_is_told(maze):
     s = PlaySession(maze, rules=GameRules(no_progress_seconds=0.5))
-    s.start(0.0)
-    notices = []
-    for k in range(1, 40):
-        notices += s.catch_up(k * DT + 1e-6)
+    notices = play_left_alone(s, frames=39)
     assert [n.kind for n in notices] == ["reset"] and "No progress for 0.5 s" in notices[0].message
     assert notices[0].where == tuple(maze.start) and s.snapshot().resets == 1
     assert s.snapshot().position[0] > maze.start[0]  # moved on along the path

@@ -1,0 +1,1 @@
+"""The board in a tab's scene: the view that draws and is grabbed, the drag-to-tilt mapping, and the shapes the features draw on it."""

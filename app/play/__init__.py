@@ -1,0 +1,1 @@
+"""Play: the tab's own game (session), its panel and the feature that runs them."""

@@ -1,0 +1,137 @@
+"""The Demonstrations panel (viser's `client.gui`): this maze's games, and Replay, Export replay
+page and Delete… for the one picked, with the replay's own controls. Each widget's callback sits
+beside it and calls the Replay feature; the feature pushes state back through the `show_*` methods."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+from labyrinth_core.demos.store import DemoEntry
+
+from app.gui import from_user, parse_speed, speed_label
+from app.replay.playback import SPEEDS
+
+if TYPE_CHECKING:
+    from app.replay.feature import ReplayFeature
+
+def demo_label(entry: DemoEntry) -> str:
+    r = entry.meta.result
+    who = entry.meta.player.split(":", 1)[-1]
+    when = entry.meta.created[:16].replace("T", " ")
+    done = f"{r.time:.1f} s" if r.completed else f"gave up {r.time:.0f} s"
+    return f"{who} · {done} · {r.hole_falls} falls · {when}"
+
+
+def demo_choices(entries: list[DemoEntry]) -> dict[str, str]:
+    """Menu label -> demonstration id, in the entries' order (labels made unique with the id)."""
+    out: dict[str, str] = {}
+    for e in entries:
+        label = demo_label(e)
+        if label in out:
+            label = f"{label} ({e.id})"
+        out[label] = e.id
+    return out
+
+
+def demo_table(entries: list[DemoEntry]) -> str:
+    if not entries:
+        return "No demonstrations for this maze yet: play a game and save it."
+    rows = ["| player | time | falls | resets | played |", "|---|---:|---:|---:|---|"]
+    for e in entries:
+        r = e.meta.result
+        t = f"{r.time:.1f} s" if r.completed else f"({r.time:.0f} s, gave up)"
+        rows.append(
+            f"| {e.meta.player.split(':', 1)[-1]} | {t} | {r.hole_falls} | {r.resets} | "
+            f"{e.meta.created[:16].replace('T', ' ')} |"
+        )
+    return f"{len(entries)} demonstration{'s' * (len(entries) != 1)}:\n\n" + "\n".join(rows)
+
+
+class DemosPanel:
+    def __init__(self, gui: Any, replay: ReplayFeature) -> None:
+        self.gui = gui
+        self.replay = replay
+        self._demo_ids: dict[str, str] = {}  # dropdown label -> demonstration id
+        self._confirm: Any = None
+        self.demo_list = gui.add_markdown("")
+        self.demo_pick = gui.add_dropdown("Demonstration", ("",), visible=False)
+        self.demo_buttons = [
+            gui.add_button("Replay", icon="player-play", visible=False),
+            gui.add_button("Export replay page", icon="file-export", visible=False),
+            gui.add_button("Delete…", icon="trash", color="red", visible=False),
+        ]
+        for button, act in zip(self.demo_buttons, (replay.replay, replay.export, self._ask_delete)):
+            button.on_click(lambda e, act=act: self._with_pick(act))
+        self.replay_folder = gui.add_folder("Replay", visible=False)
+        with self.replay_folder:
+            self.replay_status = gui.add_markdown("")
+            self.replay_play = gui.add_button("Pause replay", icon="player-pause")
+            self.replay_play.on_click(lambda e: replay.toggle())
+            self.replay_speed = gui.add_dropdown("Speed", tuple(speed_label(s) for s in SPEEDS), initial_value="1×")
+            self.replay_speed.on_update(from_user(lambda e: replay.set_speed(parse_speed(self.replay_speed.value))))
+            self.replay_time = gui.add_slider("Time (s)", 0.0, 1.0, 0.01, 0.0)
+            self.replay_time.on_update(from_user(lambda e: replay.seek(self.replay_time.value)))
+            self.replay_stop = gui.add_button("Stop replay", icon="player-stop")
+            self.replay_stop.on_click(lambda e: replay.stop())
+        self.demo_message = gui.add_markdown("", visible=False)
+
+    def _with_pick(self, act: Callable[[str], None]) -> None:
+        game_id = self._demo_ids.get(self.demo_pick.value)
+        if game_id is None:
+            self.show_demo_message("Pick a demonstration first.", error=True)
+            return
+        act(game_id)
+
+    def _ask_delete(self, game_id: str) -> None:
+        label = self.demo_pick.value
+        if self._confirm is not None:
+            self._confirm.close()
+        with self.gui.add_modal("Delete this demonstration?") as modal:
+            self._confirm = modal
+            self.gui.add_markdown(f"**{label}**\n\nThe game file is removed from disk; this cannot be undone.")
+            yes = self.gui.add_button("Delete", color="red", icon="trash")
+            no = self.gui.add_button("Cancel")
+
+        def close() -> None:
+            if self._confirm is modal:
+                self._confirm = None
+            if not modal.closed:
+                modal.close()
+
+        yes.on_click(lambda e: (close(), self.replay.delete(game_id)))
+        no.on_click(lambda e: close())
+
+    # --- state pushed by the feature ----------------------------------------------------
+    def show_demos(self, entries: list[DemoEntry]) -> None:
+        self.demo_list.content = demo_table(entries)
+        self._demo_ids = demo_choices(entries)
+        labels = list(self._demo_ids)
+        keep = self.demo_pick.value if self.demo_pick.value in self._demo_ids else None
+        if labels:
+            self.demo_pick.options = tuple(labels)
+            self.demo_pick.value = keep or labels[0]
+        for w in (self.demo_pick, *self.demo_buttons):
+            w.visible = bool(labels)
+
+    def show_demo_message(self, text: str | None, error: bool = False) -> None:
+        if not text:
+            self.demo_message.visible = False
+            return
+        self.demo_message.content = f"**{'Error' if error else 'Done'}:** {text}"
+        self.demo_message.visible = True
+
+    def show_replay(self, title: str | None, duration: float = 1.0) -> None:
+        """The replay controls for a newly loaded game, or hide them (None)."""
+        if title is None:
+            self.replay_folder.visible = False
+            return
+        self.replay_time.max = max(duration, 0.01)
+        self.replay_time.value = 0.0
+        self.replay_status.content = title
+        self.replay_folder.visible = True
+
+    def show_replay_head(self, t: float, playing: bool, text: str) -> None:
+        self.replay_time.value = round(min(t, self.replay_time.max), 2)
+        self.replay_play.label = "Pause replay" if playing else "Play replay"
+        self.replay_status.content = text

@@ -1,0 +1,139 @@
+"""Watch: the agent that learned from observation plays the tab's maze on its board.
+
+Watch builds the agent (segmenting the chosen demonstrations) in the GUI's thread, then hands
+the board to its game, which the tab's own loop steps and draws: a tab that closes stops its
+agent with it. `_generation` counts Watch and Stop presses, so an agent whose building finishes
+after a Stop (or another Watch) is dropped.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import TYPE_CHECKING
+
+from labyrinth_core.demos.store import DemoEntry
+from labyrinth_core.errors import LabyrinthError
+
+from app.notices import AGENT_TITLES, tell
+from app.watch.marks import AgentMarks
+from app.watch.panel import WatchPanel
+from app.watch.run import AgentBuilder, WatchChoice, WatchRun, choose_demos, watch_text
+
+if TYPE_CHECKING:
+    from app.tab import GuiClock, Tab
+
+PATH_COVER = "agent"
+
+
+class WatchFeature:
+    def __init__(self, tab: Tab) -> None:
+        self.tab = tab
+        self.lock = threading.RLock()
+        self.builder = AgentBuilder(tab.library)
+        self.run: WatchRun | None = None
+        self.marks: AgentMarks | None = None
+        self._generation = 0
+        self._done_shown = False
+        self.panel = WatchPanel(tab.client.gui, self)
+
+    @property
+    def active(self) -> bool:
+        return self.run is not None
+
+    def release(self) -> None:
+        """Another feature takes the board: the agent's game ends."""
+        self._end()
+
+    def forget(self) -> None:
+        """Stop, or the maze changes: end the game, and drop an agent still being built."""
+        with self.lock:
+            self._generation += 1
+            self._end()
+
+    def close(self) -> None:
+        """The page is gone: drop the agent's game (and one still being built) without drawing anything."""
+        with self.lock:
+            self._generation += 1
+            self.run = None
+            self.marks = None
+
+    def show_demos(self, entries: list[DemoEntry]) -> None:
+        self.panel.show_demos(entries)
+
+    def frame(self, now: float, gui: GuiClock) -> bool:
+        """Step and draw the agent's game; False if there is none (the board is free)."""
+        with self.lock:
+            run = self.run
+            if run is None:
+                return False
+            for notice in run.catch_up(now):
+                tell(self.tab.client, self.tab.view, notice, AGENT_TITLES)
+            fr = run.frame()
+            self.tab.view.show(fr.tilt, fr.position)
+            if self.marks is not None and self.marks.show(fr):
+                self.tab.client.flush()
+            if gui.due(now, force=fr.done and not self._done_shown):
+                self._done_shown = fr.done
+                self.panel.show_status(watch_text(run, fr))
+            return True
+
+    # --- from the panel -------------------------------------------------------------------
+    def watch(self, choice: WatchChoice) -> None:
+        tab, panel = self.tab, self.panel
+        maze = tab.maze
+        try:
+            demos = choose_demos(tab.library.entries(maze), choice)
+        except LabyrinthError as exc:
+            panel.show_message(str(exc))
+            return
+        tab.take_board(self)
+        with self.lock:
+            self._generation += 1
+            generation = self._generation
+            self._end()
+        panel.show_message(None)
+        n = len(demos)
+        panel.show_status(f"**Learning** from {n} demonstration{'s' * (n != 1)}: {', '.join(e.id for e in demos)} …")
+        try:
+            agent = self.builder.build(maze, demos)  # segments the games and fits the action generator
+        except LabyrinthError as exc:
+            with self.lock:
+                if generation == self._generation:
+                    panel.show_status("")
+                    panel.show_message(str(exc))
+            return
+        with self.lock:
+            stale = generation != self._generation or tab.closed or maze is not tab.maze
+            if stale or tab.view.board is None:
+                return  # stopped, restarted, closed or on another maze while the agent was being built
+            run = WatchRun.play(maze, agent, [e.id for e in demos], seed=choice.seed, speed=panel.speed_value())
+            tab.view.clear_marks()
+            self.marks = AgentMarks(tab.client, tab.view.board, run.agent_run.memory_positions())
+            tab.view.cover_path(PATH_COVER, True)
+            self._done_shown = False
+            self.run = run
+            panel.show_running(True)
+
+    def stop(self) -> None:
+        with self.lock:
+            stopped = self.run is not None
+            self.forget()
+        self.panel.show_status("Stopped: the board is yours again." if stopped else "")
+
+    def set_speed(self, speed: float) -> None:
+        with self.lock:
+            if self.run is not None:
+                self.run.set_speed(speed, time.perf_counter())
+
+    def _end(self) -> None:
+        with self.lock:
+            if self.run is None and self.marks is None:
+                return
+            self.run = None
+            if self.marks is not None:
+                self.marks.remove()
+                self.marks = None
+                self.tab.view.cover_path(PATH_COVER, False)
+            self.tab.view.clear_marks()
+            self.panel.show_running(False)
