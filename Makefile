@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: serve test setup clean
+.PHONY: serve test screenshots setup clean
 
 $(STAMP): pyproject.toml
 	test -d $(VENV) || $(PYTHON) -m venv $(VENV)
@@ -19,6 +19,15 @@ serve: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest $(ARGS)
+
+# The README's pictures of the app, taken by the browser tests that open each view. A picture is
+# rewritten only when more than 1% of its pixels changed (the clock and the marble move every run).
+SCREENSHOT_TESTS := tests/app/test_browser.py::test_drag_tilts_the_board_and_the_ball_moves \
+	tests/app/test_segmentation.py::test_segmentation_view_in_the_browser \
+	tests/app/test_watch.py::test_watch_the_agent_in_the_browser
+
+screenshots: $(STAMP)
+	LABYRINTH_SCREENSHOTS=$(CURDIR)/static/screenshots $(BIN)/python -m pytest $(SCREENSHOT_TESTS) $(ARGS)
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -143,7 +143,7 @@ def colour_pixels(img: np.ndarray, rgb: tuple[int, int, int], tol: int = 40) -> 
 def test_segmentation_view_in_the_browser(maze, folders, make_app, screenshots):
     demos = copy_shipped(folders["demos"])
     truth = {g: segment_game(DemoStore(demos).load(g, maze), maze) for g in GAMES}
-    app = make_app()
+    app = make_app(mazes_dir=None)  # only the built-in mazes: a long file name in the menu would change the picture
     with browser(1280, 800) as ctx:
         page, tab = open_app(ctx, app)
         page.get_by_role("tab", name="Segmentation").click()

@@ -184,7 +184,7 @@ def agent_threads(client_id: int) -> list[threading.Thread]:
 @pytest.mark.browser
 @pytest.mark.skipif(chromium_path() is None, reason="needs Debian's chromium (apt-get install chromium)")
 def test_watch_the_agent_in_the_browser(demos_dir, make_app, screenshots):
-    app = make_app(demos_dir=demos_dir)
+    app = make_app(demos_dir=demos_dir, mazes_dir=None)  # only the built-in mazes, as in the README picture
     with browser(1280, 800) as ctx:
         page, tab = open_app(ctx, app)
         page.get_by_role("tab", name="Watch").click()
