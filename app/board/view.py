@@ -14,10 +14,8 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
-import numpy as np
-
 from labyrinth_core.sim.maze import Maze
-from labyrinth_core.viz.scene import PATH, BoardScene, add_marker, build_board_scene, set_board_pose
+from labyrinth_core.viz.scene import BoardScene, add_marked_path, add_marker, build_board_scene, set_board_pose
 
 from app.board.tilt import DragTilt
 
@@ -70,13 +68,8 @@ class BoardView:
             # Shadows halve the frame rate of software WebGL and add little to a board seen from above.
             self.client.scene.configure_default_lights(True, cast_shadow=False)
             self.board = build_board_scene(self.client.scene, maze, path=False)
-            self.path = None
-            if len(maze.path) >= 2:  # drawn here, as labyrinth_core.scene draws it, so that it can be hidden
-                pts = np.column_stack([maze.path_points, np.full(len(maze.path), 0.0006)])
-                self.path = self.client.scene.add_line_segments(
-                    f"{self.board.prefix}/path", np.stack([pts[:-1], pts[1:]], axis=1), colors=PATH, thickness=0.0015,
-                    visible=not self._path_covers,
-                )
+            # the path is kept apart so that the overlays can hide it
+            self.path = add_marked_path(self.client.scene, self.board.prefix, maze, visible=not self._path_covers)
             self.board.root.on_drag(self._handle_drag)
         if move_camera:
             self.reset_camera()

@@ -85,10 +85,8 @@ def build_board_scene(scene: Any, maze: Maze, root: str = "/board", path: bool =
     if maze.holes:
         verts, faces = disc_mesh(maze.hole_centres, maze.hole_radii, z=0.0004)
         scene.add_mesh_simple(f"{prefix}/holes", verts, faces, color=HOLE, receive_shadow=False, cast_shadow=False)
-    if path and len(maze.path) >= 2:
-        pts = np.column_stack([maze.path_points, np.full(len(maze.path), 0.0006)])
-        segs = np.stack([pts[:-1], pts[1:]], axis=1)
-        scene.add_line_segments(f"{prefix}/path", segs, colors=PATH, thickness=0.0015)
+    if path:
+        add_marked_path(scene, prefix, maze)
     verts, faces = disc_mesh(np.array([maze.start]), np.array([maze.ball_radius * 1.2]), z=0.0005)
     scene.add_mesh_simple(f"{prefix}/start", verts, faces, color=START, cast_shadow=False)
     g = maze.goal
@@ -102,6 +100,15 @@ def build_board_scene(scene: Any, maze: Maze, root: str = "/board", path: bool =
         position=(maze.start[0], maze.start[1], maze.ball_radius),
     )
     return BoardScene(maze=maze, root=root_frame, maze_frame=maze_frame, ball=ball, prefix=prefix)
+
+
+def add_marked_path(scene: Any, prefix: str, maze: Maze, visible: bool = True) -> Any | None:
+    """The maze's marked path as line segments under the board frame `prefix`; None without a path."""
+    if len(maze.path) < 2:
+        return None
+    pts = np.column_stack([maze.path_points, np.full(len(maze.path), 0.0006)])
+    segs = np.stack([pts[:-1], pts[1:]], axis=1)
+    return scene.add_line_segments(f"{prefix}/path", segs, colors=PATH, thickness=0.0015, visible=visible)
 
 
 def set_board_pose(board: BoardScene, tilt: Sequence[float], ball: Sequence[float], visible: bool = True) -> None:
