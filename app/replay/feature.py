@@ -10,6 +10,7 @@ from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.viz.replay import write_replay_html
 
+from app.demo_labels import player_name
 from app.replay.panel import DemosPanel
 from app.replay.playback import Playback, ReplayFrame
 
@@ -46,9 +47,8 @@ class ReplayFeature:
             self.panel.show_replay_head(fr.time, pb.playing, self._head_text(pb, fr))
 
     def _head_text(self, pb: Playback, fr: ReplayFrame) -> str:
-        meta = pb.game.meta
         return (
-            f"**{meta.player.split(':', 1)[-1]}** · {self._replay_id}\n\n"
+            f"**{player_name(pb.game.meta)}** · {self._replay_id}\n\n"
             f"clock {fr.clock:.1f} s (play {fr.time:.1f} of {pb.duration:.1f} s) · "
             f"{fr.hole_falls} falls · {fr.resets} resets"
         )

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 from labyrinth_core.demos.store import DemoEntry
 
+from app.demo_labels import outcome, played_at, player_name
 from app.gui import from_user, parse_speed, speed_label
 from app.replay.playback import SPEEDS
 
@@ -16,11 +17,8 @@ if TYPE_CHECKING:
     from app.replay.feature import ReplayFeature
 
 def demo_label(entry: DemoEntry) -> str:
-    r = entry.meta.result
-    who = entry.meta.player.split(":", 1)[-1]
-    when = entry.meta.created[:16].replace("T", " ")
-    done = f"{r.time:.1f} s" if r.completed else f"gave up {r.time:.0f} s"
-    return f"{who} · {done} · {r.hole_falls} falls · {when}"
+    falls = entry.meta.result.hole_falls
+    return f"{player_name(entry.meta)} · {outcome(entry)} · {falls} falls · {played_at(entry)}"
 
 
 def demo_choices(entries: list[DemoEntry]) -> dict[str, str]:
@@ -41,10 +39,7 @@ def demo_table(entries: list[DemoEntry]) -> str:
     for e in entries:
         r = e.meta.result
         t = f"{r.time:.1f} s" if r.completed else f"({r.time:.0f} s, gave up)"
-        rows.append(
-            f"| {e.meta.player.split(':', 1)[-1]} | {t} | {r.hole_falls} | {r.resets} | "
-            f"{e.meta.created[:16].replace('T', ' ')} |"
-        )
+        rows.append(f"| {player_name(e.meta)} | {t} | {r.hole_falls} | {r.resets} | {played_at(e)} |")
     return f"{len(entries)} demonstration{'s' * (len(entries) != 1)}:\n\n" + "\n".join(rows)
 
 

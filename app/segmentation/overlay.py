@@ -62,7 +62,8 @@ class SegmentationOverlay:
             self.layers["starts"].append(scene.add_line_segments(
                 f"{self.root_name}/starts/{kind.value}", segs, colors=rgb, thickness=SYMBOL_LINE * size))
             self.layers["subgoals"].append(scene.add_point_cloud(
-                f"{self.root_name}/subgoals/{kind.value}", at_height([p["subgoal"] for p in prims], Z_SUBGOAL), colors=rgb,
+                f"{self.root_name}/subgoals/{kind.value}", at_height([p["subgoal"] for p in prims], Z_SUBGOAL),
+                colors=rgb,
                 point_size=0.45 * r, point_shape="circle", point_shading="flat", precision="float32"))
 
     def node_names(self) -> list[str]:

@@ -14,6 +14,7 @@ import numpy as np
 
 from labyrinth_core.demos.store import DemoEntry
 
+from app.demo_labels import outcome, player_name
 from app.gui import from_user
 from app.segmentation.overlay import LAYERS
 
@@ -37,9 +38,7 @@ def demo_id_choices(entries: list[DemoEntry]) -> dict[str, str]:
     """Menu label -> demonstration id, labels led by the id (for picking a game to study)."""
     out: dict[str, str] = {}
     for e in entries:
-        r = e.meta.result
-        done = f"{r.time:.1f} s" if r.completed else f"gave up {r.time:.0f} s"
-        out[f"{e.id} · {e.meta.player.split(':', 1)[-1]} · {done} · {r.hole_falls} falls"] = e.id
+        out[f"{e.id} · {player_name(e.meta)} · {outcome(e)} · {e.meta.result.hole_falls} falls"] = e.id
     return out
 
 

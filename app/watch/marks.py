@@ -34,7 +34,8 @@ class AgentMarks:
         self._shown = -1  # the primitive number drawn
         r = board.maze.ball_radius
         self.root = scene.add_frame(self.root_name, show_axes=False)
-        self.memory = scene.add_point_cloud(f"{self.root_name}/memory", at_height(memory_positions, Z_MEMORY), colors=MEMORY_RGB, point_size=0.0018,
+        self.memory = scene.add_point_cloud(f"{self.root_name}/memory", at_height(memory_positions, Z_MEMORY),
+                                            colors=MEMORY_RGB, point_size=0.0018,
                                             point_shape="circle", point_shading="flat", precision="float32")
         self.used = scene.add_point_cloud(f"{self.root_name}/used", np.zeros((1, 3), np.float32), colors=MEMORY_RGB,
                                           point_size=0.0045, point_shape="circle", point_shading="flat",

@@ -37,7 +37,8 @@ AGENT = Wording(hole="The agent fell into a hole", goal="The agent {result}.", g
 
 def describe_result(res: GameResult) -> str:
     how = "reached the goal" if res.completed else "gave up"
-    pens = f"{res.hole_falls} hole fall{'s' * (res.hole_falls != 1)}, {res.resets} no-progress reset{'s' * (res.resets != 1)}"
+    falls = f"{res.hole_falls} hole fall{'s' * (res.hole_falls != 1)}"
+    pens = f"{falls}, {res.resets} no-progress reset{'s' * (res.resets != 1)}"
     return f"{how} in {res.time:.1f} s ({res.play_time:.1f} s play, {pens})"
 
 

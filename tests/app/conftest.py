@@ -75,14 +75,16 @@ def folders(tmp_path: Path) -> dict[str, Path]:
 
 @pytest.fixture
 def make_app(folders: dict[str, Path]) -> Iterator[Any]:
-    """make_app(maze=..., **AppConfig fields): the app on a free port and the temporary folders; stopped after the test."""
+    """make_app(maze=..., **AppConfig fields): the app on a free port and the temporary folders,
+    stopped after the test."""
     from app.config import AppConfig
     from app.server import LabyrinthApp
 
     apps: list[LabyrinthApp] = []
 
     def make(maze: str = "brio-medium", **kw: Any) -> LabyrinthApp:
-        options = {"demos_dir": folders["demos"], "replays_dir": folders["replays"], "mazes_dir": folders["mazes"], **kw}
+        folders_kw = {"demos_dir": folders["demos"], "replays_dir": folders["replays"], "mazes_dir": folders["mazes"]}
+        options = {**folders_kw, **kw}
         app = LabyrinthApp(AppConfig(port=0, maze=maze, **options))
         apps.append(app)
         return app

@@ -135,7 +135,7 @@ def test_drag_tilts_the_board_and_the_ball_moves(ctx, make_app, pages, screensho
     wait_for(lambda: tab.play.session.phase is Phase.READY and tab.play.session.snapshot().steps == 0, 5, "reset")
     # the README's picture: the opening view, the board tilted, the marble rolling along the first corridor
     tab.view.reset_camera()
-    wait_for(lambda: np.allclose(tab.client.camera.look_at, app_camera(tab.play.session.maze)[1], atol=1e-4), 5, "the view")
+    wait_for(lambda: np.allclose(tab.client.camera.look_at, app_camera(tab.maze)[1], atol=1e-4), 5, "the view")
     push(page, tab, at=(w * 0.6, h * 0.5), by=(-0.02, 0.0), hold=0.8)
     close_notices(page)
     time.sleep(0.3)

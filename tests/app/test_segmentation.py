@@ -197,7 +197,11 @@ def test_segmentation_view_in_the_browser(maze, folders, make_app, screenshots):
         # another game: the overlay follows the menu
         menu.click()
         page.get_by_role("option", name=re.compile(f"^{GAMES[1]} ")).click()
-        wait_for(lambda: tab.segmentation.segmented is not None and tab.segmentation.segmented[0] == GAMES[1], 10, "the second game's overlay")
+        def segmented_id() -> str | None:
+            segmented = tab.segmentation.segmented
+            return segmented[0] if segmented is not None else None
+
+        wait_for(lambda: segmented_id() == GAMES[1], 10, "the second game's overlay")
         wait_for(lambda: table.locator("tbody tr").count() == len(truth[GAMES[1]].instances), 10, "its table")
         page.get_by_role("button", name="Hide segmentation").click()
         wait_for(lambda: tab.segmentation.overlay is None, 5, "the overlay to go")
