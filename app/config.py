@@ -14,6 +14,8 @@ from pathlib import Path
 from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.sim.maze import DEFAULT_MAZE
 
+from app.origin import normalise_origin
+
 POLL_SECONDS = 1.0  # how often the demonstration folders are checked for changes made elsewhere
 
 
@@ -26,6 +28,7 @@ class AppConfig:
     mazes_dir: Path | None = None
     replays_dir: Path | None = None
     poll_seconds: float = POLL_SECONDS
+    allow_origins: tuple[str, ...] = ()  # pages besides the app's own that may use it (see app.origin)
 
 
 def check_host(host: str) -> None:
@@ -51,4 +54,7 @@ def config_from_args(args: argparse.Namespace) -> AppConfig:
     for flag, folder in (("--replays-dir", args.replays_dir), ("--demos-dir", args.demos_dir)):
         if folder is not None and folder.exists() and not folder.is_dir():
             raise LabyrinthError(f"{flag} {folder} is a file, not a folder")
-    return AppConfig(args.host, args.port, args.maze, args.demos_dir, args.mazes_dir, args.replays_dir)
+    # A namespace built without the --allow-origin flag allows no other page.
+    origins = tuple(normalise_origin(url) for url in getattr(args, "allow_origin", None) or ())
+    return AppConfig(args.host, args.port, args.maze, args.demos_dir, args.mazes_dir, args.replays_dir,
+                     allow_origins=origins)

@@ -19,6 +19,7 @@ from labyrinth_core.viz.replay import default_replays_dir
 
 from app.board.view import app_camera
 from app.config import AppConfig
+from app import origin
 from app.mazes import MazeCatalog
 from app.recording import DemoLibrary
 from app.tab import Tab
@@ -42,8 +43,10 @@ class LabyrinthApp:
         self._stopped = threading.Event()
         import viser
 
+        origin.install()  # before the server starts: only the app's own page may use it
         with contextlib.redirect_stdout(io.StringIO()):  # viser prints a banner; we print our own line
             self.server = viser.ViserServer(host=config.host, port=config.port, label="Labyrinth", verbose=False)
+        origin.allow_origins(self.port, config.allow_origins)
         position, look_at, fov = app_camera(self.maze)
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = look_at
@@ -94,8 +97,10 @@ class LabyrinthApp:
             self.tabs.clear()
         for tab in tabs:
             tab.close()
+        port = self.port
         with contextlib.redirect_stdout(io.StringIO()):
             self.server.stop()
+        origin.forget_port(port)
         self._poller.join(2.0)
 
 

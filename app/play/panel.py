@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 from app.gui import from_user
 from app.play.session import Phase, Snapshot
+from app.text import escape_markdown
 
 if TYPE_CHECKING:
     from app.play.feature import PlayFeature
@@ -86,11 +87,11 @@ class PlayPanel:
         self.save_folder.visible = True
 
     def show_save_message(self, text: str, error: bool) -> None:
-        self.save_message.content = f"**{'Not saved' if error else 'Saved'}:** {text}"
+        self.save_message.content = f"**{'Not saved' if error else 'Saved'}:** {escape_markdown(text)}"
         self.save_message.visible = True
 
     def show_maze_message(self, text: str | None) -> None:
-        self.maze_message.content = f"**Maze not loaded:** {text}" if text else ""
+        self.maze_message.content = f"**Maze not loaded:** {escape_markdown(text)}" if text else ""
         self.maze_message.visible = bool(text)
 
     def show_maze(self, choices: list[str], label: str) -> None:

@@ -13,6 +13,7 @@ from labyrinth_core.viz.replay import write_replay_html
 from app.demo_labels import player_name
 from app.replay.panel import DemosPanel
 from app.replay.playback import Playback, ReplayFrame
+from app.text import escape_markdown
 
 if TYPE_CHECKING:
     from app.tab import GuiClock, Tab
@@ -48,7 +49,7 @@ class ReplayFeature:
 
     def _head_text(self, pb: Playback, fr: ReplayFrame) -> str:
         return (
-            f"**{player_name(pb.game.meta)}** · {self._replay_id}\n\n"
+            f"**{escape_markdown(player_name(pb.game.meta))}** · {escape_markdown(self._replay_id)}\n\n"
             f"clock {fr.clock:.1f} s (play {fr.time:.1f} of {pb.duration:.1f} s) · "
             f"{fr.hole_falls} falls · {fr.resets} resets"
         )

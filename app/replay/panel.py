@@ -12,6 +12,7 @@ from labyrinth_core.demos.store import DemoEntry
 from app.demo_labels import outcome, played_at, player_name
 from app.gui import from_user, parse_speed, speed_label
 from app.replay.playback import SPEEDS
+from app.text import escape_markdown
 
 if TYPE_CHECKING:
     from app.replay.feature import ReplayFeature
@@ -39,7 +40,8 @@ def demo_table(entries: list[DemoEntry]) -> str:
     for e in entries:
         r = e.meta.result
         t = f"{r.time:.1f} s" if r.completed else f"({r.time:.0f} s, gave up)"
-        rows.append(f"| {player_name(e.meta)} | {t} | {r.hole_falls} | {r.resets} | {played_at(e)} |")
+        player, played = escape_markdown(player_name(e.meta)), escape_markdown(played_at(e))
+        rows.append(f"| {player} | {t} | {r.hole_falls} | {r.resets} | {played} |")
     return f"{len(entries)} demonstration{'s' * (len(entries) != 1)}:\n\n" + "\n".join(rows)
 
 
@@ -84,7 +86,7 @@ class DemosPanel:
             self._confirm.close()
         with self.gui.add_modal("Delete this demonstration?") as modal:
             self._confirm = modal
-            self.gui.add_markdown(f"**{label}**\n\nThe game file is removed from disk; this cannot be undone.")
+            self.gui.add_markdown(f"**{escape_markdown(label)}**\n\nThe game file is removed from disk; this cannot be undone.")
             yes = self.gui.add_button("Delete", color="red", icon="trash")
             no = self.gui.add_button("Cancel")
 
@@ -113,7 +115,7 @@ class DemosPanel:
         if not text:
             self.demo_message.visible = False
             return
-        self.demo_message.content = f"**{'Error' if error else 'Done'}:** {text}"
+        self.demo_message.content = f"**{'Error' if error else 'Done'}:** {escape_markdown(text)}"
         self.demo_message.visible = True
 
     def show_replay(self, title: str | None, duration: float = 1.0) -> None:
@@ -123,7 +125,7 @@ class DemosPanel:
             return
         self.replay_time.max = max(duration, 0.01)
         self.replay_time.value = 0.0
-        self.replay_status.content = title
+        self.replay_status.content = escape_markdown(title)
         self.replay_folder.visible = True
 
     def show_replay_head(self, t: float, playing: bool, text: str) -> None:

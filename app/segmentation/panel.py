@@ -17,6 +17,7 @@ from labyrinth_core.demos.store import DemoEntry
 from app.demo_labels import outcome, player_name
 from app.gui import from_user
 from app.segmentation.overlay import LAYERS
+from app.text import escape_markdown
 
 if TYPE_CHECKING:
     from app.segmentation.feature import SegmentationFeature
@@ -102,7 +103,7 @@ class SegmentationPanel:
         self.pick.disabled = self.show_button.disabled = not labels
 
     def show_message(self, text: str | None) -> None:
-        self.message.content = f"**Error:** {text}" if text else ""
+        self.message.content = f"**Error:** {escape_markdown(text)}" if text else ""
         self.message.visible = bool(text)
 
     def show_result(self, game_id: str, summary: str, legend: str, table: str) -> None:

@@ -15,6 +15,7 @@ from labyrinth_core.sim.maze import Maze
 from labyrinth_core.viz.figure3 import CONTACT, RAW, figure3
 
 from app.board.shapes import SVG_SYMBOL, svg_icon
+from app.text import escape_markdown
 
 # The order of the paper's legend.
 LEGEND_ORDER = (
@@ -64,7 +65,7 @@ def wall_name(index: int, maze: Maze) -> str:
 def summary_text(data: dict[str, Any], game_id: str, elapsed_ms: float) -> str:
     n = len(data["primitives"])
     return (
-        f"**{game_id}**: {n} primitive{'s' * (n != 1)} over {data['steps'] * data['dt']:.1f} s of play, "
+        f"**{escape_markdown(game_id)}**: {n} primitive{'s' * (n != 1)} over {data['steps'] * data['dt']:.1f} s of play, "
         f"{data['coverage']:.0%} of it covered, {len(data['contacts'])} wall contacts, "
         f"{len(data['gaps'])} gaps.\n\nSegmented in {elapsed_ms:.0f} ms."
     )

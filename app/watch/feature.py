@@ -16,6 +16,7 @@ from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.errors import LabyrinthError
 
 from app.notices import AGENT_TITLES, tell
+from app.text import escape_markdown
 from app.watch.marks import AgentMarks
 from app.watch.panel import WatchPanel
 from app.watch.run import AgentBuilder, WatchChoice, WatchRun, choose_demos, watch_text
@@ -94,7 +95,7 @@ class WatchFeature:
             self._end()
         panel.show_message(None)
         n = len(demos)
-        panel.show_status(f"**Learning** from {n} demonstration{'s' * (n != 1)}: {', '.join(e.id for e in demos)} …")
+        panel.show_status(f"**Learning** from {n} demonstration{'s' * (n != 1)}: {', '.join(escape_markdown(e.id) for e in demos)} …")
         try:
             agent = self.builder.build(maze, demos)  # segments the games and fits the action generator
         except LabyrinthError as exc:

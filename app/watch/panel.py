@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 from labyrinth_core.demos.store import DemoEntry
 
 from app.gui import from_user, parse_speed, speed_label
+from app.text import escape_markdown
 from app.watch.run import WATCH_SPEEDS, WatchChoice
 
 if TYPE_CHECKING:
@@ -111,5 +112,5 @@ class WatchPanel:
         self.status.content = text
 
     def show_message(self, text: str | None, error: bool = True) -> None:
-        self.message.content = f"**{'Error' if error else 'Note'}:** {text}" if text else ""
+        self.message.content = f"**{'Error' if error else 'Note'}:** {escape_markdown(text)}" if text else ""
         self.message.visible = bool(text)

@@ -25,6 +25,7 @@ from labyrinth_core.sim.maze import Maze
 from labyrinth_core.sim.notices import Notice, describe_result
 
 from app.gui import speed_label
+from app.text import escape_markdown
 from app.mazes import shared_progress
 from app.pacing import WallClockPacer
 from app.recording import DemoLibrary
@@ -146,7 +147,7 @@ def watch_text(watched: WatchRun, fr: AgentFrame) -> str:
     run = watched.agent_run
     pen = run.game.rules.penalty_seconds
     if run.error is not None:
-        head = f"**Stopped:** {run.error}"
+        head = f"**Stopped:** {escape_markdown(run.error)}"
     elif fr.done:
         res = run.result()
         head = f"**{'Goal!' if res.completed else 'Time is up.'}** The agent {describe_result(res)}." if res else ""
@@ -157,7 +158,7 @@ def watch_text(watched: WatchRun, fr: AgentFrame) -> str:
         head = (f"### {fr.kind.title}\n\nprimitive #{fr.primitive}, subgoal at ({x * 100:.1f}, {y * 100:.1f}) cm "
                 f"from {len(fr.memory_points)} stored experience{'s' * (len(fr.memory_points) != 1)}")
     ids = run.demo_ids
-    shown = ", ".join(ids[:4]) + (f" and {len(ids) - 4} more" if len(ids) > 4 else "")
+    shown = ", ".join(escape_markdown(i) for i in ids[:4]) + (f" and {len(ids) - 4} more" if len(ids) > 4 else "")
     return (
         f"{head}\n\n**{fr.clock:.1f} s** (play {fr.play_time:.1f} s + {fr.hole_falls + fr.resets} × {pen:g} s) · "
         f"{fr.hole_falls} falls · {fr.resets} resets · {speed_label(watched.speed)}\n\n"

@@ -21,6 +21,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="a folder of maze JSON files to offer in the maze menu besides the built-in mazes")
     p.add_argument("--replays-dir", type=Path, default=None,
                    help=f"where 'Export replay page' writes HTML replays (default: {default_replays_dir()})")
+    p.add_argument("--allow-origin", action="append", default=[], metavar="URL",
+                   help="also let the page at this origin (e.g. https://lab.example.com) use the app; repeatable. "
+                   "Otherwise only the app's own page may connect: other origins and Host names get HTTP 403")
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
