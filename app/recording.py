@@ -2,7 +2,9 @@
 
 Saving, deleting and listing go through here so that every open tab's list follows at
 once: a save or delete in one tab, or a file added or removed behind the app's back
-(found by `poll()`), calls every subscriber with the maze's name.
+(found by `poll()`), calls every subscriber with the maze's name. Listing goes through the
+store's `scan`: a file that cannot be used (malformed, too large, a FIFO, a link to a device)
+is skipped and reported, never read without bounds, and never stops the others from listing.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from labyrinth_core.errors import GameFileError
 from labyrinth_core.sim.game import Game
 from labyrinth_core.demos.gamefile import GameFile, GameMeta
 from labyrinth_core.sim.maze import Maze
-from labyrinth_core.demos.store import DemoEntry, DemoStore
+from labyrinth_core.demos.store import DemoEntry, DemoStore, Listing
 
 log = logging.getLogger(__name__)
 Listener = Callable[[str], None]
@@ -29,7 +31,7 @@ class DemoLibrary:
         self._lock = threading.RLock()
         self._listeners: dict[int, Listener] = {}
         self._next_key = 0
-        self._cache: dict[str, tuple[tuple, list[DemoEntry]]] = {}  # maze name -> (folder signature, entries)
+        self._cache: dict[str, tuple[tuple, Listing]] = {}  # maze name -> (folder signature, its scan)
 
     # --- subscribers ---------------------------------------------------------------
     def subscribe(self, listener: Listener) -> Callable[[], None]:
@@ -65,20 +67,27 @@ class DemoLibrary:
         except (FileNotFoundError, NotADirectoryError):  # no folder yet, or a file gone between scandir and stat
             return ()
 
-    def _entries(self, maze_name: str) -> list[DemoEntry]:
+    def _scan(self, maze_name: str) -> Listing:
+        """The folder's scan, read again only when a file in it was added, removed or changed."""
         sig = self._signature(maze_name)
         cached = self._cache.get(maze_name)
         if cached is None or cached[0] != sig:
-            cached = (sig, self.store.list(maze=maze_name))
+            cached = (sig, self.store.scan(maze=maze_name))
             self._cache[maze_name] = cached
         return cached[1]
 
+    def listing(self, maze: Maze) -> Listing:
+        """This maze's readable demonstrations (same name and geometry), newest first, and the
+        files of its folder that were skipped, each with the reason."""
+        with self._lock:
+            entries, skipped = self._scan(maze.name)
+        h = maze.geometry_hash()
+        mine = sorted((e for e in entries if e.meta.maze_hash == h), key=lambda e: (e.meta.created, e.id), reverse=True)
+        return Listing(mine, list(skipped))
+
     def entries(self, maze: Maze) -> list[DemoEntry]:
         """This maze's readable demonstrations (same name and geometry), newest first."""
-        with self._lock:
-            entries = self._entries(maze.name)
-        h = maze.geometry_hash()
-        return sorted((e for e in entries if e.meta.maze_hash == h), key=lambda e: (e.meta.created, e.id), reverse=True)
+        return self.listing(maze).entries
 
     def poll(self) -> list[str]:
         """Look for changes made behind the app's back in every maze listed so far; notify; return the mazes."""

@@ -16,7 +16,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.sim.maze import Maze
 
@@ -154,14 +153,22 @@ class Tab:
                 other.release()
 
     def load_maze(self, label: str, maze: Maze) -> None:
-        """Play on another maze: every feature lets go of the board, which is drawn afresh."""
+        """Play on another maze: every feature lets go of the board, which is drawn afresh.
+
+        If the board's scene or the new game cannot be built, the board of the maze in play is
+        drawn again, its game goes on, and the error is raised for the caller to tell."""
+        previous = self.maze
         self.replay.release()
         with self.watch.lock, self.segmentation.lock:
             self.watch.forget()
             self.segmentation.remove()
+            try:
+                self.view.build(maze)
+                self.play.session.load_maze(maze)
+            except Exception:
+                self.view.build(previous)
+                raise
             self.maze_label = label
-            self.play.session.load_maze(maze)
-            self.view.build(maze)
         self.refresh_demos()
 
     # --- the demonstration list ---------------------------------------------------------
@@ -171,9 +178,10 @@ class Tab:
 
     def refresh_demos(self) -> None:
         try:
-            entries: list[DemoEntry] = self.library.entries(self.maze)
+            entries, skipped = self.library.listing(self.maze)
         except LabyrinthError as exc:
             self.replay.panel.show_demo_message(str(exc), error=True)
-            entries = []
+            entries, skipped = [], []
+        self.replay.panel.show_skipped(skipped)
         for feature in (self.replay, self.segmentation, self.watch):
             feature.show_demos(entries)

@@ -7,10 +7,11 @@ demonstration or discarded.
 
 from __future__ import annotations
 
+import logging
 import time
 from typing import TYPE_CHECKING
 
-from labyrinth_core.errors import LabyrinthError
+from labyrinth_core.errors import LabyrinthError, one_line
 from labyrinth_core.sim.notices import describe_result
 
 from app.notices import PLAYER_TITLES, tell
@@ -19,6 +20,8 @@ from app.play.session import Phase, PlaySession, player_id
 
 if TYPE_CHECKING:
     from app.tab import GuiClock, Tab
+
+log = logging.getLogger(__name__)
 
 
 class PlayFeature:
@@ -90,13 +93,20 @@ class PlayFeature:
             return
         try:
             maze = tab.catalog.load(label)
-        except LabyrinthError as exc:
-            self.panel.show_maze_message(str(exc))
-            self.panel.show_maze(tab.catalog.choices(), tab.maze_label)  # back to the maze in play
+            tab.load_maze(label, maze)
+        except LabyrinthError as exc:  # the file is missing or not a valid maze
+            self._maze_not_loaded(str(exc))
+            return
+        except Exception as exc:  # building its game or scene failed: the tab stays on the maze in play
+            log.exception("tab %s: building maze %s failed", tab.client.client_id, label)
+            self._maze_not_loaded(f"{label}: the board could not be built: {one_line(exc)}")
             return
         self.panel.show_maze_message(None)
-        tab.load_maze(label, maze)
         self.panel.show_maze(tab.catalog.choices(), label)
+
+    def _maze_not_loaded(self, message: str) -> None:
+        self.panel.show_maze_message(message)
+        self.panel.show_maze(self.tab.catalog.choices(), self.tab.maze_label)  # back to the maze in play
 
     def start(self) -> None:
         self.tab.take_board(self)

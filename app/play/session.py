@@ -79,10 +79,14 @@ class PlaySession:
 
     # --- set-up -----------------------------------------------------------------------
     def load_maze(self, maze: Maze) -> None:
-        """Switch to another maze: a fresh game on it (an unsaved game is dropped)."""
+        """Switch to another maze: a fresh game on it (an unsaved game is dropped).
+
+        The new game (its simulator and progress table) is built first: if that fails, the
+        session is left as it was, game and all."""
+        game = Game(maze, self._rules, self._physics, progress=shared_progress(maze))
         with self.lock:
             self.maze = maze
-            self.game = Game(maze, self._rules, self._physics, progress=shared_progress(maze))
+            self.game = game
             self.max_tilt = self.game.sim.config.max_tilt
             self._new_game()
 

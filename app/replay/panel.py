@@ -7,7 +7,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
-from labyrinth_core.demos.store import DemoEntry
+from labyrinth_core.demos.store import BadFile, DemoEntry
 
 from app.demo_labels import outcome, played_at, player_name
 from app.gui import from_user, parse_speed, speed_label
@@ -45,6 +45,18 @@ def demo_table(entries: list[DemoEntry]) -> str:
     return f"{len(entries)} demonstration{'s' * (len(entries) != 1)}:\n\n" + "\n".join(rows)
 
 
+def skipped_text(skipped: list[BadFile], most: int = 5) -> str:
+    """Markdown naming the files of this maze's folder that could not be listed, and why ('' if none)."""
+    if not skipped:
+        return ""
+    n = len(skipped)
+    lines = [f"**Skipped {n} unreadable file{'s' * (n != 1)}** (`labyrinth demos validate` says more):", ""]
+    lines += [f"- {escape_markdown(b.path.name)}: {escape_markdown(b.reason)}" for b in skipped[:most]]
+    if n > most:
+        lines.append(f"- and {n - most} more")
+    return "\n".join(lines)
+
+
 class DemosPanel:
     def __init__(self, gui: Any, replay: ReplayFeature) -> None:
         self.gui = gui
@@ -52,6 +64,7 @@ class DemosPanel:
         self._demo_ids: dict[str, str] = {}  # dropdown label -> demonstration id
         self._confirm: Any = None
         self.demo_list = gui.add_markdown("")
+        self.skipped = gui.add_markdown("", visible=False)
         self.demo_pick = gui.add_dropdown("Demonstration", ("",), visible=False)
         self.demo_buttons = [
             gui.add_button("Replay", icon="player-play", visible=False),
@@ -110,6 +123,10 @@ class DemosPanel:
             self.demo_pick.value = keep or labels[0]
         for w in (self.demo_pick, *self.demo_buttons):
             w.visible = bool(labels)
+
+    def show_skipped(self, skipped: list[BadFile]) -> None:
+        self.skipped.content = skipped_text(skipped)
+        self.skipped.visible = bool(skipped)
 
     def show_demo_message(self, text: str | None, error: bool = False) -> None:
         if not text:
