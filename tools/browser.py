@@ -123,6 +123,20 @@ def drag(page: Any, start: tuple[float, float], end: tuple[float, float], steps:
     page.mouse.up()
 
 
+def push(page: Any, tab: Any, at: tuple[float, float], by: tuple[float, float], hold: float = 0.0,
+         steps: int = 3) -> None:
+    """Grab the board at board point `at` and push the pointer `by` metres across the board;
+    returns once the app has seen the drag end."""
+    ended = tab.view.drags_ended
+    drag(page, board_point(tab, *at), board_point(tab, at[0] + by[0], at[1] + by[1]), steps, hold)
+    wait_for(lambda: tab.view.drags_ended > ended, 5, "the server to see the end of the drag")
+
+
+def text_of(page: Any) -> str:
+    """The page's visible text."""
+    return page.inner_text("body")
+
+
 def text_input(page: Any, label: str) -> Any:
     """The text box of a viser `add_text` field (its <label for> does not point at the input)."""
     return page.locator(

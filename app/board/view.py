@@ -62,6 +62,7 @@ class BoardView:
         with self._lock:
             if self.board is not None:
                 self.board.root.remove()
+                self.board = None  # until the new one is built (if that fails, the next build starts clean)
             self._marks = []
             self._shown = None
             self.drag.end()

@@ -20,14 +20,15 @@ from labyrinth_core.sim.game import Game
 from labyrinth_core.sim.maze import Maze
 from tests.app.conftest import open_maze_json
 from tools.browser import (
-    board_point,
     browser,
     chromium_path,
     close_notices,
     open_app,
+    push,
     save_screenshot,
     screenshot_array,
     text_input,
+    text_of,
     wait_for,
 )
 
@@ -58,22 +59,6 @@ def pages(ctx):
             page.close()
 
 
-def push(page, tab, at: tuple[float, float], by: tuple[float, float], hold: float = 0.0, steps: int = 3) -> None:
-    """Grab the board at board point `at` and push the pointer `by` metres across the board."""
-    x0, y0 = board_point(tab, *at)
-    x1, y1 = board_point(tab, at[0] + by[0], at[1] + by[1])
-    ended = tab.view.drags_ended
-    page.mouse.move(x0, y0)
-    page.mouse.down()
-    for k in range(1, steps + 1):
-        f = k / steps
-        page.mouse.move(x0 + f * (x1 - x0), y0 + f * (y1 - y0))
-    if hold:
-        time.sleep(hold)
-    page.mouse.up()
-    wait_for(lambda: tab.view.drags_ended > ended, 5, "the server to see the end of the drag")
-
-
 def board_region(img: np.ndarray) -> np.ndarray:
     return img[:, : img.shape[1] - 420]  # left of the GUI panel
 
@@ -85,10 +70,6 @@ def play_to_goal_by_dragging(page, tab) -> None:
     wait_for(lambda: "Fell into a hole: +10 s" in text_of(page), 5, "the fall told in the page")
     push(page, tab, at=(0.14, 0.16), by=(0.05, 0.0))
     wait_for(lambda: tab.play.session.phase is Phase.FINISHED, 8, "the goal")
-
-
-def text_of(page) -> str:
-    return page.inner_text("body")
 
 
 # --- acceptance ---------------------------------------------------------------------------
