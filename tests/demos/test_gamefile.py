@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from labyrinth_core import BoardState, Event, Game, GameRules, load_maze, run_game
+from labyrinth_core import BoardState, Event, Game, GameRules, load_maze
 from labyrinth_core.errors import GameFileError
 from labyrinth_core.demos.gamefile import (
     GAME_FORMAT_VERSION,
@@ -21,22 +21,11 @@ from labyrinth_core.demos.gamefile import (
     load_game,
     save_game,
 )
-from labyrinth_core.policies import RandomPolicy
 
 CREATED = "2025-01-31T12:00:00+00:00"
 
 
-@pytest.fixture(scope="module")
-def maze():
-    return load_maze("brio-medium")
-
-
-@pytest.fixture(scope="module")
-def falls_game(maze):
-    """A random game with hole falls (and not completed)."""
-    game = run_game(maze, RandomPolicy(0.02), seed=1, rules=GameRules(max_game_seconds=25))
-    assert game.hole_falls > 0
-    return game
+# `maze` and `falls_game` come from tests/conftest.py.
 
 
 @pytest.fixture(scope="module")

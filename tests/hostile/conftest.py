@@ -7,16 +7,11 @@ import json
 import numpy as np
 import pytest
 
-from labyrinth_core import GameRules, load_maze, run_game
+from labyrinth_core import GameRules, run_game
 from labyrinth_core.demos.gamefile import GameMeta
 from labyrinth_core.policies import RandomPolicy
 
 CREATED = "2025-01-31T12:00:00+00:00"
-
-
-@pytest.fixture(scope="session")
-def maze():
-    return load_maze("brio-medium")
 
 
 @pytest.fixture(scope="session")
