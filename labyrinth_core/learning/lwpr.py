@@ -1,0 +1,219 @@
+"""Locally Weighted Projection Regression: Vijayakumar, D'Souza & Schaal (2005), "Incremental Online
+Learning in High Dimensions", Neural Computation 17.
+
+An incremental, one-sample-at-a-time regressor: a set of receptive fields, each a Gaussian
+activation around a centre with its own learned distance metric and a local linear model built
+by incremental partial least squares. The prediction is the activation-weighted mean of the
+trusted fields' local predictions. Each output has its own set of fields (`n_out` independent
+learners sharing the input), as in the reference.
+
+Where no field predicts (nothing learned nearby yet, or the fields there have seen too few samples
+to be trusted), the model returns `config.default`: learning from practice sets it to the initial
+value C of a Q function, so that a query predicts C until that region has been updated enough.
+`predict_with_activation` also returns the largest activation at x, a cheap measure of how well
+the region is covered.
+
+`update` and `predict` check their input (ValueError, model unchanged); an update that would leave
+a non-finite number in the model raises `LWPRDivergedError` and leaves the model as it was.
+`to_dict`/`from_dict` carry the whole state as plain lists (JSON-ready, no pickle), exactly.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..errors import LabyrinthError
+from .lwpr_config import LWPRConfig
+from .lwpr_fields import ReceptiveFields
+from .lwpr_update import Settings, update_field
+
+FORMAT = "labyrinth-lwpr/1"
+UPDATE_MIN_ACTIVATION = 0.001  # fields activated at most this much are not updated (the reference's constant)
+
+
+class LWPRDivergedError(LabyrinthError):
+    """An update would have made the model non-finite; the model was left as it was before it."""
+
+
+class LWPR:
+    """An incremental LWPR model from `n_in` inputs to `n_out` outputs."""
+
+    def __init__(self, n_in: int, n_out: int = 1, config: LWPRConfig | None = None) -> None:
+        if n_in < 1 or n_out < 1:
+            raise ValueError(f"LWPR needs at least one input and one output, got n_in={n_in}, n_out={n_out}")
+        self.n_in = n_in
+        self.n_out = n_out
+        self.config = config or LWPRConfig()
+        self.n_updates = 0
+        self._fields = [ReceptiveFields(n_in) for _ in range(n_out)]
+        self._bind(self.config)
+
+    def _bind(self, config: LWPRConfig) -> None:
+        """Copy the settings into plain numbers and arrays: nothing on the hot paths reads pydantic."""
+        n = self.n_in
+        self._settings = Settings.of(config, n)
+        self._norm_in = np.array(config.per_input("norm_in", n))
+        self._norm_out = config.norm_out
+        self._default = config.default
+        self._cutoff = config.predict_cutoff
+        self._gaussian = config.kernel == "gaussian"
+        self._w_gen = config.w_gen
+        self._w_prune = config.w_prune
+        self._init_M = np.diag(np.sqrt(config.per_input("init_D", n)))
+        self._init_alpha = np.full((n, n), config.init_alpha)
+        self._init_n_reg = min(config.init_n_reg, n)
+
+    @property
+    def n_rfs(self) -> int:
+        """Receptive fields, over all outputs."""
+        return sum(f.count for f in self._fields)
+
+    def rfs_per_output(self) -> list[int]:
+        return [f.count for f in self._fields]
+
+    # --- input checks ------------------------------------------------------------------------
+    def _input(self, x: Any) -> np.ndarray:
+        x = np.asarray(x, dtype=np.float64)
+        if x.shape != (self.n_in,):
+            raise ValueError(f"LWPR input must have shape ({self.n_in},), got {x.shape}")
+        if not np.isfinite(x).all():
+            raise ValueError(f"LWPR input must be finite, got {x.tolist()}")
+        return x / self._norm_in
+
+    def _output(self, y: Any) -> np.ndarray:
+        y = np.asarray(y, dtype=np.float64).reshape(-1) if np.ndim(y) else np.array([float(y)])
+        if y.shape != (self.n_out,):
+            raise ValueError(f"LWPR target must have {self.n_out} value(s), got shape {np.shape(y)}")
+        if not np.isfinite(y).all():
+            raise ValueError(f"LWPR target must be finite, got {y.tolist()}")
+        return y / self._norm_out
+
+    # --- activation ----------------------------------------------------------------------------
+    def _activation(self, q: np.ndarray) -> np.ndarray:
+        if self._gaussian:
+            return np.exp(-0.5 * q)
+        return np.square(np.maximum(1.0 - 0.25 * q, 0.0))
+
+    def _derivatives(self, q: float, w: float) -> tuple[float, float]:
+        """dw/dq and d2w/dq2 at q."""
+        if self._gaussian:
+            return -0.5 * w, 0.25 * w
+        root = 1.0 - 0.25 * q
+        return (-0.5 * root, 0.125) if root > 0 else (0.0, 0.0)
+
+    # --- learning ------------------------------------------------------------------------------
+    def update(self, x: Any, y: Any) -> np.ndarray:
+        """Learn one sample; returns the model's prediction at x from the fields it updated (as the reference)."""
+        xn, yn = self._input(x), self._output(y)
+        touched: list[tuple[ReceptiveFields, np.ndarray, dict[str, np.ndarray]]] = []
+        activations: list[np.ndarray] = []
+        predictions = np.empty(self.n_out)
+        for out, fields in enumerate(self._fields):
+            q = fields.distances(xn)
+            w = self._activation(q)
+            active = np.flatnonzero(w > UPDATE_MIN_ACTIVATION)
+            touched.append((fields, active, fields.copy_rows(active)))
+            total = weighted = 0.0
+            for k in active:
+                wk = float(w[k])
+                dwdq, ddwdqdq = self._derivatives(float(q[k]), wk)
+                yk = update_field(fields, int(k), xn, float(yn[out]), wk, dwdq, ddwdqdq, self._settings)
+                if fields.trusted[k]:
+                    total += wk
+                    weighted += wk * yk
+            predictions[out] = weighted / total if total > 0 else self._default / self._norm_out
+            if not (fields.rows_finite(active) and np.isfinite(predictions[out])):
+                for f, rows, old in touched:
+                    f.restore_rows(rows, old)
+                raise LWPRDivergedError(
+                    f"LWPR update diverged at x={np.asarray(x).tolist()}, y={np.asarray(y).tolist()}: it would make "
+                    "the model non-finite; the model is unchanged (try a smaller init_alpha or normalised data)")
+            activations.append(w)
+        for out, fields in enumerate(self._fields):
+            self._add_or_prune(fields, activations[out], xn, float(yn[out]))
+        self.n_updates += 1
+        return predictions * self._norm_out
+
+    def _add_or_prune(self, fields: ReceptiveFields, w: np.ndarray, x: np.ndarray, y: float) -> None:
+        """A new field where no field is activated above w_gen; else drop one of two that overlap above w_prune."""
+        if len(w) == 0 or w.max() <= self._w_gen:
+            best = int(np.argmax(w)) if len(w) else -1
+            if best >= 0 and w[best] > 0.1 * self._w_gen and fields.trusted[best]:
+                # near a trusted field: start from its metric, rates and mean output
+                fields.add(x, float(fields.beta0[best]), fields.M[best].copy(), fields.alpha[best].copy(),
+                           int(fields.n_reg[best]), self._settings.init_lambda, self._settings.init_S2)
+            else:
+                fields.add(x, y, self._init_M, self._init_alpha, self._init_n_reg, self._settings.init_lambda,
+                           self._settings.init_S2)
+            return
+        if len(w) < 2:
+            return
+        second, first = np.argsort(w)[-2:]
+        if w[second] > self._w_prune:
+            # the larger leave-one-out error goes; one with no error statistics yet counts as the worse
+            drop = first if fields.error(int(first)) > fields.error(int(second)) else second
+            fields.remove(int(drop))
+
+    # --- prediction ----------------------------------------------------------------------------
+    def predict_with_activation(self, x: Any) -> tuple[np.ndarray, float]:
+        """The prediction at x (one value per output) and the largest field activation there."""
+        xn = self._input(x)
+        out = np.empty(self.n_out)
+        top = 0.0
+        for i, fields in enumerate(self._fields):
+            if fields.count == 0:
+                out[i] = self._default
+                continue
+            w = self._activation(fields.distances(xn))
+            top = max(top, float(w.max()))
+            weight = np.where((w > self._cutoff) & fields.trusted[: fields.count], w, 0.0)
+            total = weight.sum()
+            out[i] = (weight @ fields.local_predictions(xn)) / total * self._norm_out if total > 0 else self._default
+        return out, top
+
+    def predict(self, x: Any) -> np.ndarray:
+        """The prediction at x: one value per output (`config.default` where no trusted field covers x)."""
+        return self.predict_with_activation(x)[0]
+
+    def predict_many(self, X: Any) -> np.ndarray:
+        """Predictions at each row of X, shape (m, n_out): the same numbers as `predict` row by row."""
+        X = np.asarray(X, dtype=np.float64)
+        if X.ndim != 2 or X.shape[1] != self.n_in:
+            raise ValueError(f"LWPR inputs must have shape (m, {self.n_in}), got {X.shape}")
+        if not np.isfinite(X).all():
+            raise ValueError("LWPR inputs must be finite")
+        Xn = X / self._norm_in
+        out = np.full((len(X), self.n_out), self._default)
+        for i, fields in enumerate(self._fields):
+            n = fields.count
+            if n == 0:
+                continue
+            dx = Xn[:, None, :] - fields.c[None, :n]
+            q = np.square(np.einsum("kij,mkj->mki", fields.M[:n], dx)).sum(axis=2)
+            w = self._activation(q)
+            weight = np.where((w > self._cutoff) & fields.trusted[:n], w, 0.0)
+            total = weight.sum(axis=1)
+            local = fields.local_predictions(Xn[:, None, :])
+            covered = total > 0
+            out[covered, i] = (weight * local).sum(axis=1)[covered] / total[covered] * self._norm_out
+        return out
+
+    # --- serialisation -------------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """The whole model as plain numbers and lists (JSON-ready); `from_dict` rebuilds it exactly."""
+        return {"format": FORMAT, "n_in": self.n_in, "n_out": self.n_out, "n_updates": self.n_updates,
+                "config": self.config.model_dump(mode="json"), "outputs": [f.to_dict() for f in self._fields]}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "LWPR":
+        if data.get("format") != FORMAT:
+            raise ValueError(f"not an LWPR state of format {FORMAT!r}: {data.get('format')!r}")
+        config = LWPRConfig.model_validate(data["config"])
+        model = cls(int(data["n_in"]), int(data["n_out"]), config)
+        if len(data["outputs"]) != model.n_out:
+            raise ValueError(f"LWPR state has {len(data['outputs'])} outputs, expected {model.n_out}")
+        model._fields = [ReceptiveFields.from_dict(model.n_in, out) for out in data["outputs"]]
+        model.n_updates = int(data["n_updates"])
+        return model

@@ -1,0 +1,178 @@
+"""The receptive fields of one LWPR output, stored as stacked arrays (one row per field).
+
+Rows make the hot paths vectorised: the activation of every field and the prediction are a few
+numpy operations over all rows, whatever the number of fields. A field's update works on views
+of its rows. Notation follows Vijayakumar, D'Souza & Schaal (2005), in normalised units:
+
+- `c` centre, `D = M^T M` distance metric (M upper triangular, or diagonal), `alpha` its learning
+  rates, `b = log(alpha)` and `h_meta` the second-order (meta) learning traces;
+- `mean_x`, `var_x`, `beta0`: the field's weighted input mean and variance and output mean;
+- per projection r: `U` direction, `P` regression of the residual input on it, `beta` slope,
+  the forgetting sums `SXresYres`, `SSXres`, `SSs2`, `SSYres`, `sum_w`, `n_data`, `lam`, the
+  leave-one-out error sum `sum_e_cv2` and the metric's PRESS traces `H`, `r`;
+- `slope`: the field's linear map (x - mean_x) -> prediction, derived from U, P, beta on demand.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# name -> shape after the field axis, in units of n_in ("n") or of the projection capacity ("R" = n_in)
+VECTORS = ("c", "mean_x", "var_x")
+MATRICES = ("M", "D", "alpha", "b", "h_meta")
+PROJECTION_VECTORS = ("U", "P", "SXresYres", "SSXres")
+PROJECTION_SCALARS = ("beta", "SSs2", "SSYres", "sum_w", "sum_e_cv2", "n_data", "lam", "H", "r")
+SCALARS = ("beta0", "sum_e2", "SSp")
+FLAGS = ("n_reg", "trusted")
+STATE = VECTORS + MATRICES + PROJECTION_VECTORS + PROJECTION_SCALARS + SCALARS + FLAGS
+
+
+class ReceptiveFields:
+    """All receptive fields of one output; `count` rows of each array are in use."""
+
+    def __init__(self, n_in: int, capacity: int = 8) -> None:
+        self.n_in = n_in
+        self.count = 0
+        self._allocate(capacity)
+
+    def _shape(self, name: str, rows: int) -> tuple[int, ...]:
+        n = self.n_in
+        if name in VECTORS:
+            return (rows, n)
+        if name in MATRICES:
+            return (rows, n, n)
+        if name in PROJECTION_VECTORS:
+            return (rows, n, n)
+        if name in PROJECTION_SCALARS:
+            return (rows, n)
+        return (rows,)
+
+    def _allocate(self, capacity: int) -> None:
+        old = {name: getattr(self, name) for name in STATE} if hasattr(self, "c") else None
+        for name in STATE:
+            dtype = np.int64 if name == "n_reg" else bool if name == "trusted" else np.float64
+            arr = np.zeros(self._shape(name, capacity), dtype=dtype)
+            if old is not None:
+                arr[: self.count] = old[name][: self.count]
+            setattr(self, name, arr)
+        old_slope = getattr(self, "slope", None)
+        self.slope = np.zeros((capacity, self.n_in))
+        if old_slope is not None:
+            self.slope[: self.count] = old_slope[: self.count]
+        self.capacity = capacity
+        self.stale: set[int] = getattr(self, "stale", set())
+
+    # --- rows -------------------------------------------------------------------------------
+    def add(self, centre: np.ndarray, y: float, M: np.ndarray, alpha: np.ndarray, n_reg: int, init_lambda: float,
+            init_S2: float) -> int:
+        """A new, untrusted field at `centre` predicting `y`, with metric M^T M and rates `alpha`."""
+        if self.count == self.capacity:
+            self._allocate(2 * self.capacity)
+        k = self.count
+        self.count += 1
+        for name in STATE:
+            getattr(self, name)[k] = 0
+        eye = np.eye(self.n_in)
+        self.c[k] = centre
+        self.M[k] = M
+        self.D[k] = M.T @ M
+        self.alpha[k] = alpha
+        self.b[k] = np.log(alpha + 1e-10)
+        self.beta0[k] = y
+        self.n_reg[k] = n_reg
+        self.U[k] = eye
+        self.P[k] = eye
+        self.SSs2[k, :n_reg] = init_S2
+        self.sum_w[k, :n_reg] = 1e-10
+        self.n_data[k, :n_reg] = 1e-10
+        self.lam[k, :n_reg] = init_lambda
+        self.slope[k] = 0.0
+        self.stale.discard(k)
+        return k
+
+    def remove(self, k: int) -> None:
+        """Drop field k; the last field takes its row (as the reference does)."""
+        last = self.count - 1
+        if k != last:
+            for name in STATE:
+                arr = getattr(self, name)
+                arr[k] = arr[last]
+            self.slope[k] = self.slope[last]
+            if last in self.stale:
+                self.stale.add(k)
+        self.stale.discard(last)
+        self.count = last
+
+    def copy_rows(self, rows: np.ndarray) -> dict[str, np.ndarray]:
+        return {name: getattr(self, name)[rows] for name in STATE}
+
+    def restore_rows(self, rows: np.ndarray, saved: dict[str, np.ndarray]) -> None:
+        for name in STATE:
+            getattr(self, name)[rows] = saved[name]
+
+    def rows_finite(self, rows: np.ndarray) -> bool:
+        return all(bool(np.isfinite(getattr(self, name)[rows]).all()) for name in STATE if name not in FLAGS)
+
+    # --- activation ---------------------------------------------------------------------------
+    def distances(self, x: np.ndarray) -> np.ndarray:
+        """q = (x - c)^T D (x - c) for every field."""
+        n = self.count
+        dx = x - self.c[:n]
+        Mdx = np.matmul(self.M[:n], dx[:, :, None])
+        return np.square(Mdx).sum(axis=(1, 2))
+
+    # --- prediction -------------------------------------------------------------------------
+    def projections_used(self, k: int) -> int:
+        """The last projection predicts only once it has seen 2 * n_in (weighted) samples."""
+        n_reg = int(self.n_reg[k])
+        return n_reg if self.n_data[k, n_reg - 1] > 2 * self.n_in else n_reg - 1
+
+    def refresh_slopes(self) -> None:
+        """Fold each updated field's PLS chain (U, P, beta) into one linear map of x - mean_x."""
+        for k in self.stale:
+            A = np.eye(self.n_in)
+            slope = np.zeros(self.n_in)
+            for j in range(self.projections_used(k)):
+                g = A.T @ self.U[k, j]
+                slope += self.beta[k, j] * g
+                A -= np.outer(self.P[k, j], g)
+            self.slope[k] = slope
+        self.stale.clear()
+
+    def local_predictions(self, x: np.ndarray) -> np.ndarray:
+        """Each field's own linear prediction at x (x normalised, shape (n_in,) or (m, 1, n_in))."""
+        if self.stale:
+            self.refresh_slopes()
+        n = self.count
+        return self.beta0[:n] + ((x - self.mean_x[:n]) * self.slope[:n]).sum(axis=-1)
+
+    def error(self, k: int) -> float:
+        """The field's weighted leave-one-out MSE, or inf before it has gathered error statistics."""
+        if self.n_data[k, 0] * (1.0 - self.lam[k, 0]) <= 0.1:
+            return float("inf")
+        used = max(self.projections_used(k), 1)
+        return float(self.sum_e_cv2[k, used - 1] / self.sum_w[k, used - 1])
+
+    # --- serialisation ------------------------------------------------------------------------
+    def to_dict(self) -> dict[str, list]:
+        return {name: getattr(self, name)[: self.count].tolist() for name in STATE}
+
+    @classmethod
+    def from_dict(cls, n_in: int, data: dict[str, list]) -> "ReceptiveFields":
+        missing = set(STATE) - set(data)
+        if missing:
+            raise ValueError(f"LWPR state lacks {sorted(missing)}")
+        count = len(data["c"])
+        fields = cls(n_in, capacity=max(count, 8))
+        fields.count = count
+        for name in STATE:
+            arr = np.asarray(data[name], dtype=getattr(fields, name).dtype)
+            if arr.shape != fields._shape(name, count):
+                raise ValueError(f"LWPR state {name!r} has shape {arr.shape}, expected {fields._shape(name, count)}")
+            getattr(fields, name)[:count] = arr
+        if not fields.rows_finite(np.arange(count)):
+            raise ValueError("LWPR state holds non-finite numbers")
+        if count and (fields.n_reg[:count].min() < 1 or fields.n_reg[:count].max() > n_in):
+            raise ValueError(f"LWPR state has a field with a projection count outside 1..{n_in}")
+        fields.stale = set(range(count))
+        return fields
