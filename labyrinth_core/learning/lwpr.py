@@ -59,6 +59,7 @@ class LWPR:
         self._default = config.default
         self._cutoff = config.predict_cutoff
         self._gaussian = config.kernel == "gaussian"
+        self._diag_only = config.diag_only
         self._w_gen = config.w_gen
         self._w_prune = config.w_prune
         self._init_M = np.diag(np.sqrt(config.per_input("init_D", n)))
@@ -107,6 +108,13 @@ class LWPR:
     def update(self, x: Any, y: Any) -> np.ndarray:
         """Learn one sample; returns the model's prediction at x from the fields it updated (as the reference)."""
         xn, yn = self._input(x), self._output(y)
+        # overflow is caught below as a non-finite state, and then undone: no warning on the way
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            predictions = self._learn(xn, yn, x, y)
+        self.n_updates += 1
+        return predictions * self._norm_out
+
+    def _learn(self, xn: np.ndarray, yn: np.ndarray, x: Any, y: Any) -> np.ndarray:
         touched: list[tuple[ReceptiveFields, np.ndarray, dict[str, np.ndarray]]] = []
         activations: list[np.ndarray] = []
         predictions = np.empty(self.n_out)
@@ -133,8 +141,7 @@ class LWPR:
             activations.append(w)
         for out, fields in enumerate(self._fields):
             self._add_or_prune(fields, activations[out], xn, float(yn[out]))
-        self.n_updates += 1
-        return predictions * self._norm_out
+        return predictions
 
     def _add_or_prune(self, fields: ReceptiveFields, w: np.ndarray, x: np.ndarray, y: float) -> None:
         """A new field where no field is activated above w_gen; else drop one of two that overlap above w_prune."""
@@ -158,19 +165,21 @@ class LWPR:
 
     # --- prediction ----------------------------------------------------------------------------
     def predict_with_activation(self, x: Any) -> tuple[np.ndarray, float]:
-        """The prediction at x (one value per output) and the largest field activation there."""
+        """The prediction at x (one value per output) and the largest activation of a field that predicts
+        there (0 where the prediction is `config.default`)."""
         xn = self._input(x)
         out = np.empty(self.n_out)
         top = 0.0
         for i, fields in enumerate(self._fields):
-            if fields.count == 0:
+            p = fields.predictor(self._diag_only)
+            w = self._activation(p.distances(xn))
+            w *= w > self._cutoff
+            total = w.sum()
+            if total > 0:
+                out[i] = (w @ p.values(xn)) / total * self._norm_out
+                top = max(top, float(w.max()))
+            else:
                 out[i] = self._default
-                continue
-            w = self._activation(fields.distances(xn))
-            top = max(top, float(w.max()))
-            weight = np.where((w > self._cutoff) & fields.trusted[: fields.count], w, 0.0)
-            total = weight.sum()
-            out[i] = (weight @ fields.local_predictions(xn)) / total * self._norm_out if total > 0 else self._default
         return out, top
 
     def predict(self, x: Any) -> np.ndarray:
@@ -178,26 +187,21 @@ class LWPR:
         return self.predict_with_activation(x)[0]
 
     def predict_many(self, X: Any) -> np.ndarray:
-        """Predictions at each row of X, shape (m, n_out): the same numbers as `predict` row by row."""
+        """Predictions at each row of X, shape (m, n_out), vectorised over the rows."""
         X = np.asarray(X, dtype=np.float64)
         if X.ndim != 2 or X.shape[1] != self.n_in:
             raise ValueError(f"LWPR inputs must have shape (m, {self.n_in}), got {X.shape}")
         if not np.isfinite(X).all():
             raise ValueError("LWPR inputs must be finite")
-        Xn = X / self._norm_in
+        Xn = (X / self._norm_in)[:, None, :]
         out = np.full((len(X), self.n_out), self._default)
         for i, fields in enumerate(self._fields):
-            n = fields.count
-            if n == 0:
-                continue
-            dx = Xn[:, None, :] - fields.c[None, :n]
-            q = np.square(np.einsum("kij,mkj->mki", fields.M[:n], dx)).sum(axis=2)
-            w = self._activation(q)
-            weight = np.where((w > self._cutoff) & fields.trusted[:n], w, 0.0)
-            total = weight.sum(axis=1)
-            local = fields.local_predictions(Xn[:, None, :])
+            p = fields.predictor(self._diag_only)
+            w = self._activation(p.distances(Xn))
+            w *= w > self._cutoff
+            total = w.sum(axis=1)
             covered = total > 0
-            out[covered, i] = (weight * local).sum(axis=1)[covered] / total[covered] * self._norm_out
+            out[covered, i] = (w * p.values(Xn)).sum(axis=1)[covered] / total[covered] * self._norm_out
         return out
 
     # --- serialisation -------------------------------------------------------------------------

@@ -11,9 +11,14 @@ of its rows. Notation follows Vijayakumar, D'Souza & Schaal (2005), in normalise
   the forgetting sums `SXresYres`, `SSXres`, `SSs2`, `SSYres`, `sum_w`, `n_data`, `lam`, the
   leave-one-out error sum `sum_e_cv2` and the metric's PRESS traces `H`, `r`;
 - `slope`: the field's linear map (x - mean_x) -> prediction, derived from U, P, beta on demand.
+
+Predictions use a `Predictor`: the trusted fields only, each folded into centre, metric and one
+affine map, rebuilt after any change. That keeps a prediction at about ten numpy operations.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 
@@ -25,6 +30,27 @@ PROJECTION_SCALARS = ("beta", "SSs2", "SSYres", "sum_w", "sum_e_cv2", "n_data", 
 SCALARS = ("beta0", "sum_e2", "SSp")
 FLAGS = ("n_reg", "trusted")
 STATE = VECTORS + MATRICES + PROJECTION_VECTORS + PROJECTION_SCALARS + SCALARS + FLAGS
+
+
+class Predictor(NamedTuple):
+    """The trusted fields, ready to predict: activation from (centre, M or diagonal of D), value slope @ x + offset."""
+
+    centres: np.ndarray
+    M: np.ndarray | None  # None: diagonal metrics, in diag_D
+    diag_D: np.ndarray | None
+    slope: np.ndarray
+    offset: np.ndarray
+
+    def distances(self, x: np.ndarray) -> np.ndarray:
+        """q = (x - c)^T D (x - c) per trusted field; x of shape (n_in,) or (m, 1, n_in)."""
+        dx = x - self.centres
+        if self.diag_D is not None:
+            return (dx * dx * self.diag_D).sum(axis=-1)
+        Mdx = (self.M * dx[..., None, :]).sum(axis=-1)
+        return (Mdx * Mdx).sum(axis=-1)
+
+    def values(self, x: np.ndarray) -> np.ndarray:
+        return (x * self.slope).sum(axis=-1) + self.offset
 
 
 class ReceptiveFields:
@@ -61,6 +87,12 @@ class ReceptiveFields:
             self.slope[: self.count] = old_slope[: self.count]
         self.capacity = capacity
         self.stale: set[int] = getattr(self, "stale", set())
+        self._predictor: Predictor | None = None
+
+    def touch(self, k: int) -> None:
+        """Field k changed: its slope and the predictor are out of date."""
+        self.stale.add(k)
+        self._predictor = None
 
     # --- rows -------------------------------------------------------------------------------
     def add(self, centre: np.ndarray, y: float, M: np.ndarray, alpha: np.ndarray, n_reg: int, init_lambda: float,
@@ -88,6 +120,7 @@ class ReceptiveFields:
         self.lam[k, :n_reg] = init_lambda
         self.slope[k] = 0.0
         self.stale.discard(k)
+        self._predictor = None
         return k
 
     def remove(self, k: int) -> None:
@@ -102,6 +135,7 @@ class ReceptiveFields:
                 self.stale.add(k)
         self.stale.discard(last)
         self.count = last
+        self._predictor = None
 
     def copy_rows(self, rows: np.ndarray) -> dict[str, np.ndarray]:
         return {name: getattr(self, name)[rows] for name in STATE}
@@ -109,6 +143,8 @@ class ReceptiveFields:
     def restore_rows(self, rows: np.ndarray, saved: dict[str, np.ndarray]) -> None:
         for name in STATE:
             getattr(self, name)[rows] = saved[name]
+        self.stale.update(int(k) for k in rows)
+        self._predictor = None
 
     def rows_finite(self, rows: np.ndarray) -> bool:
         return all(bool(np.isfinite(getattr(self, name)[rows]).all()) for name in STATE if name not in FLAGS)
@@ -139,12 +175,17 @@ class ReceptiveFields:
             self.slope[k] = slope
         self.stale.clear()
 
-    def local_predictions(self, x: np.ndarray) -> np.ndarray:
-        """Each field's own linear prediction at x (x normalised, shape (n_in,) or (m, 1, n_in))."""
-        if self.stale:
-            self.refresh_slopes()
-        n = self.count
-        return self.beta0[:n] + ((x - self.mean_x[:n]) * self.slope[:n]).sum(axis=-1)
+    def predictor(self, diag_only: bool) -> Predictor:
+        """The trusted fields folded for prediction (cached until a field changes)."""
+        if self._predictor is None:
+            if self.stale:
+                self.refresh_slopes()
+            rows = np.flatnonzero(self.trusted[: self.count])
+            slope = self.slope[rows]
+            offset = self.beta0[rows] - (slope * self.mean_x[rows]).sum(axis=1)
+            diag_D = np.diagonal(self.D[rows], axis1=1, axis2=2).copy() if diag_only else None
+            self._predictor = Predictor(self.c[rows], None if diag_only else self.M[rows], diag_D, slope, offset)
+        return self._predictor
 
     def error(self, k: int) -> float:
         """The field's weighted leave-one-out MSE, or inf before it has gathered error statistics."""

@@ -66,7 +66,7 @@ def update_field(f: ReceptiveFields, k: int, x: np.ndarray, y: float, w: float, 
     f.n_data[k, :n_reg] = f.n_data[k, :n_reg] * lam + 1.0
     lam *= st.tau_lambda
     lam += st.final_lambda * (1.0 - st.tau_lambda)
-    f.stale.add(k)
+    f.touch(k)
     return yp
 
 
