@@ -55,6 +55,7 @@ class LWPR:
         n = self.n_in
         self._settings = Settings.of(config, n)
         self._norm_in = np.array(config.per_input("norm_in", n))
+        self._scaled_in = bool((self._norm_in != 1.0).any())
         self._norm_out = config.norm_out
         self._default = config.default
         self._cutoff = config.predict_cutoff
@@ -81,7 +82,7 @@ class LWPR:
             raise ValueError(f"LWPR input must have shape ({self.n_in},), got {x.shape}")
         if not np.isfinite(x).all():
             raise ValueError(f"LWPR input must be finite, got {x.tolist()}")
-        return x / self._norm_in
+        return x / self._norm_in if self._scaled_in else x
 
     def _output(self, y: Any) -> np.ndarray:
         y = np.asarray(y, dtype=np.float64).reshape(-1) if np.ndim(y) else np.array([float(y)])
@@ -93,9 +94,20 @@ class LWPR:
 
     # --- activation ----------------------------------------------------------------------------
     def _activation(self, q: np.ndarray) -> np.ndarray:
+        """w(q), overwriting q (the hot path allocates nothing it need not)."""
         if self._gaussian:
-            return np.exp(-0.5 * q)
+            q *= -0.5
+            return np.exp(q, out=q)
         return np.square(np.maximum(1.0 - 0.25 * q, 0.0))
+
+    def _activation_of_half_q(self, half_q: np.ndarray) -> np.ndarray:
+        """w from -q/2, as the predictor gives it (overwriting it)."""
+        if self._gaussian:
+            return np.exp(half_q, out=half_q)
+        half_q *= 0.5
+        half_q += 1.0
+        np.maximum(half_q, 0.0, out=half_q)
+        return np.square(half_q, out=half_q)
 
     def _derivatives(self, q: float, w: float) -> tuple[float, float]:
         """dw/dq and d2w/dq2 at q."""
@@ -120,7 +132,7 @@ class LWPR:
         predictions = np.empty(self.n_out)
         for out, fields in enumerate(self._fields):
             q = fields.distances(xn)
-            w = self._activation(q)
+            w = self._activation(q.copy())
             active = np.flatnonzero(w > UPDATE_MIN_ACTIVATION)
             touched.append((fields, active, fields.copy_rows(active)))
             total = weighted = 0.0
@@ -167,24 +179,26 @@ class LWPR:
     def predict_with_activation(self, x: Any) -> tuple[np.ndarray, float]:
         """The prediction at x (one value per output) and the largest activation of a field that predicts
         there (0 where the prediction is `config.default`)."""
-        xn = self._input(x)
+        return self._predict(self._input(x))
+
+    def predict(self, x: Any) -> np.ndarray:
+        """The prediction at x: one value per output (`config.default` where no trusted field covers x)."""
+        return self._predict(self._input(x))[0]
+
+    def _predict(self, xn: np.ndarray) -> tuple[np.ndarray, float]:
         out = np.empty(self.n_out)
         top = 0.0
         for i, fields in enumerate(self._fields):
-            p = fields.predictor(self._diag_only)
-            w = self._activation(p.distances(xn))
+            half_q, values = fields.predictor(self._diag_only).evaluate(xn)
+            w = self._activation_of_half_q(half_q)
             w *= w > self._cutoff
-            total = w.sum()
+            total = np.add.reduce(w)
             if total > 0:
-                out[i] = (w @ p.values(xn)) / total * self._norm_out
+                out[i] = (w @ values) / total * self._norm_out
                 top = max(top, float(w.max()))
             else:
                 out[i] = self._default
         return out, top
-
-    def predict(self, x: Any) -> np.ndarray:
-        """The prediction at x: one value per output (`config.default` where no trusted field covers x)."""
-        return self.predict_with_activation(x)[0]
 
     def predict_many(self, X: Any) -> np.ndarray:
         """Predictions at each row of X, shape (m, n_out), vectorised over the rows."""
@@ -193,15 +207,15 @@ class LWPR:
             raise ValueError(f"LWPR inputs must have shape (m, {self.n_in}), got {X.shape}")
         if not np.isfinite(X).all():
             raise ValueError("LWPR inputs must be finite")
-        Xn = (X / self._norm_in)[:, None, :]
+        Xn = X / self._norm_in
         out = np.full((len(X), self.n_out), self._default)
         for i, fields in enumerate(self._fields):
-            p = fields.predictor(self._diag_only)
-            w = self._activation(p.distances(Xn))
+            half_q, values = fields.predictor(self._diag_only).evaluate_many(Xn)
+            w = self._activation_of_half_q(half_q)
             w *= w > self._cutoff
             total = w.sum(axis=1)
             covered = total > 0
-            out[covered, i] = (w * p.values(Xn)).sum(axis=1)[covered] / total[covered] * self._norm_out
+            out[covered, i] = (w * values).sum(axis=1)[covered] / total[covered] * self._norm_out
         return out
 
     # --- serialisation -------------------------------------------------------------------------

@@ -12,13 +12,11 @@ of its rows. Notation follows Vijayakumar, D'Souza & Schaal (2005), in normalise
   leave-one-out error sum `sum_e_cv2` and the metric's PRESS traces `H`, `r`;
 - `slope`: the field's linear map (x - mean_x) -> prediction, derived from U, P, beta on demand.
 
-Predictions use a `Predictor`: the trusted fields only, each folded into centre, metric and one
-affine map, rebuilt after any change. That keeps a prediction at about ten numpy operations.
+Predictions use a `Predictor`: the trusted fields only, folded into one matrix, rebuilt after any
+change. That keeps a prediction at about ten numpy operations.
 """
 
 from __future__ import annotations
-
-from typing import NamedTuple
 
 import numpy as np
 
@@ -32,25 +30,50 @@ FLAGS = ("n_reg", "trusted")
 STATE = VECTORS + MATRICES + PROJECTION_VECTORS + PROJECTION_SCALARS + SCALARS + FLAGS
 
 
-class Predictor(NamedTuple):
-    """The trusted fields, ready to predict: activation from (centre, M or diagonal of D), value slope @ x + offset."""
+class Predictor:
+    """The trusted fields folded into one matrix: one product gives every field's -q/2 and its value.
 
-    centres: np.ndarray
-    M: np.ndarray | None  # None: diagonal metrics, in diag_D
-    diag_D: np.ndarray | None
-    slope: np.ndarray
-    offset: np.ndarray
+    With features z = [x^2 (or vec(x x^T) for full metrics), x, 1], -q/2 = -(x - c)^T D (x - c)/2 and
+    the field's local prediction beta0 + slope.(x - mean_x) are both linear in z, so a prediction
+    is one matrix-vector product plus a handful of vector operations, whatever the field count.
+    """
 
-    def distances(self, x: np.ndarray) -> np.ndarray:
-        """q = (x - c)^T D (x - c) per trusted field; x of shape (n_in,) or (m, 1, n_in)."""
-        dx = x - self.centres
-        if self.diag_D is not None:
-            return (dx * dx * self.diag_D).sum(axis=-1)
-        Mdx = (self.M * dx[..., None, :]).sum(axis=-1)
-        return (Mdx * Mdx).sum(axis=-1)
+    def __init__(self, centres: np.ndarray, D: np.ndarray, slope: np.ndarray, offset: np.ndarray,
+                 diag_only: bool) -> None:
+        fields, n = centres.shape
+        self.fields = fields
+        self.n_in = n
+        self.diag_only = diag_only
+        quad = np.diagonal(D, axis1=1, axis2=2) if diag_only else D.reshape(fields, n * n)
+        Dc = np.einsum("kij,kj->ki", D, centres)
+        self.matrix = np.zeros((2 * fields, quad.shape[1] + n + 1))
+        self.matrix[:fields, : quad.shape[1]] = -0.5 * quad
+        self.matrix[:fields, quad.shape[1]: -1] = Dc
+        self.matrix[:fields, -1] = -0.5 * (Dc * centres).sum(axis=1)
+        self.matrix[fields:, quad.shape[1]: -1] = slope
+        self.matrix[fields:, -1] = offset
+        self._z = np.ones(self.matrix.shape[1])
 
-    def values(self, x: np.ndarray) -> np.ndarray:
-        return (x * self.slope).sum(axis=-1) + self.offset
+    def features(self, X: np.ndarray) -> np.ndarray:
+        """z for each row of X, shape (m, features)."""
+        quad = X * X if self.diag_only else (X[:, :, None] * X[:, None, :]).reshape(len(X), -1)
+        return np.hstack([quad, X, np.ones((len(X), 1))])
+
+    def evaluate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(-q/2, local predictions) of every trusted field at one x."""
+        z, n = self._z, self.n_in
+        if self.diag_only:
+            np.multiply(x, x, out=z[:n])
+        else:
+            z[: n * n] = np.outer(x, x).ravel()
+        z[-n - 1: -1] = x
+        r = self.matrix @ z
+        return r[: self.fields], r[self.fields:]
+
+    def evaluate_many(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """... at each row of X: two arrays of shape (m, fields)."""
+        r = self.features(X) @ self.matrix.T
+        return r[:, : self.fields], r[:, self.fields:]
 
 
 class ReceptiveFields:
@@ -183,8 +206,7 @@ class ReceptiveFields:
             rows = np.flatnonzero(self.trusted[: self.count])
             slope = self.slope[rows]
             offset = self.beta0[rows] - (slope * self.mean_x[rows]).sum(axis=1)
-            diag_D = np.diagonal(self.D[rows], axis1=1, axis2=2).copy() if diag_only else None
-            self._predictor = Predictor(self.c[rows], None if diag_only else self.M[rows], diag_D, slope, offset)
+            self._predictor = Predictor(self.c[rows], self.D[rows], slope, offset, diag_only)
         return self._predictor
 
     def error(self, k: int) -> float:
