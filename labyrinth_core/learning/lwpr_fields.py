@@ -28,6 +28,7 @@ PROJECTION_SCALARS = ("beta", "SSs2", "SSYres", "sum_w", "sum_e_cv2", "n_data", 
 SCALARS = ("beta0", "sum_e2", "SSp")
 FLAGS = ("n_reg", "trusted")
 STATE = VECTORS + MATRICES + PROJECTION_VECTORS + PROJECTION_SCALARS + SCALARS + FLAGS
+FLOATS = VECTORS + MATRICES + PROJECTION_VECTORS + PROJECTION_SCALARS + SCALARS + ("slope",)  # `slope` is derived
 
 
 class Predictor:
@@ -77,40 +78,51 @@ class Predictor:
 
 
 class ReceptiveFields:
-    """All receptive fields of one output; `count` rows of each array are in use."""
+    """All receptive fields of one output; `count` rows are in use.
+
+    Every float of a field lives in one row of `state`, and each named array (`c`, `M`, `U`, ...)
+    is a view of its columns: saving, restoring or checking a field for non-finite numbers is one
+    operation, not one per array.
+    """
 
     def __init__(self, n_in: int, capacity: int = 8) -> None:
         self.n_in = n_in
         self.count = 0
+        self.stale: set[int] = set()
+        self._predictor: Predictor | None = None
+        shapes = {name: self._shape(name) for name in FLOATS}
+        self._columns: dict[str, tuple[int, int, tuple[int, ...]]] = {}
+        start = 0
+        for name, shape in shapes.items():
+            size = int(np.prod(shape, dtype=int))
+            self._columns[name] = (start, start + size, shape)
+            start += size
+        self.width = start
+        self.state = np.zeros((0, self.width))
+        self.n_reg = np.zeros(0, dtype=np.int64)
+        self.trusted = np.zeros(0, dtype=bool)
         self._allocate(capacity)
 
-    def _shape(self, name: str, rows: int) -> tuple[int, ...]:
+    def _shape(self, name: str) -> tuple[int, ...]:
+        """The shape of one field's entry in array `name`."""
         n = self.n_in
-        if name in VECTORS:
-            return (rows, n)
-        if name in MATRICES:
-            return (rows, n, n)
-        if name in PROJECTION_VECTORS:
-            return (rows, n, n)
-        if name in PROJECTION_SCALARS:
-            return (rows, n)
-        return (rows,)
+        if name in VECTORS or name in PROJECTION_SCALARS or name == "slope":
+            return (n,)
+        if name in MATRICES or name in PROJECTION_VECTORS:
+            return (n, n)
+        return ()
 
     def _allocate(self, capacity: int) -> None:
-        old = {name: getattr(self, name) for name in STATE} if hasattr(self, "c") else None
-        for name in STATE:
-            dtype = np.int64 if name == "n_reg" else bool if name == "trusted" else np.float64
-            arr = np.zeros(self._shape(name, capacity), dtype=dtype)
-            if old is not None:
-                arr[: self.count] = old[name][: self.count]
-            setattr(self, name, arr)
-        old_slope = getattr(self, "slope", None)
-        self.slope = np.zeros((capacity, self.n_in))
-        if old_slope is not None:
-            self.slope[: self.count] = old_slope[: self.count]
+        state = np.zeros((capacity, self.width))
+        state[: self.count] = self.state[: self.count]
+        n_reg = np.zeros(capacity, dtype=np.int64)
+        n_reg[: self.count] = self.n_reg[: self.count]
+        trusted = np.zeros(capacity, dtype=bool)
+        trusted[: self.count] = self.trusted[: self.count]
+        self.state, self.n_reg, self.trusted = state, n_reg, trusted
+        for name, (a, b, shape) in self._columns.items():
+            setattr(self, name, state[:, a:b].reshape((capacity, *shape)))
         self.capacity = capacity
-        self.stale: set[int] = getattr(self, "stale", set())
-        self._predictor: Predictor | None = None
 
     def touch(self, k: int) -> None:
         """Field k changed: its slope and the predictor are out of date."""
@@ -125,8 +137,8 @@ class ReceptiveFields:
             self._allocate(2 * self.capacity)
         k = self.count
         self.count += 1
-        for name in STATE:
-            getattr(self, name)[k] = 0
+        self.state[k] = 0.0
+        self.trusted[k] = False
         eye = np.eye(self.n_in)
         self.c[k] = centre
         self.M[k] = M
@@ -141,7 +153,6 @@ class ReceptiveFields:
         self.sum_w[k, :n_reg] = 1e-10
         self.n_data[k, :n_reg] = 1e-10
         self.lam[k, :n_reg] = init_lambda
-        self.slope[k] = 0.0
         self.stale.discard(k)
         self._predictor = None
         return k
@@ -150,34 +161,30 @@ class ReceptiveFields:
         """Drop field k; the last field takes its row (as the reference does)."""
         last = self.count - 1
         if k != last:
-            for name in STATE:
-                arr = getattr(self, name)
-                arr[k] = arr[last]
-            self.slope[k] = self.slope[last]
+            self.state[k] = self.state[last]
+            self.n_reg[k] = self.n_reg[last]
+            self.trusted[k] = self.trusted[last]
             if last in self.stale:
                 self.stale.add(k)
         self.stale.discard(last)
         self.count = last
         self._predictor = None
 
-    def copy_rows(self, rows: np.ndarray) -> dict[str, np.ndarray]:
-        return {name: getattr(self, name)[rows] for name in STATE}
+    def copy_rows(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.state[rows], self.n_reg[rows], self.trusted[rows]
 
-    def restore_rows(self, rows: np.ndarray, saved: dict[str, np.ndarray]) -> None:
-        for name in STATE:
-            getattr(self, name)[rows] = saved[name]
+    def restore_rows(self, rows: np.ndarray, saved: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+        self.state[rows], self.n_reg[rows], self.trusted[rows] = saved
         self.stale.update(int(k) for k in rows)
         self._predictor = None
 
     def rows_finite(self, rows: np.ndarray) -> bool:
-        return all(bool(np.isfinite(getattr(self, name)[rows]).all()) for name in STATE if name not in FLAGS)
+        return bool(np.isfinite(self.state[rows]).all())
 
-    # --- activation ---------------------------------------------------------------------------
     def distances(self, x: np.ndarray) -> np.ndarray:
         """q = (x - c)^T D (x - c) for every field."""
         n = self.count
-        dx = x - self.c[:n]
-        Mdx = np.matmul(self.M[:n], dx[:, :, None])
+        Mdx = np.matmul(self.M[:n], (x - self.c[:n])[:, :, None])
         return np.square(Mdx).sum(axis=(1, 2))
 
     # --- prediction -------------------------------------------------------------------------
@@ -230,8 +237,9 @@ class ReceptiveFields:
         fields.count = count
         for name in STATE:
             arr = np.asarray(data[name], dtype=getattr(fields, name).dtype)
-            if arr.shape != fields._shape(name, count):
-                raise ValueError(f"LWPR state {name!r} has shape {arr.shape}, expected {fields._shape(name, count)}")
+            expected = (count, *fields._shape(name))
+            if arr.shape != expected:
+                raise ValueError(f"LWPR state {name!r} has shape {arr.shape}, expected {expected}")
             getattr(fields, name)[:count] = arr
         if not fields.rows_finite(np.arange(count)):
             raise ValueError("LWPR state holds non-finite numbers")
