@@ -27,7 +27,7 @@ import numpy as np
 from ..errors import LabyrinthError
 from .lwpr_config import LWPRConfig
 from .lwpr_fields import ReceptiveFields
-from .lwpr_update import Settings, update_field
+from .lwpr_update import FieldUpdate, Settings, update_fields
 
 FORMAT = "labyrinth-lwpr/1"
 UPDATE_MIN_ACTIVATION = 0.001  # fields activated at most this much are not updated (the reference's constant)
@@ -109,12 +109,13 @@ class LWPR:
         np.maximum(half_q, 0.0, out=half_q)
         return np.square(half_q, out=half_q)
 
-    def _derivatives(self, q: float, w: float) -> tuple[float, float]:
-        """dw/dq and d2w/dq2 at q."""
+    def _derivatives(self, q: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """dw/dq and d2w/dq2 at each q (w = w(q))."""
         if self._gaussian:
             return -0.5 * w, 0.25 * w
         root = 1.0 - 0.25 * q
-        return (-0.5 * root, 0.125) if root > 0 else (0.0, 0.0)
+        inside = root > 0
+        return np.where(inside, -0.5 * root, 0.0), np.where(inside, 0.125, 0.0)
 
     # --- learning ------------------------------------------------------------------------------
     def update(self, x: Any, y: Any) -> np.ndarray:
@@ -127,31 +128,27 @@ class LWPR:
         return predictions * self._norm_out
 
     def _learn(self, xn: np.ndarray, yn: np.ndarray, x: Any, y: Any) -> np.ndarray:
-        touched: list[tuple[ReceptiveFields, np.ndarray, dict[str, np.ndarray]]] = []
+        updates: list[FieldUpdate] = []
         activations: list[np.ndarray] = []
         predictions = np.empty(self.n_out)
         for out, fields in enumerate(self._fields):
             q = fields.distances(xn)
             w = self._activation(q.copy())
             active = np.flatnonzero(w > UPDATE_MIN_ACTIVATION)
-            touched.append((fields, active, fields.copy_rows(active)))
-            total = weighted = 0.0
-            for k in active:
-                wk = float(w[k])
-                dwdq, ddwdqdq = self._derivatives(float(q[k]), wk)
-                yk = update_field(fields, int(k), xn, float(yn[out]), wk, dwdq, ddwdqdq, self._settings)
-                if fields.trusted[k]:
-                    total += wk
-                    weighted += wk * yk
-            predictions[out] = weighted / total if total > 0 else self._default / self._norm_out
-            if not (fields.rows_finite(active) and np.isfinite(predictions[out])):
-                for f, rows, old in touched:
-                    f.restore_rows(rows, old)
+            wa = w[active]
+            dwdq, ddwdqdq = self._derivatives(q[active], wa)
+            update = update_fields(fields, active, xn, float(yn[out]), wa, dwdq, ddwdqdq, self._settings)
+            weight = np.where(update.trusted, wa, 0.0)
+            total = weight.sum()
+            predictions[out] = (weight @ update.predictions) / total if total > 0 else self._default / self._norm_out
+            if not (update.finite() and np.isfinite(predictions[out])):
                 raise LWPRDivergedError(
                     f"LWPR update diverged at x={np.asarray(x).tolist()}, y={np.asarray(y).tolist()}: it would make "
                     "the model non-finite; the model is unchanged (try a smaller init_alpha or normalised data)")
+            updates.append(update)
             activations.append(w)
         for out, fields in enumerate(self._fields):
+            fields.commit(updates[out])
             self._add_or_prune(fields, activations[out], xn, float(yn[out]))
         return predictions
 

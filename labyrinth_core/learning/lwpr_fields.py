@@ -18,7 +18,13 @@ change. That keeps a prediction at about ten numpy operations.
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from .lwpr_update import FieldUpdate
 
 # name -> shape after the field axis, in units of n_in ("n") or of the projection capacity ("R" = n_in)
 VECTORS = ("c", "mean_x", "var_x")
@@ -124,11 +130,6 @@ class ReceptiveFields:
             setattr(self, name, state[:, a:b].reshape((capacity, *shape)))
         self.capacity = capacity
 
-    def touch(self, k: int) -> None:
-        """Field k changed: its slope and the predictor are out of date."""
-        self.stale.add(k)
-        self._predictor = None
-
     # --- rows -------------------------------------------------------------------------------
     def add(self, centre: np.ndarray, y: float, M: np.ndarray, alpha: np.ndarray, n_reg: int, init_lambda: float,
             init_S2: float) -> int:
@@ -170,16 +171,20 @@ class ReceptiveFields:
         self.count = last
         self._predictor = None
 
-    def copy_rows(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        return self.state[rows], self.n_reg[rows], self.trusted[rows]
+    def views(self, block: np.ndarray) -> SimpleNamespace:
+        """Named views (`c`, `M`, `U`, ...) of a block of rows gathered from `state`."""
+        rows = len(block)
+        return SimpleNamespace(**{name: block[:, a:b].reshape((rows, *shape))
+                                  for name, (a, b, shape) in self._columns.items()})
 
-    def restore_rows(self, rows: np.ndarray, saved: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
-        self.state[rows], self.n_reg[rows], self.trusted[rows] = saved
-        self.stale.update(int(k) for k in rows)
+    def commit(self, update: "FieldUpdate") -> None:
+        """Write updated rows back."""
+        rows = update.rows
+        self.state[rows] = update.state
+        self.n_reg[rows] = update.n_reg
+        self.trusted[rows] = update.trusted
+        self.stale.update(rows.tolist())
         self._predictor = None
-
-    def rows_finite(self, rows: np.ndarray) -> bool:
-        return bool(np.isfinite(self.state[rows]).all())
 
     def distances(self, x: np.ndarray) -> np.ndarray:
         """q = (x - c)^T D (x - c) for every field."""
@@ -241,7 +246,7 @@ class ReceptiveFields:
             if arr.shape != expected:
                 raise ValueError(f"LWPR state {name!r} has shape {arr.shape}, expected {expected}")
             getattr(fields, name)[:count] = arr
-        if not fields.rows_finite(np.arange(count)):
+        if not np.isfinite(fields.state[:count]).all():
             raise ValueError("LWPR state holds non-finite numbers")
         if count and (fields.n_reg[:count].min() < 1 or fields.n_reg[:count].max() > n_in):
             raise ValueError(f"LWPR state has a field with a projection count outside 1..{n_in}")

@@ -1,12 +1,14 @@
-"""One receptive field's incremental update (Vijayakumar, D'Souza & Schaal 2005, section 3 and appendix).
+"""The receptive fields' incremental update (Vijayakumar, D'Souza & Schaal 2005, section 3 and appendix).
 
-Given a sample's activation w of field k, in this order: the field's weighted means; the
-incremental PLS regression (projection directions U, residual regressions P, slopes beta, with
-forgetting); the distance metric D = M^T M by one gradient step on the leave-one-out (PRESS)
-cost plus its penalty, optionally with learned learning rates; then a new projection if the last
-one still cut the error enough; then the forgetting factors anneal.
+Given a sample and the activations w of the fields it reaches, in this order for each field: its
+weighted means; the incremental PLS regression (projection directions U, residual regressions P,
+slopes beta, with forgetting); the distance metric D = M^T M by one gradient step on the
+leave-one-out (PRESS) cost plus its penalty, optionally with learned learning rates; a new
+projection if the last one still cut the error enough; then the forgetting factors anneal.
 
-Everything is in normalised units and works on views of the field's rows, so it runs in place.
+All fields reached are updated at once: their rows are gathered into one block (axis 0), each
+projection axis padded to n_in with `live` marking the projections a field has; the caller writes
+the block back only when every number in it is still finite. Everything is in normalised units.
 `Settings` holds the config's numbers as plain floats: no pydantic access on the hot path.
 """
 
@@ -43,174 +45,195 @@ class Settings:
                    config.trust_after if config.trust_after is not None else 2.0 * n_in)
 
 
-def project(x: np.ndarray, U: np.ndarray, P: np.ndarray) -> np.ndarray:
-    """The PLS projections s_r of x: s_r = U_r . x_r, x_{r+1} = x_r - P_r s_r."""
-    s = np.empty(len(U))
-    xr = x.copy()
-    for j in range(len(U)):
-        s[j] = U[j] @ xr
-        xr -= P[j] * s[j]
-    return s
+@dataclass
+class FieldUpdate:
+    """The updated rows of some fields, not yet written back (`ReceptiveFields.commit`)."""
+
+    rows: np.ndarray
+    state: np.ndarray
+    n_reg: np.ndarray
+    trusted: np.ndarray
+    predictions: np.ndarray  # each field's own prediction at the sample after its update
+
+    def finite(self) -> bool:
+        return bool(np.isfinite(self.state).all() and np.isfinite(self.predictions).all())
 
 
-def update_field(f: ReceptiveFields, k: int, x: np.ndarray, y: float, w: float, dwdq: float, ddwdqdq: float,
-                 st: Settings) -> float:
-    """Update field k with sample (x, y) at activation w; return the field's own prediction at x after it."""
-    ymz, xmz = _update_means(f, k, x, y, w)
-    yp, e_cv, e, s = _update_regression(f, k, xmz, ymz, w, st)
+def _at(values: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """values[i, index[i]] for each row i."""
+    return values[np.arange(len(index)), index]
+
+
+def _project(x: np.ndarray, U: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """PLS projections of each row's x (shape (A, n)): s_r = U_r . x_r, x_{r+1} = x_r - P_r s_r.
+
+    Returns s (A, R) and the residual inputs x_r (A, R, n)."""
+    A, R, n = U.shape
+    xres = np.empty((A, R, n))
+    s = np.empty((A, R))
+    xres[:, 0] = x
+    for j in range(R):
+        s[:, j] = (U[:, j] * xres[:, j]).sum(axis=1)
+        if j + 1 < R:
+            xres[:, j + 1] = xres[:, j] - P[:, j] * s[:, j, None]
+    return s, xres
+
+
+def update_fields(f: ReceptiveFields, rows: np.ndarray, x: np.ndarray, y: float, w: np.ndarray, dwdq: np.ndarray,
+                  ddwdqdq: np.ndarray, st: Settings) -> FieldUpdate:
+    """The fields in `rows` updated with sample (x, y) at activations w (f itself is not changed)."""
+    block = f.state[rows]
+    b = f.views(block)
+    n_reg = f.n_reg[rows].copy()
+    trusted = f.trusted[rows].copy()
+    live = np.arange(st.n_in)[None, :] < n_reg[:, None]
+
+    ymz, xmz = _update_means(b, x, y, w)
+    yp, e_cv, e, s = _update_regression(b, n_reg, live, xmz, ymz, w, st)
+    trusted |= b.n_data[:, 0] > st.trust_after
     if st.update_D:
-        _update_metric(f, k, x, w, dwdq, ddwdqdq, e_cv, e, s, st)
-    _maybe_add_projection(f, k, st)
-    n_reg = int(f.n_reg[k])
-    lam = f.lam[k, :n_reg]
-    f.n_data[k, :n_reg] = f.n_data[k, :n_reg] * lam + 1.0
-    lam *= st.tau_lambda
-    lam += st.final_lambda * (1.0 - st.tau_lambda)
-    f.touch(k)
-    return yp
+        _update_metric(b, n_reg, live, x, w, dwdq, ddwdqdq, e_cv, e, s, st)
+    _add_projections(b, n_reg, st)
+    live = np.arange(st.n_in)[None, :] < n_reg[:, None]
+    b.n_data[:] = np.where(live, b.n_data * b.lam + 1.0, b.n_data)
+    b.lam[:] = np.where(live, st.tau_lambda * b.lam + st.final_lambda * (1.0 - st.tau_lambda), b.lam)
+
+    return FieldUpdate(rows, block, n_reg, trusted, yp + b.beta0)
 
 
-def _update_means(f: ReceptiveFields, k: int, x: np.ndarray, y: float, w: float) -> tuple[float, np.ndarray]:
-    remembered = f.sum_w[k, 0] * f.lam[k, 0]
+def _update_means(b, x: np.ndarray, y: float, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    remembered = b.sum_w[:, 0] * b.lam[:, 0]
     inv = 1.0 / (remembered + w)
-    mean_x = f.mean_x[k]
-    mean_x[:] = (remembered * mean_x + w * x) * inv
-    xmz = x - mean_x
-    f.var_x[k] = (remembered * f.var_x[k] + w * xmz * xmz) * inv
-    f.beta0[k] = (remembered * f.beta0[k] + w * y) * inv
-    return y - f.beta0[k], xmz
+    b.mean_x[:] = (remembered[:, None] * b.mean_x + w[:, None] * x) * inv[:, None]
+    xmz = x - b.mean_x
+    b.var_x[:] = (remembered[:, None] * b.var_x + w[:, None] * xmz * xmz) * inv[:, None]
+    b.beta0[:] = (remembered * b.beta0 + w * y) * inv
+    return y - b.beta0, xmz
 
 
-def _update_regression(f: ReceptiveFields, k: int, xmz: np.ndarray, ymz: float, w: float,
-                       st: Settings) -> tuple[float, float, float, np.ndarray]:
+def _update_regression(b, n_reg: np.ndarray, live: np.ndarray, xmz: np.ndarray, ymz: np.ndarray, w: np.ndarray,
+                       st: Settings) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Incremental PLS; returns (prediction, leave-one-out error, error after the update, projections)."""
-    n_reg = int(f.n_reg[k])
-    U, P, beta = f.U[k, :n_reg], f.P[k, :n_reg], f.beta[k, :n_reg]
-    lam = f.lam[k, :n_reg]
+    last = n_reg - 1
+    lam = b.lam
+    live3 = live[:, :, None]
     # residual inputs and projections before this sample moves anything
-    xres = np.empty((n_reg, st.n_in))
-    s = np.empty(n_reg)
-    xres[0] = xmz
-    for j in range(n_reg):
-        s[j] = U[j] @ xres[j]
-        if j + 1 < n_reg:
-            xres[j + 1] = xres[j] - P[j] * s[j]
-    # e_cv[j]: the residual after j+1 projections, predicted without this sample (leave-one-out)
-    e_cv = ymz - np.cumsum(beta * s)
-    f.sum_w[k, :n_reg] = f.sum_w[k, :n_reg] * lam + w
-    target = np.empty(n_reg)
-    target[0] = ymz
-    target[1:] = e_cv[:-1]
+    s, xres = _project(xmz, b.U, b.P)
+    s *= live
+    # e_cv[:, j]: the residual after j+1 projections, predicted without this sample (leave-one-out)
+    e_cv = ymz[:, None] - np.cumsum(b.beta * s, axis=1)
+    b.sum_w[:] = np.where(live, b.sum_w * lam + w[:, None], b.sum_w)
+    target = np.empty_like(e_cv)
+    target[:, 0] = ymz
+    target[:, 1:] = e_cv[:, :-1]
 
     # projection directions forget more slowly than the regressions on them
-    sxy = f.SXresYres[k, :n_reg]
-    sxy *= (0.9 + 0.1 * lam)[:, None]
-    sxy += (w * target)[:, None] * xres
-    norm2 = np.square(sxy).sum(axis=1)
-    fine = norm2 > 1e-24  # keep the old direction while its statistics are still all but zero
-    U[fine] = sxy[fine] / np.sqrt(norm2[fine])[:, None]
+    sxy = np.where(live3, b.SXresYres * (0.9 + 0.1 * lam)[:, :, None] + (w[:, None] * target)[:, :, None] * xres,
+                   b.SXresYres)
+    b.SXresYres[:] = sxy
+    norm2 = np.square(sxy).sum(axis=2)
+    fine = live & (norm2 > 1e-24)  # keep the old direction while its statistics are still all but zero
+    b.U[:] = np.where(fine[:, :, None], sxy / np.sqrt(norm2)[:, :, None], b.U)
 
-    ws = w * s
-    SSs2 = f.SSs2[k, :n_reg]
-    SSs2 *= lam
-    SSs2 += ws * s
-    SSYres = f.SSYres[k, :n_reg]
-    SSYres *= lam
-    SSYres += target * ws
-    SSXres = f.SSXres[k, :n_reg]
-    SSXres *= lam[:, None]
-    SSXres += ws[:, None] * xres
-    beta[:] = SSYres / SSs2
-    P[:] = SSXres / SSs2[:, None]
-    f.SSp[k] = lam[-1] * f.SSp[k] + float((ws * ws / SSs2).sum())
+    ws = w[:, None] * s
+    b.SSs2[:] = np.where(live, lam * b.SSs2 + ws * s, b.SSs2)
+    b.SSYres[:] = np.where(live, lam * b.SSYres + target * ws, b.SSYres)
+    b.SSXres[:] = np.where(live3, lam[:, :, None] * b.SSXres + ws[:, :, None] * xres, b.SSXres)
+    b.beta[:] = np.where(live, b.SSYres / b.SSs2, b.beta)
+    b.P[:] = np.where(live3, b.SSXres / b.SSs2[:, :, None], b.P)
+    b.SSp[:] = _at(lam, last) * b.SSp + np.where(live, ws * ws / b.SSs2, 0.0).sum(axis=1)
 
-    s = project(xmz, U, P)
-    used = f.projections_used(k)
-    yp = float(beta[:used] @ s[:used])
-    e_cv_used = float(e_cv[used - 1]) if used else ymz
+    s = _project(xmz, b.U, b.P)[0]
+    s *= live
+    # the last projection predicts only once it has seen 2 * n_in (weighted) samples
+    used = np.where(_at(b.n_data, last) > 2 * st.n_in, n_reg, last)
+    yp = (b.beta * s * (np.arange(st.n_in)[None, :] < used[:, None])).sum(axis=1)
+    e_cv_used = np.where(used > 0, _at(e_cv, np.maximum(used - 1, 0)), ymz)
     e = ymz - yp
-    if f.n_data[k, 0] * (1.0 - f.lam[k, 0]) > 0.1:
-        f.sum_e2[k] = f.sum_e2[k] * lam[-1] + w * e * e
-        sum_e_cv2 = f.sum_e_cv2[k, :n_reg]
-        sum_e_cv2 *= lam
-        sum_e_cv2 += w * e_cv * e_cv
-    if f.n_data[k, 0] > st.trust_after:
-        f.trusted[k] = True
-    return yp + f.beta0[k], e_cv_used, e, s
+    stats = b.n_data[:, 0] * (1.0 - lam[:, 0]) > 0.1
+    b.sum_e2[:] = np.where(stats, b.sum_e2 * _at(lam, last) + w * e * e, b.sum_e2)
+    b.sum_e_cv2[:] = np.where(stats[:, None] & live, b.sum_e_cv2 * lam + w[:, None] * e_cv * e_cv, b.sum_e_cv2)
+    return yp, e_cv_used, e, s
 
 
-def _update_metric(f: ReceptiveFields, k: int, x: np.ndarray, w: float, dwdq: float, ddwdqdq: float, e_cv: float,
-                   e: float, s: np.ndarray, st: Settings) -> None:
+def _update_metric(b, n_reg: np.ndarray, live: np.ndarray, x: np.ndarray, w: np.ndarray, dwdq: np.ndarray,
+                   ddwdqdq: np.ndarray, e_cv: np.ndarray, e: np.ndarray, s: np.ndarray, st: Settings) -> None:
     """One (meta-)gradient step of M on the leave-one-out cost J = E/W + penalty * sum(D^2)."""
-    n_reg = int(f.n_reg[k])
-    n_data, lam = f.n_data[k, :n_reg], f.lam[k, :n_reg]
-    ok = n_data * (1.0 - f.lam[k, 0]) > 0.1  # projections with enough data for their derivative terms
-    if not ok[0]:
+    lam = b.lam
+    ok = live & (b.n_data * (1.0 - lam[:, :1]) > 0.1)  # projections with enough data for their derivative terms
+    step = ok[:, 0]  # fields with enough data for any step
+    if not step.any():
         return
-    SSs2, H, r = f.SSs2[k, :n_reg], f.H[k, :n_reg], f.r[k, :n_reg]
-    Ps = np.where(ok, s / SSs2, 0.0)
-    Pse = e * Ps
-    h = w * float(Ps @ s)
-    W = f.sum_w[k, 0]
-    sum_e_cv2 = f.sum_e_cv2[k]
-    if n_reg == 1:
-        E = sum_e_cv2[0]
-    else:
-        E = sum_e_cv2[n_reg - 1] if n_data[n_reg - 1] > 2 * st.n_in else sum_e_cv2[n_reg - 2]
+    Ps = np.where(ok, s / b.SSs2, 0.0)
+    Pse = e[:, None] * Ps
+    h = w * (Ps * s).sum(axis=1)
+    W = b.sum_w[:, 0]
+    last = n_reg - 1
+    E = _at(b.sum_e_cv2, np.maximum(np.where(_at(b.n_data, last) > 2 * st.n_in, last, last - 1), 0))
     # while the fit is still far better than its leave-one-out error, the gradient is not to be trusted
-    transient = min(1.0, (f.sum_e2[k] / (E + 1e-10)) ** 4)
+    transient = np.minimum(1.0, (b.sum_e2 / (E + 1e-10)) ** 4)
     e_cv2 = e_cv * e_cv
-    dJ1dw = (-E / W + e_cv2 - float(2.0 * (Pse @ H) + 2.0 * (Ps * Ps) @ r)) / W
+    dJ1dw = (-E / W + e_cv2 - (2.0 * Pse * b.H + 2.0 * Ps * Ps * b.r).sum(axis=1)) / W
     wW = w / W
 
     mask = st.mask
-    M, D, alpha = f.M[k], f.D[k], f.alpha[k]
-    dx = x - f.c[k]
-    dqdM = 2.0 * np.outer(M @ dx, dx)
-    dwdM = dqdM * dwdq
-    dJdM = np.where(mask, wW * 4.0 * st.penalty * (M @ D) + dJ1dw * dwdM, 0.0)
+    M, D, alpha = b.M, b.D, b.alpha
+    dx = x - b.c
+    dqdM = 2.0 * (M * dx[:, None, :]).sum(axis=2)[:, :, None] * dx[:, None, :]
+    dwdM = dqdM * dwdq[:, None, None]
+    dJdM = np.where(mask, (wW * 4.0 * st.penalty)[:, None, None] * (M @ D) + dJ1dw[:, None, None] * dwdM, 0.0)
+    tr = transient[:, None, None]
+    cell = mask & step[:, None, None]  # the entries of M that take a step
 
     if st.meta:
-        sPse = float(s @ Pse)
-        ddJ1dwdw = (2.0 * (e * e * h / w - e_cv2 / W) + E / (W * W) + float(4.0 * (Pse / W + Ps * sPse) @ H)) / W
+        sPse = (s * Pse).sum(axis=1)
+        ddJ1dwdw = (2.0 * (e * e * h / w - e_cv2 / W) + E / (W * W)
+                    + (4.0 * (Pse / W[:, None] + Ps * sPse[:, None]) * b.H).sum(axis=1)) / W
         M2 = M * M
-        ddJ2dMdM = 4.0 * st.penalty * (np.diag(D)[None, :] + M2.sum(axis=1)[:, None] + M2)
-        ddwdMdM = ddwdqdq * dqdM * dqdM + 2.0 * dwdq * (dx * dx)[None, :]
-        ddJdMdM = wW * ddJ2dMdM + dJ1dw * ddwdMdM + ddJ1dwdw * dwdM * dwdM
+        ddJ2dMdM = 4.0 * st.penalty * (np.diagonal(D, axis1=1, axis2=2)[:, None, :] + M2.sum(axis=2)[:, :, None] + M2)
+        ddwdMdM = ddwdqdq[:, None, None] * dqdM * dqdM + 2.0 * dwdq[:, None, None] * (dx * dx)[:, None, :]
+        ddJdMdM = (wW[:, None, None] * ddJ2dMdM + dJ1dw[:, None, None] * ddwdMdM
+                   + ddJ1dwdw[:, None, None] * dwdM * dwdM)
         # incremental delta-bar-delta (Sutton 1992) with the reference's clipping
-        b, h_meta = f.b[k], f.h_meta[k]
-        step = np.clip(st.meta_rate * transient * dJdM * h_meta, -0.1, 0.1)
-        b[mask] = np.clip(b - step, -10.0, 10.0)[mask]
-        alpha[mask] = np.exp(b[mask])
-        decay = np.maximum(0.0, 1.0 - alpha * ddJdMdM * transient)
-        h_meta[mask] = (h_meta * decay - alpha * transient * dJdM)[mask]
+        rate_step = np.clip(st.meta_rate * tr * dJdM * b.h_meta, -0.1, 0.1)
+        b.b[:] = np.where(cell, np.clip(b.b - rate_step, -10.0, 10.0), b.b)
+        alpha[:] = np.where(cell, np.exp(b.b), alpha)
+        decay = np.maximum(0.0, 1.0 - alpha * ddJdMdM * tr)
+        b.h_meta[:] = np.where(cell, b.h_meta * decay - alpha * tr * dJdM, b.h_meta)
 
-    delta = alpha * transient * dJdM
-    too_big = mask & (delta > 0.1 * np.abs(M[mask]).max())  # a step that would widen the field too fast
-    alpha[too_big] *= 0.5
-    M -= np.where(too_big | ~mask, 0.0, delta)
-    D[:] = M.T @ M
+    delta = alpha * tr * dJdM
+    largest = np.where(mask, np.abs(M), 0.0).max(axis=(1, 2))
+    too_big = cell & (delta > 0.1 * largest[:, None, None])  # a step that would widen the field too fast
+    alpha[:] = np.where(too_big, 0.5 * alpha, alpha)
+    M -= np.where(cell & ~too_big, delta, 0.0)
+    D[:] = np.swapaxes(M, 1, 2) @ M
 
-    H[ok] = (lam * H + (w / (1.0 - h)) * s * e_cv * transient)[ok]
-    r[ok] = (lam * r + (w * w * e_cv2 / (1.0 - h)) * s * s * transient)[ok]
+    trace = ok & step[:, None]
+    scale = (w / (1.0 - h) * transient)[:, None]
+    b.H[:] = np.where(trace, lam * b.H + scale * s * e_cv[:, None], b.H)
+    b.r[:] = np.where(trace, lam * b.r + scale * w[:, None] * e_cv2[:, None] * s * s, b.r)
 
 
-def _maybe_add_projection(f: ReceptiveFields, k: int, st: Settings) -> None:
-    """Add a projection when the last one cut the leave-one-out error below add_threshold of the one before."""
-    n_reg = int(f.n_reg[k])
-    if n_reg >= st.n_in:
+def _add_projections(b, n_reg: np.ndarray, st: Settings) -> None:
+    """A field gains a projection when its last one cut the leave-one-out error below add_threshold of the
+    one before, once that projection has seen nearly all the field's data."""
+    grow = np.flatnonzero(n_reg < st.n_in)
+    if len(grow) == 0:
         return
-    sum_e_cv2, sum_w, n_data, lam = f.sum_e_cv2[k], f.sum_w[k], f.n_data[k], f.lam[k]
-    mse_last = sum_e_cv2[n_reg - 1] / sum_w[n_reg - 1] + 1e-10
-    mse_before = sum_e_cv2[n_reg - 2] / sum_w[n_reg - 2] + 1e-10
-    if (mse_last < st.add_threshold * mse_before and n_data[n_reg - 1] > 0.99 * n_data[0]
-            and n_data[n_reg - 1] * (1.0 - lam[n_reg - 1]) > 0.5):
-        f.SSs2[k, n_reg] = st.init_S2
-        f.U[k, n_reg] = 0.0
-        f.U[k, n_reg, n_reg] = 1.0
-        f.P[k, n_reg] = 0.0
-        f.P[k, n_reg, n_reg] = 1.0
-        f.sum_w[k, n_reg] = 1e-10
-        f.lam[k, n_reg] = st.init_lambda
-        f.n_reg[k] = n_reg + 1
-        f.SSp[k] = 0.0
+    last, before = n_reg[grow] - 1, n_reg[grow] - 2
+    mse_last = _at(b.sum_e_cv2[grow], last) / _at(b.sum_w[grow], last) + 1e-10
+    mse_before = _at(b.sum_e_cv2[grow], before) / _at(b.sum_w[grow], before) + 1e-10
+    n_last = _at(b.n_data[grow], last)
+    add = ((mse_last < st.add_threshold * mse_before) & (n_last > 0.99 * b.n_data[grow, 0])
+           & (n_last * (1.0 - _at(b.lam[grow], last)) > 0.5))
+    for i in grow[add]:
+        j = int(n_reg[i])
+        b.SSs2[i, j] = st.init_S2
+        b.U[i, j] = 0.0
+        b.U[i, j, j] = 1.0
+        b.P[i, j] = 0.0
+        b.P[i, j, j] = 1.0
+        b.sum_w[i, j] = 1e-10
+        b.lam[i, j] = st.init_lambda
+        b.SSp[i] = 0.0
+        n_reg[i] = j + 1
