@@ -121,7 +121,7 @@ class LWPR:
     def update(self, x: Any, y: Any) -> np.ndarray:
         """Learn one sample; returns the model's prediction at x from the fields it updated (as the reference)."""
         xn, yn = self._input(x), self._output(y)
-        # overflow is caught below as a non-finite state, and then undone: no warning on the way
+        # an overflow shows as a non-finite result, and then nothing is written: no warning on the way
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             predictions = self._learn(xn, yn, x, y)
         self.n_updates += 1

@@ -1,8 +1,8 @@
 """The receptive fields of one LWPR output, stored as stacked arrays (one row per field).
 
 Rows make the hot paths vectorised: the activation of every field and the prediction are a few
-numpy operations over all rows, whatever the number of fields. A field's update works on views
-of its rows. Notation follows Vijayakumar, D'Souza & Schaal (2005), in normalised units:
+numpy operations over all rows, whatever the number of fields; an update gathers the rows a
+sample reaches into one block (`views`) and writes it back (`commit`). Notation follows Vijayakumar, D'Souza & Schaal (2005), in normalised units:
 
 - `c` centre, `D = M^T M` distance metric (M upper triangular, or diagonal), `alpha` its learning
   rates, `b = log(alpha)` and `h_meta` the second-order (meta) learning traces;
@@ -26,7 +26,8 @@ import numpy as np
 if TYPE_CHECKING:
     from .lwpr_update import FieldUpdate
 
-# name -> shape after the field axis, in units of n_in ("n") or of the projection capacity ("R" = n_in)
+# The named arrays, by the shape of one field's entry (a field has at most n_in projections):
+# (n_in,), (n_in, n_in), (projections, n_in), (projections,), and scalars; then the integer/boolean ones.
 VECTORS = ("c", "mean_x", "var_x")
 MATRICES = ("M", "D", "alpha", "b", "h_meta")
 PROJECTION_VECTORS = ("U", "P", "SXresYres", "SSXres")
@@ -87,8 +88,8 @@ class ReceptiveFields:
     """All receptive fields of one output; `count` rows are in use.
 
     Every float of a field lives in one row of `state`, and each named array (`c`, `M`, `U`, ...)
-    is a view of its columns: saving, restoring or checking a field for non-finite numbers is one
-    operation, not one per array.
+    is a view of its columns: gathering fields, writing them back or checking them for non-finite
+    numbers is one operation, not one per array.
     """
 
     def __init__(self, n_in: int, capacity: int = 8) -> None:
