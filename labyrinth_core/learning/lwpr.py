@@ -225,6 +225,9 @@ class LWPR:
     def from_dict(cls, data: dict[str, Any]) -> "LWPR":
         if data.get("format") != FORMAT:
             raise ValueError(f"not an LWPR state of format {FORMAT!r}: {data.get('format')!r}")
+        missing = {"n_in", "n_out", "n_updates", "config", "outputs"} - set(data)
+        if missing:
+            raise ValueError(f"LWPR state lacks {sorted(missing)}")
         config = LWPRConfig.model_validate(data["config"])
         model = cls(int(data["n_in"]), int(data["n_out"]), config)
         if len(data["outputs"]) != model.n_out:

@@ -37,7 +37,7 @@ class LWPRConfig(BaseModel):
     final_lambda: float = Field(0.99999, gt=0, le=1, description="forgetting factor it tends to")
     tau_lambda: float = Field(0.9999, gt=0, le=1, description="rate of that annealing, per update of the field")
     penalty: float = Field(1e-6, ge=0, description="weight of the sum of squared D entries in the field's cost")
-    meta: bool = Field(False, description="learn the distance metric's learning rates too (incremental delta-bar-delta)")
+    meta: bool = Field(False, description="learn the metric's learning rates too (incremental delta-bar-delta)")
     meta_rate: float = Field(250.0, gt=0, description="learning rate of that second-order learning")
     diag_only: bool = Field(True, description="learn only the diagonal of the distance metric")
     update_D: bool = Field(True, description="learn the distance metric at all (off: every field keeps init_D)")

@@ -2,7 +2,8 @@
 
 Rows make the hot paths vectorised: the activation of every field and the prediction are a few
 numpy operations over all rows, whatever the number of fields; an update gathers the rows a
-sample reaches into one block (`views`) and writes it back (`commit`). Notation follows Vijayakumar, D'Souza & Schaal (2005), in normalised units:
+sample reaches into one block (`views`) and writes it back (`commit`). Notation follows
+Vijayakumar, D'Souza & Schaal (2005), in normalised units:
 
 - `c` centre, `D = M^T M` distance metric (M upper triangular, or diagonal), `alpha` its learning
   rates, `b = log(alpha)` and `h_meta` the second-order (meta) learning traces;

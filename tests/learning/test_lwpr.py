@@ -130,6 +130,11 @@ def test_a_state_that_does_not_fit_is_refused() -> None:
         LWPR.from_dict({**state, "n_in": 2})
     with pytest.raises(ValueError, match="format"):
         LWPR.from_dict({**state, "format": "pickle"})
+    with pytest.raises(ValueError, match="lacks"):
+        LWPR.from_dict({k: v for k, v in state.items() if k != "outputs"})
+    fields = state["outputs"][0]
+    with pytest.raises(ValueError, match="non-finite"):
+        LWPR.from_dict({**state, "outputs": [{**fields, "beta0": [float("nan")] * len(fields["beta0"])}]})
 
 
 def test_predict_many_agrees_with_predict() -> None:
