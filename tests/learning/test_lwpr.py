@@ -69,7 +69,8 @@ def test_of_two_fields_overlapping_above_w_prune_the_one_with_the_larger_error_g
     assert model.n_rfs == 2
     model.update([0.25], 0.25)  # both activated exp(-12.5 * 0.0625) = 0.46 > w_prune
     assert model.n_rfs == 1
-    assert model.to_dict()["outputs"][0]["c"] == [[0.0]] or abs(model.to_dict()["outputs"][0]["c"][0][0]) < 0.1
+    [[centre]] = model.to_dict()["outputs"][0]["c"]
+    assert abs(centre) <= 0.1, "the field with error statistics stays"
 
 
 def test_nothing_prunes_with_the_reference_default_w_prune() -> None:
