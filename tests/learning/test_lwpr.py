@@ -60,14 +60,14 @@ def test_a_field_is_made_only_where_no_field_is_activated_above_w_gen() -> None:
 
 
 def test_of_two_fields_overlapping_above_w_prune_the_one_with_the_larger_error_goes() -> None:
-    model = LWPR(1, 1, LWPRConfig(init_D=25.0, w_gen=0.1, w_prune=0.4, update_D=False))
+    model = LWPR(1, 1, LWPRConfig(init_D=25.0, w_gen=0.1, w_prune=0.35, update_D=False))
     rng = np.random.default_rng(0)
     for x in rng.uniform(-0.1, 0.1, 300):  # one field at 0, with error statistics
         model.update([x], x)
     assert model.n_rfs == 1
     model.update([0.5], 0.5)  # a young field: no error statistics yet
     assert model.n_rfs == 2
-    model.update([0.25], 0.25)  # both activated exp(-12.5 * 0.0625) = 0.46 > w_prune
+    model.update([0.3], 0.3)  # both activated above w_prune, the young field the more (0.61 against 0.39)
     assert model.n_rfs == 1
     [[centre]] = model.to_dict()["outputs"][0]["c"]
     assert abs(centre) <= 0.1, "the field with error statistics stays"
