@@ -1,6 +1,6 @@
-"""`labyrinth bench sim|agent`: throughput benchmarks that print the figures the project quotes.
+"""`labyrinth bench sim|agent|lwpr`: throughput benchmarks that print the figures the project quotes.
 
-The measuring is the library's (experiments.bench_sim, experiments.bench_agent); this module
+The measuring is the library's (experiments.bench_sim, experiments.bench_agent, experiments.bench_lwpr); this module
 declares the commands, checks their options and prints the figures.
 """
 
@@ -25,6 +25,15 @@ AGENT_HELP = (
     "one action step, and a whole headless agent game (x real time)"
 )
 
+LWPR_HELP = "LWPR on the 2-D cross benchmark, with its update and predict costs"
+LWPR_DESCRIPTION = (
+    "Train LWPR (learning/lwpr.py) on the classic cross function, y = max(exp(-10 x1^2), exp(-50 x2^2), "
+    "1.25 exp(-5 (x1^2 + x2^2))), with 20 passes of 1,000 fresh noisy samples (D = 50 I, alpha = 250, "
+    "w_gen = 0.2), then print its test MSE on the 41 x 41 grid and its receptive fields (the reference C "
+    "implementation: 0.0026-0.0031 with 54-57), and the cost of an update and of a prediction, each as a "
+    "ratio to a numpy matrix-vector product of the same size measured in the same run. Takes about 10 s."
+)
+
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="measure throughput (simulators, learners) on this machine",
@@ -38,6 +47,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     agent = bsub.add_parser("agent", help=AGENT_HELP, description=AGENT_HELP)
     _add_agent_options(agent)
     agent.set_defaults(func=run_agent)
+    lwpr = bsub.add_parser("lwpr", help=LWPR_HELP, description=LWPR_DESCRIPTION)
+    add_seed(lwpr, "seed of the training samples (default: %(default)s)")
+    add_json(lwpr, "print the figures as one JSON object")
+    lwpr.set_defaults(func=run_lwpr)
 
 
 # -- bench sim -----------------------------------------------------------------------------
@@ -118,4 +131,21 @@ def run_agent(args: argparse.Namespace) -> int:
     print(f"  one action step:                          {f['action_us']:8.1f} us   (target <= 30)")
     print(f"  headless agent game:                      {f['realtime_factor']:8.1f} x real time (target >= 200), "
           f"{f['steps_per_s']:,} steps/s, {f['games_completed']}/{f['games']} games completed")
+    return 0
+
+
+# -- bench lwpr ----------------------------------------------------------------------------
+def run_lwpr(args: argparse.Namespace) -> int:
+    from ..experiments.bench_lwpr import bench_lwpr
+
+    f = bench_lwpr(args.seed)
+    if args.json:
+        print_json(f)
+        return 0
+    print(f"cross: test MSE {f['cross_test_mse']:.4f} with {f['cross_rfs']} receptive fields (seed {f['seed']}; "
+          "the reference C LWPR: 0.0026-0.0031 with 54-57)")
+    print(f"  update:  {f['updates_per_s']:8,.0f} per s ({f['update_us']:.0f} us, {f['update_per_dot']:.0f}x a numpy "
+          "dot of the same size)")
+    print(f"  predict: {f['predict_us']:8.1f} us ({f['predict_per_dot']:.0f}x that dot); a 6-D model with "
+          f"{f['small6d_rfs']} fields: {f['small6d_predict_us']:.1f} us ({f['small6d_predict_per_dot']:.0f}x)")
     return 0

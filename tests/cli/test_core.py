@@ -87,6 +87,22 @@ def test_bench_sim_json_contract(capsys):
     assert code == 0 and "board-steps/s" in text
 
 
+def test_bench_lwpr_prints_the_cross_figures(capsys, monkeypatch):
+    import labyrinth_core.experiments.bench_lwpr as bench_lwpr
+
+    figures = {"seed": 4, "cross_test_mse": 0.00291, "cross_rfs": 57, "train_s": 9.0, "updates_per_s": 2000.0,
+               "update_us": 500.0, "predict_us": 13.0, "dot_us": 0.7, "predict_per_dot": 18.6, "update_per_dot": 714.0,
+               "small6d_rfs": 8, "small6d_predict_us": 12.0, "small6d_predict_per_dot": 17.0}
+    seeds = []
+    monkeypatch.setattr(bench_lwpr, "bench_lwpr", lambda seed: seeds.append(seed) or dict(figures, seed=seed))
+    code, out, _ = run(capsys, "bench", "lwpr", "--seed", "4", "--json")
+    assert code == 0 and json.loads(out)["cross_test_mse"] == 0.00291 and seeds == [4]
+    code, text, _ = run(capsys, "bench", "lwpr")
+    assert code == 0 and "test MSE 0.0029 with 57 receptive fields" in text and "per s" in text
+    code, _, err = run(capsys, "bench", "lwpr", "--seed", "-1")
+    assert code == 2 and "--seed must be 0 or more" in err
+
+
 def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
     (action,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
     return action.choices
@@ -96,7 +112,7 @@ def test_one_parser_tree_lists_every_command_in_a_fixed_order():
     commands = _subcommands(build_parser())
     assert list(commands) == ["mazes", "play", "bench", "demos", "teacher", "segment", "segment-stats", "check-maze",
                               "experiment", "serve"]
-    assert list(_subcommands(commands["bench"])) == ["sim", "agent"]
+    assert list(_subcommands(commands["bench"])) == ["sim", "agent", "lwpr"]
     assert list(_subcommands(commands["experiment"])) == ["observe"]
     assert list(_subcommands(commands["demos"])) == ["list", "show", "validate", "stats", "delete", "replay"]
     # Every parser built is the same tree: nothing is registered on the side.
