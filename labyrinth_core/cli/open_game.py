@@ -3,10 +3,12 @@ and the maze the game is shown on (--maze, or the built-in maze the game names).
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from ..demos.gamefile import GameFile, GameMeta, load_game
-from ..demos.store import DemoStore
+from ..demos.store import AmbiguousIdError, DemoStore
 from ..errors import GameFileError, LabyrinthError
 from ..sim.maze import Maze, builtin_maze_names, load_maze
 
@@ -33,10 +35,20 @@ def maze_of(meta: GameMeta, option: str | None) -> Maze:
     return maze
 
 
+@contextmanager
+def asking_for_maze() -> Iterator[None]:
+    """Looking up a store id: an id stored for several mazes is told apart with --maze."""
+    try:
+        yield
+    except AmbiguousIdError as exc:
+        raise LabyrinthError(f"{exc.problem}: say which with --maze") from None
+
+
 def open_game(text: str, maze_option: str | None, store: DemoStore) -> tuple[GameFile, Maze]:
     """A game by store id (looked up under --maze's name when given) or by path, and its maze."""
     if is_game_path(text):
         game = load_game(text)
     else:
-        game = store.load(text, load_maze(maze_option).name if maze_option else None)
+        with asking_for_maze():
+            game = store.load(text, load_maze(maze_option).name if maze_option else None)
     return game, maze_of(game.meta, maze_option)

@@ -89,6 +89,18 @@ class LoadedGames(NamedTuple):
     skipped: list[BadFile]
 
 
+class AmbiguousIdError(GameFileError):
+    """An id stored for several mazes: the caller has to say which maze (callers name that their own way)."""
+
+    def __init__(self, game_id: str, mazes: Sequence[str]) -> None:
+        self.game_id, self.mazes = game_id, list(mazes)
+        super().__init__(f"{self.problem}: say which maze")
+
+    @property
+    def problem(self) -> str:
+        return f"demonstration {self.game_id!r} exists for several mazes ({', '.join(self.mazes)})"
+
+
 def describe_skipped(skipped: Sequence[BadFile], most: int = 3) -> str:
     """One line for readers to print: 'skipped 2 unreadable game files: a.npz, b.npz' ('' if none)."""
     if not skipped:
@@ -236,8 +248,7 @@ class DemoStore:
         self.check_id(game_id)
         found = [f / f"{game_id}.npz" for f in self._folders(maze) if (f / f"{game_id}.npz").is_file()]
         if len(found) > 1:
-            names = ", ".join(p.parent.name for p in found)
-            raise GameFileError(f"demonstration {game_id!r} exists for several mazes ({names}): say which maze")
+            raise AmbiguousIdError(game_id, [p.parent.name for p in found])
         if not found:
             where = f"maze {maze!r}" if maze else "any maze"
             raise GameFileError(f"no demonstration {game_id!r} for {where} in {self.root}")
