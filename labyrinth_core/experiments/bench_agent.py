@@ -74,14 +74,16 @@ def time_agent_game(maze: Maze, agent: PrimitiveAgent, seed: int) -> dict:
 def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, seed: int = 0,
                 demos_dir: str | None = None, memory_size: int = 1500, queries: int = 2000,
                 database_games: int | None = None) -> dict:
-    """The figures of `labyrinth bench agent`: selection_us, action_us, realtime_factor, and context."""
+    """The figures of `labyrinth bench agent`: selection_us, action_us, realtime_factor, and context
+    (skipped_files: the database's unreadable files, each {path, reason})."""
     from ..sim.maze import load_maze
     from ..demos.store import DemoStore
-    from ..learning.build import agent_from_instances, database, observed_instances, pick_demos
+    from ..learning.build import agent_from_instances, database_listing, observed_instances, pick_demos
 
     maze = load_maze(maze_name)
     store = DemoStore(demos_dir)
-    entries = database(store, maze)[:database_games]
+    usable, skipped = database_listing(store, maze)
+    entries = usable[:database_games]
     rng = np.random.default_rng(seed)
     all_games = [store.load(e.id, maze) for e in entries]
     pool = observed_instances(all_games, maze)
@@ -112,4 +114,5 @@ def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, 
         "games_completed": sum(r["completed"] for r in runs),
         "maze": maze.name,
         "targets": {"selection_us": "<= 100", "action_us": "<= 30", "realtime_factor": ">= 200"},
+        "skipped_files": [{"path": str(b.path), "reason": b.reason} for b in skipped],
     }

@@ -13,7 +13,7 @@ from ..demos.gamefile import GameFile
 from ..sim.maze import Maze
 from ..segmentation.primitives import PrimitiveInstance
 from ..sim.progress import PathProgress
-from ..demos.store import DemoEntry, DemoStore
+from ..demos.store import DemoEntry, DemoStore, Listing
 from .agent import PrimitiveAgent
 from .config import LearnerConfig
 from .pieces import continuations, straight_pieces
@@ -67,11 +67,17 @@ def pick_demos(entries: Sequence[DemoEntry], k: int, rng: np.random.Generator) -
     return [entries[int(i)] for i in sorted(idx)]
 
 
-def database(store: DemoStore, maze: Maze, player: str | None = None) -> list[DemoEntry]:
-    """The maze's completed demonstrations (optionally one player's, or a prefix like 'teacher:')."""
-    entries = [e for e in store.list(maze.name, player=player) if e.meta.result.completed]
-    entries = [e for e in entries if e.meta.maze_hash == maze.geometry_hash()]
+def database_listing(store: DemoStore, maze: Maze, player: str | None = None) -> Listing:
+    """The maze's completed demonstrations (optionally one player's, or a prefix like 'teacher:'),
+    and the unreadable files skipped on the way (for the caller to report)."""
+    found, skipped = store.scan(maze.name, player=player)
+    entries = [e for e in found if e.meta.result.completed and e.meta.maze_hash == maze.geometry_hash()]
     if not entries:
         who = f" by {player!r}" if player else ""
         raise LearningError(f"no completed demonstrations{who} for maze {maze.name!r} in {store.root}")
-    return entries
+    return Listing(entries, skipped)
+
+
+def database(store: DemoStore, maze: Maze, player: str | None = None) -> list[DemoEntry]:
+    """The entries of `database_listing`, for callers that do not report skipped files."""
+    return database_listing(store, maze, player).entries

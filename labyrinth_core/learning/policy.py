@@ -6,6 +6,9 @@ Its arguments are comma-separated key=value pairs, all optional:
   demos=A+B   learn from these demonstration ids instead
   maze=NAME   the maze whose demonstrations to use (default brio-medium): use the maze you play
   dir=PATH    the demonstration database (default: the shipped demos/)
+
+Unreadable files in the database are skipped; the agent's `skipped_files` lists them (each a
+`BadFile`, with the reason) for the caller to report.
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ import numpy as np
 
 from ..errors import PolicyError
 from ..sim.maze import DEFAULT_MAZE, load_maze
-from ..demos.store import DemoStore
+from ..demos.store import BadFile, DemoStore
 
 KEYS = ("k", "seed", "demos", "maze", "dir")
 
@@ -31,11 +34,12 @@ def parse_spec(args: str) -> dict[str, str]:
 
 def make_agent_policy(args: str):  # noqa: ANN201 - a Policy
     """`agent[:ARGS]`, as POLICIES names it."""
-    from .build import agent_from_games, database, pick_demos
+    from .build import agent_from_games, database_listing, pick_demos
 
     spec = parse_spec(args)
     maze = load_maze(spec.get("maze", DEFAULT_MAZE))
     store = DemoStore(spec.get("dir"))
+    skipped: list[BadFile] = []  # named ids are loaded as named: a bad one is an error, not a skip
     if "demos" in spec:
         if "k" in spec:
             raise PolicyError("give either k= or demos=, not both")
@@ -48,9 +52,11 @@ def make_agent_policy(args: str):  # noqa: ANN201 - a Policy
             raise PolicyError("agent k= and seed= must be integers") from None
         if seed < 0:  # numpy's SeedSequence takes non-negative integers only
             raise PolicyError(f"agent seed= must be 0 or more, got {seed}")
-        entries = pick_demos(database(store, maze), k, np.random.default_rng(seed))
+        usable, skipped = database_listing(store, maze)
+        entries = pick_demos(usable, k, np.random.default_rng(seed))
         ids = [e.id for e in entries]
         games = [store.load(e.id, maze) for e in entries]
     agent = agent_from_games(maze, games, name="agent:observe")
     agent.check_start = True
+    agent.skipped_files = skipped
     return agent
