@@ -3,17 +3,23 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
+from ..demos.store import BadFile
 from ..errors import LabyrinthError
-from .options import add_demos_dir, add_json, add_maze, add_seed, file_on_the_path, print_json, require_at_least_one
+from .options import (
+    add_demos_dir, add_json, add_maze, add_seed, file_on_the_path, print_json, print_skipped, refuse_database_output,
+    require_at_least_one,
+)
 
 OBSERVE_DESCRIPTION = (
     "For each number of demonstrations k and each trial, pick k games at random (seeded) from "
     "the database, learn from them (segment into primitives, memory, action generator) and play test games "
     "under the game protocol. Writes results.csv, summary.json, observe_bars.png and observe_games.png "
     "into --out, prints mean ± std of the game time with penalties, hole falls and resets per k. "
-    "Finished trials are kept in --out/trials: run the same command again to resume."
+    "Finished trials are kept in --out/trials: run the same command again to resume (refused if the settings or "
+    "the demonstrations changed; --fresh, or its alias --restart, starts again)."
 )
 
 
@@ -70,18 +76,17 @@ def results_folder(text: str) -> Path:
 
 def learner_config(text: str | None):  # noqa: ANN201 - LearnerConfig
     """The default learner settings with the overrides of a JSON object (nested like LearnerConfig)."""
-    import json
-
     from pydantic import ValidationError
 
     from ..learning.config import LearnerConfig
+    from ..strict_json import parse_json
 
     if not text:
         return LearnerConfig()
     try:
-        update = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise LabyrinthError(f"--learner is not valid JSON: {exc.msg} at column {exc.colno}") from None
+        update = parse_json(text)
+    except ValueError as exc:  # any failure, deep nesting and overlong numbers included
+        raise LabyrinthError(f"--learner is not valid JSON: {exc}") from None
     if not isinstance(update, dict):
         raise LabyrinthError("--learner must be a JSON object, e.g. '{\"metric\": {\"position\": 50}}'")
     base = LearnerConfig().model_dump()
@@ -123,13 +128,15 @@ def _add_observe_options(p: argparse.ArgumentParser) -> None:
                    help="override learner settings, e.g. '{\"metric\": {\"velocity\": 1}}' or, for the paper's plain "
                    "memory lookup, '{\"subgoal\": {\"progress_window\": null}, \"failure_scale\": null}' "
                    "(see labyrinth_core/learning/config.py)")
-    p.add_argument("--fresh", action="store_true", help="discard finished trials in --out and start again")
+    p.add_argument("--fresh", "--restart", action="store_true",
+                   help="discard finished trials in --out and start again (--restart is the same)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_json(p, "print summary.json instead of the table")
 
 
 def run_observe(args: argparse.Namespace) -> int:
-    from ..experiments.observe import ObserveConfig, format_summary, run_experiment
+    from ..experiments.observe import ObserveConfig, TooFewDemonstrations, format_summary, run_experiment
+    from ..experiments.trials import ResumeRefused
     from ..viz.observe_figures import draw_observe_figures
 
     require_at_least_one(args, "trials", "games", "jobs")
@@ -140,15 +147,23 @@ def run_observe(args: argparse.Namespace) -> int:
         learner = learner.model_copy(update={"subgoal": learner.subgoal.model_copy(update={"neighbours": args.neighbours})})
     extra = {}
     if args.max_seconds is not None:
-        if not args.max_seconds > 0:
-            raise LabyrinthError(f"--max-seconds must be positive, got {args.max_seconds}")
+        if not 0 < args.max_seconds < math.inf:  # an endless cap never ends an agent's game that goes nowhere
+            raise LabyrinthError(f"--max-seconds must be a positive finite number, got {args.max_seconds}")
         extra["max_game_seconds"] = args.max_seconds
+    refuse_database_output("--out", args.out, args.demos_dir)
     demos_dir = None if args.demos_dir is None else str(args.demos_dir)
     cfg = ObserveConfig(maze=args.maze, demos=args.demos, trials=args.trials, games=args.games,
                         seed=args.seed, player=args.player, demos_dir=demos_dir,
                         figure_demos=max(1, args.figure_demos), learner=learner, **extra)
-    summary = run_experiment(cfg, args.out, jobs=args.jobs, fresh=args.fresh, progress=not args.no_progress,
-                             draw=draw_observe_figures)
+    try:
+        summary = run_experiment(cfg, args.out, jobs=args.jobs, fresh=args.fresh, progress=not args.no_progress,
+                                 draw=draw_observe_figures)
+    except TooFewDemonstrations as exc:
+        raise LabyrinthError(f"--demos goes up to {exc.wanted} but the database has {exc.available} usable games"
+                             ) from None
+    except ResumeRefused as exc:
+        raise LabyrinthError(f"{exc.problem}: use another --out, or --fresh to discard its trials") from None
+    print_skipped([BadFile(Path(b["path"]), b["reason"]) for b in summary["skipped_files"]])
     if args.json:
         print_json(summary)
     else:

@@ -3,10 +3,11 @@
 For each number of demonstrations k and each trial, k games are picked at random (seeded) from
 the database, an agent learns from them, and it plays test games under the game protocol.
 Every (k, trial) is one trial of `trials.run_trials`, run in parallel processes; each finished
-trial is written to `trials/` at once, so an interrupted run resumes where it stopped.
+trial is written to `trials/` at once, so an interrupted run resumes where it stopped (with the
+same settings on the same demonstrations: `TrialFolder` refuses anything else).
 
 Outputs in the folder: `results.csv` (one row per test game), `summary.json` (config, seeds,
-per-k statistics) and the agent's games of the Figure-4 trial as game files in `figure/`; the
+per-k statistics, the database files skipped as unreadable) and the agent's games of the Figure-4 trial as game files in `figure/`; the
 caller's `draw` makes the pictures from them (`viz.observe_figures`: observe_bars.png and
 observe_games.png).
 """
@@ -17,7 +18,6 @@ import csv
 import functools
 import hashlib
 import io
-import json
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import NamedTuple
@@ -25,9 +25,10 @@ from typing import NamedTuple
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from ..demos.atomic import atomic_write_text
-from ..sim.game import GameRules
+from ..sim.game import GameResult, GameRules
 from ..learning.config import LearnerConfig
+from ..strict_json import dumps_json
+from ..demos.store import BadFile, DemoEntry, inputs_fingerprint
 from .trials import ExperimentError, TrialFolder, run_trials, trial_seeds
 
 SUMMARY_FORMAT = 1
@@ -49,7 +50,37 @@ class ObserveConfig(BaseModel):
 
     def fingerprint(self) -> str:
         keep = self.model_dump(mode="json", exclude={"figure_demos"})
-        return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()[:16]
+        return hashlib.sha256(dumps_json(keep, sort_keys=True).encode()).hexdigest()[:16]
+
+
+class TooFewDemonstrations(ExperimentError):
+    """More demonstrations asked for (`demos`) than the database has usable games."""
+
+    def __init__(self, wanted: int, available: int) -> None:
+        self.wanted, self.available = wanted, available
+        super().__init__(f"demos goes up to {wanted} but the database has {available} games")
+
+
+class TestGameRecord(GameResult):
+    """One test game of a trial, as `run_trial` records it."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+
+    game: int
+    seed: int
+    primitives: int
+
+
+class TrialRecord(BaseModel):
+    """What `run_trial` returns and trials/<k>-<t>.json holds: a file that does not fit is run again."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+
+    demos: int
+    trial: int
+    demo_ids: list[str]
+    instances: int
+    games: list[TestGameRecord]
 
 
 # --- one trial (runs in a worker process) ---------------------------------------------------------
@@ -131,18 +162,21 @@ def run_experiment(
     log: Callable[[str], None] = print, draw: DrawFigures | None = None,
 ) -> dict:
     """Run (or resume) the experiment into `out`, then `draw` its figures; returns the summary."""
-    from ..learning.build import database
+    from ..learning.build import database_listing
     from ..sim.maze import load_maze
     from ..demos.store import DemoStore
 
     out = Path(out)
     maze = load_maze(cfg.maze)
-    entries = database(DemoStore(cfg.demos_dir), maze, cfg.player)
+    entries, skipped = database_listing(DemoStore(cfg.demos_dir), maze, cfg.player)
     if max(cfg.demos) > len(entries):
-        raise ExperimentError(f"demos goes up to {max(cfg.demos)} but the database has {len(entries)} games")
+        raise TooFewDemonstrations(max(cfg.demos), len(entries))
     if jobs < 1:
         raise ExperimentError(f"jobs must be at least 1, got {jobs}")
-    folder = TrialFolder(out, cfg.fingerprint(), cfg.model_dump(mode="json"), fresh)
+    # Trials resume only on the same games: one added, removed or rewritten since refuses it.
+    inputs = {f"{e.maze}/{e.id}": e.content_hash for e in entries}
+    folder = TrialFolder(out, cfg.fingerprint(), cfg.model_dump(mode="json"), fresh, inputs=inputs,
+                         record=TrialRecord)
 
     fig_k = cfg.figure_demos if cfg.figure_demos in cfg.demos else max(cfg.demos)
     figure_dir = figure_folder(out)
@@ -155,7 +189,7 @@ def run_experiment(
             # writing runs again too.
             if not (fig and not figure_game(figure_dir, k, 0, 0).exists()):
                 rec = folder.load(_trial_name(k, t))
-                if rec is not None:
+                if rec is not None and (rec["demos"], rec["trial"], len(rec["games"])) == (k, t, cfg.games):
                     records[(k, t)] = rec
                     continue
             todo.append(ObserveTrial(k, t, figure_dir if fig else None))
@@ -168,9 +202,9 @@ def run_experiment(
 
     run_trials(todo, functools.partial(_run_observe_trial, cfg), keep, jobs=jobs, progress=progress,
                desc="observe trials")
-    summary = summarise(cfg, records, entries)
-    write_results_csv(out / "results.csv", records)
-    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+    summary = summarise(cfg, records, entries, skipped)
+    folder.write_text("results.csv", results_csv(records))
+    folder.write_text("summary.json", dumps_json(summary, indent=1) + "\n")
     if draw is not None:
         draw(cfg, summary, records[(fig_k, 0)], out)
     return summary
@@ -186,7 +220,9 @@ def figure_game(figure_dir: Path, k: int, trial: int, game: int) -> Path:
     return figure_dir / f"agent-k{k}-t{trial}-g{game}.npz"
 
 
-def summarise(cfg: ObserveConfig, records: dict[tuple[int, int], dict], entries: Sequence) -> dict:
+def summarise(cfg: ObserveConfig, records: dict[tuple[int, int], dict], entries: Sequence[DemoEntry],
+              skipped: Sequence[BadFile]) -> dict:
+    """summary.json: per-k statistics, the teacher's, the seeds, and which database files were skipped."""
     by: dict[str, dict] = {}
     for k in cfg.demos:
         trials = [records[(k, t)] for t in range(cfg.trials)]
@@ -216,6 +252,8 @@ def summarise(cfg: ObserveConfig, records: dict[tuple[int, int], dict], entries:
         "teacher_mean_time": float(teacher.mean()),
         "teacher_std_time": float(teacher.std()),
         "database_games": len(entries),
+        "inputs_fingerprint": inputs_fingerprint(entries),
+        "skipped_files": [{"path": str(b.path), "reason": b.reason} for b in skipped],
         "config": cfg.model_dump(mode="json"),
         "seeds": {f"{k}-{t}": {"demo_ids": records[(k, t)]["demo_ids"], "game_seeds": [g["seed"] for g in records[(k, t)]["games"]]}
                   for k in cfg.demos for t in range(cfg.trials)},
@@ -229,7 +267,8 @@ CSV_FIELDS = ["demos", "trial", "game", "seed", "demo_ids", "completed", "time",
               "hole_falls", "resets", "steps", "primitives"]
 
 
-def write_results_csv(path: Path, records: dict[tuple[int, int], dict]) -> None:
+def results_csv(records: dict[tuple[int, int], dict]) -> str:
+    """results.csv: one row per test game."""
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=CSV_FIELDS, extrasaction="ignore", lineterminator="\n")
     w.writeheader()
@@ -237,7 +276,7 @@ def write_results_csv(path: Path, records: dict[tuple[int, int], dict]) -> None:
         rec = records[(k, t)]
         for g in rec["games"]:
             w.writerow({"demos": k, "trial": t, "demo_ids": "+".join(rec["demo_ids"]), **g})
-    atomic_write_text(path, buf.getvalue())
+    return buf.getvalue()
 
 
 def format_summary(summary: dict) -> str:
