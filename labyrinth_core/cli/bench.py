@@ -9,9 +9,13 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from pathlib import Path
 
+from ..demos.store import BadFile
 from ..errors import LabyrinthError
-from .options import MAZE_HELP, add_demos_dir, add_json, add_maze, add_seed, print_json, require_at_least_one
+from .options import (
+    MAZE_HELP, add_demos_dir, add_json, add_maze, add_seed, print_json, print_skipped, require_at_least_one,
+)
 
 SIM_DESCRIPTION = (
     "Measure, in one run: control steps per second of the single board (BoardSim) under a constant "
@@ -110,6 +114,7 @@ def run_agent(args: argparse.Namespace) -> int:
     require_at_least_one(args, "demos", "games", "memory")
     demos_dir = None if args.demos_dir is None else str(args.demos_dir)
     f = bench_agent(args.maze, args.demos, args.games, args.seed, demos_dir, args.memory)
+    print_skipped([BadFile(Path(b["path"]), b["reason"]) for b in f["skipped_files"]])
     if args.json:
         print_json(f)
         return 0

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import hashlib
 import statistics
-import sys
 from collections import Counter
 from pathlib import Path
 
@@ -15,9 +14,14 @@ from ..errors import GameFileError, LabyrinthError
 from ..sim.game import Event
 from ..demos.gamefile import load_game
 from ..sim.maze import Maze, builtin_maze_names, load_maze
-from ..demos.store import DemoEntry, DemoStore, player_matches
-from .open_game import maze_of, open_game
-from .options import MAZE_HELP, add_demos_dir, add_json, add_maze, default_demos_help, print_json
+from ..demos.store import BadFile, DemoEntry, DemoStore
+from .open_game import asking_for_maze, maze_of, open_game
+from .options import (
+    MAZE_HELP, add_demos_dir, add_json, add_maze, default_demos_help, picture_file, print_json, print_skipped,
+    refuse_database_output, writing,
+)
+
+VALIDATE_HINT = "run `labyrinth demos validate` for why"
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -47,7 +51,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
                          "optionally draw the trajectory on the maze, hole falls and resets marked.")
     sp.add_argument("game", metavar="ID", help="store id, or the path of a .npz game file")
     add_maze(sp, f"{MAZE_HELP} (default: the maze the game names)", default=None, metavar="M")
-    sp.add_argument("--png", metavar="OUT.png", help="write a top view of the trajectory on the maze")
+    sp.add_argument("--png", metavar="OUT.png", type=picture_file, help="write a top view of the trajectory on the maze")
     add_json(sp, "print the metadata as JSON")
     sp.set_defaults(func=run_show)
 
@@ -115,8 +119,8 @@ def run_list(args: argparse.Namespace) -> int:
         raise LabyrinthError(f"no demonstration database at {store.root}")
     if args.maze:
         store.folder(args.maze)  # a bad name is a user mistake, not an empty list
-    good, bad = store.scan(args.maze)
-    rows = [_row(e) for e in good if player_matches(e.meta.player, args.player)]
+    good, skipped = store.scan(args.maze, args.player)
+    rows = [_row(e) for e in good]
     if args.json:
         print_json(rows)
     elif not rows:
@@ -131,20 +135,21 @@ def run_list(args: argparse.Namespace) -> int:
             print(f"{r['id']:<{width}}  {r['maze']:<12} {r['player']:<16} {result:<9} {r['time']:>6.2f} s "
                   f"{r['hole_falls']:>5} {r['resets']:>6}  {r['created']}")
         print(f"{len(rows)} game{'s' * (len(rows) != 1)}")
-    if bad:
-        print(f"labyrinth: skipped {len(bad)} unreadable file(s); run `labyrinth demos validate` for why",
-              file=sys.stderr)
+    print_skipped(skipped, VALIDATE_HINT)
     return 0
 
 
 # -- show --------------------------------------------------------------------------------
 def run_show(args: argparse.Namespace) -> int:
+    if args.png:
+        refuse_database_output("--png", args.png, args.demos_dir)
     game, maze = open_game(args.game, args.maze, DemoStore(args.demos_dir))
     m, r = game.meta, game.meta.result
     if args.png:
         from ..viz.game_picture import draw_game_png
 
-        out = draw_game_png(game, maze, args.png)
+        with writing("--png", args.png):
+            out = draw_game_png(game, maze, args.png)
     if args.json:
         print_json({"id": game.id, "path": str(game.path), "steps": game.steps, **m.model_dump(mode="json")})
     else:
@@ -226,27 +231,25 @@ def run_validate(args: argparse.Namespace) -> int:
 
 
 # -- stats -------------------------------------------------------------------------------
-def demo_stats(store: DemoStore, maze: str, player: str | None = None) -> dict:
-    """The summary `demos stats` prints (flat; times on the game clock in seconds)."""
-    good, bad = store.scan(maze)
-    entries = [e for e in good if player_matches(e.meta.player, player)]
-    if not entries:
+def demo_stats(store: DemoStore, maze: str, player: str | None = None) -> tuple[dict, list[BadFile]]:
+    """The summary `demos stats` prints (flat; times on the game clock in seconds), and the files skipped."""
+    games, skipped = store.load_games(maze, player)
+    if not games:
         who = f" by {player}" if player else ""
         raise LabyrinthError(f"no usable games{who} for maze {maze!r} in {store.root}")
-    results = [e.meta.result for e in entries]
+    results = [g.meta.result for g in games]
     times = [r.time for r in results]
     play = [r.play_time for r in results]
     digests = set()
-    for e in entries:
-        g = load_game(e.path)
+    for g in games:
         h = hashlib.sha256()
         for key in ("command", "position"):
             h.update(np.ascontiguousarray(g.arrays[key]).tobytes())
         digests.add(h.hexdigest())
-    return {
+    summary = {
         "maze": maze,
-        "maze_hash": entries[0].meta.maze_hash,
-        "games": len(entries),
+        "maze_hash": games[0].meta.maze_hash,
+        "games": len(games),
         "completed": sum(r.completed for r in results),
         "hole_falls": sum(r.hole_falls for r in results),
         "resets": sum(r.resets for r in results),
@@ -258,16 +261,17 @@ def demo_stats(store: DemoStore, maze: str, player: str | None = None) -> dict:
         "play_time_median": statistics.median(play),
         "play_time_max": max(play),
         "distinct_games": len(digests),
-        "players": len({e.meta.player for e in entries}),
-        "bad_files": len(bad),
+        "players": len({g.meta.player for g in games}),
+        "bad_files": len(skipped),
         "demos_dir": str(store.root),
     }
+    return summary, skipped
 
 
 def run_stats(args: argparse.Namespace) -> int:
     store = DemoStore(args.demos_dir)
     store.folder(args.maze)
-    s = demo_stats(store, args.maze, args.player)
+    s, skipped = demo_stats(store, args.maze, args.player)
     if args.json:
         print_json(s)
     else:
@@ -277,8 +281,7 @@ def run_stats(args: argparse.Namespace) -> int:
               f"{s['hole_falls']} hole falls, {s['resets']} resets in all")
         print(f"  time (penalties included): min {s['time_min']:.2f} s, median {s['time_median']:.2f} s, "
               f"max {s['time_max']:.2f} s")
-        if s["bad_files"]:
-            print(f"  {s['bad_files']} unreadable file(s) skipped: run `labyrinth demos validate --maze {args.maze}`")
+    print_skipped(skipped, f"run `labyrinth demos validate --maze {args.maze}` for why")
     return 0
 
 
@@ -286,7 +289,8 @@ def run_stats(args: argparse.Namespace) -> int:
 def run_delete(args: argparse.Namespace) -> int:
     store = DemoStore(args.demos_dir)
     maze_name = load_maze(args.maze).name if args.maze else None
-    path = store.path_of(args.game, maze_name)
+    with asking_for_maze():
+        path = store.path_of(args.game, maze_name)
     if not args.yes:
         try:
             meta = load_game(path).meta
@@ -313,6 +317,7 @@ def run_replay(args: argparse.Namespace) -> int:
         raise LabyrinthError(f"--fps must be in (0, 240], got {args.fps}")
     if args.html.is_dir():
         raise LabyrinthError(f"--html {args.html} is a folder; give the page's file name")
+    refuse_database_output("--html", args.html, args.demos_dir)
     game, maze = open_game(args.game, args.maze, DemoStore(args.demos_dir))
     info = write_replay_html(game, maze, args.html, fps=args.fps)
     print(f"wrote {info.path}: {info.frames} frames, {info.seconds:.1f} s of play, {info.bytes / 1024:.0f} KiB "

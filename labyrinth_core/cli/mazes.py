@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from ..errors import LabyrinthError
 from ..sim.maze import builtin_maze_names, load_maze
-from .options import add_json, print_json
+from .options import add_json, picture_file, print_json, refuse_database_output, writing
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -18,7 +17,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     lp.set_defaults(func=run_list)
     sp = msub.add_parser("show", help="describe a maze and optionally draw it")
     sp.add_argument("maze", metavar="NAME_OR_FILE", help="built-in maze name or maze JSON file")
-    sp.add_argument("--png", metavar="OUT.png", help="write a top-view picture (walls, holes, path, start, goal)")
+    sp.add_argument("--png", metavar="OUT.png", type=picture_file, help="write a top-view picture (walls, holes, path, start, goal)")
     add_json(sp, "print the summary as JSON")
     sp.set_defaults(func=run_show)
 
@@ -51,12 +50,9 @@ def run_show(args: argparse.Namespace) -> int:
     if args.png:
         from ..viz.maze_picture import save_maze_png
 
-        try:
+        refuse_database_output("--png", args.png)  # the shipped database: this command has no --demos-dir
+        with writing("--png", args.png):  # a folder, a path under a file, a folder we cannot write
             save_maze_png(load_maze(args.maze), args.png)
-        except OSError as exc:  # a folder, a path under a file, a folder we cannot write
-            raise LabyrinthError(f"cannot write --png {args.png}: {exc.strerror or exc}") from None
-        except ValueError as exc:  # matplotlib: a suffix it cannot write
-            raise LabyrinthError(f"--png {args.png}: {exc}") from None
     if args.json:
         print_json(summary)
     else:

@@ -13,14 +13,16 @@ convert at all (`--seed x`) stays argparse's own usage error; both exit 2.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from ..demos.store import default_demos_dir
+from ..demos.store import BadFile, DemoStore, default_demos_dir, describe_skipped
 from ..errors import LabyrinthError
 from ..sim.maze import DEFAULT_MAZE
+from ..strict_json import dumps_json
 
 MAZE_HELP = "built-in maze name or maze JSON file"
 
@@ -40,6 +42,16 @@ def demos_dir(text: str) -> Path:
     if path.exists() and not path.is_dir():
         raise LabyrinthError(f"--demos-dir {path} is a file, not a folder")
     return path
+
+
+def picture_file(text: str) -> str:
+    """`--png`: a file name whose suffix names a format the pictures can be written in (none: PNG)."""
+    from ..viz.maze_picture import picture_format_problem
+
+    problem = picture_format_problem(Path(text))
+    if problem:
+        raise LabyrinthError(f"--png {text}: {problem}")
+    return text
 
 
 def file_on_the_path(path: Path) -> Path | None:
@@ -86,5 +98,30 @@ def add_json(p: argparse.ArgumentParser, help: str) -> None:
 
 
 def print_json(data: Any) -> None:
-    json.dump(data, sys.stdout, indent=2, sort_keys=False, default=str)
-    sys.stdout.write("\n")
+    """Standard JSON only: a non-finite number is written as null, never NaN or Infinity."""
+    sys.stdout.write(dumps_json(data, indent=2, default=str) + "\n")
+
+
+def print_skipped(skipped: Sequence[BadFile], hint: str = "") -> None:
+    """One line on stderr saying how many unreadable game files a reader skipped, and which
+    (then `hint`, e.g. the command that says why)."""
+    if skipped:
+        print(f"labyrinth: {describe_skipped(skipped)}" + (f"; {hint}" if hint else ""), file=sys.stderr)
+
+
+# -- outputs ------------------------------------------------------------------------------
+def refuse_database_output(flag: str, path: str | Path, demos_dir: Path | None = None) -> None:
+    """An output (`--png`, `--html`, `--out`) must not land in the demonstration database: a page
+    written over a game file replaces it, and a picture among the games is a file every reader skips."""
+    store = DemoStore(demos_dir)
+    if store.contains(path):
+        raise LabyrinthError(f"{flag} {path} is inside the demonstration database {store.root}: write it elsewhere")
+
+
+@contextmanager
+def writing(flag: str, path: str | Path) -> Iterator[None]:
+    """Say a failure to write an output in one line naming its flag (a folder, a path under a file, a device)."""
+    try:
+        yield
+    except OSError as exc:
+        raise LabyrinthError(f"cannot write {flag} {path}: {exc.strerror or exc}") from None

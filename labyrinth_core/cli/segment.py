@@ -7,12 +7,12 @@ import math
 from pathlib import Path
 
 from ..errors import LabyrinthError
-from ..demos.gamefile import load_game
 from ..sim.maze import load_maze
-from ..demos.store import DemoStore, player_matches
+from ..demos.store import DemoStore
 from .open_game import open_game
 from .options import (
-    MAZE_HELP, add_demos_dir, add_json, add_maze, add_seed, default_demos_help, file_on_the_path, print_json,
+    MAZE_HELP, add_demos_dir, add_json, add_maze, add_seed, default_demos_help, file_on_the_path, picture_file,
+    print_json, print_skipped, refuse_database_output, writing,
 )
 
 
@@ -36,7 +36,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("game", metavar="GAME_OR_ID", help="a store id, or the path of a .npz game file")
     add_maze(p, f"{MAZE_HELP} (default: the maze the game names)", default=None, metavar="M")
-    p.add_argument("--png", metavar="OUT.png", help="write the Figure-3 picture here")
+    p.add_argument("--png", metavar="OUT.png", type=picture_file, help="write the Figure-3 picture here")
     add_json(p, "print the segmentation as JSON")
     p.add_argument("--full", action="store_true", help="with --json: include each instance's states and commands")
     p.set_defaults(func=run_segment)
@@ -61,8 +61,8 @@ def _noise_m(args: argparse.Namespace) -> float:
     return args.noise_mm / 1000.0
 
 
-def _check_png(path: str | None) -> None:
-    """Fail before segmenting when --png cannot be written (a folder, or under a file)."""
+def _check_png(path: str | None, demos_dir: Path | None) -> None:
+    """Fail before segmenting when --png cannot be written (a folder, under a file, in the database)."""
     if not path:
         return
     out = Path(path)
@@ -71,13 +71,14 @@ def _check_png(path: str | None) -> None:
     blocker = file_on_the_path(out)
     if blocker is not None:
         raise LabyrinthError(f"--png {out}: {blocker} is a file, not a folder")
+    refuse_database_output("--png", out, demos_dir)
 
 
 def run_segment(args: argparse.Namespace) -> int:
     from ..segmentation import observe_with_noise, segment_game
 
     noise = _noise_m(args)
-    _check_png(args.png)
+    _check_png(args.png, args.demos_dir)
     game, maze = open_game(args.game, args.maze, DemoStore(args.demos_dir))
     arrays = observe_with_noise(game.arrays, noise, args.seed) if noise > 0 else game
     seg = segment_game(arrays, maze, game_id=game.id)
@@ -86,12 +87,8 @@ def run_segment(args: argparse.Namespace) -> int:
         from ..viz.figure3 import save_figure3
 
         title = f"{game.id or Path(args.game).name} on {maze.name}" + (f", {args.noise_mm:g} mm noise" if noise else "")
-        try:
+        with writing("--png", args.png):
             out = save_figure3(maze, seg, args.png, title=title)
-        except OSError as exc:
-            raise LabyrinthError(f"cannot write --png {args.png}: {exc.strerror or exc}") from None
-        except ValueError as exc:  # matplotlib: a suffix it cannot write
-            raise LabyrinthError(f"--png {args.png}: {exc}") from None
     if args.json:
         print_json(seg.to_dict(full=args.full))
         return 0
@@ -123,11 +120,11 @@ def run_stats(args: argparse.Namespace) -> int:
     noise = _noise_m(args)
     maze = load_maze(args.maze)
     store = DemoStore(args.demos_dir)
-    entries = [e for e in store.list(maze.name) if player_matches(e.meta.player, args.player)]
-    if not entries:
+    games, skipped = store.load_games(maze, args.player)
+    print_skipped(skipped, f"run `labyrinth demos validate --maze {maze.name}` for why")
+    if not games:
         who = f" by {args.player}" if args.player else ""
         raise LabyrinthError(f"no games for maze {maze.name!r}{who} in {store.root}")
-    games = [load_game(e.path, maze) for e in entries]
     bar = tqdm(games, desc="segmenting", unit="game", disable=None, leave=False)
     stats = segment_many(games, maze, noise, args.seed, progress=bar)
     if args.json:

@@ -10,14 +10,14 @@ import numpy as np
 from matplotlib.collections import LineCollection
 
 from ..demos.gamefile import GameFile
-from ..errors import LabyrinthError
 from ..sim.game import Event
 from ..sim.maze import Maze
 from .maze_picture import draw_maze, save_figure
 
 
 def draw_game_png(game: GameFile, maze: Maze, out: str | Path) -> Path:
-    """Top view: the maze, the trajectory coloured by time, hole falls and resets marked."""
+    """Top view: the maze, the trajectory coloured by time, hole falls and resets marked (OSError if
+    `out` cannot be written)."""
     fig, ax = plt.subplots(figsize=(8, 7), dpi=120)
     draw_maze(ax, maze)
     start = np.asarray(game.meta.start.position, float)
@@ -47,8 +47,4 @@ def draw_game_png(game: GameFile, maze: Maze, out: str | Path) -> Path:
     ax.set_title(f"{game.id or 'game'}: {game.meta.player} on {maze.name}, {status} in {r.time:.1f} s "
                  f"({r.hole_falls} falls, {r.resets} resets)", fontsize=9)
     ax.legend(loc="upper right", fontsize=7, framealpha=0.9)
-    try:
-        return save_figure(fig, out)
-    except OSError as exc:
-        plt.close(fig)
-        raise LabyrinthError(f"cannot write {out}: {exc.strerror or exc}") from None
+    return save_figure(fig, out)

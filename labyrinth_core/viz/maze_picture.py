@@ -9,6 +9,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
+from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
 from ..demos.atomic import atomic_output  # noqa: E402
@@ -65,11 +66,25 @@ def save_maze_png(maze: Maze, out: str | Path) -> Path:
     return save_figure(fig, out)
 
 
+def picture_format(path: Path) -> str:
+    """The format a picture is written in: its file's suffix (PNG without one)."""
+    return path.suffix.lstrip(".").lower() or "png"
+
+
+def picture_format_problem(path: Path) -> str | None:
+    """None if `save_figure` can write `path`'s format, else why not (one line, with the formats it can)."""
+    formats = FigureCanvasAgg.get_supported_filetypes()  # the canvas save_figure draws on
+    if picture_format(path) in formats:
+        return None
+    return f"format {picture_format(path)!r} is not supported; the supported formats are {', '.join(sorted(formats))}"
+
+
 def save_figure(fig: plt.Figure, out: str | Path) -> Path:
+    """Write `fig` atomically in its suffix's format (see `picture_format_problem` to check that first)."""
     out = Path(out)
     try:
         with atomic_output(out) as fh:
-            fig.savefig(fh, format=out.suffix.lstrip(".") or "png", bbox_inches="tight")
+            fig.savefig(fh, format=picture_format(out), bbox_inches="tight")
     finally:
         plt.close(fig)
     return out

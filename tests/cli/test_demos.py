@@ -87,7 +87,7 @@ def test_list_skips_bad_files_and_says_so(capsys, demos):
     (demos.root / "brio-medium" / "junk.npz").write_bytes(b"junk")
     code, out, err = run(capsys, "demos", "list", "--demos-dir", str(demos.root), "--json")
     assert code == 0 and len(json.loads(out)) == 4
-    assert "skipped 1 unreadable file" in err
+    assert "skipped 1 unreadable game file: " in err and "junk.npz" in err and err.count("\n") == 1
 
 
 def test_show_text_json_and_png(capsys, demos, tmp_path):
