@@ -17,8 +17,8 @@ from ..sim.maze import Maze, builtin_maze_names, load_maze
 from ..demos.store import BadFile, DemoEntry, DemoStore
 from .open_game import asking_for_maze, maze_of, open_game
 from .options import (
-    MAZE_HELP, add_demos_dir, add_json, add_maze, default_demos_help, picture_file, print_json, print_skipped,
-    refuse_database_output, writing,
+    MAZE_HELP, add_demos_dir, add_json, add_maze, check_output, default_demos_help, picture_file, print_json,
+    print_skipped, writing,
 )
 
 VALIDATE_HINT = "run `labyrinth demos validate` for why"
@@ -142,7 +142,7 @@ def run_list(args: argparse.Namespace) -> int:
 # -- show --------------------------------------------------------------------------------
 def run_show(args: argparse.Namespace) -> int:
     if args.png:
-        refuse_database_output("--png", args.png, args.demos_dir)
+        check_output("--png", args.png, args.demos_dir)
     game, maze = open_game(args.game, args.maze, DemoStore(args.demos_dir))
     m, r = game.meta, game.meta.result
     if args.png:
@@ -317,7 +317,7 @@ def run_replay(args: argparse.Namespace) -> int:
         raise LabyrinthError(f"--fps must be in (0, 240], got {args.fps}")
     if args.html.is_dir():
         raise LabyrinthError(f"--html {args.html} is a folder; give the page's file name")
-    refuse_database_output("--html", args.html, args.demos_dir)
+    check_output("--html", args.html, args.demos_dir)
     game, maze = open_game(args.game, args.maze, DemoStore(args.demos_dir))
     info = write_replay_html(game, maze, args.html, fps=args.fps)
     print(f"wrote {info.path}: {info.frames} frames, {info.seconds:.1f} s of play, {info.bytes / 1024:.0f} KiB "

@@ -9,7 +9,7 @@ from pathlib import Path
 from ..demos.store import BadFile
 from ..errors import LabyrinthError
 from .options import (
-    add_demos_dir, add_json, add_maze, add_seed, file_on_the_path, print_json, print_skipped, refuse_database_output,
+    add_demos_dir, add_json, add_maze, add_seed, check_output, file_on_the_path, print_json, print_skipped,
     require_at_least_one,
 )
 
@@ -150,7 +150,7 @@ def run_observe(args: argparse.Namespace) -> int:
         if not 0 < args.max_seconds < math.inf:  # an endless cap never ends an agent's game that goes nowhere
             raise LabyrinthError(f"--max-seconds must be a positive finite number, got {args.max_seconds}")
         extra["max_game_seconds"] = args.max_seconds
-    refuse_database_output("--out", args.out, args.demos_dir)
+    check_output("--out", args.out, args.demos_dir)
     demos_dir = None if args.demos_dir is None else str(args.demos_dir)
     cfg = ObserveConfig(maze=args.maze, demos=args.demos, trials=args.trials, games=args.games,
                         seed=args.seed, player=args.player, demos_dir=demos_dir,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..sim.maze import builtin_maze_names, load_maze
-from .options import add_json, picture_file, print_json, refuse_database_output, writing
+from .options import add_json, check_output, picture_file, print_json, writing
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -50,7 +50,7 @@ def run_show(args: argparse.Namespace) -> int:
     if args.png:
         from ..viz.maze_picture import save_maze_png
 
-        refuse_database_output("--png", args.png)  # the shipped database: this command has no --demos-dir
+        check_output("--png", args.png)  # the shipped database: this command has no --demos-dir
         with writing("--png", args.png):  # a folder, a path under a file, a folder we cannot write
             save_maze_png(load_maze(args.maze), args.png)
     if args.json:

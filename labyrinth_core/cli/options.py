@@ -8,11 +8,17 @@ groups whose commands all lead with the same options (`demos`: --demos-dir; `seg
 (it catches only ValueError, TypeError and ArgumentTypeError), so `main` prints the mistake as
 one `labyrinth: error: ...` line rather than argparse's usage block. A value argparse cannot
 convert at all (`--seed x`) stays argparse's own usage error; both exit 2.
+
+Outputs and reports every command treats alike are here too: `check_output` (never into the
+demonstration database, never onto a device), `writing` (a failed write names its flag),
+`print_json` (standard JSON only) and `print_skipped` (the one stderr line of a reader that
+skipped unreadable game files).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
@@ -21,6 +27,7 @@ from typing import Any
 
 from ..demos.store import BadFile, DemoStore, default_demos_dir, describe_skipped
 from ..errors import LabyrinthError
+from ..files import not_regular_reason
 from ..sim.maze import DEFAULT_MAZE
 from ..strict_json import dumps_json
 
@@ -110,12 +117,20 @@ def print_skipped(skipped: Sequence[BadFile], hint: str = "") -> None:
 
 
 # -- outputs ------------------------------------------------------------------------------
-def refuse_database_output(flag: str, path: str | Path, demos_dir: Path | None = None) -> None:
-    """An output (`--png`, `--html`, `--out`) must not land in the demonstration database: a page
-    written over a game file replaces it, and a picture among the games is a file every reader skips."""
+def check_output(flag: str, path: str | Path, demos_dir: Path | None = None) -> None:
+    """Refuse, before any work, an output (`--png`, `--html`, `--out`) that must not be written:
+    one inside the demonstration database (a page written over a game file replaces it, and a
+    picture among the games is a file every reader skips), or an existing target that is neither
+    a regular file nor a folder (a device or FIFO; each command says what it makes of a folder)."""
     store = DemoStore(demos_dir)
     if store.contains(path):
         raise LabyrinthError(f"{flag} {path} is inside the demonstration database {store.root}: write it elsewhere")
+    try:
+        kind = None if os.path.isdir(path) else not_regular_reason(os.stat(path).st_mode)
+    except OSError:  # nothing there yet (or a dangling link): a new file
+        kind = None
+    if kind is not None:
+        raise LabyrinthError(f"{flag} {path} is {kind}, not a regular file: give a file name")
 
 
 @contextmanager

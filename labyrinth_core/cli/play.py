@@ -9,7 +9,7 @@ from ..errors import LabyrinthError
 from ..sim.game import GameRules, run_game
 from ..policies import make_policy, policy_help
 from ..sim.maze import load_maze
-from .options import MAZE_HELP, add_json, add_maze, add_seed, print_json, print_skipped, refuse_database_output
+from .options import MAZE_HELP, add_json, add_maze, add_seed, check_output, print_json, print_skipped
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -33,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
     if not 0 < args.max_seconds < math.inf:
         raise LabyrinthError(f"--max-seconds must be a positive finite number, got {args.max_seconds}")
     if args.out:
-        refuse_database_output("--out", args.out)  # the shipped database: `play` has no --demos-dir
+        check_output("--out", args.out)  # the shipped database: `play` has no --demos-dir
     maze = load_maze(args.maze)
     policy = make_policy(args.policy)
     print_skipped(getattr(policy, "skipped_files", []))  # what the agent policy could not read

@@ -11,8 +11,8 @@ from ..sim.maze import load_maze
 from ..demos.store import DemoStore
 from .open_game import open_game
 from .options import (
-    MAZE_HELP, add_demos_dir, add_json, add_maze, add_seed, default_demos_help, file_on_the_path, picture_file,
-    print_json, print_skipped, refuse_database_output, writing,
+    MAZE_HELP, add_demos_dir, add_json, add_maze, add_seed, check_output, default_demos_help, file_on_the_path,
+    picture_file, print_json, print_skipped, writing,
 )
 
 
@@ -71,7 +71,7 @@ def _check_png(path: str | None, demos_dir: Path | None) -> None:
     blocker = file_on_the_path(out)
     if blocker is not None:
         raise LabyrinthError(f"--png {out}: {blocker} is a file, not a folder")
-    refuse_database_output("--png", out, demos_dir)
+    check_output("--png", out, demos_dir)
 
 
 def run_segment(args: argparse.Namespace) -> int:
