@@ -201,3 +201,15 @@ def test_user_mistakes_exit_2_with_one_line(capsys, demos, tmp_path):
     code, _, err = run(capsys, "demos", "show", str(junk))
     one_line_error(code, err, "truncated or corrupted")
     assert load_game(demos.path_of("r1")).meta.player == "teacher:1"  # nothing was harmed
+
+
+def test_an_id_stored_for_two_mazes_asks_for_the_maze_flag(capsys, demos, games):
+    demos.save(games["r2"], GameMeta.for_game(games["r2"], "teacher:2", created=CREATED), "easy")  # also brio-easy's
+    d = str(demos.root)
+    for argv in (("demos", "show", "easy", "--demos-dir", d), ("demos", "delete", "easy", "--demos-dir", d, "--yes"),
+                 ("segment", "easy", "--demos-dir", d)):
+        code, _, err = run(capsys, *argv)
+        one_line_error(code, err, "demonstration 'easy' exists for several mazes (brio-easy, brio-medium): "
+                                  "say which with --maze")
+    code, out, _ = run(capsys, "demos", "show", "easy", "--demos-dir", d, "--maze", "brio-easy")
+    assert code == 0 and "played by human:ann" in out

@@ -1,13 +1,16 @@
-"""`experiment observe`'s options: each mistake is one line naming the flag, before any work."""
+"""`experiment observe`: each mistake is one line naming the flag, before any work; resuming is safe."""
 
 from __future__ import annotations
 
+import json
+import shutil
 from pathlib import Path
 
 import pytest
 
 from labyrinth_core.cli.experiment import demo_counts
 from labyrinth_core.cli.main import main
+from labyrinth_core.demos.store import default_demos_dir
 from labyrinth_core.errors import LabyrinthError
 
 
@@ -36,3 +39,46 @@ def test_observe_options_are_checked(tmp_path: Path, capsys: pytest.CaptureFixtu
         assert main(argv) == 2
         err = capsys.readouterr().err
         assert err.startswith("labyrinth: error:") and err.count("\n") == 1 and "--seed must be 0 or more" in err, err
+
+
+def _observe(capsys: pytest.CaptureFixture, db: Path, out: Path, *extra: str) -> tuple[int, str]:
+    code = main(["experiment", "observe", "--demos", "1", "--trials", "2", "--games", "1", "--max-seconds", "3",
+                 "--jobs", "1", "--no-progress", "--demos-dir", str(db), "--out", str(out), *extra])
+    return code, capsys.readouterr().err
+
+
+def test_observe_resumes_only_on_the_same_demonstrations(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    db, out = tmp_path / "demos", tmp_path / "results"
+    (db / "brio-medium").mkdir(parents=True)
+    for gid in ("teacher-0-000", "teacher-0-001"):
+        shutil.copy(default_demos_dir() / "brio-medium" / f"{gid}.npz", db / "brio-medium")
+    assert _observe(capsys, db, out) == (0, "")
+    first = (out / "results.csv").read_bytes()
+    (out / "trials" / "k1-t1.json").write_text("{}")  # a damaged trial file is run again, to the same record
+    assert _observe(capsys, db, out) == (0, "") and (out / "results.csv").read_bytes() == first
+    shutil.copy(db / "brio-medium" / "teacher-0-000.npz", db / "brio-medium" / "copy-0.npz")
+    code, err = _observe(capsys, db, out)
+    assert code == 2 and err.count("\n") == 1 and err.startswith(f"labyrinth: error: {out} holds trials made on"), err
+    assert "1 added (brio-medium/copy-0)" in err and err.rstrip().endswith("use another --out, or --fresh to discard its trials")
+    assert _observe(capsys, db, out, "--restart") == (0, "")  # --restart is --fresh
+    assert json.loads((out / "summary.json").read_text())["database_games"] == 3
+
+
+def test_observe_names_demos_when_the_database_is_too_small(capsys: pytest.CaptureFixture, tmp_path: Path) -> None:
+    code = main(["experiment", "observe", "--out", str(tmp_path / "o"), "--no-progress", "--demos", "1,60"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1
+    assert err.startswith("labyrinth: error: --demos goes up to 60 but the database has ") and "usable games" in err
+
+
+def test_observe_refuses_a_cap_that_never_ends_a_game(capsys: pytest.CaptureFixture, tmp_path: Path) -> None:
+    for cap in ("inf", "nan", "0"):
+        assert main(["experiment", "observe", "--out", str(tmp_path / "o"), "--max-seconds", cap]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("labyrinth: error: --max-seconds must be a positive finite number") and err.count("\n") == 1
+
+
+def test_learner_json_that_nests_too_deeply_is_one_line(capsys: pytest.CaptureFixture, tmp_path: Path) -> None:
+    assert main(["experiment", "observe", "--out", str(tmp_path / "o"), "--learner", "[" * 100_000]) == 2
+    err = capsys.readouterr().err
+    assert err == "labyrinth: error: --learner is not valid JSON: nested too deeply\n"
