@@ -128,8 +128,7 @@ def _add_observe_options(p: argparse.ArgumentParser) -> None:
                    help="override learner settings, e.g. '{\"metric\": {\"velocity\": 1}}' or, for the paper's plain "
                    "memory lookup, '{\"subgoal\": {\"progress_window\": null}, \"failure_scale\": null}' "
                    "(see labyrinth_core/learning/config.py)")
-    p.add_argument("--fresh", "--restart", action="store_true",
-                   help="discard finished trials in --out and start again (--restart is the same)")
+    p.add_argument("--fresh", "--restart", action="store_true", help="discard finished trials in --out and start again")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_json(p, "print summary.json instead of the table")
 
