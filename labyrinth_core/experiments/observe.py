@@ -7,9 +7,9 @@ trial is written to `trials/` at once, so an interrupted run resumes where it st
 same settings on the same demonstrations: `TrialFolder` refuses anything else).
 
 Outputs in the folder: `results.csv` (one row per test game), `summary.json` (config, seeds,
-per-k statistics, the database files skipped as unreadable) and the agent's games of the Figure-4 trial as game files in `figure/`; the
-caller's `draw` makes the pictures from them (`viz.observe_figures`: observe_bars.png and
-observe_games.png).
+per-k statistics, the database files skipped as unreadable) and the agent's games of the
+Figure-4 trial as game files in `figure/`; the caller's `draw` makes the pictures from them
+(`viz.observe_figures`: observe_bars.png and observe_games.png).
 """
 
 from __future__ import annotations
@@ -61,7 +61,7 @@ class TooFewDemonstrations(ExperimentError):
         super().__init__(f"demos goes up to {wanted} but the database has {available} games")
 
 
-class TestGameRecord(GameResult):
+class GameRecord(GameResult):
     """One test game of a trial, as `run_trial` records it."""
 
     model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
@@ -80,7 +80,7 @@ class TrialRecord(BaseModel):
     trial: int
     demo_ids: list[str]
     instances: int
-    games: list[TestGameRecord]
+    games: list[GameRecord]
 
 
 # --- one trial (runs in a worker process) ---------------------------------------------------------
