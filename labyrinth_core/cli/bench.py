@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from pathlib import Path
 
 from ..demos.store import BadFile
 from ..errors import LabyrinthError
@@ -114,7 +113,7 @@ def run_agent(args: argparse.Namespace) -> int:
     require_at_least_one(args, "demos", "games", "memory")
     demos_dir = None if args.demos_dir is None else str(args.demos_dir)
     f = bench_agent(args.maze, args.demos, args.games, args.seed, demos_dir, args.memory)
-    print_skipped([BadFile(Path(b["path"]), b["reason"]) for b in f["skipped_files"]])
+    print_skipped([BadFile.from_json(b) for b in f["skipped_files"]])
     if args.json:
         print_json(f)
         return 0

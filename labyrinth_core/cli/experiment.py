@@ -162,7 +162,7 @@ def run_observe(args: argparse.Namespace) -> int:
                              ) from None
     except ResumeRefused as exc:
         raise LabyrinthError(f"{exc.problem}: use another --out, or --fresh to discard its trials") from None
-    print_skipped([BadFile(Path(b["path"]), b["reason"]) for b in summary["skipped_files"]])
+    print_skipped([BadFile.from_json(b) for b in summary["skipped_files"]])
     if args.json:
         print_json(summary)
     else:

@@ -72,6 +72,14 @@ class BadFile:
     path: Path
     reason: str
 
+    def to_json(self) -> dict[str, str]:
+        """{path, reason}: how reports (summary.json, --json) list a skipped file."""
+        return {"path": str(self.path), "reason": self.reason}
+
+    @classmethod
+    def from_json(cls, data: dict[str, str]) -> BadFile:
+        return cls(Path(data["path"]), data["reason"])
+
 
 class Listing(NamedTuple):
     """What a reader found: the usable entries, and the files it skipped (each with the reason).

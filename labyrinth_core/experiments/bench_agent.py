@@ -114,5 +114,5 @@ def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, 
         "games_completed": sum(r["completed"] for r in runs),
         "maze": maze.name,
         "targets": {"selection_us": "<= 100", "action_us": "<= 30", "realtime_factor": ">= 200"},
-        "skipped_files": [{"path": str(b.path), "reason": b.reason} for b in skipped],
+        "skipped_files": [b.to_json() for b in skipped],
     }

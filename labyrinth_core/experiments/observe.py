@@ -185,9 +185,9 @@ def run_experiment(
     for k in cfg.demos:
         for t in range(cfg.trials):
             fig = (k, t) == (fig_k, 0)
-            # The Figure-4 trial runs again if its games are gone; a trial that did not finish
-            # writing runs again too.
-            if not (fig and not figure_game(figure_dir, k, 0, 0).exists()):
+            # The Figure-4 trial runs again if its games are gone or damaged; a trial that did not
+            # finish writing runs again too.
+            if not (fig and not figure_games_readable(figure_dir, k, cfg.games)):
                 rec = folder.load(_trial_name(k, t))
                 if rec is not None and (rec["demos"], rec["trial"], len(rec["games"])) == (k, t, cfg.games):
                     records[(k, t)] = rec
@@ -218,6 +218,19 @@ def figure_folder(out: Path) -> Path:
 def figure_game(figure_dir: Path, k: int, trial: int, game: int) -> Path:
     """The file of one test game in the figure folder."""
     return figure_dir / f"agent-k{k}-t{trial}-g{game}.npz"
+
+
+def figure_games_readable(figure_dir: Path, k: int, games: int) -> bool:
+    """Whether every test game of the Figure-4 trial (trial 0 of k) is in the figure folder and loads."""
+    from ..demos.gamefile import load_game
+    from ..errors import GameFileError
+
+    try:
+        for j in range(games):
+            load_game(figure_game(figure_dir, k, 0, j))
+    except GameFileError:
+        return False
+    return True
 
 
 def summarise(cfg: ObserveConfig, records: dict[tuple[int, int], dict], entries: Sequence[DemoEntry],
@@ -253,7 +266,7 @@ def summarise(cfg: ObserveConfig, records: dict[tuple[int, int], dict], entries:
         "teacher_std_time": float(teacher.std()),
         "database_games": len(entries),
         "inputs_fingerprint": inputs_fingerprint(entries),
-        "skipped_files": [{"path": str(b.path), "reason": b.reason} for b in skipped],
+        "skipped_files": [b.to_json() for b in skipped],
         "config": cfg.model_dump(mode="json"),
         "seeds": {f"{k}-{t}": {"demo_ids": records[(k, t)]["demo_ids"], "game_seeds": [g["seed"] for g in records[(k, t)]["games"]]}
                   for k in cfg.demos for t in range(cfg.trials)},

@@ -56,6 +56,8 @@ def test_observe_resumes_only_on_the_same_demonstrations(tmp_path: Path, capsys:
     first = (out / "results.csv").read_bytes()
     (out / "trials" / "k1-t1.json").write_text("{}")  # a damaged trial file is run again, to the same record
     assert _observe(capsys, db, out) == (0, "") and (out / "results.csv").read_bytes() == first
+    (out / "figure" / "agent-k1-t0-g0.npz").write_bytes(b"junk")  # so is the Figure-4 trial, its game damaged
+    assert _observe(capsys, db, out) == (0, "") and (out / "results.csv").read_bytes() == first
     shutil.copy(db / "brio-medium" / "teacher-0-000.npz", db / "brio-medium" / "copy-0.npz")
     code, err = _observe(capsys, db, out)
     assert code == 2 and err.count("\n") == 1 and err.startswith(f"labyrinth: error: {out} holds trials made on"), err
