@@ -72,6 +72,14 @@ class BadFile:
     path: Path
     reason: str
 
+    def to_json(self) -> dict[str, str]:
+        """{path, reason}: how reports (summary.json, --json) list a skipped file."""
+        return {"path": str(self.path), "reason": self.reason}
+
+    @classmethod
+    def from_json(cls, data: dict[str, str]) -> BadFile:
+        return cls(Path(data["path"]), data["reason"])
+
 
 class Listing(NamedTuple):
     """What a reader found: the usable entries, and the files it skipped (each with the reason).
@@ -87,6 +95,18 @@ class LoadedGames(NamedTuple):
 
     games: list[GameFile]
     skipped: list[BadFile]
+
+
+class AmbiguousIdError(GameFileError):
+    """An id stored for several mazes: the caller has to say which maze (callers name that their own way)."""
+
+    def __init__(self, game_id: str, mazes: Sequence[str]) -> None:
+        self.game_id, self.mazes = game_id, list(mazes)
+        super().__init__(f"{self.problem}: say which maze")
+
+    @property
+    def problem(self) -> str:
+        return f"demonstration {self.game_id!r} exists for several mazes ({', '.join(self.mazes)})"
 
 
 def describe_skipped(skipped: Sequence[BadFile], most: int = 3) -> str:
@@ -236,8 +256,7 @@ class DemoStore:
         self.check_id(game_id)
         found = [f / f"{game_id}.npz" for f in self._folders(maze) if (f / f"{game_id}.npz").is_file()]
         if len(found) > 1:
-            names = ", ".join(p.parent.name for p in found)
-            raise GameFileError(f"demonstration {game_id!r} exists for several mazes ({names}): say which maze")
+            raise AmbiguousIdError(game_id, [p.parent.name for p in found])
         if not found:
             where = f"maze {maze!r}" if maze else "any maze"
             raise GameFileError(f"no demonstration {game_id!r} for {where} in {self.root}")
