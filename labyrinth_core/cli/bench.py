@@ -13,6 +13,7 @@ import sys
 from ..demos.store import BadFile
 from ..errors import LabyrinthError
 from .options import (
+    command_group,
     MAZE_HELP, add_demos_dir, add_json, add_maze, add_seed, print_json, print_skipped, require_at_least_one,
 )
 
@@ -39,10 +40,8 @@ LWPR_DESCRIPTION = (
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("bench", help="measure throughput (simulators, learners) on this machine",
-                       description="Throughput benchmarks. Each prints its figures, or JSON with --json.")
-    bsub = p.add_subparsers(dest="bench_command", metavar="BENCHMARK")
-    bsub.required = True
+    bsub = command_group(sub, "bench", "measure throughput (simulators, learners) on this machine",
+                         "Throughput benchmarks. Each prints its figures, or JSON with --json.", "BENCHMARK")
     sim = bsub.add_parser("sim", help="simulator throughput: single board vs batched at B=30 and B=256",
                           description=SIM_DESCRIPTION)
     _add_sim_options(sim)

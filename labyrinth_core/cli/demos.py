@@ -17,6 +17,7 @@ from ..sim.maze import Maze, builtin_maze_names, load_maze
 from ..demos.store import BadFile, DemoEntry, DemoStore
 from .open_game import asking_for_maze, maze_of, open_game
 from .options import (
+    command_group,
     MAZE_HELP, add_demos_dir, add_json, add_maze, check_output, default_demos_help, picture_file, print_json,
     print_skipped, writing,
 )
@@ -25,14 +26,11 @@ VALIDATE_HINT = "run `labyrinth demos validate` for why"
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "demos",
-        help="list, inspect, check, replay and delete recorded games",
-        description="The demonstration database: one game per .npz file under DEMOS_DIR/<maze>/<id>.npz "
-        "(the shipped database is the repository's demos/ folder).",
+    dsub = command_group(
+        sub, "demos", "list, inspect, check, replay and delete recorded games",
+        "The demonstration database: one game per .npz file under DEMOS_DIR/<maze>/<id>.npz "
+        "(the shipped database is the repository's demos/ folder).", "ACTION",
     )
-    dsub = p.add_subparsers(dest="demos_command", metavar="ACTION")
-    dsub.required = True
     common = argparse.ArgumentParser(add_help=False)  # every action's first option
     add_demos_dir(common, default_demos_help("root of the database"), metavar="D")
 

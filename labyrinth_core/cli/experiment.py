@@ -9,6 +9,7 @@ from pathlib import Path
 from ..demos.store import BadFile
 from ..errors import LabyrinthError
 from .options import (
+    command_group,
     add_demos_dir, add_json, add_maze, add_seed, check_output, file_on_the_path, print_json, print_skipped,
     require_at_least_one,
 )
@@ -24,14 +25,11 @@ OBSERVE_DESCRIPTION = (
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "experiment",
-        help="run one of the paper's experiments",
-        description="Run one of the paper's experiments; each writes a results table, summary.json and its "
-        "figures into --out.",
+    esub = command_group(
+        sub, "experiment", "run one of the paper's experiments",
+        "Run one of the paper's experiments; each writes a results table, summary.json and its figures into --out.",
+        "EXPERIMENT",
     )
-    esub = p.add_subparsers(dest="experiment", metavar="EXPERIMENT")
-    esub.required = True
     observe = esub.add_parser(
         "observe",
         help="learning from observation with 1..5 demonstrations (Figure 4, left bars of Figure 5)",

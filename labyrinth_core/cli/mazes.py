@@ -5,13 +5,11 @@ from __future__ import annotations
 import argparse
 
 from ..sim.maze import builtin_maze_names, load_maze
-from .options import add_json, check_output, picture_file, print_json, writing
+from .options import command_group, add_json, check_output, picture_file, print_json, writing
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("mazes", help="list the built-in mazes, or draw one", description="List or draw mazes.")
-    msub = p.add_subparsers(dest="mazes_command", metavar="ACTION")
-    msub.required = True
+    msub = command_group(sub, "mazes", "list the built-in mazes, or draw one", "List or draw mazes.", "ACTION")
     lp = msub.add_parser("list", help="list the built-in mazes")
     add_json(lp, "print a JSON list")
     lp.set_defaults(func=run_list)

@@ -35,6 +35,15 @@ MAZE_HELP = "built-in maze name or maze JSON file"
 
 
 # -- checking types ------------------------------------------------------------------------
+
+def command_group(sub: argparse._SubParsersAction, name: str, help: str, description: str,
+                  metavar: str) -> argparse._SubParsersAction:
+    """`labyrinth NAME ACTION ...`: a command whose first argument picks one of its subcommands."""
+    p = sub.add_parser(name, help=help, description=description)
+    group = p.add_subparsers(dest=f"{name}_command", metavar=metavar)
+    group.required = True
+    return group
+
 def seed(text: str) -> int:
     """A seed: numpy's generators take non-negative integers only."""
     value = int(text)
