@@ -56,6 +56,7 @@ def test_serve_reports_bad_options_in_one_line(tmp_path):
     for args, message in [
         (["--maze", str(tmp_path / "nope.json")], "no maze"),
         (["--mazes-dir", str(tmp_path / "missing")], "does not exist"),
+        (["--allow-origin", "evil.example"], "--allow-origin 'evil.example': give an origin"),
     ]:
         proc = start(tmp_path, *args)
         out, err = proc.communicate(timeout=30)
