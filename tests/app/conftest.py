@@ -1,5 +1,5 @@
 """What the app's tests share: the test boards, shipped demonstrations, a headless viser server,
-the app on temporary folders, and where the README's screenshots go.
+the app on temporary folders, a headless chromium and its pages, and where the README's screenshots go.
 
 Screenshots go to a temporary folder, so `make test` changes no tracked file;
 `make screenshots` points LABYRINTH_SCREENSHOTS at static/screenshots to refresh the README's.
@@ -25,6 +25,7 @@ SHIPPED = REPO / "demos" / "brio-medium"
 GAMES = ("teacher-0-000", "teacher-0-001")  # two shipped demonstrations the agent and the segmenter read
 DT = 1 / 60
 SCREENSHOTS_ENV = "LABYRINTH_SCREENSHOTS"
+SMALL = (960, 600)  # software WebGL draws this twice as fast as 1280x800: used where the picture does not matter
 
 
 def open_maze_json(goal_x: float = 0.12, holes: list | None = None) -> dict:
@@ -92,6 +93,30 @@ def make_app(folders: dict[str, Path]) -> Iterator[Any]:
     yield make
     for app in apps:
         app.stop()
+
+
+@pytest.fixture(scope="module")
+def ctx() -> Iterator[Any]:
+    """A headless chromium shared by the module's browser tests."""
+    from tools.browser import browser
+
+    with browser(1280, 800) as context:
+        yield context
+
+
+@pytest.fixture
+def pages(ctx: Any) -> Iterator[Any]:
+    """pages(page): close `page` after the test."""
+    opened = []
+
+    def track(page: Any) -> Any:
+        opened.append(page)
+        return page
+
+    yield track
+    for page in opened:
+        if not page.is_closed():
+            page.close()
 
 
 @pytest.fixture

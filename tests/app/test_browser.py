@@ -18,9 +18,8 @@ from labyrinth_core.demos.gamefile import GameMeta, load_game
 from labyrinth_core.demos.store import DemoStore
 from labyrinth_core.sim.game import Game
 from labyrinth_core.sim.maze import Maze
-from tests.app.conftest import open_maze_json
+from tests.app.conftest import SMALL, open_maze_json
 from tools.browser import (
-    browser,
     chromium_path,
     close_notices,
     open_app,
@@ -36,27 +35,6 @@ pytestmark = [
     pytest.mark.browser,
     pytest.mark.skipif(chromium_path() is None, reason="needs Debian's chromium (apt-get install chromium)"),
 ]
-SMALL = (960, 600)  # software WebGL draws this twice as fast as 1280x800: used where the picture does not matter
-
-
-@pytest.fixture(scope="module")
-def ctx():
-    with browser(1280, 800) as context:
-        yield context
-
-
-@pytest.fixture
-def pages(ctx):
-    opened = []
-
-    def track(page):
-        opened.append(page)
-        return page
-
-    yield track
-    for page in opened:
-        if not page.is_closed():
-            page.close()
 
 
 def board_region(img: np.ndarray) -> np.ndarray:

@@ -16,41 +16,30 @@ import pytest
 from app.play.session import Phase
 from labyrinth_core.demos.gamefile import load_game
 from labyrinth_core.sim.maze import MAX_WALLS, Maze
-from tests.app.conftest import copy_shipped, open_maze_json
+from tests.app.conftest import SMALL, copy_shipped, open_maze_json
 from tests.hostile.bad_files import DEEP_JSON, make_fifo, write_game
-from tools.browser import browser, chromium_path, open_app, push, text_input, text_of, wait_for
+from tools.browser import chromium_path, open_app, push, text_input, text_of, wait_for
 
 pytestmark = [
     pytest.mark.browser,
     pytest.mark.skipif(chromium_path() is None, reason="needs Debian's chromium (apt-get install chromium)"),
 ]
-SMALL = (960, 600)
 # Runs if rendered as HTML: it renames the page and marks the body.
 PAYLOAD = "<img src=x onerror=\"document.title='pwned';document.body.dataset.pwned='yes'\">"
 # Elements that could carry script: their count must not change while hostile text is shown.
 ACTIVE = "document.querySelectorAll('img, iframe, script, object, embed, svg image').length"
 
 
-@pytest.fixture(scope="module")
-def ctx():
-    with browser(1280, 800) as context:
-        yield context
-
-
 @pytest.fixture
-def page_of(ctx):
+def page_of(ctx, pages):
     """page_of(app): a page on the app and its Tab, closed after the test."""
-    opened = []
 
     def open_page(app):
         page, tab = open_app(ctx, app, SMALL)
-        opened.append(page)
+        pages(page)
         return page, tab
 
-    yield open_page
-    for page in opened:
-        if not page.is_closed():
-            page.close()
+    return open_page
 
 
 def pick_maze(page, label: str) -> None:
