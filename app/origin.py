@@ -94,19 +94,22 @@ class OriginGuard:
         return names
 
     def refusal(self, headers: Any, local: tuple) -> str | None:
-        """Why a request with these headers, arriving at `local` (address, port, ...), is refused; None if it is not."""
+        """Why a request with these headers (websockets' `Headers`), arriving at `local` (address,
+        port, ...), is refused; None if it is not."""
         port = local[1]
         with _lock:
             allowed = _allowed.get(port, frozenset())
-        host_header = headers.get("Host", "").lower()
+        hosts, origins = headers.get_all("Host"), headers.get_all("Origin")
+        if len(hosts) != 1 or len(origins) > 1:
+            return f"{len(hosts)} Host and {len(origins)} Origin headers (one Host, at most one Origin)"
+        host_header = hosts[0].lower()
         host = _split_host(host_header)
         ours = host is not None and host[0] in self._host_names(str(local[0])) and (host[1] or 80) == port
         # An allowed origin's own host and port may be the Host too (a proxy that keeps the name it was asked for).
         if not ours and host_header not in {urlsplit(o).netloc for o in allowed}:
             return f"Host {host_header!r} does not name this server"
-        origin = headers.get("Origin")
-        if origin is not None and origin.lower() not in {f"http://{host_header}", *allowed}:
-            return f"Origin {origin!r} is not this server's page"
+        if origins and origins[0].lower() not in {f"http://{host_header}", *allowed}:
+            return f"Origin {origins[0]!r} is not this server's page"
         return None
 
     def wrap(self, process_request: Callable | None) -> Callable:

@@ -99,7 +99,8 @@ class DemosPanel:
             self._confirm.close()
         with self.gui.add_modal("Delete this demonstration?") as modal:
             self._confirm = modal
-            self.gui.add_markdown(f"**{escape_markdown(label)}**\n\nThe game file is removed from disk; this cannot be undone.")
+            self.gui.add_markdown(
+                f"**{escape_markdown(label)}**\n\nThe game file is removed from disk; this cannot be undone.")
             yes = self.gui.add_button("Delete", color="red", icon="trash")
             no = self.gui.add_button("Cancel")
 

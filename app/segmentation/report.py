@@ -65,7 +65,8 @@ def wall_name(index: int, maze: Maze) -> str:
 def summary_text(data: dict[str, Any], game_id: str, elapsed_ms: float) -> str:
     n = len(data["primitives"])
     return (
-        f"**{escape_markdown(game_id)}**: {n} primitive{'s' * (n != 1)} over {data['steps'] * data['dt']:.1f} s of play, "
+        f"**{escape_markdown(game_id)}**: {n} primitive{'s' * (n != 1)} "
+        f"over {data['steps'] * data['dt']:.1f} s of play, "
         f"{data['coverage']:.0%} of it covered, {len(data['contacts'])} wall contacts, "
         f"{len(data['gaps'])} gaps.\n\nSegmented in {elapsed_ms:.0f} ms."
     )

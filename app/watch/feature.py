@@ -95,7 +95,8 @@ class WatchFeature:
             self._end()
         panel.show_message(None)
         n = len(demos)
-        panel.show_status(f"**Learning** from {n} demonstration{'s' * (n != 1)}: {', '.join(escape_markdown(e.id) for e in demos)} …")
+        ids = ", ".join(escape_markdown(e.id) for e in demos)
+        panel.show_status(f"**Learning** from {n} demonstration{'s' * (n != 1)}: {ids} …")
         try:
             agent = self.builder.build(maze, demos)  # segments the games and fits the action generator
         except LabyrinthError as exc:

@@ -17,9 +17,10 @@ from labyrinth_core.errors import LabyrinthError
 
 
 
-def request(port: int, host: str, origin: str | None = None, websocket: bool = True) -> tuple[int, bytes]:
+def request(port: int, host: str | None, origin: str | None = None, websocket: bool = True,
+            extra: tuple[str, ...] = ()) -> tuple[int, bytes]:
     """Send one raw HTTP request to 127.0.0.1:`port`; the status code and the head of the answer."""
-    lines = ["GET / HTTP/1.1", f"Host: {host}"]
+    lines = ["GET / HTTP/1.1", *([f"Host: {host}"] if host is not None else []), *extra]
     if websocket:
         key = base64.b64encode(os.urandom(16)).decode()
         lines += ["Upgrade: websocket", "Connection: Upgrade", f"Sec-WebSocket-Key: {key}",
@@ -65,6 +66,13 @@ def test_a_foreign_host_is_refused_dns_rebinding(app, websocket):
     assert status == 403
     assert request(app.port, f"127.0.0.1:{app.port + 1}", websocket=websocket)[0] == 403  # another port
     assert request(app.port, f"127.0.0.1:{app.port}", websocket=False)[0] == 200  # the page itself
+
+
+def test_a_missing_or_repeated_host_or_origin_is_refused(app):
+    own = f"127.0.0.1:{app.port}"
+    assert request(app.port, None)[0] == 403
+    assert request(app.port, own, extra=(f"Host: evil.example:{app.port}",))[0] == 403
+    assert request(app.port, own, origin=f"http://{own}", extra=("Origin: http://evil.example",))[0] == 403
 
 
 def test_allow_origin_lets_a_named_page_in(make_app):
