@@ -12,12 +12,16 @@ A primitive ends when
 
 The agent logs, per step, which primitive ran (an index into `records`), and per primitive its
 type, subgoal, the stored experiences it used and why it ended.
+
+A practice learner (`practice`, see learning/practice/) may scale every experience's distance at
+each decision, and hears how each primitive went when it ends.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
@@ -31,6 +35,7 @@ from .actions import ActionGenerator, primitive_frame
 from .config import LearnerConfig
 from .contact import WallProximity
 from .memory import PrimitiveMemory
+from .practice.reward import Outcome
 from .subgoal import Decision, decide
 
 WALL_RIDING = (PrimitiveType.ROLL_TO_CORNER, PrimitiveType.ROLL_OFF_WALL)
@@ -75,6 +80,20 @@ class AgentLog:
         return self.records[self.step_primitive[k]]
 
 
+class PracticeHook(Protocol):
+    """What the agent asks of a practice learner."""
+
+    def new_game(self) -> None: ...
+
+    def scale(self, query: np.ndarray) -> np.ndarray | None:
+        """Per-experience distance multipliers at `query` (None: all 1)."""
+        ...
+
+    def primitive_ended(self, record: PrimitiveRecord, outcome: Outcome, next_record: PrimitiveRecord | None) -> object:
+        """`record` ended as `outcome`; `next_record` is the primitive chosen next (None: the game is over)."""
+        ...
+
+
 class PrimitiveAgent:
     """A `Policy` built from a memory of observed primitive instances."""
 
@@ -105,6 +124,7 @@ class PrimitiveAgent:
         if self.memory.progress is None:
             self.memory.set_progress(self._path.arc_length_many(self.memory.states[:, :2]))
         self._on_tol = term.contact_tolerance
+        self.practice: PracticeHook | None = None
         self.reset()
 
     @classmethod
@@ -130,6 +150,8 @@ class PrimitiveAgent:
         self._step = 0
         self._prev: tuple[float, ...] | None = None
         self._rec: PrimitiveRecord | None = None
+        if self.practice is not None:
+            self.practice.new_game()
 
     def act(self, obs: Observation) -> tuple[float, float]:
         x, y = obs.position
@@ -149,10 +171,16 @@ class PrimitiveAgent:
             if reason:
                 rec.end_step = self._step
                 rec.reason = reason
-                if reason == "moved" and self._avoid is not None:
-                    self._avoid[rec.used] *= self.config.failure_scale
-                    self._avoid[rec.nearest] *= self.config.failure_scale
+                moved = reason == "moved"
+                if moved and self._avoid is not None:  # each experience once, the nearest too
+                    behind = rec.used if rec.nearest in rec.used else np.append(rec.used, rec.nearest)
+                    self._avoid[behind] *= self.config.failure_scale
                 self._begin(s)
+                if self.practice is not None:
+                    last = self._prev if moved else s  # where the ball was before it was put back
+                    self.practice.primitive_ended(
+                        rec, Outcome(tuple(rec.start_state), last, rec.end_step - rec.start_step,
+                                     timed_out=reason == "timeout", moved=moved), self._rec)
         self._prev = s
         c0, c1 = self._command(s)
         noise = self.config.command_noise
@@ -169,11 +197,29 @@ class PrimitiveAgent:
         self._step += 1
         return (m if c0 > m else -m if c0 < -m else c0, m if c1 > m else -m if c1 < -m else c1)
 
+    def end_game(self, obs: Observation, completed: bool) -> None:
+        """The game is over (`obs` its last observation): end the running primitive, and tell the
+        practice learner (`completed`: the ball is in the goal)."""
+        rec = self._rec
+        if rec is None or rec.end_step >= 0:
+            return
+        rec.end_step = self._step
+        rec.reason = "goal" if completed else "game_over"
+        if self.practice is not None:
+            last = (*obs.position, *obs.velocity, *obs.tilt)
+            self.practice.primitive_ended(rec, Outcome(tuple(rec.start_state), last, rec.end_step - rec.start_step,
+                                                       goal=completed), None)
+
     # --- choosing and ending primitives ------------------------------------------------------
     def decide(self, state: np.ndarray) -> Decision:
         sg = self.config.subgoal
         s = None if sg.progress_window is None else self._path.arc_length(float(state[0]), float(state[1]))
-        return decide(self.memory, state, sg.neighbours, sg.kernel_width, s, sg.progress_window, self._avoid)
+        extra = self._avoid
+        if self.practice is not None:
+            learned = self.practice.scale(state)
+            if learned is not None:
+                extra = learned if extra is None else learned * extra
+        return decide(self.memory, state, sg.neighbours, sg.kernel_width, s, sg.progress_window, extra)
 
     def _begin(self, s: tuple[float, ...]) -> None:
         state = np.array(s)

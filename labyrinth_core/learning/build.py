@@ -11,6 +11,7 @@ import numpy as np
 from ..errors import LabyrinthError
 from ..demos.gamefile import GameFile
 from ..sim.maze import Maze
+from ..sim.physics import PhysicsConfig
 from ..segmentation.primitives import PrimitiveInstance
 from ..sim.progress import PathProgress
 from ..demos.store import DemoEntry, DemoStore
@@ -37,8 +38,9 @@ def observed_instances(games: Sequence[GameFile], maze: Maze) -> list[PrimitiveI
 
 def agent_from_instances(
     maze: Maze, instances: Sequence[PrimitiveInstance], config: LearnerConfig | None = None, name: str = "agent",
-    progress: PathProgress | None = None,
+    progress: PathProgress | None = None, physics: PhysicsConfig | None = None,
 ) -> PrimitiveAgent:
+    """`physics`: the game's (the agent's time step and tilt limits are the board's)."""
     if not instances:
         raise LearningError("the demonstrations contain no recognisable primitive: nothing to learn from")
     config = config or LearnerConfig()
@@ -46,15 +48,16 @@ def agent_from_instances(
     pieces = straight_pieces(instances, pc.tolerance, pc.min_steps) if pc.split else list(instances)
     stored = pieces + continuations(pieces, pc.continuation_every) if pc.continuation_every else pieces
     return PrimitiveAgent.from_instances(maze, pieces, config, name=name, memory_instances=stored,
-                                       progress=progress)
+                                       progress=progress, physics=physics)
 
 
 def agent_from_games(
-    maze: Maze, games: Sequence[GameFile], config: LearnerConfig | None = None, name: str = "agent"
+    maze: Maze, games: Sequence[GameFile], config: LearnerConfig | None = None, name: str = "agent",
+    physics: PhysicsConfig | None = None,
 ) -> PrimitiveAgent:
     if not games:
         raise LearningError("no demonstrations to learn from")
-    return agent_from_instances(maze, observed_instances(games, maze), config, name)
+    return agent_from_instances(maze, observed_instances(games, maze), config, name, physics=physics)
 
 
 def pick_demos(entries: Sequence[DemoEntry], k: int, rng: np.random.Generator) -> list[DemoEntry]:

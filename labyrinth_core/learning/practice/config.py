@@ -1,0 +1,75 @@
+"""The practice learner's settings (the paper's section "Learning From Practice")."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+CELLS_PER_DIM = 5  # the paper: each of the 6 dimensions quantised into five cells
+
+
+def _edges(inner: float, outer: float) -> tuple[float, float, float, float]:
+    return (-outer, -inner, inner, outer)
+
+
+class CellEdges(BaseModel):
+    """Where the 5 cells of each dimension of a relative query (q - x_i, in the memory's -1..1
+    scaled units) begin and end: 4 increasing edges, the centre cell the smallest."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    position: tuple[float, float, float, float] = Field(
+        _edges(0.04, 0.16), description="edges on marble x and y (scaled units: 1 is half the memory's span)")
+    velocity: tuple[float, float, float, float] = Field(_edges(0.15, 0.5), description="edges on marble vx and vy")
+    tilt: tuple[float, float, float, float] = Field(_edges(0.15, 0.5), description="edges on board tilt x and y")
+
+    @model_validator(mode="after")
+    def _increasing(self) -> "CellEdges":
+        for name in ("position", "velocity", "tilt"):
+            e = getattr(self, name)
+            if any(b <= a for a, b in zip(e, e[1:])):
+                raise ValueError(f"cell edges for {name} must increase strictly, got {e}")
+        return self
+
+    def per_dimension(self) -> tuple[tuple[float, ...], ...]:
+        return (self.position, self.position, self.velocity, self.velocity, self.tilt, self.tilt)
+
+
+class RewardConfig(BaseModel):
+    """The paper's reward terms (`paper`) and the direct baseline's (`direct`, PRIMITIVES2)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    kind: Literal["paper", "direct"] = "paper"
+    no_progress_cm: float = Field(
+        0.5, ge=0, description="cm along the path: a primitive that gained no more than this made no progress")
+    corner_speed: float = Field(0.02, gt=0, description="m/s: a ball against two walls slower than this is stable in the corner")
+
+
+class PracticeLearnerConfig(BaseModel):
+    """Q values on every stored experience and how they scale its distance."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    q: Literal["tables", "lwpr"] = Field("tables", description="how each experience's Q_i(q) is represented")
+    scale: Literal["v1", "v2"] = Field(
+        "v2", description="v1: d * C / Q (the paper's Eq. 3); v2: d * exp((C - Q) / beta) (Eq. 4, the paper's simulations)")
+    c: float = Field(
+        50_000.0, gt=0,
+        description="C: every Q starts here and normalises the scale. 50,000 is the size of the largest penalty "
+        "(a hole or no progress), so one failure moves a Q from C to about 0 (v2: x e^2.5 farther), and Q on a "
+        "good path (corner rewards of 30,000 discounted by 0.8) stays near C, so v1's C/Q stays near 1 and "
+        "positive; v2 starts neutral (scale 1) whatever C is")
+    beta: float = Field(20_000.0, gt=0, description="beta of version 2 (the paper: typically 20,000)")
+    v1_floor: float = Field(
+        0.01, gt=0, lt=1,
+        description="version 1 divides by max(Q, v1_floor * C): Q can go to 0 or below after a hole, the scale "
+        "stays positive and at most 1 / v1_floor")
+    alpha: float = Field(
+        0.5, gt=0, le=1,
+        description="learning rate of Eq. 5: a cell is visited a handful of times in 300 games, so each visit "
+        "must move its Q a long way; the games' command noise is small, so one outcome is a fair sample")
+    gamma: float = Field(0.8, ge=0, le=1, description="discount of Eq. 5 (the paper: typically 0.8)")
+    edges: CellEdges = Field(default_factory=CellEdges)
+    reward: RewardConfig = Field(default_factory=RewardConfig)

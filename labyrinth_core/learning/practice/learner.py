@@ -1,0 +1,127 @@
+"""The practice learner: Q values on every stored experience scale its distance (Eq. 3 or 4),
+and are updated after every primitive by the paper's modified Q-learning (Eq. 5 and 6).
+
+After a primitive performed from query q_t ends with reward r, every experience x_m that was
+averaged into its subgoal is updated at its cell of q_t:
+
+    Q(q_t, x_m) <- Q(q_t, x_m) + alpha [r + gamma Q_hat - Q(q_t, x_m)]
+
+with Q_hat the kernel-weighted mean (the subgoal kernel's weights) of the Q values of the
+experiences the next decision uses, at the next query; Q_hat = 0 where learning stops and
+restarts: after a hole or a reset, in a corner, at the goal.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ...errors import LabyrinthError
+from .config import PracticeLearnerConfig
+from .q_function import QFunction
+from .q_tables import TableQ
+from .reward import Outcome, RewardModel, Scored
+from .scaling import distance_scale
+
+CHECKPOINT_FORMAT = 1
+
+if TYPE_CHECKING:
+    from ..agent import PrimitiveAgent, PrimitiveRecord
+
+
+class PracticeError(LabyrinthError):
+    """Practice that cannot go on (a Q value that is no longer a number, a missing representation)."""
+
+
+def make_q(config: PracticeLearnerConfig, experiences: int) -> QFunction:
+    if config.q == "tables":
+        return TableQ(config.c, config.edges)
+    from .q_lwpr import LwprQ
+
+    return LwprQ(config.c, experiences)
+
+
+class PracticeLearner:
+    """Learns from practice for one agent; `learning = False` freezes Q (test games)."""
+
+    def __init__(self, agent: "PrimitiveAgent", config: PracticeLearnerConfig | None = None,
+                 q: QFunction | None = None) -> None:
+        self.config = config or PracticeLearnerConfig()
+        memory = agent.memory
+        # q - x_i in the memory's -1..1 units: 2 (q - x_i) / span (the offset lo cancels).
+        self._unit = 2.0 / memory.span
+        self._states = memory.states * self._unit
+        self._all = np.arange(len(memory))
+        self.q = q if q is not None else make_q(self.config, len(memory))
+        term = agent.config.termination
+        self.reward = RewardModel(agent.maze, agent._path, self.config.reward, agent.dt, term.contact_tolerance)
+        self.learning = True
+        self.updates = 0
+        self.agent = agent
+        agent.practice = self
+
+    def relative(self, query: np.ndarray, experiences: np.ndarray) -> np.ndarray:
+        return np.asarray(query, dtype=float) * self._unit - self._states[experiences]
+
+    def q_values(self, query: np.ndarray, experiences: np.ndarray) -> np.ndarray:
+        return self.q.values(self.relative(query, experiences), experiences)
+
+    # --- the agent's hooks --------------------------------------------------------------------
+    def new_game(self) -> None:
+        self.reward.new_game()
+
+    def scale(self, query: np.ndarray) -> np.ndarray | None:
+        if not self.q.has_learned():
+            return None  # every Q is C: every multiplier is exactly 1
+        return distance_scale(self.q_values(query, self._all), self.config)
+
+    def primitive_ended(self, record: "PrimitiveRecord", outcome: Outcome,
+                        next_record: "PrimitiveRecord | None") -> Scored:
+        scored = self.reward.score(outcome)
+        if self.learning and len(record.used):
+            if scored.restart or next_record is None or not len(next_record.used):
+                q_hat = 0.0
+            else:  # Eq. 6
+                q_hat = float(next_record.weights @ self.q_values(next_record.start_state, next_record.used))
+            target = scored.reward + self.config.gamma * q_hat
+            used = np.asarray(record.used, dtype=np.int64)
+            self.q.update(self.relative(record.start_state, used), used, np.full(len(used), target),
+                          self.config.alpha)  # Eq. 5
+            check = self.q_values(record.start_state, used)
+            if not np.all(np.isfinite(check)):
+                raise PracticeError(f"a Q value became {check[~np.isfinite(check)][0]} after update {self.updates + 1}: "
+                                    f"the {self.config.q} learner diverged")
+            self.updates += 1
+        return scored
+
+    # --- checkpoints ------------------------------------------------------------------------------
+    def state_dict(self) -> tuple[dict[str, np.ndarray], dict]:
+        """(arrays, JSON-able meta): the Q representation and the memory's scale factors."""
+        q_arrays, q_meta = self.q.state()
+        arrays = {f"q.{k}": v for k, v in q_arrays.items()}
+        arrays["memory_scale"] = self.agent.memory.scale.copy()
+        meta = {"format": CHECKPOINT_FORMAT, "config": self.config.model_dump(mode="json"), "q": q_meta,
+                "updates": self.updates, "experiences": len(self.agent.memory)}
+        return arrays, meta
+
+    @classmethod
+    def from_state(cls, agent: "PrimitiveAgent", arrays: dict[str, np.ndarray], meta: dict) -> "PracticeLearner":
+        """A learner on `agent` (built from the same demonstrations) with the saved state."""
+        if meta.get("format") != CHECKPOINT_FORMAT:
+            raise PracticeError(f"checkpoint format {meta.get('format')!r} is not {CHECKPOINT_FORMAT}")
+        if meta["experiences"] != len(agent.memory):
+            raise PracticeError(f"the checkpoint has {meta['experiences']} experiences, the agent's memory "
+                                f"{len(agent.memory)}: load it on an agent built from the same demonstrations")
+        config = PracticeLearnerConfig.model_validate(meta["config"])
+        q_arrays = {k[2:]: v for k, v in arrays.items() if k.startswith("q.")}
+        if config.q == "tables":
+            q: QFunction = TableQ.load(q_arrays, meta["q"])
+        else:
+            from .q_lwpr import LwprQ
+
+            q = LwprQ.load(q_arrays, meta["q"])
+        agent.memory.set_scale(arrays["memory_scale"])
+        learner = cls(agent, config, q)
+        learner.updates = int(meta["updates"])
+        return learner

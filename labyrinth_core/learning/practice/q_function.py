@@ -1,0 +1,30 @@
+"""What the practice learner needs of a Q representation (local tables or LWPR models)."""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+
+class QFunction(Protocol):
+    """Q_i(q) for every stored experience i, indexed by the query's position relative to x_i.
+
+    `relative` rows are q - x_i in the memory's -1..1 scaled units (unweighted), one row per
+    experience in `candidates`."""
+
+    def values(self, relative: np.ndarray, candidates: np.ndarray) -> np.ndarray:
+        """Q of each candidate experience at its relative query (C where nothing was learned)."""
+        ...
+
+    def update(self, relative: np.ndarray, candidates: np.ndarray, targets: np.ndarray, alpha: float) -> None:
+        """Q <- Q + alpha (target - Q) for each candidate at its relative query (Eq. 5)."""
+        ...
+
+    def has_learned(self) -> bool:
+        """False while every Q is still C (nothing to look up)."""
+        ...
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict]:
+        """Arrays and JSON-able settings that `load` restores exactly."""
+        ...

@@ -1,0 +1,82 @@
+"""Local tables: each experience's Q_i(q) as a sparse table of 5^6 cells over q - x_i.
+
+All cells of all experiences live in one sorted array of keys (experience * 5^6 + cell) with
+their values beside it, so looking up many experiences at once is a few vectorised steps and one
+`np.searchsorted`; a cell exists only once it has been updated (it starts from C).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .config import CELLS_PER_DIM, CellEdges
+
+CELLS = CELLS_PER_DIM**6
+
+
+class TableQ:
+    def __init__(self, c: float, edges: CellEdges) -> None:
+        self.c = float(c)
+        self.edges = edges
+        self._edges = [np.asarray(e, dtype=float) for e in edges.per_dimension()]
+        self._place = CELLS_PER_DIM ** np.arange(6)
+        self.keys = np.empty(0, dtype=np.int64)
+        self.q = np.empty(0, dtype=float)
+
+    def cells(self, relative: np.ndarray) -> np.ndarray:
+        """The cell (0..5^6-1) of each relative query row."""
+        relative = np.asarray(relative, dtype=float).reshape(-1, 6)
+        index = np.empty(relative.shape, dtype=np.int64)
+        for j, e in enumerate(self._edges):
+            index[:, j] = np.searchsorted(e, relative[:, j], side="right")
+        return index @ self._place
+
+    def _find(self, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        pos = np.searchsorted(self.keys, keys)
+        found = pos < len(self.keys)
+        found[found] = self.keys[pos[found]] == keys[found]
+        return pos, found
+
+    def values(self, relative: np.ndarray, candidates: np.ndarray) -> np.ndarray:
+        out = np.full(len(candidates), self.c)
+        if len(self.keys):
+            keys = np.asarray(candidates, dtype=np.int64) * CELLS + self.cells(relative)
+            pos, found = self._find(keys)
+            out[found] = self.q[pos[found]]
+        return out
+
+    def update(self, relative: np.ndarray, candidates: np.ndarray, targets: np.ndarray, alpha: float) -> None:
+        keys = np.asarray(candidates, dtype=np.int64) * CELLS + self.cells(relative)
+        targets = np.asarray(targets, dtype=float)
+        new = np.setdiff1d(keys, self.keys)  # created on their first update, holding C
+        if len(new):
+            at = np.searchsorted(self.keys, new)
+            self.keys = np.insert(self.keys, at, new)
+            self.q = np.insert(self.q, at, self.c)
+        # One experience appears once per update (the subgoal's experiences are distinct).
+        pos = np.searchsorted(self.keys, keys)
+        self.q[pos] += alpha * (targets - self.q[pos])
+
+    def has_learned(self) -> bool:
+        return len(self.keys) > 0
+
+    def cell_count(self, experience: int | None = None) -> int:
+        """Cells created so far (of one experience, or of all)."""
+        if experience is None:
+            return len(self.keys)
+        lo, hi = np.searchsorted(self.keys, [experience * CELLS, (experience + 1) * CELLS])
+        return int(hi - lo)
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict]:
+        return ({"keys": self.keys.copy(), "q": self.q.copy()},
+                {"kind": "tables", "c": self.c, "edges": self.edges.model_dump(mode="json")})
+
+    @classmethod
+    def load(cls, arrays: dict[str, np.ndarray], meta: dict) -> "TableQ":
+        table = cls(meta["c"], CellEdges.model_validate(meta["edges"]))
+        keys = np.asarray(arrays["keys"], dtype=np.int64)
+        q = np.asarray(arrays["q"], dtype=float)
+        if keys.shape != q.shape or np.any(np.diff(keys) <= 0) or not np.all(np.isfinite(q)):
+            raise ValueError("a Q table checkpoint needs increasing keys and one finite value per key")
+        table.keys, table.q = keys, q
+        return table
