@@ -120,9 +120,9 @@ class PrimitiveAgent:
         term = self.config.termination
         self._timeout_steps = int(round(term.timeout / self.dt))
         self._walls = WallProximity(maze, term.release_tolerance)
-        self._path = progress or PathProgress(maze)
+        self.path = progress or PathProgress(maze)  # the path line drawn on the board
         if self.memory.progress is None:
-            self.memory.set_progress(self._path.arc_length_many(self.memory.states[:, :2]))
+            self.memory.set_progress(self.path.arc_length_many(self.memory.states[:, :2]))
         self._on_tol = term.contact_tolerance
         self.practice: PracticeHook | None = None
         self.reset()
@@ -213,7 +213,7 @@ class PrimitiveAgent:
     # --- choosing and ending primitives ------------------------------------------------------
     def decide(self, state: np.ndarray) -> Decision:
         sg = self.config.subgoal
-        s = None if sg.progress_window is None else self._path.arc_length(float(state[0]), float(state[1]))
+        s = None if sg.progress_window is None else self.path.arc_length(float(state[0]), float(state[1]))
         extra = self._avoid
         if self.practice is not None:
             learned = self.practice.scale(state)

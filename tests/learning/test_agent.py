@@ -192,7 +192,7 @@ def test_an_agent_given_the_mazes_path_progress_shares_it(shipped_demos: list[Ga
     shared = PathProgress(MEDIUM)
     agent = agent_from_instances(MEDIUM, instances, progress=shared)
     own = agent_from_instances(MEDIUM, instances)
-    assert agent._path is shared and own._path is not shared
+    assert agent.path is shared and own.path is not shared
     assert np.array_equal(agent.memory.progress, own.memory.progress)
 
 

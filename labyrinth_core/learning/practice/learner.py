@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ...errors import LabyrinthError
+from ..memory import PrimitiveMemory
 from .config import PracticeLearnerConfig
 from .q_function import QFunction
 from .q_tables import TableQ
@@ -43,23 +44,30 @@ def make_q(config: PracticeLearnerConfig, experiences: int) -> QFunction:
 
 
 class PracticeLearner:
-    """Learns from practice for one agent; `learning = False` freezes Q (test games)."""
+    """Learns from practice on one memory; `learning = False` freezes Q (test games)."""
 
-    def __init__(self, agent: "PrimitiveAgent", config: PracticeLearnerConfig | None = None,
+    def __init__(self, memory: PrimitiveMemory, reward: RewardModel, config: PracticeLearnerConfig | None = None,
                  q: QFunction | None = None) -> None:
         self.config = config or PracticeLearnerConfig()
-        memory = agent.memory
+        self.memory = memory
         # q - x_i in the memory's -1..1 units: 2 (q - x_i) / span (the offset lo cancels).
         self._unit = 2.0 / memory.span
         self._states = memory.states * self._unit
         self._all = np.arange(len(memory))
         self.q = q if q is not None else make_q(self.config, len(memory))
-        term = agent.config.termination
-        self.reward = RewardModel(agent.maze, agent._path, self.config.reward, agent.dt, term.contact_tolerance)
+        self.reward = reward
         self.learning = True
         self.updates = 0
-        self.agent = agent
-        agent.practice = self
+
+    @classmethod
+    def attach(cls, agent: "PrimitiveAgent", config: PracticeLearnerConfig | None = None,
+               q: QFunction | None = None) -> "PracticeLearner":
+        """A learner on the agent's memory, seeing the agent's board; the agent consults it from now on."""
+        config = config or PracticeLearnerConfig()
+        reward = RewardModel(agent.maze, agent.path, config.reward, agent.dt, agent.config.termination.contact_tolerance)
+        learner = cls(agent.memory, reward, config, q)
+        agent.practice = learner
+        return learner
 
     def relative(self, query: np.ndarray, experiences: np.ndarray) -> np.ndarray:
         return np.asarray(query, dtype=float) * self._unit - self._states[experiences]
@@ -100,9 +108,9 @@ class PracticeLearner:
         """(arrays, JSON-able meta): the Q representation and the memory's scale factors."""
         q_arrays, q_meta = self.q.state()
         arrays = {f"q.{k}": v for k, v in q_arrays.items()}
-        arrays["memory_scale"] = self.agent.memory.scale.copy()
+        arrays["memory_scale"] = self.memory.scale.copy()
         meta = {"format": CHECKPOINT_FORMAT, "config": self.config.model_dump(mode="json"), "q": q_meta,
-                "updates": self.updates, "experiences": len(self.agent.memory)}
+                "updates": self.updates, "experiences": len(self.memory)}
         return arrays, meta
 
     @classmethod
@@ -122,6 +130,6 @@ class PracticeLearner:
 
             q = LwprQ.load(q_arrays, meta["q"])
         agent.memory.set_scale(arrays["memory_scale"])
-        learner = cls(agent, config, q)
+        learner = cls.attach(agent, config, q)
         learner.updates = int(meta["updates"])
         return learner
