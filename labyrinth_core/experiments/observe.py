@@ -27,10 +27,14 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ..demos.atomic import atomic_write_text
 from ..sim.game import GameRules
+from ..sim.physics import PhysicsConfig
 from ..learning.config import LearnerConfig
 from .trials import ExperimentError, TrialFolder, run_trials, trial_seeds
 
 SUMMARY_FORMAT = 1
+# The paper's games have no time cap: the experiments' cap is one no game comes near (the summary
+# counts the games that reached it all the same).
+UNCAPPED_GAME_SECONDS = 3600.0
 
 
 class ObserveConfig(BaseModel):
@@ -43,9 +47,12 @@ class ObserveConfig(BaseModel):
     seed: int = 0
     player: str | None = Field(None, description="use only this player's demonstrations (e.g. 'teacher')")
     demos_dir: str | None = None
-    max_game_seconds: float = Field(GameRules().max_game_seconds, gt=0)
+    max_game_seconds: float = Field(UNCAPPED_GAME_SECONDS, gt=0, description="cap on a game's clock (s)")
     figure_demos: int = Field(3, ge=1, description="k of the trial drawn in the Figure-4 picture")
     learner: LearnerConfig = Field(default_factory=LearnerConfig)
+    failure_avoidance: bool = Field(
+        False, description="keep the learner's within-game failure avoidance (failure_scale): that is learning "
+        "from practice, so the observation-only bars leave it off")
 
     def fingerprint(self) -> str:
         keep = self.model_dump(mode="json", exclude={"figure_demos"})
@@ -73,12 +80,19 @@ def parse_demos(text: str) -> list[int]:
     return sorted(set(out))
 
 
+def observation_learner(learner: LearnerConfig, failure_avoidance: bool) -> LearnerConfig:
+    """The learner as the experiment runs it: without within-game failure avoidance unless asked."""
+    return learner if failure_avoidance else learner.model_copy(update={"failure_scale": None})
+
+
 # --- one trial (runs in a worker process) ---------------------------------------------------------
 
 _WORKER: dict = {}
 
 
-def _worker_context(cfg: ObserveConfig) -> dict:
+def worker_context(cfg: ObserveConfig) -> dict:
+    """The maze, demonstration database and path progress of `cfg` (any config with maze, demos_dir,
+    player and fingerprint()), made once per worker process."""
     if _WORKER.get("key") != cfg.fingerprint():
         from ..learning.build import database
         from ..sim.maze import load_maze
@@ -95,36 +109,61 @@ def _worker_context(cfg: ObserveConfig) -> dict:
     return _WORKER
 
 
-def run_trial(cfg: ObserveConfig, k: int, trial: int, figure_dir: Path | None = None) -> dict:
-    """Learn from k random demonstrations and play the test games; the unit's record."""
-    from ..sim.game import Game, run_game
+class TrialAgent(NamedTuple):
+    agent: object  # learning.agent.PrimitiveAgent
+    demo_ids: list[str]
+    instances: int
+    test_seeds: list[int]
+
+
+def trial_agent(ctx: dict, seed: int, k: int, trial: int, games: int, learner: LearnerConfig, name: str,
+                physics: PhysicsConfig) -> TrialAgent:
+    """The agent of trial (k, trial): k demonstrations picked at random (seeded), and its test games' seeds."""
     from ..learning.build import agent_from_instances, observed_instances, pick_demos
 
-    ctx = _worker_context(cfg)
     maze, store = ctx["maze"], ctx["store"]
-    rng, seeds = trial_seeds(cfg.seed, (k, trial), cfg.games)
+    rng, seeds = trial_seeds(seed, (k, trial), games)
     picked = pick_demos(ctx["entries"], k, rng)
     instances = []
     for e in picked:  # each process segments a demonstration once
         if e.id not in ctx["instances"]:
             ctx["instances"][e.id] = observed_instances([store.load(e.id, maze)], maze)
         instances.extend(ctx["instances"][e.id])
-    agent = agent_from_instances(maze, instances, cfg.learner, name=f"agent:observe-k{k}-t{trial}",
-                                 progress=ctx["progress"])
-    rules = GameRules(max_game_seconds=cfg.max_game_seconds)
+    agent = agent_from_instances(maze, instances, learner, name=name, progress=ctx["progress"], physics=physics)
+    return TrialAgent(agent, [e.id for e in picked], len(instances), seeds)
+
+
+def play_test_games(ctx: dict, agent, seeds: Sequence[int], rules: GameRules, physics: PhysicsConfig,
+                    save_to: Callable[[int], Path] | None = None) -> list[dict]:
+    """The agent's test games, one record each; `save_to(j)`: where to save game j (None: not recorded)."""
+    from ..learning.practice.loop import play_game
+    from ..sim.game import Game
+
+    maze = ctx["maze"]
     games = []
     for j, s in enumerate(seeds):
-        game = run_game(maze, agent, seed=s, game=Game(maze, rules, record=figure_dir is not None,
-                                                       progress=ctx["progress"]))
+        game = play_game(maze, agent, seed=s, game=Game(maze, rules, physics, progress=ctx["progress"],
+                                                        record=save_to is not None))
         r = game.result()
         games.append({"game": j, "seed": s, **r.model_dump(), "primitives": len(agent.log.records)})
-        if figure_dir is not None:
+        if save_to is not None:
             from ..demos.gamefile import GameMeta, save_game
 
-            meta = GameMeta.for_game(game, player=f"agent:observe-k{k}-t{trial}", created="2000-01-01T00:00:00+00:00")
-            save_game(figure_game(figure_dir, k, trial, j), game, meta)
-    return {"demos": k, "trial": trial, "demo_ids": [e.id for e in picked], "instances": len(instances),
-            "games": games}
+            meta = GameMeta.for_game(game, player=agent.name, created="2000-01-01T00:00:00+00:00")
+            save_game(save_to(j), game, meta)
+    return games
+
+
+def run_trial(cfg: ObserveConfig, k: int, trial: int, figure_dir: Path | None = None) -> dict:
+    """Learn from k random demonstrations and play the test games; the unit's record."""
+    ctx = worker_context(cfg)
+    physics = PhysicsConfig()  # the games' and so the agent's
+    made = trial_agent(ctx, cfg.seed, k, trial, cfg.games, observation_learner(cfg.learner, cfg.failure_avoidance),
+                       f"agent:observe-k{k}-t{trial}", physics)
+    save_to = None if figure_dir is None else functools.partial(figure_game, figure_dir, k, trial)
+    games = play_test_games(ctx, made.agent, made.test_seeds, GameRules(max_game_seconds=cfg.max_game_seconds),
+                            physics, save_to)
+    return {"demos": k, "trial": trial, "demo_ids": made.demo_ids, "instances": made.instances, "games": games}
 
 
 class ObserveTrial(NamedTuple):

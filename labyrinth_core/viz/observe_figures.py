@@ -24,7 +24,7 @@ def draw_observe_figures(cfg: ObserveConfig, summary: dict, figure_record: dict,
 def draw_bars(summary: dict, out: Path) -> Path:
     ks = list(summary["by_demos"])
     mean = [summary["by_demos"][k]["mean_time"] for k in ks]
-    std = [summary["by_demos"][k]["std_time"] for k in ks]
+    std = [summary["by_demos"][k]["std_trial_means"] for k in ks]  # the paper's caption: std of the trials' results
     falls = [summary["by_demos"][k]["mean_penalties"] for k in ks]
     fig, ax = plt.subplots(figsize=(6, 4), dpi=120)
     ax.bar(ks, mean, yerr=std, capsize=4, color="#6a8fc7", label="learning from observation")
@@ -34,12 +34,13 @@ def draw_bars(summary: dict, out: Path) -> Path:
     ax.set_xlabel("observed games")
     ax.set_ylabel("game time with penalties (s)")
     c = summary["config"]
-    ax.set_title(f"{summary['maze']}: {c['trials']} trials x {c['games']} games per bar")
+    ax.set_title(f"{summary['maze']}: {c['trials']} trials x {c['games']} games per bar\n"
+                 f"error bars: std over the {c['trials']} trial means", fontsize=9)
     ax.legend(fontsize=8)
     return save_figure(fig, out)
 
 
-def _draw_track(ax: plt.Axes, game: GameFile, color: str, alpha: float) -> None:
+def draw_track(ax: plt.Axes, game: GameFile, color: str, alpha: float) -> None:
     pos = game.position * 100
     ev = game.events
     cut = np.flatnonzero(ev & int(Event.HOLE | Event.RESET)) + 1
@@ -59,12 +60,12 @@ def draw_games(cfg: ObserveConfig, record: dict, figure_dir: Path, out: Path) ->
     colors = plt.get_cmap("tab10").colors
     draw_maze(top, maze, path=False)
     for i, gid in enumerate(record["demo_ids"]):
-        _draw_track(top, store.load(gid, maze), colors[i % 10], 0.9)
+        draw_track(top, store.load(gid, maze), colors[i % 10], 0.9)
     top.set_title(f"the {len(record['demo_ids'])} observed games: " + ", ".join(record["demo_ids"]), fontsize=9)
     draw_maze(bottom, maze, path=False)
     games = record["games"]
     for j in range(len(games)):
-        _draw_track(bottom, load_game(figure_game(figure_dir, record["demos"], record["trial"], j)), colors[j % 10], 0.7)
+        draw_track(bottom, load_game(figure_game(figure_dir, record["demos"], record["trial"], j)), colors[j % 10], 0.7)
     done = sum(g["completed"] for g in games)
     falls = sum(g["hole_falls"] for g in games)
     fall_text = "1 hole fall" if falls == 1 else f"{falls} hole falls"

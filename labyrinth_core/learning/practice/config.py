@@ -43,7 +43,7 @@ class RewardConfig(BaseModel):
 
     kind: Literal["paper", "direct"] = "paper"
     no_progress_cm: float = Field(
-        0.5, ge=0, description="cm along the path: a primitive that gained no more than this made no progress")
+        0.0, ge=0, description="cm along the path: a primitive that gained no more than this made no progress")
     corner_speed: float = Field(0.02, gt=0, description="m/s: a ball against two walls slower than this is stable in the corner")
 
 

@@ -48,13 +48,14 @@ class TableQ:
     def update(self, relative: np.ndarray, candidates: np.ndarray, targets: np.ndarray, alpha: float) -> None:
         keys = np.asarray(candidates, dtype=np.int64) * CELLS + self.cells(relative)
         targets = np.asarray(targets, dtype=float)
-        new = np.setdiff1d(keys, self.keys)  # created on their first update, holding C
-        if len(new):
+        pos, found = self._find(keys)
+        if not found.all():  # cells created on their first update, holding C
+            new = np.sort(keys[~found])
             at = np.searchsorted(self.keys, new)
             self.keys = np.insert(self.keys, at, new)
             self.q = np.insert(self.q, at, self.c)
+            pos = np.searchsorted(self.keys, keys)
         # One experience appears once per update (the subgoal's experiences are distinct).
-        pos = np.searchsorted(self.keys, keys)
         self.q[pos] += alpha * (targets - self.q[pos])
 
     def has_learned(self) -> bool:
