@@ -1,0 +1,70 @@
+"""The practice and weights experiments, tiny: the summary's keys, resuming, the pictures, bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+from pydantic import ValidationError
+
+from labyrinth_core.experiments.practice import PracticeConfig, figure_game, run_practice
+from labyrinth_core.experiments.trials import ExperimentError
+from labyrinth_core.experiments.weights import WeightsConfig, run_weights
+from labyrinth_core.learning.build import LearningError
+from labyrinth_core.viz.practice_figures import draw_practice_figures, draw_weights_figure
+
+TINY = dict(maze="brio-medium", demos=[1], trials=1, practice_games=3, test_games=2, figure_demos=1, figure_after=1,
+            figure_games=2)
+
+
+def test_practice_experiment_writes_figure_5_and_the_curve_and_resumes(tmp_path: Path) -> None:
+    cfg = PracticeConfig.from_options(q="tables", **TINY)
+    logs: list[str] = []
+    summary = run_practice(cfg, tmp_path, jobs=1, progress=False, log=logs.append, draw=draw_practice_figures)
+    row = summary["by_demos"]["1"]
+    assert set(row) == {"observe", "tables"}
+    for part in row.values():
+        assert {"mean_time", "std_time", "hole_falls", "capped_games"} <= set(part)
+    assert len(row["tables"]["curve"]) == 3 and "curve" not in row["observe"]
+    assert summary["teacher_best_time"] <= summary["teacher_mean_time"]
+    assert summary["capped_games"] == 0 and summary["figure4"]["after_practice_games"] == 1
+    assert figure_game(tmp_path, 1).exists()
+    assert (tmp_path / "checkpoints" / "k1-t0-tables.npz").exists()
+    for name in ("practice_bars.png", "practice_curve.png", "practice_games.png", "summary.json"):
+        assert (tmp_path / name).stat().st_size > 0
+    with open(tmp_path / "results.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["phase"] for r in rows].count("practice") == 3 and len(rows) == 3 + 2 + 2
+    assert json.loads((tmp_path / "summary.json").read_text())["by_demos"] == summary["by_demos"]
+    # run again: every unit is read back, none replayed
+    stamp = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "trials").glob("*.json")}
+    again = run_practice(cfg, tmp_path, jobs=1, progress=False, log=logs.append)
+    assert again["by_demos"] == summary["by_demos"]
+    assert {p.name: p.stat().st_mtime_ns for p in (tmp_path / "trials").glob("*.json")} == stamp
+
+
+def test_practice_options_that_make_no_sense_are_refused(tmp_path: Path) -> None:
+    with pytest.raises(ExperimentError, match="--q"):
+        PracticeConfig.from_options(q="forest", **TINY)
+    with pytest.raises(ValidationError):
+        PracticeConfig.from_options(scale="v3", **TINY)
+    with pytest.raises(ValidationError):
+        PracticeConfig.from_options(reward="fast", **TINY)
+    with pytest.raises(ValidationError):
+        PracticeConfig(**{**TINY, "practice_games": 0})
+    with pytest.raises(LearningError, match="no completed demonstrations"):
+        run_practice(PracticeConfig(**{**TINY, "demos_dir": str(tmp_path / "empty")}), tmp_path / "out", jobs=1,
+                     progress=False)
+
+
+def test_weights_experiment_runs_each_distinct_setting_once(tmp_path: Path) -> None:
+    cfg = WeightsConfig(demos=1, trials=1, practice_games=2, test_games=1, q=["tables"], position=[100.0, 10.0],
+                        velocity=[10.0], tilt=[1.0])
+    summary = run_weights(cfg, tmp_path, jobs=1, progress=False, log=lambda s: None, draw=draw_weights_figure)
+    assert sorted(summary["settings"]) == ["p10-v10-t1", "p100-v10-t1"]  # the defaults once for all three panels
+    assert set(summary["by_weight"]["position"]) == {"100", "10"}
+    assert summary["by_weight"]["velocity"]["10"] == summary["by_weight"]["position"]["100"]
+    assert set(summary["by_weight"]["tilt"]["1"]) == {"observe", "tables"}
+    assert (tmp_path / "weights.png").stat().st_size > 0
