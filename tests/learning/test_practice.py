@@ -56,10 +56,11 @@ def _record(state: tuple[float, ...], used: list[int], weights: list[float]) -> 
 def test_tables_create_a_cell_on_its_first_update_and_start_it_from_c() -> None:
     table = TableQ(1000.0, CellEdges())
     rel = np.zeros((2, 6))
-    assert not table.has_learned()
+    assert len(table.learned()) == 0
     assert np.array_equal(table.values(rel, np.array([0, 1])), [1000.0, 1000.0])
     table.update(rel[:1], np.array([0]), np.array([0.0]), 0.5)
     assert table.cell_count() == 1 and table.cell_count(0) == 1 and table.cell_count(1) == 0
+    assert list(table.learned()) == [0]
     assert np.array_equal(table.values(rel, np.array([0, 1])), [500.0, 1000.0])  # C + 0.5 (0 - C)
     table.update(rel[:1] + 1e-3, np.array([0]), np.array([0.0]), 0.5)  # the same (centre) cell
     assert table.cell_count() == 1 and table.values(rel[:1], np.array([0]))[0] == 250.0
@@ -206,7 +207,7 @@ def test_a_q_value_that_is_no_longer_a_number_is_a_clear_error() -> None:
     q = (0.05, 0.1, 0.0, 0.0, 0.0, 0.0)
     with pytest.raises(PracticeError, match="diverged"):
         learner.q.update(learner.relative(np.array(q), np.array([0])), np.array([0]), np.array([np.nan]), 0.5)
-        learner.primitive_ended(_record(q, [0], [1.0]), Outcome(q, (0.06, 0.1, *STILL), 50), None)
+        learner.primitive_ended(_record(q, [1], [1.0]), Outcome(q, (0.06, 0.1, *STILL), 50), _record(q, [0], [1.0]))
 
 
 def test_learner_settings_that_make_no_sense_are_refused() -> None:
@@ -223,7 +224,7 @@ def test_checkpoint_round_trip_is_exact(tmp_path: Path, shipped_demos: list[Game
     agent = agent_from_games(MEDIUM, shipped_demos[:1], config)
     learner = PracticeLearner.attach(agent)
     play_game(MEDIUM, agent, seed=0)
-    assert learner.updates > 0 and learner.q.has_learned()
+    assert learner.updates > 0 and len(learner.q.learned()) > 0
     save_checkpoint(learner, tmp_path / "learner")
     again = agent_from_games(MEDIUM, shipped_demos[:1], config)
     loaded = load_checkpoint(again, tmp_path / "learner")

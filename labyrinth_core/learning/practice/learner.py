@@ -53,7 +53,6 @@ class PracticeLearner:
         # q - x_i in the memory's -1..1 units: 2 (q - x_i) / span (the offset lo cancels).
         self._unit = 2.0 / memory.span
         self._states = memory.states * self._unit
-        self._all = np.arange(len(memory))
         self.q = q if q is not None else make_q(self.config, len(memory))
         self.reward = reward
         self.learning = True
@@ -80,9 +79,12 @@ class PracticeLearner:
         self.reward.new_game()
 
     def scale(self, query: np.ndarray) -> np.ndarray | None:
-        if not self.q.has_learned():
+        learned = self.q.learned()
+        if not len(learned):
             return None  # every Q is C: every multiplier is exactly 1
-        return distance_scale(self.q_values(query, self._all), self.config)
+        out = np.ones(len(self.memory))  # Q = C: scale 1 (v1: C/C; v2: exp(0))
+        out[learned] = distance_scale(self.q_values(query, learned), self.config)
+        return out
 
     def primitive_ended(self, record: "PrimitiveRecord", outcome: Outcome,
                         next_record: "PrimitiveRecord | None") -> Scored:
@@ -93,13 +95,12 @@ class PracticeLearner:
             else:  # Eq. 6
                 q_hat = float(next_record.weights @ self.q_values(next_record.start_state, next_record.used))
             target = scored.reward + self.config.gamma * q_hat
+            if not np.isfinite(target):  # a NaN or infinite Q at the next query: nothing sensible to learn
+                raise PracticeError(f"the target of update {self.updates + 1} is {target} (Q_hat {q_hat}): "
+                                    f"the {self.config.q} learner diverged")
             used = np.asarray(record.used, dtype=np.int64)
             self.q.update(self.relative(record.start_state, used), used, np.full(len(used), target),
                           self.config.alpha)  # Eq. 5
-            check = self.q_values(record.start_state, used)
-            if not np.all(np.isfinite(check)):
-                raise PracticeError(f"a Q value became {check[~np.isfinite(check)][0]} after update {self.updates + 1}: "
-                                    f"the {self.config.q} learner diverged")
             self.updates += 1
         return scored
 

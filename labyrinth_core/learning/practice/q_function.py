@@ -21,10 +21,10 @@ class QFunction(Protocol):
         """Q <- Q + alpha (target - Q) for each candidate at its relative query (Eq. 5)."""
         ...
 
-    def has_learned(self) -> bool:
-        """False while every Q is still C (nothing to look up)."""
+    def learned(self) -> np.ndarray:
+        """The experiences (sorted indices) whose Q may differ from C anywhere; every other Q is C."""
         ...
 
     def state(self) -> tuple[dict[str, np.ndarray], dict]:
-        """Arrays and JSON-able settings that `load` restores exactly."""
+        """Arrays and JSON-able settings that the class's `load(arrays, meta)` restores exactly."""
         ...

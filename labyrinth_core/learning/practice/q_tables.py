@@ -18,17 +18,16 @@ class TableQ:
     def __init__(self, c: float, edges: CellEdges) -> None:
         self.c = float(c)
         self.edges = edges
-        self._edges = [np.asarray(e, dtype=float) for e in edges.per_dimension()]
+        self._edges = np.array(edges.per_dimension(), dtype=float)  # (6, 4)
         self._place = CELLS_PER_DIM ** np.arange(6)
         self.keys = np.empty(0, dtype=np.int64)
         self.q = np.empty(0, dtype=float)
+        self._learned = np.empty(0, dtype=np.int64)  # experiences with at least one cell
 
     def cells(self, relative: np.ndarray) -> np.ndarray:
         """The cell (0..5^6-1) of each relative query row."""
         relative = np.asarray(relative, dtype=float).reshape(-1, 6)
-        index = np.empty(relative.shape, dtype=np.int64)
-        for j, e in enumerate(self._edges):
-            index[:, j] = np.searchsorted(e, relative[:, j], side="right")
+        index = (relative[:, :, None] >= self._edges).sum(axis=2)  # edges at or below: the cell, 0..4
         return index @ self._place
 
     def _find(self, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -54,12 +53,13 @@ class TableQ:
             at = np.searchsorted(self.keys, new)
             self.keys = np.insert(self.keys, at, new)
             self.q = np.insert(self.q, at, self.c)
+            self._learned = np.union1d(self._learned, new // CELLS)
             pos = np.searchsorted(self.keys, keys)
         # One experience appears once per update (the subgoal's experiences are distinct).
         self.q[pos] += alpha * (targets - self.q[pos])
 
-    def has_learned(self) -> bool:
-        return len(self.keys) > 0
+    def learned(self) -> np.ndarray:
+        return self._learned
 
     def cell_count(self, experience: int | None = None) -> int:
         """Cells created so far (of one experience, or of all)."""
@@ -80,4 +80,5 @@ class TableQ:
         if keys.shape != q.shape or np.any(np.diff(keys) <= 0) or not np.all(np.isfinite(q)):
             raise ValueError("a Q table checkpoint needs increasing keys and one finite value per key")
         table.keys, table.q = keys, q
+        table._learned = np.unique(keys // CELLS)
         return table
