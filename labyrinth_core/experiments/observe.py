@@ -59,27 +59,6 @@ class ObserveConfig(BaseModel):
         return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def parse_demos(text: str) -> list[int]:
-    """'5' -> [5]; '1..5' -> [1, 2, 3, 4, 5]; '1,3,5' -> [1, 3, 5]."""
-    try:
-        out: list[int] = []
-        for part in text.split(","):
-            lo, sep, hi = part.strip().partition("..")
-            if sep:
-                a, b = int(lo), int(hi)
-                if b < a:
-                    raise ExperimentError(f"--demos range {part.strip()!r} is empty: write the smaller number first, "
-                                          f"e.g. {b}..{a}")
-                out.extend(range(a, b + 1))
-            else:
-                out.append(int(lo))
-    except ValueError:
-        raise ExperimentError(f"--demos takes a number, a range like 1..5, or a list like 1,3,5 (got {text!r})") from None
-    if any(k < 1 for k in out):
-        raise ExperimentError(f"--demos must be at least 1 (got {text!r})")
-    return sorted(set(out))
-
-
 def observation_learner(learner: LearnerConfig, failure_avoidance: bool) -> LearnerConfig:
     """The learner as the experiment runs it: without within-game failure avoidance unless asked."""
     return learner if failure_avoidance else learner.model_copy(update={"failure_scale": None})
@@ -199,9 +178,9 @@ def run_experiment(
     maze = load_maze(cfg.maze)
     entries = database(DemoStore(cfg.demos_dir), maze, cfg.player)
     if max(cfg.demos) > len(entries):
-        raise ExperimentError(f"--demos goes up to {max(cfg.demos)} but the database has {len(entries)} games")
+        raise ExperimentError(f"demos goes up to {max(cfg.demos)} but the database has {len(entries)} games")
     if jobs < 1:
-        raise ExperimentError(f"--jobs must be at least 1, got {jobs}")
+        raise ExperimentError(f"jobs must be at least 1, got {jobs}")
     folder = TrialFolder(out, cfg.fingerprint(), cfg.model_dump(mode="json"), fresh)
 
     fig_k = cfg.figure_demos if cfg.figure_demos in cfg.demos else max(cfg.demos)
