@@ -19,6 +19,7 @@ each decision, and hears how each primitive went when it ends.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -85,8 +86,10 @@ class PracticeHook(Protocol):
 
     def new_game(self) -> None: ...
 
-    def scale(self, query: np.ndarray) -> np.ndarray | None:
-        """Per-experience distance multipliers at `query` (None: all 1)."""
+    candidates: int  # experiences of each type, nearest by the observed distance, that practice re-ranks
+
+    def scale(self, query: np.ndarray, experiences: np.ndarray) -> np.ndarray:
+        """The distance multipliers of these experiences at `query`."""
         ...
 
     def primitive_ended(self, record: PrimitiveRecord, outcome: Outcome, next_record: PrimitiveRecord | None) -> object:
@@ -214,12 +217,11 @@ class PrimitiveAgent:
     def decide(self, state: np.ndarray) -> Decision:
         sg = self.config.subgoal
         s = None if sg.progress_window is None else self.path.arc_length(float(state[0]), float(state[1]))
-        extra = self._avoid
-        if self.practice is not None:
-            learned = self.practice.scale(state)
-            if learned is not None:
-                extra = learned if extra is None else learned * extra
-        return decide(self.memory, state, sg.neighbours, sg.kernel_width, s, sg.progress_window, extra)
+        practice = self.practice
+        if practice is None:
+            return decide(self.memory, state, sg.neighbours, sg.kernel_width, s, sg.progress_window, self._avoid)
+        return decide(self.memory, state, sg.neighbours, sg.kernel_width, s, sg.progress_window, self._avoid,
+                      functools.partial(practice.scale, state), max(practice.candidates, sg.neighbours))
 
     def _begin(self, s: tuple[float, ...]) -> None:
         state = np.array(s)

@@ -7,12 +7,13 @@ which is the same ratio but never underflows to 0/0 far from the data.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..segmentation.primitives import PrimitiveType
-from .memory import KIND_CODE, PrimitiveMemory
+from .memory import KIND_CODE, KINDS, PrimitiveMemory
 from .selection import select_primitive
 
 
@@ -60,13 +61,20 @@ def decide(
     progress: float | None = None,
     window: float | None = None,
     extra_scale: np.ndarray | None = None,
+    rescale: Callable[[np.ndarray], np.ndarray] | None = None,
+    candidates: int = 8,
 ) -> Decision:
     """Select a primitive for state `query` and generate its subgoal: one pass over the memory.
 
     With `progress` (the query's distance along the marked path) and `window`, only experiences
     that started within `window` of it along the path take part, when there are any (see
     `PrimitiveMemory.progress`). `extra_scale` multiplies the distances once more (the agent's
-    own, per game, on top of the memory's scale factors)."""
+    own, per game, on top of the memory's scale factors).
+
+    `rescale(indices)` (learning from practice) gives the distance multipliers of the `candidates`
+    nearest experiences of each type; only those take part. With `candidates` >= `neighbours` and
+    every multiplier 1 the decision is the one without it: the nearest experience and the
+    neighbours of its type are all candidates."""
     d = memory.distances(query)
     if extra_scale is not None:
         d *= extra_scale
@@ -74,6 +82,12 @@ def decide(
         far = np.abs(memory.progress - progress) > window
         if not far.all():
             d[far] = np.inf
+    if rescale is not None:
+        cand = np.concatenate([nearest_of_kind(memory, d, KINDS[c], candidates) for c in memory.by_kind])
+        cand = cand[np.isfinite(d[cand])]
+        scaled = np.full(len(d), np.inf)
+        scaled[cand] = d[cand] * rescale(cand)
+        d = scaled
     sel = select_primitive(memory, query, d)
     used = nearest_of_kind(memory, d, sel.kind, neighbours)
     du = d[used]

@@ -189,17 +189,38 @@ def test_q_update_follows_equations_5_and_6_to_the_digit() -> None:
     assert learner.updates == 3
 
 
-def test_a_frozen_learner_scores_but_does_not_learn_and_scales_only_once_it_has_learned() -> None:
+def test_a_frozen_learner_scores_but_does_not_learn() -> None:
     learner = _tiny()
     q = np.array([0.05, 0.1, 0.0, 0.0, 0.0, 0.0])
-    assert learner.scale(q) is None  # every Q is C
+    every = np.array([0, 1, 2])
+    assert np.array_equal(learner.scale(q, every), [1.0, 1.0, 1.0])  # every Q is C
     learner.learning = False
     learner.primitive_ended(_record(tuple(q), [0], [1.0]), Outcome(tuple(q), (0.05, 0.1, *STILL), 50), None)
-    assert learner.updates == 0 and learner.scale(q) is None
+    assert learner.updates == 0 and np.array_equal(learner.scale(q, every), [1.0, 1.0, 1.0])
     learner.learning = True
     learner.primitive_ended(_record(tuple(q), [0], [1.0]), Outcome(tuple(q), (0.05, 0.1, *STILL), 50), None)
-    s = learner.scale(q)
-    assert s is not None and s[0] > 1.0 and np.array_equal(s[1:], [1.0, 1.0])  # no progress: pushed away
+    s = learner.scale(q, every)
+    assert s[0] > 1.0 and np.array_equal(s[1:], [1.0, 1.0])  # no progress: pushed away
+    assert learner.scale(q, np.array([2, 0]))[1] == s[0]
+
+
+def test_practice_rescales_only_the_nearest_candidates_and_starts_neutral(shipped_demos: list[GameFile]) -> None:
+    from labyrinth_core.learning.subgoal import decide
+
+    agent = agent_from_games(MEDIUM, shipped_demos[:2], LearnerConfig(failure_scale=None))
+    memory = agent.memory
+    rng = np.random.default_rng(0)
+    for i in rng.choice(len(memory), 20, replace=False):
+        q = memory.states[i] + rng.normal(0, [0.005, 0.005, 0.02, 0.02, 0.005, 0.005])
+        plain = decide(memory, q, 4, 4.0)
+        seen: list[np.ndarray] = []
+        ones = decide(memory, q, 4, 4.0, rescale=lambda idx: (seen.append(idx), np.ones(len(idx)))[1], candidates=4)
+        assert plain.kind == ones.kind and plain.nearest == ones.nearest
+        assert np.array_equal(plain.used, ones.used) and np.array_equal(plain.subgoal, ones.subgoal)
+        assert len(seen[0]) <= 4 * len(memory.by_kind)  # only the candidates are looked up
+        # pushing the nearest experience far away hands the choice to another candidate
+        away = decide(memory, q, 4, 4.0, rescale=lambda idx: np.where(idx == plain.nearest, 1e9, 1.0))
+        assert away.nearest != plain.nearest and plain.nearest not in away.used
 
 
 def test_a_q_value_that_is_no_longer_a_number_is_a_clear_error() -> None:

@@ -71,5 +71,10 @@ class PracticeLearnerConfig(BaseModel):
         description="learning rate of Eq. 5: a cell is visited a handful of times in 300 games, so each visit "
         "must move its Q a long way; the games' command noise is small, so one outcome is a fair sample")
     gamma: float = Field(0.8, ge=0, le=1, description="discount of Eq. 5 (the paper: typically 0.8)")
+    candidates: int = Field(
+        8, ge=1, le=64,
+        description="the experiences of each primitive type nearest to the query by the observed distance "
+        "(Eq. 1) are the ones practice re-ranks; the others keep out of the lookup, so an experience from "
+        "elsewhere on the board never looks near because its Q is still C (at least N: practice starts neutral)")
     edges: CellEdges = Field(default_factory=CellEdges)
     reward: RewardConfig = Field(default_factory=RewardConfig)

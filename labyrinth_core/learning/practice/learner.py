@@ -78,12 +78,15 @@ class PracticeLearner:
     def new_game(self) -> None:
         self.reward.new_game()
 
-    def scale(self, query: np.ndarray) -> np.ndarray | None:
-        learned = self.q.learned()
-        if not len(learned):
-            return None  # every Q is C: every multiplier is exactly 1
-        out = np.ones(len(self.memory))  # Q = C: scale 1 (v1: C/C; v2: exp(0))
-        out[learned] = distance_scale(self.q_values(query, learned), self.config)
+    @property
+    def candidates(self) -> int:
+        return self.config.candidates
+
+    def scale(self, query: np.ndarray, experiences: np.ndarray) -> np.ndarray:
+        out = np.ones(len(experiences))  # Q = C: scale 1 (v1: C/C; v2: exp(0))
+        learned = np.isin(experiences, self.q.learned(), assume_unique=True)
+        if learned.any():
+            out[learned] = distance_scale(self.q_values(query, experiences[learned]), self.config)
         return out
 
     def primitive_ended(self, record: "PrimitiveRecord", outcome: Outcome,
