@@ -11,7 +11,7 @@ import pytest
 
 from labyrinth_core.cli.main import main
 from labyrinth_core.errors import LabyrinthError, PolicyError
-from labyrinth_core.sim.game import Game, Observation, run_game
+from labyrinth_core.sim.game import Game, GameRules, Observation, run_game
 from labyrinth_core.demos.gamefile import GameFile
 from labyrinth_core.learning.build import agent_from_games, observed_instances
 from labyrinth_core.learning.pieces import continuations, split_instance
@@ -66,6 +66,10 @@ def test_a_fall_makes_the_experiences_behind_it_look_farther_for_the_rest_of_the
     agent.act(Observation((0.1, 0.1), (0.0, 0.0), (0.0, 0.0), 4 / 60))
     assert agent.log.records[0].reason == "moved"
     assert np.all(agent._avoid[first.used] > 1.0)
+    # each experience behind the fall once: x10 (failure_scale), the nearest too (it is also in `used`)
+    behind = np.union1d(first.used, [first.nearest])
+    assert np.all(agent._avoid[behind] == agent.config.failure_scale)
+    assert np.all(np.delete(agent._avoid, behind) == 1.0)
     agent.reset(1)
     assert np.all(agent._avoid == 1.0)  # a new game starts with the memory as observed
 
@@ -190,3 +194,14 @@ def test_learners_and_segmenter_see_only_what_an_observer_sees() -> None:
         assert not any("pymunk" in m for m in modules), rel
         assert not ({"BoardSim", "WallContact"} & (names | imported)), rel
         assert "sim" not in names or rel == "learning/live.py", rel  # live.py reads the ball to draw it
+
+
+def test_the_agent_runs_on_the_games_physics(shipped_demos: list[GameFile]) -> None:
+    from labyrinth_core.sim.physics import PhysicsConfig
+
+    slow = PhysicsConfig(control_hz=30, max_tilt=0.1)
+    agent = agent_from_games(MEDIUM, shipped_demos[:1], physics=slow)
+    assert agent.dt == slow.dt and agent.max_tilt == 0.1
+    assert agent._timeout_steps == 120  # 4 s at 30 Hz
+    game = run_game(MEDIUM, agent, seed=0, physics=slow, rules=GameRules(max_game_seconds=5))
+    assert all(abs(c) <= 0.1 for cmd in game.recording.command for c in cmd)
