@@ -41,6 +41,16 @@ def nearest_of_kind(memory: PrimitiveMemory, distances: np.ndarray, kind: Primit
     return idx[np.argsort(d)]
 
 
+def nearest_of_each_kind(memory: PrimitiveMemory, distances: np.ndarray, n: int) -> np.ndarray:
+    """Indices of the n nearest experiences (finite distance) of every type, in one sort."""
+    order = np.argsort(distances, kind="stable")
+    order = order[np.isfinite(distances[order])]
+    kinds = memory.kinds[order]
+    # rank of each experience among those of its type, nearest first
+    rank = np.cumsum(kinds[:, None] == np.arange(len(KINDS)), axis=0)[np.arange(len(order)), kinds]
+    return order[rank <= n]
+
+
 @dataclass(frozen=True)
 class Decision:
     """A selected primitive and its subgoal, with the experiences that produced them."""
@@ -83,8 +93,7 @@ def decide(
         if not far.all():
             d[far] = np.inf
     if rescale is not None:
-        cand = np.concatenate([nearest_of_kind(memory, d, KINDS[c], candidates) for c in memory.by_kind])
-        cand = cand[np.isfinite(d[cand])]
+        cand = nearest_of_each_kind(memory, d, candidates)
         scaled = np.full(len(d), np.inf)
         scaled[cand] = d[cand] * rescale(cand)
         d = scaled

@@ -47,6 +47,20 @@ class RewardConfig(BaseModel):
     corner_speed: float = Field(0.02, gt=0, description="m/s: a ball against two walls slower than this is stable in the corner")
 
 
+class LwprQConfig(BaseModel):
+    """The LWPR model of each experience's Q over the relative query (see learning/lwpr.py)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    init_d: float = Field(25.0, gt=0, description="distance metric of a new receptive field (relative query units: "
+                          "a field first spans about 1/sqrt(init_d))")
+    init_alpha: float = Field(50.0, gt=0, description="learning rate of the distance metric")
+    w_gen: float = Field(0.2, gt=0, lt=1, description="a query activating no field above this makes a new one")
+    trust_after: float | None = Field(
+        1.0, gt=0, description="updates a field needs before it predicts (Q = C until then); one, so one hole "
+        "fall already counts, as it does in a table cell")
+
+
 class PracticeLearnerConfig(BaseModel):
     """Q values on every stored experience and how they scale its distance."""
 
@@ -77,4 +91,5 @@ class PracticeLearnerConfig(BaseModel):
         "(Eq. 1) are the ones practice re-ranks; the others keep out of the lookup, so an experience from "
         "elsewhere on the board never looks near because its Q is still C (at least N: practice starts neutral)")
     edges: CellEdges = Field(default_factory=CellEdges)
+    lwpr: LwprQConfig = Field(default_factory=LwprQConfig)
     reward: RewardConfig = Field(default_factory=RewardConfig)

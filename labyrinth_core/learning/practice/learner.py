@@ -35,12 +35,12 @@ class PracticeError(LabyrinthError):
     """Practice that cannot go on (a Q value that is no longer a number, a missing representation)."""
 
 
-def make_q(config: PracticeLearnerConfig, experiences: int) -> QFunction:
+def make_q(config: PracticeLearnerConfig) -> QFunction:
     if config.q == "tables":
         return TableQ(config.c, config.edges)
     from .q_lwpr import LwprQ
 
-    return LwprQ(config.c, experiences)
+    return LwprQ(config.c, config.lwpr)
 
 
 class PracticeLearner:
@@ -53,7 +53,9 @@ class PracticeLearner:
         # q - x_i in the memory's -1..1 units: 2 (q - x_i) / span (the offset lo cancels).
         self._unit = 2.0 / memory.span
         self._states = memory.states * self._unit
-        self.q = q if q is not None else make_q(self.config, len(memory))
+        self.q = q if q is not None else make_q(self.config)
+        self._learned = np.zeros(len(memory), dtype=bool)  # experiences whose Q may differ from C
+        self._learned[self.q.learned()] = True
         self.reward = reward
         self.learning = True
         self.updates = 0
@@ -84,7 +86,7 @@ class PracticeLearner:
 
     def scale(self, query: np.ndarray, experiences: np.ndarray) -> np.ndarray:
         out = np.ones(len(experiences))  # Q = C: scale 1 (v1: C/C; v2: exp(0))
-        learned = np.isin(experiences, self.q.learned(), assume_unique=True)
+        learned = self._learned[experiences]
         if learned.any():
             out[learned] = distance_scale(self.q_values(query, experiences[learned]), self.config)
         return out
@@ -104,6 +106,7 @@ class PracticeLearner:
             used = np.asarray(record.used, dtype=np.int64)
             self.q.update(self.relative(record.start_state, used), used, np.full(len(used), target),
                           self.config.alpha)  # Eq. 5
+            self._learned[used] = True
             self.updates += 1
         return scored
 

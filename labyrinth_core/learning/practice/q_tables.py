@@ -22,7 +22,6 @@ class TableQ:
         self._place = CELLS_PER_DIM ** np.arange(6)
         self.keys = np.empty(0, dtype=np.int64)
         self.q = np.empty(0, dtype=float)
-        self._learned = np.empty(0, dtype=np.int64)  # experiences with at least one cell
 
     def cells(self, relative: np.ndarray) -> np.ndarray:
         """The cell (0..5^6-1) of each relative query row."""
@@ -53,13 +52,12 @@ class TableQ:
             at = np.searchsorted(self.keys, new)
             self.keys = np.insert(self.keys, at, new)
             self.q = np.insert(self.q, at, self.c)
-            self._learned = np.union1d(self._learned, new // CELLS)
             pos = np.searchsorted(self.keys, keys)
         # One experience appears once per update (the subgoal's experiences are distinct).
         self.q[pos] += alpha * (targets - self.q[pos])
 
     def learned(self) -> np.ndarray:
-        return self._learned
+        return np.unique(self.keys // CELLS)
 
     def cell_count(self, experience: int | None = None) -> int:
         """Cells created so far (of one experience, or of all)."""
@@ -80,5 +78,4 @@ class TableQ:
         if keys.shape != q.shape or np.any(np.diff(keys) <= 0) or not np.all(np.isfinite(q)):
             raise ValueError("a Q table checkpoint needs increasing keys and one finite value per key")
         table.keys, table.q = keys, q
-        table._learned = np.unique(keys // CELLS)
         return table

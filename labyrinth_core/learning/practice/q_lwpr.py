@@ -1,0 +1,64 @@
+"""LWPR: each experience's Q_i(q) as one LWPR model over the relative query q - x_i (6 inputs,
+in the memory's -1..1 units), predicting Q and starting from C (the model's default where no
+trusted receptive field covers the query). A model is made on its experience's first update.
+
+Eq. 5 moves the model toward Q + alpha (target - Q) at the query, Q its prediction there.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..lwpr import LWPR, LWPRDivergedError
+from ..lwpr_config import LWPRConfig
+from .config import LwprQConfig
+
+
+class LwprQ:
+    def __init__(self, c: float, config: LwprQConfig | None = None) -> None:
+        self.c = float(c)
+        self.config = config or LwprQConfig()
+        cfg = self.config
+        # Q is learned in units of C (norm_out), so the fields' numbers stay near 1.
+        self._model_config = LWPRConfig(init_D=cfg.init_d, init_alpha=cfg.init_alpha, w_gen=cfg.w_gen,
+                                        trust_after=cfg.trust_after, norm_out=self.c, default=self.c)
+        self.models: dict[int, LWPR] = {}
+
+    def values(self, relative: np.ndarray, candidates: np.ndarray) -> np.ndarray:
+        out = np.full(len(candidates), self.c)
+        for j, i in enumerate(candidates):
+            model = self.models.get(int(i))
+            if model is not None:
+                out[j] = model.predict(relative[j])[0]
+        return out
+
+    def update(self, relative: np.ndarray, candidates: np.ndarray, targets: np.ndarray, alpha: float) -> None:
+        current = self.values(relative, candidates)
+        for j, i in enumerate(candidates):
+            model = self.models.get(int(i))
+            if model is None:
+                model = self.models[int(i)] = LWPR(6, 1, self._model_config)
+            try:
+                model.update(relative[j], current[j] + alpha * (targets[j] - current[j]))
+            except LWPRDivergedError as exc:
+                from .learner import PracticeError
+
+                raise PracticeError(f"the LWPR model of experience {int(i)} diverged: {exc}") from None
+
+    def learned(self) -> np.ndarray:
+        return np.array(sorted(self.models), dtype=np.int64)
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict]:
+        order = sorted(self.models)
+        return ({"experiences": np.array(order, dtype=np.int64)},
+                {"kind": "lwpr", "c": self.c, "config": self.config.model_dump(mode="json"),
+                 "models": [self.models[i].to_dict() for i in order]})
+
+    @classmethod
+    def load(cls, arrays: dict[str, np.ndarray], meta: dict) -> "LwprQ":
+        q = cls(meta["c"], LwprQConfig.model_validate(meta["config"]))
+        order = [int(i) for i in arrays["experiences"]]
+        if len(order) != len(meta["models"]):
+            raise ValueError("an LWPR Q checkpoint needs one model per listed experience")
+        q.models = {i: LWPR.from_dict(m) for i, m in zip(order, meta["models"])}
+        return q
