@@ -257,3 +257,28 @@ def test_checkpoint_round_trip_is_exact(tmp_path: Path, shipped_demos: list[Game
     assert a == b
     with np.load(tmp_path / "learner.npz", allow_pickle=False) as z:  # plain arrays, no pickled objects
         assert {"q.keys", "q.q", "memory_scale"} <= set(z.files)
+
+
+def test_a_short_practice_run_improves_on_its_own_observation_run() -> None:
+    """One demonstration the observing agent imitates badly (it falls again and again): 15 practice
+    games make the same agent, frozen, faster on the same test games."""
+    from labyrinth_core.demos.store import DemoStore
+    from labyrinth_core.learning.build import database, pick_demos
+    from labyrinth_core.sim.game import GameRules
+
+    store = DemoStore()
+    picked = pick_demos(database(store, MEDIUM), 1, np.random.default_rng(2))
+    agent = agent_from_games(MEDIUM, [store.load(e.id, MEDIUM) for e in picked], LearnerConfig(failure_scale=None))
+    rules = GameRules(max_game_seconds=120)  # the observing agent needs minutes: its games stop at 120 s
+
+    def test_games() -> list:
+        return [play_game(MEDIUM, agent, seed=1000 + i, rules=rules).result() for i in range(3)]
+
+    observed = test_games()
+    learner = PracticeLearner.attach(agent)
+    for i in range(15):
+        play_game(MEDIUM, agent, seed=i, rules=rules)
+    learner.learning = False
+    practised = test_games()
+    mean = lambda rs: float(np.mean([r.time for r in rs]))  # noqa: E731
+    assert mean(practised) < 0.7 * mean(observed), (observed, practised)

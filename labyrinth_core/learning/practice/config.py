@@ -70,11 +70,14 @@ class PracticeLearnerConfig(BaseModel):
     scale: Literal["v1", "v2"] = Field(
         "v2", description="v1: d * C / Q (the paper's Eq. 3); v2: d * exp((C - Q) / beta) (Eq. 4, the paper's simulations)")
     c: float = Field(
-        50_000.0, gt=0,
-        description="C: every Q starts here and normalises the scale. 50,000 is the size of the largest penalty "
-        "(a hole or no progress), so one failure moves a Q from C to about 0 (v2: x e^2.5 farther), and Q on a "
-        "good path (corner rewards of 30,000 discounted by 0.8) stays near C, so v1's C/Q stays near 1 and "
-        "positive; v2 starts neutral (scale 1) whatever C is")
+        20_000.0, gt=0,
+        description="C: every Q starts here and is the scale's neutral point (Q above C pulls an experience "
+        "nearer, below C pushes it away). 20,000 is about the value of a good primitive on the way to a corner "
+        "(the 30,000 corner reward discounted by 0.8 over two primitives): an experience that keeps leading to "
+        "corners and the goal ends above C, one that leads to a hole (-50,000) or to no progress far below. "
+        "A C as large as the largest penalty (50,000) makes every experience tried look worse than the untried "
+        "ones, and practice degrades (measured: a test agent stuck falling into one hole until the cap). v1 "
+        "stays positive through v1_floor; v2 starts neutral (scale 1) whatever C is")
     beta: float = Field(20_000.0, gt=0, description="beta of version 2 (the paper: typically 20,000)")
     v1_floor: float = Field(
         0.01, gt=0, lt=1,
