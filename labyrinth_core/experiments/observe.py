@@ -161,6 +161,22 @@ def _trial_name(k: int, trial: int) -> str:
 
 # --- the whole experiment ------------------------------------------------------------------------
 
+def open_experiment(cfg, out: Path, jobs: int, fresh: bool) -> tuple[list, TrialFolder]:
+    """The database of `cfg` (any experiment config with maze, demos, demos_dir, player and
+    fingerprint()), checked against its demos and jobs, and its results folder."""
+    from ..learning.build import database
+    from ..sim.maze import load_maze
+    from ..demos.store import DemoStore
+
+    maze = load_maze(cfg.maze)
+    entries = database(DemoStore(cfg.demos_dir), maze, cfg.player)
+    if max(cfg.demos) > len(entries):
+        raise ExperimentError(f"demos goes up to {max(cfg.demos)} but the database has {len(entries)} games")
+    if jobs < 1:
+        raise ExperimentError(f"jobs must be at least 1, got {jobs}")
+    return entries, TrialFolder(out, cfg.fingerprint(), cfg.model_dump(mode="json"), fresh)
+
+
 DrawFigures = Callable[[ObserveConfig, dict, dict, Path], None]
 """draw(cfg, summary, record of the Figure-4 trial, out folder): the caller's pictures."""
 
@@ -170,19 +186,8 @@ def run_experiment(
     log: Callable[[str], None] = print, draw: DrawFigures | None = None,
 ) -> dict:
     """Run (or resume) the experiment into `out`, then `draw` its figures; returns the summary."""
-    from ..learning.build import database
-    from ..sim.maze import load_maze
-    from ..demos.store import DemoStore
-
     out = Path(out)
-    maze = load_maze(cfg.maze)
-    entries = database(DemoStore(cfg.demos_dir), maze, cfg.player)
-    if max(cfg.demos) > len(entries):
-        raise ExperimentError(f"demos goes up to {max(cfg.demos)} but the database has {len(entries)} games")
-    if jobs < 1:
-        raise ExperimentError(f"jobs must be at least 1, got {jobs}")
-    folder = TrialFolder(out, cfg.fingerprint(), cfg.model_dump(mode="json"), fresh)
-
+    entries, folder = open_experiment(cfg, out, jobs, fresh)
     fig_k = cfg.figure_demos if cfg.figure_demos in cfg.demos else max(cfg.demos)
     figure_dir = figure_folder(out)
     records: dict[tuple[int, int], dict] = {}

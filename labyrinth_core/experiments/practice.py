@@ -39,8 +39,8 @@ from ..learning.config import LearnerConfig
 from ..learning.practice.config import PracticeLearnerConfig, RewardConfig
 from ..sim.game import GameRules
 from ..sim.physics import PhysicsConfig
-from .observe import UNCAPPED_GAME_SECONDS, play_test_games, trial_agent, worker_context
-from .trials import ExperimentError, TrialFolder, run_trials, trial_seeds
+from .observe import UNCAPPED_GAME_SECONDS, open_experiment, play_test_games, trial_agent, worker_context
+from .trials import ExperimentError, run_trials, trial_seeds
 
 SUMMARY_FORMAT = 1
 Learner = Literal["tables", "lwpr"]
@@ -69,13 +69,13 @@ class PracticeConfig(BaseModel):
     practice: PracticeLearnerConfig = Field(default_factory=PracticeLearnerConfig)
 
     @model_validator(mode="after")
-    def _distinct(self) -> "PracticeConfig":
+    def _distinct(self) -> PracticeConfig:
         if len(set(self.q)) != len(self.q):
             raise ValueError(f"q lists a learner twice: {self.q}")
         return self
 
     @classmethod
-    def from_options(cls, q: str = "both", scale: str = "v2", reward: str = "paper", **rest) -> "PracticeConfig":
+    def from_options(cls, q: str = "both", scale: str = "v2", reward: str = "paper", **rest) -> PracticeConfig:
         """The CLI's --q tables|lwpr|both, --scale v1|v2 and --reward paper|direct, with any other field."""
         if q not in ("tables", "lwpr", "both"):
             raise ExperimentError(f"--q takes tables, lwpr or both (got {q!r})")
@@ -168,18 +168,8 @@ DrawFigures = Callable[[PracticeConfig, dict, Path], None]
 def run_practice(cfg: PracticeConfig, out: str | Path, jobs: int = 2, progress: bool = True, fresh: bool = False,
                  log: Callable[[str], None] = print, draw: DrawFigures | None = None) -> dict:
     """Run (or resume) the experiment into `out`, then `draw` its figures; returns the summary."""
-    from ..demos.store import DemoStore
-    from ..learning.build import database
-    from ..sim.maze import load_maze
-
     out = Path(out)
-    maze = load_maze(cfg.maze)
-    entries = database(DemoStore(cfg.demos_dir), maze, cfg.player)
-    if max(cfg.demos) > len(entries):
-        raise ExperimentError(f"--demos goes up to {max(cfg.demos)} but the database has {len(entries)} games")
-    if jobs < 1:
-        raise ExperimentError(f"--jobs must be at least 1, got {jobs}")
-    folder = TrialFolder(out, cfg.fingerprint(), cfg.model_dump(mode="json"), fresh)
+    entries, folder = open_experiment(cfg, out, jobs, fresh)
     fig_k = cfg.figure_demos if cfg.figure_demos in cfg.demos else max(cfg.demos)
     fig_part = cfg.q[0]
     fig_wanted = cfg.figure_after < cfg.practice_games

@@ -17,13 +17,12 @@ from labyrinth_core.learning.memory import PrimitiveMemory
 from labyrinth_core.learning.practice.checkpoint import load_checkpoint, save_checkpoint
 from labyrinth_core.learning.practice.config import CellEdges, PracticeLearnerConfig, RewardConfig
 from labyrinth_core.learning.practice.learner import PracticeError, PracticeLearner
+from labyrinth_core.learning.practice.loop import play_game
 from labyrinth_core.learning.practice.q_tables import CELLS, TableQ
 from labyrinth_core.learning.practice.reward import Outcome, RewardModel
 from labyrinth_core.learning.practice.scaling import distance_scale
-from labyrinth_core.learning.practice.loop import play_game
 from labyrinth_core.segmentation.primitives import PrimitiveInstance, PrimitiveType
 from labyrinth_core.sim.progress import PathProgress
-
 from tests.helpers import CORRIDOR_HOLE, MEDIUM, R, corridor
 
 CORRIDOR = corridor()
@@ -280,5 +279,5 @@ def test_a_short_practice_run_improves_on_its_own_observation_run() -> None:
         play_game(MEDIUM, agent, seed=i, rules=rules)
     learner.learning = False
     practised = test_games()
-    mean = lambda rs: float(np.mean([r.time for r in rs]))  # noqa: E731
+    mean = lambda rs: float(np.mean([r.time for r in rs]))
     assert mean(practised) < 0.7 * mean(observed), (observed, practised)

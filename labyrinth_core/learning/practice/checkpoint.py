@@ -27,7 +27,7 @@ def save_checkpoint(learner: PracticeLearner, path: Path) -> tuple[Path, Path]:
     return npz, js
 
 
-def load_checkpoint(agent: "PrimitiveAgent", path: Path) -> PracticeLearner:
+def load_checkpoint(agent: PrimitiveAgent, path: Path) -> PracticeLearner:
     with np.load(path.with_suffix(".npz"), allow_pickle=False) as z:
         arrays = {k: z[k] for k in z.files}
     return PracticeLearner.from_state(agent, arrays, json.loads(path.with_suffix(".json").read_text()))

@@ -25,7 +25,7 @@ class CellEdges(BaseModel):
     tilt: tuple[float, float, float, float] = Field(_edges(0.15, 0.5), description="edges on board tilt x and y")
 
     @model_validator(mode="after")
-    def _increasing(self) -> "CellEdges":
+    def _increasing(self) -> CellEdges:
         for name in ("position", "velocity", "tilt"):
             e = getattr(self, name)
             if any(b <= a for a, b in zip(e, e[1:])):

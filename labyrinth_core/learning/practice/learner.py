@@ -61,8 +61,8 @@ class PracticeLearner:
         self.updates = 0
 
     @classmethod
-    def attach(cls, agent: "PrimitiveAgent", config: PracticeLearnerConfig | None = None,
-               q: QFunction | None = None) -> "PracticeLearner":
+    def attach(cls, agent: PrimitiveAgent, config: PracticeLearnerConfig | None = None,
+               q: QFunction | None = None) -> PracticeLearner:
         """A learner on the agent's memory, seeing the agent's board; the agent consults it from now on."""
         config = config or PracticeLearnerConfig()
         reward = RewardModel(agent.maze, agent.path, config.reward, agent.dt, agent.config.termination.contact_tolerance)
@@ -91,8 +91,8 @@ class PracticeLearner:
             out[learned] = distance_scale(self.q_values(query, experiences[learned]), self.config)
         return out
 
-    def primitive_ended(self, record: "PrimitiveRecord", outcome: Outcome,
-                        next_record: "PrimitiveRecord | None") -> Scored:
+    def primitive_ended(self, record: PrimitiveRecord, outcome: Outcome,
+                        next_record: PrimitiveRecord | None) -> Scored:
         scored = self.reward.score(outcome)
         if self.learning and len(record.used):
             if scored.restart or next_record is None or not len(next_record.used):
@@ -121,7 +121,7 @@ class PracticeLearner:
         return arrays, meta
 
     @classmethod
-    def from_state(cls, agent: "PrimitiveAgent", arrays: dict[str, np.ndarray], meta: dict) -> "PracticeLearner":
+    def from_state(cls, agent: PrimitiveAgent, arrays: dict[str, np.ndarray], meta: dict) -> PracticeLearner:
         """A learner on `agent` (built from the same demonstrations) with the saved state."""
         if meta.get("format") != CHECKPOINT_FORMAT:
             raise PracticeError(f"checkpoint format {meta.get('format')!r} is not {CHECKPOINT_FORMAT}")

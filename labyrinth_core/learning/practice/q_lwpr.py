@@ -55,7 +55,7 @@ class LwprQ:
                  "models": [self.models[i].to_dict() for i in order]})
 
     @classmethod
-    def load(cls, arrays: dict[str, np.ndarray], meta: dict) -> "LwprQ":
+    def load(cls, arrays: dict[str, np.ndarray], meta: dict) -> LwprQ:
         q = cls(meta["c"], LwprQConfig.model_validate(meta["config"]))
         order = [int(i) for i in arrays["experiences"]]
         if len(order) != len(meta["models"]):

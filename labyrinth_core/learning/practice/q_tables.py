@@ -71,7 +71,7 @@ class TableQ:
                 {"kind": "tables", "c": self.c, "edges": self.edges.model_dump(mode="json")})
 
     @classmethod
-    def load(cls, arrays: dict[str, np.ndarray], meta: dict) -> "TableQ":
+    def load(cls, arrays: dict[str, np.ndarray], meta: dict) -> TableQ:
         table = cls(meta["c"], CellEdges.model_validate(meta["edges"]))
         keys = np.asarray(arrays["keys"], dtype=np.int64)
         q = np.asarray(arrays["q"], dtype=float)
