@@ -281,3 +281,24 @@ def test_a_short_practice_run_improves_on_its_own_observation_run() -> None:
     practised = test_games()
     mean = lambda rs: float(np.mean([r.time for r in rs]))
     assert mean(practised) < 0.7 * mean(observed), (observed, practised)
+
+
+def test_lwpr_q_starts_from_c_learns_toward_its_targets_and_round_trips() -> None:
+    pytest.importorskip("labyrinth_core.learning.lwpr")  # learning/lwpr.py comes from the lwpr branch
+    import json
+
+    from labyrinth_core.learning.practice.q_lwpr import LwprQ
+
+    q = LwprQ(50_000.0)
+    rel = np.zeros((2, 6))
+    rel[1] = 0.5
+    both = np.array([0, 1])
+    assert np.array_equal(q.values(rel, both), [50_000.0, 50_000.0]) and len(q.learned()) == 0
+    for _ in range(8):
+        q.update(rel[:1], np.array([0]), np.array([0.0]), 0.5)
+    v = q.values(rel, both)
+    assert v[0] < 25_000.0 and v[1] == 50_000.0  # experience 1 has no model: C
+    assert list(q.learned()) == [0]
+    arrays, meta = q.state()
+    again = LwprQ.load(arrays, json.loads(json.dumps(meta)))
+    assert np.array_equal(again.values(rel, both), v)
