@@ -98,3 +98,13 @@ def run_weights(cfg: WeightsConfig, out: str | Path, jobs: int = 2, progress: bo
     if draw is not None:
         draw(summary, out)
     return summary
+
+
+def format_weights_summary(summary: dict) -> str:
+    lines = [f"distance weights on {summary['maze']}: test game time with penalties (mean ± std over trial means)"]
+    for dim, by_value in summary["by_weight"].items():
+        for value, row in by_value.items():
+            lines.append(f"{dim:>8} {value:>6}  " + "  ".join(
+                f"{part} {s['mean_time']:6.1f} ± {s['std_time']:4.1f}" for part, s in row.items()))
+    lines.append(f"teacher mean {summary['teacher_mean_time']:.1f} s; games that reached the cap: {summary['capped_games']}")
+    return "\n".join(lines)

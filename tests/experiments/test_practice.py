@@ -11,7 +11,7 @@ from pydantic import ValidationError
 
 from labyrinth_core.experiments.practice import PracticeConfig, figure_game, run_practice
 from labyrinth_core.experiments.trials import ExperimentError
-from labyrinth_core.experiments.weights import WeightsConfig, run_weights
+from labyrinth_core.experiments.weights import WeightsConfig, format_weights_summary, run_weights
 from labyrinth_core.learning.build import LearningError
 from labyrinth_core.viz.practice_figures import draw_practice_figures, draw_weights_figure
 
@@ -68,3 +68,4 @@ def test_weights_experiment_runs_each_distinct_setting_once(tmp_path: Path) -> N
     assert summary["by_weight"]["velocity"]["10"] == summary["by_weight"]["position"]["100"]
     assert set(summary["by_weight"]["tilt"]["1"]) == {"observe", "tables"}
     assert (tmp_path / "weights.png").stat().st_size > 0
+    assert "position    100" in format_weights_summary(summary)

@@ -294,7 +294,7 @@ def test_lwpr_q_starts_from_c_learns_toward_its_targets_and_round_trips() -> Non
     rel[1] = 0.5
     both = np.array([0, 1])
     assert np.array_equal(q.values(rel, both), [50_000.0, 50_000.0]) and len(q.learned()) == 0
-    for _ in range(8):
+    for _ in range(20):  # a field predicts once it has 12 updates (the reference's 2 x inputs)
         q.update(rel[:1], np.array([0]), np.array([0.0]), 0.5)
     v = q.values(rel, both)
     assert v[0] < 25_000.0 and v[1] == 50_000.0  # experience 1 has no model: C

@@ -52,13 +52,14 @@ class LwprQConfig(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    init_d: float = Field(25.0, gt=0, description="distance metric of a new receptive field (relative query units: "
-                          "a field first spans about 1/sqrt(init_d))")
+    init_d: float = Field(50.0, gt=0, description="distance metric of a new receptive field (relative query units: "
+                          "a field first spans about 1/sqrt(init_d), a cell's width near the centre)")
     init_alpha: float = Field(50.0, gt=0, description="learning rate of the distance metric")
     w_gen: float = Field(0.2, gt=0, lt=1, description="a query activating no field above this makes a new one")
     trust_after: float | None = Field(
-        1.0, gt=0, description="updates a field needs before it predicts (Q = C until then); one, so one hole "
-        "fall already counts, as it does in a table cell")
+        None, gt=0, description="updates a field needs before it predicts (Q = C until then); None: the "
+        "reference's 2 x 6. Measured: trusting a field after one update let its untrained slope reach far "
+        "queries and practice fell apart (108 s a game after 30 practice games)")
 
 
 class PracticeLearnerConfig(BaseModel):
