@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..segmentation.primitives import PrimitiveType
-from .memory import KIND_CODE, KINDS, PrimitiveMemory
+from .memory import KIND_CODE, PrimitiveMemory
 from .selection import select_primitive
 
 
@@ -42,13 +42,14 @@ def nearest_of_kind(memory: PrimitiveMemory, distances: np.ndarray, kind: Primit
 
 
 def nearest_of_each_kind(memory: PrimitiveMemory, distances: np.ndarray, n: int) -> np.ndarray:
-    """Indices of the n nearest experiences (finite distance) of every type, in one sort."""
-    order = np.argsort(distances, kind="stable")
-    order = order[np.isfinite(distances[order])]
-    kinds = memory.kinds[order]
-    # rank of each experience among those of its type, nearest first
-    rank = np.cumsum(kinds[:, None] == np.arange(len(KINDS)), axis=0)[np.arange(len(order)), kinds]
-    return order[rank <= n]
+    """Indices of the n nearest experiences (finite distance) of every type, in no particular order."""
+    out = []
+    for idx in memory.by_kind.values():
+        if len(idx) > n:
+            idx = idx[np.argpartition(distances[idx], n - 1)[:n]]
+        out.append(idx)
+    cand = np.concatenate(out)
+    return cand[np.isfinite(distances[cand])]
 
 
 @dataclass(frozen=True)

@@ -56,6 +56,7 @@ class PracticeLearner:
         self.q = q if q is not None else make_q(self.config)
         self._learned = np.zeros(len(memory), dtype=bool)  # experiences whose Q may differ from C
         self._learned[self.q.learned()] = True
+        self._decided: tuple[np.ndarray | None, np.ndarray] = (None, np.empty(0))
         self.reward = reward
         self.learning = True
         self.updates = 0
@@ -86,9 +87,13 @@ class PracticeLearner:
 
     def scale(self, query: np.ndarray, experiences: np.ndarray) -> np.ndarray:
         out = np.ones(len(experiences))  # Q = C: scale 1 (v1: C/C; v2: exp(0))
-        learned = self._learned[experiences]
-        if learned.any():
-            out[learned] = distance_scale(self.q_values(query, experiences[learned]), self.config)
+        learned = experiences[self._learned[experiences]]
+        q = np.full(len(self.memory), self.config.c)
+        if len(learned):
+            q[learned] = self.q_values(query, learned)
+            out[self._learned[experiences]] = distance_scale(q[learned], self.config)
+        # The decision's Q values: the next update's Q_hat needs them for the experiences it uses.
+        self._decided = (query, q)
         return out
 
     def primitive_ended(self, record: PrimitiveRecord, outcome: Outcome,
@@ -98,7 +103,10 @@ class PracticeLearner:
             if scored.restart or next_record is None or not len(next_record.used):
                 q_hat = 0.0
             else:  # Eq. 6
-                q_hat = float(next_record.weights @ self.q_values(next_record.start_state, next_record.used))
+                query, q = self._decided
+                used_q = (q[next_record.used] if query is next_record.start_state
+                          else self.q_values(next_record.start_state, next_record.used))
+                q_hat = float(next_record.weights @ used_q)
             target = scored.reward + self.config.gamma * q_hat
             if not np.isfinite(target):  # a NaN or infinite Q at the next query: nothing sensible to learn
                 raise PracticeError(f"the target of update {self.updates + 1} is {target} (Q_hat {q_hat}): "
