@@ -25,7 +25,6 @@ import csv
 import functools
 import hashlib
 import io
-import json
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -34,12 +33,14 @@ from typing import Literal, NamedTuple
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from ..demos.atomic import atomic_write_text
+from ..demos.store import inputs_fingerprint
 from ..learning.config import LearnerConfig
 from ..learning.practice.config import PracticeLearnerConfig, RewardConfig
-from ..sim.game import GameRules
+from ..sim.game import GameResult, GameRules
 from ..sim.physics import PhysicsConfig
-from .observe import UNCAPPED_GAME_SECONDS, open_experiment, play_test_games, trial_agent, worker_context
+from ..strict_json import dumps_json
+from .observe import (UNCAPPED_GAME_SECONDS, GameRecord, open_experiment, play_test_games, trial_agent,
+                      worker_context)
 from .trials import ExperimentError, run_trials, trial_seeds
 
 SUMMARY_FORMAT = 1
@@ -87,13 +88,41 @@ class PracticeConfig(BaseModel):
 
     def fingerprint(self) -> str:
         keep = self.model_dump(mode="json", exclude={"figure_demos", "figure_after", "figure_games"})
-        return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()[:16]
+        return hashlib.sha256(dumps_json(keep, sort_keys=True).encode()).hexdigest()[:16]
 
     def parts(self) -> list[str]:
         return ["observe", *self.q]
 
     def learner_for(self, part: str) -> PracticeLearnerConfig:
         return self.practice.model_copy(update={"q": part})
+
+
+class PracticeGame(GameResult):
+    """One practice game of a unit, with the wall time it took."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+
+    game: int
+    seed: int
+    wall_s: float
+
+
+class PracticeRecord(BaseModel):
+    """What `run_part` returns and trials/<k>-<t>-<part>.json holds: a file that does not fit is run again."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+
+    demos: int
+    trial: int
+    part: Literal["observe", "tables", "lwpr"]
+    demo_ids: list[str]
+    instances: int
+    games: list[GameRecord]
+    test_wall_s: float
+    practice_wall_s: float
+    practice: list[PracticeGame] | None = None
+    figure: list[GameRecord] | None = None
+    updates: int | None = None
 
 
 class PracticeTrial(NamedTuple):
@@ -169,7 +198,7 @@ def run_practice(cfg: PracticeConfig, out: str | Path, jobs: int = 2, progress: 
                  log: Callable[[str], None] = print, draw: DrawFigures | None = None) -> dict:
     """Run (or resume) the experiment into `out`, then `draw` its figures; returns the summary."""
     out = Path(out)
-    entries, folder = open_experiment(cfg, out, jobs, fresh)
+    entries, skipped, folder = open_experiment(cfg, out, jobs, fresh, PracticeRecord)
     fig_k = cfg.figure_demos if cfg.figure_demos in cfg.demos else max(cfg.demos)
     fig_part = cfg.q[0]
     fig_wanted = cfg.figure_after < cfg.practice_games
@@ -180,6 +209,8 @@ def run_practice(cfg: PracticeConfig, out: str | Path, jobs: int = 2, progress: 
             for part in cfg.parts():
                 fig = fig_wanted and (k, t, part) == (fig_k, 0, fig_part)
                 rec = folder.load(trial_name(k, t, part))
+                if rec is not None and len(rec["games"]) != cfg.test_games:
+                    rec = None
                 if rec is not None and not (fig and not figure_game(out, 0).exists()):
                     records[(k, t, part)] = rec
                     continue
@@ -194,9 +225,9 @@ def run_practice(cfg: PracticeConfig, out: str | Path, jobs: int = 2, progress: 
         records[(rec["demos"], rec["trial"], rec["part"])] = rec
 
     run_trials(todo, functools.partial(run_part, cfg), keep, jobs=jobs, progress=progress, desc="practice units")
-    summary = summarise(cfg, records, entries)
-    write_results_csv(out / "results.csv", records)
-    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+    summary = summarise(cfg, records, entries, skipped)
+    folder.write_text("results.csv", results_csv(records))
+    folder.write_text("summary.json", dumps_json(summary, indent=1) + "\n")
     if draw is not None:
         draw(cfg, summary, out)
     return summary
@@ -218,7 +249,8 @@ def _stats(trials: Sequence[dict], key: str = "games") -> dict:
     }
 
 
-def summarise(cfg: PracticeConfig, records: dict[tuple[int, int, str], dict], entries: Sequence) -> dict:
+def summarise(cfg: PracticeConfig, records: dict[tuple[int, int, str], dict], entries: Sequence,
+              skipped: Sequence) -> dict:
     by: dict[str, dict] = {}
     wall: dict[str, list[float]] = {"test_s": [], "test_play_s": [], "practice_s": [], "practice_play_s": []}
     for k in cfg.demos:
@@ -264,6 +296,8 @@ def summarise(cfg: PracticeConfig, records: dict[tuple[int, int, str], dict], en
             "practice_cost_ratio": None if practice_rate is None else round(practice_rate / test_rate, 3),
         },
         "config": cfg.model_dump(mode="json"),
+        "inputs_fingerprint": inputs_fingerprint(entries),
+        "skipped_files": [b.to_json() for b in skipped],
         "seeds": {trial_name(k, t, "observe"): {"demo_ids": records[(k, t, "observe")]["demo_ids"],
                                                 "game_seeds": [g["seed"] for g in records[(k, t, "observe")]["games"]]}
                   for k in cfg.demos for t in range(cfg.trials)},
@@ -279,7 +313,7 @@ CSV_FIELDS = ["demos", "trial", "part", "phase", "game", "seed", "demo_ids", "co
               "penalties", "hole_falls", "resets", "steps"]
 
 
-def write_results_csv(path: Path, records: dict[tuple[int, int, str], dict]) -> None:
+def results_csv(records: dict[tuple[int, int, str], dict]) -> str:
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=CSV_FIELDS, extrasaction="ignore", lineterminator="\n")
     w.writeheader()
@@ -289,7 +323,7 @@ def write_results_csv(path: Path, records: dict[tuple[int, int, str], dict]) -> 
         for phase in ("practice", "test"):
             for g in rec.get("practice" if phase == "practice" else "games", []):
                 w.writerow({**base, "phase": phase, **g})
-    atomic_write_text(path, buf.getvalue())
+    return buf.getvalue()
 
 
 def format_summary(summary: dict) -> str:

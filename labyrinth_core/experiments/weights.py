@@ -8,7 +8,6 @@ default weights, which appear in all three panels, run once.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from pathlib import Path
 
@@ -17,6 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from ..demos.atomic import atomic_write_text
 from ..learning.config import LearnerConfig, MetricConfig
 from ..learning.practice.config import PracticeLearnerConfig
+from ..strict_json import dumps_json
 from .practice import Learner, PracticeConfig, run_practice
 from .trials import ExperimentError
 
@@ -94,7 +94,7 @@ def run_weights(cfg: WeightsConfig, out: str | Path, jobs: int = 2, progress: bo
         "notes": "by_weight[dimension][value] holds the observe / tables / lwpr statistics of that setting, the "
                  "other weights at their defaults; std_time is over the trials' mean times",
     }
-    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+    atomic_write_text(out / "summary.json", dumps_json(summary, indent=1) + "\n")
     if draw is not None:
         draw(summary, out)
     return summary

@@ -1,0 +1,256 @@
+"""The receptive fields of one LWPR output, stored as stacked arrays (one row per field).
+
+Rows make the hot paths vectorised: the activation of every field and the prediction are a few
+numpy operations over all rows, whatever the number of fields; an update gathers the rows a
+sample reaches into one block (`views`) and writes it back (`commit`). Notation follows
+Vijayakumar, D'Souza & Schaal (2005), in normalised units:
+
+- `c` centre, `D = M^T M` distance metric (M upper triangular, or diagonal), `alpha` its learning
+  rates, `b = log(alpha)` and `h_meta` the second-order (meta) learning traces;
+- `mean_x`, `var_x`, `beta0`: the field's weighted input mean and variance and output mean;
+- per projection r: `U` direction, `P` regression of the residual input on it, `beta` slope,
+  the forgetting sums `SXresYres`, `SSXres`, `SSs2`, `SSYres`, `sum_w`, `n_data`, `lam`, the
+  leave-one-out error sum `sum_e_cv2` and the metric's PRESS traces `H`, `r`;
+- `slope`: the field's linear map (x - mean_x) -> prediction, derived from U, P, beta on demand.
+
+Predictions use a `Predictor`: the trusted fields only, folded into one matrix, rebuilt after any
+change. That keeps a prediction at about ten numpy operations.
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .lwpr_update import FieldUpdate
+
+# The named arrays, by the shape of one field's entry (a field has at most n_in projections):
+# (n_in,), (n_in, n_in), (projections, n_in), (projections,), and scalars; then the integer/boolean ones.
+VECTORS = ("c", "mean_x", "var_x")
+MATRICES = ("M", "D", "alpha", "b", "h_meta")
+PROJECTION_VECTORS = ("U", "P", "SXresYres", "SSXres")
+PROJECTION_SCALARS = ("beta", "SSs2", "SSYres", "sum_w", "sum_e_cv2", "n_data", "lam", "H", "r")
+SCALARS = ("beta0", "sum_e2", "SSp")
+FLAGS = ("n_reg", "trusted")
+STATE = VECTORS + MATRICES + PROJECTION_VECTORS + PROJECTION_SCALARS + SCALARS + FLAGS
+FLOATS = VECTORS + MATRICES + PROJECTION_VECTORS + PROJECTION_SCALARS + SCALARS + ("slope",)  # `slope` is derived
+
+
+class Predictor:
+    """The trusted fields folded into one matrix: one product gives every field's -q/2 and its value.
+
+    With features z = [x^2 (or vec(x x^T) for full metrics), x, 1], -q/2 = -(x - c)^T D (x - c)/2 and
+    the field's local prediction beta0 + slope.(x - mean_x) are both linear in z, so a prediction
+    is one matrix-vector product plus a handful of vector operations, whatever the field count.
+    """
+
+    def __init__(self, centres: np.ndarray, D: np.ndarray, slope: np.ndarray, offset: np.ndarray,
+                 diag_only: bool) -> None:
+        fields, n = centres.shape
+        self.fields = fields
+        self.n_in = n
+        self.diag_only = diag_only
+        quad = np.diagonal(D, axis1=1, axis2=2) if diag_only else D.reshape(fields, n * n)
+        Dc = np.einsum("kij,kj->ki", D, centres)
+        self.matrix = np.zeros((2 * fields, quad.shape[1] + n + 1))
+        self.matrix[:fields, : quad.shape[1]] = -0.5 * quad
+        self.matrix[:fields, quad.shape[1]: -1] = Dc
+        self.matrix[:fields, -1] = -0.5 * (Dc * centres).sum(axis=1)
+        self.matrix[fields:, quad.shape[1]: -1] = slope
+        self.matrix[fields:, -1] = offset
+        self._z = np.ones(self.matrix.shape[1])
+
+    def features(self, X: np.ndarray) -> np.ndarray:
+        """z for each row of X, shape (m, features)."""
+        quad = X * X if self.diag_only else (X[:, :, None] * X[:, None, :]).reshape(len(X), -1)
+        return np.hstack([quad, X, np.ones((len(X), 1))])
+
+    def evaluate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(-q/2, local predictions) of every trusted field at one x."""
+        z, n = self._z, self.n_in
+        if self.diag_only:
+            np.multiply(x, x, out=z[:n])
+        else:
+            z[: n * n] = np.outer(x, x).ravel()
+        z[-n - 1: -1] = x
+        r = self.matrix @ z
+        return r[: self.fields], r[self.fields:]
+
+    def evaluate_many(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """... at each row of X: two arrays of shape (m, fields)."""
+        r = self.features(X) @ self.matrix.T
+        return r[:, : self.fields], r[:, self.fields:]
+
+
+class ReceptiveFields:
+    """All receptive fields of one output; `count` rows are in use.
+
+    Every float of a field lives in one row of `state`, and each named array (`c`, `M`, `U`, ...)
+    is a view of its columns: gathering fields, writing them back or checking them for non-finite
+    numbers is one operation, not one per array.
+    """
+
+    def __init__(self, n_in: int, capacity: int = 8) -> None:
+        self.n_in = n_in
+        self.count = 0
+        self.stale: set[int] = set()
+        self._predictor: Predictor | None = None
+        shapes = {name: self._shape(name) for name in FLOATS}
+        self._columns: dict[str, tuple[int, int, tuple[int, ...]]] = {}
+        start = 0
+        for name, shape in shapes.items():
+            size = int(np.prod(shape, dtype=int))
+            self._columns[name] = (start, start + size, shape)
+            start += size
+        self.width = start
+        self.state = np.zeros((0, self.width))
+        self.n_reg = np.zeros(0, dtype=np.int64)
+        self.trusted = np.zeros(0, dtype=bool)
+        self._allocate(capacity)
+
+    def _shape(self, name: str) -> tuple[int, ...]:
+        """The shape of one field's entry in array `name`."""
+        n = self.n_in
+        if name in VECTORS or name in PROJECTION_SCALARS or name == "slope":
+            return (n,)
+        if name in MATRICES or name in PROJECTION_VECTORS:
+            return (n, n)
+        return ()
+
+    def _allocate(self, capacity: int) -> None:
+        state = np.zeros((capacity, self.width))
+        state[: self.count] = self.state[: self.count]
+        n_reg = np.zeros(capacity, dtype=np.int64)
+        n_reg[: self.count] = self.n_reg[: self.count]
+        trusted = np.zeros(capacity, dtype=bool)
+        trusted[: self.count] = self.trusted[: self.count]
+        self.state, self.n_reg, self.trusted = state, n_reg, trusted
+        for name, (a, b, shape) in self._columns.items():
+            setattr(self, name, state[:, a:b].reshape((capacity, *shape)))
+        self.capacity = capacity
+
+    # --- rows -------------------------------------------------------------------------------
+    def add(self, centre: np.ndarray, y: float, M: np.ndarray, alpha: np.ndarray, n_reg: int, init_lambda: float,
+            init_S2: float) -> int:
+        """A new, untrusted field at `centre` predicting `y`, with metric M^T M and rates `alpha`."""
+        if self.count == self.capacity:
+            self._allocate(2 * self.capacity)
+        k = self.count
+        self.count += 1
+        self.state[k] = 0.0
+        self.trusted[k] = False
+        eye = np.eye(self.n_in)
+        self.c[k] = centre
+        self.M[k] = M
+        self.D[k] = M.T @ M
+        self.alpha[k] = alpha
+        self.b[k] = np.log(alpha + 1e-10)
+        self.beta0[k] = y
+        self.n_reg[k] = n_reg
+        self.U[k] = eye
+        self.P[k] = eye
+        self.SSs2[k, :n_reg] = init_S2
+        self.sum_w[k, :n_reg] = 1e-10
+        self.n_data[k, :n_reg] = 1e-10
+        self.lam[k, :n_reg] = init_lambda
+        self.stale.discard(k)
+        self._predictor = None
+        return k
+
+    def remove(self, k: int) -> None:
+        """Drop field k; the last field takes its row (as the reference does)."""
+        last = self.count - 1
+        if k != last:
+            self.state[k] = self.state[last]
+            self.n_reg[k] = self.n_reg[last]
+            self.trusted[k] = self.trusted[last]
+            if last in self.stale:
+                self.stale.add(k)
+        self.stale.discard(last)
+        self.count = last
+        self._predictor = None
+
+    def views(self, block: np.ndarray) -> SimpleNamespace:
+        """Named views (`c`, `M`, `U`, ...) of a block of rows gathered from `state`."""
+        rows = len(block)
+        return SimpleNamespace(**{name: block[:, a:b].reshape((rows, *shape))
+                                  for name, (a, b, shape) in self._columns.items()})
+
+    def commit(self, update: "FieldUpdate") -> None:
+        """Write updated rows back."""
+        rows = update.rows
+        self.state[rows] = update.state
+        self.n_reg[rows] = update.n_reg
+        self.trusted[rows] = update.trusted
+        self.stale.update(rows.tolist())
+        self._predictor = None
+
+    def distances(self, x: np.ndarray) -> np.ndarray:
+        """q = (x - c)^T D (x - c) for every field."""
+        n = self.count
+        Mdx = np.matmul(self.M[:n], (x - self.c[:n])[:, :, None])
+        return np.square(Mdx).sum(axis=(1, 2))
+
+    # --- prediction -------------------------------------------------------------------------
+    def projections_used(self, k: int) -> int:
+        """The last projection predicts only once it has seen 2 * n_in (weighted) samples."""
+        n_reg = int(self.n_reg[k])
+        return n_reg if self.n_data[k, n_reg - 1] > 2 * self.n_in else n_reg - 1
+
+    def refresh_slopes(self) -> None:
+        """Fold each updated field's PLS chain (U, P, beta) into one linear map of x - mean_x."""
+        for k in self.stale:
+            A = np.eye(self.n_in)
+            slope = np.zeros(self.n_in)
+            for j in range(self.projections_used(k)):
+                g = A.T @ self.U[k, j]
+                slope += self.beta[k, j] * g
+                A -= np.outer(self.P[k, j], g)
+            self.slope[k] = slope
+        self.stale.clear()
+
+    def predictor(self, diag_only: bool) -> Predictor:
+        """The trusted fields folded for prediction (cached until a field changes)."""
+        if self._predictor is None:
+            if self.stale:
+                self.refresh_slopes()
+            rows = np.flatnonzero(self.trusted[: self.count])
+            slope = self.slope[rows]
+            offset = self.beta0[rows] - (slope * self.mean_x[rows]).sum(axis=1)
+            self._predictor = Predictor(self.c[rows], self.D[rows], slope, offset, diag_only)
+        return self._predictor
+
+    def error(self, k: int) -> float:
+        """The field's weighted leave-one-out MSE, or inf before it has gathered error statistics."""
+        if self.n_data[k, 0] * (1.0 - self.lam[k, 0]) <= 0.1:
+            return float("inf")
+        used = max(self.projections_used(k), 1)
+        return float(self.sum_e_cv2[k, used - 1] / self.sum_w[k, used - 1])
+
+    # --- serialisation ------------------------------------------------------------------------
+    def to_dict(self) -> dict[str, list]:
+        return {name: getattr(self, name)[: self.count].tolist() for name in STATE}
+
+    @classmethod
+    def from_dict(cls, n_in: int, data: dict[str, list]) -> "ReceptiveFields":
+        missing = set(STATE) - set(data)
+        if missing:
+            raise ValueError(f"LWPR state lacks {sorted(missing)}")
+        count = len(data["c"])
+        fields = cls(n_in, capacity=max(count, 8))
+        fields.count = count
+        for name in STATE:
+            arr = np.asarray(data[name], dtype=getattr(fields, name).dtype)
+            expected = (count, *fields._shape(name))
+            if arr.shape != expected:
+                raise ValueError(f"LWPR state {name!r} has shape {arr.shape}, expected {expected}")
+            getattr(fields, name)[:count] = arr
+        if not np.isfinite(fields.state[:count]).all():
+            raise ValueError("LWPR state holds non-finite numbers")
+        if count and (fields.n_reg[:count].min() < 1 or fields.n_reg[:count].max() > n_in):
+            raise ValueError(f"LWPR state has a field with a projection count outside 1..{n_in}")
+        fields.stale = set(range(count))
+        return fields
