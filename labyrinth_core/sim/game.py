@@ -120,7 +120,6 @@ class Game:
         self.progress = progress or PathProgress(maze)
         self.dt = self.sim.config.dt
         self._record = record
-        self._clearance = maze.ball_radius + 0.002
         self._goal_centre = maze.goal.centre
         self._goal_radius_sq = maze.goal.radius**2
         self.reset()
@@ -201,14 +200,7 @@ class Game:
 
     def _move_forward(self, failed_at: float) -> None:
         """Put the ball at rest on the path past `failed_at`, clear of holes, board level."""
-        s = failed_at + self.rules.advance_after_failure
-        centres, radii = self.maze.hole_centres, self.maze.hole_radii
-        while s < self.progress.length:
-            p = np.array(self.progress.point_at(s))
-            if len(centres) == 0 or np.all(np.linalg.norm(centres - p, axis=1) > radii + self._clearance):
-                break
-            s += 0.002
-        pos = self.progress.point_at(s)
+        pos = forward_point(self.maze, self.progress, failed_at + self.rules.advance_after_failure)
         self.sim.reset(BoardState(position=pos))
         self._best_s = max(self._best_s, self.progress.arc_length(*pos))
         self._last_progress_step = self.steps
@@ -223,6 +215,18 @@ class Game:
             resets=self.resets,
             steps=self.steps,
         )
+
+
+def forward_point(maze: Maze, progress: PathProgress, s: float) -> tuple[float, float]:
+    """Where a failed ball is put: the first point on the path from arc length `s` on that is clear of holes."""
+    clearance = maze.ball_radius + 0.002
+    centres, radii = maze.hole_centres, maze.hole_radii
+    while s < progress.length:
+        p = np.array(progress.point_at(s))
+        if len(centres) == 0 or np.all(np.linalg.norm(centres - p, axis=1) > radii + clearance):
+            break
+        s += 0.002
+    return progress.point_at(s)
 
 
 def run_game(
