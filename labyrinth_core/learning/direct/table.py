@@ -1,0 +1,116 @@
+"""The sparse Q table of many learners, with soft-max selection and the Q update, all vectorised.
+
+Every learner's cells live in one dict, keyed by `learner * n_cells + cell key`, whose values
+are rows of one growing (rows, 9) array of Q values. Row 0 is not a cell: it holds Qinit for
+every action and stands for all the cells not created yet, so a lookup is one `dict.get` per
+learner and one gather for all of them. A cell is created when it is first updated.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from .config import DirectQConfig
+
+N_ACTIONS = 9
+
+
+def action_deltas(step: float) -> np.ndarray:
+    """(9, 2): action a changes tilt x by (a // 3 - 1)·step and tilt y by (a % 3 - 1)·step."""
+    return np.array([[(a // 3 - 1) * step, (a % 3 - 1) * step] for a in range(N_ACTIONS)])
+
+
+def nearest_actions(tilt_change: np.ndarray, step: float) -> np.ndarray:
+    """The action whose tilt change is nearest to each recorded one (N, 2) -> (N,)."""
+    k = np.clip(np.rint(np.asarray(tilt_change, dtype=float) / step), -1, 1).astype(np.int64) + 1
+    return k[:, 0] * 3 + k[:, 1]
+
+
+def softmax_choice(q: np.ndarray, u: np.ndarray, q_init: float, tau: float) -> np.ndarray:
+    """Actions (B,) drawn with P(a) ∝ exp((Q(a) - Qinit) / τ), one uniform in [0, 1) per row.
+
+    The row maximum is taken out before exp (the probabilities are the same; nothing overflows);
+    the action is the first whose cumulative weight exceeds u times the total."""
+    z = np.subtract(q, q_init)
+    z /= tau
+    z -= z.max(axis=1, keepdims=True)
+    np.exp(z, out=z)
+    np.cumsum(z, axis=1, out=z)
+    threshold = u * z[:, -1]
+    return np.minimum((z < threshold[:, None]).sum(axis=1), N_ACTIONS - 1)
+
+
+def td_targets(reward: np.ndarray, q_next_max: np.ndarray, terminal: np.ndarray, gamma: float) -> np.ndarray:
+    """r + γ·max_a Q(s', a), without the look-ahead where the step ended the chain (a hole, the goal)."""
+    return np.where(terminal, reward, reward + gamma * q_next_max)
+
+
+class QTable:
+    """The Q values of `n_learners` learners over `n_cells` cells each."""
+
+    def __init__(self, cfg: DirectQConfig, n_learners: int, n_cells: int, capacity: int = 1 << 16) -> None:
+        self.cfg = cfg
+        self.n_learners = n_learners
+        self.n_cells = n_cells
+        self.rows: dict[int, int] = {}
+        self.q = np.full((max(capacity, 2), N_ACTIONS), cfg.q_init)
+        self.cells_of = np.zeros(n_learners, dtype=np.int64)  # cells created, per learner
+        self._offsets = np.arange(n_learners, dtype=np.int64) * n_cells
+
+    def global_keys(self, keys: np.ndarray, learners: np.ndarray | None = None) -> list[int]:
+        """Each learner's cell keys as the dict's keys (learner b's key for board b by default)."""
+        off = self._offsets if learners is None else self._offsets[learners]
+        return (keys + off).tolist()
+
+    def lookup(self, gkeys: list[int]) -> np.ndarray:
+        """Rows of the cells (0 for cells not created yet)."""
+        get = self.rows.get
+        return np.array([get(k, 0) for k in gkeys], dtype=np.intp)
+
+    def create(self, gkey: int) -> int:
+        """A new cell for `gkey` (all its actions at Qinit); its row."""
+        row = len(self.rows) + 1
+        if row >= len(self.q):
+            grown = np.full((2 * len(self.q), N_ACTIONS), self.cfg.q_init)
+            grown[: len(self.q)] = self.q
+            self.q = grown
+        self.rows[gkey] = row
+        self.cells_of[gkey // self.n_cells] += 1
+        return row
+
+    def update(self, rows: np.ndarray, actions: np.ndarray, targets: np.ndarray) -> None:
+        """Q(s, a) += α (target - Q(s, a)) on distinct created rows."""
+        q_sa = self.q[rows, actions]
+        self.q[rows, actions] = q_sa + self.cfg.alpha * (targets - q_sa)
+
+    # -- size ------------------------------------------------------------------------------
+    @property
+    def cells(self) -> int:
+        return len(self.rows)
+
+    def bytes_per_cell(self) -> float:
+        """Memory per created cell: its Q row, its dict slot and the key and row integers."""
+        if not self.rows:
+            return 0.0
+        ints = sys.getsizeof(next(iter(self.rows))) + sys.getsizeof(len(self.rows))
+        return N_ACTIONS * self.q.itemsize + sys.getsizeof(self.rows) / len(self.rows) + ints
+
+    # -- one learner's cells, for checkpoints (plain arrays, no pickle) -------------------
+    def export(self, learner: int) -> tuple[np.ndarray, np.ndarray]:
+        """Learner's cell keys (local) and their Q rows."""
+        lo, hi = learner * self.n_cells, (learner + 1) * self.n_cells
+        items = [(k, r) for k, r in self.rows.items() if lo <= k < hi]
+        keys = np.array([k - lo for k, _ in items], dtype=np.int64)
+        rows = np.array([r for _, r in items], dtype=np.intp)
+        return keys, self.q[rows].copy() if len(rows) else np.zeros((0, N_ACTIONS))
+
+    def load(self, learner: int, keys: np.ndarray, q: np.ndarray) -> None:
+        """Give `learner` these cells (it must have none yet)."""
+        if self.cells_of[learner]:
+            raise ValueError(f"learner {learner} already has cells")
+        base = learner * self.n_cells
+        for k, values in zip(keys.tolist(), q):
+            row = self.create(base + k)  # may grow self.q: index it afterwards
+            self.q[row] = values
