@@ -28,6 +28,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from ..demos.atomic import atomic_write_text
 from ..sim.game import GameRules
 from ..learning.config import LearnerConfig
+from .executors import Executor
 from .trials import ExperimentError, TrialFolder, run_trials, trial_seeds
 
 SUMMARY_FORMAT = 1
@@ -128,7 +129,7 @@ DrawFigures = Callable[[ObserveConfig, dict, dict, Path], None]
 
 def run_experiment(
     cfg: ObserveConfig, out: str | Path, jobs: int = 2, fresh: bool = False, progress: bool = True,
-    log: Callable[[str], None] = print, draw: DrawFigures | None = None,
+    log: Callable[[str], None] = print, draw: DrawFigures | None = None, executor: Executor | None = None,
 ) -> dict:
     """Run (or resume) the experiment into `out`, then `draw` its figures; returns the summary."""
     from ..learning.build import database
@@ -167,7 +168,7 @@ def run_experiment(
         records[(rec["demos"], rec["trial"])] = rec
 
     run_trials(todo, functools.partial(_run_observe_trial, cfg), keep, jobs=jobs, progress=progress,
-               desc="observe trials")
+               desc="observe trials", executor=executor)
     summary = summarise(cfg, records, entries)
     write_results_csv(out / "results.csv", records)
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1) + "\n")

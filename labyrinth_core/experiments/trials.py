@@ -5,22 +5,23 @@ one spec into a JSON-able record. `run_trials` runs that function in worker proc
 each record, as it finishes, to a callback in the calling process; `TrialFolder` keeps every
 finished record on disk at once, so an interrupted experiment resumes where it stopped; and
 `trial_seeds` derives a trial's random picks and test-game seeds from the experiment's seed.
-Another executor (a Ray cluster, say) only has to replace `run_trials`.
+Where the trials run is an executor's business (experiments.executors: local processes or Ray).
 """
 
 from __future__ import annotations
 
 import json
-import multiprocessing as mp
-import signal
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TypeVar
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 
 from ..demos.atomic import atomic_write_text
 from ..errors import LabyrinthError
+
+if TYPE_CHECKING:
+    from .executors import Executor
 
 Spec = TypeVar("Spec")
 Record = TypeVar("Record")
@@ -40,42 +41,26 @@ def trial_seeds(seed: int, key: Sequence[int], games: int) -> tuple[np.random.Ge
     return np.random.default_rng(pick), [int(s) for s in games_ss.generate_state(games)]
 
 
-def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the parent, which stops them (finished trials are already saved)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def run_trials(
     specs: Sequence[Spec], work: Callable[[Spec], Record], on_result: Callable[[Record], None], *, jobs: int = 2,
-    progress: bool = True, desc: str = "trials",
+    progress: bool = True, desc: str = "trials", executor: Executor | None = None,
 ) -> None:
     """Run `work(spec)` for every spec and pass each record to `on_result` as it comes (in any order).
 
-    `work` must be picklable (a module-level function, or a functools.partial of one): with
-    `jobs` > 1 and more than one spec it runs in that many forked processes. On Ctrl-C or an
-    error the workers are stopped; the records already passed on stay passed on."""
+    `work` must be picklable (a module-level function, or a functools.partial of one): it runs on
+    `executor` (by default `LocalExecutor(jobs)`: with `jobs` > 1 and more than one spec, that many
+    forked processes). On Ctrl-C or an error the workers are stopped; the records already passed on
+    stay passed on."""
     from tqdm import tqdm
 
+    from .executors import LocalExecutor  # executors imports this module's ExperimentError
+
     bar = tqdm(total=len(specs), desc=desc, unit="trial", disable=not progress or not specs)
-    pool = None
     try:
-        results: Iterable[Record]
-        if jobs == 1 or len(specs) <= 1:
-            results = map(work, specs)
-        else:
-            pool = mp.get_context("fork").Pool(min(jobs, len(specs)), initializer=_ignore_sigint)
-            results = pool.imap_unordered(work, specs)
-        for record in results:
-            on_result(record)
-            bar.update(1)
-        if pool is not None:
-            pool.close()
-            pool.join()
-    except BaseException:
-        if pool is not None:
-            pool.terminate()
-            pool.join()
-        raise
+        with (executor or LocalExecutor(jobs)).map_unordered(work, specs) as results:
+            for record in results:
+                on_result(record)
+                bar.update(1)
     finally:
         bar.close()
 

@@ -1,0 +1,49 @@
+"""A lockstep run saved at game boundaries: every learner's games so far and its cells, as npz arrays.
+
+No pickle: numbers only, and the settings' fingerprint, so a checkpoint is never resumed under
+other settings.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ...demos.atomic import atomic_write_bytes
+from ...errors import LabyrinthError
+from .lockstep import GameRecord, LearnerRun
+from .table import QTable
+
+
+class CheckpointError(LabyrinthError):
+    pass
+
+
+def save_checkpoint(path: Path, fingerprint: str, runs: Sequence[LearnerRun], table: QTable) -> None:
+    arrays: dict[str, np.ndarray] = {"fingerprint": np.array(fingerprint)}
+    for b, run in enumerate(runs):
+        arrays[f"time{b}"] = np.array([g.time for g in run.played], dtype=np.float64)
+        arrays[f"completed{b}"] = np.array([g.completed for g in run.played], dtype=bool)
+        arrays[f"steps{b}"] = np.array([g.steps for g in run.played], dtype=np.int64)
+        arrays[f"keys{b}"], arrays[f"q{b}"] = table.export(b)
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def load_checkpoint(path: Path, fingerprint: str, runs: Sequence[LearnerRun], table: QTable) -> None:
+    """Put the checkpoint's games into `runs` and its cells into `table` (both fresh)."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if str(z["fingerprint"]) != fingerprint:
+                raise CheckpointError(f"the checkpoint {path} was made with other settings: use another folder, "
+                                      "or --fresh to discard it")
+            for b, run in enumerate(runs):
+                run.played[:] = [GameRecord(t, c, s) for t, c, s in zip(
+                    z[f"time{b}"].tolist(), z[f"completed{b}"].tolist(), z[f"steps{b}"].tolist())]
+                table.load(b, z[f"keys{b}"], z[f"q{b}"])
+    except (OSError, KeyError, ValueError) as exc:
+        raise CheckpointError(f"cannot read the checkpoint {path}: {exc}") from None
