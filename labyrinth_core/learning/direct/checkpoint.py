@@ -23,12 +23,12 @@ class CheckpointError(LabyrinthError):
 
 
 def save_checkpoint(path: Path, fingerprint: str, runs: Sequence[LearnerRun], table: QTable) -> None:
-    arrays: dict[str, np.ndarray] = {"fingerprint": np.array(fingerprint)}
+    keys, q = table.export()
+    arrays: dict[str, np.ndarray] = {"fingerprint": np.array(fingerprint), "keys": keys, "q": q}
     for b, run in enumerate(runs):
         arrays[f"time{b}"] = np.array([g.time for g in run.played], dtype=np.float64)
         arrays[f"completed{b}"] = np.array([g.completed for g in run.played], dtype=bool)
         arrays[f"steps{b}"] = np.array([g.steps for g in run.played], dtype=np.int64)
-        arrays[f"keys{b}"], arrays[f"q{b}"] = table.export(b)
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     atomic_write_bytes(path, buf.getvalue())
@@ -44,6 +44,6 @@ def load_checkpoint(path: Path, fingerprint: str, runs: Sequence[LearnerRun], ta
             for b, run in enumerate(runs):
                 run.played[:] = [GameRecord(t, c, s) for t, c, s in zip(
                     z[f"time{b}"].tolist(), z[f"completed{b}"].tolist(), z[f"steps{b}"].tolist())]
-                table.load(b, z[f"keys{b}"], z[f"q{b}"])
+            table.load(z["keys"], z["q"])
     except (OSError, KeyError, ValueError) as exc:
         raise CheckpointError(f"cannot read the checkpoint {path}: {exc}") from None

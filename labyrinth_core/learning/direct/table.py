@@ -97,20 +97,19 @@ class QTable:
         ints = sys.getsizeof(next(iter(self.rows))) + sys.getsizeof(len(self.rows))
         return N_ACTIONS * self.q.itemsize + sys.getsizeof(self.rows) / len(self.rows) + ints
 
-    # -- one learner's cells, for checkpoints (plain arrays, no pickle) -------------------
-    def export(self, learner: int) -> tuple[np.ndarray, np.ndarray]:
-        """Learner's cell keys (local) and their Q rows."""
-        lo, hi = learner * self.n_cells, (learner + 1) * self.n_cells
-        items = [(k, r) for k, r in self.rows.items() if lo <= k < hi]
-        keys = np.array([k - lo for k, _ in items], dtype=np.int64)
-        rows = np.array([r for _, r in items], dtype=np.intp)
-        return keys, self.q[rows].copy() if len(rows) else np.zeros((0, N_ACTIONS))
+    # -- the cells as plain arrays, for checkpoints (no pickle) ---------------------------
+    def export(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every created cell's dict key (learner * n_cells + cell key) and its Q row, in creation order."""
+        keys = np.fromiter(self.rows.keys(), dtype=np.int64, count=len(self.rows))
+        return keys, self.q[1 : len(self.rows) + 1].copy()
 
-    def load(self, learner: int, keys: np.ndarray, q: np.ndarray) -> None:
-        """Give `learner` these cells (it must have none yet)."""
-        if self.cells_of[learner]:
-            raise ValueError(f"learner {learner} already has cells")
-        base = learner * self.n_cells
-        for k, values in zip(keys.tolist(), q):
-            row = self.create(base + k)  # may grow self.q: index it afterwards
-            self.q[row] = values
+    def load(self, keys: np.ndarray, q: np.ndarray) -> None:
+        """Cells as `export` gave them, into an empty table."""
+        if self.rows:
+            raise ValueError("the table already has cells")
+        if len(keys) != len(q) or keys.size and not 0 <= keys.min() <= keys.max() < self.n_learners * self.n_cells:
+            raise ValueError("cell keys and Q rows do not fit this table")
+        self.rows = {k: row for row, k in enumerate(keys.tolist(), start=1)}
+        self.q = np.full((max(2 * len(keys) + 2, len(self.q)), N_ACTIONS), self.cfg.q_init)
+        self.q[1 : len(keys) + 1] = q
+        self.cells_of = np.bincount(keys // self.n_cells, minlength=self.n_learners).astype(np.int64)

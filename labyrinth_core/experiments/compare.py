@@ -1,0 +1,318 @@
+"""The paper's Figure 7: learning curves of the direct Q-learner and the primitive learners.
+
+Each learner's trials learn in lockstep groups (`CompareConfig.lockstep` trials on one batched
+simulator; each group is one unit of `trials.run_trials`, so groups spread over processes or a
+Ray cluster). A group saves a checkpoint (`learning.direct.checkpoint`) every
+`checkpoint_seconds` at game boundaries, and its finished record in `trials/`, so an
+interrupted run resumes to the same numbers. A learner is looked up in `LEARNERS`: its default
+number of games and how to run one group of its trials.
+
+Outputs: `curves.csv` (per learner and game: mean and std over trials of the game time with
+penalties and its running average), `summary.json` and the
+caller's `draw` picture (viz.compare_figures: fig7.png).
+"""
+
+from __future__ import annotations
+
+import csv
+import functools
+import hashlib
+import io
+import json
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+from ..demos.atomic import atomic_write_text
+from ..learning.direct.config import DirectQConfig
+from .executors import Executor
+from .trials import ExperimentError, TrialFolder, run_trials, trial_seeds
+
+PAPER_LEARNERS = ["direct", "direct-observed", "primitives", "primitives2"]
+
+
+class CompareConfig(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    maze: str = "brio-medium"
+    learners: list[str] = Field(default_factory=lambda: list(PAPER_LEARNERS), min_length=1)
+    trials: int = Field(30, ge=1)
+    games: dict[str, int] = Field(default_factory=dict, description="games per learner (default: the learner's)")
+    seed: int = Field(0, ge=0)
+    lockstep: int = Field(30, ge=1, description="trials that learn together on one batched simulator")
+    max_game_seconds: float = Field(3600.0, gt=0, description="a cap the paper's games do not have: high enough never to bind")
+    observed_games: int = Field(5, ge=1, description="demonstrations for direct-observed")
+    demos_dir: str | None = None
+    player: str | None = None
+    running_window: int = Field(20, ge=1, description="games in the running average")
+    direct: DirectQConfig = Field(default_factory=DirectQConfig)
+
+    @field_validator("learners")
+    @classmethod
+    def _known(cls, names: list[str]) -> list[str]:
+        unknown = [n for n in names if n not in LEARNERS]
+        if unknown:
+            raise ValueError(f"unknown learner {unknown[0]!r}: choose from {', '.join(LEARNERS)}")
+        if len(set(names)) != len(names):
+            raise ValueError("a learner is named twice")
+        return names
+
+    def games_of(self, learner: str) -> int:
+        return self.games.get(learner, LEARNERS[learner].default_games)
+
+    def fingerprint(self) -> str:
+        keep = self.model_dump(mode="json", exclude={"running_window"})
+        keep["games"] = {n: self.games_of(n) for n in self.learners}
+        return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()[:16]
+
+
+class CompareUnit(NamedTuple):
+    learner: str
+    trials: tuple[int, ...]
+    position: int  # of its progress bar
+
+
+# --- the learners --------------------------------------------------------------------------------
+
+_WORKER: dict = {}
+
+
+def _worker_context(cfg: CompareConfig) -> dict:
+    if _WORKER.get("key") != cfg.fingerprint():
+        from ..sim.maze import load_maze
+        from ..sim.progress import PathProgress
+
+        maze = load_maze(cfg.maze)
+        _WORKER.clear()
+        _WORKER.update(key=cfg.fingerprint(), maze=maze, progress=PathProgress(maze))
+    return _WORKER
+
+
+def _observed_transitions(cfg: CompareConfig, ctx: dict, trial: int, cells) -> list:  # noqa: ANN001 - StateCells
+    from ..demos.store import DemoStore
+    from ..learning.build import database, pick_demos
+    from ..learning.direct.observed import game_transitions
+
+    maze = ctx["maze"]
+    store = DemoStore(cfg.demos_dir)
+    entries = ctx.setdefault("entries", database(store, maze, cfg.player))
+    rng, _ = trial_seeds(cfg.seed, (LEARNERS["direct-observed"].key, trial), 0)
+    return [game_transitions(store.load(e.id, maze), maze, cells, cfg.direct, ctx["progress"])
+            for e in pick_demos(entries, cfg.observed_games, rng)]
+
+
+def _run_direct_group(cfg: CompareConfig, unit: CompareUnit, checkpoints: Path, progress: bool,
+                      checkpoint_seconds: float) -> dict:
+    """One lockstep group of direct Q-learners: every trial's game results."""
+    from tqdm import tqdm
+
+    from ..learning.direct.cells import StateCells
+    from ..learning.direct.checkpoint import load_checkpoint, save_checkpoint
+    from ..learning.direct.lockstep import LearnerRun, LockstepStats, play_curves
+    from ..learning.direct.observed import pretrain
+    from ..learning.direct.table import QTable
+    from ..sim.batched_game import BatchedGame
+    from ..sim.game import GameRules
+
+    t0 = time.perf_counter()
+    ctx = _worker_context(cfg)
+    maze, learner = ctx["maze"], LEARNERS[unit.learner]
+    games = cfg.games_of(unit.learner)
+    n = len(unit.trials)
+    game = BatchedGame(maze, n, GameRules(max_game_seconds=cfg.max_game_seconds), progress=ctx["progress"])
+    cells = StateCells(maze, cfg.direct, game.sim.config.max_tilt)
+    table = QTable(cfg.direct, n, cells.n_cells)
+    runs = [LearnerRun(seed=(cfg.seed, learner.key, t), games=games) for t in unit.trials]
+    path = checkpoints / f"{unit_name(unit)}.npz"
+    if path.exists():
+        load_checkpoint(path, cfg.fingerprint(), runs, table)
+    elif unit.learner == "direct-observed":
+        for b, t in enumerate(unit.trials):
+            pretrain(table, b, _observed_transitions(cfg, ctx, t, cells), cfg.direct.observed_passes)
+    stats = LockstepStats()
+    t_play = time.perf_counter()
+    bar = tqdm(total=n * games, initial=sum(len(r.played) for r in runs), desc=unit_name(unit), unit="game",
+               position=unit.position, leave=False, disable=not progress)
+
+    def on_game(b: int, rec: object) -> None:
+        bar.update(1)
+        bar.set_postfix_str(f"{stats.learn_steps / max(time.perf_counter() - t_play, 1e-9):,.0f} steps/s", refresh=False)
+
+    while any(len(r.played) < r.games for r in runs):
+        deadline = time.monotonic() + checkpoint_seconds
+        play_curves(game, cells, table, cfg.direct, runs, on_game=on_game,
+                    pause=lambda: time.monotonic() >= deadline, stats=stats)
+        save_checkpoint(path, cfg.fingerprint(), runs, table)
+    bar.close()
+    return {"learner": unit.learner, "trials": list(unit.trials),
+            "time": [[g.time for g in r.played] for r in runs],
+            "completed": [[g.completed for g in r.played] for r in runs],
+            "steps": int(stats.learn_steps), "seconds": time.perf_counter() - t0,
+            "table_cells": [int(c) for c in table.cells_of]}
+
+
+@dataclass(frozen=True)
+class Learner:
+    key: int  # names the learner in its trials' seeds
+    default_games: int
+    run_group: Callable[[CompareConfig, CompareUnit, Path, bool, float], dict] | None  # None: not available yet
+
+
+LEARNERS: dict[str, Learner] = {
+    "direct": Learner(0, 20_000, _run_direct_group),
+    "direct-observed": Learner(1, 20_000, _run_direct_group),
+    # Learning from practice with primitives (issue 11) plugs in here.
+    "primitives": Learner(2, 2_000, None),
+    "primitives2": Learner(3, 2_000, None),
+}
+
+
+def check_available(learners: Sequence[str]) -> None:
+    for name in learners:
+        if LEARNERS[name].run_group is None:
+            raise ExperimentError(f"learner {name!r} is not available yet: it comes with learning from practice "
+                                  "(issue 11); run --learners direct,direct-observed")
+
+
+def _run_unit(cfg: CompareConfig, checkpoints: Path, progress: bool, checkpoint_seconds: float,
+              unit: CompareUnit) -> dict:
+    return LEARNERS[unit.learner].run_group(cfg, unit, checkpoints, progress, checkpoint_seconds)
+
+
+def unit_name(unit: CompareUnit) -> str:
+    return f"{unit.learner}-t{unit.trials[0]}-{unit.trials[-1]}"
+
+
+# --- the whole experiment ------------------------------------------------------------------------
+
+DrawCompare = Callable[[CompareConfig, dict, Path], None]
+"""draw(cfg, summary, out folder): the caller's picture."""
+
+
+def run_compare(
+    cfg: CompareConfig, out: str | Path, jobs: int = 2, progress: bool = True, draw: DrawCompare | None = None,
+    fresh: bool = False, executor: Executor | None = None, checkpoint_seconds: float = 300.0,
+    log: Callable[[str], None] = print,
+) -> dict:
+    """Run (or resume) the comparison into `out`, then `draw` its figure; returns the summary."""
+    check_available(cfg.learners)
+    if jobs < 1:
+        raise ExperimentError(f"jobs must be at least 1, got {jobs}")
+    t0 = time.perf_counter()
+    out = Path(out)
+    folder = TrialFolder(out, cfg.fingerprint(), cfg.model_dump(mode="json"), fresh)
+    checkpoints = out / "checkpoints"
+    checkpoints.mkdir(exist_ok=True)
+    if fresh:
+        for p in checkpoints.glob("*.npz"):
+            p.unlink()
+    units = [CompareUnit(n, tuple(range(lo, min(lo + cfg.lockstep, cfg.trials))), 0)
+             for n in cfg.learners for lo in range(0, cfg.trials, cfg.lockstep)]
+    records: dict[str, dict] = {}
+    todo = []
+    for u in units:
+        rec = folder.load(unit_name(u))
+        if rec is None:
+            todo.append(u._replace(position=len(todo) + 1))
+        else:
+            records[unit_name(u)] = rec
+    if records and todo:
+        log(f"resuming: {len(records)} of {len(units)} lockstep groups already done")
+
+    def keep(rec: dict) -> None:
+        name = unit_name(CompareUnit(rec["learner"], tuple(rec["trials"]), 0))
+        folder.save(name, rec)
+        records[name] = rec
+        (checkpoints / f"{name}.npz").unlink(missing_ok=True)  # the record holds all it is needed for
+
+    run_trials(todo, functools.partial(_run_unit, cfg, checkpoints, progress, checkpoint_seconds), keep, jobs=jobs,
+               progress=progress, desc="compare groups", executor=executor)
+    wall = time.perf_counter() - t0
+    steps = sum(records[unit_name(u)]["steps"] for u in todo)
+    summary = summarise(cfg, [records[unit_name(u)] for u in units], wall, steps)
+    write_curves_csv(out / "curves.csv", summary)
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+    if draw is not None:
+        draw(cfg, summary, out)
+    return summary
+
+
+def running_mean(values: np.ndarray, window: int) -> np.ndarray:
+    """Mean of the last `window` values at each game (fewer at the start)."""
+    c = np.concatenate([[0.0], np.cumsum(values)])
+    hi = np.arange(1, len(values) + 1)
+    lo = np.maximum(hi - window, 0)
+    return (c[hi] - c[lo]) / (hi - lo)
+
+
+def summarise(cfg: CompareConfig, records: Sequence[dict], wall_seconds: float, steps: int) -> dict:
+    learners = {}
+    for name in cfg.learners:
+        recs = [r for r in records if r["learner"] == name]
+        times = np.array([t for r in recs for t in r["time"]])  # (trials, games)
+        completed = np.array([c for r in recs for c in r["completed"]], dtype=bool)
+        mean = times.mean(axis=0)
+        learners[name] = {
+            "games": int(times.shape[1]),
+            "trials": int(times.shape[0]),
+            "mean_time": mean.tolist(),
+            "std_time": times.std(axis=0).tolist(),
+            "running_mean": running_mean(mean, cfg.running_window).tolist(),
+            "capped_games": int(np.count_nonzero(~completed)),
+        }
+    return {"learners": learners, "wall_seconds": round(wall_seconds, 3),
+            "steps_per_s": round(steps / wall_seconds, 1) if wall_seconds > 0 else 0.0}
+
+
+CSV_FIELDS = ["learner", "game", "mean_time", "std_time", "running_mean"]
+
+
+def write_curves_csv(path: Path, summary: dict) -> None:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(CSV_FIELDS)
+    for name, s in summary["learners"].items():
+        for g, row in enumerate(zip(s["mean_time"], s["std_time"], s["running_mean"]), start=1):
+            w.writerow([name, g, *(f"{v:.6g}" for v in row)])
+    atomic_write_text(path, buf.getvalue())
+
+
+def first_reaching(curve: Sequence[float], level: float) -> int | None:
+    """The first game (counted from 1) at which the curve is at or below `level`."""
+    hit = np.flatnonzero(np.asarray(curve) <= level)
+    return int(hit[0]) + 1 if hit.size else None
+
+
+def format_summary(summary: dict, teacher_mean: float | None = None) -> str:
+    lines = ["learning curves: game time with penalties (running average; mean over trials)"]
+    head = f"{'learner':<16} {'games':>6} {'trials':>6} {'first':>8} {'last':>8} {'capped':>7}"
+    if teacher_mean is not None:
+        head += f" {'1.5x teacher':>13} {'1.1x teacher':>13}"
+    lines.append(head)
+    for name, s in summary["learners"].items():
+        rm = s["running_mean"]
+        line = f"{name:<16} {s['games']:>6} {s['trials']:>6} {rm[0]:8.1f} {rm[-1]:8.1f} {s['capped_games']:>7}"
+        if teacher_mean is not None:
+            for f in (1.5, 1.1):
+                g = first_reaching(rm, f * teacher_mean)
+                line += f" {'-' if g is None else g:>13}"
+        lines.append(line)
+    if teacher_mean is not None:
+        lines.append(f"teacher's mean: {teacher_mean:.1f} s")
+    lines.append(f"{summary['wall_seconds']:.1f} s wall, {summary['steps_per_s']:,.0f} learner steps/s")
+    return "\n".join(lines)
+
+
+def teacher_mean_time(cfg: CompareConfig) -> float:
+    """The mean game time of the demonstrations (the figure's line)."""
+    from ..demos.store import DemoStore
+    from ..learning.build import database
+    from ..sim.maze import load_maze
+
+    entries = database(DemoStore(cfg.demos_dir), load_maze(cfg.maze), cfg.player)
+    return float(np.mean([e.meta.result.time for e in entries]))
