@@ -3,10 +3,14 @@
 Each board plays its own games: a hole, or `no_progress_seconds` without progress along the path,
 moves its ball forward (`game.forward_point`) and adds the penalty to its clock; the goal or the
 clock cap ends its game, and the board waits (held still, ignored) until the caller starts its
-next one. The per-step bookkeeping is numpy over the boards; only the rare moves are per board.
+next one. The bookkeeping is numpy over the boards with the same arithmetic as `Game.step`; the
+rare moves are per board. The time limits are kept as step counts (the first step at which
+`Game`'s float test would fire), so a step without events costs a few integer comparisons.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -19,6 +23,38 @@ from .progress import PathProgress
 HOLE, RESET, GOAL, CAPPED = 1, 2, 4, 8  # event bits of a step (the first three as game.Event)
 
 
+def _first_step(dt: float, seconds: float) -> int:
+    """The least n with n·dt >= seconds, in floating point as `Game` computes it."""
+    n = max(0, math.floor(seconds / dt) - 1)
+    while n * dt < seconds:
+        n += 1
+    return n
+
+
+class _ArcLengths:
+    """`PathProgress.arc_length` of B positions at once, the same arithmetic on gathered segment rows."""
+
+    def __init__(self, progress: PathProgress) -> None:
+        self.cell = progress.cell
+        self.nx, self.ny = progress._nx, progress._ny
+        seg = progress._table.ravel().astype(np.intp)
+        a, d = progress._a[seg], progress._d[seg]
+        self.rows = np.stack([a[:, 0], a[:, 1], d[:, 0], d[:, 1], progress._len_sq[seg], progress._s0[seg],
+                              progress._seg_len[seg]])  # (7, cells)
+
+    def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        i = np.clip(x / self.cell, 0, self.nx - 1).astype(np.intp)
+        j = np.clip(y / self.cell, 0, self.ny - 1).astype(np.intp)
+        i *= self.ny
+        i += j
+        ax, ay, dx, dy, len_sq, s0, seg_len = self.rows[:, i]
+        t = ((x - ax) * dx + (y - ay) * dy) / len_sq
+        np.clip(t, 0.0, 1.0, out=t)
+        t *= seg_len
+        t += s0
+        return t
+
+
 class BatchedGame:
     """B boards each playing games under the protocol. Arrays are (B,) unless said otherwise."""
 
@@ -27,12 +63,14 @@ class BatchedGame:
         progress: PathProgress | None = None,
     ) -> None:
         self.maze = maze
-        self.rules = rules or GameRules()
+        self.rules = rules = rules or GameRules()
         self.sim = BatchedBoardSim(maze, n_boards, physics)
         self.progress = progress or PathProgress(maze)
+        self._arc_of = _ArcLengths(self.progress)
         self.n = n_boards
         self.dt = self.sim.config.dt
-        self._goal = np.array(maze.goal.centre, dtype=float)[:, None]
+        self._stuck_steps = _first_step(self.dt, rules.no_progress_seconds)
+        self._goal = maze.goal.centre
         self._goal_r2 = maze.goal.radius**2
         self._start_arc = self.progress.arc_length(*maze.start)
         self.playing = np.zeros(n_boards, dtype=bool)
@@ -42,7 +80,9 @@ class BatchedGame:
         self.arc = np.zeros(n_boards)  # where each ball is along the path now (after any move)
         self.arc_end = np.zeros(n_boards)  # where the last step ended, before any move
         self._best = np.zeros(n_boards)
-        self._last_progress = np.zeros(n_boards, dtype=np.int64)
+        self._stuck_at = np.zeros(n_boards, dtype=np.int64)  # the step at which no progress resets the ball
+        self._cap_at = np.zeros(n_boards, dtype=np.int64)  # the step at which the clock reaches the cap
+        self._x, self._y = self.sim.position[:, 0], self.sim.position[:, 1]  # views
 
     def start(self, boards: list[int]) -> None:
         """Begin a new game on these boards: ball at the start, at rest, board level, clock at 0."""
@@ -51,8 +91,18 @@ class BatchedGame:
         self.sim.reset([BoardState(position=self.maze.start)] * len(boards), boards)
         b = np.asarray(boards, dtype=np.intp)
         self.playing[b] = True
-        self.steps[b] = self.hole_falls[b] = self.resets[b] = self._last_progress[b] = 0
+        self.steps[b] = self.hole_falls[b] = self.resets[b] = 0
+        self._stuck_at[b] = self._stuck_steps
+        self._cap_at[b] = self._cap_step(0)
         self.arc[b] = self._best[b] = self._start_arc
+
+    def _cap_step(self, penalties: int) -> int:
+        """The first step count at which the clock with these penalties reaches the cap (as `Game.given_up`)."""
+        r = self.rules
+        n = max(0, math.floor((r.max_game_seconds - r.penalty_seconds * penalties) / self.dt) - 1)
+        while n * self.dt + r.penalty_seconds * penalties < r.max_game_seconds - 1e-9:
+            n += 1
+        return n
 
     def states(self) -> np.ndarray:
         """(6, B) rows x, y, vx, vy, tilt x, tilt y (a copy)."""
@@ -65,36 +115,54 @@ class BatchedGame:
 
     def step(self, commands: np.ndarray) -> np.ndarray:
         """One control step of every board (waiting boards hold their tilt); the events (B,) of the step."""
-        rules = self.rules
         playing = self.playing
-        idle = ~playing
-        if idle.any():
-            commands = np.where(idle[:, None], self.sim.tilt, commands)
-        hole = self.sim.step(commands) >= 0
+        all_playing = bool(playing.all())
+        if not all_playing:
+            commands = np.where(playing[:, None], commands, self.sim.tilt)
+        self.sim.step(commands)
         self.steps += playing
         steps = self.steps
-        pos = self.sim.position
-        s = self.progress.arc_length_many(pos)
+        x, y = self._x, self._y
+        s = self._arc_of(x, y)
         self.arc_end = s
-        gained = playing & (s >= self._best + rules.progress_step)
-        self._best = np.where(gained, s, self._best)
-        self._last_progress = np.where(gained, steps, self._last_progress)
-        hole &= playing
-        d = pos.T - self._goal
-        goal = playing & ~hole & (d[0] * d[0] + d[1] * d[1] <= self._goal_r2)
-        stuck = playing & ~hole & ~goal & ((steps - self._last_progress) * self.dt >= rules.no_progress_seconds)
+        gained = s >= self._best + self.rules.progress_step
+        if not all_playing:
+            gained &= playing
+        if gained.any():
+            np.copyto(self._best, s, where=gained)
+            np.copyto(self._stuck_at, steps + self._stuck_steps, where=gained)
+        gx, gy = self._goal
+        dx, dy = x - gx, y - gy
+        goal = dx * dx + dy * dy <= self._goal_r2
+        hole = self.sim.hole >= 0
+        stuck = steps >= self._stuck_at
+        over = steps >= self._cap_at
+        if not all_playing:  # a waiting board's ball may lie in a hole or the goal: not an event
+            goal &= playing
+            hole &= playing
+            stuck &= playing
+            over &= playing
+        self.arc = s
+        if not (goal.any() or hole.any() or stuck.any() or over.any()):
+            return np.zeros(self.n, dtype=np.int64)
+        # Something happened somewhere: the rules in Game's order (a hole, else the goal, else no progress).
+        goal &= ~hole
+        stuck &= ~hole & ~goal
         events = hole * HOLE + stuck * RESET + goal * GOAL
-        self.hole_falls += hole
-        self.resets += stuck
         self.arc = s.copy()
         for b in np.flatnonzero(hole | stuck).tolist():
-            failed_at = max(s[b], self._best[b]) if stuck[b] else s[b]
-            p = forward_point(self.maze, self.progress, failed_at + rules.advance_after_failure)
-            self.sim.reset([BoardState(position=p)], [b])
-            self.arc[b] = self.progress.arc_length(*p)
-            self._best[b] = max(self._best[b], self.arc[b])
-            self._last_progress[b] = steps[b]
-        capped = playing & ~goal & (self.clock() >= rules.max_game_seconds - 1e-9)
+            self._move_forward(b, max(s[b], self._best[b]) if stuck[b] else s[b])
+            self.hole_falls[b] += hole[b]
+            self.resets[b] += stuck[b]
+            self._cap_at[b] = self._cap_step(int(self.hole_falls[b] + self.resets[b]))
+        capped = playing & ~goal & (steps >= self._cap_at)  # penalties just added count
         events += capped * CAPPED
         self.playing = playing & ~goal & ~capped
         return events
+
+    def _move_forward(self, b: int, failed_at: float) -> None:
+        p = forward_point(self.maze, self.progress, failed_at + self.rules.advance_after_failure)
+        self.sim.reset([BoardState(position=p)], [b])
+        self.arc[b] = self.progress.arc_length(*p)
+        self._best[b] = max(self._best[b], self.arc[b])
+        self._stuck_at[b] = self.steps[b] + self._stuck_steps

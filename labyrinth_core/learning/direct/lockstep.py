@@ -52,13 +52,14 @@ class LockstepStats:
 def play_curves(
     game: BatchedGame, cells: StateCells, table: QTable, cfg: DirectQConfig, runs: Sequence[LearnerRun],
     on_game: Callable[[int, GameRecord], None] | None = None, pause: Callable[[], bool] | None = None,
-    stats: LockstepStats | None = None,
+    stats: LockstepStats | None = None, max_batch_steps: int | None = None,
 ) -> LockstepStats:
     """Play every run's remaining games; learner b is board b and table learner b.
 
     `on_game(b, record)` is told of every finished game. When `pause()` turns true, no learner
     starts another game and the call returns once every game under way has finished (the
-    runs then stand at game boundaries: a checkpoint can be taken and the call repeated)."""
+    runs then stand at game boundaries: a checkpoint can be taken and the call repeated).
+    `max_batch_steps` stops the call after that many steps, games unfinished (for benchmarks)."""
     n = game.n
     if len(runs) != n or table.n_learners != n:
         raise ValueError(f"{len(runs)} runs and {table.n_learners} table learners for {n} boards")
@@ -83,7 +84,8 @@ def play_curves(
             rows[b] = table.rows.get(gkeys[b], 0)
 
     start([b for b in range(n) if len(runs[b].played) < runs[b].games])
-    while game.playing.any():
+    gamma, step_reward = cfg.gamma, cfg.step_reward
+    while game.playing.any() and (max_batch_steps is None or stats.batch_steps < max_batch_steps):
         playing = game.playing
         all_playing = bool(playing.all())
         # Choose: soft-max over each learner's Q row of its current cell.
@@ -93,21 +95,29 @@ def play_curves(
                 used[b] = 0
         u = uniforms[boards, used]
         used += playing
-        actions = softmax_choice(table.q[rows], u, cfg.q_init, cfg.tau)
+        q = table.q
+        actions = softmax_choice(q[rows], u, cfg.tau)
         arc_before = game.arc
         events = game.step(game.sim.tilt + deltas[actions])
         # Reward: cm along the path x 10 - 1 per step; a hole and the goal end the look-ahead.
-        reward = (game.arc_end - arc_before) * per_cm + cfg.step_reward
-        hole = (events & HOLE) != 0
-        goal = (events & GOAL) != 0
-        reward[hole] = cfg.hole_reward
-        reward[goal] = cfg.goal_reward
-        next_keys = cells.keys(game.states())
-        next_gkeys = table.global_keys(next_keys)
+        reward = game.arc_end - arc_before
+        reward *= per_cm
+        reward += step_reward
+        next_gkeys = table.global_keys(cells.keys(game.states()))
         next_rows = table.lookup(next_gkeys)
-        targets = td_targets(reward, table.q[next_rows].max(axis=1), hole | goal, cfg.gamma)
+        targets = q[next_rows].max(axis=1)
+        targets *= gamma
+        targets += reward
+        if events.any():
+            hole = (events & HOLE) != 0
+            goal = (events & GOAL) != 0
+            reward[hole] = cfg.hole_reward
+            reward[goal] = cfg.goal_reward
+            targets = td_targets(reward, targets, hole | goal)
         # Update the cells just left, creating those updated for the first time.
-        new = playing & (rows == 0)
+        new = rows == 0
+        if not all_playing:
+            new &= playing
         if new.any():
             for b in np.flatnonzero(new).tolist():
                 rows[b] = table.create(gkeys[b])
@@ -115,10 +125,11 @@ def play_curves(
                     next_rows[b] = rows[b]
         if all_playing:
             table.update(rows, actions, targets)
+            stats.learn_steps += n
         else:
             on = np.flatnonzero(playing)
             table.update(rows[on], actions[on], targets[on])
-        stats.learn_steps += int(np.count_nonzero(playing))
+            stats.learn_steps += len(on)
         stats.batch_steps += 1
         rows, gkeys = next_rows, next_gkeys
         ended = playing & ~game.playing

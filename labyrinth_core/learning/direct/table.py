@@ -28,23 +28,24 @@ def nearest_actions(tilt_change: np.ndarray, step: float) -> np.ndarray:
     return k[:, 0] * 3 + k[:, 1]
 
 
-def softmax_choice(q: np.ndarray, u: np.ndarray, q_init: float, tau: float) -> np.ndarray:
+def softmax_choice(q: np.ndarray, u: np.ndarray, tau: float) -> np.ndarray:
     """Actions (B,) drawn with P(a) ∝ exp((Q(a) - Qinit) / τ), one uniform in [0, 1) per row.
 
-    The row maximum is taken out before exp (the probabilities are the same; nothing overflows);
-    the action is the first whose cumulative weight exceeds u times the total."""
-    z = np.subtract(q, q_init)
-    z /= tau
-    z -= z.max(axis=1, keepdims=True)
+    exp((Q(a) - Qinit) / τ) over its sum is exp((Q(a) - max Q) / τ) over its sum: the row maximum
+    stands in for Qinit so that nothing overflows. The action is the first whose cumulative weight
+    exceeds u times the total."""
+    z = q - q.max(axis=1, keepdims=True)
+    z *= 1.0 / tau
     np.exp(z, out=z)
     np.cumsum(z, axis=1, out=z)
-    threshold = u * z[:, -1]
-    return np.minimum((z < threshold[:, None]).sum(axis=1), N_ACTIONS - 1)
+    u = u * z[:, -1]
+    return np.minimum((z < u[:, None]).sum(axis=1), N_ACTIONS - 1)
 
 
-def td_targets(reward: np.ndarray, q_next_max: np.ndarray, terminal: np.ndarray, gamma: float) -> np.ndarray:
-    """r + γ·max_a Q(s', a), without the look-ahead where the step ended the chain (a hole, the goal)."""
-    return np.where(terminal, reward, reward + gamma * q_next_max)
+def td_targets(reward: np.ndarray, lookahead: np.ndarray, terminal: np.ndarray) -> np.ndarray:
+    """The update's targets: r + γ·max_a Q(s', a) (`lookahead`), or just r where the step ended
+    the chain (a hole, the goal)."""
+    return np.where(terminal, reward, lookahead)
 
 
 class QTable:
