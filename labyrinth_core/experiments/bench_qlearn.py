@@ -1,27 +1,23 @@
 """`labyrinth bench qlearn`: the direct Q-learners' speed on the batched simulator, learning included.
 
 30 learners (by default) play the first `steps` control steps of their first game in lockstep
-(`learning.direct.lockstep`; the first minute of play, where the table grows fastest); then, in the same run, the batched simulator alone steps
-the same number of boards and steps under uniformly random actions of the same kind (tilt
-changes of -step, 0, +step), resetting fallen balls to the start. Both are timed by this
-process's CPU time (one core): the ratio is what learning and the game protocol cost on top.
+(`learning.direct.lockstep`: the first minute of play, where the table grows fastest), timed by
+this process's CPU time (one core). The batched simulator's own share is timed in the same run,
+around each of its steps, so both rates come from the very same trajectories: the ratio is what
+learning and the game protocol cost on top of the physics.
 """
 
 from __future__ import annotations
 
 import time
 
-import numpy as np
-
 from ..learning.direct.cells import StateCells
 from ..learning.direct.config import DirectQConfig
 from ..learning.direct.lockstep import LearnerRun, LockstepStats, play_curves
-from ..learning.direct.table import QTable, action_deltas
-from ..sim.batched import BatchedBoardSim
+from ..learning.direct.table import QTable
 from ..sim.batched_game import BatchedGame
 from ..sim.game import GameRules
 from ..sim.maze import load_maze
-from ..sim.physics import BoardState
 from ..sim.progress import PathProgress
 
 
@@ -32,12 +28,22 @@ def bench_qlearn(maze_name: str, learners: int = 30, steps: int = 3600, seed: in
     cells = StateCells(maze, cfg, game.sim.config.max_tilt)
     table = QTable(cfg, learners, cells.n_cells)
     runs = [LearnerRun(seed=(seed, b), games=1) for b in range(learners)]
+    sim_seconds = 0.0
+    sim_step = game.sim.step
+
+    def timed_sim_step(commands):  # noqa: ANN001, ANN202 - the simulator's own step, timed
+        nonlocal sim_seconds
+        t = time.process_time()
+        holes = sim_step(commands)
+        sim_seconds += time.process_time() - t
+        return holes
+
+    game.sim.step = timed_sim_step  # this run's simulator only
     t0 = time.process_time()
     stats = play_curves(game, cells, table, cfg, runs, stats=LockstepStats(), max_batch_steps=steps)
-    learn_s = time.process_time() - t0
-    sim_s = _time_sim_alone(maze, learners, stats.batch_steps, cfg.tilt_step, seed)
-    learn_rate = stats.learn_steps / learn_s
-    sim_rate = learners * stats.batch_steps / sim_s
+    learn_seconds = time.process_time() - t0
+    learn_rate = stats.learn_steps / learn_seconds
+    sim_rate = learners * stats.batch_steps / sim_seconds
     return {
         "maze": maze.name,
         "learners": learners,
@@ -49,19 +55,3 @@ def bench_qlearn(maze_name: str, learners: int = 30, steps: int = 3600, seed: in
         "bytes_per_cell": round(table.bytes_per_cell(), 1),
         "clock": "process",
     }
-
-
-def _time_sim_alone(maze, boards: int, steps: int, tilt_step: float, seed: int) -> float:  # noqa: ANN001 - Maze
-    """CPU seconds of `steps` batched steps under random tilt changes (commands drawn beforehand)."""
-    sim = BatchedBoardSim(maze, boards)
-    rng = np.random.default_rng(seed)
-    deltas = action_deltas(tilt_step)
-    actions = rng.integers(0, len(deltas), size=(steps, boards))
-    start = BoardState(position=maze.start)
-    t0 = time.process_time()
-    for k in range(steps):
-        sim.step(sim.tilt + deltas[actions[k]])
-        if sim.n_fallen:
-            fallen = np.flatnonzero(sim.hole >= 0)
-            sim.reset([start] * len(fallen), fallen)
-    return time.process_time() - t0

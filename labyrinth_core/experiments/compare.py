@@ -153,7 +153,7 @@ def _run_direct_group(cfg: CompareConfig, unit: CompareUnit, checkpoints: Path, 
             "time": [[g.time for g in r.played] for r in runs],
             "completed": [[g.completed for g in r.played] for r in runs],
             "steps": int(stats.learn_steps), "seconds": time.perf_counter() - t0,
-            "table_cells": [int(c) for c in table.cells_of]}
+            "table_cells": table.cells_of().tolist()}
 
 
 @dataclass(frozen=True)

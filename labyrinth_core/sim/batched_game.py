@@ -36,22 +36,33 @@ class _ArcLengths:
 
     def __init__(self, progress: PathProgress) -> None:
         self.cell = progress.cell
-        self.nx, self.ny = progress._nx, progress._ny
+        self.ny = progress._ny
+        self._top = np.array([[progress._nx - 1], [progress._ny - 1]], dtype=float)
         seg = progress._table.ravel().astype(np.intp)
         a, d = progress._a[seg], progress._d[seg]
-        self.rows = np.stack([a[:, 0], a[:, 1], d[:, 0], d[:, 1], progress._len_sq[seg], progress._s0[seg],
-                              progress._seg_len[seg]])  # (7, cells)
+        self.rows = np.ascontiguousarray(np.stack([a[:, 0], a[:, 1], d[:, 0], d[:, 1], progress._len_sq[seg],
+                                                   progress._s0[seg], progress._seg_len[seg]], axis=1))  # (cells, 7)
 
-    def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        i = np.clip(x / self.cell, 0, self.nx - 1).astype(np.intp)
-        j = np.clip(y / self.cell, 0, self.ny - 1).astype(np.intp)
-        i *= self.ny
-        i += j
-        ax, ay, dx, dy, len_sq, s0, seg_len = self.rows[:, i]
-        t = ((x - ax) * dx + (y - ay) * dy) / len_sq
-        np.clip(t, 0.0, 1.0, out=t)
-        t *= seg_len
-        t += s0
+    def __call__(self, xy: np.ndarray) -> np.ndarray:
+        """xy: (2, B) rows x and y."""
+        c = xy / self.cell  # int(x / cell), clamped, as arc_length
+        np.maximum(c, 0.0, out=c)
+        np.minimum(c, self._top, out=c)
+        ij = c.astype(np.intp)
+        i = ij[0] * self.ny
+        i += ij[1]
+        seg = self.rows.take(i, axis=0)
+        x, y = xy
+        t = x - seg[:, 0]
+        t *= seg[:, 2]
+        w = y - seg[:, 1]
+        w *= seg[:, 3]
+        t += w
+        t /= seg[:, 4]
+        np.maximum(t, 0.0, out=t)
+        np.minimum(t, 1.0, out=t)
+        t *= seg[:, 6]
+        t += seg[:, 5]
         return t
 
 
@@ -82,7 +93,7 @@ class BatchedGame:
         self._best = np.zeros(n_boards)
         self._stuck_at = np.zeros(n_boards, dtype=np.int64)  # the step at which no progress resets the ball
         self._cap_at = np.zeros(n_boards, dtype=np.int64)  # the step at which the clock reaches the cap
-        self._x, self._y = self.sim.position[:, 0], self.sim.position[:, 1]  # views
+        self._xy = self.sim.position.T  # (2, B) view
 
     def start(self, boards: list[int]) -> None:
         """Begin a new game on these boards: ball at the start, at rest, board level, clock at 0."""
@@ -122,8 +133,8 @@ class BatchedGame:
         self.sim.step(commands)
         self.steps += playing
         steps = self.steps
-        x, y = self._x, self._y
-        s = self._arc_of(x, y)
+        x, y = self._xy
+        s = self._arc_of(self._xy)
         self.arc_end = s
         gained = s >= self._best + self.rules.progress_step
         if not all_playing:

@@ -45,7 +45,8 @@ class StateCells:
         v = np.multiply(states, self._scale)
         v += self._shift
         np.floor(v, out=v)
-        np.clip(v, 0.0, self._top, out=v)
+        np.maximum(v, 0.0, out=v)
+        np.minimum(v, self._top, out=v)
         return v
 
     def keys(self, states: np.ndarray) -> np.ndarray:

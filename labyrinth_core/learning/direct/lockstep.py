@@ -70,7 +70,7 @@ def play_curves(
     used = np.zeros(n, dtype=np.intp)
     rngs: list[np.random.Generator | None] = [None] * n
     boards = np.arange(n)
-    gkeys: list[int] = [0] * n
+    gkeys = np.zeros(n, dtype=np.int64)
     rows = np.zeros(n, dtype=np.intp)
 
     def start(ready: list[int]) -> None:
@@ -80,8 +80,8 @@ def play_curves(
             rngs[b] = runs[b].game_rng(len(runs[b].played))
             uniforms[b] = rngs[b].random(UNIFORMS_PER_DRAW)
             used[b] = 0
-            gkeys[b] = table.global_keys(k[b : b + 1], boards[b : b + 1])[0]
-            rows[b] = table.rows.get(gkeys[b], 0)
+            gkeys[b] = table.global_keys(k)[b]
+            rows[b] = table.rows.get(int(gkeys[b]), 0)
 
     start([b for b in range(n) if len(runs[b].played) < runs[b].games])
     gamma, step_reward = cfg.gamma, cfg.step_reward
@@ -104,7 +104,7 @@ def play_curves(
         reward *= per_cm
         reward += step_reward
         next_gkeys = table.global_keys(cells.keys(game.states()))
-        next_rows = table.lookup(next_gkeys)
+        next_rows = table.lookup(next_gkeys.tolist())
         targets = q[next_rows].max(axis=1)
         targets *= gamma
         targets += reward
@@ -119,10 +119,11 @@ def play_curves(
         if not all_playing:
             new &= playing
         if new.any():
-            for b in np.flatnonzero(new).tolist():
-                rows[b] = table.create(gkeys[b])
-                if next_gkeys[b] == gkeys[b]:
-                    next_rows[b] = rows[b]
+            fresh = np.flatnonzero(new)
+            created = table.create(gkeys[fresh].tolist())
+            rows[fresh] = created
+            same = next_gkeys[fresh] == gkeys[fresh]  # the cell just left is the cell entered
+            next_rows[fresh[same]] = created[same]
         if all_playing:
             table.update(rows, actions, targets)
             stats.learn_steps += n

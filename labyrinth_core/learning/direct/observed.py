@@ -86,7 +86,7 @@ def pretrain(table: QTable, learner: int, games: Sequence[Transitions], passes: 
         for t in games:
             for key, a, r, nxt, end in zip(t.keys.tolist(), t.actions.tolist(), t.rewards.tolist(),
                                            t.next_keys.tolist(), t.terminal.tolist()):
-                row = rows.get(base + key) or table.create(base + key)
+                row = rows.get(base + key) or int(table.create([base + key])[0])
                 q = table.q  # after any growth
                 target = r if end else r + gamma * q[rows.get(base + nxt, 0)].max()
                 q[row, a] += alpha * (target - q[row, a])

@@ -57,29 +57,27 @@ class QTable:
         self.n_cells = n_cells
         self.rows: dict[int, int] = {}
         self.q = np.full((max(capacity, 2), N_ACTIONS), cfg.q_init)
-        self.cells_of = np.zeros(n_learners, dtype=np.int64)  # cells created, per learner
         self._offsets = np.arange(n_learners, dtype=np.int64) * n_cells
 
-    def global_keys(self, keys: np.ndarray, learners: np.ndarray | None = None) -> list[int]:
-        """Each learner's cell keys as the dict's keys (learner b's key for board b by default)."""
-        off = self._offsets if learners is None else self._offsets[learners]
-        return (keys + off).tolist()
+    def global_keys(self, keys: np.ndarray) -> np.ndarray:
+        """Learner b's cell key for board b, as the dict's keys."""
+        return keys + self._offsets
 
     def lookup(self, gkeys: list[int]) -> np.ndarray:
         """Rows of the cells (0 for cells not created yet)."""
         get = self.rows.get
         return np.array([get(k, 0) for k in gkeys], dtype=np.intp)
 
-    def create(self, gkey: int) -> int:
-        """A new cell for `gkey` (all its actions at Qinit); its row."""
-        row = len(self.rows) + 1
-        if row >= len(self.q):
-            grown = np.full((2 * len(self.q), N_ACTIONS), self.cfg.q_init)
+    def create(self, gkeys: list[int]) -> np.ndarray:
+        """New cells for these distinct keys (all actions at Qinit); their rows."""
+        first = len(self.rows) + 1
+        rows = np.arange(first, first + len(gkeys), dtype=np.intp)
+        if first + len(gkeys) > len(self.q):
+            grown = np.full((2 * (first + len(gkeys)), N_ACTIONS), self.cfg.q_init)
             grown[: len(self.q)] = self.q
             self.q = grown
-        self.rows[gkey] = row
-        self.cells_of[gkey // self.n_cells] += 1
-        return row
+        self.rows.update(zip(gkeys, rows.tolist()))
+        return rows
 
     def update(self, rows: np.ndarray, actions: np.ndarray, targets: np.ndarray) -> None:
         """Q(s, a) += α (target - Q(s, a)) on distinct created rows."""
@@ -90,6 +88,11 @@ class QTable:
     @property
     def cells(self) -> int:
         return len(self.rows)
+
+    def cells_of(self) -> np.ndarray:
+        """Cells created, per learner."""
+        keys = np.fromiter(self.rows.keys(), dtype=np.int64, count=len(self.rows))
+        return np.bincount(keys // self.n_cells, minlength=self.n_learners)
 
     def bytes_per_cell(self) -> float:
         """Memory per created cell: its Q row, its dict slot and the key and row integers."""
@@ -113,4 +116,3 @@ class QTable:
         self.rows = {k: row for row, k in enumerate(keys.tolist(), start=1)}
         self.q = np.full((max(2 * len(keys) + 2, len(self.q)), N_ACTIONS), self.cfg.q_init)
         self.q[1 : len(keys) + 1] = q
-        self.cells_of = np.bincount(keys // self.n_cells, minlength=self.n_learners).astype(np.int64)
