@@ -1,6 +1,7 @@
-"""`labyrinth bench sim|agent|lwpr`: throughput benchmarks that print the figures the project quotes.
+"""`labyrinth bench sim|agent|lwpr|qlearn`: throughput benchmarks that print the figures the project quotes.
 
-The measuring is the library's (experiments.bench_sim, experiments.bench_agent, experiments.bench_lwpr); this module
+The measuring is the library's (experiments.bench_sim, experiments.bench_agent, experiments.bench_lwpr,
+experiments.bench_qlearn); this module
 declares the commands, checks their options and prints the figures.
 """
 
@@ -51,6 +52,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     add_seed(lwpr, "seed of the training samples (default: %(default)s)")
     add_json(lwpr, "print the figures as one JSON object")
     lwpr.set_defaults(func=run_lwpr)
+    _add_qlearn(bsub)
 
 
 # -- bench sim -----------------------------------------------------------------------------
@@ -148,4 +150,40 @@ def run_lwpr(args: argparse.Namespace) -> int:
           "dot of the same size)")
     print(f"  predict: {f['predict_us']:8.1f} us ({f['predict_per_dot']:.0f}x that dot); a 6-D model with "
           f"{f['small6d_rfs']} fields: {f['small6d_predict_us']:.1f} us ({f['small6d_predict_per_dot']:.0f}x)")
+    return 0
+
+
+# -- bench qlearn --------------------------------------------------------------------------
+QLEARN_HELP = "the direct Q-learners: learner steps per second on the batched simulator, learning included"
+QLEARN_DESCRIPTION = (
+    "30 direct Q-learners (learning/direct) play the first --steps control steps of a game in lockstep on the "
+    "batched simulator, on one core. Prints learner steps per second (learning and game protocol included), "
+    "the batched simulator's own board-steps per second timed within the same run, their ratio, and the table's "
+    "cells and bytes per cell. Takes a few seconds."
+)
+
+
+def _add_qlearn(bsub: argparse._SubParsersAction) -> None:
+    p = bsub.add_parser("qlearn", help=QLEARN_HELP, description=QLEARN_DESCRIPTION)
+    add_maze(p, f"{MAZE_HELP} (default: %(default)s)")
+    p.add_argument("--learners", type=int, default=30, help="learners in lockstep (default: %(default)s)")
+    p.add_argument("--steps", type=int, default=3600, help="control steps timed (default: %(default)s)")
+    add_seed(p, "seed of the learners' random numbers (default: %(default)s)")
+    add_json(p, "print the figures as one JSON object")
+    p.set_defaults(func=run_qlearn)
+
+
+def run_qlearn(args: argparse.Namespace) -> int:
+    from ..experiments.bench_qlearn import bench_qlearn
+
+    require_at_least_one(args, "learners", "steps")
+    f = bench_qlearn(args.maze, args.learners, args.steps, args.seed)
+    if args.json:
+        print_json(f)
+        return 0
+    print(f"{f['maze']}: {f['learners']} direct Q-learners in lockstep, {f['learn_steps']:,} learner steps "
+          f"({f['clock']} time)")
+    print(f"  learning included: {f['learn_steps_per_s']:>10,} steps/s   (target >= 200,000)")
+    print(f"  simulator alone:   {f['sim_steps_per_s']:>10,} board-steps/s   ratio {f['ratio']:.2f}")
+    print(f"  table: {f['table_cells']:,} cells, {f['bytes_per_cell']:.0f} bytes per cell")
     return 0

@@ -6,7 +6,17 @@ import argparse
 from pathlib import Path
 
 from ..errors import LabyrinthError
-from .options import add_demos_dir, add_json, add_maze, add_seed, file_on_the_path, print_json, require_at_least_one
+from .options import (
+    add_demos_dir,
+    add_executor,
+    add_json,
+    add_maze,
+    add_seed,
+    executor_of,
+    file_on_the_path,
+    print_json,
+    require_at_least_one,
+)
 
 OBSERVE_DESCRIPTION = (
     "For each number of demonstrations k and each trial, pick k games at random (seeded) from "
@@ -33,6 +43,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     _add_observe_options(observe)
     observe.set_defaults(func=run_observe)
+    _add_compare(esub)
 
 
 # -- checking types ------------------------------------------------------------------------
@@ -112,6 +123,7 @@ def _add_observe_options(p: argparse.ArgumentParser) -> None:
     add_seed(p, "seed of every pick and test game (default: %(default)s)")
     p.add_argument("--out", type=results_folder, required=True, help="folder for the results (created; reused to resume)")
     p.add_argument("--jobs", type=int, default=2, help="parallel worker processes (default: %(default)s)")
+    add_executor(p)
     p.add_argument("--player", help="use only these demonstrations: a player id, a kind (teacher, human) or a prefix")
     add_demos_dir(p, "demonstration database folder (default: the shipped demos/)")
     p.add_argument("--figure-demos", type=int, default=3,
@@ -148,10 +160,94 @@ def run_observe(args: argparse.Namespace) -> int:
                         seed=args.seed, player=args.player, demos_dir=demos_dir,
                         figure_demos=max(1, args.figure_demos), learner=learner, **extra)
     summary = run_experiment(cfg, args.out, jobs=args.jobs, fresh=args.fresh, progress=not args.no_progress,
-                             draw=draw_observe_figures)
+                             draw=draw_observe_figures, executor=executor_of(args))
     if args.json:
         print_json(summary)
     else:
         print(format_summary(summary))
         print(f"wrote {args.out}/results.csv, summary.json, observe_bars.png, observe_games.png")
+    return 0
+
+
+# -- experiment compare --------------------------------------------------------------------
+COMPARE_DESCRIPTION = (
+    "Figure 7: learning curves of the direct Q-learner (DIRECT), the same after observing 5 games "
+    "(DIRECT: observed 5 games) and the primitive learners (PRIMITIVES, PRIMITIVES2). Per learner and game: "
+    "mean and std over trials of the game time with penalties, and its running average. Writes curves.csv, "
+    "summary.json and fig7.png into --out. Each group of --lockstep trials learns together on one batched "
+    "simulator and saves a checkpoint every --checkpoint-minutes: run the same command again to resume."
+)
+
+
+def learner_names(text: str) -> list[str]:
+    """`--learners`: a comma-separated list of learner names."""
+    return [name.strip() for name in text.split(",") if name.strip()]
+
+
+def learner_games(text: str) -> dict[str, int]:
+    """`--games`: N for every learner, or NAME=N,NAME=N."""
+    try:
+        if "=" not in text:
+            return {"*": int(text)}
+        return {name.strip(): int(n) for name, n in (part.split("=") for part in text.split(","))}
+    except ValueError:
+        raise LabyrinthError(f"--games takes N or NAME=N,NAME=N (got {text!r})") from None
+
+
+def _add_compare(esub: argparse._SubParsersAction) -> None:
+    from ..experiments.compare import LEARNERS, PAPER_LEARNERS
+
+    p = esub.add_parser("compare", help="learning curves: direct Q-learning vs primitives (Figure 7)",
+                        description=COMPARE_DESCRIPTION)
+    add_maze(p, "built-in maze name or maze file (default: %(default)s)")
+    p.add_argument("--learners", type=learner_names, default=",".join(PAPER_LEARNERS),
+                   help=f"comma-separated, from {', '.join(LEARNERS)} (default: %(default)s)")
+    p.add_argument("--trials", type=int, default=30, help="trials per learner (default: %(default)s)")
+    p.add_argument("--games", type=learner_games, default=None,
+                   help="games per trial: N, or NAME=N,... (default: 20000 for the direct learners, 2000 for the "
+                   "primitive ones)")
+    add_seed(p, "seed of every trial (default: %(default)s)")
+    p.add_argument("--out", type=results_folder, required=True, help="folder for the results (created; reused to resume)")
+    p.add_argument("--jobs", type=int, default=2, help="parallel worker processes (default: %(default)s)")
+    add_executor(p)
+    p.add_argument("--lockstep", type=int, default=30, help="trials that learn together on one batched simulator "
+                   "(default: %(default)s)")
+    p.add_argument("--max-seconds", type=float, default=3600.0,
+                   help="game clock cap, far above any game (default: %(default)s; summary.json counts capped games)")
+    p.add_argument("--checkpoint-minutes", type=float, default=5.0, help="between checkpoints (default: %(default)s)")
+    p.add_argument("--player", help="direct-observed: use only these demonstrations (a player id, kind or prefix)")
+    add_demos_dir(p, "demonstration database folder (default: the shipped demos/)")
+    p.add_argument("--fresh", action="store_true", help="discard finished groups and checkpoints in --out and start again")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    add_json(p, "print summary.json instead of the table")
+    p.set_defaults(func=run_compare_command)
+
+
+def run_compare_command(args: argparse.Namespace) -> int:
+    from pydantic import ValidationError
+
+    from ..experiments.compare import CompareConfig, format_summary, run_compare, teacher_mean_time
+    from ..viz.compare_figures import draw_compare_figure
+
+    require_at_least_one(args, "trials", "jobs", "lockstep")
+    if not (args.max_seconds > 0 and args.checkpoint_minutes > 0):
+        raise LabyrinthError("--max-seconds and --checkpoint-minutes must be positive")
+    games = args.games or {}
+    if "*" in games:
+        games = {name: games["*"] for name in args.learners}
+    if any(n < 1 for n in games.values()):
+        raise LabyrinthError(f"--games must be at least 1 (got {games})")
+    try:
+        cfg = CompareConfig(maze=args.maze, learners=args.learners, trials=args.trials, games=games, seed=args.seed,
+                            lockstep=args.lockstep, max_game_seconds=args.max_seconds, player=args.player,
+                            demos_dir=None if args.demos_dir is None else str(args.demos_dir))
+    except ValidationError as err:
+        raise LabyrinthError(err.errors()[0]["msg"].removeprefix("Value error, ")) from None
+    summary = run_compare(cfg, args.out, jobs=args.jobs, progress=not args.no_progress, draw=draw_compare_figure,
+                          fresh=args.fresh, executor=executor_of(args), checkpoint_seconds=60 * args.checkpoint_minutes)
+    if args.json:
+        print_json(summary)
+    else:
+        print(format_summary(summary, teacher_mean_time(cfg)))
+        print(f"wrote {args.out}/curves.csv, summary.json, fig7.png")
     return 0

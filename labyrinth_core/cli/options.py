@@ -85,6 +85,22 @@ def add_json(p: argparse.ArgumentParser, help: str) -> None:
     p.add_argument("--json", action="store_true", help=help)
 
 
+def add_executor(p: argparse.ArgumentParser) -> None:
+    """`--executor local|ray` and `--ray-address`: where an experiment's trials run (see `executor_of`)."""
+    p.add_argument("--executor", choices=["local", "ray"], default="local",
+                   help="where trials run: local worker processes (--jobs of them) or tasks on a Ray cluster "
+                   "(default: %(default)s)")
+    p.add_argument("--ray-address", metavar="HOST:PORT", default=None,
+                   help="with --executor ray: the cluster's head (default: start a local Ray with --jobs CPUs)")
+
+
+def executor_of(args: argparse.Namespace):  # noqa: ANN201 - experiments.executors.LocalExecutor | RayExecutor
+    """The executor `add_executor`'s options name; a --ray-address that does not answer fails here, in seconds."""
+    from ..experiments.executors import make_executor
+
+    return make_executor(args.executor, args.jobs, args.ray_address)
+
+
 def print_json(data: Any) -> None:
     json.dump(data, sys.stdout, indent=2, sort_keys=False, default=str)
     sys.stdout.write("\n")

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from ..demos.atomic import atomic_write_text
 from ..learning.direct.config import DirectQConfig
@@ -61,6 +61,15 @@ class CompareConfig(BaseModel):
         if len(set(names)) != len(names):
             raise ValueError("a learner is named twice")
         return names
+
+    @model_validator(mode="after")
+    def _games_named(self) -> CompareConfig:
+        stray = [n for n in self.games if n not in self.learners]
+        if stray:
+            raise ValueError(f"games given for {stray[0]!r}, which is not among the learners")
+        if any(g < 1 for g in self.games.values()):
+            raise ValueError("games must be at least 1")
+        return self
 
     def games_of(self, learner: str) -> int:
         return self.games.get(learner, LEARNERS[learner].default_games)
