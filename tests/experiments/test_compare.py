@@ -1,0 +1,68 @@
+"""The compare experiment (Figure 7) on a tiny scale: it writes the curves, the summary and the
+figure, resumes from its records, and refuses other settings, unknown and unavailable learners."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+from labyrinth_core.experiments.compare import CompareConfig, first_reaching, run_compare, running_mean
+from labyrinth_core.experiments.trials import ExperimentError
+from labyrinth_core.viz.compare_figures import draw_compare_figure
+
+TINY = CompareConfig(learners=["direct", "direct-observed"], trials=2, games={"direct": 3, "direct-observed": 2},
+                     lockstep=1, max_game_seconds=8.0)
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
+    out = tmp_path_factory.mktemp("compare")
+    return out, run_compare(TINY, out, jobs=2, progress=False, draw=draw_compare_figure)
+
+
+def test_a_short_run_writes_the_curves_the_summary_and_the_figure(tiny_run: tuple[Path, dict]) -> None:
+    out, summary = tiny_run
+    assert set(summary) == {"learners", "wall_seconds", "steps_per_s"}
+    d = summary["learners"]["direct"]
+    assert set(d) == {"games", "trials", "mean_time", "std_time", "running_mean", "capped_games"}
+    assert (d["games"], d["trials"], len(d["mean_time"]), len(d["std_time"])) == (3, 2, 3, 3)
+    assert summary["learners"]["direct-observed"]["games"] == 2
+    assert all(t >= 8.0 - 1e-9 for t in d["mean_time"])  # 8 s is far too short to finish: every game capped
+    assert d["capped_games"] == 6
+    assert summary["steps_per_s"] > 0
+    assert json.loads((out / "summary.json").read_text()) == summary
+    rows = list(csv.DictReader((out / "curves.csv").open()))
+    assert [r["learner"] for r in rows] == ["direct"] * 3 + ["direct-observed"] * 2
+    assert float(rows[0]["mean_time"]) == pytest.approx(d["mean_time"][0], rel=1e-5)
+    assert (out / "fig7.png").stat().st_size > 10_000
+    assert not list((out / "checkpoints").glob("*.npz"))  # finished groups keep their records only
+
+
+def test_the_run_resumes_from_its_records_and_refuses_other_settings(tiny_run: tuple[Path, dict]) -> None:
+    out, summary = tiny_run
+    logs: list[str] = []
+    again = run_compare(TINY, out, jobs=1, progress=False, log=logs.append)
+    assert again["learners"] == summary["learners"] and again["steps_per_s"] == 0.0  # nothing ran again
+    with pytest.raises(ExperimentError, match="other settings"):
+        run_compare(TINY.model_copy(update={"seed": 1}), out, jobs=1, progress=False)
+
+
+def test_unknown_and_unavailable_learners_are_refused(tmp_path: Path) -> None:
+    with pytest.raises(ValidationError, match="unknown learner 'straight'"):
+        CompareConfig(learners=["direct", "straight"])
+    with pytest.raises(ValidationError, match="not among the learners"):
+        CompareConfig(learners=["direct"], games={"primitives": 3})
+    with pytest.raises(ExperimentError, match="'primitives2' is not available yet"):
+        run_compare(CompareConfig(learners=["direct", "primitives2"]), tmp_path / "x", progress=False)
+    assert not (tmp_path / "x").exists()  # refused before anything was written
+
+
+def test_the_running_average_and_the_first_game_at_a_level() -> None:
+    assert running_mean(np.array([4.0, 2.0, 6.0, 0.0]), 2).tolist() == [4.0, 3.0, 4.0, 3.0]
+    assert first_reaching([9.0, 5.0, 3.0, 4.0], 4.0) == 3
+    assert first_reaching([9.0, 5.0], 1.0) is None

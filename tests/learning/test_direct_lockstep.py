@@ -1,0 +1,75 @@
+"""Direct Q-learners in lockstep: a trial's games do not depend on the trials beside it, and a run
+stopped at game boundaries and resumed from its checkpoint plays on to the same numbers."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from labyrinth_core.learning.direct.cells import StateCells
+from labyrinth_core.learning.direct.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from labyrinth_core.learning.direct.config import DirectQConfig
+from labyrinth_core.learning.direct.lockstep import LearnerRun, play_curves
+from labyrinth_core.learning.direct.table import QTable
+from labyrinth_core.sim.batched_game import BatchedGame
+from labyrinth_core.sim.game import GameRules
+from labyrinth_core.sim.maze import Maze
+
+CFG = DirectQConfig()
+RULES = GameRules(max_game_seconds=12.0)  # short games: the test is about bookkeeping, not learning
+
+
+def _setup(maze: Maze, seeds: list[tuple[int, ...]], games: int) -> tuple:
+    game = BatchedGame(maze, len(seeds), RULES)
+    cells = StateCells(maze, CFG, game.sim.config.max_tilt)
+    table = QTable(CFG, len(seeds), cells.n_cells)
+    return game, cells, table, [LearnerRun(seed=s, games=games) for s in seeds]
+
+
+def _learner_cells(table: QTable, b: int) -> dict[int, tuple[float, ...]]:
+    lo = b * table.n_cells
+    return {k - lo: tuple(table.q[r]) for k, r in table.rows.items() if lo <= k < lo + table.n_cells}
+
+
+def test_a_trial_gives_the_same_numbers_alone_and_with_others(maze: Maze) -> None:
+    seeds = [(0, 0, t) for t in range(3)]
+    game, cells, table, runs = _setup(maze, seeds, 3)
+    play_curves(game, cells, table, CFG, runs)
+    alone_game, alone_cells, alone_table, (alone,) = _setup(maze, [seeds[1]], 3)
+    play_curves(alone_game, alone_cells, alone_table, CFG, [alone])
+    assert [g.time for g in runs[1].played] == [g.time for g in alone.played]
+    assert runs[1].played == alone.played
+    assert _learner_cells(table, 1) == _learner_cells(alone_table, 0)
+    assert runs[0].played != runs[1].played  # the trials' streams differ
+    assert table.cells_of().sum() == table.cells > 0
+
+
+def test_a_run_resumed_from_its_checkpoint_plays_on_to_the_same_numbers(maze: Maze, tmp_path: Path) -> None:
+    seeds = [(4, t) for t in range(2)]
+    game, cells, table, runs = _setup(maze, seeds, 3)
+    play_curves(game, cells, table, CFG, runs)
+    # The same, stopped after the first game of each trial (pause), saved, and resumed in a new table.
+    game2, cells2, table2, runs2 = _setup(maze, seeds, 3)
+    play_curves(game2, cells2, table2, CFG, runs2, pause=lambda: True)
+    assert [len(r.played) for r in runs2] == [1, 1]
+    save_checkpoint(tmp_path / "c.npz", "abc", runs2, table2)
+    game3, cells3, table3, runs3 = _setup(maze, seeds, 3)
+    load_checkpoint(tmp_path / "c.npz", "abc", runs3, table3)
+    assert runs3[0].played == runs2[0].played and table3.rows == table2.rows
+    play_curves(game3, cells3, table3, CFG, runs3)
+    assert [r.played for r in runs3] == [r.played for r in runs]
+    assert all(_learner_cells(table3, b) == _learner_cells(table, b) for b in range(2))
+    with pytest.raises(CheckpointError, match="other settings"):
+        load_checkpoint(tmp_path / "c.npz", "xyz", [LearnerRun(s, 3) for s in seeds], QTable(CFG, 2, cells.n_cells))
+
+
+def test_learners_stop_at_their_number_of_games_and_count_their_steps(maze: Maze) -> None:
+    game, cells, table, runs = _setup(maze, [(1, 0), (1, 1)], 2)
+    runs[0].games = 1
+    stats = play_curves(game, cells, table, CFG, runs)
+    assert [len(r.played) for r in runs] == [1, 2]
+    assert stats.learn_steps == sum(g.steps for r in runs for g in r.played)
+    assert all(g.time >= RULES.max_game_seconds - 1e-9 or g.completed for r in runs for g in r.played)
+    assert not np.any(game.playing)
