@@ -25,7 +25,7 @@ def bench_qlearn(maze_name: str, learners: int = 30, steps: int = 3600, seed: in
     maze = load_maze(maze_name)
     cfg = DirectQConfig()
     game = BatchedGame(maze, learners, GameRules(max_game_seconds=1e6), progress=PathProgress(maze))
-    cells = StateCells(maze, cfg, game.sim.config.max_tilt)
+    cells = StateCells(maze, cfg, game.max_tilt)
     table = QTable(cfg, learners, cells.n_cells)
     runs = [LearnerRun(seed=(seed, b), games=1) for b in range(learners)]
     sim_seconds = 0.0

@@ -134,7 +134,7 @@ def _run_direct_group(cfg: CompareConfig, unit: CompareUnit, checkpoints: Path, 
     games = cfg.games_of(unit.learner)
     n = len(unit.trials)
     game = BatchedGame(maze, n, GameRules(max_game_seconds=cfg.max_game_seconds), progress=ctx["progress"])
-    cells = StateCells(maze, cfg.direct, game.sim.config.max_tilt)
+    cells = StateCells(maze, cfg.direct, game.max_tilt)
     table = QTable(cfg.direct, n, cells.n_cells)
     runs = [LearnerRun(seed=(cfg.seed, learner.key, t), games=games) for t in unit.trials]
     path = checkpoints / f"{unit_name(unit)}.npz"

@@ -80,6 +80,8 @@ class BatchedGame:
         self._arc_of = _ArcLengths(self.progress)
         self.n = n_boards
         self.dt = self.sim.config.dt
+        self.max_tilt = self.sim.config.max_tilt
+        self.tilt = self.sim.tilt  # (B, 2) view: the board's measured tilt, as a player sees it
         self._stuck_steps = _first_step(self.dt, rules.no_progress_seconds)
         self._goal = maze.goal.centre
         self._goal_r2 = maze.goal.radius**2

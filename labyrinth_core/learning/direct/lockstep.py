@@ -98,7 +98,7 @@ def play_curves(
         q = table.q
         actions = softmax_choice(q[rows], u, cfg.tau)
         arc_before = game.arc
-        events = game.step(game.sim.tilt + deltas[actions])
+        events = game.step(game.tilt + deltas[actions])
         # Reward: cm along the path x 10 - 1 per step; a hole and the goal end the look-ahead.
         reward = game.arc_end - arc_before
         reward *= per_cm
