@@ -6,17 +6,8 @@ import argparse
 from pathlib import Path
 
 from ..errors import LabyrinthError
-from .options import (
-    add_demos_dir,
-    add_executor,
-    add_json,
-    add_maze,
-    add_seed,
-    executor_of,
-    file_on_the_path,
-    print_json,
-    require_at_least_one,
-)
+from .options import add_demos_dir, add_json, add_maze, add_seed, file_on_the_path, print_json, require_at_least_one
+from .options import add_executor, executor_of
 
 OBSERVE_DESCRIPTION = (
     "For each number of demonstrations k and each trial, pick k games at random (seeded) from "
