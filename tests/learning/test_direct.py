@@ -40,18 +40,18 @@ def test_soft_max_picks_by_the_cumulative_weights_of_exp_q_minus_qinit_over_tau(
     q = np.full((1, 9), CFG.q_init)
     q[0, 4] += CFG.tau * math.log(2.0)
     for u, action in [(0.05, 0), (0.35, 3), (0.41, 4), (0.59, 4), (0.61, 5), (0.95, 8), (0.999999, 8)]:
-        assert softmax_choice(q, np.array([u]), CFG.tau)[0] == action, u
-    # All at Qinit: uniform. Far above the rest (Q = 0 near the goal): that action, without overflow.
-    assert softmax_choice(np.full((1, 9), CFG.q_init), np.array([0.5]), CFG.tau)[0] == 4
+        assert softmax_choice(q, np.array([u]), CFG.q_init, CFG.tau)[0] == action, u
+    # All at Qinit: uniform. Far above the rest (Q = 0 near the goal): that action.
+    assert softmax_choice(np.full((1, 9), CFG.q_init), np.array([0.5]), CFG.q_init, CFG.tau)[0] == 4
     q = np.full((1, 9), -1000.0)
     q[0, 2] = 0.0
-    assert softmax_choice(q, np.array([0.999]), CFG.tau)[0] == 2
+    assert softmax_choice(q, np.array([0.999]), CFG.q_init, CFG.tau)[0] == 2
 
 
 def test_the_frequencies_follow_the_soft_max_probabilities() -> None:
     q = np.full((1, 9), CFG.q_init) + np.arange(9) * 3.0
     u = np.random.default_rng(0).random(200_000)
-    picks = softmax_choice(np.repeat(q, len(u), axis=0), u, CFG.tau)
+    picks = softmax_choice(np.repeat(q, len(u), axis=0), u, CFG.q_init, CFG.tau)
     expected = np.exp((q[0] - CFG.q_init) / CFG.tau)
     expected /= expected.sum()
     assert np.allclose(np.bincount(picks, minlength=9) / len(u), expected, atol=0.004)

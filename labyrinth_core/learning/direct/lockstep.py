@@ -96,7 +96,7 @@ def play_curves(
         u = uniforms[boards, used]
         used += playing
         q = table.q
-        actions = softmax_choice(q[rows], u, cfg.tau)
+        actions = softmax_choice(q[rows], u, cfg.q_init, cfg.tau)
         arc_before = game.arc
         events = game.step(game.tilt + deltas[actions])
         # Reward: cm along the path x 10 - 1 per step; a hole and the goal end the look-ahead.

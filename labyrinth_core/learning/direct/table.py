@@ -28,14 +28,14 @@ def nearest_actions(tilt_change: np.ndarray, step: float) -> np.ndarray:
     return k[:, 0] * 3 + k[:, 1]
 
 
-def softmax_choice(q: np.ndarray, u: np.ndarray, tau: float) -> np.ndarray:
+def softmax_choice(q: np.ndarray, u: np.ndarray, q_init: float, tau: float) -> np.ndarray:
     """Actions (B,) drawn with P(a) ∝ exp((Q(a) - Qinit) / τ), one uniform in [0, 1) per row.
 
-    exp((Q(a) - Qinit) / τ) over its sum is exp((Q(a) - max Q) / τ) over its sum: the row maximum
-    stands in for Qinit so that nothing overflows. The action is the first whose cumulative weight
-    exceeds u times the total."""
-    z = q - q.max(axis=1, keepdims=True)
-    z *= 1.0 / tau
+    The action is the first whose cumulative weight exceeds u times the total. The exponent
+    stays far inside float range: Q lies between the worst penalties (a hole, -1,000, and
+    -1 per step) and the whole path's progress reward (≈ 10 per cm), so |Q - Qinit| / τ < 700."""
+    z = q - q_init
+    z /= tau
     np.exp(z, out=z)
     np.cumsum(z, axis=1, out=z)
     u = u * z[:, -1]
