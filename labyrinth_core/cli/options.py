@@ -16,11 +16,14 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..demos.store import default_demos_dir
 from ..errors import LabyrinthError
 from ..sim.maze import DEFAULT_MAZE
+
+if TYPE_CHECKING:
+    from ..experiments.executors import Executor
 
 MAZE_HELP = "built-in maze name or maze JSON file"
 
@@ -94,7 +97,7 @@ def add_executor(p: argparse.ArgumentParser) -> None:
                    help="with --executor ray: the cluster's head (default: start a local Ray with --jobs CPUs)")
 
 
-def executor_of(args: argparse.Namespace):  # noqa: ANN201 - experiments.executors.LocalExecutor | RayExecutor
+def executor_of(args: argparse.Namespace) -> Executor:
     """The executor `add_executor`'s options name; a --ray-address that does not answer fails here, in seconds."""
     from ..experiments.executors import make_executor
 

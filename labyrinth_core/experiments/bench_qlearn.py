@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
+
 from ..learning.direct.cells import StateCells
 from ..learning.direct.config import DirectQConfig
 from ..learning.direct.lockstep import LearnerRun, LockstepStats, play_curves
@@ -31,7 +33,7 @@ def bench_qlearn(maze_name: str, learners: int = 30, steps: int = 3600, seed: in
     sim_seconds = 0.0
     sim_step = game.sim.step
 
-    def timed_sim_step(commands):  # noqa: ANN001, ANN202 - the simulator's own step, timed
+    def timed_sim_step(commands: np.ndarray) -> np.ndarray:
         nonlocal sim_seconds
         t = time.process_time()
         holes = sim_step(commands)

@@ -23,7 +23,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
@@ -32,6 +32,10 @@ from ..demos.atomic import atomic_write_text
 from ..learning.direct.config import DirectQConfig
 from .executors import Executor
 from .trials import ExperimentError, TrialFolder, run_trials, trial_seeds
+
+if TYPE_CHECKING:
+    from ..learning.direct.cells import StateCells
+    from ..learning.direct.observed import Transitions
 
 PAPER_LEARNERS = ["direct", "direct-observed", "primitives", "primitives2"]
 
@@ -102,7 +106,7 @@ def _worker_context(cfg: CompareConfig) -> dict:
     return _WORKER
 
 
-def _observed_transitions(cfg: CompareConfig, ctx: dict, trial: int, cells) -> list:  # noqa: ANN001 - StateCells
+def _observed_transitions(cfg: CompareConfig, ctx: dict, trial: int, cells: StateCells) -> list[Transitions]:
     from ..demos.store import DemoStore
     from ..learning.build import database, pick_demos
     from ..learning.direct.observed import game_transitions
@@ -155,7 +159,7 @@ def _run_direct_group(cfg: CompareConfig, unit: CompareUnit, checkpoints: Path, 
     while any(len(r.played) < r.games for r in runs):
         deadline = time.monotonic() + checkpoint_seconds
         play_curves(game, cells, table, cfg.direct, runs, on_game=on_game,
-                    pause=lambda: time.monotonic() >= deadline, stats=stats)
+                    pause=lambda until=deadline: time.monotonic() >= until, stats=stats)
         save_checkpoint(path, cfg.fingerprint(), runs, table)
     bar.close()
     return {"learner": unit.learner, "trials": list(unit.trials),

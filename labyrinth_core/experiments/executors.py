@@ -12,7 +12,7 @@ import multiprocessing as mp
 import signal
 import socket
 from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager
 from typing import Protocol, TypeVar
 
 from .trials import ExperimentError
@@ -24,7 +24,9 @@ CONNECT_TIMEOUT_S = 3.0  # a cluster's port answers at once; Ray itself would re
 
 
 class Executor(Protocol):
-    def map_unordered(self, work: Callable[[Spec], Record], specs: Sequence[Spec]): ...  # noqa: ANN201 - a context manager of Iterator[Record]
+    def map_unordered(
+        self, work: Callable[[Spec], Record], specs: Sequence[Spec]
+    ) -> AbstractContextManager[Iterator[Record]]: ...
 
 
 def _ignore_sigint() -> None:

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from labyrinth_core.demos.gamefile import GameFile
 from labyrinth_core.demos.store import DemoStore
 from labyrinth_core.learning.build import database
 from labyrinth_core.learning.direct.cells import StateCells
@@ -86,7 +87,7 @@ def test_the_action_is_the_nearest_of_the_nine_tilt_changes() -> None:
 
 
 @pytest.fixture(scope="module")
-def demo_transitions(maze: Maze) -> tuple[Transitions, object]:
+def demo_transitions(maze: Maze) -> tuple[Transitions, GameFile]:
     store = DemoStore()
     entry = database(store, maze, "teacher")[0]
     game = store.load(entry.id, maze)
@@ -94,7 +95,7 @@ def demo_transitions(maze: Maze) -> tuple[Transitions, object]:
     return game_transitions(game, maze, cells, CFG, PathProgress(maze)), game
 
 
-def test_a_recorded_game_gives_one_transition_per_step(demo_transitions) -> None:  # noqa: ANN001
+def test_a_recorded_game_gives_one_transition_per_step(demo_transitions: tuple[Transitions, GameFile]) -> None:
     t, game = demo_transitions
     assert len(t.keys) == len(t.actions) == len(t.rewards) == game.steps
     assert np.array_equal(t.keys[1:][~t.terminal[:-1]], t.next_keys[:-1][~t.terminal[:-1]])
@@ -109,7 +110,7 @@ def test_a_recorded_game_gives_one_transition_per_step(demo_transitions) -> None
     assert np.all(t.rewards[t.terminal[:-1].nonzero()[0]] == -1000.0)
 
 
-def test_twenty_passes_are_twenty_updates_of_every_transition(demo_transitions) -> None:  # noqa: ANN001
+def test_twenty_passes_are_twenty_updates_of_every_transition(demo_transitions: tuple[Transitions, GameFile]) -> None:
     t, _ = demo_transitions
     once, twenty = QTable(CFG, 2, 10**12), QTable(CFG, 2, 10**12)
     for _ in range(20):
