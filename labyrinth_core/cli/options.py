@@ -23,13 +23,16 @@ import sys
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..demos.store import BadFile, DemoStore, default_demos_dir, describe_skipped
 from ..errors import LabyrinthError
 from ..files import not_regular_reason
 from ..sim.maze import DEFAULT_MAZE
 from ..strict_json import dumps_json
+
+if TYPE_CHECKING:
+    from ..experiments.executors import Executor
 
 MAZE_HELP = "built-in maze name or maze JSON file"
 
@@ -111,6 +114,22 @@ def default_demos_help(what: str) -> str:
 def add_json(p: argparse.ArgumentParser, help: str) -> None:
     """`--json`: print the command's result with `print_json` instead of text."""
     p.add_argument("--json", action="store_true", help=help)
+
+
+def add_executor(p: argparse.ArgumentParser) -> None:
+    """`--executor local|ray` and `--ray-address`: where an experiment's trials run (see `executor_of`)."""
+    p.add_argument("--executor", choices=["local", "ray"], default="local",
+                   help="where trials run: local worker processes (--jobs of them) or tasks on a Ray cluster "
+                   "(default: %(default)s)")
+    p.add_argument("--ray-address", metavar="HOST:PORT", default=None,
+                   help="with --executor ray: the cluster's head (default: start a local Ray with --jobs CPUs)")
+
+
+def executor_of(args: argparse.Namespace) -> Executor:
+    """The executor `add_executor`'s options name; a --ray-address that does not answer fails here, in seconds."""
+    from ..experiments.executors import make_executor
+
+    return make_executor(args.executor, args.jobs, args.ray_address)
 
 
 def print_json(data: Any) -> None:

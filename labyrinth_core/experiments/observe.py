@@ -30,6 +30,7 @@ from ..sim.physics import PhysicsConfig
 from ..learning.config import LearnerConfig
 from ..strict_json import dumps_json
 from ..demos.store import BadFile, DemoEntry, inputs_fingerprint
+from .executors import Executor
 from .trials import ExperimentError, TrialFolder, run_trials, trial_seeds
 
 SUMMARY_FORMAT = 1
@@ -219,7 +220,7 @@ DrawFigures = Callable[[ObserveConfig, dict, dict, Path], None]
 
 def run_experiment(
     cfg: ObserveConfig, out: str | Path, jobs: int = 2, fresh: bool = False, progress: bool = True,
-    log: Callable[[str], None] = print, draw: DrawFigures | None = None,
+    log: Callable[[str], None] = print, draw: DrawFigures | None = None, executor: Executor | None = None,
 ) -> dict:
     """Run (or resume) the experiment into `out`, then `draw` its figures; returns the summary."""
     out = Path(out)
@@ -247,7 +248,7 @@ def run_experiment(
         records[(rec["demos"], rec["trial"])] = rec
 
     run_trials(todo, functools.partial(_run_observe_trial, cfg), keep, jobs=jobs, progress=progress,
-               desc="observe trials")
+               desc="observe trials", executor=executor)
     summary = summarise(cfg, records, entries, skipped)
     folder.write_text("results.csv", results_csv(records))
     folder.write_text("summary.json", dumps_json(summary, indent=1) + "\n")

@@ -1,0 +1,118 @@
+"""The sparse Q table of many learners, with soft-max selection and the Q update, all vectorised.
+
+Every learner's cells live in one dict, keyed by `learner * n_cells + cell key`, whose values
+are rows of one growing (rows, 9) array of Q values. Row 0 is not a cell: it holds Qinit for
+every action and stands for all the cells not created yet, so a lookup is one `dict.get` per
+learner and one gather for all of them. A cell is created when it is first updated.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from .config import DirectQConfig
+
+N_ACTIONS = 9
+
+
+def action_deltas(step: float) -> np.ndarray:
+    """(9, 2): action a changes tilt x by (a // 3 - 1)·step and tilt y by (a % 3 - 1)·step."""
+    return np.array([[(a // 3 - 1) * step, (a % 3 - 1) * step] for a in range(N_ACTIONS)])
+
+
+def nearest_actions(tilt_change: np.ndarray, step: float) -> np.ndarray:
+    """The action whose tilt change is nearest to each recorded one (N, 2) -> (N,)."""
+    k = np.clip(np.rint(np.asarray(tilt_change, dtype=float) / step), -1, 1).astype(np.int64) + 1
+    return k[:, 0] * 3 + k[:, 1]
+
+
+def softmax_choice(q: np.ndarray, u: np.ndarray, q_init: float, tau: float) -> np.ndarray:
+    """Actions (B,) drawn with P(a) ∝ exp((Q(a) - Qinit) / τ), one uniform in [0, 1) per row.
+
+    The action is the first whose cumulative weight exceeds u times the total. The exponent
+    stays far inside float range: Q lies between the worst penalties (a hole, -1,000, and
+    -1 per step) and the whole path's progress reward (≈ 10 per cm), so |Q - Qinit| / τ < 700."""
+    z = q - q_init
+    z /= tau
+    np.exp(z, out=z)
+    np.cumsum(z, axis=1, out=z)
+    u = u * z[:, -1]
+    return np.minimum((z < u[:, None]).sum(axis=1), N_ACTIONS - 1)
+
+
+def td_targets(reward: np.ndarray, lookahead: np.ndarray, terminal: np.ndarray) -> np.ndarray:
+    """The update's targets: r + γ·max_a Q(s', a) (`lookahead`), or just r where the step ended
+    the chain (a hole, the goal)."""
+    return np.where(terminal, reward, lookahead)
+
+
+class QTable:
+    """The Q values of `n_learners` learners over `n_cells` cells each."""
+
+    def __init__(self, cfg: DirectQConfig, n_learners: int, n_cells: int, capacity: int = 1 << 16) -> None:
+        self.cfg = cfg
+        self.n_learners = n_learners
+        self.n_cells = n_cells
+        self.rows: dict[int, int] = {}
+        self.q = np.full((max(capacity, 2), N_ACTIONS), cfg.q_init)
+        self._offsets = np.arange(n_learners, dtype=np.int64) * n_cells
+
+    def global_keys(self, keys: np.ndarray) -> np.ndarray:
+        """Learner b's cell key for board b, as the dict's keys."""
+        return keys + self._offsets
+
+    def lookup(self, gkeys: list[int]) -> np.ndarray:
+        """Rows of the cells (0 for cells not created yet)."""
+        get = self.rows.get
+        return np.array([get(k, 0) for k in gkeys], dtype=np.intp)
+
+    def create(self, gkeys: list[int]) -> np.ndarray:
+        """New cells for these distinct keys (all actions at Qinit); their rows."""
+        first = len(self.rows) + 1
+        rows = np.arange(first, first + len(gkeys), dtype=np.intp)
+        if first + len(gkeys) > len(self.q):
+            grown = np.full((2 * (first + len(gkeys)), N_ACTIONS), self.cfg.q_init)
+            grown[: len(self.q)] = self.q
+            self.q = grown
+        self.rows.update(zip(gkeys, rows.tolist()))
+        return rows
+
+    def update(self, rows: np.ndarray, actions: np.ndarray, targets: np.ndarray) -> None:
+        """Q(s, a) += α (target - Q(s, a)) on distinct created rows."""
+        q_sa = self.q[rows, actions]
+        self.q[rows, actions] = q_sa + self.cfg.alpha * (targets - q_sa)
+
+    # -- size ------------------------------------------------------------------------------
+    @property
+    def cells(self) -> int:
+        return len(self.rows)
+
+    def cells_of(self) -> np.ndarray:
+        """Cells created, per learner."""
+        keys = np.fromiter(self.rows.keys(), dtype=np.int64, count=len(self.rows))
+        return np.bincount(keys // self.n_cells, minlength=self.n_learners)
+
+    def bytes_per_cell(self) -> float:
+        """Memory per created cell: its Q row, its dict slot and the key and row integers."""
+        if not self.rows:
+            return 0.0
+        ints = sys.getsizeof(next(iter(self.rows))) + sys.getsizeof(len(self.rows))
+        return N_ACTIONS * self.q.itemsize + sys.getsizeof(self.rows) / len(self.rows) + ints
+
+    # -- the cells as plain arrays, for checkpoints (no pickle) ---------------------------
+    def export(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every created cell's dict key (learner * n_cells + cell key) and its Q row, in creation order."""
+        keys = np.fromiter(self.rows.keys(), dtype=np.int64, count=len(self.rows))
+        return keys, self.q[1 : len(self.rows) + 1].copy()
+
+    def load(self, keys: np.ndarray, q: np.ndarray) -> None:
+        """Cells as `export` gave them, into an empty table."""
+        if self.rows:
+            raise ValueError("the table already has cells")
+        if len(keys) != len(q) or keys.size and not 0 <= keys.min() <= keys.max() < self.n_learners * self.n_cells:
+            raise ValueError("cell keys and Q rows do not fit this table")
+        self.rows = {k: row for row, k in enumerate(keys.tolist(), start=1)}
+        self.q = np.full((max(2 * len(keys) + 2, len(self.q)), N_ACTIONS), self.cfg.q_init)
+        self.q[1 : len(keys) + 1] = q

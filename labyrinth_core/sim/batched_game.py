@@ -1,0 +1,181 @@
+"""The game protocol of `game.Game` for every board of a `BatchedBoardSim` at once.
+
+Each board plays its own games: a hole, or `no_progress_seconds` without progress along the path,
+moves its ball forward (`game.forward_point`) and adds the penalty to its clock; the goal or the
+clock cap ends its game, and the board waits (held still, ignored) until the caller starts its
+next one. The bookkeeping is numpy over the boards with the same arithmetic as `Game.step`; the
+rare moves are per board. The time limits are kept as step counts (the first step at which
+`Game`'s float test would fire), so a step without events costs a few integer comparisons.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .batched import BatchedBoardSim
+from .game import GameRules, forward_point
+from .maze import Maze
+from .physics import BoardState, PhysicsConfig
+from .progress import PathProgress
+
+HOLE, RESET, GOAL, CAPPED = 1, 2, 4, 8  # event bits of a step (the first three as game.Event)
+
+
+def _first_step(dt: float, seconds: float) -> int:
+    """The least n with n·dt >= seconds, in floating point as `Game` computes it."""
+    n = max(0, math.floor(seconds / dt) - 1)
+    while n * dt < seconds:
+        n += 1
+    return n
+
+
+class _ArcLengths:
+    """`PathProgress.arc_length` of B positions at once, the same arithmetic on gathered segment rows."""
+
+    def __init__(self, progress: PathProgress) -> None:
+        self.cell = progress.cell
+        self.ny = progress._ny
+        self._top = np.array([[progress._nx - 1], [progress._ny - 1]], dtype=float)
+        seg = progress._table.ravel().astype(np.intp)
+        a, d = progress._a[seg], progress._d[seg]
+        self.rows = np.ascontiguousarray(np.stack([a[:, 0], a[:, 1], d[:, 0], d[:, 1], progress._len_sq[seg],
+                                                   progress._s0[seg], progress._seg_len[seg]], axis=1))  # (cells, 7)
+
+    def __call__(self, xy: np.ndarray) -> np.ndarray:
+        """xy: (2, B) rows x and y."""
+        c = xy / self.cell  # int(x / cell), clamped, as arc_length
+        np.maximum(c, 0.0, out=c)
+        np.minimum(c, self._top, out=c)
+        ij = c.astype(np.intp)
+        i = ij[0] * self.ny
+        i += ij[1]
+        seg = self.rows.take(i, axis=0)
+        x, y = xy
+        t = x - seg[:, 0]
+        t *= seg[:, 2]
+        w = y - seg[:, 1]
+        w *= seg[:, 3]
+        t += w
+        t /= seg[:, 4]
+        np.maximum(t, 0.0, out=t)
+        np.minimum(t, 1.0, out=t)
+        t *= seg[:, 6]
+        t += seg[:, 5]
+        return t
+
+
+class BatchedGame:
+    """B boards each playing games under the protocol. Arrays are (B,) unless said otherwise."""
+
+    def __init__(
+        self, maze: Maze, n_boards: int, rules: GameRules | None = None, physics: PhysicsConfig | None = None,
+        progress: PathProgress | None = None,
+    ) -> None:
+        self.maze = maze
+        self.rules = rules = rules or GameRules()
+        self.sim = BatchedBoardSim(maze, n_boards, physics)
+        self.progress = progress or PathProgress(maze)
+        self._arc_of = _ArcLengths(self.progress)
+        self.n = n_boards
+        self.dt = self.sim.config.dt
+        self.max_tilt = self.sim.config.max_tilt
+        self.tilt = self.sim.tilt  # (B, 2) view: the board's measured tilt, as a player sees it
+        self._stuck_steps = _first_step(self.dt, rules.no_progress_seconds)
+        self._goal = maze.goal.centre
+        self._goal_r2 = maze.goal.radius**2
+        self._start_arc = self.progress.arc_length(*maze.start)
+        self.playing = np.zeros(n_boards, dtype=bool)
+        self.steps = np.zeros(n_boards, dtype=np.int64)
+        self.hole_falls = np.zeros(n_boards, dtype=np.int64)
+        self.resets = np.zeros(n_boards, dtype=np.int64)
+        self.arc = np.zeros(n_boards)  # where each ball is along the path now (after any move)
+        self.arc_end = np.zeros(n_boards)  # where the last step ended, before any move
+        self._best = np.zeros(n_boards)
+        self._stuck_at = np.zeros(n_boards, dtype=np.int64)  # the step at which no progress resets the ball
+        self._cap_at = np.zeros(n_boards, dtype=np.int64)  # the step at which the clock reaches the cap
+        self._xy = self.sim.position.T  # (2, B) view
+
+    def start(self, boards: list[int]) -> None:
+        """Begin a new game on these boards: ball at the start, at rest, board level, clock at 0."""
+        if not boards:
+            return
+        self.sim.reset([BoardState(position=self.maze.start)] * len(boards), boards)
+        b = np.asarray(boards, dtype=np.intp)
+        self.playing[b] = True
+        self.steps[b] = self.hole_falls[b] = self.resets[b] = 0
+        self._stuck_at[b] = self._stuck_steps
+        self._cap_at[b] = self._cap_step(0)
+        self.arc[b] = self._best[b] = self._start_arc
+
+    def _cap_step(self, penalties: int) -> int:
+        """The first step count at which the clock with these penalties reaches the cap (as `Game.given_up`)."""
+        r = self.rules
+        n = max(0, math.floor((r.max_game_seconds - r.penalty_seconds * penalties) / self.dt) - 1)
+        while n * self.dt + r.penalty_seconds * penalties < r.max_game_seconds - 1e-9:
+            n += 1
+        return n
+
+    def states(self) -> np.ndarray:
+        """(6, B) rows x, y, vx, vy, tilt x, tilt y (a copy)."""
+        sim = self.sim
+        return np.concatenate((sim.position.T, sim.velocity.T, sim.tilt.T))
+
+    def clock(self) -> np.ndarray:
+        """Game time with penalties, as `Game.clock`."""
+        return self.steps * self.dt + self.rules.penalty_seconds * (self.hole_falls + self.resets)
+
+    def step(self, commands: np.ndarray) -> np.ndarray:
+        """One control step of every board (waiting boards hold their tilt); the events (B,) of the step."""
+        playing = self.playing
+        all_playing = bool(playing.all())
+        if not all_playing:
+            commands = np.where(playing[:, None], commands, self.sim.tilt)
+        self.sim.step(commands)
+        self.steps += playing
+        steps = self.steps
+        x, y = self._xy
+        s = self._arc_of(self._xy)
+        self.arc_end = s
+        gained = s >= self._best + self.rules.progress_step
+        if not all_playing:
+            gained &= playing
+        if gained.any():
+            np.copyto(self._best, s, where=gained)
+            np.copyto(self._stuck_at, steps + self._stuck_steps, where=gained)
+        gx, gy = self._goal
+        dx, dy = x - gx, y - gy
+        goal = dx * dx + dy * dy <= self._goal_r2
+        hole = self.sim.hole >= 0
+        stuck = steps >= self._stuck_at
+        over = steps >= self._cap_at
+        if not all_playing:  # a waiting board's ball may lie in a hole or the goal: not an event
+            goal &= playing
+            hole &= playing
+            stuck &= playing
+            over &= playing
+        self.arc = s
+        if not (goal.any() or hole.any() or stuck.any() or over.any()):
+            return np.zeros(self.n, dtype=np.int64)
+        # Something happened somewhere: the rules in Game's order (a hole, else the goal, else no progress).
+        goal &= ~hole
+        stuck &= ~hole & ~goal
+        events = hole * HOLE + stuck * RESET + goal * GOAL
+        self.arc = s.copy()
+        for b in np.flatnonzero(hole | stuck).tolist():
+            self._move_forward(b, max(s[b], self._best[b]) if stuck[b] else s[b])
+            self.hole_falls[b] += hole[b]
+            self.resets[b] += stuck[b]
+            self._cap_at[b] = self._cap_step(int(self.hole_falls[b] + self.resets[b]))
+        capped = playing & ~goal & (steps >= self._cap_at)  # penalties just added count
+        events += capped * CAPPED
+        self.playing = playing & ~goal & ~capped
+        return events
+
+    def _move_forward(self, b: int, failed_at: float) -> None:
+        p = forward_point(self.maze, self.progress, failed_at + self.rules.advance_after_failure)
+        self.sim.reset([BoardState(position=p)], [b])
+        self.arc[b] = self.progress.arc_length(*p)
+        self._best[b] = max(self._best[b], self.arc[b])
+        self._stuck_at[b] = self.steps[b] + self._stuck_steps
