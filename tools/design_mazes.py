@@ -4,12 +4,13 @@ Both keep the BRIO boards' physical scale (a 0.276 x 0.231 m field, a 12.7 mm ba
 5 mm walls) and differ from them in character, so that the practice learner is measured on boards
 no one tuned it on:
 
-- `spiral`: one long corridor winding inwards, two and a half times round, to a goal in the
-  middle. Eleven corners; at each turn a hole sits on the inside, where a ball that cuts the
-  corner would roll. The marked path keeps to the outside of every turn, into the corner.
-- `slalom`: an open field with almost no walls. Five columns of holes cross it, each open at one
-  end (alternately at the bottom and the top), and the marked path weaves through the gaps, up
-  and down the hole-lined lanes between the columns: guiding the ball, not rolling on walls.
+- `spiral`: one long corridor winding inwards, twice round, to a dead end in the middle. Nine
+  corners; at each turn a hole sits on the inside, where a ball that cuts the corner would roll.
+  The marked path keeps to the outside of every turn, into the corner.
+- `slalom`: an open field with almost no walls. Six columns of holes cross it, each open at one
+  end (alternately at the bottom and the top) and closed at the other by a short wall, and the
+  marked path weaves through the gaps, down and up the hole-lined lanes between the columns:
+  guiding the ball, hardly ever rolling on a wall.
 
 The generator is deterministic; it writes labyrinth_core/sim/mazes/spiral.json and slalom.json
 (the files are committed; tests/sim/test_design_mazes.py checks that they are what this writes).
@@ -52,7 +53,7 @@ def _pt(x: float, y: float) -> Point:
 SPIRAL_PITCH = 0.040  # m between neighbouring turns of the spiral wall: a 35 mm corridor
 SPIRAL_PATH_INSET = 0.012  # m from the corridor's outer face to the marked path (the ball rides there)
 SPIRAL_HOLE_GAP = 0.0015  # m between a turn's hole and each of the two wall faces it sits against
-SPIRAL_TURNS = 9  # two rings of four, then into the middle, where the corridor ends
+SPIRAL_TURNS = 9  # two rings of four, then one into the middle: the last leg runs up a right side
 
 
 def _spiral_corners(level: list[float], count: int) -> list[Point]:
@@ -109,7 +110,7 @@ def spiral() -> Maze:
 
 # ----------------------------------------------------------------------------- slalom
 
-SLALOM_COLUMNS = 6  # columns of holes, evenly across the field: six lanes between them and the frame
+SLALOM_COLUMNS = 6  # columns of holes, evenly across the field: seven lanes between them and the frame
 SLALOM_GATE_PATH = 0.026  # m from the frame to the path where it crosses a column's open end
 SLALOM_GATE_CLEAR = 0.0385  # m from the frame to the rim of the hole closing a gate
 SLALOM_STUB = 0.030  # m: each column's closed end is a short wall from the frame
@@ -122,13 +123,14 @@ SLALOM_GOAL_DEPTH = 0.020  # m from the frame at the last lane's end to the goal
 def slalom() -> Maze:
     width, height = FIELD
     pitch = width / (SLALOM_COLUMNS + 1)
+    # Along each column, from the frame at its open end: the first hole's centre (the gate's far
+    # side) and, counting from the other frame, the last one's (just short of the stub).
+    gate_hole = SLALOM_GATE_CLEAR + DEFAULT_HOLE_RADIUS
+    stub_hole = SLALOM_STUB + HALF_WALL + SLALOM_STUB_GAP + DEFAULT_HOLE_RADIUS
     walls, holes = [], []
     for k in range(1, SLALOM_COLUMNS + 1):
         x = k * pitch
         gate_at_bottom = k % 2 == 1  # the gates alternate: the path goes down a lane, up the next
-        # Along the column from its gate to its stub: (first hole, last hole) and the stub's ends.
-        gate_hole = SLALOM_GATE_CLEAR + DEFAULT_HOLE_RADIUS
-        stub_hole = SLALOM_STUB + HALF_WALL + SLALOM_STUB_GAP + DEFAULT_HOLE_RADIUS
         count = math.ceil((height - gate_hole - stub_hole) / SLALOM_HOLE_PITCH) + 1
         for i in range(count):
             along = gate_hole + i * (height - gate_hole - stub_hole) / (count - 1)
