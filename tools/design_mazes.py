@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from itertools import pairwise
 from pathlib import Path
 
 from labyrinth_core.demos.atomic import atomic_write_text
@@ -62,13 +63,13 @@ def _spiral_corners(level: list[float], count: int) -> list[Point]:
     top, down the left and in to the next ring's bottom."""
     width, height = FIELD
     corners: list[Point] = []
-    for d, d_next in zip(level, level[1:]):
+    for d, d_next in pairwise(level):
         corners += [(width - d, d), (width - d, height - d), (d, height - d), (d, d_next)]
     return corners[:count]
 
 
 def spiral() -> Maze:
-    width, height = FIELD
+    height = FIELD[1]
     levels = range(SPIRAL_TURNS // 4 + 2)
     # The spiral wall's centre line on ring i lies (i + 1) pitches in; the path keeps SPIRAL_PATH_INSET
     # off the outer face of ring i's corridor (the frame on ring 0, the previous ring's wall inside).
@@ -80,7 +81,7 @@ def spiral() -> Maze:
     bends = _spiral_corners(wall_level, SPIRAL_TURNS)
     inner = SPIRAL_TURNS // 4  # the ring the last leg runs in, up its right side
     wall_points = [(0.0, wall_level[0]), *bends, (bends[-1][0], height - wall_level[inner - 1])]
-    walls = [Wall(a=_pt(*a), b=_pt(*b)) for a, b in zip(wall_points, wall_points[1:])]
+    walls = [Wall(a=_pt(*a), b=_pt(*b)) for a, b in pairwise(wall_points)]
     # Each turn's hole sits in the angle of the wall's bend, SPIRAL_HOLE_GAP off both faces: where a
     # ball cutting the corner rolls.
     reach = HALF_WALL + SPIRAL_HOLE_GAP + DEFAULT_HOLE_RADIUS
