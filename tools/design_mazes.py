@@ -7,7 +7,7 @@ no one tuned it on:
 - `spiral`: one long corridor winding inwards, twice round, to a dead end in the middle. Nine
   corners; at each turn a hole sits on the inside, where a ball that cuts the corner would roll.
   The marked path keeps to the outside of every turn, into the corner.
-- `slalom`: an open field with almost no walls. Six columns of holes cross it, each open at one
+- `slalom`: an open field with almost no walls. Seven columns of holes cross it, each open at one
   end (alternately at the bottom and the top) and closed at the other by a short wall, and the
   marked path weaves through the gaps, down and up the hole-lined lanes between the columns:
   guiding the ball, hardly ever rolling on a wall.
@@ -111,7 +111,7 @@ def spiral() -> Maze:
 
 # ----------------------------------------------------------------------------- slalom
 
-SLALOM_COLUMNS = 6  # columns of holes, evenly across the field: seven lanes between them and the frame
+SLALOM_COLUMNS = 7  # columns of holes, evenly across the field: eight lanes between them and the frame
 SLALOM_GATE_PATH = 0.026  # m from the frame to the path where it crosses a column's open end
 SLALOM_GATE_CLEAR = 0.0385  # m from the frame to the rim of the hole closing a gate
 SLALOM_STUB = 0.030  # m: each column's closed end is a short wall from the frame
