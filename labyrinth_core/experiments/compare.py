@@ -18,7 +18,6 @@ import csv
 import functools
 import hashlib
 import io
-import json
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -30,10 +29,12 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 from ..demos.atomic import atomic_write_text
 from ..learning.direct.config import DirectQConfig
+from ..strict_json import dumps_json
 from .executors import Executor
 from .trials import ExperimentError, TrialFolder, run_trials, trial_seeds
 
 if TYPE_CHECKING:
+    from .practice import PracticeConfig
     from ..learning.direct.cells import StateCells
     from ..learning.direct.observed import Transitions
 
@@ -81,7 +82,7 @@ class CompareConfig(BaseModel):
     def fingerprint(self) -> str:
         keep = self.model_dump(mode="json", exclude={"running_window"})
         keep["games"] = {n: self.games_of(n) for n in self.learners}
-        return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()[:16]
+        return hashlib.sha256(dumps_json(keep, sort_keys=True).encode()).hexdigest()[:16]
 
 
 class CompareUnit(NamedTuple):
@@ -169,27 +170,52 @@ def _run_direct_group(cfg: CompareConfig, unit: CompareUnit, checkpoints: Path, 
             "table_cells": table.cells_of().tolist()}
 
 
+def _practice_config(cfg: CompareConfig, learner: str) -> PracticeConfig:
+    """The practice experiment that one trial of `primitives` (the paper's reward) or `primitives2`
+    (the direct learner's reward) is: observe `observed_games` demonstrations, then practise."""
+    from .practice import PracticeConfig
+
+    return PracticeConfig.from_options(
+        q="tables", scale="v2", reward="paper" if learner == "primitives" else "direct",
+        maze=cfg.maze, demos=[cfg.observed_games], trials=cfg.trials, practice_games=cfg.games_of(learner),
+        test_games=1, seed=cfg.seed, player=cfg.player, demos_dir=cfg.demos_dir,
+        max_game_seconds=cfg.max_game_seconds, figure_after=cfg.games_of(learner),  # no Figure-4 games
+    )
+
+
+def _run_primitives_group(cfg: CompareConfig, unit: CompareUnit, checkpoints: Path, progress: bool,
+                          checkpoint_seconds: float) -> dict:
+    """The trials of a primitive learner, one after another: each is the practice experiment's own
+    unit (learning from observation, then `games` practice games with learning on), whose
+    practice games make the curve. A unit resumes from its start (its trials are short)."""
+    from .practice import PracticeTrial, run_part
+
+    t0 = time.perf_counter()
+    pcfg = _practice_config(cfg, unit.learner)
+    k = cfg.observed_games
+    times, completed = [], []
+    for t in unit.trials:
+        rec = run_part(pcfg, PracticeTrial(k, t, "tables", checkpoints / unit.learner, False))
+        times.append([g["time"] for g in rec["practice"]])
+        completed.append([g["completed"] for g in rec["practice"]])
+    return {"learner": unit.learner, "trials": list(unit.trials), "time": times, "completed": completed,
+            "steps": 0, "seconds": time.perf_counter() - t0, "table_cells": []}
+
+
 @dataclass(frozen=True)
 class Learner:
     key: int  # names the learner in its trials' seeds
     default_games: int
-    run_group: Callable[[CompareConfig, CompareUnit, Path, bool, float], dict] | None  # None: not available yet
+    run_group: Callable[[CompareConfig, CompareUnit, Path, bool, float], dict]
+    lockstep: bool = True  # its trials learn together in groups of `CompareConfig.lockstep`; else one unit each
 
 
 LEARNERS: dict[str, Learner] = {
     "direct": Learner(0, 20_000, _run_direct_group),
     "direct-observed": Learner(1, 20_000, _run_direct_group),
-    # Learning from practice with primitives (issue 11) plugs in here.
-    "primitives": Learner(2, 2_000, None),
-    "primitives2": Learner(3, 2_000, None),
+    "primitives": Learner(2, 2_000, _run_primitives_group, lockstep=False),
+    "primitives2": Learner(3, 2_000, _run_primitives_group, lockstep=False),
 }
-
-
-def check_available(learners: Sequence[str]) -> None:
-    for name in learners:
-        if LEARNERS[name].run_group is None:
-            raise ExperimentError(f"learner {name!r} is not available yet: it comes with learning from practice "
-                                  "(issue 11); run --learners direct,direct-observed")
 
 
 def _run_unit(cfg: CompareConfig, checkpoints: Path, progress: bool, checkpoint_seconds: float,
@@ -213,7 +239,6 @@ def run_compare(
     log: Callable[[str], None] = print,
 ) -> dict:
     """Run (or resume) the comparison into `out`, then `draw` its figure; returns the summary."""
-    check_available(cfg.learners)
     if jobs < 1:
         raise ExperimentError(f"jobs must be at least 1, got {jobs}")
     t0 = time.perf_counter()
@@ -224,8 +249,9 @@ def run_compare(
     if fresh:
         for p in checkpoints.glob("*.npz"):
             p.unlink()
-    units = [CompareUnit(n, tuple(range(lo, min(lo + cfg.lockstep, cfg.trials))), 0)
-             for n in cfg.learners for lo in range(0, cfg.trials, cfg.lockstep)]
+    units = [CompareUnit(n, tuple(range(lo, min(lo + size, cfg.trials))), 0)
+             for n in cfg.learners for size in [cfg.lockstep if LEARNERS[n].lockstep else 1]
+             for lo in range(0, cfg.trials, size)]
     records: dict[str, dict] = {}
     todo = []
     for u in units:
@@ -249,7 +275,7 @@ def run_compare(
     steps = sum(records[unit_name(u)]["steps"] for u in todo)
     summary = summarise(cfg, [records[unit_name(u)] for u in units], wall, steps)
     write_curves_csv(out / "curves.csv", summary)
-    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+    atomic_write_text(out / "summary.json", dumps_json(summary, indent=1) + "\n")
     if draw is not None:
         draw(cfg, summary, out)
     return summary

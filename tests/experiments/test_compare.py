@@ -52,14 +52,29 @@ def test_the_run_resumes_from_its_records_and_refuses_other_settings(tiny_run: t
         run_compare(TINY.model_copy(update={"seed": 1}), out, jobs=1, progress=False)
 
 
-def test_unknown_and_unavailable_learners_are_refused(tmp_path: Path) -> None:
+def test_unknown_learners_are_refused(tmp_path: Path) -> None:
     with pytest.raises(ValidationError, match="unknown learner 'straight'"):
         CompareConfig(learners=["direct", "straight"])
     with pytest.raises(ValidationError, match="not among the learners"):
         CompareConfig(learners=["direct"], games={"primitives": 3})
-    with pytest.raises(ExperimentError, match="'primitives2' is not available yet"):
-        run_compare(CompareConfig(learners=["direct", "primitives2"]), tmp_path / "x", progress=False)
-    assert not (tmp_path / "x").exists()  # refused before anything was written
+
+
+def test_the_primitive_learners_curves_are_the_practice_experiments_own(tmp_path: Path) -> None:
+    from labyrinth_core.experiments.compare import _practice_config
+    from labyrinth_core.experiments.practice import run_practice
+
+    cfg = CompareConfig(learners=["primitives", "primitives2"], trials=2, games={"primitives": 3, "primitives2": 3},
+                        observed_games=2, max_game_seconds=20.0)
+    summary = run_compare(cfg, tmp_path / "cmp", jobs=1, progress=False)
+    for name in cfg.learners:
+        s = summary["learners"][name]
+        assert s["games"] == 3 and s["trials"] == 2 and len(s["mean_time"]) == 3
+        practice = run_practice(_practice_config(cfg, name), tmp_path / name, jobs=1, progress=False,
+                                log=lambda _: None)
+        assert s["mean_time"] == pytest.approx(practice["by_demos"]["2"]["tables"]["curve"], abs=1e-3)  # rounded there
+    # the two rewards are different learners: their curves are not the same numbers
+    assert _practice_config(cfg, "primitives").practice.reward.kind == "paper"
+    assert _practice_config(cfg, "primitives2").practice.reward.kind == "direct"
 
 
 def test_the_running_average_and_the_first_game_at_a_level() -> None:

@@ -25,7 +25,6 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path: Path, capsys: pytest.Capture
     t0 = time.monotonic()
     for extra, words in [
         (["--learners", "direct,sideways"], "unknown learner 'sideways'"),
-        (["--learners", "primitives"], "'primitives' is not available yet"),
         (["--learners", "direct", "--executor", "ray", "--ray-address", f"127.0.0.1:{port}"], "does not answer"),
         (["--learners", "direct", "--games", "direct=x"], "--games takes N or NAME=N"),
         (["--learners", "direct", "--trials", "0"], "--trials must be at least 1"),
