@@ -126,10 +126,20 @@ def drag(page: Any, start: tuple[float, float], end: tuple[float, float], steps:
 def push(page: Any, tab: Any, at: tuple[float, float], by: tuple[float, float], hold: float = 0.0,
          steps: int = 3) -> None:
     """Grab the board at board point `at` and push the pointer `by` metres across the board;
-    returns once the app has seen the drag end."""
-    ended = tab.view.drags_ended
-    drag(page, board_point(tab, *at), board_point(tab, at[0] + by[0], at[1] + by[1]), steps, hold)
-    wait_for(lambda: tab.view.drags_ended > ended, 5, "the server to see the end of the drag")
+    returns once the app has seen the drag end.
+
+    On a loaded machine the software-rendered page sometimes misses the press (its hit test runs
+    on a frame that is not drawn yet) and no drag reaches the app at all: then the push is made
+    once more, as a person would push again. A push that the app saw start but not end fails."""
+    for attempt in (1, 2):
+        started, ended = tab.view.drags_started, tab.view.drags_ended
+        drag(page, board_point(tab, *at), board_point(tab, at[0] + by[0], at[1] + by[1]), steps, hold)
+        try:
+            wait_for(lambda: tab.view.drags_ended > ended, 5, "the server to see the end of the drag")
+            return
+        except TimeoutError:
+            if attempt == 2 or tab.view.drags_started > started:
+                raise
 
 
 def text_of(page: Any) -> str:

@@ -52,7 +52,7 @@ class BoardView:
         self._marks: list[Any] = []
         self._shown: tuple | None = None
         self._path_covers: set[str] = set()  # the overlays shown over the board, each hiding the marked path
-        self.drags_ended = 0  # finished drags on the board (lets a test wait for the last one)
+        self.drags_started = self.drags_ended = 0  # drags on the board (lets a test wait for the last one)
         self.board: BoardScene | None = None
         self.path: Any = None  # the marked path (hidden under the Segmentation overlay, as in Figure 3)
         self.build(maze)
@@ -88,6 +88,7 @@ class BoardView:
         # async: viser runs these in order on its event loop, so "start" always precedes "update".
         camera = event.client.camera.position
         if event.phase == "start":
+            self.drags_started += 1
             self.drag.begin(event.start_position, camera, self._command())
             self._on_grab()
         elif event.phase == "update" and self.drag.active:
