@@ -141,15 +141,26 @@ class LocalLinearModel:
         self._big = w * self.inv_std
         self._bias = b - self._big @ self.mean
         self._m = m
+        # Scratch arrays and views for `predict_pair`: a step in the 60 Hz loop allocates nothing.
+        self._out = np.empty(len(self._bias))
+        self._logits = self._out[:m]
+        self._local = self._out[m:].reshape(m, 3)
+        self._w = np.empty(m)
+
+    def predict_pair(self, x: np.ndarray) -> tuple[float, float]:
+        """Command (x, y) in the canonical frame for one input (F,), as Python floats: the numbers of
+        `predict`, computed in the same order into preallocated arrays (it is not reentrant)."""
+        out, w = self._out, self._w
+        np.matmul(self._big, x, out=out)
+        np.add(out, self._bias, out=out)
+        np.subtract(self._logits, self._logits.max(), out=w)
+        np.exp(w, out=w)
+        a, b, total = (w @ self._local).tolist()
+        return a / total, b / total
 
     def predict(self, x: np.ndarray) -> np.ndarray:
         """Command (2,) in the canonical frame for one input (F,)."""
-        out = self._big @ x + self._bias
-        m = self._m
-        logits = out[:m]
-        w = np.exp(logits - logits.max())
-        r = w @ out[m:].reshape(m, 3)
-        return r[:2] / r[2]
+        return np.array(self.predict_pair(x))
 
     def predict_many(self, x: np.ndarray) -> np.ndarray:
         """Predictions for many inputs (n, F) at once (the same numbers as `predict`)."""

@@ -182,7 +182,7 @@ class PrimitiveAgent:
                 if self.practice is not None:
                     last = self._prev if moved else s  # where the ball was before it was put back
                     self.practice.primitive_ended(
-                        rec, Outcome(tuple(rec.start_state), last, rec.end_step - rec.start_step,
+                        rec, Outcome(tuple(rec.start_state.tolist()), last, rec.end_step - rec.start_step,
                                      timed_out=reason == "timeout", moved=moved), self._rec)
         self._prev = s
         c0, c1 = self._command(s)
@@ -210,7 +210,7 @@ class PrimitiveAgent:
         rec.reason = "goal" if completed else "game_over"
         if self.practice is not None:
             last = (*obs.position, *obs.velocity, *obs.tilt)
-            self.practice.primitive_ended(rec, Outcome(tuple(rec.start_state), last, rec.end_step - rec.start_step,
+            self.practice.primitive_ended(rec, Outcome(tuple(rec.start_state.tolist()), last, rec.end_step - rec.start_step,
                                                        goal=completed), None)
 
     # --- choosing and ending primitives ------------------------------------------------------
@@ -318,6 +318,5 @@ class PrimitiveAgent:
                 *self._g_features,
             )
         )
-        c = self._model.predict(f)
-        c0, c1 = float(c[0]), float(c[1])
+        c0, c1 = self._model.predict_pair(f)
         return r00 * c0 + r10 * c1, r01 * c0 + r11 * c1
