@@ -132,8 +132,10 @@ def run_agent(args: argparse.Namespace) -> int:
     print(f"{f['maze']}: agent learned from {f['agent_demos']} demonstrations ({f['agent_instances']} stored experiences)")
     print(f"  selection + subgoal over {f['memory_instances']} instances: {f['selection_us']:8.1f} us   (target <= 100)")
     print(f"  one action step:                          {f['action_us']:8.1f} us   (target <= 30)")
-    print(f"  headless agent game:                      {f['realtime_factor']:8.1f} x real time (target >= 200), "
+    print(f"  headless agent game:                      {f['realtime_factor']:8.1f} x real time (target >= 600), "
           f"{f['steps_per_s']:,} steps/s, {f['games_completed']}/{f['games']} games completed")
+    print(f"  practice game (local tables):             {f['practice_cost_ratio']:8.2f} x an observation-only game "
+          "(target <= 1.3)")
     return 0
 
 

@@ -1,4 +1,5 @@
-"""Speed of the learner: one selection with subgoal, one action step, a whole headless game."""
+"""Speed of the learner: one selection with subgoal, one action step, a whole headless game, and a
+practice game (local tables) against an observation-only game."""
 
 from __future__ import annotations
 
@@ -71,10 +72,38 @@ def time_agent_game(maze: Maze, agent: PrimitiveAgent, seed: int) -> dict:
     }
 
 
+def wall_per_game_second(maze: Maze, agent: PrimitiveAgent, seed: int) -> float:
+    """Wall seconds per game second of one unrecorded headless game (as the experiments play them)."""
+    from ..learning.practice.loop import play_game
+    from ..sim.game import Game
+
+    t0 = time.perf_counter()
+    game = play_game(maze, agent, seed=seed, game=Game(maze, progress=agent.path, record=False))
+    return (time.perf_counter() - t0) / game.play_time
+
+
+def practice_cost_ratio(maze: Maze, agent: PrimitiveAgent, games: int, seed: int) -> float:
+    """What a practice game (local tables, learning on) costs per game second over an observation-only
+    game of the same agent: games of each, taken in turn so a change in the machine's load hits both,
+    each kind's best game counting."""
+    from ..learning.practice.learner import PracticeLearner
+
+    learner = PracticeLearner.attach(agent)  # the default: local tables
+    observe, practice = [], []
+    for i in range(games):
+        agent.practice = None
+        observe.append(wall_per_game_second(maze, agent, seed + i))
+        agent.practice = learner
+        practice.append(wall_per_game_second(maze, agent, seed + i))
+    agent.practice = None
+    return min(practice) / min(observe)
+
+
 def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, seed: int = 0,
                 demos_dir: str | None = None, memory_size: int = 1500, queries: int = 2000,
                 database_games: int | None = None) -> dict:
-    """The figures of `labyrinth bench agent`: selection_us, action_us, realtime_factor, and context
+    """The figures of `labyrinth bench agent`: selection_us, action_us, realtime_factor,
+    practice_cost_ratio, and context
     (skipped_files: the database's unreadable files, each {path, reason})."""
     from ..sim.maze import load_maze
     from ..demos.store import DemoStore
@@ -98,12 +127,14 @@ def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, 
         [g for g in all_games if g.id in picked], maze)
     agent = agent_from_instances(maze, instances, config)
     runs = [time_agent_game(maze, agent, seed + i) for i in range(games)]
+    cost_ratio = practice_cost_ratio(maze, agent, games, seed)
     wall = sum(r["wall_s"] for r in runs)
     play = sum(r["play_time"] for r in runs)
     return {
         "selection_us": round(selection_us, 2),
         "action_us": round(float(np.median([r["action_us"] for r in runs])), 2),
         "realtime_factor": round(play / wall, 1),
+        "practice_cost_ratio": round(cost_ratio, 3),
         "act_with_selection_us": round(float(np.median([r["act_with_selection_us"] for r in runs])), 2),
         "steps_per_s": round(sum(r["steps"] for r in runs) / wall),
         "memory_instances": len(memory),
@@ -113,6 +144,7 @@ def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, 
         "games": games,
         "games_completed": sum(r["completed"] for r in runs),
         "maze": maze.name,
-        "targets": {"selection_us": "<= 100", "action_us": "<= 30", "realtime_factor": ">= 200"},
+        "targets": {"selection_us": "<= 100", "action_us": "<= 30", "realtime_factor": ">= 600",
+                    "practice_cost_ratio": "<= 1.3"},
         "skipped_files": [b.to_json() for b in skipped],
     }

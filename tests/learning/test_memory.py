@@ -197,6 +197,10 @@ def test_action_generation_is_the_same_on_a_mirrored_wall() -> None:
     for xi, fi in zip(x[::37], fit[::37]):
         assert np.allclose(model.predict(xi), model.predict_reference(xi), atol=1e-12)
         assert np.allclose(model.predict(xi), fi, atol=1e-12)
+    # predict_pair reuses its scratch arrays: a call in between changes nothing
+    first = model.predict_pair(x[0])
+    model.predict_pair(x[1])
+    assert model.predict_pair(x[0]) == first == tuple(model.predict(x[0]))
     probe = wall_roll(np.random.default_rng(99), 0)
     r0 = instance_frame(probe)
     k = 10
