@@ -22,6 +22,7 @@ from .config import ActionConfig
 from .frames import frame_matrix, snap_to_axes, to_canonical
 
 N_FEATURES = 10
+_max = np.maximum.reduce  # ndarray.max() without its Python-level wrapper
 # The input blocks (each an x, y pair in the canonical frame), in order.
 FEATURE_BLOCKS = ("offset", "velocity", "tilt", "goal_velocity", "goal_tilt")
 
@@ -153,7 +154,7 @@ class LocalLinearModel:
         out, w = self._out, self._w
         np.matmul(self._big, x, out=out)
         np.add(out, self._bias, out=out)
-        np.subtract(self._logits, self._logits.max(), out=w)
+        np.subtract(self._logits, _max(self._logits), out=w)
         np.exp(w, out=w)
         a, b, total = (w @ self._local).tolist()
         return a / total, b / total

@@ -122,6 +122,9 @@ class PrimitiveAgent:
         self._tilt_jump = 1.5 * physics.max_tilt_rate * physics.dt + 1e-9
         term = self.config.termination
         self._timeout_steps = int(round(term.timeout / self.dt))
+        self._min_steps = term.min_steps
+        self._reach2 = term.reach_tolerance ** 2
+        self._settle2 = term.settle_speed**2
         self._walls = WallProximity(maze, term.release_tolerance)
         self.path = progress or PathProgress(maze)  # the path line drawn on the board
         if self.memory.progress is None:
@@ -232,16 +235,17 @@ class PrimitiveAgent:
         self.log.records.append(rec)
         self._rec = rec
         self._model = self.actions.models[dec.kind]
-        self._r = (float(r[0, 0]), float(r[0, 1]), float(r[1, 0]), float(r[1, 1]))
-        g = dec.subgoal
-        self._g = (float(g[0]), float(g[1]), float(g[2]), float(g[3]), float(g[4]), float(g[5]))
-        r00, r01, r10, r11 = self._r
-        self._g_features = (r00 * g[2] + r01 * g[3], r10 * g[2] + r11 * g[3],
-                            r00 * g[4] + r01 * g[5], r10 * g[4] + r11 * g[5])
-        ux, uy = self._g[0] - s[0], self._g[1] - s[1]
+        # Python floats from here on: arithmetic on numpy scalars costs ~10 times more, to the same numbers.
+        self._r = r00, r01, r10, r11 = tuple(r.ravel().tolist())
+        self._g = g = tuple(dec.subgoal.tolist())
+        # The action model's input, its last four entries (the subgoal's velocity and tilt in the
+        # frame) fixed for the whole primitive; `_command` fills in the first six each step.
+        self._features = np.empty(10)
+        self._features[6:] = (r00 * g[2] + r01 * g[3], r10 * g[2] + r11 * g[3],
+                              r00 * g[4] + r01 * g[5], r10 * g[4] + r11 * g[5])
+        ux, uy = g[0] - s[0], g[1] - s[1]
         norm = math.hypot(ux, uy)
         self._u = (ux / norm, uy / norm) if norm > 1e-6 else None
-        self._reach2 = self.config.termination.reach_tolerance ** 2
         self._start_walls = {c[0] for c in contacts}
         self._touching = {c[0] for c in contacts if c[3] <= self._on_tol}
         self._touched = bool(self._touching)
@@ -269,11 +273,10 @@ class PrimitiveAgent:
                 return "moved"  # the ball was put back on the path: a fall or a reset
         rec = self._rec
         n = self._step - rec.start_step
-        if n < self.config.termination.min_steps:
+        if n < self._min_steps:
             return ""
         if n >= self._timeout_steps:
             return "timeout"
-        term = self.config.termination
         kind = rec.kind
         g = self._g
         dx, dy = s[0] - g[0], s[1] - g[1]
@@ -286,7 +289,7 @@ class PrimitiveAgent:
         touching = (self._touching & {c[0] for c in contacts}) | on
         self._touching = touching
         if kind is PrimitiveType.CORNER:  # the ball has settled at the subgoal, or against both walls
-            if (near or len(touching) >= 2) and speed2 <= term.settle_speed**2:
+            if (near or len(touching) >= 2) and speed2 <= self._settle2:
                 return "subgoal"
             return ""
         if near:
@@ -298,7 +301,7 @@ class PrimitiveAgent:
             if touching:
                 self._touched = True
                 if (kind is PrimitiveType.ROLL_TO_CORNER and len(touching) >= 2 and touching - self._start_walls
-                        and speed2 <= term.settle_speed**2):
+                        and speed2 <= self._settle2):
                     return "corner"  # stopped against a wall it did not start on
             elif self._touched:
                 return "contact_end"
@@ -310,13 +313,9 @@ class PrimitiveAgent:
         r00, r01, r10, r11 = self._r
         g = self._g
         a, b = g[0] - s[0], g[1] - s[1]
-        f = np.array(
-            (
-                r00 * a + r01 * b, r10 * a + r11 * b,
-                r00 * s[2] + r01 * s[3], r10 * s[2] + r11 * s[3],
-                r00 * s[4] + r01 * s[5], r10 * s[4] + r11 * s[5],
-                *self._g_features,
-            )
-        )
+        f = self._features
+        f[:6] = (r00 * a + r01 * b, r10 * a + r11 * b,
+                 r00 * s[2] + r01 * s[3], r10 * s[2] + r11 * s[3],
+                 r00 * s[4] + r01 * s[5], r10 * s[4] + r11 * s[5])
         c0, c1 = self._model.predict_pair(f)
         return r00 * c0 + r10 * c1, r01 * c0 + r11 * c1
