@@ -20,5 +20,5 @@ class Selection:
 def select_primitive(memory: PrimitiveMemory, query: np.ndarray, distances: np.ndarray | None = None) -> Selection:
     """The type of the stored experience nearest to `query` (6-D state) under the scaled metric."""
     d = memory.distances(query) if distances is None else distances
-    i = int(np.argmin(d))
+    i = int(d.argmin())
     return Selection(memory.kind_of(i), i, float(d[i]))

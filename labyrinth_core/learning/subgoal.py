@@ -7,6 +7,7 @@ which is the same ratio but never underflows to 0/0 far from the data.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -20,7 +21,7 @@ from .selection import select_primitive
 def kernel_weights(d: np.ndarray, s: float) -> np.ndarray:
     """Normalised weights K(d_i) / sum K(d) for distances d, K(d) = exp(-d^2/s)."""
     d2 = np.asarray(d, dtype=float) ** 2
-    k = np.exp(-(d2 - d2.min()) / s)
+    k = np.exp((d2.min() - d2) / s)  # = -(d2 - min) / s exactly, one operation fewer
     return k / k.sum()
 
 
@@ -35,10 +36,11 @@ def nearest_of_kind(memory: PrimitiveMemory, distances: np.ndarray, kind: Primit
     if idx is None:
         return np.empty(0, dtype=np.int64)
     d = distances[idx]
+    # The array methods, not np.argpartition / np.argsort: the same result without their wrappers.
     if len(idx) > n:
-        part = np.argpartition(d, n - 1)[:n]
-        return idx[part[np.argsort(d[part])]]
-    return idx[np.argsort(d)]
+        part = d.argpartition(n - 1)[:n]
+        return idx[part[d[part].argsort()]]
+    return idx[d.argsort()]
 
 
 def nearest_of_each_kind(memory: PrimitiveMemory, distances: np.ndarray, n: int) -> np.ndarray:
@@ -46,7 +48,7 @@ def nearest_of_each_kind(memory: PrimitiveMemory, distances: np.ndarray, n: int)
     out = []
     for idx in memory.by_kind.values():
         if len(idx) > n:
-            idx = idx[np.argpartition(distances[idx], n - 1)[:n]]
+            idx = idx[distances[idx].argpartition(n - 1)[:n]]
         out.append(idx)
     cand = np.concatenate(out)
     return cand[np.isfinite(distances[cand])]
@@ -101,7 +103,7 @@ def decide(
     sel = select_primitive(memory, query, d)
     used = nearest_of_kind(memory, d, sel.kind, neighbours)
     du = d[used]
-    if not np.isfinite(du[-1]):
+    if not math.isfinite(du[-1]):
         keep = np.isfinite(du)
         used, du = used[keep], du[keep]
     w = kernel_weights(du, kernel_width)

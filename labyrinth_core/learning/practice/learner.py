@@ -87,11 +87,13 @@ class PracticeLearner:
 
     def scale(self, query: np.ndarray, experiences: np.ndarray) -> np.ndarray:
         out = np.ones(len(experiences))  # Q = C: scale 1 (v1: C/C; v2: exp(0))
-        learned = experiences[self._learned[experiences]]
+        mask = self._learned[experiences]
+        learned = experiences[mask]
         q = np.full(len(self.memory), self.config.c)
         if len(learned):
-            q[learned] = self.q_values(query, learned)
-            out[self._learned[experiences]] = distance_scale(q[learned], self.config)
+            q_learned = self.q_values(query, learned)
+            q[learned] = q_learned
+            out[mask] = distance_scale(q_learned, self.config)
         # The decision's Q values: the next update's Q_hat needs them for the experiences it uses.
         self._decided = (query, q)
         return out
