@@ -41,6 +41,7 @@ from .subgoal import Decision, decide
 
 WALL_RIDING = (PrimitiveType.ROLL_TO_CORNER, PrimitiveType.ROLL_OFF_WALL)
 PASSABLE = (PrimitiveType.GUIDE, PrimitiveType.ROLL_OFF_WALL, PrimitiveType.ROLL_FROM_WALL)
+_NO_WALLS: frozenset[int] = frozenset()
 
 
 @dataclass
@@ -285,8 +286,11 @@ class PrimitiveAgent:
         # Contact with hysteresis: a wall is touched within contact_tolerance and let go beyond
         # release_tolerance, so a ball skimming a wall does not flicker in and out of contact.
         contacts = self._walls.contacts(s[0], s[1])
-        on = {c[0] for c in contacts if c[3] <= self._on_tol}
-        touching = (self._touching & {c[0] for c in contacts}) | on
+        if contacts:
+            on = {c[0] for c in contacts if c[3] <= self._on_tol}
+            touching = (self._touching & {c[0] for c in contacts}) | on
+        else:  # most steps: no wall near
+            on = touching = _NO_WALLS
         self._touching = touching
         if kind is PrimitiveType.CORNER:  # the ball has settled at the subgoal, or against both walls
             if (near or len(touching) >= 2) and speed2 <= self._settle2:

@@ -43,9 +43,14 @@ class WallProximity:
     def contacts(self, x: float, y: float) -> list[tuple[int, float, float, float]]:
         """(wall index, unit normal from the wall towards the ball, gap) for every wall within tolerance."""
         out = []
+        walls = self._walls
         for k in self._grid.get((int(x // self.cell), int(y // self.cell)), ()):
-            d, ex, ey = self._distance(k, x, y)
-            reach = self._walls[k][5]
+            # `_distance` inlined (this runs every control step): the same operations in the same order.
+            ax, ay, dx, dy, l2, reach = walls[k]
+            t = ((x - ax) * dx + (y - ay) * dy) / l2
+            t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
+            ex, ey = x - (ax + t * dx), y - (ay + t * dy)
+            d = math.sqrt(ex * ex + ey * ey)
             if d <= reach and d > 1e-12:
                 out.append((k, ex / d, ey / d, d - reach + self.tolerance))
         return out
