@@ -148,7 +148,7 @@ class PrimitiveAgent:
     # --- the Policy protocol -------------------------------------------------------------------
     def reset(self, seed: int | None = None) -> None:
         self._rng = np.random.default_rng(seed)
-        self._noise = np.empty((0, 2))
+        self._noise: list[list[float]] = []
         self._noise_at = 0
         self.log = AgentLog()
         # Per game: experiences that led to a fall or reset look farther away for the rest of the
@@ -193,7 +193,8 @@ class PrimitiveAgent:
         noise = self.config.command_noise
         if noise > 0:
             if self._noise_at >= len(self._noise):
-                self._noise = self._rng.normal(0.0, noise, (4096, 2))
+                # Python floats: the command goes on into the simulator, where numpy scalars cost ~5x more.
+                self._noise = self._rng.normal(0.0, noise, (4096, 2)).tolist()
                 self._noise_at = 0
             n = self._noise[self._noise_at]
             self._noise_at += 1
