@@ -72,31 +72,33 @@ def time_agent_game(maze: Maze, agent: PrimitiveAgent, seed: int) -> dict:
     }
 
 
-def wall_per_game_second(maze: Maze, agent: PrimitiveAgent, seed: int) -> float:
-    """Wall seconds per game second of one unrecorded headless game (as the experiments play them)."""
+def cpu_and_game_seconds(maze: Maze, agent: PrimitiveAgent, seed: int) -> tuple[float, float]:
+    """This process's CPU seconds and the game seconds of one unrecorded headless game (as the
+    experiments play them): CPU time, so other work on a shared machine moves it less."""
     from ..learning.practice.loop import play_game
     from ..sim.game import Game
 
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     game = play_game(maze, agent, seed=seed, game=Game(maze, progress=agent.path, record=False))
-    return (time.perf_counter() - t0) / game.play_time
+    return time.process_time() - t0, game.play_time
 
 
 def practice_cost_ratio(maze: Maze, agent: PrimitiveAgent, games: int, seed: int) -> float:
     """What a practice game (local tables, learning on) costs per game second over an observation-only
-    game of the same agent: games of each, taken in turn so a change in the machine's load hits both,
-    each kind's best game counting."""
+    game of the same agent (CPU seconds per game second over all games of each kind), the games of each
+    kind taken in turn so a change in the machine's load hits both."""
     from ..learning.practice.learner import PracticeLearner
 
     learner = PracticeLearner.attach(agent)  # the default: local tables
     observe, practice = [], []
     for i in range(games):
         agent.practice = None
-        observe.append(wall_per_game_second(maze, agent, seed + i))
+        observe.append(cpu_and_game_seconds(maze, agent, seed + i))
         agent.practice = learner
-        practice.append(wall_per_game_second(maze, agent, seed + i))
+        practice.append(cpu_and_game_seconds(maze, agent, seed + i))
     agent.practice = None
-    return min(practice) / min(observe)
+    (observe_cpu, observe_play), (practice_cpu, practice_play) = (np.sum(r, axis=0) for r in (observe, practice))
+    return float(practice_cpu / practice_play) / float(observe_cpu / observe_play)
 
 
 def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, seed: int = 0,
