@@ -21,8 +21,10 @@ from .selection import select_primitive
 def kernel_weights(d: np.ndarray, s: float) -> np.ndarray:
     """Normalised weights K(d_i) / sum K(d) for distances d, K(d) = exp(-d^2/s)."""
     d2 = np.asarray(d, dtype=float) ** 2
-    k = np.exp((d2.min() - d2) / s)  # = -(d2 - min) / s exactly, one operation fewer
-    return k / k.sum()
+    # The reductions called directly (the ndarray methods' wrappers cost more than the work on a few
+    # values); (min - d2) / s is -(d2 - min) / s exactly.
+    k = np.exp((np.minimum.reduce(d2) - d2) / s)
+    return k / np.add.reduce(k)
 
 
 def kernel_regression(values: np.ndarray, d: np.ndarray, s: float) -> np.ndarray:

@@ -30,9 +30,11 @@ class TableQ:
         return index @ self._place
 
     def _find(self, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        pos = np.searchsorted(self.keys, keys)
-        found = pos < len(self.keys)
-        found[found] = self.keys[pos[found]] == keys[found]
+        pos = self.keys.searchsorted(keys)
+        if not len(self.keys):
+            return pos, np.zeros(len(keys), dtype=bool)
+        # past the end: compared with the last key, which is smaller, so not found
+        found = self.keys[np.minimum(pos, len(self.keys) - 1)] == keys
         return pos, found
 
     def values(self, relative: np.ndarray, candidates: np.ndarray) -> np.ndarray:

@@ -16,4 +16,5 @@ def distance_scale(q: np.ndarray, cfg: PracticeLearnerConfig) -> np.ndarray:
     q = np.asarray(q, dtype=float)
     if cfg.scale == "v1":
         return cfg.c / np.maximum(q, cfg.v1_floor * cfg.c)
-    return np.exp(np.clip((cfg.c - q) / cfg.beta, -_MAX_EXPONENT, _MAX_EXPONENT))
+    # np.clip's numbers (a NaN stays NaN) without its wrapper's cost
+    return np.exp(np.minimum(np.maximum((cfg.c - q) / cfg.beta, -_MAX_EXPONENT), _MAX_EXPONENT))
