@@ -201,7 +201,7 @@ class PrimitiveAgent:
             c0 += n[0]
             c1 += n[1]
         m = self.max_tilt
-        self.log.step_primitive.append(len(self.log.records) - 1)
+        self.log.step_primitive.append(self._rec_index)
         self._step += 1
         return (m if c0 > m else -m if c0 < -m else c0, m if c1 > m else -m if c1 < -m else c1)
 
@@ -236,6 +236,10 @@ class PrimitiveAgent:
         rec = PrimitiveRecord(dec.kind, self._step, state, dec.subgoal, dec.nearest, dec.used, dec.weights, r)
         self.log.records.append(rec)
         self._rec = rec
+        self._rec_index = len(self.log.records) - 1
+        # what `_ended` asks of the type, every step
+        self._passable = dec.kind in PASSABLE
+        self._wall_riding = dec.kind in WALL_RIDING
         self._model = self.actions.models[dec.kind]
         # Python floats from here on: arithmetic on numpy scalars costs ~10 times more, to the same numbers.
         self._r = r00, r01, r10, r11 = tuple(r.ravel().tolist())
@@ -300,9 +304,9 @@ class PrimitiveAgent:
         if near:
             return "subgoal"
         u = self._u
-        if u is not None and kind in PASSABLE and dx * u[0] + dy * u[1] > 0:
+        if u is not None and self._passable and dx * u[0] + dy * u[1] > 0:
             return "passed"
-        if kind in WALL_RIDING:
+        if self._wall_riding:
             if touching:
                 self._touched = True
                 if (kind is PrimitiveType.ROLL_TO_CORNER and len(touching) >= 2 and touching - self._start_walls
