@@ -69,6 +69,20 @@ def test_tables_create_a_cell_on_its_first_update_and_start_it_from_c() -> None:
     assert table.values(rel[:1], np.array([0]))[0] == 250.0
 
 
+def test_tables_grow_in_key_order_with_new_cells_at_c_and_old_ones_kept() -> None:
+    rng = np.random.default_rng(0)
+    table = TableQ(5.0, CellEdges())
+    keys, q = np.empty(0, dtype=np.int64), np.empty(0)
+    for _ in range(200):  # np.insert, the reference, against the table's own insertion
+        new = np.setdiff1d(rng.integers(0, 10_000, rng.integers(1, 8)), keys)
+        at = np.searchsorted(keys, new)
+        keys, q = np.insert(keys, at, new), np.insert(q, at, 5.0)
+        table._insert(new)
+        assert np.array_equal(table.keys, keys) and np.array_equal(table.q, q)
+        q = rng.normal(size=len(q))
+        table.q = q.copy()
+
+
 def test_table_cells_are_smaller_near_the_centre_and_cover_every_offset() -> None:
     table = TableQ(1.0, CellEdges(position=(-0.2, -0.05, 0.05, 0.2)))
     x = np.array([-5.0, -0.1, 0.0, 0.1, 5.0])

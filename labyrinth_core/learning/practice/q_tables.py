@@ -50,13 +50,24 @@ class TableQ:
         targets = np.asarray(targets, dtype=float)
         pos, found = self._find(keys)
         if not found.all():  # cells created on their first update, holding C
-            new = np.sort(keys[~found])
-            at = np.searchsorted(self.keys, new)
-            self.keys = np.insert(self.keys, at, new)
-            self.q = np.insert(self.q, at, self.c)
-            pos = np.searchsorted(self.keys, keys)
+            self._insert(np.sort(keys[~found]))
+            pos = self.keys.searchsorted(keys)
         # One experience appears once per update (the subgoal's experiences are distinct).
         self.q[pos] += alpha * (targets - self.q[pos])
+
+    def _insert(self, new: np.ndarray) -> None:
+        """New cells (sorted keys not in the table yet) in their places, holding C: what np.insert
+        does, without its overhead (the tables grow on most updates)."""
+        at = self.keys.searchsorted(new) + np.arange(len(new))  # their places in the grown table
+        old = np.ones(len(self.keys) + len(new), dtype=bool)
+        old[at] = False
+        keys = np.empty(len(old), dtype=np.int64)
+        keys[at] = new
+        keys[old] = self.keys
+        q = np.empty(len(old))
+        q[at] = self.c
+        q[old] = self.q
+        self.keys, self.q = keys, q
 
     def learned(self) -> np.ndarray:
         return np.unique(self.keys // CELLS)
