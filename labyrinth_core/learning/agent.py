@@ -41,6 +41,7 @@ from .subgoal import Decision, decide
 
 WALL_RIDING = (PrimitiveType.ROLL_TO_CORNER, PrimitiveType.ROLL_OFF_WALL)
 PASSABLE = (PrimitiveType.GUIDE, PrimitiveType.ROLL_OFF_WALL, PrimitiveType.ROLL_FROM_WALL)
+_NO_WALLS: frozenset[int] = frozenset()
 
 
 @dataclass
@@ -122,6 +123,9 @@ class PrimitiveAgent:
         self._tilt_jump = 1.5 * physics.max_tilt_rate * physics.dt + 1e-9
         term = self.config.termination
         self._timeout_steps = int(round(term.timeout / self.dt))
+        self._min_steps = term.min_steps
+        self._reach2 = term.reach_tolerance ** 2
+        self._settle2 = term.settle_speed**2
         self._walls = WallProximity(maze, term.release_tolerance)
         self.path = progress or PathProgress(maze)  # the path line drawn on the board
         if self.memory.progress is None:
@@ -144,7 +148,7 @@ class PrimitiveAgent:
     # --- the Policy protocol -------------------------------------------------------------------
     def reset(self, seed: int | None = None) -> None:
         self._rng = np.random.default_rng(seed)
-        self._noise = np.empty((0, 2))
+        self._noise: list[list[float]] = []
         self._noise_at = 0
         self.log = AgentLog()
         # Per game: experiences that led to a fall or reset look farther away for the rest of the
@@ -182,21 +186,22 @@ class PrimitiveAgent:
                 if self.practice is not None:
                     last = self._prev if moved else s  # where the ball was before it was put back
                     self.practice.primitive_ended(
-                        rec, Outcome(tuple(rec.start_state), last, rec.end_step - rec.start_step,
+                        rec, Outcome(tuple(rec.start_state.tolist()), last, rec.end_step - rec.start_step,
                                      timed_out=reason == "timeout", moved=moved), self._rec)
         self._prev = s
         c0, c1 = self._command(s)
         noise = self.config.command_noise
         if noise > 0:
             if self._noise_at >= len(self._noise):
-                self._noise = self._rng.normal(0.0, noise, (4096, 2))
+                # Python floats: the command goes on into the simulator, where numpy scalars cost ~5x more.
+                self._noise = self._rng.normal(0.0, noise, (4096, 2)).tolist()
                 self._noise_at = 0
             n = self._noise[self._noise_at]
             self._noise_at += 1
             c0 += n[0]
             c1 += n[1]
         m = self.max_tilt
-        self.log.step_primitive.append(len(self.log.records) - 1)
+        self.log.step_primitive.append(self._rec_index)
         self._step += 1
         return (m if c0 > m else -m if c0 < -m else c0, m if c1 > m else -m if c1 < -m else c1)
 
@@ -210,7 +215,7 @@ class PrimitiveAgent:
         rec.reason = "goal" if completed else "game_over"
         if self.practice is not None:
             last = (*obs.position, *obs.velocity, *obs.tilt)
-            self.practice.primitive_ended(rec, Outcome(tuple(rec.start_state), last, rec.end_step - rec.start_step,
+            self.practice.primitive_ended(rec, Outcome(tuple(rec.start_state.tolist()), last, rec.end_step - rec.start_step,
                                                        goal=completed), None)
 
     # --- choosing and ending primitives ------------------------------------------------------
@@ -231,17 +236,22 @@ class PrimitiveAgent:
         rec = PrimitiveRecord(dec.kind, self._step, state, dec.subgoal, dec.nearest, dec.used, dec.weights, r)
         self.log.records.append(rec)
         self._rec = rec
+        self._rec_index = len(self.log.records) - 1
+        # what `_ended` asks of the type, every step
+        self._passable = dec.kind in PASSABLE
+        self._wall_riding = dec.kind in WALL_RIDING
         self._model = self.actions.models[dec.kind]
-        self._r = (float(r[0, 0]), float(r[0, 1]), float(r[1, 0]), float(r[1, 1]))
-        g = dec.subgoal
-        self._g = (float(g[0]), float(g[1]), float(g[2]), float(g[3]), float(g[4]), float(g[5]))
-        r00, r01, r10, r11 = self._r
-        self._g_features = (r00 * g[2] + r01 * g[3], r10 * g[2] + r11 * g[3],
-                            r00 * g[4] + r01 * g[5], r10 * g[4] + r11 * g[5])
-        ux, uy = self._g[0] - s[0], self._g[1] - s[1]
+        # Python floats from here on: arithmetic on numpy scalars costs ~10 times more, to the same numbers.
+        self._r = r00, r01, r10, r11 = tuple(r.ravel().tolist())
+        self._g = g = tuple(dec.subgoal.tolist())
+        # The action model's input, its last four entries (the subgoal's velocity and tilt in the
+        # frame) fixed for the whole primitive; `_command` fills in the first six each step.
+        self._features = np.empty(10)
+        self._features[6:] = (r00 * g[2] + r01 * g[3], r10 * g[2] + r11 * g[3],
+                              r00 * g[4] + r01 * g[5], r10 * g[4] + r11 * g[5])
+        ux, uy = g[0] - s[0], g[1] - s[1]
         norm = math.hypot(ux, uy)
         self._u = (ux / norm, uy / norm) if norm > 1e-6 else None
-        self._reach2 = self.config.termination.reach_tolerance ** 2
         self._start_walls = {c[0] for c in contacts}
         self._touching = {c[0] for c in contacts if c[3] <= self._on_tol}
         self._touched = bool(self._touching)
@@ -269,11 +279,10 @@ class PrimitiveAgent:
                 return "moved"  # the ball was put back on the path: a fall or a reset
         rec = self._rec
         n = self._step - rec.start_step
-        if n < self.config.termination.min_steps:
+        if n < self._min_steps:
             return ""
         if n >= self._timeout_steps:
             return "timeout"
-        term = self.config.termination
         kind = rec.kind
         g = self._g
         dx, dy = s[0] - g[0], s[1] - g[1]
@@ -282,23 +291,26 @@ class PrimitiveAgent:
         # Contact with hysteresis: a wall is touched within contact_tolerance and let go beyond
         # release_tolerance, so a ball skimming a wall does not flicker in and out of contact.
         contacts = self._walls.contacts(s[0], s[1])
-        on = {c[0] for c in contacts if c[3] <= self._on_tol}
-        touching = (self._touching & {c[0] for c in contacts}) | on
+        if contacts:
+            on = {c[0] for c in contacts if c[3] <= self._on_tol}
+            touching = (self._touching & {c[0] for c in contacts}) | on
+        else:  # most steps: no wall near
+            on = touching = _NO_WALLS
         self._touching = touching
         if kind is PrimitiveType.CORNER:  # the ball has settled at the subgoal, or against both walls
-            if (near or len(touching) >= 2) and speed2 <= term.settle_speed**2:
+            if (near or len(touching) >= 2) and speed2 <= self._settle2:
                 return "subgoal"
             return ""
         if near:
             return "subgoal"
         u = self._u
-        if u is not None and kind in PASSABLE and dx * u[0] + dy * u[1] > 0:
+        if u is not None and self._passable and dx * u[0] + dy * u[1] > 0:
             return "passed"
-        if kind in WALL_RIDING:
+        if self._wall_riding:
             if touching:
                 self._touched = True
                 if (kind is PrimitiveType.ROLL_TO_CORNER and len(touching) >= 2 and touching - self._start_walls
-                        and speed2 <= term.settle_speed**2):
+                        and speed2 <= self._settle2):
                     return "corner"  # stopped against a wall it did not start on
             elif self._touched:
                 return "contact_end"
@@ -310,14 +322,9 @@ class PrimitiveAgent:
         r00, r01, r10, r11 = self._r
         g = self._g
         a, b = g[0] - s[0], g[1] - s[1]
-        f = np.array(
-            (
-                r00 * a + r01 * b, r10 * a + r11 * b,
-                r00 * s[2] + r01 * s[3], r10 * s[2] + r11 * s[3],
-                r00 * s[4] + r01 * s[5], r10 * s[4] + r11 * s[5],
-                *self._g_features,
-            )
-        )
-        c = self._model.predict(f)
-        c0, c1 = float(c[0]), float(c[1])
+        f = self._features
+        f[:6] = (r00 * a + r01 * b, r10 * a + r11 * b,
+                 r00 * s[2] + r01 * s[3], r10 * s[2] + r11 * s[3],
+                 r00 * s[4] + r01 * s[5], r10 * s[4] + r11 * s[5])
+        c0, c1 = self._model.predict_pair(f)
         return r00 * c0 + r10 * c1, r01 * c0 + r11 * c1
