@@ -11,10 +11,9 @@ import socket
 from dataclasses import dataclass
 from pathlib import Path
 
+from app.origin import normalise_origin
 from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.sim.maze import DEFAULT_MAZE
-
-from app.origin import normalise_origin
 
 POLL_SECONDS = 1.0  # how often the demonstration folders are checked for changes made elsewhere
 

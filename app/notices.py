@@ -4,9 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from labyrinth_core.sim.notices import Notice
-
 from app.board.view import BoardView
+from labyrinth_core.sim.notices import Notice
 
 COLOURS = {"hole": "red", "reset": "orange", "goal": "green", "gave_up": "gray", "failed": "red"}
 PLAYER_TITLES = {"hole": "Hole", "reset": "No progress", "goal": "Goal!", "gave_up": "Time is up"}

@@ -15,11 +15,11 @@ import threading
 from collections.abc import Callable
 from pathlib import Path
 
+from labyrinth_core.demos.gamefile import GameFile, GameMeta
+from labyrinth_core.demos.store import DemoEntry, DemoStore, Listing
 from labyrinth_core.errors import GameFileError
 from labyrinth_core.sim.game import Game
-from labyrinth_core.demos.gamefile import GameFile, GameMeta
 from labyrinth_core.sim.maze import Maze
-from labyrinth_core.demos.store import DemoEntry, DemoStore, Listing
 
 log = logging.getLogger(__name__)
 Listener = Callable[[str], None]

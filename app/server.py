@@ -13,16 +13,15 @@ import threading
 from pathlib import Path
 from typing import Any
 
-from labyrinth_core.demos.store import DemoStore, default_demos_dir
-from labyrinth_core.errors import LabyrinthError
-from labyrinth_core.viz.replay import default_replays_dir
-
+from app import origin
 from app.board.view import app_camera
 from app.config import AppConfig
-from app import origin
 from app.mazes import MazeCatalog
 from app.recording import DemoLibrary
 from app.tab import Tab
+from labyrinth_core.demos.store import DemoStore, default_demos_dir
+from labyrinth_core.errors import LabyrinthError
+from labyrinth_core.viz.replay import default_replays_dir
 
 log = logging.getLogger(__name__)
 

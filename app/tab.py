@@ -16,9 +16,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-from labyrinth_core.errors import LabyrinthError
-from labyrinth_core.sim.maze import Maze
-
 from app.board.view import BoardView
 from app.mazes import MazeCatalog
 from app.play.feature import PlayFeature
@@ -27,6 +24,8 @@ from app.recording import DemoLibrary
 from app.replay.feature import ReplayFeature
 from app.segmentation.feature import SegmentationFeature
 from app.watch.feature import WatchFeature
+from labyrinth_core.errors import LabyrinthError
+from labyrinth_core.sim.maze import Maze
 
 log = logging.getLogger(__name__)
 FRAME_HZ = 60

@@ -9,7 +9,6 @@ from labyrinth_core.demos.store import DemoStore
 from labyrinth_core.policies import RandomPolicy
 from labyrinth_core.sim.game import Game, GameRules, run_game
 from labyrinth_core.sim.maze import Maze
-
 from tests.helpers import MEDIUM
 
 

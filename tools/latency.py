@@ -130,9 +130,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--width", type=int, default=1280, help="browser window width (default: %(default)s)")
     parser.add_argument("--height", type=int, default=800, help="browser window height (default: %(default)s)")
     args = parser.parse_args(argv)
-    from tools.browser import browser, chromium_path, open_app
     from app.config import AppConfig
     from app.server import LabyrinthApp
+    from tools.browser import browser, chromium_path, open_app
 
     if chromium_path() is None:
         print("labyrinth: error: chromium is not installed (apt-get install -y chromium)", file=sys.stderr)

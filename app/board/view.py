@@ -14,10 +14,9 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
+from app.board.tilt import DragTilt
 from labyrinth_core.sim.maze import Maze
 from labyrinth_core.viz.scene import BoardScene, add_marked_path, add_marker, build_board_scene, set_board_pose
-
-from app.board.tilt import DragTilt
 
 FALL_MARK = (214, 48, 49)
 RESET_MARK = (230, 126, 34)

@@ -11,12 +11,11 @@ import logging
 import time
 from typing import TYPE_CHECKING
 
-from labyrinth_core.errors import LabyrinthError, one_line
-from labyrinth_core.sim.notices import describe_result
-
 from app.notices import PLAYER_TITLES, tell
 from app.play.panel import PlayPanel
 from app.play.session import Phase, PlaySession, player_id
+from labyrinth_core.errors import LabyrinthError, one_line
+from labyrinth_core.sim.notices import describe_result
 
 if TYPE_CHECKING:
     from app.tab import GuiClock, Tab

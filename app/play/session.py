@@ -13,14 +13,13 @@ import threading
 from dataclasses import dataclass
 from enum import Enum
 
+from app.mazes import shared_progress
+from app.pacing import WallClockPacer
 from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.sim.game import Event, Game, GameResult, GameRules
 from labyrinth_core.sim.maze import Maze
 from labyrinth_core.sim.notices import PLAYER, Notice, game_notices
 from labyrinth_core.sim.physics import PhysicsConfig
-
-from app.mazes import shared_progress
-from app.pacing import WallClockPacer
 
 MAX_NAME_LENGTH = 40  # what the game file's `human:` player pattern allows
 _NAME_CHARS = re.compile(r"^[A-Za-z0-9 _.\-]+$")

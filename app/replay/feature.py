@@ -6,14 +6,13 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from labyrinth_core.demos.store import DemoEntry
-from labyrinth_core.errors import LabyrinthError
-from labyrinth_core.viz.replay import write_replay_html
-
 from app.demo_labels import player_name
 from app.replay.panel import DemosPanel
 from app.replay.playback import Playback, ReplayFrame
 from app.text import escape_markdown
+from labyrinth_core.demos.store import DemoEntry
+from labyrinth_core.errors import LabyrinthError
+from labyrinth_core.viz.replay import write_replay_html
 
 if TYPE_CHECKING:
     from app.tab import GuiClock, Tab

@@ -7,12 +7,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
-from labyrinth_core.demos.store import BadFile, DemoEntry
-
 from app.demo_labels import outcome, played_at, player_name
 from app.gui import from_user, parse_speed, speed_label
 from app.replay.playback import SPEEDS
 from app.text import escape_markdown
+from labyrinth_core.demos.store import BadFile, DemoEntry
 
 if TYPE_CHECKING:
     from app.replay.feature import ReplayFeature

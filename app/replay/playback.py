@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from labyrinth_core.sim.game import Event
 from labyrinth_core.demos.gamefile import GameFile
+from labyrinth_core.sim.game import Event
 
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0)
 

@@ -9,14 +9,13 @@ from __future__ import annotations
 import threading
 from typing import TYPE_CHECKING
 
+from app.segmentation.overlay import SegmentationOverlay
+from app.segmentation.panel import SegmentationPanel
+from app.segmentation.report import figure3_image, instances_table, legend_html, summary_text
 from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.segmentation import Segmentation, segment_game
 from labyrinth_core.viz.overlay import overlay_data
-
-from app.segmentation.overlay import SegmentationOverlay
-from app.segmentation.panel import SegmentationPanel
-from app.segmentation.report import figure3_image, instances_table, legend_html, summary_text
 
 if TYPE_CHECKING:
     from app.tab import Tab

@@ -14,11 +14,10 @@ from typing import Any
 
 import numpy as np
 
+from app.board.shapes import at_height, hex_rgb, polyline_segments, symbol_segments
 from labyrinth_core.segmentation.primitives import PrimitiveType
 from labyrinth_core.viz.figure3 import CONTACT, RAW
 from labyrinth_core.viz.scene import BoardScene
-
-from app.board.shapes import at_height, hex_rgb, polyline_segments, symbol_segments
 
 LAYERS = ("trajectory", "contacts", "starts", "subgoals")
 # heights above the playing surface (m): over the marked path (0.6 mm) and the fall marks (0.9 mm)

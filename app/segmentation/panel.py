@@ -12,12 +12,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from labyrinth_core.demos.store import DemoEntry
-
 from app.demo_labels import outcome, player_name
 from app.gui import from_user
 from app.segmentation.overlay import LAYERS
 from app.text import escape_markdown
+from labyrinth_core.demos.store import DemoEntry
 
 if TYPE_CHECKING:
     from app.segmentation.feature import SegmentationFeature

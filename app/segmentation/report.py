@@ -9,13 +9,12 @@ from typing import Any
 
 import numpy as np
 
+from app.board.shapes import SVG_SYMBOL, svg_icon
+from app.text import escape_markdown
 from labyrinth_core.segmentation import Segmentation
 from labyrinth_core.segmentation.primitives import PrimitiveType
 from labyrinth_core.sim.maze import Maze
 from labyrinth_core.viz.figure3 import CONTACT, RAW, figure3
-
-from app.board.shapes import SVG_SYMBOL, svg_icon
-from app.text import escape_markdown
 
 # The order of the paper's legend.
 LEGEND_ORDER = (

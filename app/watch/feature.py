@@ -12,14 +12,13 @@ import threading
 import time
 from typing import TYPE_CHECKING
 
-from labyrinth_core.demos.store import DemoEntry
-from labyrinth_core.errors import LabyrinthError
-
 from app.notices import AGENT_TITLES, tell
 from app.text import escape_markdown
 from app.watch.marks import AgentMarks
 from app.watch.panel import WatchPanel
 from app.watch.run import AgentBuilder, WatchChoice, WatchRun, choose_demos, watch_text
+from labyrinth_core.demos.store import DemoEntry
+from labyrinth_core.errors import LabyrinthError
 
 if TYPE_CHECKING:
     from app.tab import GuiClock, Tab

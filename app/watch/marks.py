@@ -14,11 +14,10 @@ from typing import Any
 
 import numpy as np
 
+from app.board.shapes import at_height, hex_rgb, ring_segments
 from labyrinth_core.learning.live import AgentFrame
 from labyrinth_core.viz.figure3 import COLOURS
 from labyrinth_core.viz.scene import BoardScene
-
-from app.board.shapes import at_height, hex_rgb, ring_segments
 
 MEMORY_RGB = (120, 120, 120)
 Z_MEMORY, Z_USED, Z_SUBGOAL = 0.0011, 0.0013, 0.0017

@@ -9,11 +9,10 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from labyrinth_core.demos.store import DemoEntry
-
 from app.gui import from_user, parse_speed, speed_label
 from app.text import escape_markdown
 from app.watch.run import WATCH_SPEEDS, WatchChoice
+from labyrinth_core.demos.store import DemoEntry
 
 if TYPE_CHECKING:
     from app.watch.feature import WatchFeature

@@ -16,6 +16,11 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from app.gui import speed_label
+from app.mazes import shared_progress
+from app.pacing import WallClockPacer
+from app.recording import DemoLibrary
+from app.text import escape_markdown
 from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.learning.agent import PrimitiveAgent
 from labyrinth_core.learning.build import LearningError, agent_from_games, pick_demos
@@ -23,12 +28,6 @@ from labyrinth_core.learning.live import AgentFrame, AgentRun
 from labyrinth_core.sim.game import GameResult
 from labyrinth_core.sim.maze import Maze
 from labyrinth_core.sim.notices import Notice, describe_result
-
-from app.gui import speed_label
-from app.text import escape_markdown
-from app.mazes import shared_progress
-from app.pacing import WallClockPacer
-from app.recording import DemoLibrary
 
 WATCH_SPEEDS = (1.0, 2.0, 4.0)
 

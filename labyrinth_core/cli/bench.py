@@ -14,8 +14,15 @@ import sys
 from ..demos.store import BadFile
 from ..errors import LabyrinthError
 from .options import (
+    MAZE_HELP,
+    add_demos_dir,
+    add_json,
+    add_maze,
+    add_seed,
     command_group,
-    MAZE_HELP, add_demos_dir, add_json, add_maze, add_seed, print_json, print_skipped, require_at_least_one,
+    print_json,
+    print_skipped,
+    require_at_least_one,
 )
 
 SIM_DESCRIPTION = (

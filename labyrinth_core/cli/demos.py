@@ -10,16 +10,24 @@ from pathlib import Path
 
 import numpy as np
 
+from ..demos.gamefile import load_game
+from ..demos.store import BadFile, DemoEntry, DemoStore
 from ..errors import GameFileError, LabyrinthError
 from ..sim.game import Event
-from ..demos.gamefile import load_game
 from ..sim.maze import Maze, builtin_maze_names, load_maze
-from ..demos.store import BadFile, DemoEntry, DemoStore
 from .open_game import asking_for_maze, maze_of, open_game
 from .options import (
+    MAZE_HELP,
+    add_demos_dir,
+    add_json,
+    add_maze,
+    check_output,
     command_group,
-    MAZE_HELP, add_demos_dir, add_json, add_maze, check_output, default_demos_help, picture_file, print_json,
-    print_skipped, writing,
+    default_demos_help,
+    picture_file,
+    print_json,
+    print_skipped,
+    writing,
 )
 
 VALIDATE_HINT = "run `labyrinth demos validate` for why"

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..sim.maze import builtin_maze_names, load_maze
-from .options import command_group, add_json, check_output, picture_file, print_json, writing
+from .options import add_json, check_output, command_group, picture_file, print_json, writing
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:

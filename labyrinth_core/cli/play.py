@@ -6,8 +6,8 @@ import argparse
 import math
 
 from ..errors import LabyrinthError
-from ..sim.game import GameRules, run_game
 from ..policies import make_policy, policy_help
+from ..sim.game import GameRules, run_game
 from ..sim.maze import load_maze
 from .options import MAZE_HELP, add_json, add_maze, add_seed, check_output, print_json, print_skipped
 

@@ -6,13 +6,23 @@ import argparse
 import math
 from pathlib import Path
 
+from ..demos.store import DemoStore
 from ..errors import LabyrinthError
 from ..sim.maze import load_maze
-from ..demos.store import DemoStore
 from .open_game import open_game
 from .options import (
-    MAZE_HELP, add_demos_dir, add_json, add_maze, add_seed, check_output, default_demos_help, file_on_the_path,
-    picture_file, print_json, print_skipped, writing,
+    MAZE_HELP,
+    add_demos_dir,
+    add_json,
+    add_maze,
+    add_seed,
+    check_output,
+    default_demos_help,
+    file_on_the_path,
+    picture_file,
+    print_json,
+    print_skipped,
+    writing,
 )
 
 

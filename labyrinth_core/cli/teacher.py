@@ -20,15 +20,22 @@ from datetime import datetime, timedelta, timezone
 import numpy as np
 from tqdm import tqdm
 
-from ..errors import LabyrinthError
-from ..sim.game import Game, run_game
 from ..demos.gamefile import GameMeta, IntentSpan
-from ..sim.maze import Maze, load_maze
-from ..sim.progress import PathProgress
 from ..demos.store import DemoStore
 from ..demos.teacher import Teacher
+from ..errors import LabyrinthError
+from ..sim.game import Game, run_game
+from ..sim.maze import Maze, load_maze
+from ..sim.progress import PathProgress
 from .options import (
-    MAZE_HELP, add_demos_dir, add_json, add_maze, add_seed, default_demos_help, print_json, require_at_least_one,
+    MAZE_HELP,
+    add_demos_dir,
+    add_json,
+    add_maze,
+    add_seed,
+    default_demos_help,
+    print_json,
+    require_at_least_one,
 )
 
 # Teacher games are synthetic: they carry this fixed time (plus the attempt number in seconds)

@@ -30,13 +30,13 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints, ValidationError, field_validator, model_validator
 
-from .atomic import atomic_output
 from ..errors import GameFileError, GameFileExistsError, one_line
 from ..files import read_regular_file
-from ..strict_json import parse_json
 from ..sim.game import Event, Game, GameResult, GameRules
 from ..sim.maze import MAX_FIELD_SIDE, Maze
 from ..sim.physics import PhysicsConfig
+from ..strict_json import parse_json
+from .atomic import atomic_output
 
 GAME_FORMAT_VERSION = 1
 ARRAY_SHAPES: dict[str, tuple[int, ...]] = {

@@ -21,8 +21,8 @@ from typing import NamedTuple
 from ..errors import GameFileError, GameFileExistsError, MazeError, one_line
 from ..files import read_regular_file
 from ..sim.game import Game
-from .gamefile import MAX_FILE_BYTES, GameFile, GameMeta, load_game, safe_id, save_game
 from ..sim.maze import Maze, builtin_maze_names, load_maze
+from .gamefile import MAX_FILE_BYTES, GameFile, GameMeta, load_game, safe_id, save_game
 
 # Matched with fullmatch: `$` also matches before a trailing newline.
 ID_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,79}")

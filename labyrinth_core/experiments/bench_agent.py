@@ -7,12 +7,12 @@ import time
 
 import numpy as np
 
-from ..sim.maze import Maze
-from ..segmentation.primitives import PrimitiveInstance
 from ..learning.agent import PrimitiveAgent
 from ..learning.config import LearnerConfig
 from ..learning.memory import PrimitiveMemory
 from ..learning.subgoal import decide
+from ..segmentation.primitives import PrimitiveInstance
+from ..sim.maze import Maze
 
 
 def memory_of_size(instances: list[PrimitiveInstance], size: int, rng: np.random.Generator) -> PrimitiveMemory:
@@ -107,9 +107,9 @@ def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, 
     """The figures of `labyrinth bench agent`: selection_us, action_us, realtime_factor,
     practice_cost_ratio, and context
     (skipped_files: the database's unreadable files, each {path, reason})."""
-    from ..sim.maze import load_maze
     from ..demos.store import DemoStore
     from ..learning.build import agent_from_instances, database_listing, observed_instances, pick_demos
+    from ..sim.maze import load_maze
 
     maze = load_maze(maze_name)
     store = DemoStore(demos_dir)

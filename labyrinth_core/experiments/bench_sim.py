@@ -28,9 +28,9 @@ class _SingleRun:
     """BoardSim driven through the Policy protocol by a constant policy; a fall restarts the ball."""
 
     def __init__(self, maze: Maze, command: tuple[float, float], timer: Callable[[], float]) -> None:
+        from ..policies.basic import ConstantPolicy
         from ..sim.game import Observation
         from ..sim.physics import BoardSim
-        from ..policies.basic import ConstantPolicy
 
         self.sim = BoardSim(maze)
         self.policy = ConstantPolicy(*command)
@@ -61,8 +61,8 @@ class _GameRun:
     """The whole game protocol (rules, recording) around the single board, as `run_game` plays it."""
 
     def __init__(self, maze: Maze, command: tuple[float, float], timer: Callable[[], float]) -> None:
-        from ..sim.game import Game, GameRules
         from ..policies.basic import ConstantPolicy
+        from ..sim.game import Game, GameRules
 
         self.game = Game(maze, GameRules(max_game_seconds=1e9))  # never given up: the clock is not the point
         self.policy = ConstantPolicy(*command)
@@ -97,8 +97,8 @@ class _BatchedRun:
     def __init__(
         self, maze: Maze, n_boards: int, seed: int, balls_per_space: int | None, timer: Callable[[], float]
     ) -> None:
-        from ..sim.batched import BatchedBoardSim
         from ..policies.basic import MAX_TILT, RandomPolicy
+        from ..sim.batched import BatchedBoardSim
 
         kw = {} if balls_per_space is None else {"balls_per_space": balls_per_space}
         self.sim = BatchedBoardSim(maze, n_boards, **kw)

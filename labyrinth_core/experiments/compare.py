@@ -34,9 +34,9 @@ from .executors import Executor
 from .trials import ExperimentError, TrialFolder, run_trials, trial_seeds
 
 if TYPE_CHECKING:
-    from .practice import PracticeConfig
     from ..learning.direct.cells import StateCells
     from ..learning.direct.observed import Transitions
+    from .practice import PracticeConfig
 
 PAPER_LEARNERS = ["direct", "direct-observed", "primitives", "primitives2"]
 

@@ -25,11 +25,11 @@ from typing import NamedTuple
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from ..demos.store import BadFile, DemoEntry, inputs_fingerprint
+from ..learning.config import LearnerConfig
 from ..sim.game import GameResult, GameRules
 from ..sim.physics import PhysicsConfig
-from ..learning.config import LearnerConfig
 from ..strict_json import dumps_json
-from ..demos.store import BadFile, DemoEntry, inputs_fingerprint
 from .executors import Executor
 from .trials import ExperimentError, TrialFolder, run_trials, trial_seeds
 
@@ -105,10 +105,10 @@ def worker_context(cfg: ObserveConfig) -> dict:
     """The maze, demonstration database and path progress of `cfg` (any config with maze, demos_dir,
     player and fingerprint()), made once per worker process."""
     if _WORKER.get("key") != cfg.fingerprint():
+        from ..demos.store import DemoStore
         from ..learning.build import database
         from ..sim.maze import load_maze
         from ..sim.progress import PathProgress
-        from ..demos.store import DemoStore
 
         maze = load_maze(cfg.maze)
         store = DemoStore(cfg.demos_dir)
@@ -198,9 +198,9 @@ def open_experiment(cfg, out: Path, jobs: int, fresh: bool,
     """The database of `cfg` (any experiment config with maze, demos, demos_dir, player and
     fingerprint()) checked against its demos and jobs, the files skipped, and its results folder,
     whose trial files must fit `record`."""
+    from ..demos.store import DemoStore
     from ..learning.build import database_listing
     from ..sim.maze import load_maze
-    from ..demos.store import DemoStore
 
     maze = load_maze(cfg.maze)
     entries, skipped = database_listing(DemoStore(cfg.demos_dir), maze, cfg.player)

@@ -27,10 +27,10 @@ from typing import Protocol
 import numpy as np
 
 from ..errors import PolicyError
+from ..segmentation.primitives import PrimitiveInstance, PrimitiveType
 from ..sim.game import Observation
 from ..sim.maze import Maze
 from ..sim.physics import PhysicsConfig
-from ..segmentation.primitives import PrimitiveInstance, PrimitiveType
 from ..sim.progress import PathProgress
 from .actions import ActionGenerator, primitive_frame
 from .config import LearnerConfig

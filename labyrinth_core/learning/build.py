@@ -8,13 +8,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..errors import LabyrinthError
 from ..demos.gamefile import GameFile
+from ..demos.store import DemoEntry, DemoStore, Listing
+from ..errors import LabyrinthError
+from ..segmentation.primitives import PrimitiveInstance
 from ..sim.maze import Maze
 from ..sim.physics import PhysicsConfig
-from ..segmentation.primitives import PrimitiveInstance
 from ..sim.progress import PathProgress
-from ..demos.store import DemoEntry, DemoStore, Listing
 from .agent import PrimitiveAgent
 from .config import LearnerConfig
 from .pieces import continuations, straight_pieces

@@ -13,8 +13,8 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from ..sim.geometry import point_segment_distance
 from ..segmentation.primitives import PrimitiveInstance, PrimitiveType
+from ..sim.geometry import point_segment_distance
 
 KEEP_WHOLE = (PrimitiveType.CORNER,)  # settling in a corner moves the ball a few millimetres: never split
 

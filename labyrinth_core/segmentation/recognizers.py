@@ -26,9 +26,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from .primitives import PrimitiveType
 from .events import Contacts, DetectorConfig, Track
 from .pieces import Piece
+from .primitives import PrimitiveType
 from .walls import WallSet
 
 

@@ -18,12 +18,12 @@ from typing import Any
 
 import numpy as np
 
-from ..sim.game import Event
 from ..demos.gamefile import GameFile
+from ..sim.game import Event
 from ..sim.maze import Maze, load_maze
-from .primitives import PrimitiveInstance, PrimitiveType, game_states
 from .events import ContactInterval, CriticalEvent, Track, detect_contacts, true_runs
 from .pieces import Piece, build_pieces
+from .primitives import PrimitiveInstance, PrimitiveType, game_states
 from .recognizers import RECOGNIZERS, Claim, Context, SegmenterConfig, guide_ok
 from .walls import WallSet
 

@@ -35,8 +35,8 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ..demos.gamefile import GameFile
 from ..sim.maze import Maze
-from .primitives import PrimitiveType
 from .noise import observe_with_noise
+from .primitives import PrimitiveType
 from .recognizers import SegmenterConfig
 from .segmenter import KINDS, Segmentation, segment_game
 from .walls import WallSet

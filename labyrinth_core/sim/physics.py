@@ -27,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import pymunk
-from pymunk._chipmunk_cffi import lib as _cp
 from pydantic import BaseModel, ConfigDict, Field
+from pymunk._chipmunk_cffi import lib as _cp
 
 from .maze import Maze
 

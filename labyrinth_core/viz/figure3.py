@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .maze_picture import draw_maze, plt, save_figure
-from ..sim.maze import Maze
 from ..segmentation.primitives import SYMBOLS, PrimitiveType
 from ..segmentation.segmenter import Segmentation
+from ..sim.maze import Maze
+from .maze_picture import draw_maze, plt, save_figure
 
 COLOURS = {
     PrimitiveType.ROLL_TO_CORNER: "#d62728",

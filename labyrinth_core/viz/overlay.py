@@ -16,10 +16,10 @@ from typing import Any
 import numpy as np
 
 from ..demos.gamefile import GameFile
-from ..sim.maze import Maze
 from ..segmentation.primitives import SYMBOLS, PrimitiveType
-from .figure3 import COLOURS
 from ..segmentation.segmenter import Segmentation, segment_game
+from ..sim.maze import Maze
+from .figure3 import COLOURS
 
 # Plain-text names of the paper's symbols (the matplotlib markers are in primitives.SYMBOLS).
 SYMBOL_NAMES = {"o": "circle", "s": "square", "D": "diamond", "*": "star", "x": "cross"}

@@ -18,11 +18,11 @@ from pathlib import Path
 import numpy as np
 
 from ..demos.atomic import atomic_write_bytes
+from ..demos.gamefile import GameFile
 from ..errors import LabyrinthError
 from ..sim.game import Event
-from ..demos.gamefile import GameFile
 from ..sim.maze import Maze
-from .scene import board_camera, build_board_scene, set_board_pose, add_marker
+from .scene import add_marker, board_camera, build_board_scene, set_board_pose
 
 HOLE_MARK = (200, 30, 30)
 RESET_MARK = (230, 120, 20)

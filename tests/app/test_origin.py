@@ -16,7 +16,6 @@ import pytest
 from labyrinth_core.errors import LabyrinthError
 
 
-
 def request(port: int, host: str | None, origin: str | None = None, websocket: bool = True,
             extra: tuple[str, ...] = ()) -> tuple[int, bytes]:
     """Send one raw HTTP request to 127.0.0.1:`port`; the status code and the head of the answer."""

@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 
 from labyrinth_core import BoardState, Event, Game, GameRules, load_maze
-from labyrinth_core.errors import GameFileError
 from labyrinth_core.demos.gamefile import (
     GAME_FORMAT_VERSION,
     GameMeta,
@@ -21,6 +20,7 @@ from labyrinth_core.demos.gamefile import (
     load_game,
     save_game,
 )
+from labyrinth_core.errors import GameFileError
 
 CREATED = "2025-01-31T12:00:00+00:00"
 

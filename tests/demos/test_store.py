@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from labyrinth_core import GameRules, load_maze, run_game
-from labyrinth_core.errors import GameFileError
 from labyrinth_core.demos.gamefile import GameMeta, save_game
-from labyrinth_core.policies import ConstantPolicy, RandomPolicy
 from labyrinth_core.demos.store import DemoStore, default_demos_dir, player_matches
+from labyrinth_core.errors import GameFileError
+from labyrinth_core.policies import ConstantPolicy, RandomPolicy
 
 CREATED = "2025-01-31T12:00:00+00:00"
 SHORT = GameRules(max_game_seconds=5)

@@ -12,16 +12,15 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from labyrinth_core.demos import teacher as teacher_module
 from labyrinth_core.cli.main import main
 from labyrinth_core.cli.teacher import TEACHER_EPOCH, game_seed
-from labyrinth_core.sim.game import Game, run_game
+from labyrinth_core.demos import teacher as teacher_module
 from labyrinth_core.demos.gamefile import load_game
-from labyrinth_core.sim.geometry import point_segment_distance
-from labyrinth_core.sim.maze import DEFAULT_MAZE
 from labyrinth_core.demos.store import DemoStore, default_demos_dir
 from labyrinth_core.demos.teacher import LABELS, Teacher, plan_legs
-
+from labyrinth_core.sim.game import Game, run_game
+from labyrinth_core.sim.geometry import point_segment_distance
+from labyrinth_core.sim.maze import DEFAULT_MAZE
 from tests.helpers import MEDIUM
 
 

@@ -10,15 +10,14 @@ import numpy as np
 import pytest
 
 from labyrinth_core.cli.main import main
-from labyrinth_core.errors import LabyrinthError, PolicyError
-from labyrinth_core.sim.game import Game, GameRules, Observation, run_game
 from labyrinth_core.demos.gamefile import GameFile
+from labyrinth_core.errors import LabyrinthError, PolicyError
 from labyrinth_core.learning.build import agent_from_games, observed_instances
 from labyrinth_core.learning.pieces import continuations, split_instance
-from labyrinth_core.sim.maze import load_maze
 from labyrinth_core.policies import make_policy
 from labyrinth_core.segmentation.primitives import PrimitiveInstance, PrimitiveType
-
+from labyrinth_core.sim.game import Game, GameRules, Observation, run_game
+from labyrinth_core.sim.maze import load_maze
 from tests.helpers import MEDIUM
 
 

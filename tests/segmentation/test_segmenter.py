@@ -8,15 +8,14 @@ import numpy as np
 import pytest
 
 from labyrinth_core import BoardState, Game, GameRules
-from labyrinth_core.sim.game import Event
-from labyrinth_core.sim.maze import Maze
 from labyrinth_core.policies import RandomPolicy
-from labyrinth_core.segmentation.primitives import PrimitiveType as P
 from labyrinth_core.segmentation import SegmenterConfig, observe_with_noise, segment_game
 from labyrinth_core.segmentation.events import Track, detect_contacts
 from labyrinth_core.segmentation.noise import estimate_noise, finite_difference_velocity, run_bounds
+from labyrinth_core.segmentation.primitives import PrimitiveType as P
 from labyrinth_core.segmentation.walls import WallSet
-
+from labyrinth_core.sim.game import Event
+from labyrinth_core.sim.maze import Maze
 from tests.helpers import BOX, MEDIUM, ON_WALL, R
 
 CFG = SegmenterConfig()

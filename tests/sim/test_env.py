@@ -14,7 +14,6 @@ from gymnasium.utils.env_checker import check_env
 from labyrinth_core.sim.env import ENV_ID, REWARD_HOLE, LabyrinthEnv, step_reward
 from labyrinth_core.sim.game import Event, GameRules
 from labyrinth_core.sim.physics import BoardState
-
 from tests.helpers import corridor
 
 

@@ -7,12 +7,11 @@ import math
 import numpy as np
 import pytest
 
+from labyrinth_core.policies import ConstantPolicy, make_policy
 from labyrinth_core.sim.game import Event, Game, GameRules, run_game
 from labyrinth_core.sim.maze import Maze, load_maze
 from labyrinth_core.sim.physics import BoardState
-from labyrinth_core.policies import ConstantPolicy, make_policy
 from labyrinth_core.sim.progress import PathProgress
-
 from tests.helpers import CORRIDOR_HOLE, corridor
 
 

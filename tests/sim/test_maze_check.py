@@ -7,10 +7,10 @@ import json
 
 import pytest
 
-from tools.brio_import import CORRECTIONS
 from labyrinth_core.cli.main import main
 from labyrinth_core.sim.maze import Maze, builtin_maze_names, load_maze
 from labyrinth_core.sim.maze_check import passage_blockages
+from tools.brio_import import CORRECTIONS
 
 BALL = 0.0127
 T = 0.005  # wall thickness

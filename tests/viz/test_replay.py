@@ -12,8 +12,8 @@ import pytest
 import zstandard
 
 from labyrinth_core import Event, load_maze
-from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.demos.gamefile import GameMeta, load_game, save_game
+from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.viz.replay import replay_frames, write_replay_html
 from labyrinth_core.viz.scene import tilt_wxyz, wall_mesh
 
