@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import PolicyError
 from ..sim.maze import DEFAULT_MAZE, load_maze
+from ..sim.physics import PhysicsConfig
 from ..demos.store import BadFile, DemoStore
 
 KEYS = ("k", "seed", "demos", "maze", "dir")
@@ -56,7 +57,10 @@ def make_agent_policy(args: str):  # noqa: ANN201 - a Policy
         entries = pick_demos(usable, k, np.random.default_rng(seed))
         ids = [e.id for e in entries]
         games = [store.load(e.id, maze) for e in entries]
-    agent = agent_from_games(maze, games, name="agent:observe")
+    # A policy is made from its spec alone, before any game exists, so it cannot know the game's
+    # physics; the games it is made for (`labyrinth play`, `run_game`) run on the default
+    # PhysicsConfig, so that is the agent's, said here rather than left to the agent's own default.
+    agent = agent_from_games(maze, games, name="agent:observe", physics=PhysicsConfig())
     agent.check_start = True
     agent.skipped_files = skipped
     return agent
