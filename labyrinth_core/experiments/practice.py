@@ -39,6 +39,7 @@ from ..learning.practice.config import PracticeLearnerConfig, RewardConfig
 from ..sim.game import GameResult, GameRules
 from ..sim.physics import PhysicsConfig
 from ..strict_json import dumps_json
+from .executors import Executor
 from .observe import UNCAPPED_GAME_SECONDS, GameRecord, open_experiment, play_test_games, trial_agent, worker_context
 from .trials import ExperimentError, run_trials, trial_seeds
 
@@ -194,8 +195,10 @@ DrawFigures = Callable[[PracticeConfig, dict, Path], None]
 
 
 def run_practice(cfg: PracticeConfig, out: str | Path, jobs: int = 2, progress: bool = True, fresh: bool = False,
-                 log: Callable[[str], None] = print, draw: DrawFigures | None = None) -> dict:
-    """Run (or resume) the experiment into `out`, then `draw` its figures; returns the summary."""
+                 log: Callable[[str], None] = print, draw: DrawFigures | None = None,
+                 executor: Executor | None = None) -> dict:
+    """Run (or resume) the experiment into `out`, then `draw` its figures; returns the summary.
+    The units run on `executor` (default: `jobs` local processes)."""
     out = Path(out)
     entries, skipped, folder = open_experiment(cfg, out, jobs, fresh, PracticeRecord)
     fig_k = cfg.figure_demos if cfg.figure_demos in cfg.demos else max(cfg.demos)
@@ -223,7 +226,8 @@ def run_practice(cfg: PracticeConfig, out: str | Path, jobs: int = 2, progress: 
         folder.save(trial_name(rec["demos"], rec["trial"], rec["part"]), rec)
         records[(rec["demos"], rec["trial"], rec["part"])] = rec
 
-    run_trials(todo, functools.partial(run_part, cfg), keep, jobs=jobs, progress=progress, desc="practice units")
+    run_trials(todo, functools.partial(run_part, cfg), keep, jobs=jobs, progress=progress, desc="practice units",
+               executor=executor)
     summary = summarise(cfg, records, entries, skipped)
     folder.write_text("results.csv", results_csv(records))
     folder.write_text("summary.json", dumps_json(summary, indent=1) + "\n")

@@ -17,6 +17,8 @@ from ..demos.atomic import atomic_write_text
 from ..learning.config import LearnerConfig, MetricConfig
 from ..learning.practice.config import PracticeLearnerConfig
 from ..strict_json import dumps_json
+from .executors import Executor
+from .observe import UNCAPPED_GAME_SECONDS
 from .practice import Learner, PracticeConfig, run_practice
 from .trials import ExperimentError
 
@@ -35,6 +37,7 @@ class WeightsConfig(BaseModel):
     seed: int = 0
     player: str | None = None
     demos_dir: str | None = None
+    max_game_seconds: float = Field(UNCAPPED_GAME_SECONDS, gt=0, description="cap on a game's clock (s)")
     position: list[float] = Field(default_factory=lambda: [1.0, 10.0, 100.0, 1000.0], min_length=1)
     velocity: list[float] = Field(default_factory=lambda: [0.1, 1.0, 10.0, 100.0], min_length=1)
     tilt: list[float] = Field(default_factory=lambda: [0.1, 1.0, 10.0, 100.0], min_length=1)
@@ -52,7 +55,8 @@ class WeightsConfig(BaseModel):
     def practice_config(self, metric: MetricConfig) -> PracticeConfig:
         return PracticeConfig(maze=self.maze, demos=[self.demos], trials=self.trials, practice_games=self.practice_games,
                               test_games=self.test_games, q=self.q, seed=self.seed, player=self.player,
-                              demos_dir=self.demos_dir, figure_after=self.practice_games,  # no Figure-4 games here
+                              demos_dir=self.demos_dir, max_game_seconds=self.max_game_seconds,
+                              figure_after=self.practice_games,  # no Figure-4 games here
                               learner=self.learner.model_copy(update={"metric": metric}), practice=self.practice)
 
 
@@ -65,8 +69,10 @@ DrawWeights = Callable[[dict, Path], None]
 
 
 def run_weights(cfg: WeightsConfig, out: str | Path, jobs: int = 2, progress: bool = True, fresh: bool = False,
-                log: Callable[[str], None] = print, draw: DrawWeights | None = None) -> dict:
-    """Run (or resume) every weight setting into `out`, then `draw` Figure 6; returns the summary."""
+                log: Callable[[str], None] = print, draw: DrawWeights | None = None,
+                executor: Executor | None = None) -> dict:
+    """Run (or resume) every weight setting into `out`, then `draw` Figure 6; returns the summary.
+    Every setting's units run on `executor` (default: `jobs` local processes)."""
     out = Path(out)
     if any(v < 0 for dim in DIMENSIONS for v in getattr(cfg, dim)):
         raise ExperimentError("distance weights must be 0 or more")
@@ -78,7 +84,7 @@ def run_weights(cfg: WeightsConfig, out: str | Path, jobs: int = 2, progress: bo
         if folder not in done:
             log(f"weights: {dim} = {value:g} ({folder.name})")
             done[folder] = run_practice(cfg.practice_config(metric), folder, jobs=jobs, progress=progress,
-                                        fresh=fresh, log=log)
+                                        fresh=fresh, log=log, executor=executor)
         s = done[folder]
         teacher = s["teacher_mean_time"]
         by[dim][f"{value:g}"] = s["by_demos"][str(cfg.demos)]
@@ -91,6 +97,7 @@ def run_weights(cfg: WeightsConfig, out: str | Path, jobs: int = 2, progress: bo
         "capped_games": int(sum(s["capped_games"] for s in done.values())),
         "config": cfg.model_dump(mode="json"),
         "settings": {p.name: str(p.relative_to(out)) for p in done},
+        "skipped_files": next(iter(done.values()))["skipped_files"],  # every setting reads the same database
         "notes": "by_weight[dimension][value] holds the observe / tables / lwpr statistics of that setting, the "
                  "other weights at their defaults; std_time is over the trials' mean times",
     }
