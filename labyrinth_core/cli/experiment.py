@@ -1,16 +1,20 @@
-"""`labyrinth experiment observe`: the paper's experiments, each writing its table, summary and figures."""
+"""`labyrinth experiment`: the paper's experiments, each writing its table, summary and figures.
+
+`observe` and `compare` are here; `practice` and `weights` (learning from practice) in
+experiment_practice.py; the options they share in experiment_options.py."""
 
 from __future__ import annotations
 
 import argparse
-import math
-from pathlib import Path
 
-from ..demos.store import BadFile
 from ..errors import LabyrinthError
+from . import experiment_practice
+from .experiment_options import (
+    add_game_cap, add_learner, add_resume_and_output, add_run_options, demo_counts, experiment_errors, game_cap,
+    learner_config, report, results_folder,
+)
 from .options import (
-    add_executor, command_group, executor_of,
-    add_demos_dir, add_json, add_maze, add_seed, check_output, file_on_the_path, print_json, print_skipped,
+    add_demos_dir, add_executor, add_json, add_maze, add_seed, check_output, command_group, executor_of, print_json,
     require_at_least_one,
 )
 
@@ -37,73 +41,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     _add_observe_options(observe)
     observe.set_defaults(func=run_observe)
+    experiment_practice.add_commands(esub)
     _add_compare(esub)
-
-
-# -- checking types ------------------------------------------------------------------------
-def demo_counts(text: str) -> list[int]:
-    """`--demos`: '5' -> [5]; '1..5' -> [1, 2, 3, 4, 5]; '1,3,5' -> [1, 3, 5]."""
-    try:
-        out: list[int] = []
-        for part in text.split(","):
-            lo, sep, hi = part.strip().partition("..")
-            if sep:
-                a, b = int(lo), int(hi)
-                if b < a:
-                    raise LabyrinthError(f"--demos range {part.strip()!r} is empty: write the smaller number first, "
-                                         f"e.g. {b}..{a}")
-                out.extend(range(a, b + 1))
-            else:
-                out.append(int(lo))
-    except ValueError:
-        raise LabyrinthError(f"--demos takes a number, a range like 1..5, or a list like 1,3,5 (got {text!r})") from None
-    if any(k < 1 for k in out):
-        raise LabyrinthError(f"--demos must be at least 1 (got {text!r})")
-    return sorted(set(out))
-
-
-def results_folder(text: str) -> Path:
-    """`--out`: a folder, or a path where one can be made."""
-    out = Path(text)
-    if out.exists() and not out.is_dir():
-        raise LabyrinthError(f"--out {out} exists and is not a folder")
-    blocker = file_on_the_path(out)
-    if blocker is not None:
-        raise LabyrinthError(f"cannot create --out {out}: {blocker} is a file, not a folder")
-    return out
-
-
-def learner_config(text: str | None):  # noqa: ANN201 - LearnerConfig
-    """The default learner settings with the overrides of a JSON object (nested like LearnerConfig)."""
-    from pydantic import ValidationError
-
-    from ..learning.config import LearnerConfig
-    from ..strict_json import parse_json
-
-    if not text:
-        return LearnerConfig()
-    try:
-        update = parse_json(text)
-    except ValueError as exc:  # any failure, deep nesting and overlong numbers included
-        raise LabyrinthError(f"--learner is not valid JSON: {exc}") from None
-    if not isinstance(update, dict):
-        raise LabyrinthError("--learner must be a JSON object, e.g. '{\"metric\": {\"position\": 50}}'")
-    base = LearnerConfig().model_dump()
-
-    def merge(into: dict, new: dict) -> None:
-        for key, value in new.items():
-            if isinstance(value, dict) and isinstance(into.get(key), dict):
-                merge(into[key], value)
-            else:
-                into[key] = value
-
-    merge(base, update)
-    try:
-        return LearnerConfig.model_validate(base)
-    except ValidationError as err:
-        e = err.errors()[0]
-        loc = ".".join(str(x) for x in e["loc"])
-        raise LabyrinthError(f"--learner: {loc}: {e['msg']}") from None
 
 
 # -- experiment observe --------------------------------------------------------------------
@@ -114,28 +53,20 @@ def _add_observe_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--trials", type=int, default=30, help="random picks of demonstrations per k (default: %(default)s)")
     p.add_argument("--games", type=int, default=10, help="test games per trial (default: %(default)s)")
     add_seed(p, "seed of every pick and test game (default: %(default)s)")
-    p.add_argument("--out", type=results_folder, required=True, help="folder for the results (created; reused to resume)")
-    p.add_argument("--jobs", type=int, default=2, help="parallel worker processes (default: %(default)s)")
-    add_executor(p)
-    p.add_argument("--player", help="use only these demonstrations: a player id, a kind (teacher, human) or a prefix")
-    add_demos_dir(p, "demonstration database folder (default: the shipped demos/)")
+    add_run_options(p)
     p.add_argument("--figure-demos", type=int, default=3,
                    help="k whose first trial the Figure-4 picture shows (default: %(default)s, or the largest k)")
-    p.add_argument("--max-seconds", type=float, default=None,
-                   help="give a test game up when its clock reaches this (default: the protocol's 180 s)")
+    add_game_cap(p, "a test game")
     p.add_argument("--neighbours", type=int, default=None, help="N experiences per subgoal, 2..6 (default: 4)")
-    p.add_argument("--learner", metavar="JSON", default=None,
-                   help="override learner settings, e.g. '{\"metric\": {\"velocity\": 1}}' or, for the paper's plain "
-                   "memory lookup, '{\"subgoal\": {\"progress_window\": null}, \"failure_scale\": null}' "
-                   "(see labyrinth_core/learning/config.py)")
-    p.add_argument("--fresh", "--restart", action="store_true", help="discard finished trials in --out and start again")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    add_json(p, "print summary.json instead of the table")
+    add_learner(p)
+    p.add_argument("--failure-avoidance", action="store_true",
+                   help="keep the learner's within-game failure avoidance (its failure_scale): that is learning from "
+                   "practice, so by default the observation-only bars leave it off")
+    add_resume_and_output(p)
 
 
 def run_observe(args: argparse.Namespace) -> int:
-    from ..experiments.observe import ObserveConfig, TooFewDemonstrations, format_summary, run_experiment
-    from ..experiments.trials import ResumeRefused
+    from ..experiments.observe import ObserveConfig, format_summary, run_experiment
     from ..viz.observe_figures import draw_observe_figures
 
     require_at_least_one(args, "trials", "games", "jobs")
@@ -144,30 +75,17 @@ def run_observe(args: argparse.Namespace) -> int:
         if not 2 <= args.neighbours <= 6:
             raise LabyrinthError(f"--neighbours must be 2..6, got {args.neighbours}")
         learner = learner.model_copy(update={"subgoal": learner.subgoal.model_copy(update={"neighbours": args.neighbours})})
-    extra = {}
-    if args.max_seconds is not None:
-        if not 0 < args.max_seconds < math.inf:  # an endless cap never ends an agent's game that goes nowhere
-            raise LabyrinthError(f"--max-seconds must be a positive finite number, got {args.max_seconds}")
-        extra["max_game_seconds"] = args.max_seconds
+    cap = game_cap(args)
     check_output("--out", args.out, args.demos_dir)
     demos_dir = None if args.demos_dir is None else str(args.demos_dir)
     cfg = ObserveConfig(maze=args.maze, demos=args.demos, trials=args.trials, games=args.games,
                         seed=args.seed, player=args.player, demos_dir=demos_dir,
-                        figure_demos=max(1, args.figure_demos), learner=learner, **extra)
-    try:
+                        figure_demos=max(1, args.figure_demos), learner=learner,
+                        failure_avoidance=args.failure_avoidance, **cap)
+    with experiment_errors():
         summary = run_experiment(cfg, args.out, jobs=args.jobs, fresh=args.fresh, progress=not args.no_progress,
                                  draw=draw_observe_figures, executor=executor_of(args))
-    except TooFewDemonstrations as exc:
-        raise LabyrinthError(f"--demos goes up to {exc.wanted} but the database has {exc.available} usable games"
-                             ) from None
-    except ResumeRefused as exc:
-        raise LabyrinthError(f"{exc.problem}: use another --out, or --fresh to discard its trials") from None
-    print_skipped([BadFile.from_json(b) for b in summary["skipped_files"]])
-    if args.json:
-        print_json(summary)
-    else:
-        print(format_summary(summary))
-        print(f"wrote {args.out}/results.csv, summary.json, observe_bars.png, observe_games.png")
+    report(args, summary, format_summary(summary), "results.csv, summary.json, observe_bars.png, observe_games.png")
     return 0
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from labyrinth_core.cli.experiment import demo_counts
+from labyrinth_core.cli.experiment_options import demo_counts
 from labyrinth_core.cli.main import main
 from labyrinth_core.demos.store import default_demos_dir
 from labyrinth_core.errors import LabyrinthError

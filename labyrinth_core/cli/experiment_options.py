@@ -1,0 +1,192 @@
+"""The options and checks the paper's experiments (`experiment observe`, `practice`, `weights`, `compare`) share.
+
+Checking types raise `LabyrinthError`, so a mistake is one `labyrinth: error: ...` line naming
+its flag, before any work (see options.py). `experiment_errors` turns what a running experiment
+refuses (too few demonstrations, a folder made with other settings) into such a line too.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ..demos.store import BadFile
+from ..errors import LabyrinthError
+from .options import add_demos_dir, add_executor, add_json, file_on_the_path, print_json, print_skipped
+
+if TYPE_CHECKING:
+    from ..learning.config import LearnerConfig
+
+
+# -- checking types ------------------------------------------------------------------------
+def demo_counts(text: str) -> list[int]:
+    """`--demos`: '5' -> [5]; '1..5' -> [1, 2, 3, 4, 5]; '1,3,5' -> [1, 3, 5]."""
+    try:
+        out: list[int] = []
+        for part in text.split(","):
+            lo, sep, hi = part.strip().partition("..")
+            if sep:
+                a, b = int(lo), int(hi)
+                if b < a:
+                    raise LabyrinthError(f"--demos range {part.strip()!r} is empty: write the smaller number first, "
+                                         f"e.g. {b}..{a}")
+                out.extend(range(a, b + 1))
+            else:
+                out.append(int(lo))
+    except ValueError:
+        raise LabyrinthError(f"--demos takes a number, a range like 1..5, or a list like 1,3,5 (got {text!r})") from None
+    if any(k < 1 for k in out):
+        raise LabyrinthError(f"--demos must be at least 1 (got {text!r})")
+    return sorted(set(out))
+
+
+def results_folder(text: str) -> Path:
+    """`--out`: a folder, or a path where one can be made."""
+    out = Path(text)
+    if out.exists() and not out.is_dir():
+        raise LabyrinthError(f"--out {out} exists and is not a folder")
+    blocker = file_on_the_path(out)
+    if blocker is not None:
+        raise LabyrinthError(f"cannot create --out {out}: {blocker} is a file, not a folder")
+    return out
+
+
+def one_of(flag: str, names: Sequence[str]) -> Callable[[str], str]:
+    """A checking type for a flag that takes one of `names` (argparse's `choices` would print its usage block)."""
+
+    def check(text: str) -> str:
+        if text not in names:
+            raise LabyrinthError(f"{flag} takes {', '.join(names[:-1])} or {names[-1]} (got {text!r})")
+        return text
+
+    return check
+
+
+def distance_weights(flag: str) -> Callable[[str], list[float]]:
+    """A checking type for a comma-separated list of distance weights, each finite and 0 or more."""
+
+    def check(text: str) -> list[float]:
+        try:
+            values = [float(part) for part in text.split(",")]
+        except ValueError:
+            raise LabyrinthError(f"{flag} takes comma-separated weights, e.g. 1,10,100 (got {text!r})") from None
+        for v in values:
+            if not 0 <= v < math.inf:
+                raise LabyrinthError(f"{flag}: a distance weight must be a finite number, 0 or more (got {v:g})")
+        return values
+
+    return check
+
+
+def learner_config(text: str | None, base: LearnerConfig | None = None) -> LearnerConfig:
+    """`base` (default: the default learner settings) with the overrides of a JSON object (nested like LearnerConfig)."""
+    from pydantic import ValidationError
+
+    from ..learning.config import LearnerConfig
+    from ..strict_json import parse_json
+
+    base = base or LearnerConfig()
+    if not text:
+        return base
+    try:
+        update = parse_json(text)
+    except ValueError as exc:  # any failure, deep nesting and overlong numbers included
+        raise LabyrinthError(f"--learner is not valid JSON: {exc}") from None
+    if not isinstance(update, dict):
+        raise LabyrinthError("--learner must be a JSON object, e.g. '{\"metric\": {\"position\": 50}}'")
+    merged = base.model_dump()
+
+    def merge(into: dict, new: dict) -> None:
+        for key, value in new.items():
+            if isinstance(value, dict) and isinstance(into.get(key), dict):
+                merge(into[key], value)
+            else:
+                into[key] = value
+
+    merge(merged, update)
+    try:
+        return LearnerConfig.model_validate(merged)
+    except ValidationError as err:
+        e = err.errors()[0]
+        loc = ".".join(str(x) for x in e["loc"])
+        raise LabyrinthError(f"--learner: {loc}: {e['msg']}") from None
+
+
+# -- the shared options, in the order each experiment's --help lists them ---------------------
+def add_run_options(p: argparse.ArgumentParser) -> None:
+    """--out, --jobs, --executor/--ray-address, --player, --demos-dir: where the trials run and what they read."""
+    p.add_argument("--out", type=results_folder, required=True, help="folder for the results (created; reused to resume)")
+    p.add_argument("--jobs", type=int, default=2, help="parallel worker processes (default: %(default)s)")
+    add_executor(p)
+    p.add_argument("--player", help="use only these demonstrations: a player id, a kind (teacher, human) or a prefix")
+    add_demos_dir(p, "demonstration database folder (default: the shipped demos/)")
+
+
+def add_game_cap(p: argparse.ArgumentParser, games: str) -> None:
+    """`--max-seconds`: the experiments' cap on a game's clock, one no game should reach (see `game_cap`)."""
+    from ..experiments.observe import UNCAPPED_GAME_SECONDS
+
+    p.add_argument("--max-seconds", type=float, default=None,
+                   help=f"give {games} up when its clock reaches this (default: {UNCAPPED_GAME_SECONDS:,.0f} s, far "
+                   "above any game: the paper's games have no cap; summary.json counts the games that reached it)")
+
+
+def game_cap(args: argparse.Namespace) -> dict[str, float]:
+    """The config field `--max-seconds` sets (none: the config's own default)."""
+    if args.max_seconds is None:
+        return {}
+    if not 0 < args.max_seconds < math.inf:  # an endless cap never ends an agent's game that goes nowhere
+        raise LabyrinthError(f"--max-seconds must be a positive finite number, got {args.max_seconds}")
+    return {"max_game_seconds": args.max_seconds}
+
+
+def add_learner(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--learner", metavar="JSON", default=None,
+                   help="override learner settings, e.g. '{\"metric\": {\"velocity\": 1}}' or, for the paper's plain "
+                   "memory lookup, '{\"subgoal\": {\"progress_window\": null}, \"failure_scale\": null}' "
+                   "(see labyrinth_core/learning/config.py)")
+
+
+def add_resume_and_output(p: argparse.ArgumentParser) -> None:
+    """--fresh/--restart, --no-progress, --json: the last options of every resumable experiment."""
+    p.add_argument("--fresh", "--restart", action="store_true", help="discard finished trials in --out and start again")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_json(p, "print summary.json instead of the table")
+
+
+# -- running and reporting -----------------------------------------------------------------
+@contextmanager
+def experiment_errors() -> Iterator[None]:
+    """What a running experiment refuses, as one line naming the flag to change."""
+    from ..experiments.observe import TooFewDemonstrations
+    from ..experiments.trials import ResumeRefused
+
+    try:
+        yield
+    except TooFewDemonstrations as exc:
+        raise LabyrinthError(f"--demos goes up to {exc.wanted} but the database has {exc.available} usable games"
+                             ) from None
+    except ResumeRefused as exc:
+        raise LabyrinthError(f"{exc.problem}: use another --out, or --fresh to discard its trials") from None
+
+
+def progress_log(args: argparse.Namespace) -> Callable[[str], None]:
+    """Where an experiment's progress lines go: stdout beside the table, stderr when stdout is --json."""
+    if args.json:
+        return lambda line: print(line, file=sys.stderr)
+    return print
+
+
+def report(args: argparse.Namespace, summary: dict[str, Any], table: str, wrote: str) -> None:
+    """The skipped database files on stderr, then summary.json (--json) or the table and what was written."""
+    print_skipped([BadFile.from_json(b) for b in summary["skipped_files"]])
+    if args.json:
+        print_json(summary)
+    else:
+        print(table)
+        print(f"wrote {args.out}/{wrote}")

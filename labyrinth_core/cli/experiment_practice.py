@@ -1,0 +1,153 @@
+"""`labyrinth experiment practice` (Figure 5, Figure 4's bottom panel, the learning curve) and
+`labyrinth experiment weights` (Figure 6): learning from practice on the command line.
+
+Both wrap the library's experiments (experiments.practice, experiments.weights) as `experiment
+observe` wraps its own: every mistake is one line naming its flag, before any work.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from .experiment_options import (
+    add_game_cap, add_learner, add_resume_and_output, add_run_options, demo_counts, distance_weights,
+    experiment_errors, game_cap, learner_config, one_of, progress_log, report,
+)
+from .options import add_maze, add_seed, check_output, executor_of, require_at_least_one
+
+RESUME = ("run the same command again to resume (refused if the settings or the demonstrations changed; --fresh, or "
+          "its alias --restart, starts again).")
+
+PRACTICE_DESCRIPTION = (
+    "For each number of demonstrations k and each trial, pick k games at random (seeded: the same picks and test "
+    "games as `experiment observe`) and play the test games three ways: with the agent learned from observation "
+    "alone, and, for each --q learner, with a fresh agent of the same demonstrations after --practice-games games "
+    "of learning from practice (Q values on every experience; learning frozen in the test games). Writes "
+    "results.csv, summary.json, practice_bars.png (Figure 5), practice_curve.png (the learning curve) and, with "
+    "more than 30 practice games, practice_games.png (Figure 4 bottom: 10 games after 30 practice games from "
+    "--figure-demos observed games) into --out; prints mean ± std over the trials' means of the game time with "
+    "penalties, and hole falls per game, per k. Finished units are kept in --out/trials: " + RESUME
+)
+
+WEIGHTS_DESCRIPTION = (
+    "Figure 6: the distance weight on position, velocity and tilt each varied over its list, the others at their "
+    "defaults; for each setting, the practice experiment with --demos observed games (observation alone against "
+    "practice with each --q learner), in its own sub-folder of --out (the default weights run once for all three "
+    "panels). Writes summary.json and weights.png into --out; prints mean ± std over the trials' means of the game "
+    "time with penalties per setting. Finished units are kept in each setting's trials/: " + RESUME
+)
+
+
+def add_commands(esub: argparse._SubParsersAction) -> None:
+    practice = esub.add_parser(
+        "practice",
+        help="learning from practice with 1..5 demonstrations (Figure 5, Figure 4 bottom, the learning curve)",
+        description=PRACTICE_DESCRIPTION,
+    )
+    add_maze(practice, "built-in maze name or maze file (default: %(default)s)")
+    practice.add_argument("--demos", type=demo_counts, default="1..5",
+                          help="numbers of demonstrations: N, A..B or A,B,C (default: %(default)s)")
+    _add_practice_options(practice, "k")
+    add_run_options(practice)
+    practice.add_argument("--figure-demos", type=int, default=3,
+                          help="k whose first trial Figure 4's bottom panel shows (default: %(default)s, or the "
+                          "largest k)")
+    _add_finish(practice)
+    practice.set_defaults(func=run_practice_command)
+
+    weights = esub.add_parser(
+        "weights", help="the distance weights varied, before and after practice (Figure 6)",
+        description=WEIGHTS_DESCRIPTION,
+    )
+    add_maze(weights, "built-in maze name or maze file (default: %(default)s)")
+    weights.add_argument("--demos", type=int, default=5, help="observed games per trial (default: %(default)s)")
+    _add_practice_options(weights, "weight setting")
+    _add_weight_lists(weights)
+    add_run_options(weights)
+    _add_finish(weights)
+    weights.set_defaults(func=run_weights_command)
+
+
+def _add_practice_options(p: argparse.ArgumentParser, per: str) -> None:
+    """--trials, --practice-games, --test-games, --q, --scale, --reward, --seed."""
+    p.add_argument("--trials", type=int, default=30,
+                   help=f"random picks of demonstrations per {per} (default: %(default)s)")
+    p.add_argument("--practice-games", type=int, default=300,
+                   help="practice games per trial and learner (default: %(default)s)")
+    p.add_argument("--test-games", type=int, default=10,
+                   help="test games per trial, of observation alone and of each learner (learning frozen) "
+                   "(default: %(default)s)")
+    p.add_argument("--q", type=one_of("--q", ("tables", "lwpr", "both")), default="both", metavar="tables|lwpr|both",
+                   help="how each experience's Q is held: local tables, LWPR, or both side by side (default: "
+                   "%(default)s)")
+    p.add_argument("--scale", type=one_of("--scale", ("v1", "v2")), default="v2", metavar="v1|v2",
+                   help="how Q scales an experience's distance: v1, d·C/Q; v2, d·exp((C − Q)/β), as in the paper's "
+                   "simulations (default: %(default)s)")
+    p.add_argument("--reward", type=one_of("--reward", ("paper", "direct")), default="paper", metavar="paper|direct",
+                   help="the paper's reward terms, or the direct Q-learner's (PRIMITIVES2) (default: %(default)s)")
+    add_seed(p, "seed of every pick, practice game and test game (default: %(default)s)")
+
+
+def _add_weight_lists(p: argparse.ArgumentParser) -> None:
+    from ..experiments.weights import DIMENSIONS, WeightsConfig
+
+    defaults = WeightsConfig()
+    for dim in DIMENSIONS:
+        p.add_argument(f"--{dim}", type=distance_weights(f"--{dim}"), metavar="W,W,...",
+                       default=",".join(f"{w:g}" for w in getattr(defaults, dim)),
+                       help=f"the weights on {dim} to try, the others at their defaults (default: %(default)s)")
+
+
+def _add_finish(p: argparse.ArgumentParser) -> None:
+    """--max-seconds, --learner, --fresh/--restart, --no-progress, --json."""
+    add_game_cap(p, "a game (practice or test)")
+    add_learner(p)
+    add_resume_and_output(p)
+
+
+def _shared_fields(args: argparse.Namespace) -> dict:
+    """The config fields both commands set alike, checked (counts, game cap, output) before any work."""
+    require_at_least_one(args, "trials", "practice_games", "test_games", "jobs")
+    cap = game_cap(args)
+    check_output("--out", args.out, args.demos_dir)
+    return dict(maze=args.maze, trials=args.trials, practice_games=args.practice_games, test_games=args.test_games,
+                seed=args.seed, player=args.player, demos_dir=None if args.demos_dir is None else str(args.demos_dir),
+                **cap)
+
+
+def _run_options(args: argparse.Namespace) -> dict:
+    """How both commands run their experiment: where, how many at once, resumed or fresh, what they say."""
+    return {"jobs": args.jobs, "progress": not args.no_progress, "fresh": args.fresh, "log": progress_log(args),
+            "executor": executor_of(args)}
+
+
+def run_practice_command(args: argparse.Namespace) -> int:
+    from ..experiments.practice import PracticeConfig, format_summary, run_practice
+    from ..viz.practice_figures import draw_practice_figures
+
+    learner = learner_config(args.learner, PracticeConfig().learner)
+    cfg = PracticeConfig.from_options(q=args.q, scale=args.scale, reward=args.reward, demos=args.demos,
+                                      figure_demos=max(1, args.figure_demos), learner=learner, **_shared_fields(args))
+    with experiment_errors():
+        summary = run_practice(cfg, args.out, draw=draw_practice_figures, **_run_options(args))
+    figures = "practice_bars.png, practice_curve.png" + (", practice_games.png" if summary["figure4"] else "")
+    report(args, summary, format_summary(summary), f"results.csv, summary.json, {figures}")
+    return 0
+
+
+def run_weights_command(args: argparse.Namespace) -> int:
+    from ..experiments.practice import PracticeConfig
+    from ..experiments.weights import WeightsConfig, format_weights_summary, run_weights
+    from ..viz.practice_figures import draw_weights_figure
+
+    require_at_least_one(args, "demos")
+    learner = learner_config(args.learner, WeightsConfig().learner)
+    shared = _shared_fields(args)
+    practised = PracticeConfig.from_options(q=args.q, scale=args.scale, reward=args.reward)  # as `practice` reads them
+    cfg = WeightsConfig(demos=args.demos, q=practised.q, practice=practised.practice, position=args.position,
+                        velocity=args.velocity, tilt=args.tilt, learner=learner, **shared)
+    with experiment_errors():
+        summary = run_weights(cfg, args.out, draw=draw_weights_figure, **_run_options(args))
+    report(args, summary, format_weights_summary(summary),
+           f"summary.json, weights.png; each setting's results in {', '.join(summary['settings'].values())}")
+    return 0
