@@ -147,7 +147,21 @@ def run_weights_command(args: argparse.Namespace) -> int:
     cfg = WeightsConfig(demos=args.demos, q=practised.q, practice=practised.practice, position=args.position,
                         velocity=args.velocity, tilt=args.tilt, learner=learner, **shared)
     with experiment_errors():
+        _check_database(cfg)
         summary = run_weights(cfg, args.out, draw=draw_weights_figure, **_run_options(args))
     report(args, summary, format_weights_summary(summary),
            f"summary.json, weights.png; each setting's results in {', '.join(summary['settings'].values())}")
     return 0
+
+
+def _check_database(cfg) -> None:  # noqa: ANN001 - a WeightsConfig
+    """Refuse a database too small for --demos before the first setting starts (each setting's experiment
+    would too, but only after the line saying that it starts)."""
+    from ..demos.store import DemoStore
+    from ..experiments.observe import TooFewDemonstrations
+    from ..learning.build import database_listing
+    from ..sim.maze import load_maze
+
+    entries, _ = database_listing(DemoStore(cfg.demos_dir), load_maze(cfg.maze), cfg.player)
+    if cfg.demos > len(entries):
+        raise TooFewDemonstrations(cfg.demos, len(entries))

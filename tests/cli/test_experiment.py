@@ -84,3 +84,17 @@ def test_learner_json_that_nests_too_deeply_is_one_line(capsys: pytest.CaptureFi
     assert main(["experiment", "observe", "--out", str(tmp_path / "o"), "--learner", "[" * 100_000]) == 2
     err = capsys.readouterr().err
     assert err == "labyrinth: error: --learner is not valid JSON: nested too deeply\n"
+
+
+def test_observe_keeps_failure_avoidance_only_when_asked(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    db = tmp_path / "demos"
+    (db / "brio-medium").mkdir(parents=True)
+    shutil.copy(default_demos_dir() / "brio-medium" / "teacher-0-000.npz", db / "brio-medium")
+    for flag, kept in (([], False), (["--failure-avoidance"], True)):
+        out = tmp_path / f"results-{kept}"
+        assert _observe(capsys, db, out, "--trials", "1", *flag) == (0, "")
+        assert json.loads((out / "summary.json").read_text())["config"]["failure_avoidance"] is kept
+    with pytest.raises(SystemExit):
+        main(["experiment", "observe", "--help"])
+    text = " ".join(capsys.readouterr().out.split())  # whatever the terminal's width
+    assert "--failure-avoidance" in text and "(default: 3,600 s" in text and "180 s" not in text
