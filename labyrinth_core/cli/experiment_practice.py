@@ -8,12 +8,16 @@ observe` wraps its own: every mistake is one line naming its flag, before any wo
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
 from .experiment_options import (
     add_game_cap, add_learner, add_resume_and_output, add_run_options, demo_counts, distance_weights,
     experiment_errors, game_cap, learner_config, one_of, progress_log, report,
 )
 from .options import add_maze, add_seed, check_output, executor_of, require_at_least_one
+
+if TYPE_CHECKING:
+    from ..experiments.weights import WeightsConfig
 
 RESUME = ("run the same command again to resume (refused if the settings or the demonstrations changed; --fresh, or "
           "its alias --restart, starts again).")
@@ -154,7 +158,7 @@ def run_weights_command(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_database(cfg) -> None:  # noqa: ANN001 - a WeightsConfig
+def _check_database(cfg: WeightsConfig) -> None:
     """Refuse a database too small for --demos before the first setting starts (each setting's experiment
     would too, but only after the line saying that it starts)."""
     from ..demos.store import DemoStore

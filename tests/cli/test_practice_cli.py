@@ -5,6 +5,8 @@ resume, and each mistake is one line naming its flag."""
 from __future__ import annotations
 
 import json
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import AbstractContextManager
 from pathlib import Path
 
 import pytest
@@ -25,7 +27,7 @@ class CountingExecutor(LocalExecutor):
         super().__init__(jobs)
         self.units = 0
 
-    def map_unordered(self, work, specs):  # noqa: ANN001, ANN201 - as LocalExecutor's
+    def map_unordered(self, work: Callable, specs: Sequence) -> AbstractContextManager[Iterator]:
         self.units += len(specs)
         return super().map_unordered(work, specs)
 
