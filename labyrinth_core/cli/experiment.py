@@ -10,11 +10,27 @@ import argparse
 from ..errors import LabyrinthError
 from . import experiment_practice
 from .experiment_options import (
-    add_game_cap, add_learner, add_resume_and_output, add_run_options, demo_counts, experiment_errors, game_cap,
-    learner_config, report, results_folder,
+    add_game_cap,
+    add_learner,
+    add_resume_and_output,
+    add_run_options,
+    demo_counts,
+    experiment_errors,
+    game_cap,
+    learner_config,
+    report,
+    results_folder,
 )
 from .options import (
-    add_demos_dir, add_executor, add_json, add_maze, add_seed, check_output, command_group, executor_of, print_json,
+    add_demos_dir,
+    add_executor,
+    add_json,
+    add_maze,
+    add_seed,
+    check_output,
+    command_group,
+    executor_of,
+    print_json,
     require_at_least_one,
 )
 

@@ -11,8 +11,18 @@ import argparse
 from typing import TYPE_CHECKING
 
 from .experiment_options import (
-    add_game_cap, add_learner, add_resume_and_output, add_run_options, demo_counts, distance_weights,
-    experiment_errors, game_cap, learner_config, one_of, progress_log, report,
+    add_game_cap,
+    add_learner,
+    add_resume_and_output,
+    add_run_options,
+    demo_counts,
+    distance_weights,
+    experiment_errors,
+    game_cap,
+    learner_config,
+    one_of,
+    progress_log,
+    report,
 )
 from .options import add_maze, add_seed, check_output, executor_of, require_at_least_one
 

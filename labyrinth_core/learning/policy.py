@@ -15,10 +15,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..demos.store import BadFile, DemoStore
 from ..errors import PolicyError
 from ..sim.maze import DEFAULT_MAZE, load_maze
 from ..sim.physics import PhysicsConfig
-from ..demos.store import BadFile, DemoStore
 
 KEYS = ("k", "seed", "demos", "maze", "dir")
 

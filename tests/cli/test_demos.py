@@ -11,8 +11,8 @@ import pytest
 from labyrinth_core import BoardState, Game, GameRules, load_maze, run_game
 from labyrinth_core.cli.main import main
 from labyrinth_core.demos.gamefile import GameMeta, StartState, load_game
-from labyrinth_core.policies import RandomPolicy
 from labyrinth_core.demos.store import DemoStore
+from labyrinth_core.policies import RandomPolicy
 
 CREATED = "2025-01-31T12:00:00+00:00"
 STATS_KEYS = {"games", "completed", "hole_falls", "resets", "time_min", "time_median", "time_max"}

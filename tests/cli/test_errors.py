@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 
 import pytest
-from tests.cli.test_core import one_line_error
 
 from app.config import config_from_args
 from labyrinth_core.errors import LabyrinthError
+from tests.cli.test_core import one_line_error
 
 
 def test_play_rejects_an_infinite_max_seconds(capsys):

@@ -11,12 +11,11 @@ import pytest
 from labyrinth_core import BoardState, Game, GameRules
 from labyrinth_core.cli.main import main
 from labyrinth_core.demos.gamefile import GameMeta, IntentSpan, StartState, load_game
-from labyrinth_core.segmentation.primitives import SYMBOLS, PrimitiveType
-from labyrinth_core.segmentation import KINDS, segment_game
-from labyrinth_core.viz.overlay import overlay_data, overlay_for_game
-from labyrinth_core.segmentation.stats import reference_kinds
 from labyrinth_core.demos.store import DemoStore
-
+from labyrinth_core.segmentation import KINDS, segment_game
+from labyrinth_core.segmentation.primitives import SYMBOLS, PrimitiveType
+from labyrinth_core.segmentation.stats import reference_kinds
+from labyrinth_core.viz.overlay import overlay_data, overlay_for_game
 from tests.helpers import BOX, ON_WALL, R
 
 CREATED = "2025-01-31T12:00:00+00:00"
