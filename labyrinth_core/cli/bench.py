@@ -34,7 +34,8 @@ SIM_DESCRIPTION = (
 )
 AGENT_HELP = (
     "learner speed: one primitive selection with subgoal over 1,500 stored instances, "
-    "one action step, and a whole headless agent game (x real time)"
+    "one action step, a whole headless agent game (x real time), and a practice game's cost (local tables, "
+    "learning on) as a ratio to an observation-only game of the same agent, measured in turn in the same run"
 )
 
 LWPR_HELP = "LWPR on the 2-D cross benchmark, with its update and predict costs"
