@@ -134,13 +134,6 @@ class PlaySession:
     def _anchor(self, now: float) -> None:
         self._pacer.anchor(now, self.game.steps)
 
-    def steps_due(self, now: float) -> int:
-        """Steps the game is behind the wall clock (uncapped)."""
-        with self.lock:
-            if self.phase is not Phase.RUNNING:
-                return 0
-            return self._pacer.behind(now, self.game.steps, self.game.dt)
-
     def catch_up(self, now: float) -> list[Notice]:
         """Step the game until its play time matches the wall clock since Start (minus pauses)."""
         with self.lock:

@@ -97,12 +97,6 @@ class WatchPanel:
                 self._boxes[e.id] = box
         self.none.visible = not entries
 
-    def tick(self, game_ids: list[str]) -> None:
-        """Tick these demonstrations (and only these); for tests and scripts."""
-        for game_id, box in self._boxes.items():
-            box.value = game_id in game_ids
-        self._ticked = {i for i in game_ids if i in self._boxes}
-
     def show_running(self, running: bool) -> None:
         self.stop_button.disabled = not running
         self.watch_button.label = "Watch again" if running else "Watch"

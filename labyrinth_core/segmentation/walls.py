@@ -82,8 +82,3 @@ class WallSet:
     def direction(self, wall: int) -> np.ndarray:
         d = self.b[wall] - self.a[wall]
         return d / max(float(np.linalg.norm(d)), 1e-12)
-
-    def segments(self, walls: list[int] | None = None) -> np.ndarray:
-        """(K, 2, 2) end points of the given walls (all by default)."""
-        idx = np.arange(len(self)) if walls is None else np.asarray(walls, dtype=int)
-        return np.stack([self.a[idx], self.b[idx]], axis=1)

@@ -59,11 +59,6 @@ class PathProgress:
             found |= take
         return chosen.reshape(self._nx, self._ny).astype(np.int16)
 
-    def _segment_for(self, x: float, y: float) -> int:
-        i = min(max(int(x / self.cell), 0), self._nx - 1)
-        j = min(max(int(y / self.cell), 0), self._ny - 1)
-        return int(self._table[i, j])
-
     def arc_length(self, x: float, y: float) -> float:
         """Distance travelled along the path at the projection of (x, y), in metres."""
         i = int(x / self.cell)
