@@ -1,0 +1,359 @@
+"""`labyrinth practice`: practice sessions kept in the sessions database, from the command line.
+
+`start` and `resume` run a session in this process, in the foreground, with a progress bar: the
+first Ctrl-C lets the game in progress finish, checkpoints and pauses; a second one stops at once
+(paused: it goes on from its newest checkpoint). `list`, `show`, `stop` and `export` read or ask.
+They share the database with a running `labyrinth serve` safely: a session started here shows in
+the app, and the other way round; the store's atomic claim keeps one runner per session.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import signal
+import sys
+from collections.abc import Iterator
+from contextlib import closing, contextmanager
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+from tqdm import tqdm
+
+from ..demos.atomic import atomic_write_text
+from ..errors import LabyrinthError, one_line
+from ..sessions.config import LEARNERS, SessionConfig, session_config
+from ..sessions.runner import new_session, run_session
+from ..sessions.service import gone_owner, mark_orphans
+from ..sessions.store import GameRow, SessionRow, SessionStore, default_sessions_db
+from .options import (
+    MAZE_HELP,
+    add_demos_dir,
+    add_json,
+    add_maze,
+    add_seed,
+    check_output,
+    command_group,
+    default_demos_help,
+    print_json,
+    writing,
+)
+
+RECENT_GAMES = 10  # `list`'s mean is over the last this many games
+INTERRUPTED_REASON = "interrupted: Ctrl-C"
+GAME_FIELDS = ("game", "time", "completed", "hole_falls", "resets", "primitives", "wall_s")
+
+DESCRIPTION = (
+    "Practice sessions: one learner practising on one maze, every game's result and a checkpoint of the "
+    "learner every few games kept in a SQLite database (--sessions-db). `start` and `resume` run a session "
+    "here in the foreground (Ctrl-C pauses it after the game in progress; a second Ctrl-C stops at once); "
+    "a running `labyrinth serve` on the same database shows the same sessions and runs queued ones."
+)
+
+
+# -- options ---------------------------------------------------------------------------------
+def sessions_db(text: str) -> Path:
+    path = Path(text)
+    if path.is_dir():
+        raise LabyrinthError(f"--sessions-db {path} is a folder: give the database's file name")
+    return path
+
+
+def demos_choice(text: str) -> int | list[str]:
+    """`--demos 5`: k at random; `--demos a,b,c`: exactly those ids."""
+    text = text.strip()
+    if text.isdigit():
+        return int(text)
+    ids = [part.strip() for part in text.split(",")]
+    if not text or any(not part for part in ids):
+        raise LabyrinthError(f"--demos must be a number k or demonstration ids a,b,c, got {text!r}")
+    return ids
+
+
+def _add_db(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--sessions-db", type=sessions_db, default=None, metavar="FILE",
+                   help=f"the sessions database (default: {default_sessions_db()})")
+
+
+def _add_id(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("id", type=int, metavar="ID", help=f"the session {what} (its number in `practice list`)")
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    psub = command_group(sub, "practice", "practice sessions kept in a database (start, list, show, resume, ...)",
+                         DESCRIPTION, "ACTION")
+    start = psub.add_parser(
+        "start", help="create a practice session and run it here, with a progress bar",
+        description="Create a session (its maze and demonstrations checked first; nothing is made if they do not "
+        "fit) and run it in the foreground. Ctrl-C pauses it after the game in progress (a second Ctrl-C: at "
+        "once); `practice resume ID` goes on from its newest checkpoint.")
+    add_maze(start, MAZE_HELP + " (default: %(default)s)")
+    start.add_argument("--learner", choices=LEARNERS, default="primitives",
+                       help="primitives: the paper's practice (its reward); primitives2: the same with the direct "
+                       "reward; direct: tabular Q-learning from scratch; direct-observed: the same, first trained "
+                       "on the demonstrations (default: %(default)s)")
+    start.add_argument("--q", choices=["tables", "lwpr"], default="tables",
+                       help="the primitive learners' Q representation (direct learners: tables) (default: "
+                       "%(default)s)")
+    start.add_argument("--demos", type=demos_choice, default=5, metavar="K_OR_IDS",
+                       help="K demonstrations picked at random (seeded by --seed), or ids a,b,c "
+                       "(default: %(default)s)")
+    start.add_argument("--games", type=int, default=300, help="practice games (default: %(default)s)")
+    add_seed(start, "seed of the demonstrations' pick and of every game (default: %(default)s)")
+    add_demos_dir(start, default_demos_help("demonstration database"))
+    start.add_argument("--player", default=None, help="pick only this player's demonstrations (e.g. teacher)")
+    start.add_argument("--checkpoint-every", type=int, default=5,
+                       help="games between checkpoints of the learner (default: %(default)s)")
+    start.add_argument("--max-seconds", type=float, default=None,
+                       help="cap on each game's clock, seconds (default: none, the game protocol's rules)")
+    start.add_argument("--detach", action="store_true",
+                       help="only queue the session: a running `labyrinth serve` on the database starts it")
+    start.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_db(start)
+    start.set_defaults(func=run_start)
+
+    lst = psub.add_parser("list", help="every session: state, maze, learner, games, recent mean",
+                          description="Every session in the database, by id: its state, maze, learner, Q, games "
+                          "done of those asked, the mean game time of its last 10 games and when it was created.")
+    add_json(lst, "print the list as JSON")
+    _add_db(lst)
+    lst.set_defaults(func=run_list)
+
+    show = psub.add_parser("show", help="a session's config, state and every game's result",
+                           description="A session's settings, state (and why, if failed or stopped) and each "
+                           "practice game's time with penalties, hole falls, resets and primitives used.")
+    _add_id(show, "to show")
+    add_json(show, "print as JSON: id, state, reason, config, games (each game's time, hole_falls, resets, ...)")
+    _add_db(show)
+    show.set_defaults(func=run_show)
+
+    resume = psub.add_parser("resume", help="go on with a paused or failed session here, from its newest checkpoint",
+                             description="Run a paused or failed session in the foreground from its newest "
+                             "checkpoint (games after it are played again, with the same seeds). A session "
+                             "running elsewhere, or done, is refused. Ctrl-C pauses as in `start`.")
+    _add_id(resume, "to resume")
+    resume.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_db(resume)
+    resume.set_defaults(func=run_resume)
+
+    stop = psub.add_parser("stop", help="end a session for good (a running one after its game)",
+                           description="End a session: it becomes done (reason: stopped). A running one, here or "
+                           "in a server, stops after the game in progress, checkpointed.")
+    _add_id(stop, "to stop")
+    _add_db(stop)
+    stop.set_defaults(func=run_stop)
+
+    export = psub.add_parser("export", help="write a session's games as CSV",
+                             description="Write one CSV row per practice game: " + ", ".join(GAME_FIELDS) + ".")
+    _add_id(export, "to export")
+    export.add_argument("--csv", required=True, metavar="OUT", help="the CSV file to write (atomically)")
+    _add_db(export)
+    export.set_defaults(func=run_export)
+
+
+# -- helpers ----------------------------------------------------------------------------------
+def _db(args: argparse.Namespace) -> Path:
+    return args.sessions_db if args.sessions_db is not None else default_sessions_db()
+
+
+def _db_flag(db: Path) -> str:
+    """What to add to a suggested command so it names the same database."""
+    return "" if db == default_sessions_db() else f" --sessions-db {db}"
+
+
+def _mean(values: list[float]) -> float | None:
+    return sum(values) / len(values) if values else None
+
+
+def _recent_mean(store: SessionStore, row: SessionRow) -> float | None:
+    return _mean([g.time for g in store.games(row.id, since=max(0, row.games_done - RECENT_GAMES))])
+
+
+def _fmt(value: float | None, digits: int = 1) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
+def _describe(sid: int, config: SessionConfig, demo_ids: list[str]) -> str:
+    return (f"session {sid}: {config.learner} ({config.q}) on {config.maze}, {config.games} games, seed {config.seed}, "
+            f"demonstrations {', '.join(demo_ids)}")
+
+
+class _CtrlC:
+    """The first Ctrl-C asks the runner to pause after its game; the second interrupts at once."""
+
+    def __init__(self, say: Any) -> None:
+        self.pressed = 0
+        self._say = say
+
+    def should_pause(self) -> bool:
+        return self.pressed > 0
+
+    def _handle(self, signum: int, frame: FrameType | None) -> None:
+        self.pressed += 1
+        if self.pressed > 1:
+            raise KeyboardInterrupt
+        self._say("pausing after the game in progress (Ctrl-C again to stop at once)")
+
+    @contextmanager
+    def installed(self) -> Iterator[None]:
+        previous = signal.signal(signal.SIGINT, self._handle)
+        try:
+            yield
+        finally:
+            signal.signal(signal.SIGINT, previous)
+
+
+def _run_here(store: SessionStore, sid: int, progress: bool) -> SessionRow:
+    """Run the session in this process with a progress bar; Ctrl-C as the module says."""
+    row = store.get(sid)
+    times = [g.time for g in store.games(sid)]
+    with tqdm(total=row.config.games, initial=row.games_done, desc=f"session {sid}", unit="game",
+              disable=not progress, file=sys.stderr, dynamic_ncols=True) as bar:
+        ctrl_c = _CtrlC(bar.write)
+
+        def on_game(game: GameRow) -> None:
+            times[game.game:] = [game.time]  # a game played again after a resume replaces its old time
+            bar.n = len(times)
+            bar.set_postfix_str(f"last {game.time:.1f} s, mean {_mean(times):.1f} s", refresh=False)
+            bar.refresh()
+
+        try:
+            with ctrl_c.installed():
+                return run_session(store, sid, should_pause=ctrl_c.should_pause, on_game=on_game)
+        except KeyboardInterrupt:
+            now = store.get(sid)
+            if now.state in ("running", "failed"):  # the runner was stopped mid-game: the checkpoint stands
+                store.set_state(sid, "paused", INTERRUPTED_REASON)
+            return store.get(sid)
+        except LabyrinthError as exc:
+            raise LabyrinthError(f"session {sid}: {one_line(exc)}") from None
+        except Exception as exc:  # noqa: BLE001 - the runner marked it failed; say so in one line
+            raise LabyrinthError(f"session {sid} failed ({type(exc).__name__}: {one_line(exc)}); its finished "
+                                 f"games are kept") from None
+
+
+def _report(row: SessionRow, db: Path) -> None:
+    games = f"{row.games_done} of {row.config.games} games"
+    if row.state == "done":
+        print(f"session {row.id} {'stopped' if row.reason == 'stopped' else 'done'}: {games}")
+    elif row.state in ("paused", "failed"):
+        why = f" ({row.reason})" if row.reason else ""
+        print(f"session {row.id} {row.state} after {games}{why}; go on with: "
+              f"labyrinth practice resume {row.id}{_db_flag(db)}")
+    else:
+        print(f"session {row.id} is {row.state}: {games}")
+
+
+# -- the commands -------------------------------------------------------------------------------
+def run_start(args: argparse.Namespace) -> None:
+    fields: dict[str, Any] = dict(maze=args.maze, learner=args.learner, q=args.q, games=args.games, seed=args.seed,
+                                  checkpoint_every=args.checkpoint_every, player=args.player,
+                                  demos_dir=None if args.demos_dir is None else str(args.demos_dir))
+    fields.update({"demo_ids": args.demos} if isinstance(args.demos, list) else {"demos": args.demos})
+    if args.max_seconds is not None:
+        fields["max_game_seconds"] = args.max_seconds
+    config = session_config(**fields)
+    db = _db(args)
+    with closing(SessionStore(db)) as store:
+        sid = new_session(store, config)
+        row = store.get(sid)
+        print(_describe(sid, config, row.demo_ids), flush=True)
+        if args.detach:
+            print(f"queued: a running `labyrinth serve{_db_flag(db)}` starts it (or: labyrinth practice resume "
+                  f"{sid}{_db_flag(db)})")
+            return
+        _report(_run_here(store, sid, not args.no_progress), db)
+
+
+def run_resume(args: argparse.Namespace) -> None:
+    db = _db(args)
+    with closing(SessionStore(db)) as store:
+        mark_orphans(store)
+        row = store.get(args.id)
+        if row.state == "running":
+            raise LabyrinthError(f"session {row.id} is running (in {row.owner}): `labyrinth practice stop {row.id}` "
+                                 "to end it, or wait")
+        if row.state == "done":
+            raise LabyrinthError(f"session {row.id} is done ({row.games_done} games): nothing to resume")
+        print(_describe(row.id, row.config, row.demo_ids), flush=True)
+        _report(_run_here(store, row.id, not args.no_progress), db)
+
+
+def run_stop(args: argparse.Namespace) -> None:
+    db = _db(args)
+    with closing(SessionStore(db)) as store:
+        before = store.get(args.id)
+        if before.state == "running" and gone_owner(before.owner) is not None:
+            mark_orphans(store)
+        row = store.request(args.id, "stop")
+    if row.state == "running":
+        print(f"session {row.id} stops after the game in progress ({row.owner} runs it)")
+    else:
+        print(f"session {row.id} stopped after {row.games_done} of {row.config.games} games")
+
+
+def _summary(store: SessionStore, row: SessionRow) -> dict[str, Any]:
+    return {"id": row.id, "state": row.state, "reason": row.reason, "maze": row.config.maze,
+            "learner": row.config.learner, "q": row.config.q, "games_done": row.games_done,
+            "games": row.config.games, "recent_mean": _recent_mean(store, row), "created": row.created}
+
+
+def run_list(args: argparse.Namespace) -> None:
+    with closing(SessionStore(_db(args))) as store:
+        rows = [_summary(store, row) for row in mark_orphans(store)]
+    if args.json:
+        print_json(rows)
+        return
+    if not rows:
+        print(f"no practice sessions in {_db(args)}")
+        return
+    head = f"{'id':>4}  {'state':<7}  {'maze':<14}  {'learner':<15}  {'q':<6}  {'games':>9}  {'last10':>6}  created"
+    print(head)
+    for r in rows:
+        print(f"{r['id']:>4}  {r['state']:<7}  {r['maze']:<14}  {r['learner']:<15}  {r['q']:<6}  "
+              f"{str(r['games_done']) + '/' + str(r['games']):>9}  {_fmt(r['recent_mean']):>6}  {r['created']}")
+
+
+def _game_dict(game: GameRow) -> dict[str, Any]:
+    return {name: getattr(game, name) for name in GAME_FIELDS}
+
+
+def run_show(args: argparse.Namespace) -> None:
+    with closing(SessionStore(_db(args))) as store:
+        mark_orphans(store)
+        row = store.get(args.id)
+        games = store.games(row.id)
+    if args.json:
+        print_json({"id": row.id, "state": row.state, "reason": row.reason, "created": row.created,
+                    "config": row.config.model_dump(mode="json"), "demo_ids": row.demo_ids,
+                    "teacher_mean": row.teacher_mean, "games_done": row.games_done,
+                    "games": [_game_dict(g) for g in games]})
+        return
+    c = row.config
+    print(_describe(row.id, c, row.demo_ids))
+    print(f"state: {row.state}" + (f" ({row.reason})" if row.reason else "") + f"; created {row.created}")
+    print(f"games: {row.games_done} of {c.games}; checkpoint every {c.checkpoint_every}; teacher's mean "
+          f"{_fmt(row.teacher_mean)} s")
+    if games:
+        print(f"{'game':>5}  {'time (s)':>8}  {'done':<4}  {'falls':>5}  {'resets':>6}  {'prims':>5}")
+        for g in games:
+            print(f"{g.game:>5}  {g.time:>8.1f}  {'yes' if g.completed else 'no':<4}  {g.hole_falls:>5}  "
+                  f"{g.resets:>6}  {'-' if g.primitives is None else g.primitives:>5}")
+        print(f"mean {_mean([g.time for g in games]):.1f} s over {len(games)} games")
+
+
+def run_export(args: argparse.Namespace) -> None:
+    check_output("--csv", args.csv)
+    with closing(SessionStore(_db(args))) as store:
+        row = store.get(args.id)
+        games = store.games(row.id)
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=GAME_FIELDS, lineterminator="\n")
+    writer.writeheader()
+    for g in games:
+        writer.writerow({k: ("" if v is None else v) for k, v in _game_dict(g).items()})
+    with writing("--csv", args.csv):
+        atomic_write_text(args.csv, buf.getvalue())
+    print(f"wrote {args.csv}: {len(games)} games of session {row.id}")
