@@ -25,8 +25,9 @@ RANKS = {
     "segmentation": 4,
     "learning": 5,
     "experiments": 6,
-    "viz": 7,
-    "cli": 8,
+    "sessions": 7,
+    "viz": 8,
+    "cli": 9,
 }
 APP_IMPORTERS = {"labyrinth_core.cli.serve"}
 

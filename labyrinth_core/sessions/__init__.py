@@ -1,0 +1,17 @@
+"""Practice sessions (issue 13): one learner practising on one maze, kept in SQLite.
+
+- `config`: `SessionConfig`, what a session is asked to do;
+- `store`: `SessionStore`, the database every process shares (sessions, games, checkpoints);
+- `lock`: `ServerLock`, so that two servers never run one database's queue;
+- `arrays`: named arrays as npz bytes for the database, without pickle.
+"""
+
+from .config import SessionConfig, SessionConfigError, session_config
+from .errors import SessionDatabaseError
+from .lock import ServerLock
+from .store import Checkpoint, GameRow, SessionRow, SessionStore, default_sessions_db
+
+__all__ = [
+    "Checkpoint", "GameRow", "SessionConfig", "SessionConfigError", "SessionDatabaseError", "SessionRow",
+    "ServerLock", "SessionStore", "default_sessions_db", "session_config",
+]
