@@ -1,0 +1,147 @@
+"""A session's learner: plays one practice game at a time, and saves and loads its state as arrays.
+
+`make_learner` builds the session's learner from its config and demonstrations:
+- primitives / primitives2: the agent learned from observing the demonstrations, with a practice
+  learner attached (the paper's reward, or the direct learner's for primitives2), as one trial of
+  `experiment practice` is;
+- direct / direct-observed: the tabular Q-learner on a batched game of one board, as one trial of
+  `experiment compare` is (sessions/direct.py).
+
+Game g's random numbers come from (config.seed, the learner, g) alone, so a learner loaded from a
+checkpoint taken after game g plays games g, g+1, ... exactly as one that never stopped.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import NamedTuple, Protocol
+
+import numpy as np
+
+from ..demos.store import DemoStore
+from ..experiments.compare import LEARNERS
+from ..learning.agent import PrimitiveAgent
+from ..sim.game import GameRules, Policy
+from ..sim.maze import Maze, load_maze
+from ..sim.physics import PhysicsConfig
+from ..sim.progress import PathProgress
+from .config import SessionConfig, SessionConfigError
+from .store import GameRow
+
+STATE_FORMAT = 1  # of a checkpoint's meta
+
+
+class SessionLearner(Protocol):
+    def play(self, game: int) -> tuple[GameRow, dict[str, np.ndarray] | None]:
+        """Game `game` (0-based; the next one), learning on; its row and trajectory (t, x, y, tilt_x, tilt_y)."""
+        ...
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict]:
+        """Arrays and JSON-able meta for a checkpoint (no pickle), taken between games."""
+        ...
+
+    def load(self, arrays: dict[str, np.ndarray], meta: dict) -> None:
+        """The state of a checkpoint, into a learner that has played no game yet."""
+        ...
+
+    def practised(self) -> PrimitiveAgent | Policy:
+        """The practised player with learning frozen (to watch it play)."""
+        ...
+
+
+class SessionWorld(NamedTuple):
+    """What every learner of a session plays on: the maze, its path progress, the game rules."""
+
+    maze: Maze
+    progress: PathProgress
+    rules: GameRules
+    physics: PhysicsConfig
+    demos: DemoStore
+
+
+def session_world(config: SessionConfig) -> SessionWorld:
+    maze = load_maze(config.maze)
+    return SessionWorld(maze, PathProgress(maze), GameRules(max_game_seconds=config.max_game_seconds),
+                        PhysicsConfig(), DemoStore(config.demos_dir))
+
+
+def game_seed(config: SessionConfig, game: int) -> int:
+    """The seed of a session's game `game`: from (seed, the learner, game) alone."""
+    key = LEARNERS[config.learner].key
+    return int(np.random.SeedSequence([config.seed, key, game]).generate_state(1)[0])
+
+
+def check_meta(meta: dict, learner: str) -> None:
+    if meta.get("format") != STATE_FORMAT or meta.get("learner") != learner:
+        raise SessionConfigError(f"the checkpoint is of format {meta.get('format')!r} for learner "
+                                 f"{meta.get('learner')!r}; this session's {learner} learner reads format {STATE_FORMAT}")
+
+
+def trajectory(time_s: np.ndarray, position: np.ndarray, tilt: np.ndarray) -> dict[str, np.ndarray]:
+    """A game's path as the board replays it: float32 arrays t, x, y, tilt_x, tilt_y (one per step)."""
+    f = np.float32
+    return {"t": np.asarray(time_s, dtype=f), "x": np.asarray(position[:, 0], dtype=f),
+            "y": np.asarray(position[:, 1], dtype=f), "tilt_x": np.asarray(tilt[:, 0], dtype=f),
+            "tilt_y": np.asarray(tilt[:, 1], dtype=f)}
+
+
+class PrimitiveSessionLearner:
+    """The agent learned from observing the demonstrations, practising with a `PracticeLearner`."""
+
+    def __init__(self, config: SessionConfig, demo_ids: list[str], world: SessionWorld | None = None) -> None:
+        from ..learning.build import agent_from_instances, observed_instances
+        from ..learning.practice.learner import PracticeLearner
+
+        self.config = config
+        self.world = w = world or session_world(config)
+        games = [w.demos.load(i, w.maze) for i in demo_ids]
+        self.agent = agent_from_instances(w.maze, observed_instances(games, w.maze), config.observation,
+                                          name=f"agent:practice-{config.learner}", progress=w.progress,
+                                          physics=w.physics)
+        # The config already carries q and the reward kind of the learner (SessionConfig normalises them).
+        self.learner = PracticeLearner.attach(self.agent, config.practice)
+
+    def play(self, game: int) -> tuple[GameRow, dict[str, np.ndarray] | None]:
+        from ..learning.practice.loop import play_game
+        from ..sim.game import Game
+
+        w = self.world
+        t0 = time.perf_counter()
+        played = play_game(w.maze, self.agent, seed=game_seed(self.config, game),
+                           game=Game(w.maze, w.rules, w.physics, progress=w.progress, record=True))
+        r = played.result()
+        row = GameRow(game=game, time=r.time, completed=r.completed, hole_falls=r.hole_falls, resets=r.resets,
+                      primitives=len(self.agent.log.records), wall_s=round(time.perf_counter() - t0, 4))
+        rec = played.recording.arrays()
+        return row, trajectory(rec["time"], rec["position"], rec["tilt"])
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict]:
+        arrays, meta = self.learner.state_dict()
+        return arrays, {"format": STATE_FORMAT, "learner": self.config.learner, "practice": meta}
+
+    def load(self, arrays: dict[str, np.ndarray], meta: dict) -> None:
+        from ..learning.practice.learner import PracticeLearner
+
+        check_meta(meta, self.config.learner)
+        self.learner = PracticeLearner.from_state(self.agent, arrays, meta["practice"])
+
+    def practised(self) -> PrimitiveAgent:
+        self.learner.learning = False
+        return self.agent
+
+    def experience_scales(self) -> tuple[np.ndarray, np.ndarray]:
+        """(positions (n, 2), practice's distance factor of each experience at its own stored state)."""
+        from ..learning.practice.scaling import distance_scale
+
+        memory, learner = self.agent.memory, self.learner
+        n = len(memory)
+        q = learner.q.values(np.zeros((n, memory.states.shape[1])), np.arange(n))  # relative query 0
+        return memory.states[:, :2].copy(), distance_scale(q, learner.config)
+
+
+def make_learner(config: SessionConfig, demo_ids: list[str]) -> SessionLearner:
+    if config.is_primitive:
+        return PrimitiveSessionLearner(config, demo_ids)
+    from .direct import DirectSessionLearner
+
+    return DirectSessionLearner(config, demo_ids)
