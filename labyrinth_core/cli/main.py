@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 from .. import __version__
 from ..errors import LabyrinthError
-from . import bench, demos, experiment, maze_check, mazes, play, segment, serve, teacher
+from . import bench, demos, experiment, maze_check, mazes, play, practice, segment, serve, teacher
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -37,6 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
     segment.add_commands(sub)  # segment, segment-stats
     maze_check.add_commands(sub)
     experiment.add_commands(sub)
+    practice.add_commands(sub)
     serve.add_commands(sub)
     return parser
 

@@ -248,9 +248,11 @@ def _report(row: SessionRow, db: Path) -> None:
 
 # -- the commands -------------------------------------------------------------------------------
 def run_start(args: argparse.Namespace) -> None:
-    fields: dict[str, Any] = dict(maze=args.maze, learner=args.learner, q=args.q, games=args.games, seed=args.seed,
-                                  checkpoint_every=args.checkpoint_every, player=args.player,
-                                  demos_dir=None if args.demos_dir is None else str(args.demos_dir))
+    fields: dict[str, Any] = {
+        "maze": args.maze, "learner": args.learner, "q": args.q, "games": args.games, "seed": args.seed,
+        "checkpoint_every": args.checkpoint_every, "player": args.player,
+        "demos_dir": None if args.demos_dir is None else str(args.demos_dir),
+    }
     fields.update({"demo_ids": args.demos} if isinstance(args.demos, list) else {"demos": args.demos})
     if args.max_seconds is not None:
         fields["max_game_seconds"] = args.max_seconds
@@ -302,12 +304,16 @@ def _summary(store: SessionStore, row: SessionRow) -> dict[str, Any]:
 
 def run_list(args: argparse.Namespace) -> None:
     with closing(SessionStore(_db(args))) as store:
-        rows = [_summary(store, row) for row in mark_orphans(store)]
+        mark_orphans(store)
+        listing = store.scan()  # the rows that load, and each one that does not with why
+        rows = [_summary(store, row) for row in listing.rows]
+    for bad in listing.unreadable:
+        print(f"labyrinth: {bad}", file=sys.stderr)
     if args.json:
         print_json(rows)
         return
     if not rows:
-        print(f"no practice sessions in {_db(args)}")
+        print(f"no practice sessions in {_db(args)}" + (" that can be read" if listing.unreadable else ""))
         return
     head = f"{'id':>4}  {'state':<7}  {'maze':<14}  {'learner':<15}  {'q':<6}  {'games':>9}  {'last10':>6}  created"
     print(head)

@@ -33,8 +33,10 @@ from typing import Literal
 from ..errors import LabyrinthError, one_line
 from ..experiments.executors import Job, LocalExecutor, RayExecutor, make_executor
 from .config import SessionConfig
+from .errors import SessionDatabaseError
+from .lock import ServerLock
 from .runner import new_session, run_session_job
-from .store import ServerLock, SessionDatabaseError, SessionRow, SessionStore
+from .store import SessionRow, SessionStore
 
 log = logging.getLogger(__name__)
 
