@@ -211,7 +211,7 @@ def _run_here(store: SessionStore, sid: int, progress: bool) -> SessionRow:
     times = [g.time for g in store.games(sid)]
     with tqdm(total=row.config.games, initial=row.games_done, desc=f"session {sid}", unit="game",
               disable=not progress, file=sys.stderr, dynamic_ncols=True) as bar:
-        ctrl_c = _CtrlC(bar.write)
+        ctrl_c = _CtrlC(lambda text: bar.write(text, file=sys.stderr))  # tqdm.write defaults to stdout
 
         def on_game(game: GameRow) -> None:
             times[game.game:] = [game.time]  # a game played again after a resume replaces its old time

@@ -1,0 +1,227 @@
+"""`labyrinth practice` end to end, tiny (brio-easy, a few fast games): start, list, show, stop, resume,
+export; Ctrl-C in the foreground pauses (twice: at once) and resume goes on to the end; a killed
+`practice start` is failed by the next list and resumed; each mistake and each unusable database is
+one line, exit 2."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from labyrinth_core.cli.main import main
+from labyrinth_core.sessions.store import SessionRow, SessionStore
+from tests.cli.test_core import one_line_error
+
+ROOT = Path(__file__).resolve().parents[2]
+TIMEOUT = 90.0  # generous: the machine is shared; a healthy run takes seconds
+TINY = ["--maze", "brio-easy", "--demos", "1", "--checkpoint-every", "2", "--no-progress"]
+
+
+def _practice(db: Path, *argv: str) -> list[str]:
+    return ["practice", *argv, "--sessions-db", str(db)]
+
+
+def _row(db: Path, sid: int) -> SessionRow:
+    with SessionStore(db) as store:
+        return store.get(sid)
+
+
+def _spawn(db: Path, *argv: str) -> subprocess.Popen:
+    """`labyrinth practice ...` in its own process (its own terminal-less stdin: Ctrl-C comes as SIGINT)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.Popen([sys.executable, "-m", "labyrinth_core.cli", *_practice(db, *argv)], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _until_games(db: Path, sid: int, n: int, child: subprocess.Popen) -> None:
+    deadline = time.monotonic() + TIMEOUT
+    while not db.exists() or _games_done(db, sid) < n:
+        assert child.poll() is None, child.communicate()
+        assert time.monotonic() < deadline, f"session {sid} never reached {n} games"
+        time.sleep(0.05)
+
+
+def _games_done(db: Path, sid: int) -> int:
+    with SessionStore(db) as store:
+        rows = [r for r in store.list() if r.id == sid]
+    return rows[0].games_done if rows else -1
+
+
+def test_start_list_show_export_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    db = tmp_path / "runs" / "sessions.sqlite"  # its folders are made
+    assert main(_practice(db, "start", *TINY, "--games", "3")) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("session 1: primitives (tables) on brio-easy, 3 games, seed 0, demonstrations ")
+    assert out.endswith("session 1 done: 3 of 3 games\n")
+
+    assert main(_practice(db, "list")) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split() == ["id", "state", "maze", "learner", "q", "games", "last10", "created"]
+    assert lines[1].split()[:6] == ["1", "done", "brio-easy", "primitives", "tables", "3/3"]
+
+    assert main(_practice(db, "show", "1", "--json")) == 0
+    shown = json.loads(capsys.readouterr().out)
+    assert {"id", "state", "config", "games"} <= set(shown) and shown["id"] == 1 and shown["state"] == "done"
+    assert shown["config"]["maze"] == "brio-easy" and shown["config"]["games"] == 3
+    assert [g["game"] for g in shown["games"]] == [0, 1, 2]
+    for game in shown["games"]:
+        assert {"game", "time", "hole_falls", "resets", "completed", "primitives"} <= set(game)
+        assert game["time"] > 0 and game["primitives"] > 0
+
+    assert main(_practice(db, "list", "--json")) == 0
+    (listed,) = json.loads(capsys.readouterr().out)
+    times = [g["time"] for g in shown["games"]]
+    assert listed["games_done"] == 3 and listed["recent_mean"] == pytest.approx(sum(times) / 3)
+    assert {"id", "state", "maze", "learner", "q", "games_done", "games", "recent_mean", "created"} <= set(listed)
+
+    assert main(_practice(db, "show", "1")) == 0
+    text = capsys.readouterr().out
+    assert "state: done" in text and "mean " in text and len(text.splitlines()) == 3 + 1 + 3 + 1
+
+    out_csv = tmp_path / "games.csv"
+    assert main(_practice(db, "export", "1", "--csv", str(out_csv))) == 0
+    assert capsys.readouterr().out == f"wrote {out_csv}: 3 games of session 1\n"
+    with out_csv.open() as f:
+        rows = list(csv.DictReader(f))
+    assert [float(r["time"]) for r in rows] == pytest.approx(times) and rows[0]["hole_falls"].isdigit()
+    assert "--csv" in one_line_error(capsys, *_practice(db, "export", "1", "--csv", str(tmp_path)))
+
+
+def test_detach_queues_stop_ends_and_what_cannot_be_done_is_refused(tmp_path: Path,
+                                                                     capsys: pytest.CaptureFixture) -> None:
+    db = tmp_path / "s.sqlite"
+    ids = "teacher-0-000,teacher-0-001"
+    assert main(_practice(db, "start", *TINY[:2], "--demos", ids, "--games", "2", "--detach")) == 0
+    out = capsys.readouterr().out
+    assert "demonstrations teacher-0-000, teacher-0-001" in out and "queued:" in out
+    assert _row(db, 1).state == "queued" and _row(db, 1).demo_ids == ids.split(",")
+    assert main(_practice(db, "stop", "1")) == 0
+    assert capsys.readouterr().out == "session 1 stopped after 0 of 2 games\n"
+    assert _row(db, 1).state == "done" and _row(db, 1).reason == "stopped"
+    assert "session 1 is done" in one_line_error(capsys, *_practice(db, "resume", "1"))
+    assert "session 1 is done" in one_line_error(capsys, *_practice(db, "stop", "1"))
+    assert f"no session 7 in {db}" in one_line_error(capsys, *_practice(db, "show", "7"))
+
+    with SessionStore(db) as store:  # one running in another live process (this one) is refused
+        sid = store.create(_row(db, 1).config, ["teacher-0-000"], None)
+        assert store.claim(sid, f"{os.uname().nodename}:{os.getpid()}")
+    assert f"session {sid} is running" in one_line_error(capsys, *_practice(db, "resume", str(sid)))
+    assert main(_practice(db, "stop", str(sid))) == 0  # asked: its runner stops after its game
+    assert "stops after the game in progress" in capsys.readouterr().out
+    assert _row(db, sid).request == "stop"
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["--demos", "0"], "no demonstrations"),
+    (["--demos", "a,,b"], "--demos must be a number k or demonstration ids"),
+    (["--demos", "no-such-game"], "no completed demonstration 'no-such-game'"),
+    (["--demos", "60"], "asked for 60 demonstrations"),
+    (["--learner", "direct", "--q", "lwpr"], "q must be tables"),
+    (["--maze", "no-such-maze"], "the maze does not load"),
+    (["--games", "0"], "games"),
+])
+def test_each_mistake_is_one_line_and_queues_nothing(tmp_path: Path, capsys: pytest.CaptureFixture,
+                                                      argv: list[str], message: str) -> None:
+    db = tmp_path / "s.sqlite"
+    base = ["--maze", "brio-easy", "--demos", "1", "--games", "2"]
+    assert message in one_line_error(capsys, *_practice(db, "start", *base, *argv))
+    if db.exists():
+        with SessionStore(db) as store:
+            assert store.list() == []
+
+
+def test_an_unusable_database_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    corrupt = tmp_path / "corrupt.sqlite"
+    corrupt.write_bytes(b"this is not a database" * 100)
+    newer = tmp_path / "newer.sqlite"
+    with sqlite3.connect(newer) as db:
+        db.execute("PRAGMA user_version = 3")
+    for command in (["list"], ["show", "1"], ["resume", "1"], ["start", *TINY, "--games", "1"]):
+        assert str(corrupt) in one_line_error(capsys, *_practice(corrupt, *command))
+        assert "newer labyrinth (schema 3 > 1)" in one_line_error(capsys, *_practice(newer, *command))
+    assert corrupt.read_bytes() == b"this is not a database" * 100  # nothing lost
+    assert "is a folder" in one_line_error(capsys, *_practice(tmp_path, "list"))
+
+
+def test_every_subcommand_explains_itself_and_its_database(capsys: pytest.CaptureFixture) -> None:
+    for command in ("start", "list", "show", "resume", "stop", "export"):
+        with pytest.raises(SystemExit) as exit_:
+            main(["practice", command, "--help"])
+        assert exit_.value.code == 0
+        text = " ".join(capsys.readouterr().out.split())
+        assert "--sessions-db FILE the sessions database (default: runs/sessions.sqlite)" in text, command
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    commands = [line.split()[0] for line in capsys.readouterr().out.splitlines() if line.startswith("    ")]
+    assert commands.index("experiment") + 1 == commands.index("practice") < commands.index("serve")
+
+
+def test_ctrl_c_pauses_after_the_game_and_resume_goes_on_to_the_end(tmp_path: Path,
+                                                                   capsys: pytest.CaptureFixture) -> None:
+    db = tmp_path / "s.sqlite"
+    games = 40
+    child = _spawn(db, "start", *TINY, "--games", str(games))
+    _until_games(db, 1, 2, child)
+    child.send_signal(signal.SIGINT)
+    out, err = child.communicate(timeout=TIMEOUT)
+    assert child.returncode == 0, err
+    row = _row(db, 1)
+    assert row.state == "paused" and row.reason is None and 2 <= row.games_done < games
+    assert "pausing after the game in progress" in err
+    assert out.splitlines()[-1] == (f"session 1 paused after {row.games_done} of {games} games; go on with: "
+                                    f"labyrinth practice resume 1 --sessions-db {db}")
+    with SessionStore(db) as store:
+        assert store.checkpoint(1).games == row.games_done  # checkpointed at the pause
+
+    assert main(_practice(db, "resume", "1", "--no-progress")) == 0
+    assert capsys.readouterr().out.endswith(f"session 1 done: {games} of {games} games\n")
+    assert _row(db, 1).games_done == games
+
+
+def test_a_second_ctrl_c_stops_mid_game_and_resume_replays_from_the_checkpoint(
+        tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    db = tmp_path / "s.sqlite"
+    # the direct learner's uncapped games take seconds: the second Ctrl-C lands inside one
+    child = _spawn(db, "start", *TINY, "--learner", "direct", "--games", "2", "--checkpoint-every", "1")
+    _until_games(db, 1, 1, child)
+    child.send_signal(signal.SIGINT)
+    time.sleep(0.3)
+    child.send_signal(signal.SIGINT)
+    out, err = child.communicate(timeout=TIMEOUT)
+    assert child.returncode == 0, err
+    row = _row(db, 1)
+    assert row.state == "paused" and row.reason == "interrupted (Ctrl-C)" and row.games_done == 1
+    assert "Traceback" not in err and "paused after 1 of 2 games (interrupted (Ctrl-C))" in out
+
+    assert main(_practice(db, "resume", "1", "--no-progress")) == 0
+    assert capsys.readouterr().out.endswith("session 1 done: 2 of 2 games\n")
+
+
+def test_a_killed_foreground_session_is_failed_by_list_and_resumed(tmp_path: Path,
+                                                                   capsys: pytest.CaptureFixture) -> None:
+    db = tmp_path / "s.sqlite"
+    games = 30
+    child = _spawn(db, "start", *TINY, "--games", str(games))
+    _until_games(db, 1, 3, child)
+    child.send_signal(signal.SIGKILL)
+    child.communicate(timeout=TIMEOUT)
+    assert _row(db, 1).state == "running"  # nobody said otherwise
+    assert main(_practice(db, "list", "--json")) == 0
+    (listed,) = json.loads(capsys.readouterr().out)
+    assert listed["state"] == "failed" and listed["reason"] == f"interrupted: process {child.pid} is gone"
+    kept = listed["games_done"]
+    assert 3 <= kept < games
+
+    assert main(_practice(db, "resume", "1", "--no-progress")) == 0
+    assert capsys.readouterr().out.endswith(f"session 1 done: {games} of {games} games\n")
+    with SessionStore(db) as store:
+        assert [g.game for g in store.games(1)] == list(range(games))
