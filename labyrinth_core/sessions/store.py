@@ -448,7 +448,9 @@ class SessionStore:
         return blob
 
     def _check_blob(self, sid: int, size: int | None, what: str) -> None:
-        if size is None or size > self.max_blob_bytes:
+        if size is None:
+            raise self._unreadable(sid, f"{what} is missing (NULL)")
+        if size > self.max_blob_bytes:
             raise self._unreadable(sid, f"{what} is {size} bytes, over the {describe_size(self.max_blob_bytes)} limit")
 
     def _unpack(self, sid: int, blob: Any, what: str) -> dict[str, np.ndarray]:
