@@ -12,6 +12,14 @@ from .lock import ServerLock
 from .store import Checkpoint, GameRow, SessionRow, SessionStore, default_sessions_db
 
 __all__ = [
-    "Checkpoint", "GameRow", "SessionConfig", "SessionConfigError", "SessionDatabaseError", "SessionRow",
-    "ServerLock", "SessionStore", "default_sessions_db", "session_config",
+    "Checkpoint",
+    "GameRow",
+    "ServerLock",
+    "SessionConfig",
+    "SessionConfigError",
+    "SessionDatabaseError",
+    "SessionRow",
+    "SessionStore",
+    "default_sessions_db",
+    "session_config",
 ]

@@ -12,6 +12,7 @@ from __future__ import annotations
 import fcntl
 import os
 from pathlib import Path
+from typing import Self
 
 from ..errors import one_line
 from .errors import SessionDatabaseError
@@ -68,7 +69,7 @@ class ServerLock:
             pass
         os.close(fd)  # closing the last descriptor drops the flock
 
-    def __enter__(self) -> ServerLock:
+    def __enter__(self) -> Self:
         self.acquire()
         return self
 

@@ -21,7 +21,7 @@ from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any, Literal, NamedTuple
+from typing import Any, Literal, NamedTuple, Self
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -337,7 +337,7 @@ class SessionStore:
                 bad.append(UnreadableSession(int(r[0]), str(exc)))
         return SessionListing(good, bad)
 
-    def list(self) -> list[SessionRow]:  # noqa: A003 - the design's name
+    def list(self) -> list[SessionRow]:
         """Every session that loads, by id; each one that does not is logged by name (`scan` returns them)."""
         listing = self.scan()
         for bad in listing.unreadable:
@@ -534,7 +534,7 @@ class SessionStore:
     def close(self) -> None:
         self._db.close()
 
-    def __enter__(self) -> SessionStore:
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc: object) -> None:
