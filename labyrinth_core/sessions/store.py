@@ -184,41 +184,49 @@ class SessionStore:
             raise SessionDatabaseError(f"{self.path}: cannot use it ({one_line(exc)})") from None
 
     def _open(self) -> None:
-        version = self._version()  # the first read: a file that is not SQLite fails here
-        if version > SCHEMA_VERSION:
-            raise SessionDatabaseError(
-                f"{self.path} was made by a newer labyrinth (schema {version} > {SCHEMA_VERSION}): "
-                "upgrade labyrinth, or give --sessions-db another file")
+        # Nothing is changed in a file until it is known to be ours (or empty): not even its journal mode.
+        self._db.execute("BEGIN")  # the version and the tables from one snapshot
+        try:
+            version, tables = self._version(), self._tables()  # the first read: a non-SQLite file fails here
+        finally:
+            self._db.execute("COMMIT")
+        self._check_schema(version, tables)
         self._db.execute("PRAGMA foreign_keys = ON")
         self._db.execute("PRAGMA journal_mode = WAL")  # persistent in the file; readers never wait for the writer
         if version == 0:
             with self._write():
-                if self._version() == 0:  # another process may have created it while we waited
-                    self._create_schema()
-        # An older schema (none yet: 1 is the first) is migrated here, one version at a time, each
-        # step in one BEGIN IMMEDIATE transaction (ALTER TABLE or copy into new tables, then
-        # PRAGMA user_version = step), so a crash mid-way leaves a consistent older file.
-        missing = _TABLES - self._tables()
-        if missing:
+                version, tables = self._version(), self._tables()  # another process may have created it meanwhile
+                self._check_schema(version, tables)
+                if version == 0:
+                    for statement in _SCHEMA.split(";"):
+                        if statement.strip():
+                            self._db.execute(statement)
+                    self._db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+        # An older schema (none yet: 1 is the first) would be migrated here, one version at a time,
+        # each step in one BEGIN IMMEDIATE transaction (ALTER TABLE, or copy into new tables, then
+        # PRAGMA user_version = step), so that a crash mid-way leaves a consistent older file.
+
+    def _check_schema(self, version: int, tables: set[str]) -> None:
+        """Refuse a file that is not (or not yet) a sessions database this labyrinth can use."""
+        if version > SCHEMA_VERSION:
             raise SessionDatabaseError(
-                f"{self.path} is damaged: schema {SCHEMA_VERSION} without its table(s) {', '.join(sorted(missing))}")
+                f"{self.path} was made by a newer labyrinth (schema {version} > {SCHEMA_VERSION}): "
+                "upgrade labyrinth, or give --sessions-db another file")
+        if version == 0 and tables:
+            raise SessionDatabaseError(
+                f"{self.path} is an SQLite database of something else (tables: {', '.join(sorted(tables)[:5])}), "
+                "not a labyrinth sessions database")
+        missing = _TABLES - tables
+        if version == SCHEMA_VERSION and missing:
+            raise SessionDatabaseError(
+                f"{self.path} is not a labyrinth sessions database: schema {version} without the table(s) "
+                f"{', '.join(sorted(missing))}")
 
     def _version(self) -> int:
         return int(self._db.execute("PRAGMA user_version").fetchone()[0])
 
     def _tables(self) -> set[str]:
         return {r[0] for r in self._db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
-
-    def _create_schema(self) -> None:
-        others = self._tables() - {"sqlite_sequence"}
-        if others:
-            raise SessionDatabaseError(
-                f"{self.path} is an SQLite database of something else (tables: {', '.join(sorted(others)[:5])}), "
-                "not a labyrinth sessions database")
-        for statement in _SCHEMA.split(";"):
-            if statement.strip():
-                self._db.execute(statement)
-        self._db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
 
     # -- errors and transactions ------------------------------------------------------------
     def _error(self, exc: sqlite3.Error) -> SessionDatabaseError:
@@ -233,9 +241,12 @@ class SessionStore:
 
     @contextmanager
     def _guard(self) -> Iterator[None]:
-        """SQLite's errors as SessionDatabaseError naming the file."""
+        """SQLite's errors about the file as SessionDatabaseError naming it (a closed store or a store used
+        from another thread is the caller's bug, ProgrammingError, and left as it is)."""
         try:
             yield
+        except (sqlite3.ProgrammingError, sqlite3.InterfaceError):
+            raise
         except sqlite3.Error as exc:
             raise self._error(exc) from None
 

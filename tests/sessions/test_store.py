@@ -303,6 +303,16 @@ def test_another_programs_database_is_refused_untouched(db):
         SessionStore(db)
     with sqlite3.connect(db) as raw:
         assert {r[0] for r in raw.execute("SELECT name FROM sqlite_master")} == {"photos"}
+        assert raw.execute("PRAGMA journal_mode").fetchone()[0] == "delete"  # not even switched to WAL
+
+
+def test_a_file_with_our_version_but_not_our_tables_is_refused(db):
+    db.parent.mkdir(parents=True)
+    with sqlite3.connect(db) as raw:
+        raw.execute("CREATE TABLE sessions (id INTEGER)")
+        raw.execute("PRAGMA user_version = 1")
+    with pytest.raises(SessionDatabaseError, match="not a labyrinth sessions database: schema 1 without the table"):
+        SessionStore(db)
 
 
 def test_a_locked_database_is_an_error_after_the_busy_timeout(db):
@@ -364,6 +374,45 @@ def test_of_stores_claiming_one_session_at_once_exactly_one_wins(db):
         for sid in sids:
             assert len(wins[sid]) == 1
             assert store.get(sid).owner == wins[sid][0]
+
+
+def test_stores_opening_a_new_file_at_once_all_succeed(db):
+    created: list[int] = []
+    errors: list[BaseException] = []
+    barrier = threading.Barrier(6)
+
+    def open_and_create() -> None:
+        try:
+            barrier.wait()
+            with SessionStore(db) as mine:
+                created.append(mine.create(CONFIG, IDS, None))
+        except BaseException as exc:  # noqa: BLE001 - reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=open_and_create) for _ in range(6)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert errors == []
+    with SessionStore(db) as store:
+        assert sorted(created) == [r.id for r in store.list()] == list(range(1, 7))
+
+
+def test_a_store_is_its_threads_own(store):
+    sid = store.create(CONFIG, IDS, None)
+    failures: list[BaseException] = []
+    thread = threading.Thread(target=lambda: _catch(failures, lambda: store.get(sid)))
+    thread.start()
+    thread.join()
+    assert len(failures) == 1 and isinstance(failures[0], sqlite3.ProgrammingError)  # a bug, not a bad file
+
+
+def _catch(into: list[BaseException], call) -> None:
+    try:
+        call()
+    except BaseException as exc:  # noqa: BLE001 - the caller looks at it
+        into.append(exc)
 
 
 def test_a_second_store_sees_the_first_ones_writes(db):
