@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import io
 import logging
+import os
 import sqlite3
+import subprocess
+import sys
 import threading
 import time
 from datetime import datetime, timezone
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,6 +28,7 @@ from labyrinth_core.sessions.store import (
 
 CONFIG = SessionConfig(maze="brio-easy", games=4, demos=2, seed=7, checkpoint_every=2)
 IDS = ["teacher-0003", "teacher-0011"]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def game(i: int, t: float = 30.0, **kw) -> GameRow:
@@ -421,3 +426,40 @@ def test_a_second_store_sees_the_first_ones_writes(db):
         assert a.claim(sid, "h:1") and not b.claim(sid, "h:2")
         b.request(sid, "pause")
         assert a.requested(sid) == "pause"
+
+
+CLAIMER = """
+import sys
+from labyrinth_core.sessions.store import SessionStore
+db, me, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
+with SessionStore(db) as store:
+    print("ready", flush=True)
+    sys.stdin.readline()  # go: both claim at once
+    print(" ".join(str(sid) for sid in range(n, 0, -1) if store.claim(sid, me)), flush=True)  # from the other end
+"""
+
+
+def test_two_processes_claiming_the_same_sessions_never_both_win(db):
+    n = 200
+    with SessionStore(db) as store:
+        for _ in range(n):
+            store.create(CONFIG, IDS, None)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    child = subprocess.Popen([sys.executable, "-c", CLAIMER, str(db), "proc:child", str(n)], stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        assert child.stdout.readline().strip() == "ready", child.stderr.read()
+        with SessionStore(db) as mine:
+            child.stdin.write("go\n")
+            child.stdin.flush()
+            ours = {sid for sid in range(1, n + 1) if mine.claim(sid, "proc:parent")}
+        out, err = child.communicate(timeout=60)
+        assert child.returncode == 0, err
+    finally:
+        if child.poll() is None:
+            child.kill()
+    theirs = {int(x) for x in out.split()}
+    assert ours.isdisjoint(theirs) and ours | theirs == set(range(1, n + 1))
+    with SessionStore(db) as store:
+        owners = {r.id: r.owner for r in store.list()}
+    assert all(owners[sid] == ("proc:parent" if sid in ours else "proc:child") for sid in owners)
