@@ -487,16 +487,26 @@ class SessionStore:
                 raise self._missing(sid)
             return False
 
-    def set_state(self, sid: int, state: SessionState, reason: str | None = None) -> None:
-        """Set the state (and its reason, None clears it); leaving `running` clears the owner and any request."""
+    def set_state(self, sid: int, state: SessionState, reason: str | None = None, *,
+                  if_owner: str | None = None) -> bool:
+        """Set the state (and its reason, None clears it); leaving `running` clears the owner and any request.
+
+        With `if_owner`, only while the session is running under that owner (True if it was): a runner
+        ending its own session, or a process marking a dead owner's session failed, never overwrites
+        the state of a session another process has claimed since it looked."""
         if state not in SESSION_STATES:
             raise ValueError(f"unknown session state {state!r}")
+        guard = "" if if_owner is None else " AND state = 'running' AND owner = ?4"
+        args = (state, reason, sid) if if_owner is None else (state, reason, sid, if_owner)
         with self._guard(), self._write() as db:
             cur = db.execute(
                 "UPDATE sessions SET state = ?1, reason = ?2, owner = CASE WHEN ?1 = 'running' THEN owner END, "
-                "request = CASE WHEN ?1 = 'running' THEN request END WHERE id = ?3", (state, reason, sid))
-            if cur.rowcount != 1:
+                f"request = CASE WHEN ?1 = 'running' THEN request END WHERE id = ?3{guard}", args)
+            if cur.rowcount == 1:
+                return True
+            if not self._exists(db, sid):
                 raise self._missing(sid)
+            return False
 
     def request(self, sid: int, what: Request) -> SessionRow:
         """Ask a session to pause or stop. A running one is asked (its runner obeys after the current game;

@@ -71,6 +71,17 @@ def test_set_state_running_keeps_the_owner(store):
     assert look(store, sid) == ("running", None, None, "host:1")
 
 
+def test_set_state_if_owner_changes_only_that_owners_running_session(store):
+    sid = in_state(store, "running")  # owner host:1
+    assert not store.set_state(sid, "failed", "interrupted: process 1 is gone", if_owner="host:2")
+    assert look(store, sid) == ("running", None, None, "host:1")
+    assert store.set_state(sid, "failed", "interrupted: process 1 is gone", if_owner="host:1")
+    assert look(store, sid) == ("failed", "interrupted: process 1 is gone", None, None)
+    assert store.claim(sid, "host:3")  # resumed elsewhere: the old owner's late word changes nothing
+    assert not store.set_state(sid, "done", if_owner="host:1")
+    assert look(store, sid) == ("running", None, None, "host:3")
+
+
 def test_set_state_refuses_an_unknown_state(store):
     sid = in_state(store, "queued")
     with pytest.raises(ValueError, match="unknown session state"):
