@@ -157,8 +157,8 @@ class SessionStore:
                  max_blob_bytes: int = MAX_BLOB_BYTES, max_text_chars: int = MAX_TEXT_CHARS) -> None:
         self.path = Path(path)
         self.busy_seconds = busy_seconds
-        self.max_blob_bytes = max_blob_bytes
-        self.max_text_chars = max_text_chars
+        self.max_blob_bytes = int(max_blob_bytes)
+        self.max_text_chars = int(max_text_chars)  # written into SQL text: an int, nothing else
         self._check_path()
         try:
             self._db = sqlite3.connect(self.path, timeout=busy_seconds, isolation_level=None)
@@ -189,7 +189,8 @@ class SessionStore:
         try:
             version, tables = self._version(), self._tables()  # the first read: a non-SQLite file fails here
         finally:
-            self._db.execute("COMMIT")
+            if self._db.in_transaction:
+                self._db.execute("COMMIT")
         self._check_schema(version, tables)
         self._db.execute("PRAGMA foreign_keys = ON")
         self._db.execute("PRAGMA journal_mode = WAL")  # persistent in the file; readers never wait for the writer
