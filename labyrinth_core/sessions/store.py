@@ -21,7 +21,7 @@ from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any, Literal, NamedTuple
+from typing import Any, Literal, NamedTuple, Self
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -157,8 +157,8 @@ class SessionStore:
                  max_blob_bytes: int = MAX_BLOB_BYTES, max_text_chars: int = MAX_TEXT_CHARS) -> None:
         self.path = Path(path)
         self.busy_seconds = busy_seconds
-        self.max_blob_bytes = max_blob_bytes
-        self.max_text_chars = max_text_chars
+        self.max_blob_bytes = int(max_blob_bytes)
+        self.max_text_chars = int(max_text_chars)  # written into SQL text: an int, nothing else
         self._check_path()
         try:
             self._db = sqlite3.connect(self.path, timeout=busy_seconds, isolation_level=None)
@@ -184,41 +184,50 @@ class SessionStore:
             raise SessionDatabaseError(f"{self.path}: cannot use it ({one_line(exc)})") from None
 
     def _open(self) -> None:
-        version = self._version()  # the first read: a file that is not SQLite fails here
-        if version > SCHEMA_VERSION:
-            raise SessionDatabaseError(
-                f"{self.path} was made by a newer labyrinth (schema {version} > {SCHEMA_VERSION}): "
-                "upgrade labyrinth, or give --sessions-db another file")
+        # Nothing is changed in a file until it is known to be ours (or empty): not even its journal mode.
+        self._db.execute("BEGIN")  # the version and the tables from one snapshot
+        try:
+            version, tables = self._version(), self._tables()  # the first read: a non-SQLite file fails here
+        finally:
+            if self._db.in_transaction:
+                self._db.execute("COMMIT")
+        self._check_schema(version, tables)
         self._db.execute("PRAGMA foreign_keys = ON")
         self._db.execute("PRAGMA journal_mode = WAL")  # persistent in the file; readers never wait for the writer
         if version == 0:
             with self._write():
-                if self._version() == 0:  # another process may have created it while we waited
-                    self._create_schema()
-        # An older schema (none yet: 1 is the first) is migrated here, one version at a time, each
-        # step in one BEGIN IMMEDIATE transaction (ALTER TABLE or copy into new tables, then
-        # PRAGMA user_version = step), so a crash mid-way leaves a consistent older file.
-        missing = _TABLES - self._tables()
-        if missing:
+                version, tables = self._version(), self._tables()  # another process may have created it meanwhile
+                self._check_schema(version, tables)
+                if version == 0:
+                    for statement in _SCHEMA.split(";"):
+                        if statement.strip():
+                            self._db.execute(statement)
+                    self._db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+        # An older schema (none yet: 1 is the first) would be migrated here, one version at a time,
+        # each step in one BEGIN IMMEDIATE transaction (ALTER TABLE, or copy into new tables, then
+        # PRAGMA user_version = step), so that a crash mid-way leaves a consistent older file.
+
+    def _check_schema(self, version: int, tables: set[str]) -> None:
+        """Refuse a file that is not (or not yet) a sessions database this labyrinth can use."""
+        if version > SCHEMA_VERSION:
             raise SessionDatabaseError(
-                f"{self.path} is damaged: schema {SCHEMA_VERSION} without its table(s) {', '.join(sorted(missing))}")
+                f"{self.path} was made by a newer labyrinth (schema {version} > {SCHEMA_VERSION}): "
+                "upgrade labyrinth, or give --sessions-db another file")
+        if version == 0 and tables:
+            raise SessionDatabaseError(
+                f"{self.path} is an SQLite database of something else (tables: {', '.join(sorted(tables)[:5])}), "
+                "not a labyrinth sessions database")
+        missing = _TABLES - tables
+        if version == SCHEMA_VERSION and missing:
+            raise SessionDatabaseError(
+                f"{self.path} is not a labyrinth sessions database: schema {version} without the table(s) "
+                f"{', '.join(sorted(missing))}")
 
     def _version(self) -> int:
         return int(self._db.execute("PRAGMA user_version").fetchone()[0])
 
     def _tables(self) -> set[str]:
         return {r[0] for r in self._db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
-
-    def _create_schema(self) -> None:
-        others = self._tables() - {"sqlite_sequence"}
-        if others:
-            raise SessionDatabaseError(
-                f"{self.path} is an SQLite database of something else (tables: {', '.join(sorted(others)[:5])}), "
-                "not a labyrinth sessions database")
-        for statement in _SCHEMA.split(";"):
-            if statement.strip():
-                self._db.execute(statement)
-        self._db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
 
     # -- errors and transactions ------------------------------------------------------------
     def _error(self, exc: sqlite3.Error) -> SessionDatabaseError:
@@ -233,9 +242,12 @@ class SessionStore:
 
     @contextmanager
     def _guard(self) -> Iterator[None]:
-        """SQLite's errors as SessionDatabaseError naming the file."""
+        """SQLite's errors about the file as SessionDatabaseError naming it (a closed store or a store used
+        from another thread is the caller's bug, ProgrammingError, and left as it is)."""
         try:
             yield
+        except (sqlite3.ProgrammingError, sqlite3.InterfaceError):
+            raise
         except sqlite3.Error as exc:
             raise self._error(exc) from None
 
@@ -337,7 +349,7 @@ class SessionStore:
                 bad.append(UnreadableSession(int(r[0]), str(exc)))
         return SessionListing(good, bad)
 
-    def list(self) -> list[SessionRow]:  # noqa: A003 - the design's name
+    def list(self) -> list[SessionRow]:
         """Every session that loads, by id; each one that does not is logged by name (`scan` returns them)."""
         listing = self.scan()
         for bad in listing.unreadable:
@@ -448,7 +460,9 @@ class SessionStore:
         return blob
 
     def _check_blob(self, sid: int, size: int | None, what: str) -> None:
-        if size is None or size > self.max_blob_bytes:
+        if size is None:
+            raise self._unreadable(sid, f"{what} is missing (NULL)")
+        if size > self.max_blob_bytes:
             raise self._unreadable(sid, f"{what} is {size} bytes, over the {describe_size(self.max_blob_bytes)} limit")
 
     def _unpack(self, sid: int, blob: Any, what: str) -> dict[str, np.ndarray]:
@@ -474,16 +488,26 @@ class SessionStore:
                 raise self._missing(sid)
             return False
 
-    def set_state(self, sid: int, state: SessionState, reason: str | None = None) -> None:
-        """Set the state (and its reason, None clears it); leaving `running` clears the owner and any request."""
+    def set_state(self, sid: int, state: SessionState, reason: str | None = None, *,
+                  if_owner: str | None = None) -> bool:
+        """Set the state (and its reason, None clears it); leaving `running` clears the owner and any request.
+
+        With `if_owner`, only while the session is running under that owner (True if it was): a runner
+        ending its own session, or a process marking a dead owner's session failed, never overwrites
+        the state of a session another process has claimed since it looked."""
         if state not in SESSION_STATES:
             raise ValueError(f"unknown session state {state!r}")
+        guard = "" if if_owner is None else " AND state = 'running' AND owner = ?4"
+        args = (state, reason, sid) if if_owner is None else (state, reason, sid, if_owner)
         with self._guard(), self._write() as db:
             cur = db.execute(
                 "UPDATE sessions SET state = ?1, reason = ?2, owner = CASE WHEN ?1 = 'running' THEN owner END, "
-                "request = CASE WHEN ?1 = 'running' THEN request END WHERE id = ?3", (state, reason, sid))
-            if cur.rowcount != 1:
+                f"request = CASE WHEN ?1 = 'running' THEN request END WHERE id = ?3{guard}", args)
+            if cur.rowcount == 1:
+                return True
+            if not self._exists(db, sid):
                 raise self._missing(sid)
+            return False
 
     def request(self, sid: int, what: Request) -> SessionRow:
         """Ask a session to pause or stop. A running one is asked (its runner obeys after the current game;
@@ -532,7 +556,7 @@ class SessionStore:
     def close(self) -> None:
         self._db.close()
 
-    def __enter__(self) -> SessionStore:
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc: object) -> None:
