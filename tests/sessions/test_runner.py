@@ -13,9 +13,7 @@ from labyrinth_core.sessions import runner
 from labyrinth_core.sessions.config import SessionConfig, SessionConfigError
 from labyrinth_core.sessions.direct import GreedyTablePolicy
 from labyrinth_core.sessions.errors import SessionDatabaseError
-from labyrinth_core.sessions.runner import (
-    experience_scales, new_session, practised_agent, run_session, run_session_job,
-)
+from labyrinth_core.sessions.runner import experience_scales, new_session, practised_agent, run_session, run_session_job
 from labyrinth_core.sessions.store import SessionStore
 from labyrinth_core.sim.game import GameRules, run_game
 from labyrinth_core.sim.maze import load_maze
