@@ -139,9 +139,10 @@ class PrimitiveSessionLearner:
         return memory.states[:, :2].copy(), distance_scale(q, learner.config)
 
 
-def make_learner(config: SessionConfig, demo_ids: list[str]) -> SessionLearner:
+def make_learner(config: SessionConfig, demo_ids: list[str], world: SessionWorld | None = None) -> SessionLearner:
+    """The session's learner, before its first game; `world`: the config's, if the caller has it."""
     if config.is_primitive:
-        return PrimitiveSessionLearner(config, demo_ids)
+        return PrimitiveSessionLearner(config, demo_ids, world)
     from .direct import DirectSessionLearner
 
-    return DirectSessionLearner(config, demo_ids)
+    return DirectSessionLearner(config, demo_ids, world)

@@ -10,7 +10,13 @@ from labyrinth_core.learning.agent import PrimitiveAgent
 from labyrinth_core.learning.practice.scaling import distance_scale
 from labyrinth_core.sessions.config import SessionConfig, SessionConfigError
 from labyrinth_core.sessions.direct import DirectSessionLearner, GreedyTablePolicy
-from labyrinth_core.sessions.learners import PrimitiveSessionLearner, game_seed, make_learner
+from labyrinth_core.sessions.learners import (
+    PrimitiveSessionLearner,
+    SessionWorld,
+    game_seed,
+    make_learner,
+    session_world,
+)
 from labyrinth_core.sim.game import GameRules, Observation, Policy, run_game
 from labyrinth_core.sim.maze import load_maze
 
@@ -24,6 +30,20 @@ def demo_ids() -> list[str]:
     return [e.id for e in DemoStore().list(MAZE)[:3]]
 
 
+@pytest.fixture(scope="module")
+def worlds() -> dict[float, SessionWorld]:
+    """The maze's world per game cap, made once (its path progress takes a while)."""
+    return {}
+
+
+def world_of(cfg: SessionConfig, worlds: dict[float, SessionWorld]) -> SessionWorld:
+    return worlds.setdefault(cfg.max_game_seconds, session_world(cfg))
+
+
+def learner_of(cfg: SessionConfig, demo_ids: list[str], worlds: dict[float, SessionWorld]):
+    return make_learner(cfg, demo_ids, world_of(cfg, worlds))
+
+
 def config(learner: str, games: int = 4, **kw) -> SessionConfig:
     # Direct games are capped short: the untrained learner wanders for minutes of game time.
     cap = 600.0 if learner.startswith("primitives") else 20.0
@@ -34,16 +54,17 @@ def without_wall(rows) -> list[dict]:
     return [r.model_dump(exclude={"wall_s"}) for r in rows]
 
 
-@pytest.mark.parametrize("learner", LEARNERS)
-def test_a_loaded_learner_plays_on_as_one_that_never_stopped(learner: str, demo_ids: list[str]) -> None:
-    cfg = config(learner)
-    straight = make_learner(cfg, demo_ids)
+@pytest.mark.parametrize(("learner", "q"), [*((n, "tables") for n in LEARNERS), ("primitives", "lwpr")])
+def test_a_loaded_learner_plays_on_as_one_that_never_stopped(learner: str, q: str, demo_ids: list[str],
+                                                              worlds: dict) -> None:
+    cfg = config(learner, q=q)
+    straight = learner_of(cfg, demo_ids, worlds)
     rows = [straight.play(g)[0] for g in range(4)]
-    first = make_learner(cfg, demo_ids)
+    first = learner_of(cfg, demo_ids, worlds)
     before = [first.play(g)[0] for g in range(2)]
     arrays, meta = first.state()
     assert all(a.dtype != object for a in arrays.values())
-    resumed = make_learner(cfg, demo_ids)
+    resumed = learner_of(cfg, demo_ids, worlds)
     resumed.load({k: v.copy() for k, v in arrays.items()}, meta)
     after = [resumed.play(g)[0] for g in (2, 3)]
     assert without_wall(before + after) == without_wall(rows)
@@ -54,8 +75,8 @@ def test_a_loaded_learner_plays_on_as_one_that_never_stopped(learner: str, demo_
 
 
 @pytest.mark.parametrize("learner", LEARNERS)
-def test_a_game_gives_its_row_and_trajectory(learner: str, demo_ids: list[str]) -> None:
-    row, path = make_learner(config(learner), demo_ids).play(0)
+def test_a_game_gives_its_row_and_trajectory(learner: str, demo_ids: list[str], worlds: dict) -> None:
+    row, path = learner_of(config(learner), demo_ids, worlds).play(0)
     assert row.game == 0 and row.wall_s > 0
     assert (row.primitives is None) == learner.startswith("direct")
     assert set(path) == TRAJECTORY_KEYS
@@ -72,28 +93,29 @@ def test_game_seeds_differ_by_game_and_learner() -> None:
     assert game_seed(config("primitives"), 1) == game_seed(config("primitives", games=9), 1)
 
 
-def test_the_direct_learner_refuses_a_game_out_of_turn(demo_ids: list[str]) -> None:
-    learner = make_learner(config("direct"), demo_ids)
+def test_the_direct_learner_refuses_a_game_out_of_turn(demo_ids: list[str], worlds: dict) -> None:
+    learner = learner_of(config("direct"), demo_ids, worlds)
     with pytest.raises(ValueError, match="stands at game 0"):
         learner.play(1)
 
 
-def test_direct_observed_starts_from_the_demonstrations(demo_ids: list[str]) -> None:
-    plain, observed = (DirectSessionLearner(config(n), demo_ids) for n in ("direct", "direct-observed"))
+def test_direct_observed_starts_from_the_demonstrations(demo_ids: list[str], worlds: dict) -> None:
+    plain, observed = (DirectSessionLearner(config(n), demo_ids, world_of(config(n), worlds))
+                       for n in ("direct", "direct-observed"))
     assert len(plain.state()[0]["keys"]) == 0
     assert len(observed.state()[0]["keys"]) > 100  # cells the demonstrations visited
 
 
-def test_a_checkpoint_of_another_learner_is_refused(demo_ids: list[str]) -> None:
-    arrays, meta = make_learner(config("direct"), demo_ids).state()
+def test_a_checkpoint_of_another_learner_is_refused(demo_ids: list[str], worlds: dict) -> None:
+    arrays, meta = learner_of(config("direct"), demo_ids, worlds).state()
     with pytest.raises(SessionConfigError, match="direct-observed"):
-        make_learner(config("direct-observed"), demo_ids).load(arrays, meta)
+        learner_of(config("direct-observed"), demo_ids, worlds).load(arrays, meta)
     with pytest.raises(SessionConfigError, match="learner 'direct'"):
-        make_learner(config("primitives"), demo_ids).load(arrays, meta)
+        learner_of(config("primitives"), demo_ids, worlds).load(arrays, meta)
 
 
-def test_the_practised_agent_plays_with_learning_frozen(demo_ids: list[str]) -> None:
-    learner = PrimitiveSessionLearner(config("primitives"), demo_ids)
+def test_the_practised_agent_plays_with_learning_frozen(demo_ids: list[str], worlds: dict) -> None:
+    learner = PrimitiveSessionLearner(config("primitives"), demo_ids, world_of(config("primitives"), worlds))
     learner.play(0)
     agent = learner.practised()
     assert isinstance(agent, PrimitiveAgent)
@@ -102,8 +124,8 @@ def test_the_practised_agent_plays_with_learning_frozen(demo_ids: list[str]) -> 
     assert game.steps > 0 and learner.learner.updates == updates
 
 
-def test_the_greedy_table_policy_follows_the_best_action(demo_ids: list[str]) -> None:
-    learner = DirectSessionLearner(config("direct-observed"), demo_ids)
+def test_the_greedy_table_policy_follows_the_best_action(demo_ids: list[str], worlds: dict) -> None:
+    learner = DirectSessionLearner(config("direct-observed"), demo_ids, world_of(config("direct-observed"), worlds))
     learner.play(0)
     policy = learner.practised()
     assert isinstance(policy, GreedyTablePolicy) and isinstance(policy, Policy)
@@ -118,8 +140,8 @@ def test_the_greedy_table_policy_follows_the_best_action(demo_ids: list[str]) ->
     assert policy.act(obs) == pytest.approx(((best // 3 - 1) * step, (best % 3 - 1) * step))
 
 
-def test_experience_scales_are_practice_at_each_experience_own_state(demo_ids: list[str]) -> None:
-    learner = PrimitiveSessionLearner(config("primitives"), demo_ids)
+def test_experience_scales_are_practice_at_each_experience_own_state(demo_ids: list[str], worlds: dict) -> None:
+    learner = PrimitiveSessionLearner(config("primitives"), demo_ids, world_of(config("primitives"), worlds))
     positions, scales = learner.experience_scales()
     assert positions.shape == (len(learner.agent.memory), 2) and np.all(scales == 1.0)
     for g in range(2):
