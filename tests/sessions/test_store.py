@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import io
 import logging
+import os
 import sqlite3
+import subprocess
+import sys
 import threading
 import time
 from datetime import datetime, timezone
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,6 +28,7 @@ from labyrinth_core.sessions.store import (
 
 CONFIG = SessionConfig(maze="brio-easy", games=4, demos=2, seed=7, checkpoint_every=2)
 IDS = ["teacher-0003", "teacher-0011"]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def game(i: int, t: float = 30.0, **kw) -> GameRow:
@@ -303,6 +308,16 @@ def test_another_programs_database_is_refused_untouched(db):
         SessionStore(db)
     with sqlite3.connect(db) as raw:
         assert {r[0] for r in raw.execute("SELECT name FROM sqlite_master")} == {"photos"}
+        assert raw.execute("PRAGMA journal_mode").fetchone()[0] == "delete"  # not even switched to WAL
+
+
+def test_a_file_with_our_version_but_not_our_tables_is_refused(db):
+    db.parent.mkdir(parents=True)
+    with sqlite3.connect(db) as raw:
+        raw.execute("CREATE TABLE sessions (id INTEGER)")
+        raw.execute("PRAGMA user_version = 1")
+    with pytest.raises(SessionDatabaseError, match="not a labyrinth sessions database: schema 1 without the table"):
+        SessionStore(db)
 
 
 def test_a_locked_database_is_an_error_after_the_busy_timeout(db):
@@ -366,9 +381,85 @@ def test_of_stores_claiming_one_session_at_once_exactly_one_wins(db):
             assert store.get(sid).owner == wins[sid][0]
 
 
+def test_stores_opening_a_new_file_at_once_all_succeed(db):
+    created: list[int] = []
+    errors: list[BaseException] = []
+    barrier = threading.Barrier(6)
+
+    def open_and_create() -> None:
+        try:
+            barrier.wait()
+            with SessionStore(db) as mine:
+                created.append(mine.create(CONFIG, IDS, None))
+        except BaseException as exc:  # noqa: BLE001 - reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=open_and_create) for _ in range(6)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert errors == []
+    with SessionStore(db) as store:
+        assert sorted(created) == [r.id for r in store.list()] == list(range(1, 7))
+
+
+def test_a_store_is_its_threads_own(store):
+    sid = store.create(CONFIG, IDS, None)
+    failures: list[BaseException] = []
+    thread = threading.Thread(target=lambda: _catch(failures, lambda: store.get(sid)))
+    thread.start()
+    thread.join()
+    assert len(failures) == 1 and isinstance(failures[0], sqlite3.ProgrammingError)  # a bug, not a bad file
+
+
+def _catch(into: list[BaseException], call) -> None:
+    try:
+        call()
+    except BaseException as exc:  # noqa: BLE001 - the caller looks at it
+        into.append(exc)
+
+
 def test_a_second_store_sees_the_first_ones_writes(db):
     with SessionStore(db) as a, SessionStore(db) as b:
         sid = a.create(CONFIG, IDS, None)
         assert a.claim(sid, "h:1") and not b.claim(sid, "h:2")
         b.request(sid, "pause")
         assert a.requested(sid) == "pause"
+
+
+CLAIMER = """
+import sys
+from labyrinth_core.sessions.store import SessionStore
+db, me, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
+with SessionStore(db) as store:
+    print("ready", flush=True)
+    sys.stdin.readline()  # go: both claim at once
+    print(" ".join(str(sid) for sid in range(n, 0, -1) if store.claim(sid, me)), flush=True)  # from the other end
+"""
+
+
+def test_two_processes_claiming_the_same_sessions_never_both_win(db):
+    n = 200
+    with SessionStore(db) as store:
+        for _ in range(n):
+            store.create(CONFIG, IDS, None)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    child = subprocess.Popen([sys.executable, "-c", CLAIMER, str(db), "proc:child", str(n)], stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        assert child.stdout.readline().strip() == "ready", child.stderr.read()
+        with SessionStore(db) as mine:
+            child.stdin.write("go\n")
+            child.stdin.flush()
+            ours = {sid for sid in range(1, n + 1) if mine.claim(sid, "proc:parent")}
+        out, err = child.communicate(timeout=60)
+        assert child.returncode == 0, err
+    finally:
+        if child.poll() is None:
+            child.kill()
+    theirs = {int(x) for x in out.split()}
+    assert ours.isdisjoint(theirs) and ours | theirs == set(range(1, n + 1))
+    with SessionStore(db) as store:
+        owners = {r.id: r.owner for r in store.list()}
+    assert all(owners[sid] == ("proc:parent" if sid in ours else "proc:child") for sid in owners)
