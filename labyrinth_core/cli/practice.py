@@ -42,7 +42,7 @@ from .options import (
 )
 
 RECENT_GAMES = 10  # `list`'s mean is over the last this many games
-INTERRUPTED_REASON = "interrupted: Ctrl-C"
+INTERRUPTED_REASON = "interrupted (Ctrl-C)"  # as the runner says it
 GAME_FIELDS = ("game", "time", "completed", "hole_falls", "resets", "primitives", "wall_s")
 
 DESCRIPTION = (
@@ -224,8 +224,8 @@ def _run_here(store: SessionStore, sid: int, progress: bool) -> SessionRow:
                 return run_session(store, sid, should_pause=ctrl_c.should_pause, on_game=on_game)
         except KeyboardInterrupt:
             now = store.get(sid)
-            if now.state in ("running", "failed"):  # the runner was stopped mid-game: the checkpoint stands
-                store.set_state(sid, "paused", INTERRUPTED_REASON)
+            if now.state == "running":  # interrupted before the runner could say so: the checkpoint stands
+                store.set_state(sid, "paused", INTERRUPTED_REASON, if_owner=now.owner)
             return store.get(sid)
         except LabyrinthError as exc:
             raise LabyrinthError(f"session {sid}: {one_line(exc)}") from None

@@ -84,8 +84,9 @@ def mark_orphans(store: SessionStore, skip: set[int] | frozenset[int] = frozense
         if row.state != "running" or row.id in skip:
             continue
         pid = gone_owner(row.owner)
-        if pid is not None:
-            store.set_state(row.id, "failed", f"interrupted: process {pid} is gone")
+        # if_owner: a session claimed again since the list was read is left alone
+        if pid is not None and store.set_state(row.id, "failed", f"interrupted: process {pid} is gone",
+                                               if_owner=row.owner):
             rows[i] = store.get(row.id)
     return rows
 
@@ -277,7 +278,7 @@ class PracticeService:
             return
         failure = job.failure()
         if row.state == "running" and self._owns(row, job):
-            store.set_state(sid, "failed", failure or ENDED_REASON)
+            store.set_state(sid, "failed", failure or ENDED_REASON, if_owner=row.owner)
         elif row.state == "queued" and failure is not None:  # the worker failed before claiming it
             store.set_state(sid, "failed", failure)
 
@@ -287,10 +288,8 @@ class PracticeService:
         job.kill()
         self._jobs.pop(sid, None)
         row = store.get(sid)
-        if row.state == "running" and self._owns(row, job):
-            store.set_state(sid, state, reason)
-            return True
-        return False
+        return (row.state == "running" and self._owns(row, job)
+                and store.set_state(sid, state, reason, if_owner=row.owner))
 
     @contextmanager
     def _store(self) -> Iterator[SessionStore]:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import select
 import signal
 import sqlite3
 import subprocess
@@ -48,6 +49,13 @@ def _until_games(db: Path, sid: int, n: int, child: subprocess.Popen) -> None:
         assert child.poll() is None, child.communicate()
         assert time.monotonic() < deadline, f"session {sid} never reached {n} games"
         time.sleep(0.05)
+
+
+def _stderr_line(child: subprocess.Popen) -> str:
+    """The child's next line on stderr (within TIMEOUT)."""
+    ready, _, _ = select.select([child.stderr], [], [], TIMEOUT)
+    assert ready, "no line on stderr"
+    return child.stderr.readline()
 
 
 def _games_done(db: Path, sid: int) -> int:
@@ -190,11 +198,13 @@ def test_ctrl_c_pauses_after_the_game_and_resume_goes_on_to_the_end(tmp_path: Pa
 def test_a_second_ctrl_c_stops_mid_game_and_resume_replays_from_the_checkpoint(
         tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     db = tmp_path / "s.sqlite"
-    # the direct learner's uncapped games take seconds: the second Ctrl-C lands inside one
+    # the direct learner's uncapped games take seconds on brio-easy: both Ctrl-Cs land inside its second game
     child = _spawn(db, "start", *TINY, "--learner", "direct", "--games", "2", "--checkpoint-every", "1")
     _until_games(db, 1, 1, child)
+    time.sleep(0.5)  # past the first game's checkpoint, into the second game
     child.send_signal(signal.SIGINT)
-    time.sleep(0.3)
+    first = _stderr_line(child)  # the first Ctrl-C was handled: the second one comes inside the same game
+    assert first.startswith("pausing after the game in progress"), first
     child.send_signal(signal.SIGINT)
     out, err = child.communicate(timeout=TIMEOUT)
     assert child.returncode == 0, err
