@@ -28,6 +28,7 @@ from ..sessions.config import LEARNERS, SessionConfig, session_config
 from ..sessions.runner import new_session, run_session
 from ..sessions.service import gone_owner, mark_orphans
 from ..sessions.store import GameRow, SessionRow, SessionStore, default_sessions_db
+from ..sim.maze import builtin_maze_names
 from .options import (
     MAZE_HELP,
     add_demos_dir,
@@ -163,6 +164,13 @@ def _db_flag(db: Path) -> str:
     return "" if db == default_sessions_db() else f" --sessions-db {db}"
 
 
+def _absolute_maze(maze: str) -> str:
+    """A maze file as an absolute path: a server started in another folder resumes the session too."""
+    if maze in builtin_maze_names() or not Path(maze).is_file():
+        return maze  # a name, or a mistake that new_session will name
+    return str(Path(maze).resolve())
+
+
 def _mean(values: list[float]) -> float | None:
     return sum(values) / len(values) if values else None
 
@@ -249,9 +257,9 @@ def _report(row: SessionRow, db: Path) -> None:
 # -- the commands -------------------------------------------------------------------------------
 def run_start(args: argparse.Namespace) -> None:
     fields: dict[str, Any] = {
-        "maze": args.maze, "learner": args.learner, "q": args.q, "games": args.games, "seed": args.seed,
-        "checkpoint_every": args.checkpoint_every, "player": args.player,
-        "demos_dir": None if args.demos_dir is None else str(args.demos_dir),
+        "maze": _absolute_maze(args.maze), "learner": args.learner, "q": args.q, "games": args.games,
+        "seed": args.seed, "checkpoint_every": args.checkpoint_every, "player": args.player,
+        "demos_dir": None if args.demos_dir is None else str(args.demos_dir.resolve()),
     }
     fields.update({"demo_ids": args.demos} if isinstance(args.demos, list) else {"demos": args.demos})
     if args.max_seconds is not None:

@@ -128,6 +128,19 @@ def test_detach_queues_stop_ends_and_what_cannot_be_done_is_refused(tmp_path: Pa
     assert _row(db, sid).request == "stop"
 
 
+def test_a_maze_file_and_demonstrations_folder_are_kept_as_absolute_paths(
+        tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch) -> None:
+    # a server started in another folder must find them when it runs or resumes the session
+    (tmp_path / "my-maze.json").write_text((ROOT / "labyrinth_core/sim/mazes/brio-easy.json").read_text())
+    (tmp_path / "demos").symlink_to(ROOT / "demos")
+    monkeypatch.chdir(tmp_path)
+    assert main(["practice", "start", "--maze", "my-maze.json", "--demos-dir", "demos", "--demos", "1",
+                 "--games", "1", "--detach", "--sessions-db", "s.sqlite"]) == 0
+    capsys.readouterr()
+    config = _row(tmp_path / "s.sqlite", 1).config
+    assert config.maze == str(tmp_path / "my-maze.json") and config.demos_dir == str((tmp_path / "demos").resolve())
+
+
 @pytest.mark.parametrize("argv,message", [
     (["--demos", "0"], "no demonstrations"),
     (["--demos", "a,,b"], "--demos must be a number k or demonstration ids"),
