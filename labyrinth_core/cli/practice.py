@@ -184,7 +184,7 @@ def _fmt(value: float | None, digits: int = 1) -> str:
 
 
 def _describe(sid: int, config: SessionConfig, demo_ids: list[str]) -> str:
-    return (f"session {sid}: {config.learner} ({config.q}) on {config.maze}, {config.games} games, seed {config.seed}, "
+    return (f"session {sid}: {config.learner} ({config.q}) on {config.maze}, {config.games} game{'s' if config.games != 1 else ''}, seed {config.seed}, "
             f"demonstrations {', '.join(demo_ids)}")
 
 

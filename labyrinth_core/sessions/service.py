@@ -77,9 +77,10 @@ def gone_owner(owner: str | None) -> int | None:
 
 
 def mark_orphans(store: SessionStore, skip: set[int] | frozenset[int] = frozenset()) -> list[SessionRow]:
-    """Every session, after marking failed each "running" one whose owner process is gone
-    (`skip`: sessions whose jobs the caller watches itself)."""
-    rows = store.list()
+    """Every session that loads, after marking failed each "running" one whose owner process is gone
+    (`skip`: sessions whose jobs the caller watches itself). Unreadable ones are the caller's to name
+    (`store.scan()`), not logged here: the command line says each once, in its own words."""
+    rows = store.scan().rows
     for i, row in enumerate(rows):
         if row.state != "running" or row.id in skip:
             continue

@@ -173,6 +173,20 @@ def test_an_unusable_database_is_one_line(tmp_path: Path, capsys: pytest.Capture
     assert "is a folder" in one_line_error(capsys, *_practice(tmp_path, "list"))
 
 
+def test_list_names_an_unreadable_session_and_lists_the_rest(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    db = tmp_path / "s.sqlite"
+    for _ in range(2):
+        assert main(_practice(db, "start", *TINY, "--games", "1", "--detach")) == 0
+    with sqlite3.connect(db) as raw:  # as a newer program, or a damaged file, might leave it
+        raw.execute("""UPDATE sessions SET config = '{"maze": "brio-easy", "games": -4}' WHERE id = 1""")
+    capsys.readouterr()
+    assert main(_practice(db, "list", "--json")) == 0
+    out, err = capsys.readouterr()
+    assert [r["id"] for r in json.loads(out)] == [2]
+    assert err.startswith("labyrinth: session 1 is unreadable: its config does not load (games") and err.count("\n") == 1
+    assert "session 1 in" in one_line_error(capsys, *_practice(db, "show", "1"))
+
+
 def test_every_subcommand_explains_itself_and_its_database(capsys: pytest.CaptureFixture) -> None:
     for command in ("start", "list", "show", "resume", "stop", "export"):
         with pytest.raises(SystemExit) as exit_:
