@@ -58,6 +58,13 @@ def test_a_new_file_is_wal_with_the_schema_version_and_its_folders(db):
     assert raw.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
 
 
+def test_each_connection_enforces_foreign_keys_and_waits_five_seconds_for_a_writer(store):
+    assert store._db.execute("PRAGMA foreign_keys").fetchone()[0] == 1
+    assert store._db.execute("PRAGMA busy_timeout").fetchone()[0] == 5000
+    with pytest.raises(sqlite3.IntegrityError):  # a game of no session cannot exist, even written by hand
+        store._db.execute("INSERT INTO games VALUES (99, 0, 1.0, 1, 0, 0, NULL, 0.1)")
+
+
 def test_create_then_get_loads_back_exactly(store):
     sid = store.create(CONFIG, IDS, 21.25)
     row = store.get(sid)
@@ -122,6 +129,7 @@ def test_last_game_is_the_newest_trajectory(store):
     store.record_game(sid, game(1))  # no trajectory: the last one stays
     index, arrays = store.last_game(sid)
     assert index == 0 and arrays.keys() == first.keys()
+    assert all(arrays[k].dtype == np.float32 and np.array_equal(arrays[k], first[k]) for k in first)
     second = {"t": np.arange(3, dtype=np.float32)}
     store.record_game(sid, game(2), second)
     index, arrays = store.last_game(sid)
