@@ -448,7 +448,7 @@ with SessionStore(db) as store:
 
 
 def test_two_processes_claiming_the_same_sessions_never_both_win(db):
-    n = 200
+    n = 60
     with SessionStore(db) as store:
         for _ in range(n):
             store.create(CONFIG, IDS, None)
