@@ -159,6 +159,7 @@ class SessionStore:
         self.busy_seconds = busy_seconds
         self.max_blob_bytes = int(max_blob_bytes)
         self.max_text_chars = int(max_text_chars)  # written into SQL text: an int, nothing else
+        self._configs: dict[int, tuple[str, SessionConfig]] = {}
         self._check_path()
         try:
             self._db = sqlite3.connect(self.path, timeout=busy_seconds, isolation_level=None)
@@ -312,10 +313,7 @@ class SessionStore:
             raise _Unreadable(f"its config is {config_len} characters, over the limit of {self.max_text_chars}")
         if ids is None:
             raise _Unreadable(f"its demo_ids are {ids_len} characters, over the limit of {self.max_text_chars}")
-        try:
-            cfg = SessionConfig.model_validate_json(config)
-        except ValidationError as err:
-            raise _Unreadable(f"its config does not load ({validation_message(err)})") from None
+        cfg = self._config(sid, config)
         try:
             demo_ids = parse_json(ids)
         except ValueError as exc:
@@ -325,6 +323,19 @@ class SessionStore:
                               teacher_mean=teacher, games_done=done, request=request, owner=owner, heartbeat=beat)
         except ValidationError as err:
             raise _Unreadable(validation_message(err)) from None
+
+    def _config(self, sid: int, text: str) -> SessionConfig:
+        """The config stored as `text`, parsed once per store: a config never changes after `create`, and
+        the app lists every session twice a second (the text is compared, so a changed row is parsed again)."""
+        cached = self._configs.get(sid)
+        if cached is not None and cached[0] == text:
+            return cached[1]
+        try:
+            cfg = SessionConfig.model_validate_json(text)
+        except ValidationError as err:
+            raise _Unreadable(f"its config does not load ({validation_message(err)})") from None
+        self._configs[sid] = (text, cfg)
+        return cfg
 
     def get(self, sid: int) -> SessionRow:
         """The session `sid`; SessionDatabaseError if there is none or it does not load."""

@@ -246,6 +246,18 @@ def test_a_bad_row_is_named_and_the_rest_listed(store, db, caplog):
     assert f"session {b} is unreadable" in caplog.text and f"session {c} is unreadable" in caplog.text
 
 
+def test_a_config_changed_in_the_file_is_read_again(store, db):
+    sid = store.create(CONFIG, IDS, None)
+    assert store.scan().rows[0].config == CONFIG  # parsed once, then kept
+    other = SessionConfig(learner="direct", demo_ids=["z"])
+    with sqlite3.connect(db) as raw:
+        raw.execute("UPDATE sessions SET config = ?", (other.model_dump_json(),))
+    assert store.get(sid).config == other
+    with sqlite3.connect(db) as raw:
+        raw.execute("UPDATE sessions SET config = '{}x'")
+    assert [u.id for u in store.scan().unreadable] == [sid]
+
+
 def test_an_oversized_config_is_not_read(db):
     with SessionStore(db) as store:
         sid = store.create(CONFIG, IDS, None)
