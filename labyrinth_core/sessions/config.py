@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ..errors import LabyrinthError
 from ..experiments.observe import UNCAPPED_GAME_SECONDS
@@ -77,6 +77,18 @@ class SessionConfig(BaseModel):
         if learner in LEARNERS and q in ("tables", "lwpr"):
             data["practice"] = _practice_for(data.get("practice"), q, "direct" if learner == "primitives2" else "paper")
         return data
+
+    @field_validator("demo_ids")
+    @classmethod
+    def _distinct_ids(cls, ids: list[str] | None) -> list[str] | None:
+        if ids is None:
+            return ids
+        if any(not d for d in ids):
+            raise ValueError("a demonstration id is empty")
+        twice = next((d for i, d in enumerate(ids) if d in ids[:i]), None)
+        if twice is not None:
+            raise ValueError(f"demonstration {twice!r} is listed twice")
+        return ids
 
     @property
     def is_primitive(self) -> bool:

@@ -79,6 +79,8 @@ def test_json_round_trip_is_exact(cfg):
     ({"colour": "red"}, "colour"),
     ({"practice": {"alpha": 5}}, "practice.alpha"),
     ({"maze": ""}, "maze"),
+    ({"demo_ids": ["a", "b", "a"]}, "demo_ids: demonstration 'a' is listed twice"),
+    ({"demo_ids": ["a", ""]}, "demo_ids: a demonstration id is empty"),
 ])
 def test_bad_fields_are_refused_in_one_line(fields, match):
     with pytest.raises(SessionConfigError, match=match) as info:
