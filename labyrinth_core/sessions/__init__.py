@@ -2,6 +2,7 @@
 
 - `config`: `SessionConfig`, what a session is asked to do;
 - `store`: `SessionStore`, the database every process shares (sessions, games, checkpoints);
+  `rows`: what it hands out; `schema`: its tables and version;
 - `lock`: `ServerLock`, so that two servers never run one database's queue;
 - `arrays`: named arrays as npz bytes for the database, without pickle.
 """

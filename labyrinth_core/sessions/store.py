@@ -21,10 +21,10 @@ from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any, Literal, NamedTuple, Self
+from typing import Any, Self
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import ValidationError
 
 from ..errors import one_line
 from ..files import describe_size, not_regular_reason
@@ -32,6 +32,8 @@ from ..strict_json import parse_json
 from .arrays import pack_arrays, unpack_arrays
 from .config import SESSION_STATES, SessionConfig, SessionState, validation_message
 from .errors import SessionDatabaseError
+from .rows import Checkpoint, GameRow, Request, SessionListing, SessionRow, UnreadableSession
+from .schema import SCHEMA_VERSION, check_schema, create_schema, read_schema
 
 __all__ = [
     "SCHEMA_VERSION", "Checkpoint", "GameRow", "SessionDatabaseError", "SessionListing", "SessionRow",
@@ -40,110 +42,15 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-SCHEMA_VERSION = 1
 BUSY_SECONDS = 5.0
 MAX_BLOB_BYTES = 1 << 30  # a checkpoint or a trajectory larger than this is not one we wrote
 MAX_TEXT_CHARS = 64 << 20  # a config, id list or checkpoint meta larger than this neither
-Request = Literal["pause", "stop"]
 _CLAIMABLE = ("queued", "paused", "failed")
-
-_SCHEMA = """
-CREATE TABLE sessions (
-    id           INTEGER PRIMARY KEY AUTOINCREMENT,  -- never reused
-    created      TEXT NOT NULL,                      -- ISO 8601, UTC
-    config       TEXT NOT NULL,                      -- SessionConfig JSON
-    state        TEXT NOT NULL CHECK (state IN ('queued', 'running', 'paused', 'done', 'failed')),
-    reason       TEXT,
-    demo_ids     TEXT NOT NULL,                      -- JSON list of the demonstrations used
-    teacher_mean REAL,
-    games_done   INTEGER NOT NULL DEFAULT 0,
-    request      TEXT CHECK (request IN ('pause', 'stop')),
-    owner        TEXT,                               -- "host:pid" while running
-    heartbeat    REAL                                -- time.time() of the owner's last sign of life
-);
-CREATE TABLE games (
-    session    INTEGER NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
-    game       INTEGER NOT NULL CHECK (game >= 0),
-    time       REAL NOT NULL,
-    completed  INTEGER NOT NULL,
-    hole_falls INTEGER NOT NULL,
-    resets     INTEGER NOT NULL,
-    primitives INTEGER,
-    wall_s     REAL NOT NULL,
-    PRIMARY KEY (session, game)
-) WITHOUT ROWID;
-CREATE TABLE checkpoints (                           -- the newest only
-    session INTEGER PRIMARY KEY REFERENCES sessions(id) ON DELETE CASCADE,
-    games   INTEGER NOT NULL,
-    arrays  BLOB NOT NULL,                           -- npz
-    meta    TEXT NOT NULL                            -- JSON object
-);
-CREATE TABLE last_games (                            -- the newest finished game's trajectory
-    session INTEGER PRIMARY KEY REFERENCES sessions(id) ON DELETE CASCADE,
-    game    INTEGER NOT NULL,
-    arrays  BLOB NOT NULL                            -- npz
-);
-"""
-_TABLES = {"sessions", "games", "checkpoints", "last_games"}
-_SESSION_COLUMNS = "id, created, config, state, reason, demo_ids, teacher_mean, games_done, request, owner, heartbeat"
 
 
 def default_sessions_db() -> Path:
     """Where sessions live unless `--sessions-db` says otherwise (relative to the working folder)."""
     return Path("runs") / "sessions.sqlite"
-
-
-class SessionRow(BaseModel):
-    """One session as stored: what it was asked (config), which demonstrations, and where it stands."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-    id: int
-    created: str = Field(description="ISO 8601, UTC")
-    config: SessionConfig
-    state: SessionState
-    reason: str | None = Field(None, description="why it failed or stopped")
-    demo_ids: list[str]
-    teacher_mean: float | None = Field(None, description="the teacher's mean game time on the maze (s)")
-    games_done: int = Field(0, ge=0, description="game rows recorded")
-    request: Request | None = Field(None, description="what the runner is asked to do after its current game")
-    owner: str | None = Field(None, description='"host:pid" of the process running it')
-    heartbeat: float | None = Field(None, description="time.time() of the owner's last game")
-
-
-class GameRow(BaseModel):
-    """One practice game's result."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-    game: int = Field(ge=0, description="0-based")
-    time: float = Field(description="s, with penalties")
-    completed: bool
-    hole_falls: int = Field(ge=0)
-    resets: int = Field(ge=0)
-    primitives: int | None = Field(None, ge=0, description="primitives used (None for the direct learners)")
-    wall_s: float = Field(ge=0, description="wall-clock seconds the game took to play")
-
-
-class Checkpoint(NamedTuple):
-    games: int  # games finished when it was taken: the next game to play
-    arrays: dict[str, np.ndarray]
-    meta: dict
-
-
-class UnreadableSession(NamedTuple):
-    id: int
-    reason: str
-
-    def __str__(self) -> str:
-        return f"session {self.id} is unreadable: {self.reason}"
-
-
-class SessionListing(NamedTuple):
-    """`scan`'s answer: the sessions that load, and the ones that do not with why."""
-
-    rows: list[SessionRow]
-    unreadable: list[UnreadableSession]
 
 
 class _Unreadable(Exception):
@@ -188,47 +95,22 @@ class SessionStore:
         # Nothing is changed in a file until it is known to be ours (or empty): not even its journal mode.
         self._db.execute("BEGIN")  # the version and the tables from one snapshot
         try:
-            version, tables = self._version(), self._tables()  # the first read: a non-SQLite file fails here
+            version, tables = read_schema(self._db)
         finally:
             if self._db.in_transaction:
                 self._db.execute("COMMIT")
-        self._check_schema(version, tables)
+        check_schema(self.path, version, tables)
         self._db.execute("PRAGMA foreign_keys = ON")
         self._db.execute("PRAGMA journal_mode = WAL")  # persistent in the file; readers never wait for the writer
         if version == 0:
             with self._write():
-                version, tables = self._version(), self._tables()  # another process may have created it meanwhile
-                self._check_schema(version, tables)
+                version, tables = read_schema(self._db)  # another process may have created it meanwhile
+                check_schema(self.path, version, tables)
                 if version == 0:
-                    for statement in _SCHEMA.split(";"):
-                        if statement.strip():
-                            self._db.execute(statement)
-                    self._db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+                    create_schema(self._db)
         # An older schema (none yet: 1 is the first) would be migrated here, one version at a time,
         # each step in one BEGIN IMMEDIATE transaction (ALTER TABLE, or copy into new tables, then
         # PRAGMA user_version = step), so that a crash mid-way leaves a consistent older file.
-
-    def _check_schema(self, version: int, tables: set[str]) -> None:
-        """Refuse a file that is not (or not yet) a sessions database this labyrinth can use."""
-        if version > SCHEMA_VERSION:
-            raise SessionDatabaseError(
-                f"{self.path} was made by a newer labyrinth (schema {version} > {SCHEMA_VERSION}): "
-                "upgrade labyrinth, or give --sessions-db another file")
-        if version == 0 and tables:
-            raise SessionDatabaseError(
-                f"{self.path} is an SQLite database of something else (tables: {', '.join(sorted(tables)[:5])}), "
-                "not a labyrinth sessions database")
-        missing = _TABLES - tables
-        if version == SCHEMA_VERSION and missing:
-            raise SessionDatabaseError(
-                f"{self.path} is not a labyrinth sessions database: schema {version} without the table(s) "
-                f"{', '.join(sorted(missing))}")
-
-    def _version(self) -> int:
-        return int(self._db.execute("PRAGMA user_version").fetchone()[0])
-
-    def _tables(self) -> set[str]:
-        return {r[0] for r in self._db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
 
     # -- errors and transactions ------------------------------------------------------------
     def _error(self, exc: sqlite3.Error) -> SessionDatabaseError:
