@@ -13,6 +13,7 @@ import os
 import socket
 from collections.abc import Callable
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -105,6 +106,18 @@ def _load_newest(store: SessionStore, sid: int, learner: SessionLearner) -> int:
     return ck.games
 
 
+def _between_games(store: SessionStore, sid: int, owner: str,
+                   should_pause: Callable[[], bool] | None) -> Literal["pause", "stop", "lost"] | None:
+    """What to do before the next game: a request, `should_pause()`, or "lost" when the session is no
+    longer ours (another process marked it failed, e.g. after a missed heartbeat, and may run it)."""
+    row = store.get(sid)
+    if row.state != "running" or row.owner != owner:
+        return "lost"
+    if row.request is not None:
+        return row.request
+    return "pause" if should_pause is not None and should_pause() else None
+
+
 def run_session(store: SessionStore, sid: int, owner: str | None = None,
                 should_pause: Callable[[], bool] | None = None,
                 on_game: Callable[[GameRow], None] | None = None) -> SessionRow:
@@ -112,15 +125,17 @@ def run_session(store: SessionStore, sid: int, owner: str | None = None,
 
     Between games it obeys the store's request (pause or stop) and `should_pause()`. An exception
     (a Ctrl-C too) leaves the session failed (paused for Ctrl-C) with the reason, the finished
-    games kept, and is raised again; the learner is not checkpointed mid-game."""
-    row = _claim(store, sid, owner or default_owner())
+    games kept, and is raised again; the learner is not checkpointed mid-game. Every change of
+    state is made only while the session is still ours."""
+    owner = owner or default_owner()
+    row = _claim(store, sid, owner)
     config = row.config
     try:
         learner = make_learner(config, row.demo_ids)
         game = saved = _load_newest(store, sid, learner)
         asked = None
         while game < config.games:
-            asked = store.requested(sid) or ("pause" if should_pause is not None and should_pause() else None)
+            asked = _between_games(store, sid, owner, should_pause)
             if asked:
                 break
             played, path = learner.play(game)
@@ -131,18 +146,18 @@ def run_session(store: SessionStore, sid: int, owner: str | None = None,
             if game % config.checkpoint_every == 0 or game == config.games:
                 store.save_checkpoint(sid, game, *learner.state())
                 saved = game
-        if game > saved:
+        if game > saved and asked != "lost":
             store.save_checkpoint(sid, game, *learner.state())
     except KeyboardInterrupt:
-        store.set_state(sid, "paused", "interrupted (Ctrl-C)")
+        store.set_state(sid, "paused", "interrupted (Ctrl-C)", if_owner=owner)
         raise
     except BaseException as exc:
-        store.set_state(sid, "failed", f"{type(exc).__name__}: {one_line(exc)}")
+        store.set_state(sid, "failed", f"{type(exc).__name__}: {one_line(exc)}", if_owner=owner)
         raise
     if asked == "pause":
-        store.set_state(sid, "paused")
-    else:
-        store.set_state(sid, "done", "stopped" if asked == "stop" else None)
+        store.set_state(sid, "paused", if_owner=owner)
+    elif asked != "lost":
+        store.set_state(sid, "done", "stopped" if asked == "stop" else None, if_owner=owner)
     return store.get(sid)
 
 

@@ -212,3 +212,22 @@ def test_the_practised_direct_learner_is_its_greedy_table(store: SessionStore) -
     game = run_game(load_maze(MAZE), policy, rules=GameRules(max_game_seconds=5))
     assert game.steps > 0
     assert experience_scales(store, sid) is None
+
+
+def test_a_runner_that_lost_its_session_stops_without_touching_it(store: SessionStore,
+                                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    sid = new_session(store, config(games=4, checkpoint_every=3))
+    other = SessionStore(store.path)
+    real = runner.make_learner
+
+    class Lost(Failing):
+        def play(self, game: int):
+            if game == 1:  # e.g. the service took this worker for dead and marked the session failed
+                other.set_state(sid, "failed", "the worker stopped unexpectedly")
+            return self.real.play(game)
+
+    monkeypatch.setattr(runner, "make_learner", lambda cfg, ids: Lost(real(cfg, ids), at=-1))
+    row = run_session(store, sid, owner="me:1")
+    assert (row.state, row.reason, row.games_done) == ("failed", "the worker stopped unexpectedly", 2)
+    assert store.checkpoint(sid) is None  # no closing checkpoint of a session that is no longer ours
+    other.close()
