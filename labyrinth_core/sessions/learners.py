@@ -7,8 +7,10 @@
 - direct / direct-observed: the tabular Q-learner on a batched game of one board, as one trial of
   `experiment compare` is (sessions/direct.py).
 
-Game g's random numbers come from (config.seed, the learner, g) alone, so a learner loaded from a
-checkpoint taken after game g plays games g, g+1, ... exactly as one that never stopped.
+Game g's random numbers come from (config.seed, g) and the number of demonstrations alone, so a
+learner loaded from a checkpoint taken after game g plays games g, g+1, ... exactly as one that
+never stopped; and a session plays the games of trial 0 of the experiment it is one trial of
+(`experiment practice` with k demonstrations and the same seed, `experiment compare` for direct).
 """
 
 from __future__ import annotations
@@ -19,7 +21,8 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from ..demos.store import DemoStore
-from ..experiments.compare import LEARNERS
+from ..experiments.practice import _PRACTICE_KEY as PRACTICE_SEED_KEY
+from ..experiments.trials import trial_seeds
 from ..learning.agent import PrimitiveAgent
 from ..sim.game import GameRules, Policy
 from ..sim.maze import Maze, load_maze
@@ -66,15 +69,18 @@ def session_world(config: SessionConfig) -> SessionWorld:
 
 
 def game_seed(config: SessionConfig, game: int) -> int:
-    """The seed of a session's game `game`: from (seed, the learner, game) alone."""
-    key = LEARNERS[config.learner].key
-    return int(np.random.SeedSequence([config.seed, key, game]).generate_state(1)[0])
+    """The seed of a primitive session's game `game`: from (seed, k demonstrations, game) alone, the
+    seed of practice game `game` of trial 0 of `experiment practice` with k demonstrations (whose
+    seeds are a prefix-stable stream: the first n are the same whatever the number of games)."""
+    k = config.demos if config.demos is not None else len(config.demo_ids or ())
+    return trial_seeds(config.seed, (k, 0, PRACTICE_SEED_KEY), game + 1)[1][game]
 
 
 def check_meta(meta: dict, learner: str) -> None:
     if meta.get("format") != STATE_FORMAT or meta.get("learner") != learner:
         raise SessionConfigError(f"the checkpoint is of format {meta.get('format')!r} for learner "
-                                 f"{meta.get('learner')!r}; this session's {learner} learner reads format {STATE_FORMAT}")
+                                 f"{meta.get('learner')!r}; this session's {learner} learner reads format "
+                                 f"{STATE_FORMAT}")
 
 
 def trajectory(time_s: np.ndarray, position: np.ndarray, tilt: np.ndarray) -> dict[str, np.ndarray]:

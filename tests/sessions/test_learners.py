@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -17,6 +19,7 @@ from labyrinth_core.sessions.learners import (
     make_learner,
     session_world,
 )
+from labyrinth_core.sessions.runner import pick_demo_ids
 from labyrinth_core.sim.game import GameRules, Observation, Policy, run_game
 from labyrinth_core.sim.maze import load_maze
 
@@ -47,7 +50,8 @@ def learner_of(cfg: SessionConfig, demo_ids: list[str], worlds: dict[float, Sess
 def config(learner: str, games: int = 4, **kw) -> SessionConfig:
     # Direct games are capped short: the untrained learner wanders for minutes of game time.
     cap = 600.0 if learner.startswith("primitives") else 20.0
-    return SessionConfig(maze=MAZE, learner=learner, demos=3, games=games, max_game_seconds=cap, **kw)
+    return SessionConfig(**{"maze": MAZE, "learner": learner, "demos": 3, "games": games, "max_game_seconds": cap,
+                            **kw})
 
 
 def without_wall(rows) -> list[dict]:
@@ -87,10 +91,37 @@ def test_a_game_gives_its_row_and_trajectory(learner: str, demo_ids: list[str], 
     assert np.all((path["x"] >= 0) & (path["x"] <= maze.field_size[0]))
 
 
-def test_game_seeds_differ_by_game_and_learner() -> None:
-    seeds = {game_seed(config(n), g) for n in LEARNERS for g in range(3)}
-    assert len(seeds) == 12
+def test_game_seeds_are_a_stream_of_the_seed_and_the_number_of_demonstrations() -> None:
+    seeds = [game_seed(config("primitives", seed=s, demos=k), g) for s in (0, 1) for k in (2, 3) for g in range(3)]
+    assert len(set(seeds)) == 12
     assert game_seed(config("primitives"), 1) == game_seed(config("primitives", games=9), 1)
+    by_ids = config("primitives", demos=None, demo_ids=["a", "b"])
+    assert game_seed(by_ids, 1) == game_seed(config("primitives", demos=2), 1)
+
+
+def test_a_primitive_session_plays_trial_0_of_experiment_practice(tmp_path: Path, worlds: dict) -> None:
+    from labyrinth_core.experiments.practice import PracticeConfig, PracticeTrial, run_part
+
+    cfg = config("primitives", games=3, demos=2, seed=5)
+    pcfg = PracticeConfig(maze=MAZE, demos=[2], trials=1, practice_games=3, test_games=1, q=["tables"], seed=5,
+                          max_game_seconds=cfg.max_game_seconds)
+    rec = run_part(pcfg, PracticeTrial(2, 0, "tables", tmp_path, False))
+    assert pick_demo_ids(cfg, load_maze(MAZE)) == rec["demo_ids"]
+    learner = learner_of(cfg, rec["demo_ids"], worlds)
+    rows = [learner.play(g)[0] for g in range(3)]
+    assert [(r.time, r.hole_falls, r.resets) for r in rows] == [
+        (g["time"], g["hole_falls"], g["resets"]) for g in rec["practice"]]
+
+
+def test_a_direct_session_plays_trial_0_of_experiment_compare(tmp_path: Path, worlds: dict) -> None:
+    from labyrinth_core.experiments.compare import CompareConfig, run_compare
+
+    cfg = config("direct", games=3, seed=2)
+    summary = run_compare(CompareConfig(maze=MAZE, learners=["direct"], trials=1, games={"direct": 3}, lockstep=1,
+                                        seed=2, max_game_seconds=cfg.max_game_seconds),
+                          tmp_path, jobs=1, progress=False, log=lambda m: None)
+    learner = learner_of(cfg, [], worlds)
+    assert [learner.play(g)[0].time for g in range(3)] == summary["learners"]["direct"]["mean_time"]
 
 
 def test_the_direct_learner_refuses_a_game_out_of_turn(demo_ids: list[str], worlds: dict) -> None:
