@@ -214,15 +214,13 @@ class PracticeService:
             return mark_orphans(store, skip=set(self._jobs))
 
     def queue_position(self, sid: int) -> int | None:
-        """1 for the next queued session to start, 2 for the one after...; 0 for one whose worker is starting;
-        None if it is not queued."""
+        """Where a queued session stands in line: 1 is the next to run (one whose worker is starting comes
+        first), 2 the one after...; None if it is not queued."""
         with self._lock, self._store() as store:
-            rows = store.list()
+            queued = [r.id for r in store.scan().rows if r.state == "queued"]
             launched = set(self._jobs)
-        waiting = [r.id for r in rows if r.state == "queued" and r.id not in launched]
-        if sid in waiting:
-            return waiting.index(sid) + 1
-        return 0 if sid in launched and any(r.id == sid and r.state == "queued" for r in rows) else None
+        line = [i for i in queued if i in launched] + [i for i in queued if i not in launched]
+        return line.index(sid) + 1 if sid in line else None
 
     def job(self, sid: int) -> Job | None:
         """The job running session `sid` for this service, if any (tests kill its process)."""
