@@ -14,7 +14,7 @@ import csv
 import io
 import signal
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import closing, contextmanager
 from pathlib import Path
 from types import FrameType
@@ -184,14 +184,15 @@ def _fmt(value: float | None, digits: int = 1) -> str:
 
 
 def _describe(sid: int, config: SessionConfig, demo_ids: list[str]) -> str:
-    return (f"session {sid}: {config.learner} ({config.q}) on {config.maze}, {config.games} game{'s' if config.games != 1 else ''}, seed {config.seed}, "
+    games = f"{config.games} game{'s' if config.games != 1 else ''}"
+    return (f"session {sid}: {config.learner} ({config.q}) on {config.maze}, {games}, seed {config.seed}, "
             f"demonstrations {', '.join(demo_ids)}")
 
 
 class _CtrlC:
     """The first Ctrl-C asks the runner to pause after its game; the second interrupts at once."""
 
-    def __init__(self, say: Any) -> None:
+    def __init__(self, say: Callable[[str], None]) -> None:
         self.pressed = 0
         self._say = say
 
@@ -213,7 +214,7 @@ class _CtrlC:
             signal.signal(signal.SIGINT, previous)
 
 
-def _run_here(store: SessionStore, sid: int, progress: bool) -> SessionRow:
+def _run_here(store: SessionStore, sid: int, progress: bool, db: Path) -> SessionRow:
     """Run the session in this process with a progress bar; Ctrl-C as the module says."""
     row = store.get(sid)
     times = [g.time for g in store.games(sid)]
@@ -235,11 +236,11 @@ def _run_here(store: SessionStore, sid: int, progress: bool) -> SessionRow:
             if now.state == "running":  # interrupted before the runner could say so: the checkpoint stands
                 store.set_state(sid, "paused", INTERRUPTED_REASON, if_owner=now.owner)
             return store.get(sid)
-        except LabyrinthError as exc:
-            raise LabyrinthError(f"session {sid}: {one_line(exc)}") from None
+        except LabyrinthError:
+            raise
         except Exception as exc:  # noqa: BLE001 - the runner marked it failed; say so in one line
             raise LabyrinthError(f"session {sid} failed ({type(exc).__name__}: {one_line(exc)}); its finished "
-                                 f"games are kept") from None
+                                 f"games are kept: labyrinth practice resume {sid}{_db_flag(db)}") from None
 
 
 def _report(row: SessionRow, db: Path) -> None:
@@ -274,7 +275,7 @@ def run_start(args: argparse.Namespace) -> None:
             print(f"queued: a running `labyrinth serve{_db_flag(db)}` starts it (or: labyrinth practice resume "
                   f"{sid}{_db_flag(db)})")
             return
-        _report(_run_here(store, sid, not args.no_progress), db)
+        _report(_run_here(store, sid, not args.no_progress, db), db)
 
 
 def run_resume(args: argparse.Namespace) -> None:
@@ -288,7 +289,7 @@ def run_resume(args: argparse.Namespace) -> None:
         if row.state == "done":
             raise LabyrinthError(f"session {row.id} is done ({row.games_done} games): nothing to resume")
         print(_describe(row.id, row.config, row.demo_ids), flush=True)
-        _report(_run_here(store, row.id, not args.no_progress), db)
+        _report(_run_here(store, row.id, not args.no_progress, db), db)
 
 
 def run_stop(args: argparse.Namespace) -> None:

@@ -183,7 +183,8 @@ def test_list_names_an_unreadable_session_and_lists_the_rest(tmp_path: Path, cap
     assert main(_practice(db, "list", "--json")) == 0
     out, err = capsys.readouterr()
     assert [r["id"] for r in json.loads(out)] == [2]
-    assert err.startswith("labyrinth: session 1 is unreadable: its config does not load (games") and err.count("\n") == 1
+    assert err.startswith("labyrinth: session 1 is unreadable: its config does not load (games")
+    assert err.count("\n") == 1
     assert "session 1 in" in one_line_error(capsys, *_practice(db, "show", "1"))
 
 
