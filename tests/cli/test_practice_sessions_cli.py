@@ -141,6 +141,24 @@ def test_a_maze_file_and_demonstrations_folder_are_kept_as_absolute_paths(
     assert config.maze == str(tmp_path / "my-maze.json") and config.demos_dir == str((tmp_path / "demos").resolve())
 
 
+def test_a_session_that_fails_in_the_foreground_is_one_line_saying_how_to_resume(
+        tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch) -> None:
+    from labyrinth_core.sessions import runner
+
+    def broken(config, demo_ids):
+        raise RuntimeError("the learner broke\non two lines")
+
+    db = tmp_path / "s.sqlite"
+    monkeypatch.setattr(runner, "make_learner", broken)
+    assert main(_practice(db, "start", *TINY, "--games", "2")) == 2
+    out, err = capsys.readouterr()
+    assert out.startswith("session 1: primitives") and out.count("\n") == 1  # what it was, then the error
+    assert err == ("labyrinth: error: session 1 failed (RuntimeError: the learner broke on two lines); its finished "
+                    f"games are kept: labyrinth practice resume 1 --sessions-db {db}\n")
+    row = _row(db, 1)
+    assert row.state == "failed" and row.reason == "RuntimeError: the learner broke on two lines"
+
+
 @pytest.mark.parametrize("argv,message", [
     (["--demos", "0"], "no demonstrations"),
     (["--demos", "a,,b"], "--demos must be a number k or demonstration ids"),
