@@ -111,7 +111,7 @@ def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.Argument
 def test_one_parser_tree_lists_every_command_in_a_fixed_order():
     commands = _subcommands(build_parser())
     assert list(commands) == ["mazes", "play", "bench", "demos", "teacher", "segment", "segment-stats", "check-maze",
-                              "experiment", "serve"]
+                              "experiment", "practice", "serve"]
     assert list(_subcommands(commands["bench"])) == ["sim", "agent", "lwpr", "qlearn"]
     assert list(_subcommands(commands["experiment"])) == ["observe", "practice", "weights", "compare"]
     assert list(_subcommands(commands["demos"])) == ["list", "show", "validate", "stats", "delete", "replay"]

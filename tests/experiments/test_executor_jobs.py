@@ -15,8 +15,10 @@ from labyrinth_core.experiments.executors import Job, LocalExecutor, RayExecutor
 
 
 def _square_after_a_file(spec: tuple[str, int]) -> int:
-    """Waits (up to 20 s) until the file `spec[0]` exists, then returns spec[1] squared."""
+    """Says it started (the file `spec[0]` + ".started"), waits (up to 20 s) until the file `spec[0]` exists,
+    then returns spec[1] squared."""
     gate, n = Path(spec[0]), spec[1]
+    Path(f"{gate}.started").touch()
     deadline = time.monotonic() + 20
     while not gate.exists():
         if time.monotonic() > deadline:
@@ -69,7 +71,10 @@ def test_a_failing_job_says_its_exception_on_one_line() -> None:
 def test_a_killed_job_says_its_exit_code_and_sigint_does_not_reach_it(tmp_path: Path) -> None:
     gate = tmp_path / "never"
     job = LocalExecutor(1).start(_square_after_a_file, (str(gate), 3))
-    time.sleep(1.0)  # past the spawn's start-up, where its SIGINT handler is installed
+    deadline = time.monotonic() + 30
+    while not Path(f"{gate}.started").exists():  # past the spawn's start-up: the work runs, SIGINT ignored
+        assert time.monotonic() < deadline and not job.done(), job.failure()
+        time.sleep(0.02)
     os.kill(job.pid, signal.SIGINT)  # what Ctrl-C on a server sends to its process group
     time.sleep(0.3)
     assert not job.done()
