@@ -59,9 +59,6 @@ def pick_demo_ids(config: SessionConfig, maze: Maze) -> list[str]:
         if missing:
             raise SessionConfigError(f"no completed demonstration {missing[0]!r}{who} for maze {maze.name!r} "
                                      f"in {store.root}")
-        twice = [i for n, i in enumerate(config.demo_ids) if i in config.demo_ids[:n]]
-        if twice:
-            raise SessionConfigError(f"the demonstration {twice[0]!r} is named twice")
         return list(config.demo_ids)
     k = config.demos or 0
     if len(entries) < k:

@@ -70,7 +70,6 @@ def test_new_session_picks_seeded_demonstrations_and_the_teacher_mean(store: Ses
 
 @pytest.mark.parametrize(("change", "message"), [
     ({"demos": None, "demo_ids": ["teacher-0-000", "nobody-9"]}, "no completed demonstration 'nobody-9'"),
-    ({"demos": None, "demo_ids": ["teacher-0-001", "teacher-0-001"]}, "'teacher-0-001' is named twice"),
     ({"demos": 51}, "asked for 51 demonstrations but .* has 50"),
     ({"maze": "no/such/maze.json"}, "the maze does not load: no maze 'no/such/maze.json'"),
 ])
