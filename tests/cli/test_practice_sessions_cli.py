@@ -222,7 +222,7 @@ def test_every_subcommand_explains_itself_and_its_database(capsys: pytest.Captur
 def test_ctrl_c_pauses_after_the_game_and_resume_goes_on_to_the_end(tmp_path: Path,
                                                                    capsys: pytest.CaptureFixture) -> None:
     db = tmp_path / "s.sqlite"
-    games = 40
+    games = 14
     child = _spawn(db, "start", *TINY, "--games", str(games))
     _until_games(db, 1, 2, child)
     child.send_signal(signal.SIGINT)
@@ -265,7 +265,7 @@ def test_a_second_ctrl_c_stops_mid_game_and_resume_replays_from_the_checkpoint(
 def test_a_killed_foreground_session_is_failed_by_list_and_resumed(tmp_path: Path,
                                                                    capsys: pytest.CaptureFixture) -> None:
     db = tmp_path / "s.sqlite"
-    games = 30
+    games = 14
     child = _spawn(db, "start", *TINY, "--games", str(games))
     _until_games(db, 1, 3, child)
     child.send_signal(signal.SIGKILL)

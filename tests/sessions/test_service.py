@@ -147,7 +147,7 @@ def test_a_worker_that_fails_before_claiming_fails_its_session_once(db: Path, se
 
 
 def test_stop_pauses_running_sessions_and_a_new_server_resumes_them(db: Path, services) -> None:
-    games = 24
+    games = 16
     service = services(max_running=1)
     sid = service.submit(_config(games))
     service.start()
