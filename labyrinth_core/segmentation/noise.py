@@ -10,7 +10,6 @@ in what it is given and smooths only as much as that noise requires.
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import savgol_filter
 
 from ..sim.game import Event
 
@@ -99,6 +98,8 @@ def smooth_track(
     """Smoothed positions and their velocities (local quadratic fits inside each run)."""
     if window <= 1:
         return position.copy(), finite_difference_velocity(position, dt, events)
+    from scipy.signal import savgol_filter  # here, not at the top: scipy.signal takes ~1.7 s to import
+
     pos = position.copy()
     vel = np.zeros_like(position)
     for a, b in run_bounds(events):
