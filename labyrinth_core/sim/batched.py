@@ -186,6 +186,16 @@ class BatchedBoardSim:
         self._n_fallen = int(np.count_nonzero(self.hole >= 0))
 
     @property
+    def motion_rows(self) -> np.ndarray:
+        """(4, B) rows x, y, vx, vy: the storage itself (read only; valid across steps)."""
+        return self._st
+
+    @property
+    def tilt_rows(self) -> np.ndarray:
+        """(2, B) rows tilt x, tilt y: the storage itself (read only; valid across steps)."""
+        return self._tt
+
+    @property
     def n_fallen(self) -> int:
         """How many balls are in a hole (the caller moves them with `reset`)."""
         return self._n_fallen

@@ -52,3 +52,32 @@ class StateCells:
     def keys(self, states: np.ndarray) -> np.ndarray:
         """One integer per state (B,), in [0, n_cells)."""
         return (self._strides @ self.indices(states)).astype(np.int64)
+
+
+class CellKeys:
+    """`StateCells.keys` of B states read in place from (4, B) rows x, y, vx, vy and (2, B) rows tilt x,
+    tilt y (the batched simulator's own storage: no copy of the state), each plus a fixed
+    offset per column, with the same arithmetic into buffers kept between calls."""
+
+    def __init__(self, cells: StateCells, offsets: np.ndarray) -> None:
+        n = len(offsets)
+        self._scale = np.ascontiguousarray(np.broadcast_to(cells._scale, (6, n)))  # arrays: quicker than scalars
+        self._shift = np.ascontiguousarray(np.broadcast_to(cells._shift, (6, n)))
+        self._top = np.ascontiguousarray(np.broadcast_to(cells._top, (6, n)))
+        self._strides = cells._strides
+        self._offsets = offsets.astype(float)  # exact: every key plus offset is far below 2**53
+        self._v = np.empty((6, n))
+        self._sum = np.empty(n)
+
+    def __call__(self, motion: np.ndarray, tilt: np.ndarray) -> np.ndarray:
+        """Keys plus offsets (B,), a new array."""
+        v = self._v
+        np.multiply(motion, self._scale[:4], out=v[:4])
+        np.multiply(tilt, self._scale[4:], out=v[4:])
+        v += self._shift
+        np.floor(v, out=v)
+        np.maximum(v, 0.0, out=v)
+        np.minimum(v, self._top, out=v)
+        total = np.matmul(self._strides, v, out=self._sum)
+        total += self._offsets
+        return total.astype(np.int64)

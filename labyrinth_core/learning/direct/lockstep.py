@@ -15,9 +15,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...sim.batched_game import GOAL, HOLE, BatchedGame
-from .cells import StateCells
+from .cells import CellKeys, StateCells
 from .config import DirectQConfig
-from .table import QTable, action_deltas, softmax_choice, td_targets
+from .table import N_ACTIONS, QTable, SoftMax, action_deltas, td_targets
 
 UNIFORMS_PER_DRAW = 4096  # a learner's uniforms are drawn in blocks (a block per 68 s of play)
 
@@ -67,20 +67,26 @@ def play_curves(
     deltas = action_deltas(cfg.tilt_step)
     per_cm = cfg.reward_per_cm * 100.0  # the path's arc length is in metres
     uniforms = np.zeros((n, UNIFORMS_PER_DRAW))
+    uniforms_flat = uniforms.reshape(-1)  # a view: board b's uniform i is at b * UNIFORMS_PER_DRAW + i
+    first_uniform = np.arange(n, dtype=np.intp) * UNIFORMS_PER_DRAW
     used = np.zeros(n, dtype=np.intp)
     rngs: list[np.random.Generator | None] = [None] * n
-    boards = np.arange(n)
+    # Buffers kept across steps; the state is read in place from the simulator's storage.
+    soft_max = SoftMax(n, cfg.q_init, cfg.tau)
+    next_q = np.empty((n, N_ACTIONS))
+    keys_of = CellKeys(cells, table.global_keys(np.zeros(n, dtype=np.int64)))
+    motion, tilt = game.sim.motion_rows, game.sim.tilt_rows
     gkeys = np.zeros(n, dtype=np.int64)
     rows = np.zeros(n, dtype=np.intp)
 
     def start(ready: list[int]) -> None:
         game.start(ready)
-        k = cells.keys(game.states())
+        k = keys_of(motion, tilt)
         for b in ready:
             rngs[b] = runs[b].game_rng(len(runs[b].played))
             uniforms[b] = rngs[b].random(UNIFORMS_PER_DRAW)
             used[b] = 0
-            gkeys[b] = table.global_keys(k)[b]
+            gkeys[b] = k[b]
             rows[b] = table.rows.get(int(gkeys[b]), 0)
 
     start([b for b in range(n) if len(runs[b].played) < runs[b].games])
@@ -93,22 +99,23 @@ def play_curves(
             for b in np.flatnonzero(used >= UNIFORMS_PER_DRAW).tolist():
                 uniforms[b] = rngs[b].random(UNIFORMS_PER_DRAW) if rngs[b] is not None else 0.0
                 used[b] = 0
-        u = uniforms[boards, used]
+        u = uniforms_flat[first_uniform + used]
         used += playing
         q = table.q
-        actions = softmax_choice(q[rows], u, cfg.q_init, cfg.tau)
+        actions = soft_max.choose(q.take(rows, axis=0, out=soft_max.rows), u)
         arc_before = game.arc
-        events = game.step(game.tilt + deltas[actions])
+        events = game.step(game.tilt + deltas.take(actions, axis=0))
         # Reward: cm along the path x 10 - 1 per step; a hole and the goal end the look-ahead.
         reward = game.arc_end - arc_before
         reward *= per_cm
         reward += step_reward
-        next_gkeys = table.global_keys(cells.keys(game.states()))
+        next_gkeys = keys_of(motion, tilt)
         next_rows = table.lookup(next_gkeys.tolist())
-        targets = q[next_rows].max(axis=1)
+        targets = q.take(next_rows, axis=0, out=next_q).max(axis=1)
         targets *= gamma
         targets += reward
-        if events.any():
+        any_event = bool(events.any())
+        if any_event:
             hole = (events & HOLE) != 0
             goal = (events & GOAL) != 0
             reward[hole] = cfg.hole_reward
@@ -119,20 +126,23 @@ def play_curves(
         if not all_playing:
             new &= playing
         if new.any():
-            fresh = np.flatnonzero(new)
-            created = table.create(gkeys[fresh].tolist())
-            rows[fresh] = created
-            same = next_gkeys[fresh] == gkeys[fresh]  # the cell just left is the cell entered
-            next_rows[fresh[same]] = created[same]
+            fresh = new.nonzero()[0]
+            rows[fresh] = table.create(gkeys[fresh].tolist())
+            # A learner that stayed in a cell just created enters it again (the lookup found no row).
+            np.copyto(next_rows, rows, where=next_gkeys == gkeys)
+        flat = rows * N_ACTIONS
+        flat += actions
         if all_playing:
-            table.update(rows, actions, targets)
+            table.update_flat(flat, targets)
             stats.learn_steps += n
         else:
-            on = np.flatnonzero(playing)
-            table.update(rows[on], actions[on], targets[on])
+            on = playing.nonzero()[0]
+            table.update_flat(flat[on], targets[on])
             stats.learn_steps += len(on)
         stats.batch_steps += 1
         rows, gkeys = next_rows, next_gkeys
+        if not any_event:  # games end only at an event (the goal, the clock cap)
+            continue
         ended = playing & ~game.playing
         if ended.any():
             clock = game.clock()
@@ -148,4 +158,3 @@ def play_curves(
                     ready.append(b)
             start(ready)
     return stats
-

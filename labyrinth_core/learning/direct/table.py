@@ -9,6 +9,7 @@ learner and one gather for all of them. A cell is created when it is first updat
 from __future__ import annotations
 
 import sys
+from itertools import repeat
 
 import numpy as np
 
@@ -29,17 +30,39 @@ def nearest_actions(tilt_change: np.ndarray, step: float) -> np.ndarray:
 
 
 def softmax_choice(q: np.ndarray, u: np.ndarray, q_init: float, tau: float) -> np.ndarray:
-    """Actions (B,) drawn with P(a) ∝ exp((Q(a) - Qinit) / τ), one uniform in [0, 1) per row.
+    """Actions (B,) drawn with P(a) ∝ exp((Q(a) - Qinit) / τ), one uniform in [0, 1) per row of q (B, 9).
 
     The action is the first whose cumulative weight exceeds u times the total. The exponent
     stays far inside float range: Q lies between the worst penalties (a hole, -1,000, and
     -1 per step) and the whole path's progress reward (≈ 10 per cm), so |Q - Qinit| / τ < 700."""
-    z = q - q_init
-    z /= tau
-    np.exp(z, out=z)
-    np.cumsum(z, axis=1, out=z)
-    u = u * z[:, -1]
-    return np.minimum((z < u[:, None]).sum(axis=1), N_ACTIONS - 1)
+    return SoftMax(len(q), q_init, tau).choose(q, u)
+
+
+class SoftMax:
+    """`softmax_choice` for B rows at a time, into buffers kept between calls (a learner step's choice).
+
+    The weights are laid out (9, B), one contiguous row per action, where numpy's ufuncs and
+    its running sum along axis 0 are quickest on few columns; the arithmetic is the same, in the
+    same order, so the draws are bit for bit those of the plain formula."""
+
+    def __init__(self, n: int, q_init: float, tau: float) -> None:
+        self.q_init, self.tau = q_init, tau
+        self.rows = np.empty((n, N_ACTIONS))  # the gathered Q rows, for callers that gather into it
+        self._w = np.empty((N_ACTIONS, n))
+        self._below = np.empty((N_ACTIONS - 1, n), dtype=bool)
+        self._threshold = np.empty(n)
+
+    def choose(self, q: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Actions (B,) for the Q rows q (B, 9) and uniforms u (B,)."""
+        w = self._w
+        np.subtract(q.T, self.q_init, out=w)
+        np.divide(w, self.tau, out=w)
+        np.exp(w, out=w)
+        np.add.accumulate(w, axis=0, out=w)  # sequential sums, as np.cumsum along the row
+        np.multiply(u, w[-1], out=self._threshold)
+        # Counting the first 8 cumulative weights below u·total is counting all 9, capped at 8.
+        np.less(w[:-1], self._threshold, out=self._below)
+        return np.add.reduce(self._below, axis=0, dtype=np.intp)
 
 
 def td_targets(reward: np.ndarray, lookahead: np.ndarray, terminal: np.ndarray) -> np.ndarray:
@@ -65,8 +88,7 @@ class QTable:
 
     def lookup(self, gkeys: list[int]) -> np.ndarray:
         """Rows of the cells (0 for cells not created yet)."""
-        get = self.rows.get
-        return np.array([get(k, 0) for k in gkeys], dtype=np.intp)
+        return np.fromiter(map(self.rows.get, gkeys, repeat(0)), dtype=np.intp, count=len(gkeys))
 
     def create(self, gkeys: list[int]) -> np.ndarray:
         """New cells for these distinct keys (all actions at Qinit); their rows."""
@@ -81,8 +103,16 @@ class QTable:
 
     def update(self, rows: np.ndarray, actions: np.ndarray, targets: np.ndarray) -> None:
         """Q(s, a) += α (target - Q(s, a)) on distinct created rows."""
-        q_sa = self.q[rows, actions]
-        self.q[rows, actions] = q_sa + self.cfg.alpha * (targets - q_sa)
+        self.update_flat(rows * N_ACTIONS + actions, targets)
+
+    def update_flat(self, flat: np.ndarray, targets: np.ndarray) -> None:
+        """`update` at flat indices row·9 + action of the Q array (one gather and one scatter)."""
+        q = self.q.reshape(-1)  # a view: the array is contiguous
+        q_sa = q[flat]
+        change = targets - q_sa
+        change *= self.cfg.alpha
+        change += q_sa  # q_sa + α (target - q_sa), in the same order
+        q[flat] = change
 
     # -- size ------------------------------------------------------------------------------
     @property
