@@ -32,37 +32,46 @@ def _first_step(dt: float, seconds: float) -> int:
 
 
 class _ArcLengths:
-    """`PathProgress.arc_length` of B positions at once, the same arithmetic on gathered segment rows."""
+    """`PathProgress.arc_length` of B positions at once, the same arithmetic on gathered segment rows.
 
-    def __init__(self, progress: PathProgress) -> None:
+    The segment table is laid out (7, cells), so that a gather gives one contiguous row per
+    quantity; the intermediate arrays are buffers kept between calls."""
+
+    def __init__(self, progress: PathProgress, n: int) -> None:
         self.cell = progress.cell
         self.ny = progress._ny
         self._top = np.array([[progress._nx - 1], [progress._ny - 1]], dtype=float)
         seg = progress._table.ravel().astype(np.intp)
         a, d = progress._a[seg], progress._d[seg]
         self.rows = np.ascontiguousarray(np.stack([a[:, 0], a[:, 1], d[:, 0], d[:, 1], progress._len_sq[seg],
-                                                   progress._s0[seg], progress._seg_len[seg]], axis=1))  # (cells, 7)
+                                                   progress._s0[seg], progress._seg_len[seg]]))  # (7, cells)
+        self._c = np.empty((2, n))
+        self._ij = np.empty((2, n), dtype=np.intp)
+        self._i = np.empty(n, dtype=np.intp)
+        self._seg = np.empty((7, n))
+        self._w = np.empty(n)
 
     def __call__(self, xy: np.ndarray) -> np.ndarray:
-        """xy: (2, B) rows x and y."""
-        c = xy / self.cell  # int(x / cell), clamped, as arc_length
+        """xy: (2, B) rows x and y; a new array (B,)."""
+        c = np.divide(xy, self.cell, out=self._c)  # int(x / cell), clamped, as arc_length
         np.maximum(c, 0.0, out=c)
         np.minimum(c, self._top, out=c)
-        ij = c.astype(np.intp)
-        i = ij[0] * self.ny
+        ij = self._ij
+        np.copyto(ij, c, casting="unsafe")  # truncation, as astype
+        i = np.multiply(ij[0], self.ny, out=self._i)
         i += ij[1]
-        seg = self.rows.take(i, axis=0)
+        seg = self.rows.take(i, axis=1, out=self._seg)
         x, y = xy
-        t = x - seg[:, 0]
-        t *= seg[:, 2]
-        w = y - seg[:, 1]
-        w *= seg[:, 3]
+        t = x - seg[0]
+        t *= seg[2]
+        w = np.subtract(y, seg[1], out=self._w)
+        w *= seg[3]
         t += w
-        t /= seg[:, 4]
+        t /= seg[4]
         np.maximum(t, 0.0, out=t)
         np.minimum(t, 1.0, out=t)
-        t *= seg[:, 6]
-        t += seg[:, 5]
+        t *= seg[6]
+        t += seg[5]
         return t
 
 
@@ -77,7 +86,7 @@ class BatchedGame:
         self.rules = rules = rules or GameRules()
         self.sim = BatchedBoardSim(maze, n_boards, physics)
         self.progress = progress or PathProgress(maze)
-        self._arc_of = _ArcLengths(self.progress)
+        self._arc_of = _ArcLengths(self.progress, n_boards)
         self.n = n_boards
         self.dt = self.sim.config.dt
         self.max_tilt = self.sim.config.max_tilt
@@ -93,9 +102,17 @@ class BatchedGame:
         self.arc = np.zeros(n_boards)  # where each ball is along the path now (after any move)
         self.arc_end = np.zeros(n_boards)  # where the last step ended, before any move
         self._best = np.zeros(n_boards)
+        self._best_next = np.zeros(n_boards)  # _best + progress_step: the arc length that counts as progress
         self._stuck_at = np.zeros(n_boards, dtype=np.int64)  # the step at which no progress resets the ball
         self._cap_at = np.zeros(n_boards, dtype=np.int64)  # the step at which the clock reaches the cap
         self._xy = self.sim.position.T  # (2, B) view
+        self.n_playing = 0  # boards playing a game (the count of `playing`)
+        self.eventful = False  # whether the last step may have had an event (False: its events are all 0)
+        # Buffers of step(): the goal's distance, and the goal / no-progress / clock-cap tests, one row each.
+        self._d = np.empty((2, n_boards))
+        self._dist = np.empty(n_boards)
+        self._gained = np.empty(n_boards, dtype=bool)
+        self._tests = np.empty((3, n_boards), dtype=bool)
 
     def start(self, boards: list[int]) -> None:
         """Begin a new game on these boards: ball at the start, at rest, board level, clock at 0."""
@@ -108,6 +125,8 @@ class BatchedGame:
         self._stuck_at[b] = self._stuck_steps
         self._cap_at[b] = self._cap_step(0)
         self.arc[b] = self._best[b] = self._start_arc
+        self._best_next[b] = self._start_arc + self.rules.progress_step
+        self.n_playing = int(np.count_nonzero(self.playing))
 
     def _cap_step(self, penalties: int) -> int:
         """The first step count at which the clock with these penalties reaches the cap (as `Game.given_up`)."""
@@ -129,7 +148,7 @@ class BatchedGame:
     def step(self, commands: np.ndarray) -> np.ndarray:
         """One control step of every board (waiting boards hold their tilt); the events (B,) of the step."""
         playing = self.playing
-        all_playing = bool(playing.all())
+        all_playing = self.n_playing == self.n
         if not all_playing:
             commands = np.where(playing[:, None], commands, self.sim.tilt)
         self.sim.step(commands)
@@ -138,27 +157,34 @@ class BatchedGame:
         x, y = self._xy
         s = self._arc_of(self._xy)
         self.arc_end = s
-        gained = s >= self._best + self.rules.progress_step
+        gained = np.greater_equal(s, self._best_next, out=self._gained)
         if not all_playing:
             gained &= playing
         if gained.any():
             np.copyto(self._best, s, where=gained)
+            np.add(self._best, self.rules.progress_step, out=self._best_next)
             np.copyto(self._stuck_at, steps + self._stuck_steps, where=gained)
         gx, gy = self._goal
-        dx, dy = x - gx, y - gy
-        goal = dx * dx + dy * dy <= self._goal_r2
-        hole = self.sim.hole >= 0
-        stuck = steps >= self._stuck_at
-        over = steps >= self._cap_at
+        d = self._d
+        np.subtract(x, gx, out=d[0])
+        np.subtract(y, gy, out=d[1])
+        np.multiply(d, d, out=d)
+        tests = self._tests  # rows: the goal, no progress, the clock cap
+        np.less_equal(np.add(d[0], d[1], out=self._dist), self._goal_r2, out=tests[0])
+        np.greater_equal(steps, self._stuck_at, out=tests[1])
+        np.greater_equal(steps, self._cap_at, out=tests[2])
+        fallen = self.sim.n_fallen > 0
         if not all_playing:  # a waiting board's ball may lie in a hole or the goal: not an event
-            goal &= playing
-            hole &= playing
-            stuck &= playing
-            over &= playing
+            tests &= playing
         self.arc = s
-        if not (goal.any() or hole.any() or stuck.any() or over.any()):
+        self.eventful = bool(tests.any()) or (fallen and bool((self.sim.hole[playing] >= 0).any()))
+        if not self.eventful:
             return np.zeros(self.n, dtype=np.int64)
         # Something happened somewhere: the rules in Game's order (a hole, else the goal, else no progress).
+        goal, stuck = tests[0].copy(), tests[1].copy()
+        hole = self.sim.hole >= 0
+        if not all_playing:
+            hole &= playing
         goal &= ~hole
         stuck &= ~hole & ~goal
         events = hole * HOLE + stuck * RESET + goal * GOAL
@@ -171,6 +197,7 @@ class BatchedGame:
         capped = playing & ~goal & (steps >= self._cap_at)  # penalties just added count
         events += capped * CAPPED
         self.playing = playing & ~goal & ~capped
+        self.n_playing = int(np.count_nonzero(self.playing))
         return events
 
     def _move_forward(self, b: int, failed_at: float) -> None:
@@ -178,4 +205,5 @@ class BatchedGame:
         self.sim.reset([BoardState(position=p)], [b])
         self.arc[b] = self.progress.arc_length(*p)
         self._best[b] = max(self._best[b], self.arc[b])
+        self._best_next[b] = self._best[b] + self.rules.progress_step
         self._stuck_at[b] = self.steps[b] + self._stuck_steps

@@ -69,7 +69,8 @@ def play_curves(
     uniforms = np.zeros((n, UNIFORMS_PER_DRAW))
     uniforms_flat = uniforms.reshape(-1)  # a view: board b's uniform i is at b * UNIFORMS_PER_DRAW + i
     first_uniform = np.arange(n, dtype=np.intp) * UNIFORMS_PER_DRAW
-    used = np.zeros(n, dtype=np.intp)
+    next_uniform = first_uniform.copy()  # where each board's next uniform is in uniforms_flat
+    refill_in = 0  # steps before any board can have used its whole block (a board uses one per step)
     rngs: list[np.random.Generator | None] = [None] * n
     # Buffers kept across steps; the state is read in place from the simulator's storage.
     soft_max = SoftMax(n, cfg.q_init, cfg.tau)
@@ -85,22 +86,25 @@ def play_curves(
         for b in ready:
             rngs[b] = runs[b].game_rng(len(runs[b].played))
             uniforms[b] = rngs[b].random(UNIFORMS_PER_DRAW)
-            used[b] = 0
+            next_uniform[b] = first_uniform[b]
             gkeys[b] = k[b]
             rows[b] = table.rows.get(int(gkeys[b]), 0)
 
     start([b for b in range(n) if len(runs[b].played) < runs[b].games])
     gamma, step_reward = cfg.gamma, cfg.step_reward
-    while game.playing.any() and (max_batch_steps is None or stats.batch_steps < max_batch_steps):
+    while game.n_playing and (max_batch_steps is None or stats.batch_steps < max_batch_steps):
         playing = game.playing
-        all_playing = bool(playing.all())
+        all_playing = game.n_playing == n
         # Choose: soft-max over each learner's Q row of its current cell.
-        if used.max() >= UNIFORMS_PER_DRAW:
+        if refill_in <= 0:
+            used = next_uniform - first_uniform
             for b in np.flatnonzero(used >= UNIFORMS_PER_DRAW).tolist():
                 uniforms[b] = rngs[b].random(UNIFORMS_PER_DRAW) if rngs[b] is not None else 0.0
-                used[b] = 0
-        u = uniforms_flat[first_uniform + used]
-        used += playing
+                next_uniform[b] = first_uniform[b]
+            refill_in = UNIFORMS_PER_DRAW - int((next_uniform - first_uniform).max())
+        refill_in -= 1
+        u = uniforms_flat[next_uniform]
+        next_uniform += playing
         q = table.q
         actions = soft_max.choose(q.take(rows, axis=0, out=soft_max.rows), u)
         arc_before = game.arc
@@ -114,7 +118,7 @@ def play_curves(
         targets = q.take(next_rows, axis=0, out=next_q).max(axis=1)
         targets *= gamma
         targets += reward
-        any_event = bool(events.any())
+        any_event = game.eventful and bool(events.any())
         if any_event:
             hole = (events & HOLE) != 0
             goal = (events & GOAL) != 0
@@ -122,11 +126,10 @@ def play_curves(
             reward[goal] = cfg.goal_reward
             targets = td_targets(reward, targets, hole | goal)
         # Update the cells just left, creating those updated for the first time.
-        new = rows == 0
+        fresh = (rows == 0).nonzero()[0]
         if not all_playing:
-            new &= playing
-        if new.any():
-            fresh = new.nonzero()[0]
+            fresh = fresh[playing[fresh]]
+        if fresh.size:
             rows[fresh] = table.create(gkeys[fresh].tolist())
             # A learner that stayed in a cell just created enters it again (the lookup found no row).
             np.copyto(next_rows, rows, where=next_gkeys == gkeys)
