@@ -34,21 +34,25 @@ def _first_step(dt: float, seconds: float) -> int:
 class _ArcLengths:
     """`PathProgress.arc_length` of B positions at once, the same arithmetic on gathered segment rows.
 
-    The segment table is laid out (7, cells), so that a gather gives one contiguous row per
-    quantity; the intermediate arrays are buffers kept between calls."""
+    The segment table is laid out (8, cells), so that a gather gives one contiguous row per
+    quantity; the intermediate arrays are buffers kept between calls. Its last row flags the
+    cells that may hold a point of the goal region (`near_goal`, after a call), so that the
+    exact goal test is needed only when a ball is in one."""
 
-    def __init__(self, progress: PathProgress, n: int) -> None:
+    def __init__(self, progress: PathProgress, n: int, goal: tuple[float, float], goal_radius: float) -> None:
         self.cell = progress.cell
         self.ny = progress._ny
         self._top = np.array([[progress._nx - 1], [progress._ny - 1]], dtype=float)
         seg = progress._table.ravel().astype(np.intp)
         a, d = progress._a[seg], progress._d[seg]
+        near = _near_disc_table(progress.cell, progress._nx, progress._ny, goal, goal_radius).ravel()
         self.rows = np.ascontiguousarray(np.stack([a[:, 0], a[:, 1], d[:, 0], d[:, 1], progress._len_sq[seg],
-                                                   progress._s0[seg], progress._seg_len[seg]]))  # (7, cells)
+                                                   progress._s0[seg], progress._seg_len[seg], near]))  # (8, cells)
         self._c = np.empty((2, n))
         self._ij = np.empty((2, n), dtype=np.intp)
         self._i = np.empty(n, dtype=np.intp)
-        self._seg = np.empty((7, n))
+        self._seg = np.empty((8, n))
+        self.near_goal = self._seg[7]  # 1.0 where the ball's cell may hold a point of the goal
         self._w = np.empty(n)
 
     def __call__(self, xy: np.ndarray) -> np.ndarray:
@@ -86,7 +90,7 @@ class BatchedGame:
         self.rules = rules = rules or GameRules()
         self.sim = BatchedBoardSim(maze, n_boards, physics)
         self.progress = progress or PathProgress(maze)
-        self._arc_of = _ArcLengths(self.progress, n_boards)
+        self._arc_of = _ArcLengths(self.progress, n_boards, maze.goal.centre, maze.goal.radius)
         self.n = n_boards
         self.dt = self.sim.config.dt
         self.max_tilt = self.sim.config.max_tilt
@@ -164,13 +168,16 @@ class BatchedGame:
             np.copyto(self._best, s, where=gained)
             np.add(self._best, self.rules.progress_step, out=self._best_next)
             np.copyto(self._stuck_at, steps + self._stuck_steps, where=gained)
-        gx, gy = self._goal
-        d = self._d
-        np.subtract(x, gx, out=d[0])
-        np.subtract(y, gy, out=d[1])
-        np.multiply(d, d, out=d)
         tests = self._tests  # rows: the goal, no progress, the clock cap
-        np.less_equal(np.add(d[0], d[1], out=self._dist), self._goal_r2, out=tests[0])
+        if self._arc_of.near_goal.any():  # else no ball can be in the goal
+            gx, gy = self._goal
+            d = self._d
+            np.subtract(x, gx, out=d[0])
+            np.subtract(y, gy, out=d[1])
+            np.multiply(d, d, out=d)
+            np.less_equal(np.add(d[0], d[1], out=self._dist), self._goal_r2, out=tests[0])
+        else:
+            tests[0] = False
         np.greater_equal(steps, self._stuck_at, out=tests[1])
         np.greater_equal(steps, self._cap_at, out=tests[2])
         fallen = self.sim.n_fallen > 0
@@ -207,3 +214,20 @@ class BatchedGame:
         self._best[b] = max(self._best[b], self.arc[b])
         self._best_next[b] = self._best[b] + self.rules.progress_step
         self._stuck_at[b] = self.steps[b] + self._stuck_steps
+
+
+def _near_disc_table(cell: float, nx: int, ny: int, centre: tuple[float, float], radius: float) -> np.ndarray:
+    """(nx, ny) floats: 1.0 where a point of the cell (i·cell, j·cell) + [0, cell)² may lie in the disc, else 0.0.
+
+    Conservative: cells are widened by a margin for rounding, and the outermost ring of cells
+    (where positions off the grid are clamped to) is always 1.0."""
+    margin = 1e-6
+    x0 = np.arange(nx)[:, None] * cell - margin
+    y0 = np.arange(ny)[None, :] * cell - margin
+    x1, y1 = x0 + cell + 2 * margin, y0 + cell + 2 * margin
+    cx, cy = centre
+    dx = np.maximum(np.maximum(x0 - cx, cx - x1), 0.0)  # distance from the centre to the cell
+    dy = np.maximum(np.maximum(y0 - cy, cy - y1), 0.0)
+    near = dx * dx + dy * dy <= (radius + margin) ** 2
+    near[0, :] = near[-1, :] = near[:, 0] = near[:, -1] = True
+    return near.astype(float)

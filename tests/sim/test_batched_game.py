@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from labyrinth_core.sim.batched_game import CAPPED, GOAL, HOLE, RESET, BatchedGame
+from labyrinth_core.sim.batched_game import CAPPED, GOAL, HOLE, RESET, BatchedGame, _ArcLengths
 from labyrinth_core.sim.game import Event, Game, GameRules
 from labyrinth_core.sim.maze import Maze
+from labyrinth_core.sim.physics import BoardState
+from labyrinth_core.sim.progress import PathProgress
 
 
 def _random_walk(rng: np.random.Generator, steps: int) -> np.ndarray:
@@ -56,3 +58,33 @@ def test_a_waiting_board_holds_still_and_has_no_events(maze: Maze) -> None:
         ev = batched.step(np.full((2, 2), 0.05))
         assert ev[0] == 0
     assert batched.steps.tolist() == [60, 30]
+
+
+def test_the_goal_is_found_wherever_in_it_the_ball_is(maze: Maze) -> None:
+    # The exact goal test runs only when a ball is in a cell flagged as near the goal: balls
+    # scattered in and around the goal region must get GOAL exactly where they are inside it.
+    n = 64
+    batched = BatchedGame(maze, n, GameRules(max_game_seconds=60.0))
+    batched.start(list(range(n)))
+    rng = np.random.default_rng(5)
+    (cx, cy), r = maze.goal.centre, maze.goal.radius
+    angle, dist = rng.uniform(0, 2 * np.pi, n), r * rng.uniform(0.0, 1.6, n)
+    batched.sim.reset([BoardState(position=(cx + d * np.cos(a), cy + d * np.sin(a))) for a, d in zip(angle, dist)],
+                      list(range(n)))
+    ev = batched.step(np.zeros((n, 2)))
+    x, y = batched.sim.position.T
+    inside = ((x - cx) ** 2 + (y - cy) ** 2 <= r**2) & (batched.sim.hole < 0)
+    assert inside.any() and not inside.all()
+    assert ((ev & GOAL) != 0).tolist() == inside.tolist()
+
+
+def test_the_near_goal_cells_hold_every_point_of_the_goal(maze: Maze) -> None:
+    n = 20_000
+    arcs = _ArcLengths(PathProgress(maze), n, maze.goal.centre, maze.goal.radius)
+    rng = np.random.default_rng(6)
+    (cx, cy), r = maze.goal.centre, maze.goal.radius
+    angle, dist = rng.uniform(0, 2 * np.pi, n), r * np.sqrt(rng.uniform(0, 1, n))
+    dist[:2000] = r  # the rim itself
+    arcs(np.array([cx + dist * np.cos(angle), cy + dist * np.sin(angle)]))
+    assert np.all(arcs.near_goal == 1.0)
+    assert arcs.rows[7].mean() < 0.05  # and few other cells: the exact test is almost never needed
