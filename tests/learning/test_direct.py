@@ -116,7 +116,7 @@ def test_twenty_passes_are_twenty_updates_of_every_transition(demo_transitions: 
     for _ in range(20):
         pretrain(once, 1, [t], 1)
     assert pretrain(twenty, 1, [t], 20) == 20 * len(t.keys)
-    assert once.rows == twenty.rows and np.array_equal(once.q, twenty.q)
+    assert all(np.array_equal(a, b) for a, b in zip(once.export(), twenty.export()))
     assert twenty.cells_of().tolist() == [0, len(set(t.keys.tolist()))]  # a cell per state seen, learner 1's only
 
 
@@ -125,5 +125,5 @@ def test_pre_training_one_transition_converges_as_the_closed_form() -> None:
     hole = Transitions(np.array([5]), np.array([4]), np.array([-1000.0]), np.array([6]), np.array([True]))
     table = QTable(CFG, 1, 100)
     pretrain(table, 0, [hole], 20)
-    assert table.q[table.rows[5], 4] == pytest.approx(-1000.0 + 500.0 * 0.8**20, rel=1e-12)
+    assert table.q[table.index.get(5), 4] == pytest.approx(-1000.0 + 500.0 * 0.8**20, rel=1e-12)
     assert table.cells == 1  # the state after it was never updated: no cell

@@ -30,7 +30,8 @@ def _setup(maze: Maze, seeds: list[tuple[int, ...]], games: int) -> tuple:
 
 def _learner_cells(table: QTable, b: int) -> dict[int, tuple[float, ...]]:
     lo = b * table.n_cells
-    return {k - lo: tuple(table.q[r]) for k, r in table.rows.items() if lo <= k < lo + table.n_cells}
+    keys, q = table.export()
+    return {k - lo: tuple(row) for k, row in zip(keys.tolist(), q) if lo <= k < lo + table.n_cells}
 
 
 def test_a_trial_gives_the_same_numbers_alone_and_with_others(maze: Maze) -> None:
@@ -57,7 +58,8 @@ def test_a_run_resumed_from_its_checkpoint_plays_on_to_the_same_numbers(maze: Ma
     save_checkpoint(tmp_path / "c.npz", "abc", runs2, table2)
     game3, cells3, table3, runs3 = _setup(maze, seeds, 3)
     load_checkpoint(tmp_path / "c.npz", "abc", runs3, table3)
-    assert runs3[0].played == runs2[0].played and table3.rows == table2.rows
+    assert runs3[0].played == runs2[0].played
+    assert all(np.array_equal(a, b) for a, b in zip(table3.export(), table2.export()))
     play_curves(game3, cells3, table3, CFG, runs3)
     assert [r.played for r in runs3] == [r.played for r in runs]
     assert all(_learner_cells(table3, b) == _learner_cells(table, b) for b in range(2))

@@ -4,7 +4,7 @@ Each learner plays its games one after the other with its own cells in a shared 
 its own random numbers: the uniforms of game g come from a generator seeded by (its seed, g)
 alone, so a learner's games are the same whichever learners step beside it, and a run stopped
 at game boundaries resumes to the same numbers. The step is vectorised over the learners: the
-only per-learner Python is a dict lookup of the new cell, and the creation of cells.
+only per-learner Python is the index's dict lookup of the new cells, and the creation of cells.
 """
 
 from __future__ import annotations
@@ -88,7 +88,7 @@ def play_curves(
             uniforms[b] = rngs[b].random(UNIFORMS_PER_DRAW)
             next_uniform[b] = first_uniform[b]
             gkeys[b] = k[b]
-            rows[b] = table.rows.get(int(gkeys[b]), 0)
+            rows[b] = table.index.get(int(gkeys[b]))
 
     start([b for b in range(n) if len(runs[b].played) < runs[b].games])
     gamma, step_reward = cfg.gamma, cfg.step_reward
@@ -114,7 +114,7 @@ def play_curves(
         reward *= per_cm
         reward += step_reward
         next_gkeys = keys_of(motion, tilt)
-        next_rows = table.lookup(next_gkeys.tolist())
+        next_rows = table.lookup(next_gkeys)
         targets = q.take(next_rows, axis=0, out=next_q).max(axis=1)
         targets *= gamma
         targets += reward

@@ -80,15 +80,15 @@ def pretrain(table: QTable, learner: int, games: Sequence[Transitions], passes: 
     cfg = table.cfg
     alpha, gamma = cfg.alpha, cfg.gamma
     base = learner * table.n_cells
-    rows = table.rows
+    row_of = table.index.get
     done = 0
     for _ in range(passes):
         for t in games:
             for key, a, r, nxt, end in zip(t.keys.tolist(), t.actions.tolist(), t.rewards.tolist(),
                                            t.next_keys.tolist(), t.terminal.tolist()):
-                row = rows.get(base + key) or int(table.create([base + key])[0])
+                row = row_of(base + key) or int(table.create([base + key])[0])
                 q = table.q  # after any growth
-                target = r if end else r + gamma * q[rows.get(base + nxt, 0)].max()
+                target = r if end else r + gamma * q[row_of(base + nxt)].max()
                 q[row, a] += alpha * (target - q[row, a])
                 done += 1
     return done

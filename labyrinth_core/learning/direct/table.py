@@ -1,18 +1,17 @@
 """The sparse Q table of many learners, with soft-max selection and the Q update, all vectorised.
 
-Every learner's cells live in one dict, keyed by `learner * n_cells + cell key`, whose values
-are rows of one growing (rows, 9) array of Q values. Row 0 is not a cell: it holds Qinit for
-every action and stands for all the cells not created yet, so a lookup is one `dict.get` per
-learner and one gather for all of them. A cell is created when it is first updated.
+Every learner's cells live in one index (`cellindex.CellIndex`), keyed by `learner * n_cells +
+cell key`, whose values are rows of one growing (rows, 9) array of Q values. Row 0 is not a
+cell: it holds Qinit for every action and stands for all the cells not created yet, so a
+lookup is one index lookup for all learners and one gather. A cell is created when it is
+first updated.
 """
 
 from __future__ import annotations
 
-import sys
-from itertools import repeat
-
 import numpy as np
 
+from .cellindex import CellIndex
 from .config import DirectQConfig
 
 N_ACTIONS = 9
@@ -78,27 +77,28 @@ class QTable:
         self.cfg = cfg
         self.n_learners = n_learners
         self.n_cells = n_cells
-        self.rows: dict[int, int] = {}
+        self.index = CellIndex()  # global key -> row
         self.q = np.full((max(capacity, 2), N_ACTIONS), cfg.q_init)
         self._offsets = np.arange(n_learners, dtype=np.int64) * n_cells
 
     def global_keys(self, keys: np.ndarray) -> np.ndarray:
-        """Learner b's cell key for board b, as the dict's keys."""
+        """Learner b's cell key for board b, as the index's keys."""
         return keys + self._offsets
 
-    def lookup(self, gkeys: list[int]) -> np.ndarray:
+    def lookup(self, gkeys: np.ndarray) -> np.ndarray:
         """Rows of the cells (0 for cells not created yet)."""
-        return np.fromiter(map(self.rows.get, gkeys, repeat(0)), dtype=np.intp, count=len(gkeys))
+        return self.index.rows_of(gkeys)
 
     def create(self, gkeys: list[int]) -> np.ndarray:
         """New cells for these distinct keys (all actions at Qinit); their rows."""
-        first = len(self.rows) + 1
-        rows = np.arange(first, first + len(gkeys), dtype=np.intp)
-        if first + len(gkeys) > len(self.q):
-            grown = np.full((2 * (first + len(gkeys)), N_ACTIONS), self.cfg.q_init)
+        first = len(self.index) + 1
+        end = first + len(gkeys)
+        rows = np.arange(first, end, dtype=np.intp)
+        if end > len(self.q):  # grown by a quarter: a copy per cell every few growths, little unused room
+            grown = np.full((max(end, len(self.q) + len(self.q) // 4), N_ACTIONS), self.cfg.q_init)
             grown[: len(self.q)] = self.q
             self.q = grown
-        self.rows.update(zip(gkeys, rows.tolist()))
+        self.index.add(gkeys, rows.tolist())
         return rows
 
     def update(self, rows: np.ndarray, actions: np.ndarray, targets: np.ndarray) -> None:
@@ -117,32 +117,35 @@ class QTable:
     # -- size ------------------------------------------------------------------------------
     @property
     def cells(self) -> int:
-        return len(self.rows)
+        return len(self.index)
 
     def cells_of(self) -> np.ndarray:
         """Cells created, per learner."""
-        keys = np.fromiter(self.rows.keys(), dtype=np.int64, count=len(self.rows))
-        return np.bincount(keys // self.n_cells, minlength=self.n_learners)
+        return np.bincount(self.index.keys_by_row() // self.n_cells, minlength=self.n_learners)
 
     def bytes_per_cell(self) -> float:
-        """Memory per created cell: its Q row, its dict slot and the key and row integers."""
-        if not self.rows:
+        """Memory per created cell: its Q row and its share of the index (unused room of the Q array aside)."""
+        if not self.cells:
             return 0.0
-        ints = sys.getsizeof(next(iter(self.rows))) + sys.getsizeof(len(self.rows))
-        return N_ACTIONS * self.q.itemsize + sys.getsizeof(self.rows) / len(self.rows) + ints
+        return N_ACTIONS * self.q.itemsize + self.index.nbytes() / self.cells
+
+    def nbytes(self) -> int:
+        """Memory the table holds: the whole Q array (its unused room included) and the index."""
+        return self.q.nbytes + self.index.nbytes()
 
     # -- the cells as plain arrays, for checkpoints (no pickle) ---------------------------
     def export(self) -> tuple[np.ndarray, np.ndarray]:
-        """Every created cell's dict key (learner * n_cells + cell key) and its Q row, in creation order."""
-        keys = np.fromiter(self.rows.keys(), dtype=np.int64, count=len(self.rows))
-        return keys, self.q[1 : len(self.rows) + 1].copy()
+        """Every created cell's global key (learner * n_cells + cell key) and its Q row, in creation order."""
+        return self.index.keys_by_row(), self.q[1 : self.cells + 1].copy()
 
     def load(self, keys: np.ndarray, q: np.ndarray) -> None:
         """Cells as `export` gave them, into an empty table."""
-        if self.rows:
+        if self.cells:
             raise ValueError("the table already has cells")
         if len(keys) != len(q) or keys.size and not 0 <= keys.min() <= keys.max() < self.n_learners * self.n_cells:
             raise ValueError("cell keys and Q rows do not fit this table")
-        self.rows = {k: row for row, k in enumerate(keys.tolist(), start=1)}
-        self.q = np.full((max(2 * len(keys) + 2, len(self.q)), N_ACTIONS), self.cfg.q_init)
+        if len(np.unique(keys)) != len(keys):
+            raise ValueError("cell keys repeat")
+        self.index.load(keys)
+        self.q = np.full((max(len(keys) + len(keys) // 4 + 2, len(self.q)), N_ACTIONS), self.cfg.q_init)
         self.q[1 : len(keys) + 1] = q
