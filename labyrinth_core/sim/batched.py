@@ -311,7 +311,7 @@ class BatchedBoardSim:
         np.maximum(cell, self._cell_lo, out=cell)
         np.minimum(cell, self._cell_hi, out=cell)
         ij = cell.astype(np.intp)
-        cands = np.flatnonzero(self._near_hole[ij[0], ij[1]])
+        cands = self._near_hole[ij[0], ij[1]].nonzero()[0]
         hole = self.hole
         if self._n_fallen:
             hole.fill(-1)

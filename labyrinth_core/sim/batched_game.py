@@ -164,12 +164,12 @@ class BatchedGame:
         gained = np.greater_equal(s, self._best_next, out=self._gained)
         if not all_playing:
             gained &= playing
-        if gained.any():
+        if np.count_nonzero(gained):  # count_nonzero: far cheaper than .any() on small arrays
             np.copyto(self._best, s, where=gained)
             np.add(self._best, self.rules.progress_step, out=self._best_next)
             np.copyto(self._stuck_at, steps + self._stuck_steps, where=gained)
         tests = self._tests  # rows: the goal, no progress, the clock cap
-        if self._arc_of.near_goal.any():  # else no ball can be in the goal
+        if np.count_nonzero(self._arc_of.near_goal):  # else no ball can be in the goal
             gx, gy = self._goal
             d = self._d
             np.subtract(x, gx, out=d[0])
@@ -184,7 +184,7 @@ class BatchedGame:
         if not all_playing:  # a waiting board's ball may lie in a hole or the goal: not an event
             tests &= playing
         self.arc = s
-        self.eventful = bool(tests.any()) or (fallen and bool((self.sim.hole[playing] >= 0).any()))
+        self.eventful = bool(np.count_nonzero(tests)) or (fallen and bool(np.count_nonzero(self.sim.hole[playing] >= 0)))
         if not self.eventful:
             return np.zeros(self.n, dtype=np.int64)
         # Something happened somewhere: the rules in Game's order (a hole, else the goal, else no progress).

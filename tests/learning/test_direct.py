@@ -11,7 +11,7 @@ import pytest
 from labyrinth_core.demos.gamefile import GameFile
 from labyrinth_core.demos.store import DemoStore
 from labyrinth_core.learning.build import database
-from labyrinth_core.learning.direct.cells import StateCells
+from labyrinth_core.learning.direct.cells import CellKeys, StateCells
 from labyrinth_core.learning.direct.config import DirectQConfig
 from labyrinth_core.learning.direct.observed import Transitions, game_transitions, pretrain
 from labyrinth_core.learning.direct.table import QTable, nearest_actions, softmax_choice, td_targets
@@ -127,3 +127,15 @@ def test_pre_training_one_transition_converges_as_the_closed_form() -> None:
     pretrain(table, 0, [hole], 20)
     assert table.q[table.index.get(5), 4] == pytest.approx(-1000.0 + 500.0 * 0.8**20, rel=1e-12)
     assert table.cells == 1  # the state after it was never updated: no cell
+
+
+def test_the_lockstep_keys_read_in_place_equal_the_cells_keys_plus_offsets(maze: Maze) -> None:
+    cells = StateCells(maze, CFG, 0.14)
+    rng = np.random.default_rng(2)
+    n = 500
+    states = np.concatenate([rng.uniform(-0.05, 0.35, (2, n)), rng.uniform(-1.5, 1.5, (2, n)),
+                             rng.integers(-15, 16, (2, n)) * 0.01])  # tilts on the lattice's edges, and beyond
+    states[:, :50] = np.round(states[:, :50], 2)  # positions and speeds on cell edges too
+    offsets = np.arange(n, dtype=np.int64) * cells.n_cells
+    keys_of = CellKeys(cells, offsets)
+    assert np.array_equal(keys_of(states[:4], states[4:]), cells.keys(states) + offsets)

@@ -64,20 +64,21 @@ class CellKeys:
         self._scale = np.ascontiguousarray(np.broadcast_to(cells._scale, (6, n)))  # arrays: quicker than scalars
         self._shift = np.ascontiguousarray(np.broadcast_to(cells._shift, (6, n)))
         self._top = np.ascontiguousarray(np.broadcast_to(cells._top, (6, n)))
-        self._strides = cells._strides
-        self._offsets = offsets.astype(float)  # exact: every key plus offset is far below 2**53
-        self._v = np.empty((6, n))
+        # Rows 0-5 the cell indices, row 6 the offsets (stride 1): one product sums both, exactly,
+        # as every key plus offset is far below 2**53.
+        self._strides = np.append(cells._strides, 1.0)
+        self._v = np.empty((7, n))
+        self._v[6] = offsets
         self._sum = np.empty(n)
 
     def __call__(self, motion: np.ndarray, tilt: np.ndarray) -> np.ndarray:
         """Keys plus offsets (B,), a new array."""
         v = self._v
         np.multiply(motion, self._scale[:4], out=v[:4])
-        np.multiply(tilt, self._scale[4:], out=v[4:])
-        v += self._shift
-        np.floor(v, out=v)
-        np.maximum(v, 0.0, out=v)
-        np.minimum(v, self._top, out=v)
-        total = np.matmul(self._strides, v, out=self._sum)
-        total += self._offsets
-        return total.astype(np.int64)
+        np.multiply(tilt, self._scale[4:], out=v[4:6])
+        idx = v[:6]
+        idx += self._shift
+        np.floor(idx, out=idx)
+        np.maximum(idx, 0.0, out=idx)
+        np.minimum(idx, self._top, out=idx)
+        return np.matmul(self._strides, v, out=self._sum).astype(np.int64)

@@ -118,7 +118,7 @@ def play_curves(
         targets = q.take(next_rows, axis=0, out=next_q).max(axis=1)
         targets *= gamma
         targets += reward
-        any_event = game.eventful and bool(events.any())
+        any_event = game.eventful and bool(np.count_nonzero(events))
         if any_event:
             hole = (events & HOLE) != 0
             goal = (events & GOAL) != 0
