@@ -11,11 +11,12 @@ rare moves are per board. The time limits are kept as step counts (the first ste
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 
 import numpy as np
 
 from .batched import BatchedBoardSim
-from .game import GameRules, forward_point
+from .game import GameRules
 from .maze import Maze
 from .physics import BoardState, PhysicsConfig
 from .progress import PathProgress
@@ -79,6 +80,39 @@ class _ArcLengths:
         return t
 
 
+class _ForwardPoint:
+    """`game.forward_point` (where a failed ball is put: the first point on the path from arc length s
+    on that is clear of holes) on Python floats: `PathProgress.point_at` with bisect, and the
+    clearance test with the same differences, squares, sum and square root as its
+    `np.linalg.norm` over the holes; ≈ 2 µs a point instead of ≈ 12 µs of numpy calls on tiny
+    arrays (a move tests 1 to ~30 points)."""
+
+    def __init__(self, maze: Maze, progress: PathProgress) -> None:
+        self.length = progress.length
+        self._s0 = progress._s0.tolist()
+        self._seg = list(zip(progress._seg_len.tolist(), progress._a.tolist(), progress._d.tolist()))
+        clearance = maze.ball_radius + 0.002
+        self._holes = [(cx, cy, r + clearance)
+                       for (cx, cy), r in zip(maze.hole_centres.tolist(), maze.hole_radii.tolist())]
+
+    def point_at(self, s: float) -> tuple[float, float]:
+        """`PathProgress.point_at`."""
+        s = min(max(s, 0.0), self.length)
+        k = min(max(bisect_right(self._s0, s) - 1, 0), len(self._seg) - 1)
+        seg_len, (ax, ay), (dx, dy) = self._seg[k]
+        t = min((s - self._s0[k]) / seg_len if seg_len > 0 else 0.0, 1.0)
+        return ax + t * dx, ay + t * dy
+
+    def __call__(self, s: float) -> tuple[float, float]:
+        point_at, holes, sqrt = self.point_at, self._holes, math.sqrt
+        while s < self.length:
+            px, py = point_at(s)
+            if all(sqrt((cx - px) * (cx - px) + (cy - py) * (cy - py)) > limit for cx, cy, limit in holes):
+                break
+            s += 0.002
+        return point_at(s)
+
+
 class BatchedGame:
     """B boards each playing games under the protocol. Arrays are (B,) unless said otherwise."""
 
@@ -91,6 +125,7 @@ class BatchedGame:
         self.sim = BatchedBoardSim(maze, n_boards, physics)
         self.progress = progress or PathProgress(maze)
         self._arc_of = _ArcLengths(self.progress, n_boards, maze.goal.centre, maze.goal.radius)
+        self._forward_point = _ForwardPoint(maze, self.progress)
         self.n = n_boards
         self.dt = self.sim.config.dt
         self.max_tilt = self.sim.config.max_tilt
@@ -208,7 +243,7 @@ class BatchedGame:
         return events
 
     def _move_forward(self, b: int, failed_at: float) -> None:
-        p = forward_point(self.maze, self.progress, failed_at + self.rules.advance_after_failure)
+        p = self._forward_point(failed_at + self.rules.advance_after_failure)
         self.sim.reset([BoardState(position=p)], [b])
         self.arc[b] = self.progress.arc_length(*p)
         self._best[b] = max(self._best[b], self.arc[b])

@@ -4,10 +4,11 @@ and penalties on every board, whatever the other boards do."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
-from labyrinth_core.sim.batched_game import CAPPED, GOAL, HOLE, RESET, BatchedGame, _ArcLengths
-from labyrinth_core.sim.game import Event, Game, GameRules
-from labyrinth_core.sim.maze import Maze
+from labyrinth_core.sim.batched_game import CAPPED, GOAL, HOLE, RESET, BatchedGame, _ArcLengths, _ForwardPoint
+from labyrinth_core.sim.game import Event, Game, GameRules, forward_point
+from labyrinth_core.sim.maze import Maze, load_maze
 from labyrinth_core.sim.physics import BoardState
 from labyrinth_core.sim.progress import PathProgress
 
@@ -88,3 +89,14 @@ def test_the_near_goal_cells_hold_every_point_of_the_goal(maze: Maze) -> None:
     arcs(np.array([cx + dist * np.cos(angle), cy + dist * np.sin(angle)]))
     assert np.all(arcs.near_goal == 1.0)
     assert arcs.rows[7].mean() < 0.05  # and few other cells: the exact test is almost never needed
+
+
+@pytest.mark.parametrize("name", ["brio-medium", "brio-hard", "slalom"])
+def test_the_forward_point_is_game_forward_point_to_the_bit(name: str) -> None:
+    maze = load_maze(name)
+    progress = PathProgress(maze)
+    forward = _ForwardPoint(maze, progress)
+    rng = np.random.default_rng(7)
+    arcs = np.concatenate([rng.uniform(-0.01, progress.length + 0.02, 400), progress._s0, [progress.length]])
+    assert [forward.point_at(s) for s in arcs.tolist()] == [progress.point_at(s) for s in arcs.tolist()]
+    assert [forward(s) for s in arcs.tolist()] == [forward_point(maze, progress, s) for s in arcs.tolist()]
