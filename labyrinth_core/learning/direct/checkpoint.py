@@ -6,13 +6,12 @@ other settings.
 
 from __future__ import annotations
 
-import io
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-from ...demos.atomic import atomic_write_bytes
+from ...demos.atomic import atomic_output
 from ...errors import LabyrinthError
 from .lockstep import GameRecord, LearnerRun
 from .table import QTable
@@ -23,15 +22,14 @@ class CheckpointError(LabyrinthError):
 
 
 def save_checkpoint(path: Path, fingerprint: str, runs: Sequence[LearnerRun], table: QTable) -> None:
-    keys, q = table.export()
+    keys, q = table.export(copy=False)  # written straight from the table: no copy of it in memory
     arrays: dict[str, np.ndarray] = {"fingerprint": np.array(fingerprint), "keys": keys, "q": q}
     for b, run in enumerate(runs):
         arrays[f"time{b}"] = np.array([g.time for g in run.played], dtype=np.float64)
         arrays[f"completed{b}"] = np.array([g.completed for g in run.played], dtype=bool)
         arrays[f"steps{b}"] = np.array([g.steps for g in run.played], dtype=np.int64)
-    buf = io.BytesIO()
-    np.savez(buf, **arrays)
-    atomic_write_bytes(path, buf.getvalue())
+    with atomic_output(path) as f:
+        np.savez(f, **arrays)
 
 
 def load_checkpoint(path: Path, fingerprint: str, runs: Sequence[LearnerRun], table: QTable) -> None:

@@ -134,9 +134,11 @@ class QTable:
         return self.q.nbytes + self.index.nbytes()
 
     # -- the cells as plain arrays, for checkpoints (no pickle) ---------------------------
-    def export(self) -> tuple[np.ndarray, np.ndarray]:
-        """Every created cell's global key (learner * n_cells + cell key) and its Q row, in creation order."""
-        return self.index.keys_by_row(), self.q[1 : self.cells + 1].copy()
+    def export(self, copy: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """Every created cell's global key (learner * n_cells + cell key) and its Q row, in creation order
+        (the Q rows a view of the table's own array if not `copy`: valid until the table changes)."""
+        q = self.q[1 : self.cells + 1]
+        return self.index.keys_by_row(), q.copy() if copy else q
 
     def load(self, keys: np.ndarray, q: np.ndarray) -> None:
         """Cells as `export` gave them, into an empty table."""
