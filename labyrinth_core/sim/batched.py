@@ -186,6 +186,16 @@ class BatchedBoardSim:
         self._n_fallen = int(np.count_nonzero(self.hole >= 0))
 
     @property
+    def motion_rows(self) -> np.ndarray:
+        """(4, B) rows x, y, vx, vy: the storage itself (read only; valid across steps)."""
+        return self._st
+
+    @property
+    def tilt_rows(self) -> np.ndarray:
+        """(2, B) rows tilt x, tilt y: the storage itself (read only; valid across steps)."""
+        return self._tt
+
+    @property
     def n_fallen(self) -> int:
         """How many balls are in a hole (the caller moves them with `reset`)."""
         return self._n_fallen
@@ -301,7 +311,7 @@ class BatchedBoardSim:
         np.maximum(cell, self._cell_lo, out=cell)
         np.minimum(cell, self._cell_hi, out=cell)
         ij = cell.astype(np.intp)
-        cands = np.flatnonzero(self._near_hole[ij[0], ij[1]])
+        cands = self._near_hole[ij[0], ij[1]].nonzero()[0]
         hole = self.hole
         if self._n_fallen:
             hole.fill(-1)
