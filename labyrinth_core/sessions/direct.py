@@ -131,7 +131,7 @@ class GreedyTablePolicy:
     def act(self, obs: Observation) -> tuple[float, float]:
         state = np.array([*obs.position, *obs.velocity, *obs.tilt], dtype=float)[:, None]
         key = int(self.table.global_keys(self.cells.keys(state))[0])
-        row = self.table.rows.get(key, 0)
+        row = self.table.index.get(key)
         a = int(np.argmax(self.table.q[row])) if row else STAY
         dx, dy = self.deltas[a]
         return obs.tilt[0] + float(dx), obs.tilt[1] + float(dy)

@@ -165,7 +165,8 @@ def test_the_greedy_table_policy_follows_the_best_action(demo_ids: list[str], wo
     # At the start (a cell every demonstration visits) the command is the tilt plus the best action's step.
     table, cells, maze = learner.table, learner.cells, learner.world.maze
     obs = Observation(maze.start, (0.0, 0.0), (0.0, 0.0), 0.0)
-    row = table.rows[int(table.global_keys(cells.keys(np.array([[*maze.start, 0, 0, 0, 0]], dtype=float).T))[0])]
+    row = table.index.get(int(table.global_keys(cells.keys(np.array([[*maze.start, 0, 0, 0, 0]], dtype=float).T))[0]))
+    assert row  # the start cell is in the table
     best = int(np.argmax(table.q[row]))
     step = learner.config.direct.tilt_step
     assert policy.act(obs) == pytest.approx(((best // 3 - 1) * step, (best % 3 - 1) * step))

@@ -208,7 +208,7 @@ def test_the_practised_direct_learner_is_its_greedy_table(store: SessionStore) -
     run_session(store, sid)
     policy = practised_agent(store, sid)
     assert isinstance(policy, GreedyTablePolicy)
-    assert len(policy.table.rows) == len(store.checkpoint(sid).arrays["keys"])
+    assert policy.table.cells == len(store.checkpoint(sid).arrays["keys"])
     game = run_game(load_maze(MAZE), policy, rules=GameRules(max_game_seconds=5))
     assert game.steps > 0
     assert experience_scales(store, sid) is None
