@@ -1,0 +1,62 @@
+"""LWPR practice, pinned: a short practice run's games, decisions and Q values, computed with the
+code before the LWPR learner was batched across experiences (commit f54a891). Speed work on
+learning/lwpr*.py and practice/q_lwpr.py must keep them: the games exactly, Q values to round-off."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from labyrinth_core.demos.gamefile import GameFile
+from labyrinth_core.learning.build import agent_from_games
+from labyrinth_core.learning.config import LearnerConfig
+from labyrinth_core.learning.practice.config import LwprQConfig, PracticeLearnerConfig
+from labyrinth_core.learning.practice.learner import PracticeLearner
+from labyrinth_core.learning.practice.loop import play_game
+from labyrinth_core.sim.game import GameRules
+from tests.helpers import MEDIUM
+
+
+def _practise(demos: list[GameFile], lwpr: LwprQConfig, games: int) -> dict:
+    agent = agent_from_games(MEDIUM, demos, LearnerConfig(failure_scale=None))
+    learner = PracticeLearner.attach(agent, PracticeLearnerConfig(q="lwpr", lwpr=lwpr))
+    results, used, weights = [], [], []
+    for seed in range(games):
+        game = play_game(MEDIUM, agent, seed=seed, rules=GameRules(max_game_seconds=120))
+        r = game.result()
+        results.append((round(r.time, 6), game.steps, r.completed, r.hole_falls, r.resets))
+        used += [int(i) for rec in agent.log.records for i in rec.used]
+        weights += [float(w) for rec in agent.log.records for w in rec.weights]
+    learned = learner.q.learned()
+    # Q of every learned experience at each decision of the last game (where the models are trained)
+    q = np.array([learner.q_values(rec.start_state, learned) for rec in agent.log.records])
+    return {"results": results, "updates": learner.updates, "fields": sum(m.n_rfs for m in learner.q.models.values()),
+            "models": len(learner.q.models), "used_sum": sum(used), "used_weighted": float(np.dot(used, weights)),
+            "q_not_c": int(np.sum(q != learner.config.c)), "q_sum": float(q.sum()),
+            "q_far": float(np.abs(q - learner.config.c).max())}
+
+
+# Printed by `_practise` on commit f54a891 (before the batching), the shipped first two demonstrations.
+CASES: dict[str, tuple[LwprQConfig, int, dict]] = {
+    "default": (LwprQConfig(), 6, {
+        "results": [(20.25, 1215, True, 0, 0), (31.25, 1275, True, 1, 0), (20.116667, 1207, True, 0, 0),
+                    (42.816667, 1369, True, 2, 0), (30.5, 1230, True, 1, 0), (37.266667, 1636, True, 1, 0)],
+        "updates": 501, "fields": 679, "models": 163, "used_sum": 139228, "used_weighted": 33996.94905497582,
+        "q_not_c": 50, "q_sum": 306284912.9811984, "q_far": 7012.321483949672}),
+    # fields trusted after 2 updates: the models predict from the second game on, and change the games
+    "trusted_early": (LwprQConfig(trust_after=2.0), 4, {
+        "results": [(20.25, 1215, True, 0, 0), (30.633333, 1238, True, 1, 0), (21.733333, 1304, True, 0, 0),
+                    (42.216667, 1333, True, 2, 0)],
+        "updates": 328, "fields": 554, "models": 162, "used_sum": 92877, "used_weighted": 22342.686136004755,
+        "q_not_c": 190, "q_sum": 271483886.9817534, "q_far": 35000.79439971622}),
+}
+
+
+@pytest.mark.parametrize("name", ["default", "trusted_early"])
+def test_a_short_lwpr_practice_run_plays_and_learns_as_pinned(name: str, shipped_demos: list[GameFile]) -> None:
+    lwpr, games, expected = CASES[name]
+    got = _practise(shipped_demos[:2], lwpr, games)
+    for key in ("results", "updates", "fields", "models", "used_sum", "q_not_c"):
+        assert got[key] == expected[key], key
+    for key in ("used_weighted", "q_sum", "q_far"):  # sums may be reordered: round-off only
+        assert got[key] == pytest.approx(expected[key], rel=1e-9, abs=1e-6), key
