@@ -14,7 +14,9 @@ the block back only when every number in it is still finite. Everything is in no
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -64,17 +66,18 @@ def _at(values: np.ndarray, index: np.ndarray) -> np.ndarray:
     return values[np.arange(len(index)), index]
 
 
-def _project(x: np.ndarray, U: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """PLS projections of each row's x (shape (A, n)): s_r = U_r . x_r, x_{r+1} = x_r - P_r s_r.
+def _project(x: np.ndarray, U: np.ndarray, P: np.ndarray, used: int) -> tuple[np.ndarray, np.ndarray]:
+    """PLS projections of each row's x (shape (A, n)): s_r = U_r . x_r, x_{r+1} = x_r - P_r s_r, for the
+    first `used` projections (no row has more); the others are left 0 (the callers mask them out).
 
     Returns s (A, R) and the residual inputs x_r (A, R, n)."""
     A, R, n = U.shape
-    xres = np.empty((A, R, n))
-    s = np.empty((A, R))
+    xres = np.zeros((A, R, n))
+    s = np.zeros((A, R))
     xres[:, 0] = x
-    for j in range(R):
+    for j in range(used):
         s[:, j] = (U[:, j] * xres[:, j]).sum(axis=1)
-        if j + 1 < R:
+        if j + 1 < used:
             xres[:, j + 1] = xres[:, j] - P[:, j] * s[:, j, None]
     return s, xres
 
@@ -82,10 +85,18 @@ def _project(x: np.ndarray, U: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, n
 def update_fields(f: ReceptiveFields, rows: np.ndarray, x: np.ndarray, y: float, w: np.ndarray, dwdq: np.ndarray,
                   ddwdqdq: np.ndarray, st: Settings) -> FieldUpdate:
     """The fields in `rows` updated with sample (x, y) at activations w (f itself is not changed)."""
-    block = f.state[rows]
-    b = f.views(block)
-    n_reg = f.n_reg[rows].copy()
-    trusted = f.trusted[rows].copy()
+    return update_block(f.state[rows], f.views, rows, f.n_reg[rows].copy(), f.trusted[rows].copy(), x, y, w, dwdq,
+                        ddwdqdq, st)
+
+
+def update_block(block: np.ndarray, views: Callable[[np.ndarray], SimpleNamespace], rows: np.ndarray,
+                 n_reg: np.ndarray, trusted: np.ndarray, x: np.ndarray, y: float | np.ndarray, w: np.ndarray,
+                 dwdq: np.ndarray, ddwdqdq: np.ndarray, st: Settings) -> FieldUpdate:
+    """Fields gathered into `block` (rows of state, changed in place; `n_reg`, `trusted` theirs) updated at
+    activations w with sample (x, y): one sample for all, or one per row (x (A, n), y (A,)), so the fields
+    of many models update in one pass. Every operation is row by row: a row's numbers do not depend on
+    the other rows in the block."""
+    b = views(block)
     live = np.arange(st.n_in)[None, :] < n_reg[:, None]
 
     ymz, xmz = _update_means(b, x, y, w)
@@ -118,7 +129,8 @@ def _update_regression(b, n_reg: np.ndarray, live: np.ndarray, xmz: np.ndarray, 
     lam = b.lam
     live3 = live[:, :, None]
     # residual inputs and projections before this sample moves anything
-    s, xres = _project(xmz, b.U, b.P)
+    R = int(n_reg.max()) if len(n_reg) else 0  # the projections any row has
+    s, xres = _project(xmz, b.U, b.P, R)
     s *= live
     # e_cv[:, j]: the residual after j+1 projections, predicted without this sample (leave-one-out)
     e_cv = ymz[:, None] - np.cumsum(b.beta * s, axis=1)
@@ -143,7 +155,7 @@ def _update_regression(b, n_reg: np.ndarray, live: np.ndarray, xmz: np.ndarray, 
     b.P[:] = np.where(live3, b.SSXres / b.SSs2[:, :, None], b.P)
     b.SSp[:] = _at(lam, last) * b.SSp + np.where(live, ws * ws / b.SSs2, 0.0).sum(axis=1)
 
-    s = _project(xmz, b.U, b.P)[0]
+    s = _project(xmz, b.U, b.P, R)[0]
     s *= live
     # the last projection predicts only once it has seen 2 * n_in (weighted) samples
     used = np.where(_at(b.n_data, last) > 2 * st.n_in, n_reg, last)

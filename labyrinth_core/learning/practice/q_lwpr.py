@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..lwpr import LWPR, LWPRDivergedError
+from ..lwpr import LWPR
+from ..lwpr_batch import ModelDivergedError, update_models
 from ..lwpr_config import LWPRConfig
 from .config import LwprQConfig
 
@@ -34,16 +35,18 @@ class LwprQ:
 
     def update(self, relative: np.ndarray, candidates: np.ndarray, targets: np.ndarray, alpha: float) -> None:
         current = self.values(relative, candidates)
-        for j, i in enumerate(candidates):
+        models = []
+        for i in candidates:
             model = self.models.get(int(i))
             if model is None:
                 model = self.models[int(i)] = LWPR(6, 1, self._model_config)
-            try:
-                model.update(relative[j], current[j] + alpha * (targets[j] - current[j]))
-            except LWPRDivergedError as exc:
-                from .learner import PracticeError
+            models.append(model)
+        try:  # all of them in one pass: the numbers of updating them one by one
+            update_models(models, relative, current + alpha * (np.asarray(targets, dtype=float) - current))
+        except ModelDivergedError as exc:
+            from .learner import PracticeError
 
-                raise PracticeError(f"the LWPR model of experience {int(i)} diverged: {exc}") from None
+            raise PracticeError(f"the LWPR model of experience {int(candidates[exc.model])} diverged: {exc}") from None
 
     def learned(self) -> np.ndarray:
         return np.array(sorted(self.models), dtype=np.int64)

@@ -1,0 +1,128 @@
+"""Many LWPR models at once: each learns its own sample, or predicts at its own input, in one pass.
+
+Learning from practice keeps one small model per stored experience and, at every decision, asks a
+dozen of them for Q and updates the four it used: one model at a time, numpy's per-call overhead
+is nearly all of the cost. Here the receptive fields of all the models are gathered into one
+block and go through the same row-by-row operations as `LWPR.update` (lwpr_update.update_block):
+`update_models` gives exactly the numbers of updating the models one after the other.
+`predict_models` sums each model's fields with its own reductions instead of one matrix-vector
+product per model, so its predictions equal `LWPR.predict`'s to round-off (a few units in the last
+place), not bit for bit.
+
+The models must be distinct, have one output and share one config (as a Q function's models do).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .lwpr import LWPR, UPDATE_MIN_ACTIVATION, LWPRDivergedError
+from .lwpr_update import FieldUpdate, update_block
+
+
+class ModelDivergedError(LWPRDivergedError):
+    """`LWPRDivergedError` naming the model (its position in the list) whose update diverged."""
+
+    def __init__(self, message: str, model: int) -> None:
+        super().__init__(message)
+        self.model = model
+
+
+def _check(models: Sequence[LWPR], X: np.ndarray, what: str) -> np.ndarray:
+    first = models[0]
+    if any(m.n_out != 1 or m.n_in != first.n_in or m.config != first.config for m in models):
+        raise ValueError("models learned or asked together must have one output and share one config")
+    X = np.asarray(X, dtype=np.float64)
+    if X.shape != (len(models), first.n_in):
+        raise ValueError(f"LWPR {what} must have shape ({len(models)}, {first.n_in}), got {X.shape}")
+    if not np.isfinite(X).all():
+        raise ValueError(f"LWPR {what} must be finite")
+    return X / first._norm_in if first._scaled_in else X
+
+
+def update_models(models: Sequence[LWPR], X: np.ndarray, y: np.ndarray) -> None:
+    """models[j] learns (X[j], y[j]) for every j, as `models[j].update(X[j], y[j])` would. When any update
+    would make a model non-finite, `ModelDivergedError` names the first such model and no model changes."""
+    if not models:
+        return
+    if len({id(m) for m in models}) != len(models):
+        raise ValueError("each model may learn only one sample per update_models call")
+    first = models[0]
+    Xn = _check(models, X, "inputs")
+    y = np.asarray(y, dtype=np.float64)
+    if y.shape != (len(models),) or not np.isfinite(y).all():
+        raise ValueError(f"LWPR targets must be {len(models)} finite numbers, got shape {y.shape}")
+    yn = y / first._norm_out
+    fields = [m._fields[0] for m in models]
+    counts = np.array([f.count for f in fields])
+    starts = np.zeros(len(models) + 1, dtype=np.int64)
+    np.cumsum(counts, out=starts[1:])
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        if starts[-1]:
+            state = np.concatenate([f.state[: f.count] for f in fields])
+            owner = np.repeat(np.arange(len(models)), counts)
+            b = fields[0].views(state)
+            # q = (x - c)^T M^T M (x - c), as ReceptiveFields.distances computes it for each model
+            q = np.square(np.matmul(b.M, (Xn[owner] - b.c)[:, :, None])).sum(axis=(1, 2))
+        else:
+            state, owner, q = np.zeros((0, fields[0].width)), np.zeros(0, dtype=np.int64), np.zeros(0)
+        w = first._activation(q.copy())
+        rows = np.flatnonzero(w > UPDATE_MIN_ACTIVATION)
+        wa = w[rows]
+        dwdq, ddwdqdq = first._derivatives(q[rows], wa)
+        n_reg = np.concatenate([f.n_reg[: f.count] for f in fields])[rows]
+        trusted = np.concatenate([f.trusted[: f.count] for f in fields])[rows]
+        own = owner[rows]
+        update = update_block(state[rows], fields[0].views, rows, n_reg, trusted, Xn[own], yn[own], wa, dwdq,
+                              ddwdqdq, first._settings)
+        _refuse_divergence(models, update, own, wa, Xn, y)
+    bounds = np.searchsorted(rows, starts)
+    for j, (model, f) in enumerate(zip(models, fields)):
+        a, z = bounds[j], bounds[j + 1]
+        f.commit(FieldUpdate(rows[a:z] - starts[j], update.state[a:z], update.n_reg[a:z], update.trusted[a:z],
+                             update.predictions[a:z]))
+        model._add_or_prune(f, w[starts[j]: starts[j + 1]], Xn[j], float(yn[j]))
+        model.n_updates += 1
+
+
+def _refuse_divergence(models: Sequence[LWPR], update: FieldUpdate, own: np.ndarray, wa: np.ndarray,
+                       Xn: np.ndarray, y: np.ndarray) -> None:
+    """Raise if an updated field, or a model's prediction from the fields it updated, is not finite."""
+    weight = np.where(update.trusted, wa, 0.0)
+    total = np.bincount(own, weight, len(models))
+    mean = np.bincount(own, weight * update.predictions, len(models)) / np.where(total > 0, total, 1.0)
+    bad_rows = ~(np.isfinite(update.state).all(axis=1) & np.isfinite(update.predictions))
+    bad = ~np.isfinite(mean)
+    bad[own[bad_rows]] = True
+    if bad.any():
+        j = int(np.flatnonzero(bad)[0])
+        raise ModelDivergedError(
+            f"LWPR update diverged at x={Xn[j].tolist()}, y={float(y[j])}: it would make the model non-finite; "
+            "no model was changed (try a smaller init_alpha or normalised data)", j)
+
+
+def predict_models(models: Sequence[LWPR], X: np.ndarray) -> np.ndarray:
+    """models[j]'s prediction at X[j] for every j (shape (len(models),)): `LWPR.predict`'s numbers to round-off."""
+    if not models:
+        return np.zeros(0)
+    first = models[0]
+    Xn = _check(models, X, "inputs")
+    predictors = [m._fields[0].predictor(first._diag_only) for m in models]
+    counts = [p.fields for p in predictors]
+    out = np.full(len(models), first._default)
+    if not sum(counts):
+        return out
+    owner = np.repeat(np.arange(len(models)), counts)
+    z = predictors[0].features(Xn)[owner]
+    # each field's -q/2 and its local prediction: its rows of its model's Predictor matrix times z
+    half_q = np.einsum("ij,ij->i", np.concatenate([p.matrix[: p.fields] for p in predictors]), z)
+    values = np.einsum("ij,ij->i", np.concatenate([p.matrix[p.fields:] for p in predictors]), z)
+    w = first._activation_of_half_q(half_q)
+    w *= w > first._cutoff
+    total = np.bincount(owner, w, len(models))
+    covered = total > 0
+    out[covered] = np.bincount(owner, w * values, len(models))[covered] / total[covered] * first._norm_out
+    return out
+
