@@ -19,6 +19,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .lwpr import LWPR, UPDATE_MIN_ACTIVATION, LWPRDivergedError
+from .lwpr_fields import fold_predictors
 from .lwpr_update import FieldUpdate, update_block
 
 
@@ -32,7 +33,8 @@ class ModelDivergedError(LWPRDivergedError):
 
 def _check(models: Sequence[LWPR], X: np.ndarray, what: str) -> np.ndarray:
     first = models[0]
-    if any(m.n_out != 1 or m.n_in != first.n_in or m.config != first.config for m in models):
+    if any(m.n_out != 1 or m.n_in != first.n_in or (m.config is not first.config and m.config != first.config)
+           for m in models):
         raise ValueError("models learned or asked together must have one output and share one config")
     X = np.asarray(X, dtype=np.float64)
     if X.shape != (len(models), first.n_in):
@@ -109,7 +111,7 @@ def predict_models(models: Sequence[LWPR], X: np.ndarray) -> np.ndarray:
         return np.zeros(0)
     first = models[0]
     Xn = _check(models, X, "inputs")
-    predictors = [m._fields[0].predictor(first._diag_only) for m in models]
+    predictors = fold_predictors([m._fields[0] for m in models], first._diag_only)
     counts = [p.fields for p in predictors]
     out = np.full(len(models), first._default)
     if not sum(counts):

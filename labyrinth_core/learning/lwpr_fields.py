@@ -19,7 +19,6 @@ change. That keeps a prediction at about ten numpy operations.
 
 from __future__ import annotations
 
-from types import SimpleNamespace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -39,6 +38,23 @@ STATE = VECTORS + MATRICES + PROJECTION_VECTORS + PROJECTION_SCALARS + SCALARS +
 FLOATS = VECTORS + MATRICES + PROJECTION_VECTORS + PROJECTION_SCALARS + SCALARS + ("slope",)  # `slope` is derived
 
 
+def predictor_rows(centres: np.ndarray, D: np.ndarray, slope: np.ndarray, offset: np.ndarray,
+                   diag_only: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Each field's two rows of the `Predictor` matrix, computed field by field (a row does not depend on
+    the others): the coefficients of -q/2 in z and those of its local prediction."""
+    fields, n = centres.shape
+    quad = np.diagonal(D, axis1=1, axis2=2) if diag_only else D.reshape(fields, n * n)
+    Dc = np.einsum("kij,kj->ki", D, centres)
+    half = np.zeros((fields, quad.shape[1] + n + 1))
+    half[:, : quad.shape[1]] = -0.5 * quad
+    half[:, quad.shape[1]: -1] = Dc
+    half[:, -1] = -0.5 * (Dc * centres).sum(axis=1)
+    value = np.zeros_like(half)
+    value[:, quad.shape[1]: -1] = slope
+    value[:, -1] = offset
+    return half, value
+
+
 class Predictor:
     """The trusted fields folded into one matrix: one product gives every field's -q/2 and its value.
 
@@ -49,18 +65,20 @@ class Predictor:
 
     def __init__(self, centres: np.ndarray, D: np.ndarray, slope: np.ndarray, offset: np.ndarray,
                  diag_only: bool) -> None:
-        fields, n = centres.shape
-        self.fields = fields
-        self.n_in = n
+        self._set(np.concatenate(predictor_rows(centres, D, slope, offset, diag_only)), centres.shape[1], diag_only)
+
+    @classmethod
+    def of_rows(cls, half_rows: np.ndarray, value_rows: np.ndarray, n_in: int, diag_only: bool) -> "Predictor":
+        """The predictor whose matrix is these rows (`predictor_rows` of its fields)."""
+        predictor = cls.__new__(cls)
+        predictor._set(np.concatenate([half_rows, value_rows]), n_in, diag_only)
+        return predictor
+
+    def _set(self, matrix: np.ndarray, n_in: int, diag_only: bool) -> None:
+        self.matrix = matrix
+        self.fields = len(matrix) // 2
+        self.n_in = n_in
         self.diag_only = diag_only
-        quad = np.diagonal(D, axis1=1, axis2=2) if diag_only else D.reshape(fields, n * n)
-        Dc = np.einsum("kij,kj->ki", D, centres)
-        self.matrix = np.zeros((2 * fields, quad.shape[1] + n + 1))
-        self.matrix[:fields, : quad.shape[1]] = -0.5 * quad
-        self.matrix[:fields, quad.shape[1]: -1] = Dc
-        self.matrix[:fields, -1] = -0.5 * (Dc * centres).sum(axis=1)
-        self.matrix[fields:, quad.shape[1]: -1] = slope
-        self.matrix[fields:, -1] = offset
         self._z = np.ones(self.matrix.shape[1])
 
     def features(self, X: np.ndarray) -> np.ndarray:
@@ -83,6 +101,24 @@ class Predictor:
         """... at each row of X: two arrays of shape (m, fields)."""
         r = self.features(X) @ self.matrix.T
         return r[:, : self.fields], r[:, self.fields:]
+
+
+class BlockViews:
+    """`block`'s columns as the named arrays (`b.M` is (rows, n, n), ...), each made on first use: an update
+    reads most of them, a distance or a fold only a few."""
+
+    def __init__(self, block: np.ndarray, columns: dict[str, tuple[int, int, tuple[int, ...]]]) -> None:
+        self._block = block
+        self._columns = columns
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        try:
+            a, b, shape = self._columns[name]
+        except KeyError:
+            raise AttributeError(name) from None
+        view = self._block[:, a:b].reshape((len(self._block), *shape))
+        setattr(self, name, view)
+        return view
 
 
 class ReceptiveFields:
@@ -173,11 +209,9 @@ class ReceptiveFields:
         self.count = last
         self._predictor = None
 
-    def views(self, block: np.ndarray) -> SimpleNamespace:
+    def views(self, block: np.ndarray) -> BlockViews:
         """Named views (`c`, `M`, `U`, ...) of a block of rows gathered from `state`."""
-        rows = len(block)
-        return SimpleNamespace(**{name: block[:, a:b].reshape((rows, *shape))
-                                  for name, (a, b, shape) in self._columns.items()})
+        return BlockViews(block, self._columns)
 
     def commit(self, update: "FieldUpdate") -> None:
         """Write updated rows back."""
@@ -254,3 +288,44 @@ class ReceptiveFields:
             raise ValueError(f"LWPR state has a field with a projection count outside 1..{n_in}")
         fields.stale = set(range(count))
         return fields
+
+
+def fold_predictors(fieldsets: list[ReceptiveFields], diag_only: bool) -> list[Predictor]:
+    """`f.predictor(diag_only)` for each f, with the stale slopes and the new predictors of all of them
+    computed in one pass: the same numbers, field by field, as each f rebuilding its own."""
+    todo = [f for f in fieldsets if f._predictor is None]
+    if todo:
+        _refresh_slopes_of(todo)
+        rows = [np.flatnonzero(f.trusted[: f.count]) for f in todo]
+        b = todo[0].views(np.concatenate([f.state[r] for f, r in zip(todo, rows)]))
+        offset = b.beta0 - (b.slope * b.mean_x).sum(axis=1)
+        half, value = predictor_rows(b.c, b.D, b.slope, offset, diag_only)
+        at = 0
+        for f, r in zip(todo, rows):
+            f._predictor = Predictor.of_rows(half[at: at + len(r)], value[at: at + len(r)], f.n_in, diag_only)
+            at += len(r)
+    return [f._predictor for f in fieldsets]
+
+
+def _refresh_slopes_of(fieldsets: list[ReceptiveFields]) -> None:
+    """ReceptiveFields.refresh_slopes for many, the fields of all of them at once."""
+    stale = [(f, np.array(sorted(f.stale), dtype=np.int64)) for f in fieldsets if f.stale]
+    if not stale:
+        return
+    b = fieldsets[0].views(np.concatenate([f.state[k] for f, k in stale]))
+    n_reg = np.concatenate([f.n_reg[k] for f, k in stale])
+    n = fieldsets[0].n_in
+    used = np.where(b.n_data[np.arange(len(n_reg)), n_reg - 1] > 2 * n, n_reg, n_reg - 1)  # projections_used
+    U, P, beta = b.U, b.P, b.beta
+    A = np.broadcast_to(np.eye(n), (len(used), n, n)).copy()
+    slope = np.zeros((len(used), n))
+    for j in range(int(used.max()) if len(used) else 0):
+        on = (j < used)[:, None]
+        g = np.matmul(np.swapaxes(A, 1, 2), U[:, j, :, None])[:, :, 0]  # A^T U_j, field by field
+        slope = np.where(on, slope + beta[:, j, None] * g, slope)
+        A = np.where(on[:, :, None], A - P[:, j, :, None] * g[:, None, :], A)
+    at = 0
+    for f, k in stale:
+        f.slope[k] = slope[at: at + len(k)]
+        at += len(k)
+        f.stale.clear()

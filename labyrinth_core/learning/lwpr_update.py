@@ -16,12 +16,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from types import SimpleNamespace
 
 import numpy as np
 
 from .lwpr_config import LWPRConfig
-from .lwpr_fields import ReceptiveFields
+from .lwpr_fields import BlockViews, ReceptiveFields
 
 
 @dataclass(frozen=True)
@@ -89,7 +88,7 @@ def update_fields(f: ReceptiveFields, rows: np.ndarray, x: np.ndarray, y: float,
                         ddwdqdq, st)
 
 
-def update_block(block: np.ndarray, views: Callable[[np.ndarray], SimpleNamespace], rows: np.ndarray,
+def update_block(block: np.ndarray, views: Callable[[np.ndarray], BlockViews], rows: np.ndarray,
                  n_reg: np.ndarray, trusted: np.ndarray, x: np.ndarray, y: float | np.ndarray, w: np.ndarray,
                  dwdq: np.ndarray, ddwdqdq: np.ndarray, st: Settings) -> FieldUpdate:
     """Fields gathered into `block` (rows of state, changed in place; `n_reg`, `trusted` theirs) updated at

@@ -10,9 +10,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..lwpr import LWPR
-from ..lwpr_batch import ModelDivergedError, update_models
+from ..lwpr_batch import ModelDivergedError, predict_models, update_models
 from ..lwpr_config import LWPRConfig
 from .config import LwprQConfig
+
+_SEEN_LIMIT = 4096  # recent predictions remembered (a decision asks about a dozen)
 
 
 class LwprQ:
@@ -24,17 +26,42 @@ class LwprQ:
         self._model_config = LWPRConfig(init_D=cfg.init_d, init_alpha=cfg.init_alpha, w_gen=cfg.w_gen,
                                         trust_after=cfg.trust_after, norm_out=self.c, default=self.c)
         self.models: dict[int, LWPR] = {}
+        # (experience, relative query bytes) -> (model, its n_updates then, Q): recent predictions
+        self._seen: dict[tuple[int, bytes], tuple[LWPR, int, float]] = {}
 
     def values(self, relative: np.ndarray, candidates: np.ndarray) -> np.ndarray:
+        return self._values(relative, candidates, recall=False)
+
+    def _values(self, relative: np.ndarray, candidates: np.ndarray, recall: bool) -> np.ndarray:
+        """Q of each candidate. A prediction depends only on the model and the input, so one asked
+        before of a model not updated since is taken from `_seen` when `recall` (the update asks
+        again for the Q its decision computed): the same number, without the work."""
         out = np.full(len(candidates), self.c)
+        ask, keys = [], []
+        seen = self._seen
         for j, i in enumerate(candidates):
             model = self.models.get(int(i))
-            if model is not None:
-                out[j] = model.predict(relative[j])[0]
+            if model is None:
+                continue
+            key = (int(i), relative[j].tobytes())
+            if recall:
+                hit = seen.get(key)
+                if hit is not None and hit[0] is model and hit[1] == model.n_updates:
+                    out[j] = hit[2]
+                    continue
+            ask.append(j)
+            keys.append((key, model))
+        if ask:  # one pass over every model asked (LWPR.predict's numbers to round-off)
+            got = predict_models([m for _, m in keys], relative[ask])
+            out[ask] = got
+            if len(seen) > _SEEN_LIMIT:
+                seen.clear()
+            for (key, model), value in zip(keys, got.tolist()):
+                seen[key] = (model, model.n_updates, value)
         return out
 
     def update(self, relative: np.ndarray, candidates: np.ndarray, targets: np.ndarray, alpha: float) -> None:
-        current = self.values(relative, candidates)
+        current = self._values(relative, candidates, recall=True)
         models = []
         for i in candidates:
             model = self.models.get(int(i))
