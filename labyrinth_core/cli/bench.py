@@ -35,7 +35,7 @@ SIM_DESCRIPTION = (
 AGENT_HELP = (
     "learner speed: one primitive selection with subgoal over 1,500 stored instances, "
     "one action step, a whole headless agent game (x real time), and a practice game's cost (local tables, "
-    "learning on) as a ratio to an observation-only game of the same agent, measured in turn in the same run"
+    "and LWPR; learning on) as a ratio to an observation-only game of the same agent, measured in turn in the same run"
 )
 
 LWPR_HELP = "LWPR on the 2-D cross benchmark, with its update and predict costs"
@@ -145,6 +145,8 @@ def run_agent(args: argparse.Namespace) -> int:
     print(f"  headless agent game:                      {f['realtime_factor']:8.1f} x real time (target >= 600), "
           f"{f['steps_per_s']:,} steps/s, {f['games_completed']}/{f['games']} games completed")
     print(f"  practice game (local tables):             {f['practice_cost_ratio']:8.2f} x an observation-only game "
+          "(target <= 1.3)")
+    print(f"  practice game (LWPR):                     {f['practice_cost_ratio_lwpr']:8.2f} x an observation-only game "
           "(target <= 1.3)")
     return 0
 

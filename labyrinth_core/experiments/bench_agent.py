@@ -1,5 +1,5 @@
 """Speed of the learner: one selection with subgoal, one action step, a whole headless game, and a
-practice game (local tables) against an observation-only game."""
+practice game (local tables, and LWPR) against an observation-only game."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ import numpy as np
 from ..learning.agent import PrimitiveAgent
 from ..learning.config import LearnerConfig
 from ..learning.memory import PrimitiveMemory
+from ..learning.practice.config import PracticeLearnerConfig
 from ..learning.subgoal import decide
 from ..segmentation.primitives import PrimitiveInstance
 from ..sim.maze import Maze
@@ -83,13 +84,14 @@ def cpu_and_game_seconds(maze: Maze, agent: PrimitiveAgent, seed: int) -> tuple[
     return time.process_time() - t0, game.play_time
 
 
-def practice_cost_ratio(maze: Maze, agent: PrimitiveAgent, games: int, seed: int) -> float:
-    """What a practice game (local tables, learning on) costs per game second over an observation-only
-    game of the same agent (CPU seconds per game second over all games of each kind), the games of each
-    kind taken in turn so a change in the machine's load hits both."""
+def practice_cost_ratio(maze: Maze, agent: PrimitiveAgent, games: int, seed: int,
+                        config: PracticeLearnerConfig | None = None) -> float:
+    """What a practice game (learning on, from a fresh learner: local tables by default) costs per game
+    second over an observation-only game of the same agent (CPU seconds per game second over all games
+    of each kind), the games of each kind taken in turn so a change in the machine's load hits both."""
     from ..learning.practice.learner import PracticeLearner
 
-    learner = PracticeLearner.attach(agent)  # the default: local tables
+    learner = PracticeLearner.attach(agent, config)
     observe, practice = [], []
     for i in range(games):
         agent.practice = None
@@ -105,7 +107,7 @@ def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, 
                 demos_dir: str | None = None, memory_size: int = 1500, queries: int = 2000,
                 database_games: int | None = None) -> dict:
     """The figures of `labyrinth bench agent`: selection_us, action_us, realtime_factor,
-    practice_cost_ratio, and context
+    practice_cost_ratio (local tables), practice_cost_ratio_lwpr, and context
     (skipped_files: the database's unreadable files, each {path, reason})."""
     from ..demos.store import DemoStore
     from ..learning.build import agent_from_instances, database_listing, observed_instances, pick_demos
@@ -130,6 +132,7 @@ def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, 
     agent = agent_from_instances(maze, instances, config)
     runs = [time_agent_game(maze, agent, seed + i) for i in range(games)]
     cost_ratio = practice_cost_ratio(maze, agent, games, seed)
+    cost_ratio_lwpr = practice_cost_ratio(maze, agent, games, seed, PracticeLearnerConfig(q="lwpr"))
     wall = sum(r["wall_s"] for r in runs)
     play = sum(r["play_time"] for r in runs)
     return {
@@ -137,6 +140,7 @@ def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, 
         "action_us": round(float(np.median([r["action_us"] for r in runs])), 2),
         "realtime_factor": round(play / wall, 1),
         "practice_cost_ratio": round(cost_ratio, 3),
+        "practice_cost_ratio_lwpr": round(cost_ratio_lwpr, 3),
         "act_with_selection_us": round(float(np.median([r["act_with_selection_us"] for r in runs])), 2),
         "steps_per_s": round(sum(r["steps"] for r in runs) / wall),
         "memory_instances": len(memory),
@@ -147,6 +151,6 @@ def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, 
         "games_completed": sum(r["completed"] for r in runs),
         "maze": maze.name,
         "targets": {"selection_us": "<= 100", "action_us": "<= 30", "realtime_factor": ">= 600",
-                    "practice_cost_ratio": "<= 1.3"},
+                    "practice_cost_ratio": "<= 1.3", "practice_cost_ratio_lwpr": "<= 1.3"},
         "skipped_files": [b.to_json() for b in skipped],
     }

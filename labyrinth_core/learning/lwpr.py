@@ -20,6 +20,7 @@ a non-finite number in the model raises `LWPRDivergedError` and leaves the model
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
@@ -37,6 +38,23 @@ class LWPRDivergedError(LabyrinthError):
     """An update would have made the model non-finite; the model was left as it was before it."""
 
 
+@functools.lru_cache(maxsize=64)
+def _bound(config: LWPRConfig, n: int) -> dict[str, Any]:
+    """A model's settings as plain numbers and arrays (shared, read-only, by every model of this config:
+    learning from practice makes hundreds)."""
+    norm_in = np.array(config.per_input("norm_in", n))
+    init_M, init_alpha = np.diag(np.sqrt(config.per_input("init_D", n))), np.full((n, n), config.init_alpha)
+    for shared in (norm_in, init_M, init_alpha):
+        shared.setflags(write=False)
+    return {
+        "_settings": Settings.of(config, n), "_norm_in": norm_in, "_scaled_in": bool((norm_in != 1.0).any()),
+        "_norm_out": config.norm_out, "_default": config.default, "_cutoff": config.predict_cutoff,
+        "_gaussian": config.kernel == "gaussian", "_diag_only": config.diag_only, "_w_gen": config.w_gen,
+        "_w_prune": config.w_prune, "_init_M": init_M,
+        "_init_alpha": init_alpha, "_init_n_reg": min(config.init_n_reg, n),
+    }
+
+
 class LWPR:
     """An incremental LWPR model from `n_in` inputs to `n_out` outputs."""
 
@@ -52,20 +70,7 @@ class LWPR:
 
     def _bind(self, config: LWPRConfig) -> None:
         """Copy the settings into plain numbers and arrays: nothing on the hot paths reads pydantic."""
-        n = self.n_in
-        self._settings = Settings.of(config, n)
-        self._norm_in = np.array(config.per_input("norm_in", n))
-        self._scaled_in = bool((self._norm_in != 1.0).any())
-        self._norm_out = config.norm_out
-        self._default = config.default
-        self._cutoff = config.predict_cutoff
-        self._gaussian = config.kernel == "gaussian"
-        self._diag_only = config.diag_only
-        self._w_gen = config.w_gen
-        self._w_prune = config.w_prune
-        self._init_M = np.diag(np.sqrt(config.per_input("init_D", n)))
-        self._init_alpha = np.full((n, n), config.init_alpha)
-        self._init_n_reg = min(config.init_n_reg, n)
+        self.__dict__.update(_bound(config, self.n_in))
 
     @property
     def n_rfs(self) -> int:
@@ -154,8 +159,9 @@ class LWPR:
 
     def _add_or_prune(self, fields: ReceptiveFields, w: np.ndarray, x: np.ndarray, y: float) -> None:
         """A new field where no field is activated above w_gen; else drop one of two that overlap above w_prune."""
-        if len(w) == 0 or w.max() <= self._w_gen:
-            best = int(np.argmax(w)) if len(w) else -1
+        top = np.maximum.reduce(w) if len(w) else 0.0
+        if top <= self._w_gen:
+            best = int(w.argmax()) if len(w) else -1
             if best >= 0 and w[best] > 0.1 * self._w_gen and fields.trusted[best]:
                 # near a trusted field: start from its metric, rates and mean output
                 fields.add(x, float(fields.beta0[best]), fields.M[best].copy(), fields.alpha[best].copy(),
@@ -164,7 +170,7 @@ class LWPR:
                 fields.add(x, y, self._init_M, self._init_alpha, self._init_n_reg, self._settings.init_lambda,
                            self._settings.init_S2)
             return
-        if len(w) < 2:
+        if len(w) < 2 or self._w_prune >= 1.0:  # an activation is at most 1: w_prune = 1 never prunes
             return
         second, first = np.argsort(w)[-2:]
         if w[second] > self._w_prune:

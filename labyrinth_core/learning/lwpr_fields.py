@@ -19,6 +19,7 @@ change. That keeps a prediction at about ten numpy operations.
 
 from __future__ import annotations
 
+import functools
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -103,6 +104,28 @@ class Predictor:
         return r[:, : self.fields], r[:, self.fields:]
 
 
+def _shape(name: str, n: int) -> tuple[int, ...]:
+    if name in VECTORS or name in PROJECTION_SCALARS or name == "slope":
+        return (n,)
+    if name in MATRICES or name in PROJECTION_VECTORS:
+        return (n, n)
+    return ()
+
+
+@functools.cache
+def _layout(n_in: int) -> tuple[dict[str, tuple[int, int, tuple[int, ...]]], int]:
+    """Where each named array lives in a state row: name -> (first column, end column, shape), and the row's width
+    (the same for every model of n_in inputs: worked out once)."""
+    columns = {}
+    start = 0
+    for name in FLOATS:
+        shape = _shape(name, n_in)
+        size = int(np.prod(shape, dtype=int))
+        columns[name] = (start, start + size, shape)
+        start += size
+    return columns, start
+
+
 class BlockViews:
     """`block`'s columns as the named arrays (`b.M` is (rows, n, n), ...), each made on first use: an update
     reads most of them, a distance or a fold only a few."""
@@ -134,14 +157,7 @@ class ReceptiveFields:
         self.count = 0
         self.stale: set[int] = set()
         self._predictor: Predictor | None = None
-        shapes = {name: self._shape(name) for name in FLOATS}
-        self._columns: dict[str, tuple[int, int, tuple[int, ...]]] = {}
-        start = 0
-        for name, shape in shapes.items():
-            size = int(np.prod(shape, dtype=int))
-            self._columns[name] = (start, start + size, shape)
-            start += size
-        self.width = start
+        self._columns, self.width = _layout(n_in)
         self.state = np.zeros((0, self.width))
         self.n_reg = np.zeros(0, dtype=np.int64)
         self.trusted = np.zeros(0, dtype=bool)
@@ -149,12 +165,7 @@ class ReceptiveFields:
 
     def _shape(self, name: str) -> tuple[int, ...]:
         """The shape of one field's entry in array `name`."""
-        n = self.n_in
-        if name in VECTORS or name in PROJECTION_SCALARS or name == "slope":
-            return (n,)
-        if name in MATRICES or name in PROJECTION_VECTORS:
-            return (n, n)
-        return ()
+        return _shape(name, self.n_in)
 
     def _allocate(self, capacity: int) -> None:
         state = np.zeros((capacity, self.width))

@@ -136,10 +136,11 @@ def test_bench_agent_reports_the_contract_keys() -> None:
     from labyrinth_core.experiments.bench_agent import bench_agent
 
     f = bench_agent(demos=2, games=1, memory_size=300, queries=200, database_games=4)
-    for key in ("selection_us", "action_us", "realtime_factor", "practice_cost_ratio"):
+    for key in ("selection_us", "action_us", "realtime_factor", "practice_cost_ratio", "practice_cost_ratio_lwpr"):
         assert f[key] > 0
     assert f["memory_instances"] == 300
-    assert set(f["targets"]) == {"selection_us", "action_us", "realtime_factor", "practice_cost_ratio"}
+    assert set(f["targets"]) == {"selection_us", "action_us", "realtime_factor", "practice_cost_ratio",
+                                 "practice_cost_ratio_lwpr"}
 
 
 def test_live_agent_run_for_the_app() -> None:

@@ -14,7 +14,7 @@ from ..lwpr_batch import ModelDivergedError, predict_models, update_models
 from ..lwpr_config import LWPRConfig
 from .config import LwprQConfig
 
-_SEEN_LIMIT = 4096  # recent predictions remembered (a decision asks about a dozen)
+_RECENT = 3  # calls of `values` remembered: the update of a primitive comes one decision after its own
 
 
 class LwprQ:
@@ -26,42 +26,47 @@ class LwprQ:
         self._model_config = LWPRConfig(init_D=cfg.init_d, init_alpha=cfg.init_alpha, w_gen=cfg.w_gen,
                                         trust_after=cfg.trust_after, norm_out=self.c, default=self.c)
         self.models: dict[int, LWPR] = {}
-        # (experience, relative query bytes) -> (model, its n_updates then, Q): recent predictions
-        self._seen: dict[tuple[int, bytes], tuple[LWPR, int, float]] = {}
+        # the last calls of `values`: (experiences, their relative queries, Q, {experience: (model, its
+        # n_updates then)}), for `_recall`
+        self._recent: list[tuple[list[int], np.ndarray, np.ndarray, dict[int, tuple[LWPR, int]]]] = []
 
     def values(self, relative: np.ndarray, candidates: np.ndarray) -> np.ndarray:
-        return self._values(relative, candidates, recall=False)
-
-    def _values(self, relative: np.ndarray, candidates: np.ndarray, recall: bool) -> np.ndarray:
-        """Q of each candidate. A prediction depends only on the model and the input, so one asked
-        before of a model not updated since is taken from `_seen` when `recall` (the update asks
-        again for the Q its decision computed): the same number, without the work."""
         out = np.full(len(candidates), self.c)
-        ask, keys = [], []
-        seen = self._seen
-        for j, i in enumerate(candidates):
-            model = self.models.get(int(i))
+        ids = candidates.tolist() if isinstance(candidates, np.ndarray) else [int(i) for i in candidates]
+        have = [j for j, i in enumerate(ids) if i in self.models]
+        if have:  # one pass over every model asked (LWPR.predict's numbers to round-off)
+            models = [self.models[ids[j]] for j in have]
+            out[have] = predict_models(models, relative[have])
+            self._recent.append((ids, relative, out.copy(), {ids[j]: (m, m.n_updates) for j, m in zip(have, models)}))
+            del self._recent[:-_RECENT]
+        return out
+
+    def _recall(self, relative: np.ndarray, candidates: np.ndarray) -> np.ndarray:
+        """`values`, taking a Q a recent call computed for the same model at the same input when the model
+        has not been updated since: a prediction depends only on the model and its input, so it is the
+        same number (the update asks again for the Q its decision computed)."""
+        out = np.full(len(candidates), self.c)
+        ask = []
+        for j, i in enumerate(candidates.tolist()):
+            model = self.models.get(i)
             if model is None:
                 continue
-            key = (int(i), relative[j].tobytes())
-            if recall:
-                hit = seen.get(key)
-                if hit is not None and hit[0] is model and hit[1] == model.n_updates:
-                    out[j] = hit[2]
-                    continue
-            ask.append(j)
-            keys.append((key, model))
-        if ask:  # one pass over every model asked (LWPR.predict's numbers to round-off)
-            got = predict_models([m for _, m in keys], relative[ask])
-            out[ask] = got
-            if len(seen) > _SEEN_LIMIT:
-                seen.clear()
-            for (key, model), value in zip(keys, got.tolist()):
-                seen[key] = (model, model.n_updates, value)
+            row = relative[j].tobytes()
+            for ids, rel, values, versions in reversed(self._recent):
+                then = versions.get(i)
+                if then is not None and then[0] is model and then[1] == model.n_updates:
+                    k = ids.index(i)
+                    if rel[k].tobytes() == row:
+                        out[j] = values[k]
+                        break
+            else:
+                ask.append(j)
+        if ask:
+            out[ask] = self.values(relative[ask], candidates[ask])
         return out
 
     def update(self, relative: np.ndarray, candidates: np.ndarray, targets: np.ndarray, alpha: float) -> None:
-        current = self._values(relative, candidates, recall=True)
+        current = self._recall(relative, np.asarray(candidates, dtype=np.int64))
         models = []
         for i in candidates:
             model = self.models.get(int(i))
