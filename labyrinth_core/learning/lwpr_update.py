@@ -105,8 +105,8 @@ def update_block(block: np.ndarray, views: Callable[[np.ndarray], BlockViews], r
         _update_metric(b, n_reg, live, x, w, dwdq, ddwdqdq, e_cv, e, s, st)
     _add_projections(b, n_reg, st)
     live = np.arange(st.n_in)[None, :] < n_reg[:, None]
-    b.n_data[:] = np.where(live, b.n_data * b.lam + 1.0, b.n_data)
-    b.lam[:] = np.where(live, st.tau_lambda * b.lam + st.final_lambda * (1.0 - st.tau_lambda), b.lam)
+    np.copyto(b.n_data, b.n_data * b.lam + 1.0, where=live)
+    np.copyto(b.lam, st.tau_lambda * b.lam + st.final_lambda * (1.0 - st.tau_lambda), where=live)
 
     return FieldUpdate(rows, block, n_reg, trusted, yp + b.beta0)
 
@@ -133,25 +133,25 @@ def _update_regression(b, n_reg: np.ndarray, live: np.ndarray, xmz: np.ndarray, 
     s *= live
     # e_cv[:, j]: the residual after j+1 projections, predicted without this sample (leave-one-out)
     e_cv = ymz[:, None] - np.cumsum(b.beta * s, axis=1)
-    b.sum_w[:] = np.where(live, b.sum_w * lam + w[:, None], b.sum_w)
+    np.copyto(b.sum_w, b.sum_w * lam + w[:, None], where=live)
     target = np.empty_like(e_cv)
     target[:, 0] = ymz
     target[:, 1:] = e_cv[:, :-1]
 
     # projection directions forget more slowly than the regressions on them
-    sxy = np.where(live3, b.SXresYres * (0.9 + 0.1 * lam)[:, :, None] + (w[:, None] * target)[:, :, None] * xres,
-                   b.SXresYres)
-    b.SXresYres[:] = sxy
+    np.copyto(b.SXresYres, b.SXresYres * (0.9 + 0.1 * lam)[:, :, None] + (w[:, None] * target)[:, :, None] * xres,
+              where=live3)
+    sxy = b.SXresYres
     norm2 = np.square(sxy).sum(axis=2)
     fine = live & (norm2 > 1e-24)  # keep the old direction while its statistics are still all but zero
-    b.U[:] = np.where(fine[:, :, None], sxy / np.sqrt(norm2)[:, :, None], b.U)
+    np.copyto(b.U, sxy / np.sqrt(norm2)[:, :, None], where=fine[:, :, None])
 
     ws = w[:, None] * s
-    b.SSs2[:] = np.where(live, lam * b.SSs2 + ws * s, b.SSs2)
-    b.SSYres[:] = np.where(live, lam * b.SSYres + target * ws, b.SSYres)
-    b.SSXres[:] = np.where(live3, lam[:, :, None] * b.SSXres + ws[:, :, None] * xres, b.SSXres)
-    b.beta[:] = np.where(live, b.SSYres / b.SSs2, b.beta)
-    b.P[:] = np.where(live3, b.SSXres / b.SSs2[:, :, None], b.P)
+    np.copyto(b.SSs2, lam * b.SSs2 + ws * s, where=live)
+    np.copyto(b.SSYres, lam * b.SSYres + target * ws, where=live)
+    np.copyto(b.SSXres, lam[:, :, None] * b.SSXres + ws[:, :, None] * xres, where=live3)
+    np.copyto(b.beta, b.SSYres / b.SSs2, where=live)
+    np.copyto(b.P, b.SSXres / b.SSs2[:, :, None], where=live3)
     b.SSp[:] = _at(lam, last) * b.SSp + np.where(live, ws * ws / b.SSs2, 0.0).sum(axis=1)
 
     s = _project(xmz, b.U, b.P, R)[0]
@@ -162,8 +162,8 @@ def _update_regression(b, n_reg: np.ndarray, live: np.ndarray, xmz: np.ndarray, 
     e_cv_used = np.where(used > 0, _at(e_cv, np.maximum(used - 1, 0)), ymz)
     e = ymz - yp
     stats = b.n_data[:, 0] * (1.0 - lam[:, 0]) > 0.1
-    b.sum_e2[:] = np.where(stats, b.sum_e2 * _at(lam, last) + w * e * e, b.sum_e2)
-    b.sum_e_cv2[:] = np.where(stats[:, None] & live, b.sum_e_cv2 * lam + w[:, None] * e_cv * e_cv, b.sum_e_cv2)
+    np.copyto(b.sum_e2, b.sum_e2 * _at(lam, last) + w * e * e, where=stats)
+    np.copyto(b.sum_e_cv2, b.sum_e_cv2 * lam + w[:, None] * e_cv * e_cv, where=stats[:, None] & live)
     return yp, e_cv_used, e, s
 
 
@@ -207,22 +207,22 @@ def _update_metric(b, n_reg: np.ndarray, live: np.ndarray, x: np.ndarray, w: np.
                    + ddJ1dwdw[:, None, None] * dwdM * dwdM)
         # incremental delta-bar-delta (Sutton 1992) with the reference's clipping
         rate_step = np.clip(st.meta_rate * tr * dJdM * b.h_meta, -0.1, 0.1)
-        b.b[:] = np.where(cell, np.clip(b.b - rate_step, -10.0, 10.0), b.b)
-        alpha[:] = np.where(cell, np.exp(b.b), alpha)
+        np.copyto(b.b, np.clip(b.b - rate_step, -10.0, 10.0), where=cell)
+        np.copyto(alpha, np.exp(b.b), where=cell)
         decay = np.maximum(0.0, 1.0 - alpha * ddJdMdM * tr)
-        b.h_meta[:] = np.where(cell, b.h_meta * decay - alpha * tr * dJdM, b.h_meta)
+        np.copyto(b.h_meta, b.h_meta * decay - alpha * tr * dJdM, where=cell)
 
     delta = alpha * tr * dJdM
     largest = np.where(mask, np.abs(M), 0.0).max(axis=(1, 2))
     too_big = cell & (delta > 0.1 * largest[:, None, None])  # a step that would widen the field too fast
-    alpha[:] = np.where(too_big, 0.5 * alpha, alpha)
+    np.copyto(alpha, 0.5 * alpha, where=too_big)
     M -= np.where(cell & ~too_big, delta, 0.0)
     D[:] = np.swapaxes(M, 1, 2) @ M
 
     trace = ok & step[:, None]
     scale = (w / (1.0 - h) * transient)[:, None]
-    b.H[:] = np.where(trace, lam * b.H + scale * s * e_cv[:, None], b.H)
-    b.r[:] = np.where(trace, lam * b.r + scale * w[:, None] * e_cv2[:, None] * s * s, b.r)
+    np.copyto(b.H, lam * b.H + scale * s * e_cv[:, None], where=trace)
+    np.copyto(b.r, lam * b.r + scale * w[:, None] * e_cv2[:, None] * s * s, where=trace)
 
 
 def _add_projections(b, n_reg: np.ndarray, st: Settings) -> None:
