@@ -126,6 +126,10 @@ def _layout(n_in: int) -> tuple[dict[str, tuple[int, int, tuple[int, ...]]], int
     return columns, start
 
 
+# new-field rows of shared initial metrics: key -> (row, M, alpha)
+_NEW_ROWS: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+
 class BlockViews:
     """`block`'s columns as the named arrays (`b.M` is (rows, n, n), ...), each made on first use: an update
     reads most of them, a distance or a fold only a few."""
@@ -187,25 +191,39 @@ class ReceptiveFields:
             self._allocate(2 * self.capacity)
         k = self.count
         self.count += 1
-        self.state[k] = 0.0
-        self.trusted[k] = False
-        eye = np.eye(self.n_in)
+        self.state[k] = self._new_row(M, alpha, n_reg, init_lambda, init_S2)
         self.c[k] = centre
-        self.M[k] = M
-        self.D[k] = M.T @ M
-        self.alpha[k] = alpha
-        self.b[k] = np.log(alpha + 1e-10)
         self.beta0[k] = y
+        self.trusted[k] = False
         self.n_reg[k] = n_reg
-        self.U[k] = eye
-        self.P[k] = eye
-        self.SSs2[k, :n_reg] = init_S2
-        self.sum_w[k, :n_reg] = 1e-10
-        self.n_data[k, :n_reg] = 1e-10
-        self.lam[k, :n_reg] = init_lambda
         self.stale.discard(k)
         self._predictor = None
         return k
+
+    def _new_row(self, M: np.ndarray, alpha: np.ndarray, n_reg: int, init_lambda: float, init_S2: float) -> np.ndarray:
+        """A new field's state row, centre and mean output left 0. Rows of a model's own initial metric and rates
+        (read-only arrays, shared by its fields) are made once (practice adds a field or two per decision)."""
+        shared = not (M.flags.writeable or alpha.flags.writeable)
+        key = (id(M), id(alpha), self.n_in, n_reg, init_lambda, init_S2)
+        if shared and key in _NEW_ROWS:
+            return _NEW_ROWS[key][0]
+        row = np.zeros(self.width)
+        b = self.views(row[None, :])
+        eye = np.eye(self.n_in)
+        b.M[0] = M
+        b.D[0] = M.T @ M
+        b.alpha[0] = alpha
+        b.b[0] = np.log(alpha + 1e-10)
+        b.U[0] = eye
+        b.P[0] = eye
+        b.SSs2[0, :n_reg] = init_S2
+        b.sum_w[0, :n_reg] = 1e-10
+        b.n_data[0, :n_reg] = 1e-10
+        b.lam[0, :n_reg] = init_lambda
+        if shared:
+            row.setflags(write=False)
+            _NEW_ROWS[key] = (row, M, alpha)  # M and alpha kept alive: their ids stay theirs
+        return row
 
     def remove(self, k: int) -> None:
         """Drop field k; the last field takes its row (as the reference does)."""
