@@ -45,7 +45,7 @@ def time_agent_game(maze: Maze, agent: PrimitiveAgent, seed: int) -> dict:
     """One headless game under the game protocol (recorded, like `labyrinth play`), timing every act()."""
     from ..sim.game import Game
 
-    game = Game(maze)
+    game = Game(maze, progress=agent.path)  # the agent's path table: building another takes longer than a game
     obs = game.reset()
     agent.reset(seed)
     act_times: list[float] = []

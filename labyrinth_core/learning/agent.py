@@ -293,7 +293,8 @@ class PrimitiveAgent:
         contacts = self._walls.contacts(s[0], s[1])
         if contacts:
             on = {c[0] for c in contacts if c[3] <= self._on_tol}
-            touching = (self._touching & {c[0] for c in contacts}) | on
+            before = self._touching  # (before & the walls near) | on
+            touching = on | {c[0] for c in contacts if c[0] in before} if before else on
         else:  # most steps: no wall near
             on = touching = _NO_WALLS
         self._touching = touching

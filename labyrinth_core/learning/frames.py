@@ -74,7 +74,9 @@ def frame_matrix(
 def snap_to_axes(r: np.ndarray, tol: float = 0.05) -> np.ndarray:
     """Round a frame whose axes lie within `tol` of the board's axes onto them exactly."""
     s = np.round(r)
-    if np.abs(r - s).max() <= tol and abs(abs(np.linalg.det(s)) - 1.0) < 1e-9:
+    # s has integer entries (-1, 0, 1 for a frame), so its determinant is an integer: ad - bc and np.linalg.det
+    # (ten times the cost) tell alike whether it is +-1
+    if np.abs(r - s).max() <= tol and abs(abs(s[0, 0] * s[1, 1] - s[0, 1] * s[1, 0]) - 1.0) < 1e-9:
         return s
     return r
 
