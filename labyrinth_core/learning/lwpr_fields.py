@@ -321,34 +321,56 @@ class ReceptiveFields:
 
 def fold_predictors(fieldsets: list[ReceptiveFields], diag_only: bool) -> list[Predictor]:
     """`f.predictor(diag_only)` for each f, with the stale slopes and the new predictors of all of them
-    computed in one pass: the same numbers, field by field, as each f rebuilding its own."""
-    todo = [f for f in fieldsets if f._predictor is None]
+    computed in one pass: the same numbers, field by field, as each f rebuilding its own. Only trusted
+    fields predict, so only their slopes are brought up to date (the others stay stale until trusted)."""
+    todo = [(f, np.flatnonzero(f.trusted[: f.count])) for f in fieldsets if f._predictor is None]
+    for f, r in todo:
+        if not len(r):  # nothing trusted yet (a young model): it predicts its default
+            f._predictor = Predictor.of_rows(_NO_ROWS[diag_only, f.n_in], _NO_ROWS[diag_only, f.n_in], f.n_in,
+                                             diag_only)
+    todo = [(f, r) for f, r in todo if len(r)]
     if todo:
-        _refresh_slopes_of(todo)
-        rows = [np.flatnonzero(f.trusted[: f.count]) for f in todo]
-        b = todo[0].views(np.concatenate([f.state[r] for f, r in zip(todo, rows)]))
+        _refresh_slopes_of([(f, r) for f, r in todo if f.stale])
+        b = todo[0][0].views(np.concatenate([f.state[r] for f, r in todo]))
         offset = b.beta0 - (b.slope * b.mean_x).sum(axis=1)
         half, value = predictor_rows(b.c, b.D, b.slope, offset, diag_only)
         at = 0
-        for f, r in zip(todo, rows):
+        for f, r in todo:
             f._predictor = Predictor.of_rows(half[at: at + len(r)], value[at: at + len(r)], f.n_in, diag_only)
             at += len(r)
     return [f._predictor for f in fieldsets]
 
 
-def _refresh_slopes_of(fieldsets: list[ReceptiveFields]) -> None:
-    """ReceptiveFields.refresh_slopes for many, the fields of all of them at once."""
-    stale = [(f, np.array(sorted(f.stale), dtype=np.int64)) for f in fieldsets if f.stale]
+class _NoRows(dict):
+    """(diag_only, n_in) -> a Predictor matrix with no rows."""
+
+    def __missing__(self, key: tuple[bool, int]) -> np.ndarray:
+        diag_only, n = key
+        rows = self[key] = np.zeros((0, (n if diag_only else n * n) + n + 1))
+        rows.setflags(write=False)
+        return rows
+
+
+_NO_ROWS = _NoRows()
+
+
+def _refresh_slopes_of(todo: list[tuple[ReceptiveFields, np.ndarray]]) -> None:
+    """ReceptiveFields.refresh_slopes for the stale fields among `rows` of each f, all at once."""
+    stale = []
+    for f, rows in todo:
+        k = np.array(sorted(f.stale.intersection(rows.tolist())), dtype=np.int64)
+        if len(k):
+            stale.append((f, k))
     if not stale:
         return
-    b = fieldsets[0].views(np.concatenate([f.state[k] for f, k in stale]))
+    n = stale[0][0].n_in
+    b = stale[0][0].views(np.concatenate([f.state[k] for f, k in stale]))
     n_reg = np.concatenate([f.n_reg[k] for f, k in stale])
-    n = fieldsets[0].n_in
     used = np.where(b.n_data[np.arange(len(n_reg)), n_reg - 1] > 2 * n, n_reg, n_reg - 1)  # projections_used
     U, P, beta = b.U, b.P, b.beta
-    A = np.broadcast_to(np.eye(n), (len(used), n, n)).copy()
+    A = np.repeat(np.eye(n)[None], len(used), axis=0)
     slope = np.zeros((len(used), n))
-    for j in range(int(used.max()) if len(used) else 0):
+    for j in range(int(used.max())):
         on = (j < used)[:, None]
         g = np.matmul(np.swapaxes(A, 1, 2), U[:, j, :, None])[:, :, 0]  # A^T U_j, field by field
         slope = np.where(on, slope + beta[:, j, None] * g, slope)
@@ -357,4 +379,4 @@ def _refresh_slopes_of(fieldsets: list[ReceptiveFields]) -> None:
     for f, k in stale:
         f.slope[k] = slope[at: at + len(k)]
         at += len(k)
-        f.stale.clear()
+        f.stale.difference_update(k.tolist())
