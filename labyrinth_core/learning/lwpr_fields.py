@@ -69,7 +69,7 @@ class Predictor:
         self._set(np.concatenate(predictor_rows(centres, D, slope, offset, diag_only)), centres.shape[1], diag_only)
 
     @classmethod
-    def of_rows(cls, half_rows: np.ndarray, value_rows: np.ndarray, n_in: int, diag_only: bool) -> "Predictor":
+    def of_rows(cls, half_rows: np.ndarray, value_rows: np.ndarray, n_in: int, diag_only: bool) -> Predictor:
         """The predictor whose matrix is these rows (`predictor_rows` of its fields)."""
         predictor = cls.__new__(cls)
         predictor._set(np.concatenate([half_rows, value_rows]), n_in, diag_only)
