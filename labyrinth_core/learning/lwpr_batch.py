@@ -5,9 +5,8 @@ dozen of them for Q and updates the four it used: one model at a time, numpy's p
 is nearly all of the cost. Here the receptive fields of all the models are gathered into one
 block and go through the same row-by-row operations as `LWPR.update` (lwpr_update.update_block):
 `update_models` gives exactly the numbers of updating the models one after the other.
-`predict_models` sums each model's fields with its own reductions instead of one matrix-vector
-product per model, so its predictions equal `LWPR.predict`'s to round-off (a few units in the last
-place), not bit for bit.
+`predict_models` stacks the models with the same number of fields into one product whose slices are
+the products `LWPR.predict` makes: its predictions are `LWPR.predict`'s, bit for bit.
 
 The models must be distinct, have one output and share one config (as a Q function's models do).
 """
@@ -106,16 +105,33 @@ def _refuse_divergence(models: Sequence[LWPR], update: FieldUpdate, own: np.ndar
 
 
 def predict_models(models: Sequence[LWPR], X: np.ndarray) -> np.ndarray:
-    """models[j]'s prediction at X[j] for every j (shape (len(models),)): `LWPR.predict`'s numbers to round-off."""
+    """models[j]'s prediction at X[j] for every j (shape (len(models),)): exactly `LWPR.predict`'s numbers.
+
+    Models with the same number F of trusted fields go through one stacked product: each slice is the
+    matrix-vector product, and the dot product, that `LWPR.predict` makes for its one model (the same
+    BLAS calls on the same shapes), and the sums run along each model's own row."""
     if not models:
         return np.zeros(0)
     first = models[0]
     Xn = _check(models, X, "inputs")
     predictors = fold_predictors([m._fields[0] for m in models], first._diag_only)
-    counts = [p.fields for p in predictors]
     out = np.full(len(models), first._default)
-    if not sum(counts):
+    by_count: dict[int, list[int]] = {}
+    for j, p in enumerate(predictors):
+        if p.fields:
+            by_count.setdefault(p.fields, []).append(j)
+    if not by_count:
         return out
+    z = predictors[0].features(Xn)
+    for F, js in by_count.items():
+        r = np.matmul(np.stack([predictors[j].matrix for j in js]), z[js][:, :, None])  # (g, 2F, 1)
+        w = first._activation_of_half_q(r[:, :F, 0])  # each field's -q/2 ...
+        w *= w > first._cutoff
+        total = np.add.reduce(w, axis=1)
+        local = np.matmul(w[:, None, :], r[:, F:])[:, 0, 0]  # ... and its local prediction
+        covered = total > 0
+        out[np.asarray(js)[covered]] = local[covered] / total[covered] * first._norm_out
+    return out
     owner = np.repeat(np.arange(len(models)), counts)
     z = predictors[0].features(Xn)[owner]
     # each field's -q/2 and its local prediction: its rows of its model's Predictor matrix times z

@@ -46,14 +46,14 @@ def test_a_full_metric_learns_together_exactly_as_one_by_one() -> None:
         assert json.dumps(a.to_dict()) == json.dumps(b.to_dict())
 
 
-def test_models_predicting_together_agree_with_each_prediction_to_round_off() -> None:
+def test_models_predicting_together_predict_exactly_as_each_alone() -> None:
     alone, together = _twins(models=6, steps=150, seed=3)
     rng = np.random.default_rng(4)
     for _ in range(50):
         X = rng.normal(0.0, 0.3, (6, 6))
         one_by_one = np.array([m.predict(x)[0] for m, x in zip(alone, X)])
         batched = predict_models(together, X)
-        assert np.allclose(batched, one_by_one, rtol=1e-12, atol=1e-9)
+        assert np.array_equal(batched, one_by_one)  # bit for bit
     assert np.array_equal(predict_models(together[:0], np.zeros((0, 6))), [])
 
 

@@ -1,6 +1,6 @@
 """LWPR practice, pinned: a short practice run's games, decisions and Q values, computed with the
 code before the LWPR learner was batched across experiences (commit f54a891). Speed work on
-learning/lwpr*.py and practice/q_lwpr.py must keep them: the games exactly, Q values to round-off."""
+learning/lwpr*.py and practice/q_lwpr.py must keep them exactly (the batched code is bit-identical)."""
 
 from __future__ import annotations
 
@@ -56,7 +56,5 @@ CASES: dict[str, tuple[LwprQConfig, int, dict]] = {
 def test_a_short_lwpr_practice_run_plays_and_learns_as_pinned(name: str, shipped_demos: list[GameFile]) -> None:
     lwpr, games, expected = CASES[name]
     got = _practise(shipped_demos[:2], lwpr, games)
-    for key in ("results", "updates", "fields", "models", "used_sum", "q_not_c"):
-        assert got[key] == expected[key], key
-    for key in ("used_weighted", "q_sum", "q_far"):  # sums may be reordered: round-off only
-        assert got[key] == pytest.approx(expected[key], rel=1e-9, abs=1e-6), key
+    for key in expected:
+        assert got[key] == expected[key], key  # floats too: every number as before, bit for bit

@@ -34,7 +34,7 @@ class LwprQ:
         out = np.full(len(candidates), self.c)
         ids = candidates.tolist() if isinstance(candidates, np.ndarray) else [int(i) for i in candidates]
         have = [j for j, i in enumerate(ids) if i in self.models]
-        if have:  # one pass over every model asked (LWPR.predict's numbers to round-off)
+        if have:  # one pass over every model asked (exactly LWPR.predict's numbers)
             models = [self.models[ids[j]] for j in have]
             out[have] = predict_models(models, relative[have])
             self._recent.append((ids, relative, out.copy(), {ids[j]: (m, m.n_updates) for j, m in zip(have, models)}))
