@@ -132,15 +132,4 @@ def predict_models(models: Sequence[LWPR], X: np.ndarray) -> np.ndarray:
         covered = total > 0
         out[np.asarray(js)[covered]] = local[covered] / total[covered] * first._norm_out
     return out
-    owner = np.repeat(np.arange(len(models)), counts)
-    z = predictors[0].features(Xn)[owner]
-    # each field's -q/2 and its local prediction: its rows of its model's Predictor matrix times z
-    half_q = np.einsum("ij,ij->i", np.concatenate([p.matrix[: p.fields] for p in predictors]), z)
-    values = np.einsum("ij,ij->i", np.concatenate([p.matrix[p.fields:] for p in predictors]), z)
-    w = first._activation_of_half_q(half_q)
-    w *= w > first._cutoff
-    total = np.bincount(owner, w, len(models))
-    covered = total > 0
-    out[covered] = np.bincount(owner, w * values, len(models))[covered] / total[covered] * first._norm_out
-    return out
 
