@@ -19,7 +19,7 @@ change. That keeps a prediction at about ten numpy operations.
 
 from __future__ import annotations
 
-from types import SimpleNamespace
+import functools
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -39,6 +39,23 @@ STATE = VECTORS + MATRICES + PROJECTION_VECTORS + PROJECTION_SCALARS + SCALARS +
 FLOATS = VECTORS + MATRICES + PROJECTION_VECTORS + PROJECTION_SCALARS + SCALARS + ("slope",)  # `slope` is derived
 
 
+def predictor_rows(centres: np.ndarray, D: np.ndarray, slope: np.ndarray, offset: np.ndarray,
+                   diag_only: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Each field's two rows of the `Predictor` matrix, computed field by field (a row does not depend on
+    the others): the coefficients of -q/2 in z and those of its local prediction."""
+    fields, n = centres.shape
+    quad = np.diagonal(D, axis1=1, axis2=2) if diag_only else D.reshape(fields, n * n)
+    Dc = np.einsum("kij,kj->ki", D, centres)
+    half = np.zeros((fields, quad.shape[1] + n + 1))
+    half[:, : quad.shape[1]] = -0.5 * quad
+    half[:, quad.shape[1]: -1] = Dc
+    half[:, -1] = -0.5 * (Dc * centres).sum(axis=1)
+    value = np.zeros_like(half)
+    value[:, quad.shape[1]: -1] = slope
+    value[:, -1] = offset
+    return half, value
+
+
 class Predictor:
     """The trusted fields folded into one matrix: one product gives every field's -q/2 and its value.
 
@@ -49,18 +66,20 @@ class Predictor:
 
     def __init__(self, centres: np.ndarray, D: np.ndarray, slope: np.ndarray, offset: np.ndarray,
                  diag_only: bool) -> None:
-        fields, n = centres.shape
-        self.fields = fields
-        self.n_in = n
+        self._set(np.concatenate(predictor_rows(centres, D, slope, offset, diag_only)), centres.shape[1], diag_only)
+
+    @classmethod
+    def of_rows(cls, half_rows: np.ndarray, value_rows: np.ndarray, n_in: int, diag_only: bool) -> Predictor:
+        """The predictor whose matrix is these rows (`predictor_rows` of its fields)."""
+        predictor = cls.__new__(cls)
+        predictor._set(np.concatenate([half_rows, value_rows]), n_in, diag_only)
+        return predictor
+
+    def _set(self, matrix: np.ndarray, n_in: int, diag_only: bool) -> None:
+        self.matrix = matrix
+        self.fields = len(matrix) // 2
+        self.n_in = n_in
         self.diag_only = diag_only
-        quad = np.diagonal(D, axis1=1, axis2=2) if diag_only else D.reshape(fields, n * n)
-        Dc = np.einsum("kij,kj->ki", D, centres)
-        self.matrix = np.zeros((2 * fields, quad.shape[1] + n + 1))
-        self.matrix[:fields, : quad.shape[1]] = -0.5 * quad
-        self.matrix[:fields, quad.shape[1]: -1] = Dc
-        self.matrix[:fields, -1] = -0.5 * (Dc * centres).sum(axis=1)
-        self.matrix[fields:, quad.shape[1]: -1] = slope
-        self.matrix[fields:, -1] = offset
         self._z = np.ones(self.matrix.shape[1])
 
     def features(self, X: np.ndarray) -> np.ndarray:
@@ -85,6 +104,50 @@ class Predictor:
         return r[:, : self.fields], r[:, self.fields:]
 
 
+def _shape(name: str, n: int) -> tuple[int, ...]:
+    if name in VECTORS or name in PROJECTION_SCALARS or name == "slope":
+        return (n,)
+    if name in MATRICES or name in PROJECTION_VECTORS:
+        return (n, n)
+    return ()
+
+
+@functools.cache
+def _layout(n_in: int) -> tuple[dict[str, tuple[int, int, tuple[int, ...]]], int]:
+    """Where each named array lives in a state row: name -> (first column, end column, shape), and the row's width
+    (the same for every model of n_in inputs: worked out once)."""
+    columns = {}
+    start = 0
+    for name in FLOATS:
+        shape = _shape(name, n_in)
+        size = int(np.prod(shape, dtype=int))
+        columns[name] = (start, start + size, shape)
+        start += size
+    return columns, start
+
+
+# new-field rows of shared initial metrics: key -> (row, M, alpha)
+_NEW_ROWS: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+
+class BlockViews:
+    """`block`'s columns as the named arrays (`b.M` is (rows, n, n), ...), each made on first use: an update
+    reads most of them, a distance or a fold only a few."""
+
+    def __init__(self, block: np.ndarray, columns: dict[str, tuple[int, int, tuple[int, ...]]]) -> None:
+        self._block = block
+        self._columns = columns
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        try:
+            a, b, shape = self._columns[name]
+        except KeyError:
+            raise AttributeError(name) from None
+        view = self._block[:, a:b].reshape((len(self._block), *shape))
+        setattr(self, name, view)
+        return view
+
+
 class ReceptiveFields:
     """All receptive fields of one output; `count` rows are in use.
 
@@ -98,14 +161,7 @@ class ReceptiveFields:
         self.count = 0
         self.stale: set[int] = set()
         self._predictor: Predictor | None = None
-        shapes = {name: self._shape(name) for name in FLOATS}
-        self._columns: dict[str, tuple[int, int, tuple[int, ...]]] = {}
-        start = 0
-        for name, shape in shapes.items():
-            size = int(np.prod(shape, dtype=int))
-            self._columns[name] = (start, start + size, shape)
-            start += size
-        self.width = start
+        self._columns, self.width = _layout(n_in)
         self.state = np.zeros((0, self.width))
         self.n_reg = np.zeros(0, dtype=np.int64)
         self.trusted = np.zeros(0, dtype=bool)
@@ -113,12 +169,7 @@ class ReceptiveFields:
 
     def _shape(self, name: str) -> tuple[int, ...]:
         """The shape of one field's entry in array `name`."""
-        n = self.n_in
-        if name in VECTORS or name in PROJECTION_SCALARS or name == "slope":
-            return (n,)
-        if name in MATRICES or name in PROJECTION_VECTORS:
-            return (n, n)
-        return ()
+        return _shape(name, self.n_in)
 
     def _allocate(self, capacity: int) -> None:
         state = np.zeros((capacity, self.width))
@@ -140,25 +191,39 @@ class ReceptiveFields:
             self._allocate(2 * self.capacity)
         k = self.count
         self.count += 1
-        self.state[k] = 0.0
-        self.trusted[k] = False
-        eye = np.eye(self.n_in)
+        self.state[k] = self._new_row(M, alpha, n_reg, init_lambda, init_S2)
         self.c[k] = centre
-        self.M[k] = M
-        self.D[k] = M.T @ M
-        self.alpha[k] = alpha
-        self.b[k] = np.log(alpha + 1e-10)
         self.beta0[k] = y
+        self.trusted[k] = False
         self.n_reg[k] = n_reg
-        self.U[k] = eye
-        self.P[k] = eye
-        self.SSs2[k, :n_reg] = init_S2
-        self.sum_w[k, :n_reg] = 1e-10
-        self.n_data[k, :n_reg] = 1e-10
-        self.lam[k, :n_reg] = init_lambda
         self.stale.discard(k)
         self._predictor = None
         return k
+
+    def _new_row(self, M: np.ndarray, alpha: np.ndarray, n_reg: int, init_lambda: float, init_S2: float) -> np.ndarray:
+        """A new field's state row, centre and mean output left 0. Rows of a model's own initial metric and rates
+        (read-only arrays, shared by its fields) are made once (practice adds a field or two per decision)."""
+        shared = not (M.flags.writeable or alpha.flags.writeable)
+        key = (id(M), id(alpha), self.n_in, n_reg, init_lambda, init_S2)
+        if shared and key in _NEW_ROWS:
+            return _NEW_ROWS[key][0]
+        row = np.zeros(self.width)
+        b = self.views(row[None, :])
+        eye = np.eye(self.n_in)
+        b.M[0] = M
+        b.D[0] = M.T @ M
+        b.alpha[0] = alpha
+        b.b[0] = np.log(alpha + 1e-10)
+        b.U[0] = eye
+        b.P[0] = eye
+        b.SSs2[0, :n_reg] = init_S2
+        b.sum_w[0, :n_reg] = 1e-10
+        b.n_data[0, :n_reg] = 1e-10
+        b.lam[0, :n_reg] = init_lambda
+        if shared:
+            row.setflags(write=False)
+            _NEW_ROWS[key] = (row, M, alpha)  # M and alpha kept alive: their ids stay theirs
+        return row
 
     def remove(self, k: int) -> None:
         """Drop field k; the last field takes its row (as the reference does)."""
@@ -173,11 +238,9 @@ class ReceptiveFields:
         self.count = last
         self._predictor = None
 
-    def views(self, block: np.ndarray) -> SimpleNamespace:
+    def views(self, block: np.ndarray) -> BlockViews:
         """Named views (`c`, `M`, `U`, ...) of a block of rows gathered from `state`."""
-        rows = len(block)
-        return SimpleNamespace(**{name: block[:, a:b].reshape((rows, *shape))
-                                  for name, (a, b, shape) in self._columns.items()})
+        return BlockViews(block, self._columns)
 
     def commit(self, update: "FieldUpdate") -> None:
         """Write updated rows back."""
@@ -254,3 +317,66 @@ class ReceptiveFields:
             raise ValueError(f"LWPR state has a field with a projection count outside 1..{n_in}")
         fields.stale = set(range(count))
         return fields
+
+
+def fold_predictors(fieldsets: list[ReceptiveFields], diag_only: bool) -> list[Predictor]:
+    """`f.predictor(diag_only)` for each f, with the stale slopes and the new predictors of all of them
+    computed in one pass: the same numbers, field by field, as each f rebuilding its own. Only trusted
+    fields predict, so only their slopes are brought up to date (the others stay stale until trusted)."""
+    todo = [(f, np.flatnonzero(f.trusted[: f.count])) for f in fieldsets if f._predictor is None]
+    for f, r in todo:
+        if not len(r):  # nothing trusted yet (a young model): it predicts its default
+            f._predictor = Predictor.of_rows(_NO_ROWS[diag_only, f.n_in], _NO_ROWS[diag_only, f.n_in], f.n_in,
+                                             diag_only)
+    todo = [(f, r) for f, r in todo if len(r)]
+    if todo:
+        _refresh_slopes_of([(f, r) for f, r in todo if f.stale])
+        b = todo[0][0].views(np.concatenate([f.state[r] for f, r in todo]))
+        offset = b.beta0 - (b.slope * b.mean_x).sum(axis=1)
+        half, value = predictor_rows(b.c, b.D, b.slope, offset, diag_only)
+        at = 0
+        for f, r in todo:
+            f._predictor = Predictor.of_rows(half[at: at + len(r)], value[at: at + len(r)], f.n_in, diag_only)
+            at += len(r)
+    return [f._predictor for f in fieldsets]
+
+
+class _NoRows(dict):
+    """(diag_only, n_in) -> a Predictor matrix with no rows."""
+
+    def __missing__(self, key: tuple[bool, int]) -> np.ndarray:
+        diag_only, n = key
+        rows = self[key] = np.zeros((0, (n if diag_only else n * n) + n + 1))
+        rows.setflags(write=False)
+        return rows
+
+
+_NO_ROWS = _NoRows()
+
+
+def _refresh_slopes_of(todo: list[tuple[ReceptiveFields, np.ndarray]]) -> None:
+    """ReceptiveFields.refresh_slopes for the stale fields among `rows` of each f, all at once."""
+    stale = []
+    for f, rows in todo:
+        k = np.array(sorted(f.stale.intersection(rows.tolist())), dtype=np.int64)
+        if len(k):
+            stale.append((f, k))
+    if not stale:
+        return
+    n = stale[0][0].n_in
+    b = stale[0][0].views(np.concatenate([f.state[k] for f, k in stale]))
+    n_reg = np.concatenate([f.n_reg[k] for f, k in stale])
+    used = np.where(b.n_data[np.arange(len(n_reg)), n_reg - 1] > 2 * n, n_reg, n_reg - 1)  # projections_used
+    U, P, beta = b.U, b.P, b.beta
+    A = np.repeat(np.eye(n)[None], len(used), axis=0)
+    slope = np.zeros((len(used), n))
+    for j in range(int(used.max())):
+        on = (j < used)[:, None]
+        g = np.matmul(np.swapaxes(A, 1, 2), U[:, j, :, None])[:, :, 0]  # A^T U_j, field by field
+        slope = np.where(on, slope + beta[:, j, None] * g, slope)
+        A = np.where(on[:, :, None], A - P[:, j, :, None] * g[:, None, :], A)
+    at = 0
+    for f, k in stale:
+        f.slope[k] = slope[at: at + len(k)]
+        at += len(k)
+        f.stale.difference_update(k.tolist())

@@ -14,12 +14,13 @@ the block back only when every number in it is still finite. Everything is in no
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from .lwpr_config import LWPRConfig
-from .lwpr_fields import ReceptiveFields
+from .lwpr_fields import BlockViews, ReceptiveFields
 
 
 @dataclass(frozen=True)
@@ -64,17 +65,18 @@ def _at(values: np.ndarray, index: np.ndarray) -> np.ndarray:
     return values[np.arange(len(index)), index]
 
 
-def _project(x: np.ndarray, U: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """PLS projections of each row's x (shape (A, n)): s_r = U_r . x_r, x_{r+1} = x_r - P_r s_r.
+def _project(x: np.ndarray, U: np.ndarray, P: np.ndarray, used: int) -> tuple[np.ndarray, np.ndarray]:
+    """PLS projections of each row's x (shape (A, n)): s_r = U_r . x_r, x_{r+1} = x_r - P_r s_r, for the
+    first `used` projections (no row has more); the others are left 0 (the callers mask them out).
 
     Returns s (A, R) and the residual inputs x_r (A, R, n)."""
     A, R, n = U.shape
-    xres = np.empty((A, R, n))
-    s = np.empty((A, R))
+    xres = np.zeros((A, R, n))
+    s = np.zeros((A, R))
     xres[:, 0] = x
-    for j in range(R):
+    for j in range(used):
         s[:, j] = (U[:, j] * xres[:, j]).sum(axis=1)
-        if j + 1 < R:
+        if j + 1 < used:
             xres[:, j + 1] = xres[:, j] - P[:, j] * s[:, j, None]
     return s, xres
 
@@ -82,10 +84,18 @@ def _project(x: np.ndarray, U: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, n
 def update_fields(f: ReceptiveFields, rows: np.ndarray, x: np.ndarray, y: float, w: np.ndarray, dwdq: np.ndarray,
                   ddwdqdq: np.ndarray, st: Settings) -> FieldUpdate:
     """The fields in `rows` updated with sample (x, y) at activations w (f itself is not changed)."""
-    block = f.state[rows]
-    b = f.views(block)
-    n_reg = f.n_reg[rows].copy()
-    trusted = f.trusted[rows].copy()
+    return update_block(f.state[rows], f.views, rows, f.n_reg[rows].copy(), f.trusted[rows].copy(), x, y, w, dwdq,
+                        ddwdqdq, st)
+
+
+def update_block(block: np.ndarray, views: Callable[[np.ndarray], BlockViews], rows: np.ndarray,
+                 n_reg: np.ndarray, trusted: np.ndarray, x: np.ndarray, y: float | np.ndarray, w: np.ndarray,
+                 dwdq: np.ndarray, ddwdqdq: np.ndarray, st: Settings) -> FieldUpdate:
+    """Fields gathered into `block` (rows of state, changed in place; `n_reg`, `trusted` theirs) updated at
+    activations w with sample (x, y): one sample for all, or one per row (x (A, n), y (A,)), so the fields
+    of many models update in one pass. Every operation is row by row: a row's numbers do not depend on
+    the other rows in the block."""
+    b = views(block)
     live = np.arange(st.n_in)[None, :] < n_reg[:, None]
 
     ymz, xmz = _update_means(b, x, y, w)
@@ -95,8 +105,8 @@ def update_fields(f: ReceptiveFields, rows: np.ndarray, x: np.ndarray, y: float,
         _update_metric(b, n_reg, live, x, w, dwdq, ddwdqdq, e_cv, e, s, st)
     _add_projections(b, n_reg, st)
     live = np.arange(st.n_in)[None, :] < n_reg[:, None]
-    b.n_data[:] = np.where(live, b.n_data * b.lam + 1.0, b.n_data)
-    b.lam[:] = np.where(live, st.tau_lambda * b.lam + st.final_lambda * (1.0 - st.tau_lambda), b.lam)
+    np.copyto(b.n_data, b.n_data * b.lam + 1.0, where=live)
+    np.copyto(b.lam, st.tau_lambda * b.lam + st.final_lambda * (1.0 - st.tau_lambda), where=live)
 
     return FieldUpdate(rows, block, n_reg, trusted, yp + b.beta0)
 
@@ -118,32 +128,33 @@ def _update_regression(b, n_reg: np.ndarray, live: np.ndarray, xmz: np.ndarray, 
     lam = b.lam
     live3 = live[:, :, None]
     # residual inputs and projections before this sample moves anything
-    s, xres = _project(xmz, b.U, b.P)
+    R = int(n_reg.max()) if len(n_reg) else 0  # the projections any row has
+    s, xres = _project(xmz, b.U, b.P, R)
     s *= live
     # e_cv[:, j]: the residual after j+1 projections, predicted without this sample (leave-one-out)
     e_cv = ymz[:, None] - np.cumsum(b.beta * s, axis=1)
-    b.sum_w[:] = np.where(live, b.sum_w * lam + w[:, None], b.sum_w)
+    np.copyto(b.sum_w, b.sum_w * lam + w[:, None], where=live)
     target = np.empty_like(e_cv)
     target[:, 0] = ymz
     target[:, 1:] = e_cv[:, :-1]
 
     # projection directions forget more slowly than the regressions on them
-    sxy = np.where(live3, b.SXresYres * (0.9 + 0.1 * lam)[:, :, None] + (w[:, None] * target)[:, :, None] * xres,
-                   b.SXresYres)
-    b.SXresYres[:] = sxy
+    np.copyto(b.SXresYres, b.SXresYres * (0.9 + 0.1 * lam)[:, :, None] + (w[:, None] * target)[:, :, None] * xres,
+              where=live3)
+    sxy = b.SXresYres
     norm2 = np.square(sxy).sum(axis=2)
     fine = live & (norm2 > 1e-24)  # keep the old direction while its statistics are still all but zero
-    b.U[:] = np.where(fine[:, :, None], sxy / np.sqrt(norm2)[:, :, None], b.U)
+    np.copyto(b.U, sxy / np.sqrt(norm2)[:, :, None], where=fine[:, :, None])
 
     ws = w[:, None] * s
-    b.SSs2[:] = np.where(live, lam * b.SSs2 + ws * s, b.SSs2)
-    b.SSYres[:] = np.where(live, lam * b.SSYres + target * ws, b.SSYres)
-    b.SSXres[:] = np.where(live3, lam[:, :, None] * b.SSXres + ws[:, :, None] * xres, b.SSXres)
-    b.beta[:] = np.where(live, b.SSYres / b.SSs2, b.beta)
-    b.P[:] = np.where(live3, b.SSXres / b.SSs2[:, :, None], b.P)
+    np.copyto(b.SSs2, lam * b.SSs2 + ws * s, where=live)
+    np.copyto(b.SSYres, lam * b.SSYres + target * ws, where=live)
+    np.copyto(b.SSXres, lam[:, :, None] * b.SSXres + ws[:, :, None] * xres, where=live3)
+    np.copyto(b.beta, b.SSYres / b.SSs2, where=live)
+    np.copyto(b.P, b.SSXres / b.SSs2[:, :, None], where=live3)
     b.SSp[:] = _at(lam, last) * b.SSp + np.where(live, ws * ws / b.SSs2, 0.0).sum(axis=1)
 
-    s = _project(xmz, b.U, b.P)[0]
+    s = _project(xmz, b.U, b.P, R)[0]
     s *= live
     # the last projection predicts only once it has seen 2 * n_in (weighted) samples
     used = np.where(_at(b.n_data, last) > 2 * st.n_in, n_reg, last)
@@ -151,8 +162,8 @@ def _update_regression(b, n_reg: np.ndarray, live: np.ndarray, xmz: np.ndarray, 
     e_cv_used = np.where(used > 0, _at(e_cv, np.maximum(used - 1, 0)), ymz)
     e = ymz - yp
     stats = b.n_data[:, 0] * (1.0 - lam[:, 0]) > 0.1
-    b.sum_e2[:] = np.where(stats, b.sum_e2 * _at(lam, last) + w * e * e, b.sum_e2)
-    b.sum_e_cv2[:] = np.where(stats[:, None] & live, b.sum_e_cv2 * lam + w[:, None] * e_cv * e_cv, b.sum_e_cv2)
+    np.copyto(b.sum_e2, b.sum_e2 * _at(lam, last) + w * e * e, where=stats)
+    np.copyto(b.sum_e_cv2, b.sum_e_cv2 * lam + w[:, None] * e_cv * e_cv, where=stats[:, None] & live)
     return yp, e_cv_used, e, s
 
 
@@ -196,22 +207,22 @@ def _update_metric(b, n_reg: np.ndarray, live: np.ndarray, x: np.ndarray, w: np.
                    + ddJ1dwdw[:, None, None] * dwdM * dwdM)
         # incremental delta-bar-delta (Sutton 1992) with the reference's clipping
         rate_step = np.clip(st.meta_rate * tr * dJdM * b.h_meta, -0.1, 0.1)
-        b.b[:] = np.where(cell, np.clip(b.b - rate_step, -10.0, 10.0), b.b)
-        alpha[:] = np.where(cell, np.exp(b.b), alpha)
+        np.copyto(b.b, np.clip(b.b - rate_step, -10.0, 10.0), where=cell)
+        np.copyto(alpha, np.exp(b.b), where=cell)
         decay = np.maximum(0.0, 1.0 - alpha * ddJdMdM * tr)
-        b.h_meta[:] = np.where(cell, b.h_meta * decay - alpha * tr * dJdM, b.h_meta)
+        np.copyto(b.h_meta, b.h_meta * decay - alpha * tr * dJdM, where=cell)
 
     delta = alpha * tr * dJdM
     largest = np.where(mask, np.abs(M), 0.0).max(axis=(1, 2))
     too_big = cell & (delta > 0.1 * largest[:, None, None])  # a step that would widen the field too fast
-    alpha[:] = np.where(too_big, 0.5 * alpha, alpha)
+    np.copyto(alpha, 0.5 * alpha, where=too_big)
     M -= np.where(cell & ~too_big, delta, 0.0)
     D[:] = np.swapaxes(M, 1, 2) @ M
 
     trace = ok & step[:, None]
     scale = (w / (1.0 - h) * transient)[:, None]
-    b.H[:] = np.where(trace, lam * b.H + scale * s * e_cv[:, None], b.H)
-    b.r[:] = np.where(trace, lam * b.r + scale * w[:, None] * e_cv2[:, None] * s * s, b.r)
+    np.copyto(b.H, lam * b.H + scale * s * e_cv[:, None], where=trace)
+    np.copyto(b.r, lam * b.r + scale * w[:, None] * e_cv2[:, None] * s * s, where=trace)
 
 
 def _add_projections(b, n_reg: np.ndarray, st: Settings) -> None:

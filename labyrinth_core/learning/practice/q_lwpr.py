@@ -9,9 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..lwpr import LWPR, LWPRDivergedError
+from ..lwpr import LWPR
+from ..lwpr_batch import ModelDivergedError, predict_models, update_models
 from ..lwpr_config import LWPRConfig
 from .config import LwprQConfig
+
+_RECENT = 3  # calls of `values` remembered: the update of a primitive comes one decision after its own
 
 
 class LwprQ:
@@ -23,27 +26,59 @@ class LwprQ:
         self._model_config = LWPRConfig(init_D=cfg.init_d, init_alpha=cfg.init_alpha, w_gen=cfg.w_gen,
                                         trust_after=cfg.trust_after, norm_out=self.c, default=self.c)
         self.models: dict[int, LWPR] = {}
+        # the last calls of `values`: (experiences, their relative queries, Q, {experience: (model, its
+        # n_updates then)}), for `_recall`
+        self._recent: list[tuple[list[int], np.ndarray, np.ndarray, dict[int, tuple[LWPR, int]]]] = []
 
     def values(self, relative: np.ndarray, candidates: np.ndarray) -> np.ndarray:
         out = np.full(len(candidates), self.c)
-        for j, i in enumerate(candidates):
-            model = self.models.get(int(i))
-            if model is not None:
-                out[j] = model.predict(relative[j])[0]
+        ids = candidates.tolist() if isinstance(candidates, np.ndarray) else [int(i) for i in candidates]
+        have = [j for j, i in enumerate(ids) if i in self.models]
+        if have:  # one pass over every model asked (exactly LWPR.predict's numbers)
+            models = [self.models[ids[j]] for j in have]
+            out[have] = predict_models(models, relative[have])
+            self._recent.append((ids, relative, out.copy(), {ids[j]: (m, m.n_updates) for j, m in zip(have, models)}))
+            del self._recent[:-_RECENT]
+        return out
+
+    def _recall(self, relative: np.ndarray, candidates: np.ndarray) -> np.ndarray:
+        """`values`, taking a Q a recent call computed for the same model at the same input when the model
+        has not been updated since: a prediction depends only on the model and its input, so it is the
+        same number (the update asks again for the Q its decision computed)."""
+        out = np.full(len(candidates), self.c)
+        ask = []
+        for j, i in enumerate(candidates.tolist()):
+            model = self.models.get(i)
+            if model is None:
+                continue
+            row = relative[j].tobytes()
+            for ids, rel, values, versions in reversed(self._recent):
+                then = versions.get(i)
+                if then is not None and then[0] is model and then[1] == model.n_updates:
+                    k = ids.index(i)
+                    if rel[k].tobytes() == row:
+                        out[j] = values[k]
+                        break
+            else:
+                ask.append(j)
+        if ask:
+            out[ask] = self.values(relative[ask], candidates[ask])
         return out
 
     def update(self, relative: np.ndarray, candidates: np.ndarray, targets: np.ndarray, alpha: float) -> None:
-        current = self.values(relative, candidates)
-        for j, i in enumerate(candidates):
+        current = self._recall(relative, np.asarray(candidates, dtype=np.int64))
+        models = []
+        for i in candidates:
             model = self.models.get(int(i))
             if model is None:
                 model = self.models[int(i)] = LWPR(6, 1, self._model_config)
-            try:
-                model.update(relative[j], current[j] + alpha * (targets[j] - current[j]))
-            except LWPRDivergedError as exc:
-                from .learner import PracticeError
+            models.append(model)
+        try:  # all of them in one pass: the numbers of updating them one by one
+            update_models(models, relative, current + alpha * (np.asarray(targets, dtype=float) - current))
+        except ModelDivergedError as exc:
+            from .learner import PracticeError
 
-                raise PracticeError(f"the LWPR model of experience {int(i)} diverged: {exc}") from None
+            raise PracticeError(f"the LWPR model of experience {int(candidates[exc.model])} diverged: {exc}") from None
 
     def learned(self) -> np.ndarray:
         return np.array(sorted(self.models), dtype=np.int64)
