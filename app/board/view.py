@@ -1,6 +1,8 @@
 """The scene side of one tab: the board in `client.scene`, grabbed and pushed with the mouse.
 
-The board is drawn by `labyrinth_core.viz.scene` (the same board as the replay pages). A left
+The board is drawn by `labyrinth_core.viz.scene` (the same board as the replay pages). The camera
+is framed per client (`app.board.framing`) so the whole board lies in the part of the canvas
+viser's panel leaves free, and framed again when the window's shape changes. A left
 drag anywhere on it becomes a tilt command through `DragTilt`; drags on empty space orbit
 the camera as usual. Fall and reset marks are drawn here; the features' overlays
 (segmentation, the agent's marks) hang under `board.prefix` and cover the marked path while
@@ -9,27 +11,20 @@ they are shown (`cover_path`), as in the paper's Figure 3, where its blue is Rol
 
 from __future__ import annotations
 
-import math
 import threading
 from collections.abc import Callable
 from typing import Any
 
+from app.board.framing import CameraPose, CanvasScale, app_camera, board_corners, frame_board
 from app.board.tilt import DragTilt
 from labyrinth_core.sim.maze import Maze
 from labyrinth_core.viz.scene import BoardScene, add_marked_path, add_marker, build_board_scene, set_board_pose
 
+__all__ = ["BoardView", "app_camera"]  # app_camera (the server's initial camera) lives in app.board.framing
+
 FALL_MARK = (214, 48, 49)
 RESET_MARK = (230, 126, 34)
 MAX_MARKS = 60
-
-
-def app_camera(maze: Maze) -> tuple[tuple[float, float, float], tuple[float, float, float], float]:
-    """(position, look_at, vertical fov in rad): above and a little in front of the board, looking
-    to the right of its centre so that the GUI panel on the right of the page does not cover it."""
-    w, h = maze.field_size
-    size = max(w, h)
-    side = 0.27 * size
-    return (side, -0.39 * size, 1.32 * size), (side, 0.0, 0.0), math.radians(50.0)
 
 
 class BoardView:
@@ -51,10 +46,16 @@ class BoardView:
         self._marks: list[Any] = []
         self._shown: tuple | None = None
         self._path_covers: set[str] = set()  # the overlays shown over the board, each hiding the marked path
+        self._camera_lock = threading.Lock()
+        self._canvas = CanvasScale()
+        self._css_size: tuple[float, float] | None = None  # the canvas in CSS px, once the client reported it
+        self.pose: CameraPose | None = None  # the framing last sent to the client
+        self.framings = 0  # how many times the camera was framed (lets a test wait for a resize's)
         self.drags_started = self.drags_ended = 0  # drags on the board (lets a test wait for the last one)
         self.board: BoardScene | None = None
         self.path: Any = None  # the marked path (hidden under the Segmentation overlay, as in Figure 3)
         self.build(maze)
+        client.camera.on_update(self._camera_reported)
 
     def build(self, maze: Maze, move_camera: bool = True) -> None:
         """(Re)draw the board for `maze`, replacing any board already in the scene."""
@@ -75,13 +76,48 @@ class BoardView:
             self.reset_camera()
 
     def reset_camera(self) -> None:
-        """The opening view of the board."""
-        assert self.board is not None
-        position, look_at, fov = app_camera(self.board.maze)
+        """The opening view of the board: framed on the canvas the panel leaves free (before the
+        client has told its canvas's size, the server's default for a 1280 × 800 page)."""
+        with self._camera_lock:
+            if self._css_size is None:
+                self._css_size = self._reported_size()
+            self._frame_camera()
+
+    def _reported_size(self) -> tuple[float, float] | None:
         camera = self.client.camera
-        camera.fov = fov
-        camera.position = position
-        camera.look_at = look_at  # after the position: setting the position moves look_at along
+        try:
+            width, height = camera.image_width, camera.image_height
+        except AssertionError:  # viser: no camera message from the browser yet
+            return None
+        return self._canvas.css_size(width, height)[0] if width > 0 and height > 0 else None
+
+    def _camera_reported(self, camera: Any) -> None:
+        """The browser sent its camera: if the window changed shape, frame the board again."""
+        width, height = camera.image_width, camera.image_height
+        if width <= 0 or height <= 0:
+            return
+        with self._camera_lock:
+            size, changed = self._canvas.css_size(width, height)
+            if not changed and self._css_size is not None:
+                return
+            self._css_size = size
+            self._frame_camera()
+
+    def _frame_camera(self) -> None:
+        board = self.board
+        if board is None:
+            return
+        if self._css_size is None:
+            pose = app_camera(board.maze, self.drag.max_tilt)
+        else:
+            pose = frame_board(board_corners(board.maze, self.drag.max_tilt), *self._css_size)
+        camera = self.client.camera
+        camera.fov = pose.fov
+        camera.up_direction = (0.0, 0.0, 1.0)
+        camera.position = pose.position
+        camera.look_at = pose.look_at  # after the position: setting the position moves look_at along
+        self.pose = pose
+        self.framings += 1
 
     async def _handle_drag(self, event: Any) -> None:
         # async: viser runs these in order on its event loop, so "start" always precedes "update".
