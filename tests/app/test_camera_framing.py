@@ -131,6 +131,14 @@ def assert_board_clear_of_panel(page, tab, size) -> None:
     assert (hi[0] - lo[0]) * (hi[1] - lo[1]) > 0.4 * rect.width * rect.height
 
 
+def wait_until_framed(tab, size: tuple[int, int], after: int = 0) -> None:
+    """Until the tab has framed its camera for a canvas of `size` and the browser shows that view."""
+    view, camera = tab.view, tab.client.camera
+    wait_for(lambda: view.framings > after and view.pose is not None and camera.image_width == size[0], 5,
+             f"the framing for {size}")
+    wait_for(lambda: np.allclose(camera.look_at, view.pose.look_at, atol=1e-4), 5, "the framed view")
+
+
 def open_panel(page, name: str) -> None:
     page.get_by_role("tab", name=name).click()
     time.sleep(0.5)
@@ -144,8 +152,7 @@ def test_the_whole_board_is_seen_beside_the_panel_at_every_size(ctx, make_app, p
         page, tab = open_app(ctx, app, size=size)
         pages(page)
         open_panel(page, PANEL_TAB)
-        wait_for(lambda: tab.view.pose is not None and tab.client.camera.image_width == size[0], 5, "the framing")
-        wait_for(lambda: np.allclose(tab.client.camera.look_at, tab.view.pose.look_at, atol=1e-4), 5, "the view")
+        wait_until_framed(tab, size)
         assert_board_clear_of_panel(page, tab, size)
         close_notices(page)
         time.sleep(0.3)
@@ -163,6 +170,5 @@ def test_the_board_is_framed_again_when_the_window_changes_size(ctx, make_app, p
     for size in (SIZES[1], SIZES[2], SIZES[0]):
         framings = tab.view.framings
         page.set_viewport_size({"width": size[0], "height": size[1]})
-        wait_for(lambda: tab.view.framings > framings and tab.client.camera.image_width == size[0], 5, "a new framing")
-        wait_for(lambda: np.allclose(tab.client.camera.look_at, tab.view.pose.look_at, atol=1e-4), 5, "the view")
+        wait_until_framed(tab, size, after=framings)
         assert_board_clear_of_panel(page, tab, size)
