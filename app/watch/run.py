@@ -1,11 +1,12 @@
-"""Watching the agent that learned from observation play a maze, live, in a tab.
+"""Watching an agent play a maze, live, in a tab: the one that learned from observation, or a
+practice session's player.
 
 No viser here. `choose_demos` turns the Watch panel's choice (k at random with a seed, or the
 ticked demonstrations) into demonstrations; `AgentBuilder` builds the agent from them with
 `labyrinth_core.learning.build.agent_from_games` (and keeps the last one, so Watch again is
-instant); `WatchRun` paces the core's `AgentRun` (the agent's game under the game protocol) by
-the wall clock at 1x, 2x or 4x. The tab's loop calls `catch_up(now)` and draws `frame()`; Stop
-is just dropping the run.
+instant); `WatchRun` paces the core's `AgentRun` (the agent's game under the game protocol), or
+a practised player's game (`app.watch.practised`), by the wall clock at 1x, 2x or 4x. The tab's
+loop calls `catch_up(now)` and draws `frame()`; Stop is just dropping the run.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from app.mazes import shared_progress
 from app.pacing import WallClockPacer
 from app.recording import DemoLibrary
 from app.text import escape_markdown
+from app.watch.practised import Practised, PolicyRun, learner_text
 from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.learning.agent import PrimitiveAgent
 from labyrinth_core.learning.build import LearningError, agent_from_games, pick_demos
@@ -91,8 +93,9 @@ class WatchRun:
     """The agent's game (`labyrinth_core.learning.live.AgentRun`) stepped on the wall clock at
     `speed` times real time; the tab's loop and the GUI's threads may call it at once."""
 
-    def __init__(self, agent_run: AgentRun, speed: float = 1.0) -> None:
+    def __init__(self, agent_run: AgentRun, speed: float = 1.0, practised: Practised | None = None) -> None:
         self.agent_run = agent_run
+        self.practised = practised  # the practice session it comes from; None: learned from observation only
         self.lock = threading.RLock()
         self._pacer = WallClockPacer()
         self.set_speed(speed)
@@ -102,6 +105,13 @@ class WatchRun:
              speed: float = 1.0) -> WatchRun:
         """A fresh game of `agent` on `maze` (with the path-progress table every tab shares)."""
         return cls(AgentRun(maze, agent, demo_ids, seed, progress=shared_progress(maze)), speed)
+
+    @classmethod
+    def play_practised(cls, maze: Maze, practised: Practised, seed: int = 0, speed: float = 1.0) -> WatchRun:
+        """A fresh game of a practice session's player on `maze`."""
+        run_type = AgentRun if practised.is_primitive else PolicyRun
+        run = run_type(maze, practised.player, practised.row.demo_ids, seed, progress=shared_progress(maze))
+        return cls(run, speed, practised)
 
     @property
     def done(self) -> bool:
@@ -150,6 +160,8 @@ def watch_text(watched: WatchRun, fr: AgentFrame) -> str:
     elif fr.done:
         res = run.result()
         head = f"**{'Goal!' if res.completed else 'Time is up.'}** The agent {describe_result(res)}." if res else ""
+    elif watched.practised is not None and not watched.practised.is_primitive:
+        head = "**Playing greedily**: the practised Q table's best tilt step in the ball's cell (no primitives)"
     elif fr.kind is None or fr.subgoal is None:
         head = "**Starting…**"
     else:
@@ -158,9 +170,16 @@ def watch_text(watched: WatchRun, fr: AgentFrame) -> str:
                 f"from {len(fr.memory_points)} stored experience{'s' * (len(fr.memory_points) != 1)}")
     ids = run.demo_ids
     shown = ", ".join(escape_markdown(i) for i in ids[:4]) + (f" and {len(ids) - 4} more" if len(ids) > 4 else "")
+    learned = f"{len(ids)} demonstration{'s' * (len(ids) != 1)} ({shown})"
+    p = watched.practised
+    if p is None:
+        source = f"learned from {learned}: {len(run.agent.memory)} experiences in memory"
+    else:
+        source = (f"practised in session {p.row.id}, {escape_markdown(learner_text(p.row))}: {p.games} practice "
+                  f"game{'s' * (p.games != 1)} at its newest checkpoint")
+        if p.is_primitive:
+            source += f"; observed {learned}: {len(run.agent.memory)} experiences in memory"
     return (
         f"{head}\n\n**{fr.clock:.1f} s** (play {fr.play_time:.1f} s + {fr.hole_falls + fr.resets} × {pen:g} s) · "
-        f"{fr.hole_falls} falls · {fr.resets} resets · {speed_label(watched.speed)}\n\n"
-        f"learned from {len(ids)} demonstration{'s' * (len(ids) != 1)} ({shown}): "
-        f"{len(run.agent.memory)} experiences in memory"
+        f"{fr.hole_falls} falls · {fr.resets} resets · {speed_label(watched.speed)}\n\n{source}"
     )
