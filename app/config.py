@@ -28,6 +28,9 @@ class AppConfig:
     replays_dir: Path | None = None
     poll_seconds: float = POLL_SECONDS
     allow_origins: tuple[str, ...] = ()  # pages besides the app's own that may use it (see app.origin)
+    sessions_db: Path | None = None  # the practice sessions' database (None: runs/sessions.sqlite)
+    ray_address: str | None = None  # run practice sessions on this Ray cluster instead of local processes
+    max_sessions: int | None = None  # sessions practising at once (None: cores - 1, at least 1)
 
 
 def check_host(host: str) -> None:
@@ -53,7 +56,14 @@ def config_from_args(args: argparse.Namespace) -> AppConfig:
     for flag, folder in (("--replays-dir", args.replays_dir), ("--demos-dir", args.demos_dir)):
         if folder is not None and folder.exists() and not folder.is_dir():
             raise LabyrinthError(f"{flag} {folder} is a file, not a folder")
+    sessions_db = getattr(args, "sessions_db", None)
+    if sessions_db is not None and sessions_db.is_dir():
+        raise LabyrinthError(f"--sessions-db {sessions_db} is a folder, not a database file")
+    max_sessions = getattr(args, "max_sessions", None)
+    if max_sessions is not None and max_sessions < 1:
+        raise LabyrinthError(f"--max-sessions must be at least 1, got {max_sessions}")
     # A namespace built without the --allow-origin flag allows no other page.
     origins = tuple(normalise_origin(url) for url in getattr(args, "allow_origin", None) or ())
     return AppConfig(args.host, args.port, args.maze, args.demos_dir, args.mazes_dir, args.replays_dir,
-                     allow_origins=origins)
+                     allow_origins=origins, sessions_db=sessions_db, ray_address=getattr(args, "ray_address", None),
+                     max_sessions=max_sessions)

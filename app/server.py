@@ -18,16 +18,18 @@ from app.board.view import app_camera
 from app.config import AppConfig
 from app.mazes import MazeCatalog
 from app.recording import DemoLibrary
+from app.sessions import SessionHub
 from app.tab import Tab
 from labyrinth_core.demos.store import DemoStore, default_demos_dir
 from labyrinth_core.errors import LabyrinthError
+from labyrinth_core.sessions.store import default_sessions_db
 from labyrinth_core.viz.replay import default_replays_dir
 
 log = logging.getLogger(__name__)
 
 
 class LabyrinthApp:
-    """Owns the viser server, the shared demonstration library and one `Tab` per client."""
+    """Owns the viser server, the shared demonstration library, the practice sessions and one `Tab` per client."""
 
     def __init__(self, config: AppConfig) -> None:
         self.config = config
@@ -40,11 +42,20 @@ class LabyrinthApp:
         self.tabs: dict[int, Tab] = {}
         self._lock = threading.Lock()
         self._stopped = threading.Event()
+        # The sessions first: a database that is locked, corrupt, newer or another server's stops us here.
+        executor = "ray" if config.ray_address else "local"
+        self.sessions = SessionHub(config.sessions_db or default_sessions_db(), max_running=config.max_sessions,
+                                   executor=executor, ray_address=config.ray_address)
+        self.sessions.start()
         import viser
 
         origin.install()  # before the server starts: only the app's own page may use it
-        with contextlib.redirect_stdout(io.StringIO()):  # viser prints a banner; we print our own line
-            self.server = viser.ViserServer(host=config.host, port=config.port, label="Labyrinth", verbose=False)
+        try:
+            with contextlib.redirect_stdout(io.StringIO()):  # viser prints a banner; we print our own line
+                self.server = viser.ViserServer(host=config.host, port=config.port, label="Labyrinth", verbose=False)
+        except BaseException:
+            self.sessions.stop()
+            raise
         origin.allow_origins(self.port, config.allow_origins)
         position, look_at, fov = app_camera(self.maze)
         self.server.initial_camera.position = position
@@ -68,7 +79,7 @@ class LabyrinthApp:
 
     def _connect(self, client: Any) -> None:
         maze = self.maze
-        tab = Tab(client, self.maze_label, maze, self.catalog, self.library, self.replays_dir)
+        tab = Tab(client, self.maze_label, maze, self.catalog, self.library, self.replays_dir, self.sessions)
         with self._lock:
             self.tabs[client.client_id] = tab
         if client.client_id not in self.server.get_clients():  # the tab closed while it was being set up
@@ -101,6 +112,7 @@ class LabyrinthApp:
             self.server.stop()
         origin.forget_port(port)
         self._poller.join(2.0)
+        self.sessions.stop()  # running sessions pause; the next server on this database resumes them
 
 
 def serve(config: AppConfig, ready: threading.Event | None = None) -> int:
@@ -116,8 +128,8 @@ def serve(config: AppConfig, ready: threading.Event | None = None) -> int:
             previous[sig] = signal.signal(sig, lambda *_: stop.set())
     if config.port and app.port != config.port:
         print(f"port {config.port} is busy: using {app.port} instead", flush=True)
-    print(f"Labyrinth is running at {app.url}  (maze {app.maze_label}, demonstrations in {app.library.store.root}; "
-          "Ctrl-C to stop)", flush=True)
+    print(f"Labyrinth is running at {app.url}  (maze {app.maze_label}, demonstrations in {app.library.store.root}, "
+          f"practice sessions in {app.sessions.db_path}; Ctrl-C to stop)", flush=True)
     if ready is not None:
         ready.set()
     try:

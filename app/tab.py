@@ -1,9 +1,10 @@
-"""One browser tab: its board, its four features, and the 60 Hz loop that runs them.
+"""One browser tab: its board, its five features, and the 60 Hz loop that runs them.
 
 Each tab (a viser client) gets its own `BoardView` (client.scene), its panels (client.gui) and
 a thread that, about 60 times a second, gives the frame to whichever feature has the board: a
-replay (Demonstrations), the agent's game (Watch), or the tab's own game (Play), in that
-order. A feature that takes the board (`take_board`) makes the others let go of it. The
+replay (Demonstrations), the agent's game (Watch), a practice session's game (Practice), or the
+tab's own game (Play), in that order. The Practice panel is redrawn from the same loop when the
+server's sessions (`tab.sessions`, shared by every tab) change. A feature that takes the board (`take_board`) makes the others let go of it. The
 Segmentation overlay lies on top of any of them until it is hidden or the maze changes.
 `close()` (on disconnect) stops the thread; an unsaved game goes with it.
 """
@@ -13,6 +14,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections import deque
 from pathlib import Path
 from typing import Any
 
@@ -20,9 +22,12 @@ from app.board.view import BoardView
 from app.mazes import MazeCatalog
 from app.play.feature import PlayFeature
 from app.play.session import PlaySession
+from app.practice.board import PracticeBoard
+from app.practice.feature import PracticeFeature
 from app.recording import DemoLibrary
 from app.replay.feature import ReplayFeature
 from app.segmentation.feature import SegmentationFeature
+from app.sessions import SessionHub
 from app.watch.feature import WatchFeature
 from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.sim.maze import Maze
@@ -30,6 +35,7 @@ from labyrinth_core.sim.maze import Maze
 log = logging.getLogger(__name__)
 FRAME_HZ = 60
 GUI_HZ = 10  # text and sliders: people cannot read faster, and each update is a message
+FRAMES_KEPT = 1200  # the start times of the last 20 s of frames, to measure the loop's pacing
 
 
 class GuiClock:
@@ -54,8 +60,10 @@ class Tab:
         catalog: MazeCatalog,
         library: DemoLibrary,
         replays_dir: Path,
+        sessions: SessionHub,
     ) -> None:
         self.client = client
+        self.sessions = sessions
         self.catalog = catalog
         self.library = library
         self.replays_dir = replays_dir
@@ -63,6 +71,7 @@ class Tab:
         self._stop = threading.Event()
         self._demos_dirty = threading.Event()
         self._gui = GuiClock()
+        self.frame_starts: deque[float] = deque(maxlen=FRAMES_KEPT)  # perf_counter() at each frame
         session = PlaySession(maze)
         self.view = BoardView(
             client,
@@ -83,6 +92,9 @@ class Tab:
             self.segmentation = SegmentationFeature(self)
         with panels.add_tab("Watch"):
             self.watch = WatchFeature(self)
+        with panels.add_tab("Practice"):
+            self.practice = PracticeFeature(self)
+            self.practice_board = PracticeBoard(self)
         self.refresh_demos()
         self._unsubscribe = library.subscribe(self._demos_changed)
         self._thread = threading.Thread(target=self._run, name=f"tab-{client.client_id}", daemon=True)
@@ -108,6 +120,8 @@ class Tab:
         if threading.current_thread() is not self._thread:
             self._thread.join(timeout)
         self.watch.close()
+        self.practice.close()
+        self.practice_board.close()
 
     def _run(self) -> None:
         dt = 1.0 / FRAME_HZ
@@ -115,6 +129,7 @@ class Tab:
         deadline = last
         while not self._stop.is_set():
             now = time.perf_counter()
+            self.frame_starts.append(now)
             try:
                 self._frame(now, now - last)
             except Exception:
@@ -133,21 +148,24 @@ class Tab:
             self.refresh_demos()
         if self.replay.active:
             self.replay.frame(now, wall_dt, self._gui)
-        elif not self.watch.frame(now, self._gui):
+        elif not self.watch.frame(now, self._gui) and not self.practice_board.frame(now, self._gui):
             self.play.frame(now, self._gui)
+        self.practice.update(now)
 
     # --- the board, between features ---------------------------------------------------
-    def board_holder(self) -> ReplayFeature | WatchFeature | PlayFeature:
+    def board_holder(self) -> ReplayFeature | WatchFeature | PracticeBoard | PlayFeature:
         """The feature whose game the board shows."""
         if self.replay.active:
             return self.replay
         if self.watch.active:
             return self.watch
+        if self.practice_board.active:
+            return self.practice_board
         return self.play
 
-    def take_board(self, feature: ReplayFeature | WatchFeature | PlayFeature) -> None:
+    def take_board(self, feature: ReplayFeature | WatchFeature | PracticeBoard | PlayFeature) -> None:
         """`feature` shows its game on the board from now on: the others let go of it."""
-        for other in (self.replay, self.watch, self.play):
+        for other in (self.replay, self.watch, self.practice_board, self.play):
             if other is not feature:
                 other.release()
 
@@ -158,6 +176,7 @@ class Tab:
         drawn again, its game goes on, and the error is raised for the caller to tell."""
         previous = self.maze
         self.replay.release()
+        self.practice_board.release()
         with self.watch.lock, self.segmentation.lock:
             self.watch.forget()
             self.segmentation.remove()
@@ -182,5 +201,5 @@ class Tab:
             self.replay.panel.show_demo_message(str(exc), error=True)
             entries, skipped = [], []
         self.replay.panel.show_skipped(skipped)
-        for feature in (self.replay, self.segmentation, self.watch):
+        for feature in (self.replay, self.segmentation, self.watch, self.practice):
             feature.show_demos(entries)

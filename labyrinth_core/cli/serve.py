@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from ..demos.store import default_demos_dir
+from ..sessions.store import default_sessions_db
 from ..sim.maze import DEFAULT_MAZE
 from ..viz.replay import default_replays_dir
 
@@ -24,6 +25,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--allow-origin", action="append", default=[], metavar="URL",
                    help="also let the page at this origin (e.g. https://lab.example.com) use the app; repeatable. "
                    "Otherwise only the app's own page may connect: other origins and Host names get HTTP 403")
+    p.add_argument("--sessions-db", type=Path, default=None, metavar="FILE",
+                   help=f"the practice sessions' SQLite database (default: {default_sessions_db()}); "
+                   "one server per file, `labyrinth practice` may share it")
+    p.add_argument("--ray-address", default=None, metavar="ADDRESS",
+                   help="run practice sessions as tasks on this Ray cluster (e.g. ray://head:10001 or auto) "
+                   "instead of local worker processes")
+    p.add_argument("--max-sessions", type=int, default=None, metavar="N",
+                   help="practice sessions that run at once, the rest queue (default: cores - 1, at least 1)")
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -32,7 +41,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="open the web app: play the maze in the browser, record and replay demonstrations",
         description="Run the web app (http://127.0.0.1:8080 by default). Each browser tab plays its own "
         "game: grab the board with the mouse and push it to tilt it, or use the sliders. Finished games "
-        "can be saved as demonstrations, listed, replayed in 3D, exported as HTML pages or deleted. "
+        "can be saved as demonstrations, listed, replayed in 3D, exported as HTML pages or deleted; agents "
+        "learn from them (Watch) and practise in sessions that run on the server (Practice). "
         "Stop with Ctrl-C (or SIGTERM).",
     )
     add_arguments(p)

@@ -1,0 +1,213 @@
+"""Practice: start sessions on the tab's maze, follow the selected one's curve, compare sessions.
+
+Sessions live in the server's `SessionHub` (`tab.sessions`), not in the tab. The hub tells the
+feature which sessions changed; the tab's loop calls `update(now)`, which redraws the panel at
+most `UPDATE_HZ` times a second and reads only the games it has not seen yet. Choosing a session
+shows its last finished game on the board (`tab.practice_board`), and each newly finished game
+of that session replaces it there.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import TYPE_CHECKING, Any
+
+from pydantic import ValidationError
+
+from app.practice.curve import SessionCurve, overlay
+from app.play.session import Phase
+from app.practice.panel import PracticePanel, session_label, status_text
+from labyrinth_core.demos.store import DemoEntry
+from labyrinth_core.errors import LabyrinthError
+from labyrinth_core.sessions.config import SessionConfig
+from labyrinth_core.sessions.store import SessionRow
+
+if TYPE_CHECKING:
+    from app.tab import Tab
+
+UPDATE_HZ = 4  # panel redraws a second at most: a curve that grows a point per game needs no more
+
+
+def validation_line(exc: ValidationError) -> str:
+    """The first problem of a refused SessionConfig, in one line ('games: Input should be ...')."""
+    err = exc.errors()[0]
+    where = ".".join(str(p) for p in err.get("loc", ()))
+    msg = str(err.get("msg", exc)).removeprefix("Value error, ")
+    return f"{where}: {msg}" if where else msg
+
+
+def baseline_config(row: SessionRow) -> SessionConfig:
+    """The direct Q-learner on the session's maze, with its demonstrations, seed and number of games."""
+    fields = row.config.model_dump(include={"maze", "games", "seed", "demos_dir", "player", "checkpoint_every",
+                                            "max_game_seconds"})
+    return SessionConfig(**fields, learner="direct", q="tables", demos=None, demo_ids=list(row.demo_ids))
+
+
+class PracticeFeature:
+    def __init__(self, tab: Tab) -> None:
+        self.tab = tab
+        self.hub = tab.sessions
+        self.lock = threading.RLock()
+        self.selected: int | None = None
+        self.curve: SessionCurve | None = None
+        self._compared: dict[int, SessionCurve] = {}
+        self._dirty = threading.Event()
+        self._next_update = 0.0
+        self._board_sid: int | None = None  # the session whose game the board replays
+        self._board_game = -1  # ... and how many of its games had finished when it was shown
+        self._board_waiting = False  # ... and whether it had none to show yet
+        self.panel = PracticePanel(tab.client.gui, self)
+        self._unsubscribe = self.hub.subscribe(lambda changed: self._dirty.set())
+        self._dirty.set()  # the first update lists the sessions already there
+
+    def show_demos(self, entries: list[DemoEntry]) -> None:
+        self.panel.show_demos(entries)
+
+    def close(self) -> None:
+        """The page is gone; its sessions go on in the server."""
+        self._unsubscribe()
+
+    # --- redrawing (the tab's loop) ------------------------------------------------------
+    def update(self, now: float) -> None:
+        """Redraw what changed since the last time, at most UPDATE_HZ times a second."""
+        if now < self._next_update or not self._dirty.is_set():
+            return
+        self._next_update = now + 1.0 / UPDATE_HZ
+        self._dirty.clear()
+        self.refresh()
+
+    def refresh(self) -> None:
+        with self.lock:
+            rows = self.hub.rows()
+            self.panel.show_sessions(rows, self.selected)
+            row = next((r for r in rows if r.id == self.selected), None)
+            self.panel.show_selected(row, self._status(row))
+            if row is not None and self.curve is not None and self.curve.sid == row.id:
+                self.curve.teacher_mean = row.teacher_mean
+                if self.curve.append(self.hub.games(row.id, since=self.curve.games)):
+                    self.panel.show_curve(self.curve.data())
+            grown = False
+            for sid, curve in self._compared.items():
+                grown |= bool(curve.append(self.hub.games(sid, since=curve.games)))
+            if grown:
+                self._show_overlay(rows)
+            if row is not None:
+                self._follow_on_board(row)
+
+    def _status(self, row: SessionRow | None) -> str:
+        if self.hub.error is not None:
+            return f"the session database cannot be read: {self.hub.error}"
+        if row is None:
+            return ""
+        position = self.hub.service.queue_position(row.id) if row.state == "queued" else None
+        return status_text(row, position, self.hub.service.max_running)
+
+    def _show_on_board(self, row: SessionRow) -> None:
+        board = self.tab.practice_board
+        shown = board.show(row.id)
+        self._board_sid, self._board_game, self._board_waiting = row.id, row.games_done, not shown
+        self.panel.show_board_note(None if shown else board.message)
+
+    def _follow_on_board(self, row: SessionRow) -> None:
+        """A newly finished game of the session on the board replaces the one shown there, unless
+        another feature has taken the board (or, while none was shown yet, someone is playing)."""
+        if self._board_sid != row.id or row.games_done <= self._board_game:
+            return
+        board = self.tab.practice_board
+        if board.active or (self._board_waiting and self._board_is_idle()):
+            self._show_on_board(row)
+        elif not self._board_waiting:
+            self._board_sid = None  # another feature took the board: leave it there
+
+    def _board_is_idle(self) -> bool:
+        play = self.tab.play
+        return self.tab.board_holder() is play and play.session.phase is Phase.READY
+
+    def _show_overlay(self, rows: list[SessionRow]) -> None:
+        by_id = {r.id: r for r in rows}
+        curves = [c for sid, c in sorted(self._compared.items()) if sid in by_id]
+        self.panel.show_overlay([session_label(by_id[c.sid]) for c in curves], overlay(curves))
+
+    # --- from the panel -------------------------------------------------------------------
+    def start(self, fields: dict[str, Any]) -> None:
+        """Queue a session on the tab's maze; bad input is told in the page and nothing is queued."""
+        try:
+            config = SessionConfig(maze=self.tab.maze_label, demos_dir=str(self.tab.library.store.root), **fields)
+        except ValidationError as exc:
+            self.panel.show_message(validation_line(exc))
+            return
+        self._submit(config)
+
+    def against_baseline(self) -> None:
+        row = self._selected_row()
+        if row is None:
+            self.panel.show_message("choose a session first")
+            return
+        try:
+            config = baseline_config(row)
+        except ValidationError as exc:
+            self.panel.show_message(validation_line(exc))
+            return
+        self._submit(config)
+
+    def _submit(self, config: SessionConfig) -> None:
+        try:
+            sid = self.hub.service.submit(config)
+        except LabyrinthError as exc:
+            self.panel.show_message(str(exc))
+            return
+        self.panel.show_message(None)
+        self.hub.poll()  # every tab lists it now, not at the next poll
+        self.select(sid)
+
+    def select(self, sid: int) -> None:
+        """Open a session: its curve, its status, its last game on the board."""
+        with self.lock:
+            row = self.hub.row(sid)
+            if row is None:
+                self.panel.show_message(f"no session {sid} in {self.hub.db_path}")
+                return
+            self.selected = sid
+            self.curve = SessionCurve(sid, row.teacher_mean)
+            self.curve.append(self.hub.games(sid))
+            self.panel.show_curve(self.curve.data())
+            self.panel.show_sessions(self.hub.rows(), sid)
+            self.panel.show_selected(row, self._status(row))
+            self._show_on_board(row)
+
+    def compare(self, sids: list[int]) -> None:
+        with self.lock:
+            kept = {sid: c for sid, c in self._compared.items() if sid in sids}
+            for sid in sids:
+                if sid not in kept:
+                    row = self.hub.row(sid)
+                    kept[sid] = SessionCurve(sid, row.teacher_mean if row else None)
+                    kept[sid].append(self.hub.games(sid))
+            self._compared = kept
+            self._show_overlay(self.hub.rows())
+
+    def pause(self) -> None:
+        self._act(lambda sid: self.hub.service.pause(sid))
+
+    def resume(self) -> None:
+        self._act(lambda sid: self.hub.service.resume(sid))
+
+    def stop(self) -> None:
+        self._act(lambda sid: self.hub.service.stop_session(sid))
+
+    def _act(self, action: Any) -> None:
+        sid = self.selected
+        if sid is None:
+            self.panel.show_message("choose a session first")
+            return
+        try:
+            action(sid)
+        except LabyrinthError as exc:
+            self.panel.show_message(str(exc))
+            return
+        self.panel.show_message(None)
+        self.hub.poll()
+        self._dirty.set()
+
+    def _selected_row(self) -> SessionRow | None:
+        return self.hub.row(self.selected) if self.selected is not None else None
