@@ -14,8 +14,8 @@ import threading
 from collections.abc import Callable
 from pathlib import Path
 
-from labyrinth_core.sessions.service import PracticeService
-from labyrinth_core.sessions.store import GameRow, SessionRow, SessionStore
+from labyrinth_core.sessions.service import PracticeService, gone_owner
+from labyrinth_core.sessions.store import GameRow, SessionRow, SessionStore, UnreadableSession
 
 log = logging.getLogger(__name__)
 Listener = Callable[[set[int]], None]
@@ -36,7 +36,9 @@ class SessionHub:
         self.error: str | None = None  # why the latest poll could not read the database, if it could not
         self._local = threading.local()
         self._lock = threading.Lock()
+        self._poll_lock = threading.Lock()
         self._rows: list[SessionRow] = []
+        self.unreadable: list[UnreadableSession] = []  # sessions whose stored values do not load, with why
         self._seen: dict[int, tuple] = {}
         self._listeners: dict[int, Listener] = {}
         self._next_key = 0
@@ -79,12 +81,21 @@ class SessionHub:
 
     def poll(self) -> set[int]:
         """Read the list once, keep it, tell the subscribers what changed; returns the changed ids."""
-        rows = self.store().list()
-        seen = {r.id: _fingerprint(r) for r in rows}
-        with self._lock:
-            changed = {sid for sid, fp in seen.items() if self._seen.get(sid) != fp} | (self._seen.keys() - seen.keys())
-            self._rows, self._seen = rows, seen
-            listeners = list(self._listeners.values()) if changed else []
+        with self._poll_lock:  # two polls at once must not keep the older list
+            listing = self.store().scan()
+            if any(r.state == "running" and gone_owner(r.owner) is not None for r in listing.rows):
+                self.service.sessions()  # a runner died (a killed `practice start`): marked failed
+                listing = self.store().scan()
+            rows = listing.rows
+            seen: dict[int, tuple] = {r.id: _fingerprint(r) for r in rows}
+            seen |= {bad.id: ("unreadable", bad.reason) for bad in listing.unreadable}
+            with self._lock:
+                changed = {sid for sid, fp in seen.items() if self._seen.get(sid) != fp} | (self._seen.keys() - seen.keys())
+                self._rows, self._seen, self.unreadable = rows, seen, listing.unreadable
+                listeners = list(self._listeners.values()) if changed else []
+        for bad in listing.unreadable:
+            if bad.id in changed:
+                log.warning("%s: %s", self.db_path, bad)
         for fn in listeners:
             try:
                 fn(set(changed))

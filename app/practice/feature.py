@@ -12,14 +12,12 @@ from __future__ import annotations
 import threading
 from typing import TYPE_CHECKING, Any
 
-from pydantic import ValidationError
-
 from app.practice.curve import SessionCurve, overlay
 from app.play.session import Phase
 from app.practice.panel import PracticePanel, session_label, status_text
 from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.errors import LabyrinthError
-from labyrinth_core.sessions.config import SessionConfig
+from labyrinth_core.sessions.config import SessionConfig, session_config
 from labyrinth_core.sessions.store import SessionRow
 
 if TYPE_CHECKING:
@@ -28,19 +26,11 @@ if TYPE_CHECKING:
 UPDATE_HZ = 4  # panel redraws a second at most: a curve that grows a point per game needs no more
 
 
-def validation_line(exc: ValidationError) -> str:
-    """The first problem of a refused SessionConfig, in one line ('games: Input should be ...')."""
-    err = exc.errors()[0]
-    where = ".".join(str(p) for p in err.get("loc", ()))
-    msg = str(err.get("msg", exc)).removeprefix("Value error, ")
-    return f"{where}: {msg}" if where else msg
-
-
 def baseline_config(row: SessionRow) -> SessionConfig:
     """The direct Q-learner on the session's maze, with its demonstrations, seed and number of games."""
     fields = row.config.model_dump(include={"maze", "games", "seed", "demos_dir", "player", "checkpoint_every",
                                             "max_game_seconds"})
-    return SessionConfig(**fields, learner="direct", q="tables", demos=None, demo_ids=list(row.demo_ids))
+    return session_config(**fields, learner="direct", q="tables", demos=None, demo_ids=list(row.demo_ids))
 
 
 class PracticeFeature:
@@ -132,9 +122,9 @@ class PracticeFeature:
     def start(self, fields: dict[str, Any]) -> None:
         """Queue a session on the tab's maze; bad input is told in the page and nothing is queued."""
         try:
-            config = SessionConfig(maze=self.tab.maze_label, demos_dir=str(self.tab.library.store.root), **fields)
-        except ValidationError as exc:
-            self.panel.show_message(validation_line(exc))
+            config = session_config(maze=self.tab.maze_label, demos_dir=str(self.tab.library.store.root), **fields)
+        except LabyrinthError as exc:
+            self.panel.show_message(str(exc))
             return
         self._submit(config)
 
@@ -145,8 +135,8 @@ class PracticeFeature:
             return
         try:
             config = baseline_config(row)
-        except ValidationError as exc:
-            self.panel.show_message(validation_line(exc))
+        except LabyrinthError as exc:
+            self.panel.show_message(str(exc))
             return
         self._submit(config)
 
@@ -207,7 +197,7 @@ class PracticeFeature:
             return
         self.panel.show_message(None)
         self.hub.poll()
-        self._dirty.set()
+        self.refresh()  # the person sees the press answered at once
 
     def _selected_row(self) -> SessionRow | None:
         return self.hub.row(self.selected) if self.selected is not None else None
