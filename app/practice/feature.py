@@ -69,6 +69,9 @@ class PracticeFeature:
     def refresh(self) -> None:
         with self.lock:
             rows = self.hub.rows()
+            if self.selected is None and rows:  # a new page opens the newest session (the board stays as it is)
+                self.select(max(r.id for r in rows), on_board=False)
+                return
             self.panel.show_sessions(rows, self.selected)
             row = next((r for r in rows if r.id == self.selected), None)
             self.panel.show_selected(row, self._status(row))
@@ -150,8 +153,8 @@ class PracticeFeature:
         self.hub.poll()  # every tab lists it now, not at the next poll
         self.select(sid)
 
-    def select(self, sid: int) -> None:
-        """Open a session: its curve, its status, its last game on the board."""
+    def select(self, sid: int, on_board: bool = True) -> None:
+        """Open a session: its curve, its status, and (`on_board`) its last game on the board."""
         with self.lock:
             row = self.hub.row(sid)
             if row is None:
@@ -163,7 +166,10 @@ class PracticeFeature:
             self.panel.show_curve(self.curve.data())
             self.panel.show_sessions(self.hub.rows(), sid)
             self.panel.show_selected(row, self._status(row))
-            self._show_on_board(row)
+            if on_board:
+                self._show_on_board(row)
+            else:
+                self._board_sid = None
 
     def compare(self, sids: list[int]) -> None:
         with self.lock:

@@ -278,3 +278,6 @@ def test_compare_overlays_and_the_baseline_reuses_maze_demonstrations_and_seed(s
     feature.select(first)
     assert list(panel.curve.data[1]) == [40.0, 30.0, 20.0]
     feature.close()
+    # a page opened later opens the newest session, without taking the board
+    late, late_tab = make_feature(server, hub, demos)
+    assert late.selected == base and len(late.panel.curve.data[0]) == 3 and late_tab.practice_board.shown == []
