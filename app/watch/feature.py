@@ -1,9 +1,11 @@
-"""Watch: the agent that learned from observation plays the tab's maze on its board.
+"""Watch: an agent plays the tab's maze on its board: the one that learned from observation, or a
+practice session's player at its newest checkpoint.
 
-Watch builds the agent (segmenting the chosen demonstrations) in the GUI's thread, then hands
-the board to its game, which the tab's own loop steps and draws: a tab that closes stops its
-agent with it. `_generation` counts Watch and Stop presses, so an agent whose building finishes
-after a Stop (or another Watch) is dropped.
+Watch builds the agent (segmenting the chosen demonstrations) or loads the session's player in
+the GUI's thread, then hands the board to its game, which the tab's own loop steps and draws: a
+tab that closes stops its agent with it. `_generation` counts Watch and Stop presses, so an agent
+whose building finishes after a Stop (or another Watch) is dropped. The sessions offered are the
+server's (`tab.sessions`) on this tab's maze, listed again whenever the hub says they changed.
 """
 
 from __future__ import annotations
@@ -16,9 +18,11 @@ from app.notices import AGENT_TITLES, tell
 from app.text import escape_markdown
 from app.watch.marks import AgentMarks
 from app.watch.panel import WatchPanel
+from app.watch.practised import load_practised, sessions_on
 from app.watch.run import AgentBuilder, WatchChoice, WatchRun, choose_demos, watch_text
 from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.errors import LabyrinthError
+from labyrinth_core.sim.maze import Maze
 
 if TYPE_CHECKING:
     from app.tab import GuiClock, Tab
@@ -36,6 +40,8 @@ class WatchFeature:
         self._generation = 0
         self._done_shown = False
         self.panel = WatchPanel(tab.client.gui, self)
+        self.refresh_sessions()
+        self._unsubscribe = tab.sessions.subscribe(lambda changed: self.refresh_sessions())
 
     @property
     def active(self) -> bool:
@@ -53,6 +59,7 @@ class WatchFeature:
 
     def close(self) -> None:
         """The page is gone: drop the agent's game (and one still being built) without drawing anything."""
+        self._unsubscribe()
         with self.lock:
             self._generation += 1
             self.run = None
@@ -60,6 +67,12 @@ class WatchFeature:
 
     def show_demos(self, entries: list[DemoEntry]) -> None:
         self.panel.show_demos(entries)
+        self.refresh_sessions()  # the maze may have changed
+
+    def refresh_sessions(self) -> None:
+        """Offer the server's practice sessions on this tab's maze."""
+        tab = self.tab
+        self.panel.show_sessions(sessions_on(tab.sessions.rows(), tab.maze_label, tab.maze))
 
     def frame(self, now: float, gui: GuiClock) -> bool:
         """Step and draw the agent's game; False if there is none (the board is free)."""
@@ -87,12 +100,7 @@ class WatchFeature:
         except LabyrinthError as exc:
             panel.show_message(str(exc))
             return
-        tab.take_board(self)
-        with self.lock:
-            self._generation += 1
-            generation = self._generation
-            self._end()
-        panel.show_message(None)
+        generation = self._begin()
         n = len(demos)
         ids = ", ".join(escape_markdown(e.id) for e in demos)
         panel.show_status(f"**Learning** from {n} demonstration{'s' * (n != 1)}: {ids} …")
@@ -105,16 +113,53 @@ class WatchFeature:
                     panel.show_message(str(exc))
             return
         with self.lock:
-            stale = generation != self._generation or tab.closed or maze is not tab.maze
-            if stale or tab.view.board is None:
+            if self._stale(generation, maze):
                 return  # stopped, restarted, closed or on another maze while the agent was being built
-            run = WatchRun.play(maze, agent, [e.id for e in demos], seed=choice.seed, speed=panel.speed_value())
-            tab.view.clear_marks()
+            self._start(WatchRun.play(maze, agent, [e.id for e in demos], seed=choice.seed, speed=panel.speed_value()))
+
+    def watch_session(self, sid: int, seed: int) -> None:
+        """Watch practice session `sid`'s player, at its newest checkpoint, play this maze."""
+        tab, panel = self.tab, self.panel
+        maze = tab.maze
+        generation = self._begin()
+        panel.show_status(f"**Loading** session {sid}'s player at its newest checkpoint …")
+        try:
+            practised = load_practised(tab.sessions.store(), sid, maze)
+        except LabyrinthError as exc:
+            with self.lock:
+                if generation == self._generation:
+                    panel.show_status("")
+                    panel.show_message(str(exc))
+            return
+        with self.lock:
+            if self._stale(generation, maze):
+                return
+            self._start(WatchRun.play_practised(maze, practised, seed=seed, speed=panel.speed_value()))
+
+    def _begin(self) -> int:
+        """Take the board for a new agent's game; the generation that game belongs to."""
+        self.tab.take_board(self)
+        with self.lock:
+            self._generation += 1
+            generation = self._generation
+            self._end()
+        self.panel.show_message(None)
+        return generation
+
+    def _stale(self, generation: int, maze: Maze) -> bool:
+        tab = self.tab
+        return generation != self._generation or tab.closed or maze is not tab.maze or tab.view.board is None
+
+    def _start(self, run: WatchRun) -> None:
+        """The board shows `run`'s game from now on, with the agent's marks if it has primitives."""
+        tab = self.tab
+        tab.view.clear_marks()
+        if run.practised is None or run.practised.is_primitive:
             self.marks = AgentMarks(tab.client, tab.view.board, run.agent_run.memory_positions())
             tab.view.cover_path(PATH_COVER, True)
-            self._done_shown = False
-            self.run = run
-            panel.show_running(True)
+        self._done_shown = False
+        self.run = run
+        self.panel.show_running(True)
 
     def stop(self) -> None:
         with self.lock:

@@ -1,8 +1,9 @@
-"""The Watch panel (viser's `client.gui`): pick demonstrations, press Watch, see the agent's primitive.
+"""The Watch panel (viser's `client.gui`): pick the agent (learned from observation, or a practice
+session's), pick demonstrations, press Watch, see the agent's primitive.
 
-Each widget's callback sits beside it and calls the Watch feature, which builds the agent and
-runs its game; this panel turns the widgets into a `WatchChoice` and shows the status the
-feature pushes.
+Each widget's callback sits beside it and calls the Watch feature, which builds (or loads) the
+agent and runs its game; this panel turns the widgets into a `WatchChoice` or a session id and
+shows the status the feature pushes.
 """
 
 from __future__ import annotations
@@ -11,8 +12,10 @@ from typing import TYPE_CHECKING, Any
 
 from app.gui import from_user, parse_speed, speed_label
 from app.text import escape_markdown
+from app.watch.practised import OBSERVATION, session_label
 from app.watch.run import WATCH_SPEEDS, WatchChoice
 from labyrinth_core.demos.store import DemoEntry
+from labyrinth_core.sessions.store import SessionRow
 
 if TYPE_CHECKING:
     from app.watch.feature import WatchFeature
@@ -24,6 +27,10 @@ subgoal averaged over the nearest of that type, and commands learned from how th
 demonstrators performed that primitive. On the board: the **subgoal** (ring, in the
 primitive's colour), the **experiences it came from** (dots, with a line to their own
 subgoal) and the whole memory (small grey dots).
+
+Or pick a **practice session** as the agent: its player at the session's newest checkpoint plays,
+learning frozen. A primitive session's agent shows its primitives as above; a direct Q-learning
+session's plays greedily from its table, with no marks.
 """
 RANDOM, CHOSEN = "k at random", "the ones ticked below"
 
@@ -40,7 +47,12 @@ class WatchPanel:
         self.feature = watch
         self._boxes: dict[str, Any] = {}  # demonstration id -> checkbox
         self._ticked: set[str] = set()
+        self._session_ids: dict[str, int] = {}  # agent menu label -> practice session id
         gui.add_markdown(INTRO)
+        self.agent = gui.add_dropdown("Agent", (OBSERVATION,), initial_value=OBSERVATION,
+                                      hint="the agent learned from the demonstrations below, or a practice session's "
+                                           "player at its newest checkpoint (sessions on this maze)")
+        self.agent.on_update(from_user(lambda e: self._agent_changed()))
         self.mode = gui.add_dropdown("Learn from", (RANDOM, CHOSEN), initial_value=RANDOM)
         self.k = gui.add_number("k (demonstrations)", 2, min=1, max=50, step=1,
                                 hint="how many of this maze's finished demonstrations to pick at random")
@@ -66,7 +78,25 @@ class WatchPanel:
         return WatchChoice(mode="chosen" if self.mode.value == CHOSEN else "random", k=int(self.k.value),
                            seed=int(self.seed.value), ids=ids)
 
+    def session(self) -> int | None:
+        """The practice session picked as the agent; None: the agent learned from observation."""
+        return self._session_ids.get(self.agent.value)
+
+    def _agent_changed(self) -> None:
+        from_observation = self.session() is None
+        for widget in (self.mode, self.k, self.picker):
+            widget.visible = from_observation  # a practised agent's demonstrations are its session's
+
     def _watch(self) -> None:
+        sid = self.session()
+        if sid is not None:
+            try:
+                seed = int(self.seed.value)
+            except (ValueError, TypeError) as exc:
+                self.show_message(f"the seed must be a whole number of at least 0 ({type(exc).__name__})")
+                return
+            self.feature.watch_session(sid, seed)
+            return
         try:
             choice = self.choice()
         except (ValueError, TypeError) as exc:  # k or the seed out of range or empty (the boxes take any typing)
@@ -96,6 +126,17 @@ class WatchPanel:
                 box.on_update(from_user(lambda ev, game_id=e.id: self._ticked_changed(game_id)))
                 self._boxes[e.id] = box
         self.none.visible = not entries
+
+    def show_sessions(self, rows: list[SessionRow]) -> None:
+        """The practice sessions that can be watched here, newest first; the one picked stays picked."""
+        labels = {session_label(r): r.id for r in sorted(rows, key=lambda r: r.id, reverse=True)}
+        if labels == self._session_ids:
+            return
+        picked = self.session()
+        self._session_ids = labels
+        self.agent.options = (OBSERVATION, *labels)
+        self.agent.value = next((label for label, sid in labels.items() if sid == picked), OBSERVATION)
+        self._agent_changed()
 
     def show_running(self, running: bool) -> None:
         self.stop_button.disabled = not running

@@ -22,7 +22,7 @@ from app.mazes import shared_progress
 from app.pacing import WallClockPacer
 from app.recording import DemoLibrary
 from app.text import escape_markdown
-from app.watch.practised import Practised, PolicyRun, learner_text
+from app.watch.practised import PolicyRun, Practised, learner_text
 from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.learning.agent import PrimitiveAgent
 from labyrinth_core.learning.build import LearningError, agent_from_games, pick_demos
