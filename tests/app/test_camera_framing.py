@@ -26,7 +26,7 @@ from tests.app.conftest import open_maze_json
 from tools.browser import chromium_path, close_notices, open_app, save_screenshot, screen_point, wait_for
 
 SIZES = ((1280, 800), (1024, 700), (390, 844))
-PANEL_TAB = "Watch"  # the longest panel
+PANEL_TAB = "Practice"  # the longest panel
 
 
 def pixels(pose, corners: np.ndarray, size: tuple[float, float]) -> np.ndarray:
