@@ -181,8 +181,11 @@ class CanvasScale:
     """How many canvas pixels make one CSS pixel, followed from the sizes a client reports.
 
     viser reports the canvas's drawing-buffer size, and its client lowers the drawing resolution
-    when frames are slow (the same page, fewer pixels): a new size with the same aspect ratio is
-    such a change, not a new window, and needs no new framing. The first size is taken as CSS
+    when frames are slow (the same page, fewer pixels). Such a change sends no message of its
+    own: the new size arrives with the next camera move. A window that changes size sends its
+    camera unmoved. So a new size with the camera unmoved is a new window (framed again); a new
+    size that comes with a move and keeps the aspect ratio is a new resolution of the same page
+    (no new framing: the picture is the same, in fewer pixels). The first size is taken as CSS
     pixels (true at a device pixel ratio of 1; on a high-DPI screen the panel is then taken as
     narrower than it is)."""
 
@@ -192,15 +195,14 @@ class CanvasScale:
         self.scale = 1.0
         self._last: tuple[int, int] | None = None
 
-    def css_size(self, width: int, height: int) -> tuple[tuple[float, float], bool]:
-        """(the canvas's CSS size, whether the window changed since the last size) for a reported size."""
+    def css_size(self, width: int, height: int, moved: bool = False) -> tuple[tuple[float, float], bool]:
+        """(the canvas's CSS size, whether the window changed) for a size reported with the camera
+        `moved` since its last report, or not."""
         last = self._last
         self._last = (width, height)
-        if last is None:
-            return (width / self.scale, height / self.scale), True
-        if (width, height) == last:
-            return (width / self.scale, height / self.scale), False
-        if abs(width / height - last[0] / last[1]) <= self.ASPECT_TOLERANCE * (last[0] / last[1]):
-            self.scale *= width / last[0]  # the same page drawn at another resolution
-            return (width / self.scale, height / self.scale), False
-        return (width / self.scale, height / self.scale), True
+        if last is not None and (width, height) != last and moved:
+            same_aspect = abs(width / height - last[0] / last[1]) <= self.ASPECT_TOLERANCE * (last[0] / last[1])
+            if same_aspect:
+                self.scale *= width / last[0]  # the same page drawn at another resolution
+                return (width / self.scale, height / self.scale), False
+        return (width / self.scale, height / self.scale), last is None or (width, height) != last

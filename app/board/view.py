@@ -15,6 +15,8 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+
 from app.board.framing import CameraPose, CanvasScale, app_camera, board_corners, frame_board
 from app.board.tilt import DragTilt
 from labyrinth_core.sim.maze import Maze
@@ -49,6 +51,7 @@ class BoardView:
         self._camera_lock = threading.Lock()
         self._canvas = CanvasScale()
         self._css_size: tuple[float, float] | None = None  # the canvas in CSS px, once the client reported it
+        self._reported_pose: np.ndarray | None = None  # the camera's position and wxyz as the client last told
         self.pose: CameraPose | None = None  # the framing last sent to the client
         self.framings = 0  # how many times the camera was framed (lets a test wait for a resize's)
         self.drags_started = self.drags_ended = 0  # drags on the board (lets a test wait for the last one)
@@ -92,12 +95,15 @@ class BoardView:
         return self._canvas.css_size(width, height)[0] if width > 0 and height > 0 else None
 
     def _camera_reported(self, camera: Any) -> None:
-        """The browser sent its camera: if the window changed shape, frame the board again."""
+        """The browser sent its camera: if the window changed size, frame the board again."""
         width, height = camera.image_width, camera.image_height
         if width <= 0 or height <= 0:
             return
+        pose = np.concatenate([camera.position, camera.wxyz])
         with self._camera_lock:
-            size, changed = self._canvas.css_size(width, height)
+            last, self._reported_pose = self._reported_pose, pose
+            moved = last is not None and not np.allclose(pose, last, rtol=0.0, atol=1e-7)
+            size, changed = self._canvas.css_size(width, height, moved)
             if not changed and self._css_size is not None:
                 return
             self._css_size = size

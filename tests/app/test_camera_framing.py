@@ -98,11 +98,15 @@ def test_the_servers_default_camera_is_the_framing_of_a_default_page():
 def test_a_new_resolution_of_the_same_page_is_not_a_new_window():
     scale = CanvasScale()
     assert scale.css_size(1280, 800) == ((1280, 800), True)
-    assert scale.css_size(1280, 800) == ((1280, 800), False)
-    size, changed = scale.css_size(960, 600)  # viser drew the page at 3/4 resolution
+    assert scale.css_size(1280, 800, moved=True) == ((1280, 800), False)  # the camera turned
+    # viser drew the page at 3/4 resolution: the size arrives with the next camera move
+    size, changed = scale.css_size(960, 600, moved=True)
     assert not changed and size == pytest.approx((1280, 800))
-    size, changed = scale.css_size(768, 525)  # the window became 1024 x 700 at that resolution
+    size, changed = scale.css_size(768, 525)  # the window became 1024 x 700 (the camera unmoved)
     assert changed and size == pytest.approx((1024, 700))
+    # a window made smaller in the same proportions is a new window too: its camera did not move
+    size, changed = scale.css_size(576, 393.75)
+    assert changed and size == pytest.approx((768, 525))
 
 
 # --- in the browser ------------------------------------------------------------------------------
@@ -167,7 +171,7 @@ def test_the_board_is_framed_again_when_the_window_changes_size(ctx, make_app, p
     page, tab = open_app(ctx, app, size=SIZES[0])
     pages(page)
     open_panel(page, PANEL_TAB)
-    for size in (SIZES[1], SIZES[2], SIZES[0]):
+    for size in ((960, 600), SIZES[1], SIZES[2], SIZES[0]):  # the first in the same proportions as the page
         framings = tab.view.framings
         page.set_viewport_size({"width": size[0], "height": size[1]})
         wait_until_framed(tab, size, after=framings)
