@@ -47,6 +47,7 @@ class PracticeBoard:
         self.points: Any = None  # the coloured experiences (a point cloud under the board)
         self.scales: tuple[np.ndarray, np.ndarray] | None = None  # (positions, factors) drawn
         self._scales_cache: dict[tuple[int, int], tuple[np.ndarray, np.ndarray] | None] = {}
+        self._maze_hashes: dict[str, str] = {}  # a session's maze (name or file) -> its geometry hash
         self._generation = 0
         self._workers: list[threading.Thread] = []
         # the legend line sits in the Practice panel just below the panel's note about the board
@@ -68,12 +69,12 @@ class PracticeBoard:
             last = store.last_game(sid)
             if last is None:
                 return self._refuse(NO_GAME)
-            if load_maze(row.config.maze).geometry_hash() != tab.maze.geometry_hash():
+            if self._geometry(row.config.maze) != tab.maze.geometry_hash():
                 return self._refuse(f"session {sid} practised on the maze {row.config.maze}; "
                                     f"the board shows {tab.maze.name}: pick that maze in Play to see its games")
             game, arrays = last
             loop = GameLoop(arrays)
-            checkpoint = store.checkpoint(sid)
+            checkpoint = store.checkpoint(sid) if row.config.is_primitive else None
         except LabyrinthError as exc:
             return self._refuse(str(exc))
         key = (sid, 0 if checkpoint is None else checkpoint.games)
@@ -93,6 +94,13 @@ class PracticeBoard:
                 worker.start()
             self._show_legend(row.config.is_primitive)
         return True
+
+    def _geometry(self, maze: str) -> str:
+        """The geometry hash of a session's maze (loaded once: `show` runs in the tab's loop)."""
+        known = self._maze_hashes.get(maze)
+        if known is None:
+            known = self._maze_hashes[maze] = load_maze(maze).geometry_hash()
+        return known
 
     def _refuse(self, why: str) -> bool:
         with self.lock:
