@@ -21,10 +21,10 @@ from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any, Literal, NamedTuple, Self
+from typing import Any, Self
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import ValidationError
 
 from ..errors import one_line
 from ..files import describe_size, not_regular_reason
@@ -32,6 +32,8 @@ from ..strict_json import parse_json
 from .arrays import pack_arrays, unpack_arrays
 from .config import SESSION_STATES, SessionConfig, SessionState, validation_message
 from .errors import SessionDatabaseError
+from .rows import Checkpoint, GameRow, Request, SessionListing, SessionRow, UnreadableSession
+from .schema import SCHEMA_VERSION, check_schema, create_schema, read_schema
 
 __all__ = [
     "SCHEMA_VERSION", "Checkpoint", "GameRow", "SessionDatabaseError", "SessionListing", "SessionRow",
@@ -40,110 +42,15 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-SCHEMA_VERSION = 1
 BUSY_SECONDS = 5.0
 MAX_BLOB_BYTES = 1 << 30  # a checkpoint or a trajectory larger than this is not one we wrote
 MAX_TEXT_CHARS = 64 << 20  # a config, id list or checkpoint meta larger than this neither
-Request = Literal["pause", "stop"]
 _CLAIMABLE = ("queued", "paused", "failed")
-
-_SCHEMA = """
-CREATE TABLE sessions (
-    id           INTEGER PRIMARY KEY AUTOINCREMENT,  -- never reused
-    created      TEXT NOT NULL,                      -- ISO 8601, UTC
-    config       TEXT NOT NULL,                      -- SessionConfig JSON
-    state        TEXT NOT NULL CHECK (state IN ('queued', 'running', 'paused', 'done', 'failed')),
-    reason       TEXT,
-    demo_ids     TEXT NOT NULL,                      -- JSON list of the demonstrations used
-    teacher_mean REAL,
-    games_done   INTEGER NOT NULL DEFAULT 0,
-    request      TEXT CHECK (request IN ('pause', 'stop')),
-    owner        TEXT,                               -- "host:pid" while running
-    heartbeat    REAL                                -- time.time() of the owner's last sign of life
-);
-CREATE TABLE games (
-    session    INTEGER NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
-    game       INTEGER NOT NULL CHECK (game >= 0),
-    time       REAL NOT NULL,
-    completed  INTEGER NOT NULL,
-    hole_falls INTEGER NOT NULL,
-    resets     INTEGER NOT NULL,
-    primitives INTEGER,
-    wall_s     REAL NOT NULL,
-    PRIMARY KEY (session, game)
-) WITHOUT ROWID;
-CREATE TABLE checkpoints (                           -- the newest only
-    session INTEGER PRIMARY KEY REFERENCES sessions(id) ON DELETE CASCADE,
-    games   INTEGER NOT NULL,
-    arrays  BLOB NOT NULL,                           -- npz
-    meta    TEXT NOT NULL                            -- JSON object
-);
-CREATE TABLE last_games (                            -- the newest finished game's trajectory
-    session INTEGER PRIMARY KEY REFERENCES sessions(id) ON DELETE CASCADE,
-    game    INTEGER NOT NULL,
-    arrays  BLOB NOT NULL                            -- npz
-);
-"""
-_TABLES = {"sessions", "games", "checkpoints", "last_games"}
-_SESSION_COLUMNS = "id, created, config, state, reason, demo_ids, teacher_mean, games_done, request, owner, heartbeat"
 
 
 def default_sessions_db() -> Path:
     """Where sessions live unless `--sessions-db` says otherwise (relative to the working folder)."""
     return Path("runs") / "sessions.sqlite"
-
-
-class SessionRow(BaseModel):
-    """One session as stored: what it was asked (config), which demonstrations, and where it stands."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-    id: int
-    created: str = Field(description="ISO 8601, UTC")
-    config: SessionConfig
-    state: SessionState
-    reason: str | None = Field(None, description="why it failed or stopped")
-    demo_ids: list[str]
-    teacher_mean: float | None = Field(None, description="the teacher's mean game time on the maze (s)")
-    games_done: int = Field(0, ge=0, description="game rows recorded")
-    request: Request | None = Field(None, description="what the runner is asked to do after its current game")
-    owner: str | None = Field(None, description='"host:pid" of the process running it')
-    heartbeat: float | None = Field(None, description="time.time() of the owner's last game")
-
-
-class GameRow(BaseModel):
-    """One practice game's result."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-    game: int = Field(ge=0, description="0-based")
-    time: float = Field(description="s, with penalties")
-    completed: bool
-    hole_falls: int = Field(ge=0)
-    resets: int = Field(ge=0)
-    primitives: int | None = Field(None, ge=0, description="primitives used (None for the direct learners)")
-    wall_s: float = Field(ge=0, description="wall-clock seconds the game took to play")
-
-
-class Checkpoint(NamedTuple):
-    games: int  # games finished when it was taken: the next game to play
-    arrays: dict[str, np.ndarray]
-    meta: dict
-
-
-class UnreadableSession(NamedTuple):
-    id: int
-    reason: str
-
-    def __str__(self) -> str:
-        return f"session {self.id} is unreadable: {self.reason}"
-
-
-class SessionListing(NamedTuple):
-    """`scan`'s answer: the sessions that load, and the ones that do not with why."""
-
-    rows: list[SessionRow]
-    unreadable: list[UnreadableSession]
 
 
 class _Unreadable(Exception):
@@ -157,8 +64,9 @@ class SessionStore:
                  max_blob_bytes: int = MAX_BLOB_BYTES, max_text_chars: int = MAX_TEXT_CHARS) -> None:
         self.path = Path(path)
         self.busy_seconds = busy_seconds
-        self.max_blob_bytes = max_blob_bytes
-        self.max_text_chars = max_text_chars
+        self.max_blob_bytes = int(max_blob_bytes)
+        self.max_text_chars = int(max_text_chars)  # written into SQL text: an int, nothing else
+        self._configs: dict[int, tuple[str, SessionConfig]] = {}
         self._check_path()
         try:
             self._db = sqlite3.connect(self.path, timeout=busy_seconds, isolation_level=None)
@@ -187,46 +95,22 @@ class SessionStore:
         # Nothing is changed in a file until it is known to be ours (or empty): not even its journal mode.
         self._db.execute("BEGIN")  # the version and the tables from one snapshot
         try:
-            version, tables = self._version(), self._tables()  # the first read: a non-SQLite file fails here
+            version, tables = read_schema(self._db)
         finally:
-            self._db.execute("COMMIT")
-        self._check_schema(version, tables)
+            if self._db.in_transaction:
+                self._db.execute("COMMIT")
+        check_schema(self.path, version, tables)
         self._db.execute("PRAGMA foreign_keys = ON")
         self._db.execute("PRAGMA journal_mode = WAL")  # persistent in the file; readers never wait for the writer
         if version == 0:
             with self._write():
-                version, tables = self._version(), self._tables()  # another process may have created it meanwhile
-                self._check_schema(version, tables)
+                version, tables = read_schema(self._db)  # another process may have created it meanwhile
+                check_schema(self.path, version, tables)
                 if version == 0:
-                    for statement in _SCHEMA.split(";"):
-                        if statement.strip():
-                            self._db.execute(statement)
-                    self._db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+                    create_schema(self._db)
         # An older schema (none yet: 1 is the first) would be migrated here, one version at a time,
         # each step in one BEGIN IMMEDIATE transaction (ALTER TABLE, or copy into new tables, then
         # PRAGMA user_version = step), so that a crash mid-way leaves a consistent older file.
-
-    def _check_schema(self, version: int, tables: set[str]) -> None:
-        """Refuse a file that is not (or not yet) a sessions database this labyrinth can use."""
-        if version > SCHEMA_VERSION:
-            raise SessionDatabaseError(
-                f"{self.path} was made by a newer labyrinth (schema {version} > {SCHEMA_VERSION}): "
-                "upgrade labyrinth, or give --sessions-db another file")
-        if version == 0 and tables:
-            raise SessionDatabaseError(
-                f"{self.path} is an SQLite database of something else (tables: {', '.join(sorted(tables)[:5])}), "
-                "not a labyrinth sessions database")
-        missing = _TABLES - tables
-        if version == SCHEMA_VERSION and missing:
-            raise SessionDatabaseError(
-                f"{self.path} is not a labyrinth sessions database: schema {version} without the table(s) "
-                f"{', '.join(sorted(missing))}")
-
-    def _version(self) -> int:
-        return int(self._db.execute("PRAGMA user_version").fetchone()[0])
-
-    def _tables(self) -> set[str]:
-        return {r[0] for r in self._db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
 
     # -- errors and transactions ------------------------------------------------------------
     def _error(self, exc: sqlite3.Error) -> SessionDatabaseError:
@@ -311,10 +195,7 @@ class SessionStore:
             raise _Unreadable(f"its config is {config_len} characters, over the limit of {self.max_text_chars}")
         if ids is None:
             raise _Unreadable(f"its demo_ids are {ids_len} characters, over the limit of {self.max_text_chars}")
-        try:
-            cfg = SessionConfig.model_validate_json(config)
-        except ValidationError as err:
-            raise _Unreadable(f"its config does not load ({validation_message(err)})") from None
+        cfg = self._config(sid, config)
         try:
             demo_ids = parse_json(ids)
         except ValueError as exc:
@@ -324,6 +205,19 @@ class SessionStore:
                               teacher_mean=teacher, games_done=done, request=request, owner=owner, heartbeat=beat)
         except ValidationError as err:
             raise _Unreadable(validation_message(err)) from None
+
+    def _config(self, sid: int, text: str) -> SessionConfig:
+        """The config stored as `text`, parsed once per store: a config never changes after `create`, and
+        the app lists every session twice a second (the text is compared, so a changed row is parsed again)."""
+        cached = self._configs.get(sid)
+        if cached is not None and cached[0] == text:
+            return cached[1]
+        try:
+            cfg = SessionConfig.model_validate_json(text)
+        except ValidationError as err:
+            raise _Unreadable(f"its config does not load ({validation_message(err)})") from None
+        self._configs[sid] = (text, cfg)
+        return cfg
 
     def get(self, sid: int) -> SessionRow:
         """The session `sid`; SessionDatabaseError if there is none or it does not load."""
@@ -487,16 +381,26 @@ class SessionStore:
                 raise self._missing(sid)
             return False
 
-    def set_state(self, sid: int, state: SessionState, reason: str | None = None) -> None:
-        """Set the state (and its reason, None clears it); leaving `running` clears the owner and any request."""
+    def set_state(self, sid: int, state: SessionState, reason: str | None = None, *,
+                  if_owner: str | None = None) -> bool:
+        """Set the state (and its reason, None clears it); leaving `running` clears the owner and any request.
+
+        With `if_owner`, only while the session is running under that owner (True if it was): a runner
+        ending its own session, or a process marking a dead owner's session failed, never overwrites
+        the state of a session another process has claimed since it looked."""
         if state not in SESSION_STATES:
             raise ValueError(f"unknown session state {state!r}")
+        guard = "" if if_owner is None else " AND state = 'running' AND owner = ?4"
+        args = (state, reason, sid) if if_owner is None else (state, reason, sid, if_owner)
         with self._guard(), self._write() as db:
             cur = db.execute(
                 "UPDATE sessions SET state = ?1, reason = ?2, owner = CASE WHEN ?1 = 'running' THEN owner END, "
-                "request = CASE WHEN ?1 = 'running' THEN request END WHERE id = ?3", (state, reason, sid))
-            if cur.rowcount != 1:
+                f"request = CASE WHEN ?1 = 'running' THEN request END WHERE id = ?3{guard}", args)
+            if cur.rowcount == 1:
+                return True
+            if not self._exists(db, sid):
                 raise self._missing(sid)
+            return False
 
     def request(self, sid: int, what: Request) -> SessionRow:
         """Ask a session to pause or stop. A running one is asked (its runner obeys after the current game;
