@@ -28,6 +28,7 @@ from ..sessions.config import LEARNERS, SessionConfig, session_config
 from ..sessions.runner import new_session, run_session
 from ..sessions.service import gone_owner, mark_orphans
 from ..sessions.store import GameRow, SessionRow, SessionStore, default_sessions_db
+from ..sim.maze import builtin_maze_names
 from .options import (
     MAZE_HELP,
     add_demos_dir,
@@ -42,7 +43,7 @@ from .options import (
 )
 
 RECENT_GAMES = 10  # `list`'s mean is over the last this many games
-INTERRUPTED_REASON = "interrupted: Ctrl-C"
+INTERRUPTED_REASON = "interrupted (Ctrl-C)"  # as the runner says it
 GAME_FIELDS = ("game", "time", "completed", "hole_falls", "resets", "primitives", "wall_s")
 
 DESCRIPTION = (
@@ -163,6 +164,13 @@ def _db_flag(db: Path) -> str:
     return "" if db == default_sessions_db() else f" --sessions-db {db}"
 
 
+def _absolute_maze(maze: str) -> str:
+    """A maze file as an absolute path: a server started in another folder resumes the session too."""
+    if maze in builtin_maze_names() or not Path(maze).is_file():
+        return maze  # a name, or a mistake that new_session will name
+    return str(Path(maze).resolve())
+
+
 def _mean(values: list[float]) -> float | None:
     return sum(values) / len(values) if values else None
 
@@ -211,7 +219,7 @@ def _run_here(store: SessionStore, sid: int, progress: bool) -> SessionRow:
     times = [g.time for g in store.games(sid)]
     with tqdm(total=row.config.games, initial=row.games_done, desc=f"session {sid}", unit="game",
               disable=not progress, file=sys.stderr, dynamic_ncols=True) as bar:
-        ctrl_c = _CtrlC(bar.write)
+        ctrl_c = _CtrlC(lambda text: bar.write(text, file=sys.stderr))  # tqdm.write defaults to stdout
 
         def on_game(game: GameRow) -> None:
             times[game.game:] = [game.time]  # a game played again after a resume replaces its old time
@@ -224,8 +232,8 @@ def _run_here(store: SessionStore, sid: int, progress: bool) -> SessionRow:
                 return run_session(store, sid, should_pause=ctrl_c.should_pause, on_game=on_game)
         except KeyboardInterrupt:
             now = store.get(sid)
-            if now.state in ("running", "failed"):  # the runner was stopped mid-game: the checkpoint stands
-                store.set_state(sid, "paused", INTERRUPTED_REASON)
+            if now.state == "running":  # interrupted before the runner could say so: the checkpoint stands
+                store.set_state(sid, "paused", INTERRUPTED_REASON, if_owner=now.owner)
             return store.get(sid)
         except LabyrinthError as exc:
             raise LabyrinthError(f"session {sid}: {one_line(exc)}") from None
@@ -249,9 +257,9 @@ def _report(row: SessionRow, db: Path) -> None:
 # -- the commands -------------------------------------------------------------------------------
 def run_start(args: argparse.Namespace) -> None:
     fields: dict[str, Any] = {
-        "maze": args.maze, "learner": args.learner, "q": args.q, "games": args.games, "seed": args.seed,
-        "checkpoint_every": args.checkpoint_every, "player": args.player,
-        "demos_dir": None if args.demos_dir is None else str(args.demos_dir),
+        "maze": _absolute_maze(args.maze), "learner": args.learner, "q": args.q, "games": args.games,
+        "seed": args.seed, "checkpoint_every": args.checkpoint_every, "player": args.player,
+        "demos_dir": None if args.demos_dir is None else str(args.demos_dir.resolve()),
     }
     fields.update({"demo_ids": args.demos} if isinstance(args.demos, list) else {"demos": args.demos})
     if args.max_seconds is not None:
