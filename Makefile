@@ -24,7 +24,8 @@ test: $(STAMP)
 # rewritten only when more than 1% of its pixels changed (the clock and the marble move every run).
 SCREENSHOT_TESTS := tests/app/test_browser.py::test_drag_tilts_the_board_and_the_ball_moves \
 	tests/app/test_segmentation.py::test_segmentation_view_in_the_browser \
-	tests/app/test_watch.py::test_watch_the_agent_in_the_browser
+	tests/app/test_watch.py::test_watch_the_agent_in_the_browser \
+	tests/app/test_practice_browser.py::test_compare_the_agent_against_the_baseline
 
 screenshots: $(STAMP)
 	LABYRINTH_SCREENSHOTS=$(CURDIR)/static/screenshots $(BIN)/python -m pytest $(SCREENSHOT_TESTS) $(ARGS)

@@ -26,10 +26,10 @@ if TYPE_CHECKING:
     from app.practice.feature import PracticeFeature
 
 INTRO = """\
-**Practice** lets an agent improve by playing: the agents that learned from observation
+**Practice**: an agent improves by playing, the one that learned from observation
 (*primitives*: the paper's reward, *primitives2*: the direct reward) or the direct Q-learner
-(from scratch, or first taught by the demonstrations). Sessions run on the server, beside every
-tab; closing this page does not stop them.
+(*direct-observed*: first taught by the demonstrations). Sessions run on the server for every
+tab: closing this page does not stop them.
 """
 RANDOM, CHOSEN = "k at random", "the ones ticked below"
 NO_SESSION = "(no sessions yet)"
@@ -138,15 +138,17 @@ class PracticePanel:
         self._compare_boxes: dict[int, Any] = {}
         self._overlay_labels: tuple[str, ...] | None = None
         gui.add_markdown(INTRO)
-        self.learner = gui.add_dropdown("Learner", get_args(LearnerName), initial_value="primitives")
-        self.q = gui.add_dropdown("Q representation", get_args(QName), initial_value="tables",
-                                  hint="how the primitive learners keep their Q values (the direct learners use tables)")
-        self.picker = DemoPicker(gui)
-        self.seed = gui.add_number("Seed", 0, min=0, max=2**31 - 1, step=1,
-                                   hint="seeds the pick of demonstrations and every practice game")
-        self.games = gui.add_number("Games", 300, min=1, max=100_000, step=1, hint="practice games to play")
-        self.start_button = gui.add_button("Start", icon="player-play", color="green")
-        self.start_button.on_click(lambda e: self._start())
+        self.form = gui.add_folder("New session", expand_by_default=True)
+        with self.form:
+            self.learner = gui.add_dropdown("Learner", get_args(LearnerName), initial_value="primitives")
+            self.q = gui.add_dropdown("Q representation", get_args(QName), initial_value="tables",
+                                      hint="how the primitive learners keep their Q values (the direct learners use tables)")
+            self.picker = DemoPicker(gui)
+            self.seed = gui.add_number("Seed", 0, min=0, max=2**31 - 1, step=1,
+                                       hint="seeds the pick of demonstrations and every practice game")
+            self.games = gui.add_number("Games", 300, min=1, max=100_000, step=1, hint="practice games to play")
+            self.start_button = gui.add_button("Start", icon="player-play", color="green")
+            self.start_button.on_click(lambda e: self._start())
         self.message = gui.add_markdown("", visible=False)
 
         self.session = gui.add_dropdown("Session", (NO_SESSION,), initial_value=NO_SESSION)

@@ -1,0 +1,229 @@
+"""The Practice tab in a real browser (Debian's chromium through playwright), on the spiral maze
+with 2 of its shipped demonstrations and sessions of 3–4 games:
+
+- a session started from the page gains points on its curve; the tab that started it closes and
+  another tab sees it go on to the end; a person playing meanwhile keeps a 60 Hz game (the frame
+  pacing with and without a running session is printed);
+- the server stops mid-session, a new server on the same database lists the session with its
+  games, and Resume takes it to the end;
+- "Against the baseline" starts the direct learner on the same demonstrations and seed, and
+  Compare overlays the two curves (the README's picture).
+"""
+
+from __future__ import annotations
+
+import shutil
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from labyrinth_core.sessions.store import SessionStore
+from tests.app.conftest import REPO, SMALL
+from tools.browser import (
+    browser,
+    chromium_path,
+    close_notices,
+    open_app,
+    save_screenshot,
+    screenshot_array,
+    text_input,
+    text_of,
+    wait_for,
+)
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(chromium_path() is None, reason="needs Debian's chromium (apt-get install chromium)"),
+]
+MAZE = "spiral"
+# Every WebSocket message the page receives, timed by the page (the server's pose updates among them).
+MESSAGE_CLOCK = """
+(() => {
+  const Base = window.WebSocket;
+  window.__messageTimes = [];
+  window.WebSocket = class extends Base {
+    constructor(...args) {
+      super(...args);
+      this.addEventListener("message", () => {
+        const times = window.__messageTimes;
+        times.push(performance.now());
+        if (times.length > 20000) times.splice(0, 10000);
+      });
+    }
+  };
+})();
+"""
+
+
+@pytest.fixture
+def demos(tmp_path) -> Path:
+    root = tmp_path / "spiral-demos"
+    (root / MAZE).mkdir(parents=True)
+    for i in range(3):
+        shutil.copy(REPO / "demos" / MAZE / f"teacher-0-00{i}.npz", root / MAZE)
+    return root
+
+
+def number_box(page: Any, label: str) -> Any:
+    """The visible number box labelled `label` (Watch has boxes of the same names in its hidden panel)."""
+    return text_input(page, label).locator("visible=true")
+
+
+def type_number(page: Any, label: str, value: int) -> None:
+    box = number_box(page, label)
+    box.fill(str(value))
+    box.press("Enter")
+
+
+def choose(page: Any, menu: str, option: str) -> None:
+    page.get_by_role("combobox", name=menu).click()
+    page.get_by_role("option", name=option, exact=True).click()
+
+
+def start_session(page: Any, tab: Any, learner: str, games: int, k: int = 2, seed: int = 0) -> int:
+    """Fill the Practice tab's form and press Start; returns the new session's id."""
+    page.get_by_role("tab", name="Practice").click()
+    before = {r.id for r in tab.sessions.rows()}
+    if tab.practice.panel.learner.value != learner:
+        choose(page, "Learner", learner)
+    type_number(page, "k (demonstrations)", k)
+    type_number(page, "Seed", seed)
+    type_number(page, "Games", games)
+    panel = tab.practice.panel
+    wait_for(lambda: panel.choice() == {"learner": learner, "q": "tables", "seed": seed, "games": games,
+                                        "demos": k, "demo_ids": None}, 5, "the form")
+    page.get_by_role("button", name="Start", exact=True).click()
+    new = wait_for(lambda: {r.id for r in tab.sessions.rows()} - before, 10, "the session to be queued")
+    (sid,) = new
+    wait_for(lambda: tab.practice.selected == sid, 5, "the session to open")
+    return sid
+
+
+def curve_points(tab: Any) -> int:
+    return len(tab.practice.panel.curve.data[0])
+
+
+def plot_picture(page: Any, index: int = 0) -> np.ndarray:
+    return screenshot_array(page.locator(".uplot").locator("visible=true").nth(index))
+
+
+def intervals_ms(tab: Any, page: Any, seconds: float) -> tuple[np.ndarray, np.ndarray]:
+    """Over the next `seconds`: the tab loop's frame intervals and the page's message intervals (ms)."""
+    t0 = time.perf_counter()
+    p0 = page.evaluate("performance.now()")
+    time.sleep(seconds)
+    frames = np.diff([t for t in list(tab.frame_starts) if t >= t0]) * 1000
+    seen = page.evaluate(f"window.__messageTimes.filter(t => t >= {p0})")
+    return frames, np.diff(seen)
+
+
+def pacing(frames: np.ndarray, messages: np.ndarray) -> str:
+    return (f"tab loop: median {np.median(frames):.1f} ms, 95th percentile {np.percentile(frames, 95):.1f} ms, "
+            f"max {frames.max():.1f} ms over {len(frames)} frames; page receives a message every "
+            f"{np.median(messages):.1f} ms (median), 95th percentile {np.percentile(messages, 95):.1f} ms")
+
+
+def roll(page: Any, tab: Any, tilt_degrees: float) -> None:
+    """Start a game on the Play tab with the board tilted, so that the ball rolls and poses stream."""
+    page.get_by_role("tab", name="Play").click()
+    page.get_by_role("button", name="Reset").click()
+    wait_for(lambda: tab.play.session.snapshot().steps == 0, 5, "a fresh game")
+    box = text_input(page, "Tilt x (°)")
+    box.fill(f"{tilt_degrees:g}")
+    box.press("Enter")
+    wait_for(lambda: tab.play.session.snapshot().steps > 10, 5, "the game to run")
+
+
+# --- acceptance -------------------------------------------------------------------------------
+def test_a_session_grows_its_curve_outlives_its_tab_and_leaves_play_smooth(make_app, demos, capsys):
+    app = make_app(maze=MAZE, demos_dir=demos)
+    with browser(*SMALL) as ctx:
+        ctx.add_init_script(MESSAGE_CLOCK)
+        player, play_tab = open_app(ctx, app)
+        starter, tab = open_app(ctx, app)
+        roll(player, play_tab, 0.6)
+        idle = intervals_ms(play_tab, player, 2.5)
+        sid = start_session(starter, tab, "direct", games=3)  # direct games take ~2 s each here
+        empty = plot_picture(starter)
+        assert curve_points(tab) == 0
+        wait_for(lambda: tab.sessions.row(sid).state == "running", 20, "a worker to take the session")
+        roll(player, play_tab, -0.6)
+        busy = intervals_ms(play_tab, player, 2.5)
+        assert tab.sessions.row(sid).state == "running"  # it ran all along
+        wait_for(lambda: curve_points(tab) >= 1, 20, "the curve's first point")
+        wait_for(lambda: "running: game 2 of 3" in text_of(starter) or "running: game 3 of 3" in text_of(starter),
+                 5, "the status line")
+        time.sleep(0.5)
+        assert np.abs(plot_picture(starter) - empty).sum(axis=2).astype(bool).sum() > 50  # the point is drawn
+        with capsys.disabled():
+            print(f"\nframe pacing, Play at 60 Hz ({SMALL[0]}x{SMALL[1]} headless chromium):"
+                  f"\n  no session running:  {pacing(*idle)}\n  a session running:   {pacing(*busy)}")
+        for frames, _ in (idle, busy):
+            assert np.median(frames) < 25
+        # the starting tab closes: the session is the server's and goes on
+        client_id = tab.client.client_id
+        starter.close()
+        wait_for(lambda: client_id not in app.tabs and not tab.alive, 5, "the starting tab to go")
+        assert tab.sessions.row(sid).state in ("running", "queued")
+        player.get_by_role("tab", name="Practice").click()
+        wait_for(lambda: play_tab.practice.selected == sid, 5, "the other tab to open the session")
+        assert tab.practice.selected == sid
+        wait_for(lambda: "done: 3 of 3 games" in text_of(player), 40, "the session to finish in the other tab")
+        assert len(play_tab.practice.panel.curve.data[0]) == 3
+        assert [g.game for g in SessionStore(app.sessions.db_path).games(sid)] == [0, 1, 2]
+
+
+def test_a_session_stopped_with_its_server_resumes_on_the_next_one(make_app, demos, folders):
+    first = make_app(maze=MAZE, demos_dir=demos)
+    with browser(*SMALL) as ctx:
+        page, tab = open_app(ctx, first)
+        sid = start_session(page, tab, "direct", games=4)
+        wait_for(lambda: first.sessions.row(sid).games_done >= 1, 40, "a finished game")
+        first.stop()  # mid-session: it pauses (after its game, or interrupted)
+        page.close()
+        row = SessionStore(folders["sessions"]).get(sid)
+        assert row.state == "paused" and 1 <= row.games_done < 4, row
+        second = make_app(maze=MAZE, demos_dir=demos)
+        page, tab = open_app(ctx, second)
+        page.get_by_role("tab", name="Practice").click()
+        wait_for(lambda: tab.practice.selected == sid, 5, "the session to be listed")
+        text = text_of(page)
+        assert f"paused after {row.games_done} of 4 games" in text and "#1 · direct · spiral · seed 0" in text
+        assert curve_points(tab) == row.games_done  # its games came with it
+        page.get_by_role("button", name="Resume", exact=True).click()
+        wait_for(lambda: "done: 4 of 4 games" in text_of(page), 60, "the session to finish")
+        assert curve_points(tab) == 4
+        assert [g.game for g in SessionStore(folders["sessions"]).games(sid)] == [0, 1, 2, 3]
+
+
+def test_compare_the_agent_against_the_baseline(make_app, demos, screenshots):
+    app = make_app(maze=MAZE, demos_dir=demos, mazes_dir=None)
+    with browser(1280, 800) as ctx:
+        page, tab = open_app(ctx, app)
+        agent = start_session(page, tab, "primitives", games=4, seed=3)
+        wait_for(lambda: tab.sessions.row(agent).state == "done", 40, "the agent's session")
+        page.get_by_role("button", name="Against the baseline").click()
+        base = wait_for(lambda: tab.practice.selected if tab.practice.selected != agent else None, 10,
+                        "the baseline session")
+        a, b = tab.sessions.row(agent), tab.sessions.row(base)
+        assert b.config.learner == "direct" and b.demo_ids == a.demo_ids and b.config.seed == 3
+        page.get_by_text("Compare", exact=True).click()
+        for sid in (agent, base):
+            page.get_by_role("checkbox", name=f"#{sid} ·", exact=False).check()
+        wait_for(lambda: len(tab.practice.panel.overlay.series) == 3, 5, "two sessions overlaid")
+        wait_for(lambda: tab.sessions.row(base).state == "done", 40, "the baseline's session")
+        wait_for(lambda: not np.isnan(tab.practice.panel.overlay.data[2]).any(), 5, "the baseline's whole curve")
+        x, ya, yb = tab.practice.panel.overlay.data
+        assert list(x) == [1, 2, 3, 4] and np.all(np.isfinite(ya))
+        # the agent's session on the board and its curve, with the comparison below (README picture)
+        choose(page, "Session", next(o for o in tab.practice.panel.session.options if o.startswith(f"#{agent} ")))
+        wait_for(lambda: tab.practice.selected == agent and tab.practice_board.active, 10, "the agent's last game")
+        assert tab.board_holder() is tab.practice_board
+        page.get_by_text("New session", exact=True).click()  # folded: the curve in view
+        close_notices(page)
+        time.sleep(1.5)
+        page.mouse.move(1050, 35)
+        save_screenshot(page, screenshots / "practice.png")
