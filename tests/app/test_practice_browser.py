@@ -12,6 +12,7 @@ with 2 of its shipped demonstrations and sessions of 3–4 games:
 
 from __future__ import annotations
 
+import os
 import shutil
 import time
 from pathlib import Path
@@ -39,25 +40,6 @@ pytestmark = [
     pytest.mark.skipif(chromium_path() is None, reason="needs Debian's chromium (apt-get install chromium)"),
 ]
 MAZE = "spiral"
-# Every WebSocket message the page receives, timed by the page (the server's pose updates among them).
-MESSAGE_CLOCK = """
-(() => {
-  const Base = window.WebSocket;
-  window.__messageTimes = [];
-  window.WebSocket = class extends Base {
-    constructor(...args) {
-      super(...args);
-      this.addEventListener("message", () => {
-        const times = window.__messageTimes;
-        times.push(performance.now());
-        if (times.length > 20000) times.splice(0, 10000);
-      });
-    }
-  };
-})();
-"""
-
-
 @pytest.fixture
 def demos(tmp_path) -> Path:
     root = tmp_path / "spiral-demos"
@@ -110,20 +92,17 @@ def plot_picture(page: Any, index: int = 0) -> np.ndarray:
     return screenshot_array(page.locator(".uplot").locator("visible=true").nth(index))
 
 
-def intervals_ms(tab: Any, page: Any, seconds: float) -> tuple[np.ndarray, np.ndarray]:
-    """Over the next `seconds`: the tab loop's frame intervals and the page's message intervals (ms)."""
-    t0 = time.perf_counter()
-    p0 = page.evaluate("performance.now()")
+def pacing(tab: Any, seconds: float) -> tuple[np.ndarray, float]:
+    """Over the next `seconds`: the tab loop's frame intervals (ms) and the Play game's steps per second."""
+    t0, s0 = time.perf_counter(), tab.play.session.snapshot().steps
     time.sleep(seconds)
-    frames = np.diff([t for t in list(tab.frame_starts) if t >= t0]) * 1000
-    seen = page.evaluate(f"window.__messageTimes.filter(t => t >= {p0})")
-    return frames, np.diff(seen)
+    elapsed, steps = time.perf_counter() - t0, tab.play.session.snapshot().steps - s0
+    return np.diff([t for t in list(tab.frame_starts) if t >= t0]) * 1000, steps / elapsed
 
 
-def pacing(frames: np.ndarray, messages: np.ndarray) -> str:
-    return (f"tab loop: median {np.median(frames):.1f} ms, 95th percentile {np.percentile(frames, 95):.1f} ms, "
-            f"max {frames.max():.1f} ms over {len(frames)} frames; page receives a message every "
-            f"{np.median(messages):.1f} ms (median), 95th percentile {np.percentile(messages, 95):.1f} ms")
+def pacing_text(frames: np.ndarray, steps_per_s: float) -> str:
+    return (f"frame interval median {np.median(frames):.1f} ms, 95th percentile {np.percentile(frames, 95):.1f} ms, "
+            f"max {frames.max():.1f} ms ({len(frames)} frames); the game steps {steps_per_s:.1f} times a second")
 
 
 def roll(page: Any, tab: Any, tilt_degrees: float) -> None:
@@ -141,17 +120,16 @@ def roll(page: Any, tab: Any, tilt_degrees: float) -> None:
 def test_a_session_grows_its_curve_outlives_its_tab_and_leaves_play_smooth(make_app, demos, capsys):
     app = make_app(maze=MAZE, demos_dir=demos)
     with browser(*SMALL) as ctx:
-        ctx.add_init_script(MESSAGE_CLOCK)
         player, play_tab = open_app(ctx, app)
         starter, tab = open_app(ctx, app)
         roll(player, play_tab, 0.6)
-        idle = intervals_ms(play_tab, player, 2.5)
+        idle = pacing(play_tab, 2.5)
         sid = start_session(starter, tab, "direct", games=3)  # direct games take ~2 s each here
         empty = plot_picture(starter)
         assert curve_points(tab) == 0
         wait_for(lambda: tab.sessions.row(sid).state == "running", 20, "a worker to take the session")
         roll(player, play_tab, -0.6)
-        busy = intervals_ms(play_tab, player, 2.5)
+        busy = pacing(play_tab, 2.5)
         assert tab.sessions.row(sid).state == "running"  # it ran all along
         wait_for(lambda: curve_points(tab) >= 1, 20, "the curve's first point")
         wait_for(lambda: "running: game 2 of 3" in text_of(starter) or "running: game 3 of 3" in text_of(starter),
@@ -159,10 +137,10 @@ def test_a_session_grows_its_curve_outlives_its_tab_and_leaves_play_smooth(make_
         time.sleep(0.5)
         assert np.abs(plot_picture(starter) - empty).sum(axis=2).astype(bool).sum() > 50  # the point is drawn
         with capsys.disabled():
-            print(f"\nframe pacing, Play at 60 Hz ({SMALL[0]}x{SMALL[1]} headless chromium):"
-                  f"\n  no session running:  {pacing(*idle)}\n  a session running:   {pacing(*busy)}")
-        for frames, _ in (idle, busy):
-            assert np.median(frames) < 25
+            print(f"\nPlay's 60 Hz loop, {SMALL[0]}x{SMALL[1]} headless chromium, {os.cpu_count()} cores:"
+                  f"\n  no session running: {pacing_text(*idle)}\n  a session running:  {pacing_text(*busy)}")
+        for frames, steps_per_s in (idle, busy):
+            assert np.median(frames) < 25 and steps_per_s > 40  # loose: a loaded machine must not fail it
         # the starting tab closes: the session is the server's and goes on
         client_id = tab.client.client_id
         starter.close()
