@@ -175,8 +175,9 @@ def watch_text(watched: WatchRun, fr: AgentFrame) -> str:
     if p is None:
         source = f"learned from {learned}: {len(run.agent.memory)} experiences in memory"
     else:
-        source = (f"practised in session {p.row.id}, {escape_markdown(learner_text(p.row))}: {p.games} practice "
-                  f"game{'s' * (p.games != 1)} at its newest checkpoint")
+        at = (f"{p.games} practice game{'s' * (p.games != 1)} at its newest checkpoint" if p.games
+              else "no checkpoint yet, so the player as practice starts")
+        source = f"practised in session {p.row.id}, {escape_markdown(learner_text(p.row))}: {at}"
         if p.is_primitive:
             source += f"; observed {learned}: {len(run.agent.memory)} experiences in memory"
     return (

@@ -69,6 +69,9 @@ def test_a_primitive_sessions_player_is_its_agent_at_the_newest_checkpoint(store
     # before any checkpoint a session's player is the agent it starts from
     early = load_practised(store, sessions.waiting, maze)
     assert early.games == 0 and early.is_primitive and early.player.practice.updates == 0
+    first = WatchRun.play_practised(maze, early)
+    text = watch_text(first, first.frame())
+    assert f"practised in session {sessions.waiting}, primitives (tables): no checkpoint yet" in text
 
 
 def test_a_direct_sessions_player_plays_greedily_without_primitives(store, sessions, maze):
