@@ -9,10 +9,12 @@ agent learned that board's walls and holes, not this one's.
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 import numpy as np
 
+from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.learning.agent import PrimitiveAgent
 from labyrinth_core.learning.build import LearningError
 from labyrinth_core.learning.live import AgentFrame, AgentRun
@@ -35,9 +37,22 @@ def session_label(row: SessionRow) -> str:
     return f"session {row.id} · {learner_text(row)} · {row.state}"
 
 
+@functools.lru_cache(maxsize=64)
+def maze_geometry(spec: str) -> str | None:
+    """The geometry hash of a session's maze (a built-in name or a file), None if it does not load.
+    Kept: the sessions are listed again at every change (a maze file edited since is still checked
+    for real when its session is watched)."""
+    try:
+        return load_maze(spec).geometry_hash()
+    except (LabyrinthError, OSError):
+        return None
+
+
 def sessions_on(rows: list[SessionRow], maze_label: str, maze: Maze) -> list[SessionRow]:
-    """The sessions practised on the tab's maze (named as the tab names it, or by the maze's own name)."""
-    return [r for r in rows if r.config.maze in (maze_label, maze.name)]
+    """The sessions practised on the tab's maze: named as the tab names it, or by the maze's own
+    name, or (a maze file, stored by its absolute path) one with the same walls and holes."""
+    here = maze.geometry_hash()
+    return [r for r in rows if r.config.maze in (maze_label, maze.name) or maze_geometry(r.config.maze) == here]
 
 
 class Practised(NamedTuple):

@@ -45,7 +45,11 @@ def test_only_the_sessions_on_the_tabs_maze_are_offered(store, sessions, maze):
     on = sessions_on(rows, MAZE, maze)
     assert [r.id for r in on] == [sessions.primitive, sessions.direct, sessions.waiting]
     assert [r.id for r in sessions_on(rows, "brio-medium", load_maze("brio-medium"))] == [sessions.elsewhere]
-    assert sessions_on(rows, "some/file.json", maze) == on  # a maze from a file: matched by its own name
+    assert sessions_on(rows, "some/file.json", maze) == on  # a maze from a file: matched by its own name ...
+    renamed = maze.model_copy(update={"name": "my-copy"})
+    assert sessions_on(rows, "/abs/my-copy.json", renamed) == on  # ... or by its walls and holes
+    gone = rows[0].model_copy(update={"config": rows[0].config.model_copy(update={"maze": "/no/such/maze.json"})})
+    assert sessions_on([gone], MAZE, maze) == []  # a maze file that is gone: not offered
     labels = [session_label(r) for r in on]
     assert labels == [f"session {sessions.primitive} · primitives (tables) · done",
                       f"session {sessions.direct} · direct · done", f"session {sessions.waiting} · primitives (tables) · queued"]
