@@ -69,7 +69,7 @@ def curve_series() -> tuple[dict[str, Any], ...]:
     """The uPlot series of `SessionCurve.data`: times as dots, the average and the teacher as lines."""
     return (
         {"label": "game"},
-        {"label": "time (s)", "stroke": "#9aa5b1", "width": 0, "points": {"show": True, "size": 5}},
+        {"label": "game time (s)", "stroke": "#495057", "width": 0, "points": {"show": True, "size": 6}},
         {"label": f"average of {RUNNING_WINDOW}", "stroke": PALETTE[0], "width": 2},
         {"label": "hole falls", "scale": "falls", "stroke": "#e8590c", "width": 1, "points": {"show": True, "size": 3}},
         {"label": "teacher", "stroke": "#2b8a3e", "width": 1.5, "dash": (6.0, 4.0)},
@@ -79,12 +79,14 @@ def curve_series() -> tuple[dict[str, Any], ...]:
 def curve_axes() -> tuple[dict[str, Any], ...]:
     return (
         {"label": "game"},
-        {"label": "time with penalties (s)"},
+        {"label": "time (s)"},
         {"scale": "falls", "side": 1, "label": "falls", "grid": {"show": False}},
     )
 
 
-CURVE_SCALES: dict[str, Any] = {"x": {"time": False}, "falls": {"auto": True}}
+# The falls axis starts at 0 and shows at least 0..3 (uPlot's own range for all-zero data is 0..100).
+CURVE_SCALES: dict[str, Any] = {"x": {"time": False}, "falls": {"range": {
+    "min": {"pad": 0, "soft": 0, "mode": 1}, "max": {"pad": 0.1, "soft": 3, "mode": 1}}}}
 
 
 def overlay(curves: Sequence[SessionCurve]) -> tuple[np.ndarray, ...]:

@@ -8,6 +8,7 @@ the database (maze paths, failure reasons) is escaped before it reaches markdown
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, get_args
@@ -130,13 +131,49 @@ class DemoPicker:
             self._ticked.discard(game_id)
 
 
+class LivePlot:
+    """A uPlot in `folder` whose data grows. viser 1.1.1's page never draws the data of a plot that
+    was made with none (its scales stay empty), so the plot is made again, in its place, whenever
+    it goes from no points to some, or its series change."""
+
+    def __init__(self, gui: Any, folder: Any, series: Sequence[dict[str, Any]], **options: Any) -> None:
+        self.gui, self.folder, self.options = gui, folder, options
+        self.series = tuple(series)
+        self.handle: Any = None
+        self._empty = True
+        self.show(tuple(np.zeros(0) for _ in self.series))
+
+    @property
+    def data(self) -> tuple[np.ndarray, ...]:
+        return self.handle.data
+
+    @property
+    def visible(self) -> bool:
+        return self.handle.visible
+
+    def show(self, data: tuple[np.ndarray, ...], series: Sequence[dict[str, Any]] | None = None,
+             visible: bool = True) -> None:
+        series = self.series if series is None else tuple(series)
+        empty = len(data[0]) == 0
+        if self.handle is not None and series == self.series and (empty or not self._empty):
+            self.handle.data = data
+            self.handle.visible = visible
+        else:
+            order = None if self.handle is None else self.handle.order
+            if self.handle is not None:
+                self.handle.remove()
+            # (made first in the caller's container, which is `folder`; made again from any thread inside it)
+            with self.folder if self.handle is not None else contextlib.nullcontext():
+                self.handle = self.gui.add_uplot(data, series, order=order, visible=visible, **self.options)
+        self.series, self._empty = series, empty
+
+
 class PracticePanel:
     def __init__(self, gui: Any, feature: PracticeFeature) -> None:
         self.gui = gui
         self.feature = feature
         self._session_ids: dict[str, int] = {}  # menu label -> session id
         self._compare_boxes: dict[int, Any] = {}
-        self._overlay_labels: tuple[str, ...] | None = None
         gui.add_markdown(INTRO)
         self.form = gui.add_folder("New session", expand_by_default=True)
         with self.form:
@@ -151,23 +188,25 @@ class PracticePanel:
             self.start_button.on_click(lambda e: self._start())
         self.message = gui.add_markdown("", visible=False)
 
-        self.session = gui.add_dropdown("Session", (NO_SESSION,), initial_value=NO_SESSION)
-        self.session.on_update(from_user(lambda e: self._pick_session()))
-        self.status = gui.add_markdown("")
-        empty = tuple(np.zeros(0) for _ in curve_series())
-        self.curve = gui.add_uplot(empty, curve_series(), scales=CURVE_SCALES, axes=curve_axes(),
-                                   title="learning curve", aspect=1.6)
-        self.pause_button = gui.add_button("Pause", icon="player-pause", disabled=True)
-        self.pause_button.on_click(lambda e: feature.pause())
-        self.resume_button = gui.add_button("Resume", icon="player-play", disabled=True)
-        self.resume_button.on_click(lambda e: feature.resume())
-        self.stop_button = gui.add_button("Stop", icon="player-stop", color="red", disabled=True)
-        self.stop_button.on_click(lambda e: feature.stop())
-        self.baseline_button = gui.add_button("Against the baseline", icon="scale", disabled=True,
-                                              hint="start a direct Q-learning session on the same maze, "
-                                              "demonstrations and seed as this one")
-        self.baseline_button.on_click(lambda e: feature.against_baseline())
-        self.board_note = gui.add_markdown("", visible=False)
+        self.opened = gui.add_folder("Session", expand_by_default=True)
+        with self.opened:
+            self.session = gui.add_dropdown("Open", (NO_SESSION,), initial_value=NO_SESSION,
+                                            hint="every session of the server, newest first")
+            self.session.on_update(from_user(lambda e: self._pick_session()))
+            self.status = gui.add_markdown("")
+            self.curve = LivePlot(gui, self.opened, curve_series(), scales=CURVE_SCALES, axes=curve_axes(),
+                                  title="learning curve", aspect=1.4)
+            self.pause_button = gui.add_button("Pause", icon="player-pause", disabled=True)
+            self.pause_button.on_click(lambda e: feature.pause())
+            self.resume_button = gui.add_button("Resume", icon="player-play", disabled=True)
+            self.resume_button.on_click(lambda e: feature.resume())
+            self.stop_button = gui.add_button("Stop", icon="player-stop", color="red", disabled=True)
+            self.stop_button.on_click(lambda e: feature.stop())
+            self.baseline_button = gui.add_button("Against the baseline", icon="scale", disabled=True,
+                                                  hint="start a direct Q-learning session on the same maze, "
+                                                  "demonstrations and seed as this one")
+            self.baseline_button.on_click(lambda e: feature.against_baseline())
+            self.board_note = gui.add_markdown("", visible=False)
 
         with gui.add_folder("Sessions", expand_by_default=True):
             self.listing = gui.add_markdown(session_list([]))
@@ -177,7 +216,10 @@ class PracticePanel:
             self.compare_picker = gui.add_folder("Sessions to overlay", expand_by_default=True)
             with self.compare_picker:
                 self.compare_none = gui.add_markdown("No sessions yet.")
-            self.overlay = self._add_overlay((), (np.zeros(0), np.zeros(0)), order=None)
+            self.overlay = LivePlot(gui, self.compare, overlay_series(("",)), scales={"x": {"time": False}},
+                                    axes=({"label": "game"}, {"label": "running average (s)"}),
+                                    title="running averages", aspect=1.4)
+            self.overlay.show((np.zeros(0), np.zeros(0)), visible=False)
 
     # --- from the widgets ---------------------------------------------------------------
     def _start(self) -> None:
@@ -254,23 +296,11 @@ class PracticePanel:
         self.baseline_button.disabled = row is None
 
     def show_curve(self, data: tuple[np.ndarray, ...]) -> None:
-        self.curve.data = data
+        self.curve.show(data)
 
     def show_overlay(self, labels: Sequence[str], data: tuple[np.ndarray, ...]) -> None:
-        """The running averages of the ticked sessions (the plot is rebuilt when its series change)."""
-        labels = tuple(labels)
-        if labels != self._overlay_labels:
-            order = self.overlay.order
-            self.overlay.remove()
-            with self.compare:
-                self.overlay = self._add_overlay(labels, data, order)
-        else:
-            self.overlay.data = data
-
-    def _add_overlay(self, labels: tuple[str, ...], data: tuple[np.ndarray, ...], order: float | None) -> Any:
-        self._overlay_labels = labels
-        if not labels:  # uPlot needs a y series: an empty one stands in
-            labels, data = ("",), (np.zeros(0), np.zeros(0))
-        return self.gui.add_uplot(data, overlay_series(labels), scales={"x": {"time": False}},
-                                  axes=({"label": "game"}, {"label": "running average (s)"}),
-                                  title="running averages", aspect=1.6, order=order, visible=bool(self._overlay_labels))
+        """The running averages of the ticked sessions (hidden when none is ticked)."""
+        if labels:
+            self.overlay.show(data, overlay_series(labels))
+        else:  # uPlot needs a y series: an empty one stands in
+            self.overlay.show((np.zeros(0), np.zeros(0)), overlay_series(("",)), visible=False)

@@ -197,11 +197,15 @@ def test_compare_the_agent_against_the_baseline(make_app, demos, screenshots):
         x, ya, yb = tab.practice.panel.overlay.data
         assert list(x) == [1, 2, 3, 4] and np.all(np.isfinite(ya))
         # the agent's session on the board and its curve, with the comparison below (README picture)
-        choose(page, "Session", next(o for o in tab.practice.panel.session.options if o.startswith(f"#{agent} ")))
+        choose(page, "Open", next(o for o in tab.practice.panel.session.options if o.startswith(f"#{agent} ")))
         wait_for(lambda: tab.practice.selected == agent and tab.practice_board.active, 10, "the agent's last game")
         assert tab.board_holder() is tab.practice_board
         page.get_by_text("New session", exact=True).click()  # folded: the curve in view
-        close_notices(page)
-        time.sleep(1.5)
+        page.mouse.move(1070, 300)
+        page.mouse.wheel(0, -3000)  # the panel from its top: the tabs, then the session
+        time.sleep(1.0)
+        wait_for(lambda: close_notices(page) or not page.locator(".mantine-Notification-closeButton").count(), 5,
+                 "the notices to close")
         page.mouse.move(1050, 35)
+        time.sleep(1.0)
         save_screenshot(page, screenshots / "practice.png")
