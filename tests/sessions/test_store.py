@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import io
 import logging
+import os
 import sqlite3
+import subprocess
+import sys
 import threading
 import time
 from datetime import datetime, timezone
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,6 +28,7 @@ from labyrinth_core.sessions.store import (
 
 CONFIG = SessionConfig(maze="brio-easy", games=4, demos=2, seed=7, checkpoint_every=2)
 IDS = ["teacher-0003", "teacher-0011"]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def game(i: int, t: float = 30.0, **kw) -> GameRow:
@@ -51,6 +56,13 @@ def test_a_new_file_is_wal_with_the_schema_version_and_its_folders(db):
     raw = sqlite3.connect(db)
     assert raw.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
     assert raw.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
+
+
+def test_each_connection_enforces_foreign_keys_and_waits_five_seconds_for_a_writer(store):
+    assert store._db.execute("PRAGMA foreign_keys").fetchone()[0] == 1
+    assert store._db.execute("PRAGMA busy_timeout").fetchone()[0] == 5000
+    with pytest.raises(sqlite3.IntegrityError):  # a game of no session cannot exist, even written by hand
+        store._db.execute("INSERT INTO games VALUES (99, 0, 1.0, 1, 0, 0, NULL, 0.1)")
 
 
 def test_create_then_get_loads_back_exactly(store):
@@ -117,6 +129,7 @@ def test_last_game_is_the_newest_trajectory(store):
     store.record_game(sid, game(1))  # no trajectory: the last one stays
     index, arrays = store.last_game(sid)
     assert index == 0 and arrays.keys() == first.keys()
+    assert all(arrays[k].dtype == np.float32 and np.array_equal(arrays[k], first[k]) for k in first)
     second = {"t": np.arange(3, dtype=np.float32)}
     store.record_game(sid, game(2), second)
     index, arrays = store.last_game(sid)
@@ -231,6 +244,18 @@ def test_a_bad_row_is_named_and_the_rest_listed(store, db, caplog):
     with caplog.at_level(logging.WARNING):
         assert [r.id for r in store.list()] == [a]
     assert f"session {b} is unreadable" in caplog.text and f"session {c} is unreadable" in caplog.text
+
+
+def test_a_config_changed_in_the_file_is_read_again(store, db):
+    sid = store.create(CONFIG, IDS, None)
+    assert store.scan().rows[0].config == CONFIG  # parsed once, then kept
+    other = SessionConfig(learner="direct", demo_ids=["z"])
+    with sqlite3.connect(db) as raw:
+        raw.execute("UPDATE sessions SET config = ?", (other.model_dump_json(),))
+    assert store.get(sid).config == other
+    with sqlite3.connect(db) as raw:
+        raw.execute("UPDATE sessions SET config = '{}x'")
+    assert [u.id for u in store.scan().unreadable] == [sid]
 
 
 def test_an_oversized_config_is_not_read(db):
@@ -421,3 +446,40 @@ def test_a_second_store_sees_the_first_ones_writes(db):
         assert a.claim(sid, "h:1") and not b.claim(sid, "h:2")
         b.request(sid, "pause")
         assert a.requested(sid) == "pause"
+
+
+CLAIMER = """
+import sys
+from labyrinth_core.sessions.store import SessionStore
+db, me, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
+with SessionStore(db) as store:
+    print("ready", flush=True)
+    sys.stdin.readline()  # go: both claim at once
+    print(" ".join(str(sid) for sid in range(n, 0, -1) if store.claim(sid, me)), flush=True)  # from the other end
+"""
+
+
+def test_two_processes_claiming_the_same_sessions_never_both_win(db):
+    n = 60
+    with SessionStore(db) as store:
+        for _ in range(n):
+            store.create(CONFIG, IDS, None)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    child = subprocess.Popen([sys.executable, "-c", CLAIMER, str(db), "proc:child", str(n)], stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        assert child.stdout.readline().strip() == "ready", child.stderr.read()
+        with SessionStore(db) as mine:
+            child.stdin.write("go\n")
+            child.stdin.flush()
+            ours = {sid for sid in range(1, n + 1) if mine.claim(sid, "proc:parent")}
+        out, err = child.communicate(timeout=60)
+        assert child.returncode == 0, err
+    finally:
+        if child.poll() is None:
+            child.kill()
+    theirs = {int(x) for x in out.split()}
+    assert ours.isdisjoint(theirs) and ours | theirs == set(range(1, n + 1))
+    with SessionStore(db) as store:
+        owners = {r.id: r.owner for r in store.list()}
+    assert all(owners[sid] == ("proc:parent" if sid in ours else "proc:child") for sid in owners)
