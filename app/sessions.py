@@ -14,6 +14,7 @@ import threading
 from collections.abc import Callable
 from pathlib import Path
 
+from labyrinth_core.errors import one_line
 from labyrinth_core.sessions.service import PracticeService, gone_owner
 from labyrinth_core.sessions.store import GameRow, SessionRow, SessionStore, UnreadableSession
 
@@ -132,10 +133,10 @@ class SessionHub:
                 try:
                     self.poll()
                     self.error = None
-                except Exception as exc:  # a locked or vanished file: say so, keep the last list, try again
+                except Exception as exc:  # noqa: BLE001 - a locked or vanished file: say so, keep the list, try again
                     if self.error is None:
                         log.warning("reading the session database failed: %s", exc)
-                    self.error = f"{type(exc).__name__}: {exc}"
+                    self.error = f"{type(exc).__name__}: {one_line(exc)}"
         finally:
             store = getattr(self._local, "store", None)
             if store is not None:

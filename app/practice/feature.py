@@ -12,8 +12,8 @@ from __future__ import annotations
 import threading
 from typing import TYPE_CHECKING, Any
 
-from app.practice.curve import SessionCurve, overlay
 from app.play.session import Phase
+from app.practice.curve import SessionCurve, overlay
 from app.practice.panel import PracticePanel, session_label, status_text
 from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.errors import LabyrinthError

@@ -21,10 +21,10 @@ from typing import Any
 import numpy as np
 import pytest
 
+from app.practice.panel import session_label
 from labyrinth_core.sessions.store import SessionStore
 from tests.app.conftest import REPO, SMALL
 from tools.browser import (
-    browser,
     chromium_path,
     close_notices,
     open_app,
@@ -47,6 +47,12 @@ def demos(tmp_path) -> Path:
     for i in range(3):
         shutil.copy(REPO / "demos" / MAZE / f"teacher-0-00{i}.npz", root / MAZE)
     return root
+
+
+def open_page(ctx: Any, pages: Any, app: Any, size: tuple[int, int] | None = None) -> tuple[Any, Any]:
+    """A page of the app (closed after the test) and its tab; a loaded machine may take long to show the panel."""
+    page, tab = open_app(ctx, app, size, timeout=60.0)
+    return pages(page), tab
 
 
 def number_box(page: Any, label: str) -> Any:
@@ -117,95 +123,97 @@ def roll(page: Any, tab: Any, tilt_degrees: float) -> None:
 
 
 # --- acceptance -------------------------------------------------------------------------------
-def test_a_session_grows_its_curve_outlives_its_tab_and_leaves_play_smooth(make_app, demos, capsys):
+def test_a_session_grows_its_curve_outlives_its_tab_and_leaves_play_smooth(ctx, pages, make_app, demos, capsys):
     app = make_app(maze=MAZE, demos_dir=demos)
-    with browser(*SMALL) as ctx:
-        player, play_tab = open_app(ctx, app)
-        starter, tab = open_app(ctx, app)
-        roll(player, play_tab, 0.6)
-        idle = pacing(play_tab, 2.5)
-        sid = start_session(starter, tab, "direct", games=3)  # direct games take ~2 s each here
-        empty = plot_picture(starter)
-        assert curve_points(tab) == 0
-        wait_for(lambda: tab.sessions.row(sid).state == "running", 20, "a worker to take the session")
-        roll(player, play_tab, -0.6)
-        busy = pacing(play_tab, 2.5)
-        assert tab.sessions.row(sid).state == "running"  # it ran all along
-        wait_for(lambda: curve_points(tab) >= 1, 20, "the curve's first point")
-        wait_for(lambda: "running: game 2 of 3" in text_of(starter) or "running: game 3 of 3" in text_of(starter),
-                 5, "the status line")
-        time.sleep(0.5)
-        assert np.abs(plot_picture(starter) - empty).sum(axis=2).astype(bool).sum() > 50  # the point is drawn
-        with capsys.disabled():
-            print(f"\nPlay's 60 Hz loop, {SMALL[0]}x{SMALL[1]} headless chromium, {os.cpu_count()} cores:"
-                  f"\n  no session running: {pacing_text(*idle)}\n  a session running:  {pacing_text(*busy)}")
-        for frames, steps_per_s in (idle, busy):
-            assert np.median(frames) < 25 and steps_per_s > 40  # loose: a loaded machine must not fail it
-        # the starting tab closes: the session is the server's and goes on
-        client_id = tab.client.client_id
-        starter.close()
-        wait_for(lambda: client_id not in app.tabs and not tab.alive, 5, "the starting tab to go")
-        assert tab.sessions.row(sid).state in ("running", "queued")
-        player.get_by_role("tab", name="Practice").click()
-        wait_for(lambda: play_tab.practice.selected == sid, 5, "the other tab to open the session")
-        assert tab.practice.selected == sid
-        wait_for(lambda: "done: 3 of 3 games" in text_of(player), 40, "the session to finish in the other tab")
-        assert len(play_tab.practice.panel.curve.data[0]) == 3
-        assert [g.game for g in SessionStore(app.sessions.db_path).games(sid)] == [0, 1, 2]
+    player, play_tab = open_page(ctx, pages, app, SMALL)
+    starter, tab = open_page(ctx, pages, app, SMALL)
+    roll(player, play_tab, 0.6)
+    idle = pacing(play_tab, 2.5)
+    sid = start_session(starter, tab, "direct", games=3)  # direct games take ~2 s each here
+    empty = plot_picture(starter)
+    assert curve_points(tab) == 0
+    wait_for(lambda: tab.sessions.row(sid).state == "running", 20, "a worker to take the session")
+    roll(player, play_tab, -0.6)
+    busy = pacing(play_tab, 2.5)
+    assert tab.sessions.row(sid).state == "running"  # it ran all along
+    wait_for(lambda: curve_points(tab) >= 1, 20, "the curve's first point")
+    wait_for(lambda: "running: game 2 of 3" in text_of(starter) or "running: game 3 of 3" in text_of(starter),
+             5, "the status line")
+    time.sleep(0.5)
+    assert np.abs(plot_picture(starter) - empty).sum(axis=2).astype(bool).sum() > 50  # the point is drawn
+    with capsys.disabled():
+        print(f"\nPlay's 60 Hz loop, {SMALL[0]}x{SMALL[1]} headless chromium, {os.cpu_count()} cores:"
+              f"\n  no session running: {pacing_text(*idle)}\n  a session running:  {pacing_text(*busy)}")
+    for frames, steps_per_s in (idle, busy):
+        assert np.median(frames) < 25 and steps_per_s > 40  # loose: a loaded machine must not fail it
+    # the starting tab closes: the session is the server's and goes on
+    client_id = tab.client.client_id
+    starter.close()
+    wait_for(lambda: client_id not in app.tabs and not tab.alive, 5, "the starting tab to go")
+    assert tab.sessions.row(sid).state in ("running", "queued")
+    player.get_by_role("tab", name="Practice").click()
+    wait_for(lambda: play_tab.practice.selected == sid, 5, "the other tab to open the session")
+    assert tab.practice.selected == sid
+    wait_for(lambda: "done: 3 of 3 games" in text_of(player), 40, "the session to finish in the other tab")
+    assert len(play_tab.practice.panel.curve.data[0]) == 3
+    assert [g.game for g in SessionStore(app.sessions.db_path).games(sid)] == [0, 1, 2]
 
 
-def test_a_session_stopped_with_its_server_resumes_on_the_next_one(make_app, demos, folders):
+def test_a_session_stopped_with_its_server_resumes_on_the_next_one(ctx, pages, make_app, demos, folders):
     first = make_app(maze=MAZE, demos_dir=demos)
-    with browser(*SMALL) as ctx:
-        page, tab = open_app(ctx, first)
-        sid = start_session(page, tab, "direct", games=4)
-        wait_for(lambda: first.sessions.row(sid).games_done >= 1, 40, "a finished game")
-        first.stop()  # mid-session: it pauses (after its game, or interrupted)
-        page.close()
-        row = SessionStore(folders["sessions"]).get(sid)
-        assert row.state == "paused" and 1 <= row.games_done < 4, row
-        second = make_app(maze=MAZE, demos_dir=demos)
-        page, tab = open_app(ctx, second)
-        page.get_by_role("tab", name="Practice").click()
-        wait_for(lambda: tab.practice.selected == sid, 5, "the session to be listed")
-        text = text_of(page)
-        assert f"paused after {row.games_done} of 4 games" in text and "#1 · direct · spiral · seed 0" in text
-        assert curve_points(tab) == row.games_done  # its games came with it
-        page.get_by_role("button", name="Resume", exact=True).click()
-        wait_for(lambda: "done: 4 of 4 games" in text_of(page), 60, "the session to finish")
-        assert curve_points(tab) == 4
-        assert [g.game for g in SessionStore(folders["sessions"]).games(sid)] == [0, 1, 2, 3]
+    page, tab = open_page(ctx, pages, first, SMALL)
+    sid = start_session(page, tab, "direct", games=4)
+    wait_for(lambda: first.sessions.row(sid).games_done >= 1, 40, "a finished game")
+    first.stop()  # mid-session: it pauses (after its game, or interrupted)
+    page.close()
+    row = SessionStore(folders["sessions"]).get(sid)
+    assert row.state == "paused" and 1 <= row.games_done < 4, row
+    second = make_app(maze=MAZE, demos_dir=demos)
+    page, tab = open_page(ctx, pages, second, SMALL)
+    page.get_by_role("tab", name="Practice").click()
+    wait_for(lambda: tab.practice.selected == sid, 5, "the session to be listed")
+    text = text_of(page)
+    assert f"paused after {row.games_done} of 4 games" in text and "#1 · direct · spiral · seed 0" in text
+    assert curve_points(tab) == row.games_done  # its games came with it
+    page.get_by_role("button", name="Resume", exact=True).click()
+    wait_for(lambda: "done: 4 of 4 games" in text_of(page), 60, "the session to finish")
+    assert curve_points(tab) == 4
+    assert [g.game for g in SessionStore(folders["sessions"]).games(sid)] == [0, 1, 2, 3]
 
 
-def test_compare_the_agent_against_the_baseline(make_app, demos, screenshots):
+def test_compare_the_agent_against_the_baseline(ctx, pages, make_app, demos, screenshots):
     app = make_app(maze=MAZE, demos_dir=demos, mazes_dir=None)
-    with browser(1280, 800) as ctx:
-        page, tab = open_app(ctx, app)
-        agent = start_session(page, tab, "primitives", games=4, seed=3)
-        wait_for(lambda: tab.sessions.row(agent).state == "done", 40, "the agent's session")
-        page.get_by_role("button", name="Against the baseline").click()
-        base = wait_for(lambda: tab.practice.selected if tab.practice.selected != agent else None, 10,
-                        "the baseline session")
-        a, b = tab.sessions.row(agent), tab.sessions.row(base)
-        assert b.config.learner == "direct" and b.demo_ids == a.demo_ids and b.config.seed == 3
-        page.get_by_text("Compare", exact=True).click()
-        for sid in (agent, base):
-            page.get_by_role("checkbox", name=f"#{sid} ·", exact=False).check()
-        wait_for(lambda: len(tab.practice.panel.overlay.series) == 3, 5, "two sessions overlaid")
-        wait_for(lambda: tab.sessions.row(base).state == "done", 40, "the baseline's session")
-        wait_for(lambda: not np.isnan(tab.practice.panel.overlay.data[2]).any(), 5, "the baseline's whole curve")
-        x, ya, yb = tab.practice.panel.overlay.data
-        assert list(x) == [1, 2, 3, 4] and np.all(np.isfinite(ya))
-        # the agent's session on the board and its curve, with the comparison below (README picture)
-        choose(page, "Open", next(o for o in tab.practice.panel.session.options if o.startswith(f"#{agent} ")))
-        wait_for(lambda: tab.practice.selected == agent and tab.practice_board.active, 10, "the agent's last game")
-        assert tab.board_holder() is tab.practice_board
-        page.get_by_text("New session", exact=True).click()  # folded: the curve in view
-        page.mouse.move(1070, 300)
-        page.mouse.wheel(0, -3000)  # the panel from its top: the tabs, then the session
-        time.sleep(1.0)
-        wait_for(lambda: close_notices(page) or not page.locator(".mantine-Notification-closeButton").count(), 5,
-                 "the notices to close")
-        page.mouse.move(1050, 35)
-        time.sleep(1.0)
-        save_screenshot(page, screenshots / "practice.png")
+    page, tab = open_page(ctx, pages, app)
+    agent = start_session(page, tab, "primitives", games=4, seed=3)
+    wait_for(lambda: tab.sessions.row(agent).state == "done", 40, "the agent's session")
+    page.get_by_role("button", name="Against the baseline").click()
+    base = wait_for(lambda: tab.practice.selected if tab.practice.selected != agent else None, 10,
+                    "the baseline session")
+    a, b = tab.sessions.row(agent), tab.sessions.row(base)
+    assert b.config.learner == "direct" and b.demo_ids == a.demo_ids and b.config.seed == 3
+    page.get_by_text("Compare", exact=True).click()
+    for sid in (agent, base):
+        page.get_by_role("checkbox", name=f"#{sid} ·", exact=False).check()
+    wait_for(lambda: len(tab.practice.panel.overlay.series) == 3, 5, "two sessions overlaid")
+    wait_for(lambda: tab.sessions.row(base).state == "done", 40, "the baseline's session")
+    wait_for(lambda: not np.isnan(tab.practice.panel.overlay.data[2]).any(), 5, "the baseline's whole curve")
+    x, ya, yb = tab.practice.panel.overlay.data
+    assert list(x) == [1, 2, 3, 4] and np.all(np.isfinite(ya)) and np.all(np.isfinite(yb))
+    plots = page.locator(".uplot").locator("visible=true")
+    wait_for(lambda: plots.count() == 2, 5, "the overlay in the page")
+    legend = plots.nth(1).inner_text()
+    assert session_label(a) in legend and session_label(b) in legend, legend
+    # the agent's session on the board and its curve, with the comparison below (README picture)
+    choose(page, "Open", next(o for o in tab.practice.panel.session.options if o.startswith(f"#{agent} ")))
+    wait_for(lambda: tab.practice.selected == agent and tab.practice_board.active, 10, "the agent's last game")
+    assert tab.board_holder() is tab.practice_board
+    page.get_by_text("New session", exact=True).click()  # folded: the curve in view
+    page.mouse.move(1070, 300)
+    page.mouse.wheel(0, -3000)  # the panel from its top: the tabs, then the session
+    time.sleep(1.0)
+    close_notices(page)
+    # viser's "software WebGL" notice can come late and resist its close button: the picture leaves it out
+    page.add_style_tag(content=".mantine-Notification-root { display: none !important; }")
+    page.mouse.move(1050, 35)
+    time.sleep(1.0)
+    save_screenshot(page, screenshots / "practice.png")

@@ -154,7 +154,7 @@ def make_feature(server, hub, demos, **kw) -> tuple[PracticeFeature, PracticeTab
 
 
 def test_bad_input_is_told_in_the_page_and_queues_nothing(server, hub, demos, tmp_path):
-    feature, tab = make_feature(server, hub, demos)
+    feature, _ = make_feature(server, hub, demos)
     panel = feature.panel
     for fields, message in [
         ({"demos": None, "demo_ids": []}, "no demonstrations"),
@@ -240,7 +240,7 @@ def test_start_opens_the_session_and_its_curve_grows_as_games_finish(server, hub
 
 
 def test_compare_overlays_and_the_baseline_reuses_maze_demonstrations_and_seed(server, hub, demos):
-    feature, tab = make_feature(server, hub, demos)
+    feature, _ = make_feature(server, hub, demos)
     panel = feature.panel
     panel.picker.k.value = 2
     panel.games.value = 3
