@@ -116,3 +116,39 @@ def test_the_hub_runs_sessions_refuses_a_second_server_and_pauses_on_stop(tmp_pa
         assert len(after.games(long)) == row.games_done
     finally:
         after.stop()
+
+
+# --- `labyrinth serve` and its sessions ---------------------------------------------------------
+def test_serve_flags_choose_the_database_and_the_slots(tmp_path):
+    from app.config import config_from_args
+    from labyrinth_core.cli.main import build_parser
+    from labyrinth_core.errors import LabyrinthError
+
+    def config(*flags: str):
+        return config_from_args(build_parser().parse_args(["serve", "--port", "0", *flags]))
+
+    c = config("--sessions-db", str(tmp_path / "s.sqlite"), "--max-sessions", "3", "--ray-address", "auto")
+    assert (c.sessions_db, c.max_sessions, c.ray_address) == (tmp_path / "s.sqlite", 3, "auto")
+    assert config().sessions_db is None  # the hub takes runs/sessions.sqlite
+    with pytest.raises(LabyrinthError, match="--max-sessions must be at least 1, got 0"):
+        config("--max-sessions", "0")
+    with pytest.raises(LabyrinthError, match="is a folder"):
+        config("--sessions-db", str(tmp_path))
+
+
+def test_a_second_server_on_the_same_database_refuses_in_one_line(tmp_path):
+    from tests.app.test_serve import read_url, start
+
+    first = start(tmp_path)  # (--sessions-db tmp_path/sessions.sqlite)
+    try:
+        read_url(first)
+        second = start(tmp_path)
+        out, err = second.communicate(timeout=60)
+        assert second.returncode == 2, (out, err)
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and "another labyrinth server" in lines[0] and "sessions.sqlite" in lines[0], err
+        assert first.poll() is None  # the first one goes on
+    finally:
+        first.terminate()
+        first.communicate(timeout=30)
+    assert first.returncode == 0
