@@ -64,7 +64,10 @@ class PracticeFeature:
             return
         self._next_update = now + 1.0 / UPDATE_HZ
         self._dirty.clear()
-        self.refresh()
+        try:
+            self.refresh()
+        except LabyrinthError as exc:  # the database went bad under us: say so, try again at the next change
+            self.panel.show_message(str(exc))
 
     def refresh(self) -> None:
         with self.lock:
@@ -72,7 +75,7 @@ class PracticeFeature:
             if self.selected is None and rows:  # a new page opens the newest session (the board stays as it is)
                 self.select(max(r.id for r in rows), on_board=False)
                 return
-            self.panel.show_sessions(rows, self.selected)
+            self.panel.show_sessions(rows, self.selected, self.hub.unreadable)
             row = next((r for r in rows if r.id == self.selected), None)
             self.panel.show_selected(row, self._status(row))
             if row is not None and self.curve is not None and self.curve.sid == row.id:
@@ -164,7 +167,7 @@ class PracticeFeature:
             self.curve = SessionCurve(sid, row.teacher_mean)
             self.curve.append(self.hub.games(sid))
             self.panel.show_curve(self.curve.data())
-            self.panel.show_sessions(self.hub.rows(), sid)
+            self.panel.show_sessions(self.hub.rows(), sid, self.hub.unreadable)
             self.panel.show_selected(row, self._status(row))
             if on_board:
                 self._show_on_board(row)

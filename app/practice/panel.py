@@ -21,7 +21,7 @@ from app.text import escape_markdown
 from app.watch.panel import checkbox_label
 from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.sessions.config import LearnerName, QName
-from labyrinth_core.sessions.store import SessionRow
+from labyrinth_core.sessions.store import SessionRow, UnreadableSession
 
 if TYPE_CHECKING:
     from app.practice.feature import PracticeFeature
@@ -74,13 +74,15 @@ def status_text(row: SessionRow, position: int | None, max_running: int) -> str:
     return line
 
 
-def session_list(rows: Sequence[SessionRow], most: int = LISTED) -> str:
-    """Markdown lines for the newest sessions (rows newest first)."""
-    if not rows:
+def session_list(rows: Sequence[SessionRow], most: int = LISTED,
+                 unreadable: Sequence[UnreadableSession] = ()) -> str:
+    """Markdown lines for the newest sessions (rows newest first), then those that do not load."""
+    if not rows and not unreadable:
         return "No practice sessions yet: choose a learner and press **Start**."
     lines = [f"- **{escape_markdown(session_label(r))}**: {escape_markdown(status_text_short(r))}" for r in rows[:most]]
     if len(rows) > most:
-        lines.append(f"- and {len(rows) - most} older ones (all are in the Session menu)")
+        lines.append(f"- and {len(rows) - most} older ones (all are in the Open menu)")
+    lines += [f"- *{escape_markdown(bad)}*" for bad in unreadable]
     return "\n".join(lines)
 
 
@@ -257,7 +259,8 @@ class PracticePanel:
         self.board_note.content = f"*{escape_markdown(text)}*" if text else ""
         self.board_note.visible = bool(text)
 
-    def show_sessions(self, rows: Sequence[SessionRow], selected: int | None) -> None:
+    def show_sessions(self, rows: Sequence[SessionRow], selected: int | None,
+                      unreadable: Sequence[UnreadableSession] = ()) -> None:
         """Every session, newest first: the menu, the list and Compare's boxes."""
         newest = sorted(rows, key=lambda r: r.id, reverse=True)
         labels = {session_label(r): r.id for r in newest}
@@ -267,7 +270,7 @@ class PracticePanel:
         chosen = next((label for label, sid in labels.items() if sid == selected), None)
         if chosen is not None and self.session.value != chosen:
             self.session.value = chosen
-        self.listing.content = session_list(newest)
+        self.listing.content = session_list(newest, unreadable=unreadable)
         if set(self._compare_boxes) != set(labels.values()):
             self._rebuild_compare(newest)
 

@@ -21,7 +21,7 @@ from app.sessions import SessionHub
 from labyrinth_core.demos.store import DemoStore
 from labyrinth_core.experiments.compare import running_mean
 from labyrinth_core.sessions.config import session_config
-from labyrinth_core.sessions.store import GameRow, SessionRow, SessionStore
+from labyrinth_core.sessions.store import GameRow, SessionRow, SessionStore, UnreadableSession
 from tests.app.conftest import REPO
 
 MAZE = "spiral"
@@ -91,6 +91,8 @@ def test_the_session_list_shows_file_text_literally():
     assert "No practice sessions yet" in session_list([])
     many = session_list([row("done", 1)] * 15)
     assert many.count("\n- ") == 12 and "and 3 older ones" in many
+    bad = session_list([], unreadable=[UnreadableSession(4, "config: <b>not JSON</b>")])
+    assert bad == "- *session 4 is unreadable: config: &lt;b&gt;not JSON&lt;/b&gt;*"
 
 
 # --- the feature on a real database ----------------------------------------------------------
