@@ -141,6 +141,24 @@ def test_a_maze_file_and_demonstrations_folder_are_kept_as_absolute_paths(
     assert config.maze == str(tmp_path / "my-maze.json") and config.demos_dir == str((tmp_path / "demos").resolve())
 
 
+def test_a_session_that_fails_in_the_foreground_is_one_line_saying_how_to_resume(
+        tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch) -> None:
+    from labyrinth_core.sessions import runner
+
+    def broken(config, demo_ids):
+        raise RuntimeError("the learner broke\non two lines")
+
+    db = tmp_path / "s.sqlite"
+    monkeypatch.setattr(runner, "make_learner", broken)
+    assert main(_practice(db, "start", *TINY, "--games", "2")) == 2
+    out, err = capsys.readouterr()
+    assert out.startswith("session 1: primitives") and out.count("\n") == 1  # what it was, then the error
+    assert err == ("labyrinth: error: session 1 failed (RuntimeError: the learner broke on two lines); its finished "
+                    f"games are kept: labyrinth practice resume 1 --sessions-db {db}\n")
+    row = _row(db, 1)
+    assert row.state == "failed" and row.reason == "RuntimeError: the learner broke on two lines"
+
+
 @pytest.mark.parametrize("argv,message", [
     (["--demos", "0"], "no demonstrations"),
     (["--demos", "a,,b"], "--demos must be a number k or demonstration ids"),
@@ -173,6 +191,21 @@ def test_an_unusable_database_is_one_line(tmp_path: Path, capsys: pytest.Capture
     assert "is a folder" in one_line_error(capsys, *_practice(tmp_path, "list"))
 
 
+def test_list_names_an_unreadable_session_and_lists_the_rest(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    db = tmp_path / "s.sqlite"
+    for _ in range(2):
+        assert main(_practice(db, "start", *TINY, "--games", "1", "--detach")) == 0
+    with sqlite3.connect(db) as raw:  # as a newer program, or a damaged file, might leave it
+        raw.execute("""UPDATE sessions SET config = '{"maze": "brio-easy", "games": -4}' WHERE id = 1""")
+    capsys.readouterr()
+    assert main(_practice(db, "list", "--json")) == 0
+    out, err = capsys.readouterr()
+    assert [r["id"] for r in json.loads(out)] == [2]
+    assert err.startswith("labyrinth: session 1 is unreadable: its config does not load (games")
+    assert err.count("\n") == 1
+    assert "session 1 in" in one_line_error(capsys, *_practice(db, "show", "1"))
+
+
 def test_every_subcommand_explains_itself_and_its_database(capsys: pytest.CaptureFixture) -> None:
     for command in ("start", "list", "show", "resume", "stop", "export"):
         with pytest.raises(SystemExit) as exit_:
@@ -189,7 +222,7 @@ def test_every_subcommand_explains_itself_and_its_database(capsys: pytest.Captur
 def test_ctrl_c_pauses_after_the_game_and_resume_goes_on_to_the_end(tmp_path: Path,
                                                                    capsys: pytest.CaptureFixture) -> None:
     db = tmp_path / "s.sqlite"
-    games = 40
+    games = 14
     child = _spawn(db, "start", *TINY, "--games", str(games))
     _until_games(db, 1, 2, child)
     child.send_signal(signal.SIGINT)
@@ -232,7 +265,7 @@ def test_a_second_ctrl_c_stops_mid_game_and_resume_replays_from_the_checkpoint(
 def test_a_killed_foreground_session_is_failed_by_list_and_resumed(tmp_path: Path,
                                                                    capsys: pytest.CaptureFixture) -> None:
     db = tmp_path / "s.sqlite"
-    games = 30
+    games = 14
     child = _spawn(db, "start", *TINY, "--games", str(games))
     _until_games(db, 1, 3, child)
     child.send_signal(signal.SIGKILL)
