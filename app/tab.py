@@ -3,9 +3,10 @@
 Each tab (a viser client) gets its own `BoardView` (client.scene), its panels (client.gui) and
 a thread that, about 60 times a second, gives the frame to whichever feature has the board: a
 replay (Demonstrations), the agent's game (Watch), a practice session's game (Practice), or the
-tab's own game (Play), in that order. The Practice panel is redrawn from the same loop when the
-server's sessions (`tab.sessions`, shared by every tab) change. A feature that takes the board (`take_board`) makes the others let go of it. The
-Segmentation overlay lies on top of any of them until it is hidden or the maze changes.
+tab's own game (Play), in that order. A feature that takes the board (`take_board`) makes the
+others let go of it. The Practice panel is redrawn from the same loop when the server's sessions
+(`tab.sessions`, shared by every tab) change. The Segmentation overlay lies on top of any of
+them until it is hidden or the maze changes.
 `close()` (on disconnect) stops the thread; an unsaved game goes with it.
 """
 
