@@ -93,16 +93,19 @@ def test_the_hub_runs_sessions_refuses_a_second_server_and_pauses_on_stop(tmp_pa
             SessionHub(db).start()
         heard: list[set[int]] = []
         hub.subscribe(heard.append)
-        short = hub.service.submit(session_config(maze=SMALL_MAZE, demos=2, games=3))
         # the direct learner's games take seconds: it is still going when the server stops
         long = hub.service.submit(session_config(maze=SMALL_MAZE, learner="direct", demos=2, games=50))
-        assert hub.service.queue_position(long) == 1  # one runs at a time: it waits its turn
-        wait_for(lambda: hub.row(long) is not None, 5, "the hub to list the sessions")
-        wait_for(lambda: hub.row(short).state == "done", 30, "the short session to finish")
-        assert hub.row(short).games_done == 3 and [g.game for g in hub.games(short)] == [0, 1, 2]
-        assert any(short in ids for ids in heard)
+        short = hub.service.submit(session_config(maze=SMALL_MAZE, demos=2, games=3))
+        wait_for(lambda: hub.row(long) is not None and hub.row(long).state == "running", 30, "the first session to run")
+        assert hub.row(short).state == "queued" and hub.service.queue_position(short) == 1  # one runs at a time
+        assert any(long in ids for ids in heard)
         wait_for(lambda: hub.row(long).games_done >= 1, 40, "a game of the long session")
-        assert hub.row(long).state == "running"
+        hub.service.pause(long)  # after its game: the slot goes to the next in line
+        wait_for(lambda: hub.row(short).state == "done", 40, "the short session to run and finish")
+        assert hub.row(long).state == "paused" and hub.row(short).games_done == 3
+        assert [g.game for g in hub.games(short)] == [0, 1, 2]
+        hub.service.resume(long)
+        wait_for(lambda: hub.row(long).state == "running", 30, "the long session to run again")
     finally:
         t0 = time.monotonic()
         hub.stop()
