@@ -21,7 +21,7 @@ from app.sessions import SessionHub
 from labyrinth_core.demos.store import DemoStore
 from labyrinth_core.experiments.compare import running_mean
 from labyrinth_core.sessions.config import session_config
-from labyrinth_core.sessions.store import GameRow, SessionRow, SessionStore
+from labyrinth_core.sessions.store import GameRow, SessionRow, SessionStore, UnreadableSession
 from tests.app.conftest import REPO
 
 MAZE = "spiral"
@@ -91,6 +91,8 @@ def test_the_session_list_shows_file_text_literally():
     assert "No practice sessions yet" in session_list([])
     many = session_list([row("done", 1)] * 15)
     assert many.count("\n- ") == 12 and "and 3 older ones" in many
+    bad = session_list([], unreadable=[UnreadableSession(4, "config: <b>not JSON</b>")])
+    assert bad == "- *session 4 is unreadable: config: &lt;b&gt;not JSON&lt;/b&gt;*"
 
 
 # --- the feature on a real database ----------------------------------------------------------
@@ -154,7 +156,7 @@ def make_feature(server, hub, demos, **kw) -> tuple[PracticeFeature, PracticeTab
 
 
 def test_bad_input_is_told_in_the_page_and_queues_nothing(server, hub, demos, tmp_path):
-    feature, tab = make_feature(server, hub, demos)
+    feature, _ = make_feature(server, hub, demos)
     panel = feature.panel
     for fields, message in [
         ({"demos": None, "demo_ids": []}, "no demonstrations"),
@@ -240,7 +242,7 @@ def test_start_opens_the_session_and_its_curve_grows_as_games_finish(server, hub
 
 
 def test_compare_overlays_and_the_baseline_reuses_maze_demonstrations_and_seed(server, hub, demos):
-    feature, tab = make_feature(server, hub, demos)
+    feature, _ = make_feature(server, hub, demos)
     panel = feature.panel
     panel.picker.k.value = 2
     panel.games.value = 3
