@@ -1,5 +1,5 @@
 """The Practice tab in a real browser (Debian's chromium through playwright), on the spiral maze
-with 2 of its shipped demonstrations and sessions of 3–4 games:
+with 2 of its shipped demonstrations and short sessions (one runs until the test stops it):
 
 - a session started from the page gains points on its curve; the tab that started it closes and
   another tab sees it go on to the end; a person playing meanwhile keeps a 60 Hz game (the frame
@@ -40,6 +40,7 @@ pytestmark = [
     pytest.mark.skipif(chromium_path() is None, reason="needs Debian's chromium (apt-get install chromium)"),
 ]
 MAZE = "spiral"
+LONG_SESSION = 500  # games: a session that runs until the test stops it
 @pytest.fixture
 def demos(tmp_path) -> Path:
     root = tmp_path / "spiral-demos"
@@ -129,7 +130,8 @@ def test_a_session_grows_its_curve_outlives_its_tab_and_leaves_play_smooth(ctx, 
     starter, tab = open_page(ctx, pages, app, SMALL)
     roll(player, play_tab, 0.6)
     idle = pacing(play_tab, 2.5)
-    sid = start_session(starter, tab, "direct", games=3)  # direct games take ~2 s each here
+    # More games than any machine plays during the test (0.1-2 s each): it is stopped at the end.
+    sid = start_session(starter, tab, "direct", games=LONG_SESSION)
     empty = plot_picture(starter)
     assert curve_points(tab) == 0
     wait_for(lambda: tab.sessions.row(sid).state == "running", 20, "a worker to take the session")
@@ -137,7 +139,7 @@ def test_a_session_grows_its_curve_outlives_its_tab_and_leaves_play_smooth(ctx, 
     busy = pacing(play_tab, 2.5)
     assert tab.sessions.row(sid).state == "running"  # it ran all along
     wait_for(lambda: curve_points(tab) >= 1, 20, "the curve's first point")
-    wait_for(lambda: "running: game 2 of 3" in text_of(starter) or "running: game 3 of 3" in text_of(starter),
+    wait_for(lambda: f"of {LONG_SESSION}" in text_of(starter) and "running: game" in text_of(starter),
              5, "the status line")
     time.sleep(0.5)
     assert np.abs(plot_picture(starter) - empty).sum(axis=2).astype(bool).sum() > 50  # the point is drawn
@@ -151,34 +153,39 @@ def test_a_session_grows_its_curve_outlives_its_tab_and_leaves_play_smooth(ctx, 
     starter.close()
     wait_for(lambda: client_id not in app.tabs and not tab.alive, 5, "the starting tab to go")
     assert tab.sessions.row(sid).state in ("running", "queued")
+    closed_at = tab.sessions.row(sid).games_done
     player.get_by_role("tab", name="Practice").click()
     wait_for(lambda: play_tab.practice.selected == sid, 5, "the other tab to open the session")
-    assert tab.practice.selected == sid
-    wait_for(lambda: "done: 3 of 3 games" in text_of(player), 40, "the session to finish in the other tab")
-    assert len(play_tab.practice.panel.curve.data[0]) == 3
-    assert [g.game for g in SessionStore(app.sessions.db_path).games(sid)] == [0, 1, 2]
+    wait_for(lambda: play_tab.sessions.row(sid).games_done >= closed_at + 2, 40, "games after the tab closed")
+    wait_for(lambda: len(play_tab.practice.panel.curve.data[0]) >= closed_at + 2, 5, "the other tab's curve")
+    player.get_by_role("button", name="Stop", exact=True).locator("visible=true").click()
+    wait_for(lambda: "stopped after" in text_of(player), 40, "the session to stop in the other tab")
+    row = play_tab.sessions.row(sid)
+    assert row.state == "done" and row.reason == "stopped" and row.games_done < LONG_SESSION
+    assert [g.game for g in SessionStore(app.sessions.db_path).games(sid)] == list(range(row.games_done))
 
 
 def test_a_session_stopped_with_its_server_resumes_on_the_next_one(ctx, pages, make_app, demos, folders):
     first = make_app(maze=MAZE, demos_dir=demos)
     page, tab = open_page(ctx, pages, first, SMALL)
-    sid = start_session(page, tab, "direct", games=4)
-    wait_for(lambda: first.sessions.row(sid).games_done >= 1, 40, "a finished game")
-    first.stop()  # mid-session: it pauses (after its game, or interrupted)
+    sid = start_session(page, tab, "direct", games=8)
+    store = SessionStore(folders["sessions"])  # read at once, not through the hub's twice-a-second poll
+    wait_for(lambda: store.get(sid).games_done >= 1, 40, "a finished game")
+    first.stop()  # mid-session: it pauses after the game in progress (or is interrupted)
     page.close()
-    row = SessionStore(folders["sessions"]).get(sid)
-    assert row.state == "paused" and 1 <= row.games_done < 4, row
+    row = store.get(sid)
+    assert row.state == "paused" and 1 <= row.games_done < 8, row
     second = make_app(maze=MAZE, demos_dir=demos)
     page, tab = open_page(ctx, pages, second, SMALL)
     page.get_by_role("tab", name="Practice").click()
     wait_for(lambda: tab.practice.selected == sid, 5, "the session to be listed")
     text = text_of(page)
-    assert f"paused after {row.games_done} of 4 games" in text and "#1 · direct · spiral · seed 0" in text
+    assert f"paused after {row.games_done} of 8 games" in text and "#1 · direct · spiral · seed 0" in text
     assert curve_points(tab) == row.games_done  # its games came with it
     page.get_by_role("button", name="Resume", exact=True).click()
-    wait_for(lambda: "done: 4 of 4 games" in text_of(page), 60, "the session to finish")
-    assert curve_points(tab) == 4
-    assert [g.game for g in SessionStore(folders["sessions"]).games(sid)] == [0, 1, 2, 3]
+    wait_for(lambda: "done: 8 of 8 games" in text_of(page), 60, "the session to finish")
+    assert curve_points(tab) == 8
+    assert [g.game for g in store.games(sid)] == list(range(8))
 
 
 def test_compare_the_agent_against_the_baseline(ctx, pages, make_app, demos, screenshots):
