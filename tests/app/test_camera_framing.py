@@ -122,9 +122,26 @@ def board_pixels(tab) -> np.ndarray:
     return np.array([screen_point(tab.client.camera, c) for c in board_corners(tab.maze, tab.view.drag.max_tilt)])
 
 
+def settled_panel(page, timeout: float = 5.0) -> list[float]:
+    """The panel's rectangle once it stays put: after a resize the page moves the panel back to the
+    window's edge a moment later (measured at once, it can still be where the old window had it)."""
+    last = None
+
+    def still() -> list[float] | None:
+        nonlocal last
+        rect = page.evaluate(PANEL_RECT_JS)
+        if rect == last:
+            return rect
+        last = rect
+        time.sleep(0.5)
+        return None
+
+    return wait_for(still, timeout, "the panel to settle")
+
+
 def assert_board_clear_of_panel(page, tab, size) -> None:
     px = board_pixels(tab)
-    left, top, right, bottom = page.evaluate(PANEL_RECT_JS)
+    left, top, right, bottom = settled_panel(page)
     lo, hi = px.min(axis=0), px.max(axis=0)
     assert lo[0] >= 0 and lo[1] >= 0 and hi[0] <= size[0] and hi[1] <= size[1], f"the board leaves the page: {lo} {hi}"
     overlap_x = min(hi[0], right) - max(lo[0], left)
