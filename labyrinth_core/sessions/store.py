@@ -101,7 +101,7 @@ class SessionStore:
                 self._db.execute("COMMIT")
         check_schema(self.path, version, tables)
         self._db.execute("PRAGMA foreign_keys = ON")
-        self._db.execute("PRAGMA journal_mode = WAL")  # persistent in the file; readers never wait for the writer
+        self._use_wal()
         if version == 0:
             with self._write():
                 version, tables = read_schema(self._db)  # another process may have created it meanwhile
@@ -111,6 +111,21 @@ class SessionStore:
         # An older schema (none yet: 1 is the first) would be migrated here, one version at a time,
         # each step in one BEGIN IMMEDIATE transaction (ALTER TABLE, or copy into new tables, then
         # PRAGMA user_version = step), so that a crash mid-way leaves a consistent older file.
+
+    def _use_wal(self) -> None:
+        """WAL mode (persistent in the file; readers never wait for the writer). Switching needs the
+        file to itself, and SQLite refuses at once, without waiting, where waiting could deadlock (a
+        new file opened by several processes together): so the switch is retried up to busy_seconds."""
+        deadline = time.monotonic() + self.busy_seconds
+        while True:
+            try:
+                if self._db.execute("PRAGMA journal_mode").fetchone()[0] != "wal":
+                    self._db.execute("PRAGMA journal_mode = WAL")
+                return
+            except sqlite3.OperationalError as exc:
+                if "locked" not in str(exc) or time.monotonic() >= deadline:
+                    raise
+                time.sleep(0.01)
 
     # -- errors and transactions ------------------------------------------------------------
     def _error(self, exc: sqlite3.Error) -> SessionDatabaseError:
