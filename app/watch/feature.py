@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 from app.notices import AGENT_TITLES, tell
@@ -104,18 +105,9 @@ class WatchFeature:
         n = len(demos)
         ids = ", ".join(escape_markdown(e.id) for e in demos)
         panel.show_status(f"**Learning** from {n} demonstration{'s' * (n != 1)}: {ids} …")
-        try:
-            agent = self.builder.build(maze, demos)  # segments the games and fits the action generator
-        except LabyrinthError as exc:
-            with self.lock:
-                if generation == self._generation:
-                    panel.show_status("")
-                    panel.show_message(str(exc))
-            return
-        with self.lock:
-            if self._stale(generation, maze):
-                return  # stopped, restarted, closed or on another maze while the agent was being built
-            self._start(WatchRun.play(maze, agent, [e.id for e in demos], seed=choice.seed, speed=panel.speed_value()))
+        self._load_and_play(generation, maze, lambda: WatchRun.play(
+            maze, self.builder.build(maze, demos),  # segments the games and fits the action generator
+            [e.id for e in demos], seed=choice.seed, speed=panel.speed_value()))
 
     def watch_session(self, sid: int, seed: int) -> None:
         """Watch practice session `sid`'s player, at its newest checkpoint, play this maze."""
@@ -123,18 +115,23 @@ class WatchFeature:
         maze = tab.maze
         generation = self._begin()
         panel.show_status(f"**Loading** session {sid}'s player at its newest checkpoint …")
+        self._load_and_play(generation, maze, lambda: WatchRun.play_practised(
+            maze, load_practised(tab.sessions.store(), sid, maze), seed=seed, speed=panel.speed_value()))
+
+    def _load_and_play(self, generation: int, maze: Maze, load: Callable[[], WatchRun]) -> None:
+        """Build the agent's game (slow, in the GUI's thread) and play it, unless Stop, another Watch, a
+        closed tab or another maze came first; a LabyrinthError is told in the panel."""
         try:
-            practised = load_practised(tab.sessions.store(), sid, maze)
+            run = load()
         except LabyrinthError as exc:
             with self.lock:
                 if generation == self._generation:
-                    panel.show_status("")
-                    panel.show_message(str(exc))
+                    self.panel.show_status("")
+                    self.panel.show_message(str(exc))
             return
         with self.lock:
-            if self._stale(generation, maze):
-                return
-            self._start(WatchRun.play_practised(maze, practised, seed=seed, speed=panel.speed_value()))
+            if not self._stale(generation, maze):
+                self._start(run)
 
     def _begin(self) -> int:
         """Take the board for a new agent's game; the generation that game belongs to."""
