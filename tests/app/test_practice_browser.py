@@ -41,6 +41,7 @@ pytestmark = [
 ]
 MAZE = "spiral"
 LONG_SESSION = 500  # games: a session that runs until the test stops it
+RESTART_GAMES = 30  # games: more than an idle machine plays while a server stops (direct games can take 0.1 s)
 @pytest.fixture
 def demos(tmp_path) -> Path:
     root = tmp_path / "spiral-demos"
@@ -82,8 +83,17 @@ def start_session(page: Any, tab: Any, learner: str, games: int, k: int = 2, see
     type_number(page, "Seed", seed)
     type_number(page, "Games", games)
     panel = tab.practice.panel
-    wait_for(lambda: panel.choice() == {"learner": learner, "q": "tables", "seed": seed, "games": games,
-                                        "demos": k, "demo_ids": None}, 5, "the form")
+    wanted = {"learner": learner, "q": "tables", "seed": seed, "games": games, "demos": k, "demo_ids": None}
+    for attempt in range(3):  # a loaded page may drop a keystroke: type the form again
+        try:
+            wait_for(lambda: panel.choice() == wanted, 5, "the form")
+            break
+        except TimeoutError:
+            if attempt == 2:
+                raise
+            type_number(page, "k (demonstrations)", k)
+            type_number(page, "Seed", seed)
+            type_number(page, "Games", games)
     page.get_by_role("button", name="Start", exact=True).click()
     new = wait_for(lambda: {r.id for r in tab.sessions.rows()} - before, 10, "the session to be queued")
     (sid,) = new
@@ -168,24 +178,24 @@ def test_a_session_grows_its_curve_outlives_its_tab_and_leaves_play_smooth(ctx, 
 def test_a_session_stopped_with_its_server_resumes_on_the_next_one(ctx, pages, make_app, demos, folders):
     first = make_app(maze=MAZE, demos_dir=demos)
     page, tab = open_page(ctx, pages, first, SMALL)
-    sid = start_session(page, tab, "direct", games=8)
+    sid = start_session(page, tab, "direct", games=RESTART_GAMES)
     store = SessionStore(folders["sessions"])  # read at once, not through the hub's twice-a-second poll
     wait_for(lambda: store.get(sid).games_done >= 1, 40, "a finished game")
     first.stop()  # mid-session: it pauses after the game in progress (or is interrupted)
     page.close()
     row = store.get(sid)
-    assert row.state == "paused" and 1 <= row.games_done < 8, row
+    assert row.state == "paused" and 1 <= row.games_done < RESTART_GAMES, row
     second = make_app(maze=MAZE, demos_dir=demos)
     page, tab = open_page(ctx, pages, second, SMALL)
     page.get_by_role("tab", name="Practice").click()
     wait_for(lambda: tab.practice.selected == sid, 5, "the session to be listed")
     text = text_of(page)
-    assert f"paused after {row.games_done} of 8 games" in text and "#1 · direct · spiral · seed 0" in text
+    assert f"paused after {row.games_done} of {RESTART_GAMES} games" in text and "#1 · direct · spiral · seed 0" in text
     assert curve_points(tab) == row.games_done  # its games came with it
     page.get_by_role("button", name="Resume", exact=True).click()
-    wait_for(lambda: "done: 8 of 8 games" in text_of(page), 60, "the session to finish")
-    assert curve_points(tab) == 8
-    assert [g.game for g in store.games(sid)] == list(range(8))
+    wait_for(lambda: f"done: {RESTART_GAMES} of {RESTART_GAMES} games" in text_of(page), 120, "the session to finish")
+    assert curve_points(tab) == RESTART_GAMES
+    assert [g.game for g in store.games(sid)] == list(range(RESTART_GAMES))
 
 
 def test_compare_the_agent_against_the_baseline(ctx, pages, make_app, demos, screenshots):
