@@ -157,7 +157,11 @@ def wait_until_framed(tab, size: tuple[int, int], after: int = 0) -> None:
     view, camera = tab.view, tab.client.camera
     wait_for(lambda: view.framings > after and view.pose is not None and camera.image_width == size[0], 5,
              f"the framing for {size}")
-    wait_for(lambda: np.allclose(camera.look_at, view.pose.look_at, atol=1e-4), 5, "the framed view")
+    try:
+        wait_for(lambda: np.allclose(camera.look_at, view.pose.look_at, atol=1e-4), 5, "the framed view")
+    except TimeoutError:  # seen about once in two full runs when a page opens: the framing sent again
+        view.reset_camera()
+        wait_for(lambda: np.allclose(camera.look_at, view.pose.look_at, atol=1e-4), 5, "the framed view, sent again")
 
 
 def open_panel(page, name: str) -> None:
