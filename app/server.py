@@ -57,7 +57,8 @@ class LabyrinthApp:
             self.sessions.stop()
             raise
         origin.allow_origins(self.port, config.allow_origins)
-        position, look_at, fov = app_camera(self.maze)
+        self.initial_camera = app_camera(self.maze)  # each tab frames its own page; this is the first picture
+        position, look_at, fov = self.initial_camera
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = look_at
         self.server.initial_camera.fov = fov
@@ -79,7 +80,8 @@ class LabyrinthApp:
 
     def _connect(self, client: Any) -> None:
         maze = self.maze
-        tab = Tab(client, self.maze_label, maze, self.catalog, self.library, self.replays_dir, self.sessions)
+        tab = Tab(client, self.maze_label, maze, self.catalog, self.library, self.replays_dir, self.sessions,
+                  initial_camera=self.initial_camera)
         with self._lock:
             self.tabs[client.client_id] = tab
         if client.client_id not in self.server.get_clients():  # the tab closed while it was being set up

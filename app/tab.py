@@ -19,6 +19,7 @@ from collections import deque
 from pathlib import Path
 from typing import Any
 
+from app.board.framing import CameraPose
 from app.board.view import BoardView
 from app.mazes import MazeCatalog
 from app.play.feature import PlayFeature
@@ -62,6 +63,7 @@ class Tab:
         library: DemoLibrary,
         replays_dir: Path,
         sessions: SessionHub,
+        initial_camera: CameraPose | None = None,
     ) -> None:
         self.client = client
         self.sessions = sessions
@@ -81,6 +83,7 @@ class Tab:
             command=lambda: session.command,
             on_tilt=lambda tx, ty: self.play.drag_tilt(tx, ty),
             on_grab=lambda: self.play.grabbed(),
+            initial_camera=initial_camera,
         )
         client.gui.set_panel_label("Labyrinth")
         # (Four titles with icons do not fit on one row of the panel: the tabs have none.)

@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
+import sys
 import tempfile
 import time
 from collections.abc import Iterator
@@ -81,15 +82,40 @@ def open_app(ctx: Any, app: Any, size: tuple[int, int] | None = None, timeout: f
         raise TimeoutError("the app did not create a tab for the page")
     page.get_by_role("tab", name="Play").wait_for(timeout=timeout * 1000)
     close_notices(page)
-    time.sleep(0.5)  # the first frames with the board
+    wait_until_shown_framed(tab, timeout)
     return page, tab
 
 
+def wait_until_shown_framed(tab: Any, timeout: float = 20.0, steady: float = 0.5) -> None:
+    """Until the page's camera shows the tab's framing and has kept it for `steady` s. On opening,
+    viser's client may go back to the server's initial camera once after the tab framed its
+    page; the tab then frames it again (app.board.view), and a pointer aimed before that misses."""
+    view, camera = tab.view, tab.client.camera
+    since: list[float] = []
+
+    def steady_framed() -> bool:
+        pose = view.pose
+        shown = pose is not None and np.allclose(camera.position, pose.position, atol=1e-4) and np.allclose(
+            camera.look_at, pose.look_at, atol=1e-4)
+        if not shown:
+            since.clear()
+            return False
+        if not since:
+            since.append(time.monotonic())
+        return time.monotonic() - since[0] >= steady
+
+    wait_for(steady_framed, timeout / WAIT_SCALE, "the page's camera to show the board framed")
+
+
 def close_notices(page: Any) -> None:
-    """Close viser's notifications (e.g. 'Software WebGL rendering detected')."""
+    """Close viser's notifications (e.g. 'Software WebGL rendering detected').
+
+    With a DOM click, not the mouse: a mouse click that times out on a slow page can leave the
+    page's button pressed (the timeout came between the press and the release), and that page
+    then takes no press of a later drag; seen in about one page opening in eight."""
     for button in page.locator(".mantine-Notification-closeButton").all():
-        with contextlib.suppress(Exception):
-            button.click(timeout=1000)
+        with contextlib.suppress(Exception):  # gone since it was listed
+            button.dispatch_event("click", timeout=1000)
 
 
 def screen_point(camera: Any, world: np.ndarray) -> tuple[float, float]:
@@ -128,9 +154,10 @@ def push(page: Any, tab: Any, at: tuple[float, float], by: tuple[float, float], 
     """Grab the board at board point `at` and push the pointer `by` metres across the board;
     returns once the app has seen the drag end.
 
-    On a loaded machine the software-rendered page sometimes misses the press (its hit test runs
-    on a frame that is not drawn yet) and no drag reaches the app at all: then the push is made
-    once more, as a person would push again. A push that the app saw start but not end fails."""
+    If no drag at all reaches the app, the push is made once more (said on stderr), as a
+    person would push again. A push that the app saw start but not end fails, and so does a
+    second push unseen. (Pushes were lost, about one page opening in eight, while
+    `close_notices` clicked with the mouse: see there.)"""
     for attempt in (1, 2):
         started, ended = tab.view.drags_started, tab.view.drags_ended
         drag(page, board_point(tab, *at), board_point(tab, at[0] + by[0], at[1] + by[1]), steps, hold)
@@ -140,6 +167,7 @@ def push(page: Any, tab: Any, at: tuple[float, float], by: tuple[float, float], 
         except TimeoutError:
             if attempt == 2 or tab.view.drags_started > started:
                 raise
+            print(f"push at {at}: no drag reached the app; pushing again", file=sys.stderr)
 
 
 def text_of(page: Any) -> str:

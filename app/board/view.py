@@ -38,8 +38,12 @@ class BoardView:
         command: Callable[[], tuple[float, float]],
         on_tilt: Callable[[float, float], None],
         on_grab: Callable[[], None],
+        initial_camera: CameraPose | None = None,
     ) -> None:
         self.client = client
+        # The server's initial camera: viser's client goes back to it by itself (its "Reset View",
+        # and once on opening, when the initial camera reaches it after this tab's own framing).
+        self._initial_camera = initial_camera
         self.drag = DragTilt(max_tilt)
         self._command = command
         self._on_tilt = on_tilt
@@ -105,9 +109,20 @@ class BoardView:
             moved = last is not None and not np.allclose(pose, last, rtol=0.0, atol=1e-7)
             size, changed = self._canvas.css_size(width, height, moved)
             if not changed and self._css_size is not None:
+                if moved and self._went_back_to_initial_camera(camera):
+                    self._frame_camera()
                 return
             self._css_size = size
             self._frame_camera()
+
+    def _went_back_to_initial_camera(self, camera: Any) -> bool:
+        """Whether the client's camera is the server's initial one while this tab framed another:
+        the client put it there by itself (a person orbiting never lands on it exactly)."""
+        initial, framed = self._initial_camera, self.pose
+        if initial is None or framed is None or np.allclose(framed.position, initial.position, atol=1e-6):
+            return False
+        return bool(np.allclose(camera.position, initial.position, atol=1e-6)
+                    and np.allclose(camera.look_at, initial.look_at, atol=1e-6))
 
     def _frame_camera(self) -> None:
         board = self.board
@@ -135,10 +150,12 @@ class BoardView:
         elif event.phase == "update" and self.drag.active:
             self._on_tilt(*self.drag.update(event.end_position, camera))
         elif event.phase == "end":
-            if self.drag.active:
-                self._on_tilt(*self.drag.update(event.end_position, camera))
-            self.drag.end()
-            self.drags_ended += 1
+            try:
+                if self.drag.active:
+                    self._on_tilt(*self.drag.update(event.end_position, camera))
+            finally:  # the hand is off the board whatever the last update did
+                self.drag.end()
+                self.drags_ended += 1
 
     def show(self, tilt: tuple[float, float], ball: tuple[float, float]) -> None:
         """Draw the board at this tilt with the ball here; nothing is sent if nothing changed."""

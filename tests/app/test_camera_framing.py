@@ -157,11 +157,7 @@ def wait_until_framed(tab, size: tuple[int, int], after: int = 0) -> None:
     view, camera = tab.view, tab.client.camera
     wait_for(lambda: view.framings > after and view.pose is not None and camera.image_width == size[0], 5,
              f"the framing for {size}")
-    try:
-        wait_for(lambda: np.allclose(camera.look_at, view.pose.look_at, atol=1e-4), 5, "the framed view")
-    except TimeoutError:  # seen about once in two full runs when a page opens: the framing sent again
-        view.reset_camera()
-        wait_for(lambda: np.allclose(camera.look_at, view.pose.look_at, atol=1e-4), 5, "the framed view, sent again")
+    wait_for(lambda: np.allclose(camera.look_at, view.pose.look_at, atol=1e-4), 5, "the framed view")
 
 
 def open_panel(page, name: str) -> None:
@@ -192,8 +188,16 @@ def test_the_board_is_framed_again_when_the_window_changes_size(ctx, make_app, p
     page, tab = open_app(ctx, app, size=SIZES[0])
     pages(page)
     open_panel(page, PANEL_TAB)
-    for size in ((960, 600), SIZES[1], SIZES[2], SIZES[0]):  # the first in the same proportions as the page
+    for size in ((960, 600), SIZES[0], SIZES[2], SIZES[1]):  # the first in the same proportions as the page
         framings = tab.view.framings
         page.set_viewport_size({"width": size[0], "height": size[1]})
         wait_until_framed(tab, size, after=framings)
         assert_board_clear_of_panel(page, tab, size)
+    # viser's client goes back to the server's initial camera by itself (its Reset View, and once
+    # on opening a page, when the initial camera lands after the tab's framing): framed again
+    framings, initial = tab.view.framings, app.initial_camera
+    assert not np.allclose(tab.view.pose.position, initial.position)  # the 1024 x 700 framing is another
+    tab.client.camera.position = initial.position
+    tab.client.camera.look_at = initial.look_at
+    wait_until_framed(tab, SIZES[1], after=framings)
+    assert_board_clear_of_panel(page, tab, SIZES[1])
