@@ -28,7 +28,7 @@ import numpy as np
 from ..errors import LabyrinthError
 from .lwpr_config import LWPRConfig
 from .lwpr_fields import ReceptiveFields
-from .lwpr_update import FieldUpdate, Settings, update_fields
+from .lwpr_update import FieldsDiverged, Settings, commit, learn_fields
 
 FORMAT = "labyrinth-lwpr/1"
 UPDATE_MIN_ACTIVATION = 0.001  # fields activated at most this much are not updated (the reference's constant)
@@ -47,7 +47,8 @@ def _bound(config: LWPRConfig, n: int) -> dict[str, Any]:
     for shared in (norm_in, init_M, init_alpha):
         shared.setflags(write=False)
     return {
-        "_settings": Settings.of(config, n), "_norm_in": norm_in, "_scaled_in": bool((norm_in != 1.0).any()),
+        "_settings": Settings.of(config, n, UPDATE_MIN_ACTIVATION), "_norm_in": norm_in,
+        "_scaled_in": bool((norm_in != 1.0).any()),
         "_norm_out": config.norm_out, "_default": config.default, "_cutoff": config.predict_cutoff,
         "_gaussian": config.kernel == "gaussian", "_diag_only": config.diag_only, "_w_gen": config.w_gen,
         "_w_prune": config.w_prune, "_init_M": init_M,
@@ -114,48 +115,30 @@ class LWPR:
         np.maximum(half_q, 0.0, out=half_q)
         return np.square(half_q, out=half_q)
 
-    def _derivatives(self, q: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """dw/dq and d2w/dq2 at each q (w = w(q))."""
-        if self._gaussian:
-            return -0.5 * w, 0.25 * w
-        root = 1.0 - 0.25 * q
-        inside = root > 0
-        return np.where(inside, -0.5 * root, 0.0), np.where(inside, 0.125, 0.0)
-
     # --- learning ------------------------------------------------------------------------------
     def update(self, x: Any, y: Any) -> np.ndarray:
         """Learn one sample; returns the model's prediction at x from the fields it updated (as the reference)."""
         xn, yn = self._input(x), self._output(y)
-        # an overflow shows as a non-finite result, and then nothing is written: no warning on the way
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            predictions = self._learn(xn, yn, x, y)
+        try:
+            predictions = self.learn_fields(self._fields, np.repeat(xn[None], self.n_out, axis=0), yn)
+        except FieldsDiverged:
+            raise LWPRDivergedError(
+                f"LWPR update diverged at x={np.asarray(x).tolist()}, y={np.asarray(y).tolist()}: it would make "
+                "the model non-finite; the model is unchanged (try a smaller init_alpha or normalised data)") from None
         self.n_updates += 1
         return predictions * self._norm_out
 
-    def _learn(self, xn: np.ndarray, yn: np.ndarray, x: Any, y: Any) -> np.ndarray:
-        updates: list[FieldUpdate] = []
-        activations: list[np.ndarray] = []
-        predictions = np.empty(self.n_out)
-        for out, fields in enumerate(self._fields):
-            q = fields.distances(xn)
-            w = self._activation(q.copy())
-            active = np.flatnonzero(w > UPDATE_MIN_ACTIVATION)
-            wa = w[active]
-            dwdq, ddwdqdq = self._derivatives(q[active], wa)
-            update = update_fields(fields, active, xn, float(yn[out]), wa, dwdq, ddwdqdq, self._settings)
-            weight = np.where(update.trusted, wa, 0.0)
-            total = weight.sum()
-            predictions[out] = (weight @ update.predictions) / total if total > 0 else self._default / self._norm_out
-            if not (update.finite() and np.isfinite(predictions[out])):
-                raise LWPRDivergedError(
-                    f"LWPR update diverged at x={np.asarray(x).tolist()}, y={np.asarray(y).tolist()}: it would make "
-                    "the model non-finite; the model is unchanged (try a smaller init_alpha or normalised data)")
-            updates.append(update)
-            activations.append(w)
-        for out, fields in enumerate(self._fields):
-            fields.commit(updates[out])
-            self._add_or_prune(fields, activations[out], xn, float(yn[out]))
-        return predictions
+    def learn_fields(self, fieldsets: list[ReceptiveFields], X: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """fieldsets[j] (this model's outputs, or the one output of each of several models of this config)
+        learns (X[j], y[j]), in normalised units, then gains or loses a field; returns each one's prediction
+        from the fields it updated. `FieldsDiverged` names the first that would not stay finite: then none
+        changes."""
+        learned = learn_fields(fieldsets, X, y, self._activation, self._settings, self._default / self._norm_out)
+        commit(learned, fieldsets, self._settings)
+        for j, fields in enumerate(fieldsets):
+            a, z = learned.starts[j], learned.starts[j + 1]
+            self._add_or_prune(fields, learned.w[a:z], X[j], float(y[j]))
+        return learned.predictions
 
     def _add_or_prune(self, fields: ReceptiveFields, w: np.ndarray, x: np.ndarray, y: float) -> None:
         """A new field where no field is activated above w_gen; else drop one of two that overlap above w_prune."""

@@ -3,7 +3,7 @@
 Learning from practice keeps one small model per stored experience and, at every decision, asks a
 dozen of them for Q and updates the four it used: one model at a time, numpy's per-call overhead
 is nearly all of the cost. Here the receptive fields of all the models are gathered into one
-block and go through the same row-by-row operations as `LWPR.update` (lwpr_update.update_block):
+block and go through the same compiled row-by-row update as `LWPR.update` (lwpr_update.learn_fields):
 `update_models` gives exactly the numbers of updating the models one after the other.
 `predict_models` stacks the models with the same number of fields into one product whose slices are
 the products `LWPR.predict` makes: its predictions are `LWPR.predict`'s, bit for bit.
@@ -17,9 +17,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .lwpr import LWPR, UPDATE_MIN_ACTIVATION, LWPRDivergedError
+from .lwpr import LWPR, LWPRDivergedError
 from .lwpr_fields import fold_predictors
-from .lwpr_update import FieldUpdate, update_block
+from .lwpr_update import FieldsDiverged
 
 
 class ModelDivergedError(LWPRDivergedError):
@@ -55,53 +55,15 @@ def update_models(models: Sequence[LWPR], X: np.ndarray, y: np.ndarray) -> None:
     y = np.asarray(y, dtype=np.float64)
     if y.shape != (len(models),) or not np.isfinite(y).all():
         raise ValueError(f"LWPR targets must be {len(models)} finite numbers, got shape {y.shape}")
-    yn = y / first._norm_out
-    fields = [m._fields[0] for m in models]
-    counts = np.array([f.count for f in fields])
-    starts = np.zeros(len(models) + 1, dtype=np.int64)
-    np.cumsum(counts, out=starts[1:])
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        if starts[-1]:
-            state = np.concatenate([f.state[: f.count] for f in fields])
-            owner = np.repeat(np.arange(len(models)), counts)
-            b = fields[0].views(state)
-            # q = (x - c)^T M^T M (x - c), as ReceptiveFields.distances computes it for each model
-            q = np.square(np.matmul(b.M, (Xn[owner] - b.c)[:, :, None])).sum(axis=(1, 2))
-        else:
-            state, owner, q = np.zeros((0, fields[0].width)), np.zeros(0, dtype=np.int64), np.zeros(0)
-        w = first._activation(q.copy())
-        rows = np.flatnonzero(w > UPDATE_MIN_ACTIVATION)
-        wa = w[rows]
-        dwdq, ddwdqdq = first._derivatives(q[rows], wa)
-        n_reg = np.concatenate([f.n_reg[: f.count] for f in fields])[rows]
-        trusted = np.concatenate([f.trusted[: f.count] for f in fields])[rows]
-        own = owner[rows]
-        update = update_block(state[rows], fields[0].views, rows, n_reg, trusted, Xn[own], yn[own], wa, dwdq,
-                              ddwdqdq, first._settings)
-        _refuse_divergence(models, update, own, wa, Xn, y)
-    bounds = np.searchsorted(rows, starts)
-    for j, (model, f) in enumerate(zip(models, fields)):
-        a, z = bounds[j], bounds[j + 1]
-        f.commit(FieldUpdate(rows[a:z] - starts[j], update.state[a:z], update.n_reg[a:z], update.trusted[a:z],
-                             update.predictions[a:z]))
-        model._add_or_prune(f, w[starts[j]: starts[j + 1]], Xn[j], float(yn[j]))
-        model.n_updates += 1
-
-
-def _refuse_divergence(models: Sequence[LWPR], update: FieldUpdate, own: np.ndarray, wa: np.ndarray,
-                       Xn: np.ndarray, y: np.ndarray) -> None:
-    """Raise if an updated field, or a model's prediction from the fields it updated, is not finite."""
-    weight = np.where(update.trusted, wa, 0.0)
-    total = np.bincount(own, weight, len(models))
-    mean = np.bincount(own, weight * update.predictions, len(models)) / np.where(total > 0, total, 1.0)
-    bad_rows = ~(np.isfinite(update.state).all(axis=1) & np.isfinite(update.predictions))
-    bad = ~np.isfinite(mean)
-    bad[own[bad_rows]] = True
-    if bad.any():
-        j = int(np.flatnonzero(bad)[0])
+    try:  # the one path of LWPR.update, for the fields of all the models at once
+        first.learn_fields([m._fields[0] for m in models], Xn, y / first._norm_out)
+    except FieldsDiverged as exc:
+        j = exc.index
         raise ModelDivergedError(
             f"LWPR update diverged at x={Xn[j].tolist()}, y={float(y[j])}: it would make the model non-finite; "
-            "no model was changed (try a smaller init_alpha or normalised data)", j)
+            "no model was changed (try a smaller init_alpha or normalised data)", j) from None
+    for model in models:
+        model.n_updates += 1
 
 
 def predict_models(models: Sequence[LWPR], X: np.ndarray) -> np.ndarray:

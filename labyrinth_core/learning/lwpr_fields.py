@@ -1,8 +1,8 @@
 """The receptive fields of one LWPR output, stored as stacked arrays (one row per field).
 
-Rows make the hot paths vectorised: the activation of every field and the prediction are a few
-numpy operations over all rows, whatever the number of fields; an update gathers the rows a
-sample reaches into one block (`views`) and writes it back (`commit`). Notation follows
+Rows make the hot paths vectorised: the prediction is a few numpy operations over all rows,
+whatever the number of fields; an update (lwpr_update) gathers the rows into one block, the
+compiled kernels update the rows the sample reaches, and `commit` writes the block back. Notation follows
 Vijayakumar, D'Souza & Schaal (2005), in normalised units:
 
 - `c` centre, `D = M^T M` distance metric (M upper triangular, or diagonal), `alpha` its learning
@@ -20,12 +20,8 @@ change. That keeps a prediction at about ten numpy operations.
 from __future__ import annotations
 
 import functools
-from typing import TYPE_CHECKING
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from .lwpr_update import FieldUpdate
 
 # The named arrays, by the shape of one field's entry (a field has at most n_in projections):
 # (n_in,), (n_in, n_in), (projections, n_in), (projections,), and scalars; then the integer/boolean ones.
@@ -242,20 +238,14 @@ class ReceptiveFields:
         """Named views (`c`, `M`, `U`, ...) of a block of rows gathered from `state`."""
         return BlockViews(block, self._columns)
 
-    def commit(self, update: "FieldUpdate") -> None:
-        """Write updated rows back."""
-        rows = update.rows
-        self.state[rows] = update.state
-        self.n_reg[rows] = update.n_reg
-        self.trusted[rows] = update.trusted
-        self.stale.update(rows.tolist())
-        self._predictor = None
-
-    def distances(self, x: np.ndarray) -> np.ndarray:
-        """q = (x - c)^T D (x - c) for every field."""
+    def commit(self, state: np.ndarray, n_reg: np.ndarray, trusted: np.ndarray, changed: np.ndarray) -> None:
+        """Write every field's rows back (`state[k]` ... for k < count), of which the rows `changed` changed."""
         n = self.count
-        Mdx = np.matmul(self.M[:n], (x - self.c[:n])[:, :, None])
-        return np.square(Mdx).sum(axis=(1, 2))
+        self.state[:n] = state
+        self.n_reg[:n] = n_reg
+        self.trusted[:n] = trusted
+        self.stale.update(changed.tolist())
+        self._predictor = None
 
     # --- prediction -------------------------------------------------------------------------
     def projections_used(self, k: int) -> int:
