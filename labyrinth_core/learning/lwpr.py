@@ -137,15 +137,15 @@ class LWPR:
         commit(learned, fieldsets, self._settings)
         for j, fields in enumerate(fieldsets):
             a, z = learned.starts[j], learned.starts[j + 1]
-            self._add_or_prune(fields, learned.w[a:z], X[j], float(y[j]))
+            self._add_or_prune(fields, learned.w[a:z], learned.top[j], learned.best[j], X[j], float(y[j]))
         return learned.predictions
 
-    def _add_or_prune(self, fields: ReceptiveFields, w: np.ndarray, x: np.ndarray, y: float) -> None:
-        """A new field where no field is activated above w_gen; else drop one of two that overlap above w_prune."""
-        top = np.maximum.reduce(w) if len(w) else 0.0
+    def _add_or_prune(self, fields: ReceptiveFields, w: np.ndarray, top: float, best: int, x: np.ndarray,
+                      y: float) -> None:
+        """A new field where no field is activated above w_gen; else drop one of two that overlap above w_prune.
+        `top` is the largest of the activations w, at field `best` (the first, -1 with no field)."""
         if top <= self._w_gen:
-            best = int(w.argmax()) if len(w) else -1
-            if best >= 0 and w[best] > 0.1 * self._w_gen and fields.trusted[best]:
+            if best >= 0 and top > 0.1 * self._w_gen and fields.trusted[best]:
                 # near a trusted field: start from its metric, rates and mean output
                 fields.add(x, float(fields.beta0[best]), fields.M[best].copy(), fields.alpha[best].copy(),
                            int(fields.n_reg[best]), self._settings.init_lambda, self._settings.init_S2)

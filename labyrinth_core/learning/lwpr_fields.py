@@ -158,10 +158,23 @@ class ReceptiveFields:
         self.stale: set[int] = set()
         self._predictor: Predictor | None = None
         self._columns, self.width = _layout(n_in)
-        self.state = np.zeros((0, self.width))
-        self.n_reg = np.zeros(0, dtype=np.int64)
-        self.trusted = np.zeros(0, dtype=bool)
-        self._allocate(capacity)
+        self._views: list[str] = []  # the named views made so far (of the current `state`)
+        self.state = np.zeros((capacity, self.width))
+        self.n_reg = np.zeros(capacity, dtype=np.int64)
+        self.trusted = np.zeros(capacity, dtype=bool)
+        self.capacity = capacity
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        """A named array (`c`, `M`, ...): a view of `state`'s columns, made on first use (learning from
+        practice makes hundreds of models, most of whose arrays only the compiled update reads)."""
+        columns = self.__dict__.get("_columns")
+        if columns is None or name not in columns:
+            raise AttributeError(name)
+        a, b, shape = columns[name]
+        view = self.state[:, a:b].reshape((self.capacity, *shape))
+        self.__dict__[name] = view
+        self._views.append(name)
+        return view
 
     def _shape(self, name: str) -> tuple[int, ...]:
         """The shape of one field's entry in array `name`."""
@@ -175,8 +188,9 @@ class ReceptiveFields:
         trusted = np.zeros(capacity, dtype=bool)
         trusted[: self.count] = self.trusted[: self.count]
         self.state, self.n_reg, self.trusted = state, n_reg, trusted
-        for name, (a, b, shape) in self._columns.items():
-            setattr(self, name, state[:, a:b].reshape((capacity, *shape)))
+        for name in self._views:  # views of the old state
+            del self.__dict__[name]
+        self._views.clear()
         self.capacity = capacity
 
     # --- rows -------------------------------------------------------------------------------
@@ -238,13 +252,13 @@ class ReceptiveFields:
         """Named views (`c`, `M`, `U`, ...) of a block of rows gathered from `state`."""
         return BlockViews(block, self._columns)
 
-    def commit(self, state: np.ndarray, n_reg: np.ndarray, trusted: np.ndarray, changed: np.ndarray) -> None:
+    def commit(self, state: np.ndarray, n_reg: np.ndarray, trusted: np.ndarray, changed: list[int]) -> None:
         """Write every field's rows back (`state[k]` ... for k < count), of which the rows `changed` changed."""
         n = self.count
         self.state[:n] = state
         self.n_reg[:n] = n_reg
         self.trusted[:n] = trusted
-        self.stale.update(changed.tolist())
+        self.stale.update(changed)
         self._predictor = None
 
     # --- prediction -------------------------------------------------------------------------

@@ -86,15 +86,58 @@ def _derivatives(w: float, q: float, gaussian: bool) -> tuple[float, float]:
 
 
 @numba.njit(cache=True)
+def _finish(row: np.ndarray, n_reg: np.ndarray, i: int, n: int, params: np.ndarray, cols: np.ndarray,
+            yp: float) -> float:
+    """The end of a row's update: maybe a new projection, then the forgetting factors anneal. Returns the
+    row's prediction at its sample (yp, the regression's, plus the mean output)."""
+    u_, p_, sss2, sum_w, sum_e_cv2 = cols[U_], cols[P_], cols[SSS2], cols[SUM_W], cols[SUM_E_CV2]
+    n_data, lam, beta0, ssp = cols[N_DATA], cols[LAM], cols[BETA0], cols[SSP]
+    nr = n_reg[i]
+    last = nr - 1
+    # a new projection when the last one cut the leave-one-out error below add_threshold of the one
+    # before, once it has seen nearly all the field's data
+    if nr < n:
+        before = nr - 2 if nr >= 2 else n + nr - 2
+        mse_last = row[sum_e_cv2 + last] / row[sum_w + last] + 1e-10
+        mse_before = row[sum_e_cv2 + before] / row[sum_w + before] + 1e-10
+        n_last = row[n_data + last]
+        if (mse_last < params[ADD_THRESHOLD] * mse_before and n_last > 0.99 * row[n_data]
+                and n_last * (1.0 - row[lam + last]) > 0.5):
+            j = nr
+            row[sss2 + j] = params[INIT_S2]
+            for k in range(n):
+                row[u_ + j * n + k] = 0.0
+                row[p_ + j * n + k] = 0.0
+            row[u_ + j * n + j] = 1.0
+            row[p_ + j * n + j] = 1.0
+            row[sum_w + j] = 1e-10
+            row[lam + j] = params[INIT_LAMBDA]
+            row[ssp] = 0.0
+            nr = j + 1
+            n_reg[i] = nr
+    tau = params[TAU_LAMBDA]
+    for j in range(nr):
+        row[n_data + j] = row[n_data + j] * row[lam + j] + 1.0
+        row[lam + j] = tau * row[lam + j] + params[FINAL_LAMBDA] * (1.0 - tau)
+    return yp + row[beta0]
+
+
+@numba.njit(cache=True)
 def update_regression(state: np.ndarray, n_reg: np.ndarray, trusted: np.ndarray, owner: np.ndarray,
                       X: np.ndarray, Y: np.ndarray, w: np.ndarray, params: np.ndarray,
                       cols: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The first half of the update of every row activated above params[MIN_W], in place: means, PLS
-    regression, error statistics, trust. Returns what the second half needs: per row its projections s
-    after the update (rows, n), and (yp, e, e_cv, ratio) (rows, 4): the prediction after the update
-    (less beta0), its error, the leave-one-out error, and sum_e2 / E, whose 4th power the caller takes
-    (numpy's power, as before: its SIMD pow and the C library's differ in the last bit now and then)."""
+    regression, error statistics, trust; the rows that take no metric step are finished too (`_finish`).
+    Returns each row's prediction at its sample after the update (NaN for the rows not reached, and for
+    those still `pending`: the metric's step, `update_metric`, is to come), and what that step needs: per
+    row its projections s after the update (rows, n), (yp, e, e_cv, ratio) (rows, 4): the prediction
+    after the update (less beta0), its error, the leave-one-out error, and sum_e2 / E, whose 4th power
+    the caller takes (numpy's power, as before: its SIMD pow and the C library's differ in the last bit
+    now and then), and the number of pending rows."""
     rows, n = state.shape[0], X.shape[1]
+    out = np.full(rows, np.nan)
+    pending = np.zeros(rows, dtype=np.bool_)
+    n_pending = 0
     s_out = np.zeros((rows, n))
     errors = np.zeros((rows, 4))
     s = np.zeros(n)
@@ -183,18 +226,21 @@ def update_regression(state: np.ndarray, n_reg: np.ndarray, trusted: np.ndarray,
         errors[i, 2] = e_cv[used - 1 if used > 1 else 0] if used > 0 else ymz
         E = row[sum_e_cv2 + max(last if row[n_data + last] > 2 * n else last - 1, 0)]
         errors[i, 3] = row[sum_e2] / (E + 1e-10)
-    return s_out, errors
+        if params[UPDATE_D] != 0 and row[n_data] * (1.0 - row[lam]) > 0.1:
+            pending[i] = True
+            n_pending += 1
+        else:
+            out[i] = _finish(row, n_reg, i, n, params, cols, yp)
+    return out, pending, s_out, errors, n_pending
 
 
 @numba.njit(cache=True)
 def update_metric(state: np.ndarray, n_reg: np.ndarray, owner: np.ndarray, X: np.ndarray, w: np.ndarray,
-                  q: np.ndarray, s_all: np.ndarray, errors: np.ndarray, ratio4: np.ndarray, params: np.ndarray,
-                  cols: np.ndarray) -> np.ndarray:
-    """The second half, after `update_regression`: the distance metric's (meta-)gradient step on
-    J = E/W + penalty * sum(D^2), a new projection, the forgetting factors' annealing. Returns each
-    row's own prediction at its sample after the update (NaN for the rows not updated)."""
+                  q: np.ndarray, out: np.ndarray, pending: np.ndarray, s_all: np.ndarray, errors: np.ndarray,
+                  ratio4: np.ndarray, params: np.ndarray, cols: np.ndarray) -> None:
+    """The second half, after `update_regression`, of its `pending` rows: the distance metric's
+    (meta-)gradient step on J = E/W + penalty * sum(D^2), then `_finish`; their predictions go to `out`."""
     rows, n = state.shape[0], X.shape[1]
-    out = np.full(rows, np.nan)
     ps = np.zeros(n)
     pse = np.zeros(n)
     dqdm = np.zeros((n, n))
@@ -204,12 +250,12 @@ def update_metric(state: np.ndarray, n_reg: np.ndarray, owner: np.ndarray, X: np
     gaussian, diag_only, meta = params[GAUSSIAN] != 0, params[DIAG_ONLY] != 0, params[META] != 0
     penalty, meta_rate = params[PENALTY], params[META_RATE]
     c, m_, d_, alpha_, b_, hm = cols[C], cols[M_], cols[D_], cols[ALPHA], cols[B], cols[H_META]
-    u_, p_, sss2, sum_w, sum_e_cv2 = cols[U_], cols[P_], cols[SSS2], cols[SUM_W], cols[SUM_E_CV2]
-    n_data, lam, h_, r_, beta0, ssp = cols[N_DATA], cols[LAM], cols[H_], cols[R_], cols[BETA0], cols[SSP]
+    sss2, sum_w, sum_e_cv2, n_data, lam, h_, r_ = cols[SSS2], cols[SUM_W], cols[SUM_E_CV2], cols[N_DATA], \
+        cols[LAM], cols[H_], cols[R_]
     for i in range(rows):
-        wi = w[i]
-        if not wi > params[MIN_W]:
+        if not pending[i]:
             continue
+        wi = w[i]
         dwdq, ddwdqdq = _derivatives(wi, q[i], gaussian)
         row = state[i]
         x = X[owner[i]]
@@ -217,161 +263,151 @@ def update_metric(state: np.ndarray, n_reg: np.ndarray, owner: np.ndarray, X: np
         yp, e, e_cv, nr = errors[i, 0], errors[i, 1], errors[i, 2], n_reg[i]
         last = nr - 1
         lam0 = row[lam]
-        if params[UPDATE_D] != 0 and row[n_data] * (1.0 - lam0) > 0.1:
-            hh = 0.0
+        hh = 0.0
+        for j in range(n):
+            ok = j < nr and row[n_data + j] * (1.0 - lam0) > 0.1
+            ps[j] = s[j] / row[sss2 + j] if ok else 0.0
+            pse[j] = e * ps[j]
+            hh += ps[j] * s[j]
+        h = wi * hh
+        W = row[sum_w]
+        E = row[sum_e_cv2 + max(last if row[n_data + last] > 2 * n else last - 1, 0)]
+        t4 = ratio4[i]
+        transient = t4 if not t4 > 1.0 else 1.0  # np.minimum(1, t4): a NaN stays NaN
+        e_cv2 = e_cv * e_cv
+        acc = 0.0
+        for j in range(n):
+            acc += 2.0 * pse[j] * row[h_ + j] + 2.0 * ps[j] * ps[j] * row[r_ + j]
+        dJ1dw = (-E / W + e_cv2 - acc) / W
+        wW = wi / W
+        for k in range(n):
+            dx[k] = x[k] - row[c + k]
+        for a in range(n):
+            acc = 0.0
+            for k in range(n):
+                acc += row[m_ + a * n + k] * dx[k]
+            for k in range(n):
+                dqdm[a, k] = 2.0 * acc * dx[k]
+        for a in range(n):
+            for k in range(n):
+                acc = 0.0
+                for l in range(n):
+                    acc += row[m_ + a * n + l] * row[d_ + l * n + k]
+                md[a, k] = acc
+        for a in range(n):
+            for k in range(n):
+                inside = k == a if diag_only else k >= a
+                djdm[a, k] = (wW * 4.0 * penalty * md[a, k] + dJ1dw * (dqdm[a, k] * dwdq)) if inside else 0.0
+        if meta:
+            sPse = 0.0
             for j in range(n):
-                ok = j < nr and row[n_data + j] * (1.0 - lam0) > 0.1
-                ps[j] = s[j] / row[sss2 + j] if ok else 0.0
-                pse[j] = e * ps[j]
-                hh += ps[j] * s[j]
-            h = wi * hh
-            W = row[sum_w]
-            E = row[sum_e_cv2 + max(last if row[n_data + last] > 2 * n else last - 1, 0)]
-            t4 = ratio4[i]
-            transient = t4 if not t4 > 1.0 else 1.0  # np.minimum(1, t4): a NaN stays NaN
-            e_cv2 = e_cv * e_cv
+                sPse += s[j] * pse[j]
             acc = 0.0
             for j in range(n):
-                acc += 2.0 * pse[j] * row[h_ + j] + 2.0 * ps[j] * ps[j] * row[r_ + j]
-            dJ1dw = (-E / W + e_cv2 - acc) / W
-            wW = wi / W
+                acc += 4.0 * (pse[j] / W + ps[j] * sPse) * row[h_ + j]
+            ddJ1dwdw = (2.0 * (e * e * h / wi - e_cv2 / W) + E / (W * W) + acc) / W
+            for a in range(n):
+                m2sum = 0.0
+                for k in range(n):
+                    m2sum += row[m_ + a * n + k] * row[m_ + a * n + k]
+                for k in range(n):
+                    if not (k == a if diag_only else k >= a):
+                        continue
+                    mak = row[m_ + a * n + k]
+                    ddJ2 = 4.0 * penalty * (row[d_ + k * n + k] + m2sum + mak * mak)
+                    dwdm = dqdm[a, k] * dwdq
+                    ddw = ddwdqdq * dqdm[a, k] * dqdm[a, k] + 2.0 * dwdq * (dx[k] * dx[k])
+                    ddJ = wW * ddJ2 + dJ1dw * ddw + ddJ1dwdw * dwdm * dwdm
+                    # incremental delta-bar-delta (Sutton 1992) with the reference's clipping
+                    rate_step = min(max(meta_rate * transient * djdm[a, k] * row[hm + a * n + k], -0.1), 0.1)
+                    row[b_ + a * n + k] = min(max(row[b_ + a * n + k] - rate_step, -10.0), 10.0)
+                    al = math.exp(row[b_ + a * n + k])
+                    row[alpha_ + a * n + k] = al
+                    decay = max(0.0, 1.0 - al * ddJ * transient)
+                    row[hm + a * n + k] = row[hm + a * n + k] * decay - al * transient * djdm[a, k]
+        largest = 0.0
+        for a in range(n):
             for k in range(n):
-                dx[k] = x[k] - row[c + k]
-            for a in range(n):
+                if k == a if diag_only else k >= a:
+                    largest = max(largest, abs(row[m_ + a * n + k]))
+        for a in range(n):
+            for k in range(n):
+                if k == a if diag_only else k >= a:
+                    al = row[alpha_ + a * n + k]
+                    delta = al * transient * djdm[a, k]
+                    if delta > 0.1 * largest:  # a step that would widen the field too fast
+                        row[alpha_ + a * n + k] = 0.5 * al
+                    else:
+                        row[m_ + a * n + k] -= delta
+        for a in range(n):
+            for k in range(n):
                 acc = 0.0
-                for k in range(n):
-                    acc += row[m_ + a * n + k] * dx[k]
-                for k in range(n):
-                    dqdm[a, k] = 2.0 * acc * dx[k]
-            for a in range(n):
-                for k in range(n):
-                    acc = 0.0
-                    for l in range(n):
-                        acc += row[m_ + a * n + l] * row[d_ + l * n + k]
-                    md[a, k] = acc
-            for a in range(n):
-                for k in range(n):
-                    inside = k == a if diag_only else k >= a
-                    djdm[a, k] = (wW * 4.0 * penalty * md[a, k] + dJ1dw * (dqdm[a, k] * dwdq)) if inside else 0.0
-            if meta:
-                sPse = 0.0
-                for j in range(n):
-                    sPse += s[j] * pse[j]
-                acc = 0.0
-                for j in range(n):
-                    acc += 4.0 * (pse[j] / W + ps[j] * sPse) * row[h_ + j]
-                ddJ1dwdw = (2.0 * (e * e * h / wi - e_cv2 / W) + E / (W * W) + acc) / W
-                for a in range(n):
-                    m2sum = 0.0
-                    for k in range(n):
-                        m2sum += row[m_ + a * n + k] * row[m_ + a * n + k]
-                    for k in range(n):
-                        if not (k == a if diag_only else k >= a):
-                            continue
-                        mak = row[m_ + a * n + k]
-                        ddJ2 = 4.0 * penalty * (row[d_ + k * n + k] + m2sum + mak * mak)
-                        dwdm = dqdm[a, k] * dwdq
-                        ddw = ddwdqdq * dqdm[a, k] * dqdm[a, k] + 2.0 * dwdq * (dx[k] * dx[k])
-                        ddJ = wW * ddJ2 + dJ1dw * ddw + ddJ1dwdw * dwdm * dwdm
-                        # incremental delta-bar-delta (Sutton 1992) with the reference's clipping
-                        rate_step = min(max(meta_rate * transient * djdm[a, k] * row[hm + a * n + k], -0.1), 0.1)
-                        row[b_ + a * n + k] = min(max(row[b_ + a * n + k] - rate_step, -10.0), 10.0)
-                        al = math.exp(row[b_ + a * n + k])
-                        row[alpha_ + a * n + k] = al
-                        decay = max(0.0, 1.0 - al * ddJ * transient)
-                        row[hm + a * n + k] = row[hm + a * n + k] * decay - al * transient * djdm[a, k]
-            largest = 0.0
-            for a in range(n):
-                for k in range(n):
-                    if k == a if diag_only else k >= a:
-                        largest = max(largest, abs(row[m_ + a * n + k]))
-            for a in range(n):
-                for k in range(n):
-                    if k == a if diag_only else k >= a:
-                        al = row[alpha_ + a * n + k]
-                        delta = al * transient * djdm[a, k]
-                        if delta > 0.1 * largest:  # a step that would widen the field too fast
-                            row[alpha_ + a * n + k] = 0.5 * al
-                        else:
-                            row[m_ + a * n + k] -= delta
-            for a in range(n):
-                for k in range(n):
-                    acc = 0.0
-                    for l in range(n):
-                        acc += row[m_ + l * n + a] * row[m_ + l * n + k]
-                    row[d_ + a * n + k] = acc
-            scale = wi / (1.0 - h) * transient
-            for j in range(n):
-                if j < nr and row[n_data + j] * (1.0 - lam0) > 0.1:
-                    row[h_ + j] = row[lam + j] * row[h_ + j] + scale * s[j] * e_cv
-                    row[r_ + j] = row[lam + j] * row[r_ + j] + scale * wi * e_cv2 * s[j] * s[j]
+                for l in range(n):
+                    acc += row[m_ + l * n + a] * row[m_ + l * n + k]
+                row[d_ + a * n + k] = acc
+        scale = wi / (1.0 - h) * transient
+        for j in range(n):
+            if j < nr and row[n_data + j] * (1.0 - lam0) > 0.1:
+                row[h_ + j] = row[lam + j] * row[h_ + j] + scale * s[j] * e_cv
+                row[r_ + j] = row[lam + j] * row[r_ + j] + scale * wi * e_cv2 * s[j] * s[j]
 
-        # a new projection when the last one cut the leave-one-out error below add_threshold of the one
-        # before, once it has seen nearly all the field's data
-        if nr < n:
-            before = nr - 2 if nr >= 2 else n + nr - 2
-            mse_last = row[sum_e_cv2 + last] / row[sum_w + last] + 1e-10
-            mse_before = row[sum_e_cv2 + before] / row[sum_w + before] + 1e-10
-            n_last = row[n_data + last]
-            if (mse_last < params[ADD_THRESHOLD] * mse_before and n_last > 0.99 * row[n_data]
-                    and n_last * (1.0 - row[lam + last]) > 0.5):
-                j = nr
-                row[sss2 + j] = params[INIT_S2]
-                for k in range(n):
-                    row[u_ + j * n + k] = 0.0
-                    row[p_ + j * n + k] = 0.0
-                row[u_ + j * n + j] = 1.0
-                row[p_ + j * n + j] = 1.0
-                row[sum_w + j] = 1e-10
-                row[lam + j] = params[INIT_LAMBDA]
-                row[ssp] = 0.0
-                nr = j + 1
-                n_reg[i] = nr
-        tau = params[TAU_LAMBDA]
-        for j in range(nr):
-            row[n_data + j] = row[n_data + j] * row[lam + j] + 1.0
-            row[lam + j] = tau * row[lam + j] + params[FINAL_LAMBDA] * (1.0 - tau)
-        out[i] = yp + row[beta0]
+        out[i] = _finish(row, n_reg, i, n, params, cols, yp)
     return out
 
 
 @numba.njit(cache=True)
-def summarise(state: np.ndarray, predictions: np.ndarray, w: np.ndarray, trusted: np.ndarray, owner: np.ndarray,
-              groups: int, min_w: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per group (a model's output): the summed activation of its updated trusted fields, the activation-
-    weighted sum of their predictions, and whether an updated field holds a non-finite number."""
-    total = np.zeros(groups)
-    weighted = np.zeros(groups)
+def summarise(state: np.ndarray, predictions: np.ndarray, w: np.ndarray, trusted: np.ndarray, starts: np.ndarray,
+              min_w: float, default: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per group g (a model's output, rows starts[g]:starts[g + 1]): the activation-weighted mean of the
+    predictions of its updated trusted fields (`default` where there is none); whether that mean or an
+    updated field is not finite; its largest activation (0 with no field) and the first row having it,
+    counted from the group's first row (-1 with no field)."""
+    groups = len(starts) - 1
+    mean = np.empty(groups)
     bad = np.zeros(groups, dtype=np.bool_)
-    for i in range(state.shape[0]):
-        if not w[i] > min_w:
-            continue
-        g = owner[i]
-        if not math.isfinite(predictions[i]):
-            bad[g] = True
-        for v in state[i]:
-            if not math.isfinite(v):
+    top = np.zeros(groups)
+    best = np.full(groups, -1)
+    for g in range(groups):
+        total = 0.0
+        weighted = 0.0
+        for i in range(starts[g], starts[g + 1]):
+            if best[g] < 0 or w[i] > top[g]:
+                top[g] = w[i]
+                best[g] = i - starts[g]
+            if not w[i] > min_w:
+                continue
+            if not math.isfinite(predictions[i]):
                 bad[g] = True
-                break
-        if trusted[i]:
-            total[g] += w[i]
-            weighted[g] += w[i] * predictions[i]
-    return total, weighted, bad
+            for v in state[i]:
+                if not math.isfinite(v):
+                    bad[g] = True
+                    break
+            if trusted[i]:
+                total += w[i]
+                weighted += w[i] * predictions[i]
+        mean[g] = weighted / total if total > 0 else default
+        if not math.isfinite(mean[g]):
+            bad[g] = True
+    return mean, bad, top, best
 
 
 def _load() -> None:
     """Run each kernel once on a one-field block: numba loads (or compiles) them now, at import, not inside
-    the first update (the first practice game's time)."""
+    the first update (the first practice game's time). The argument types are the real calls' (numba
+    compiles once per type: `params` and `columns` are read-only there)."""
     n = 1
     width = int(np.max(_COLUMNS_1)) + 3
     state, owner, X, y = np.zeros((1, width)), np.zeros(1, dtype=np.int64), np.zeros((1, n)), np.zeros(1)
     n_reg, trusted, params = np.ones(1, dtype=np.int64), np.zeros(1, dtype=np.bool_), np.zeros(13)
+    params.setflags(write=False)
     q = distances(state, owner, X, _COLUMNS_1)
     w = np.zeros(1)  # activated below MIN_W = 0: the kernels skip the row
-    s, errors = update_regression(state, n_reg, trusted, owner, X, y, w, params, _COLUMNS_1)
-    predictions = update_metric(state, n_reg, owner, X, w, q, s, errors, errors[:, 3], params, _COLUMNS_1)
-    summarise(state, predictions, w, trusted, owner, 1, 0.0)
+    predictions, pending, s, errors, _ = update_regression(state, n_reg, trusted, owner, X, y, w, params, _COLUMNS_1)
+    update_metric(state, n_reg, owner, X, w, q, predictions, pending, s, errors, errors[:, 3].copy(), params,
+                  _COLUMNS_1)
+    summarise(state, predictions, w, trusted, np.array([0, 1]), 0.0, 0.0)
 
 
 _COLUMNS_1 = np.arange(len(NAMES), dtype=np.int64)
+_COLUMNS_1.setflags(write=False)
 _load()

@@ -61,45 +61,53 @@ class Learned:
     w: np.ndarray  # each row's activation at its sample
     starts: list[int]
     predictions: np.ndarray  # each fieldset's prediction at its sample from the trusted fields it updated
+    top: list[float]  # each fieldset's largest activation (0 with no field) ...
+    best: list[int]  # ... and its first field activated that much (-1 with no field)
 
 
 def learn_fields(fieldsets: Sequence[ReceptiveFields], X: np.ndarray, y: np.ndarray,
                  activation: Callable[[np.ndarray], np.ndarray], st: Settings, default: float) -> Learned:
     """fieldsets[j] (distinct) learning (X[j], y[j]) in normalised units; `default` is the prediction where
-    no updated field is trusted. Raises `FieldsDiverged` for the first fieldset that would not stay finite."""
+    no updated field is trusted. Raises `FieldsDiverged` for the first fieldset that would not stay finite.
+    (An overflow shows as a non-finite number, and then nothing is written: the kernels do not warn.)"""
+    counts = [f.count for f in fieldsets]
     starts = [0]
-    for f in fieldsets:
-        starts.append(starts[-1] + f.count)
+    for c in counts:
+        starts.append(starts[-1] + c)
     if len(fieldsets) == 1:
-        c = fieldsets[0].count
-        state, n_reg = fieldsets[0].state[:c].copy(), fieldsets[0].n_reg[:c].copy()
-        trusted = fieldsets[0].trusted[:c].copy()
+        f, c = fieldsets[0], counts[0]
+        state, n_reg, trusted = f.state[:c].copy(), f.n_reg[:c].copy(), f.trusted[:c].copy()
         owner = np.zeros(c, dtype=np.int64)
     else:
-        state = np.concatenate([f.state[: f.count] for f in fieldsets])
-        n_reg = np.concatenate([f.n_reg[: f.count] for f in fieldsets])
-        trusted = np.concatenate([f.trusted[: f.count] for f in fieldsets])
-        owner = np.repeat(np.arange(len(fieldsets)), np.diff(starts))
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        # an overflow shows as a non-finite result, and then nothing is written: no warning on the way
-        q = kernel.distances(state, owner, X, st.columns)
-        w = activation(q.copy())
-        s, errors = kernel.update_regression(state, n_reg, trusted, owner, X, y, w, st.params, st.columns)
-        ratio4 = errors[:, 3] ** 4
-        predictions = kernel.update_metric(state, n_reg, owner, X, w, q, s, errors, ratio4, st.params, st.columns)
-        total, weighted, bad = kernel.summarise(state, predictions, w, trusted, owner, len(fieldsets),
-                                                st.params[kernel.MIN_W])
-        mean = np.where(total > 0, weighted / np.where(total > 0, total, 1.0), default)
-    bad |= ~np.isfinite(mean)
+        state = np.concatenate([f.state[:c] for f, c in zip(fieldsets, counts)])
+        n_reg = np.concatenate([f.n_reg[:c] for f, c in zip(fieldsets, counts)])
+        trusted = np.concatenate([f.trusted[:c] for f, c in zip(fieldsets, counts)])
+        owner = np.repeat(np.arange(len(fieldsets)), counts)
+    q = kernel.distances(state, owner, X, st.columns)
+    w = activation(q.copy())
+    predictions, pending, s, errors, steps = kernel.update_regression(state, n_reg, trusted, owner, X, y, w,
+                                                                      st.params, st.columns)
+    if steps:  # fields with enough data for a step of their metric (a young model's have none)
+        # min(1, ratio^4) is min(1, min(ratio, 2)^4): the same numbers, and no overflow
+        ratio4 = np.minimum(errors[:, 3], 2.0) ** 4
+        kernel.update_metric(state, n_reg, owner, X, w, q, predictions, pending, s, errors, ratio4, st.params,
+                             st.columns)
+    mean, bad, top, best = kernel.summarise(state, predictions, w, trusted, np.array(starts), st.params[kernel.MIN_W],
+                                            default)
     if bad.any():
-        raise FieldsDiverged(int(np.flatnonzero(bad)[0]))
-    return Learned(state, n_reg, trusted, w, starts, mean)
+        raise FieldsDiverged(int(bad.argmax()))
+    return Learned(state, n_reg, trusted, w, starts, mean, top.tolist(), best.tolist())
 
 
 def commit(learned: Learned, fieldsets: Sequence[ReceptiveFields], st: Settings) -> None:
     """Write each fieldset's updated rows back (the rows not reached are as they were)."""
+    reached = np.flatnonzero(learned.w > st.params[kernel.MIN_W]).tolist()
+    at = 0
     for j, f in enumerate(fieldsets):
         a, z = learned.starts[j], learned.starts[j + 1]
-        reached = np.flatnonzero(learned.w[a:z] > st.params[kernel.MIN_W])
-        if len(reached):
-            f.commit(learned.state[a:z], learned.n_reg[a:z], learned.trusted[a:z], reached)
+        end = at
+        while end < len(reached) and reached[end] < z:
+            end += 1
+        if end > at:
+            f.commit(learned.state[a:z], learned.n_reg[a:z], learned.trusted[a:z], [k - a for k in reached[at:end]])
+        at = end

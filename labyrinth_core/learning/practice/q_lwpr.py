@@ -14,7 +14,7 @@ from ..lwpr_batch import ModelDivergedError, predict_models, update_models
 from ..lwpr_config import LWPRConfig
 from .config import LwprQConfig
 
-_RECENT = 3  # calls of `values` remembered: the update of a primitive comes one decision after its own
+_RECENT = 3  # Q values remembered per experience: the update of a primitive comes one decision after its own
 
 
 class LwprQ:
@@ -26,39 +26,43 @@ class LwprQ:
         self._model_config = LWPRConfig(init_D=cfg.init_d, init_alpha=cfg.init_alpha, w_gen=cfg.w_gen,
                                         trust_after=cfg.trust_after, norm_out=self.c, default=self.c)
         self.models: dict[int, LWPR] = {}
-        # the last calls of `values`: (experiences, their relative queries, Q, {experience: (model, its
-        # n_updates then)}), for `_recall`
-        self._recent: list[tuple[list[int], np.ndarray, np.ndarray, dict[int, tuple[LWPR, int]]]] = []
+        # per experience, the last Q values `values` computed: (model, its n_updates then, the relative
+        # query's bytes, Q), newest last, for `_recall`
+        self._known: dict[int, list[tuple[LWPR, int, bytes, float]]] = {}
 
     def values(self, relative: np.ndarray, candidates: np.ndarray) -> np.ndarray:
         out = np.full(len(candidates), self.c)
         ids = candidates.tolist() if isinstance(candidates, np.ndarray) else [int(i) for i in candidates]
-        have = [j for j, i in enumerate(ids) if i in self.models]
+        models = self.models
+        have = [j for j, i in enumerate(ids) if i in models]
         if have:  # one pass over every model asked (exactly LWPR.predict's numbers)
-            models = [self.models[ids[j]] for j in have]
-            out[have] = predict_models(models, relative[have])
-            self._recent.append((ids, relative, out.copy(), {ids[j]: (m, m.n_updates) for j, m in zip(have, models)}))
-            del self._recent[:-_RECENT]
+            asked = [models[ids[j]] for j in have]
+            q = predict_models(asked, relative[have])
+            out[have] = q
+            known = self._known
+            for j, model, value in zip(have, asked, q.tolist()):
+                entries = known.setdefault(ids[j], [])
+                entries.append((model, model.n_updates, relative[j].tobytes(), value))
+                if len(entries) > _RECENT:
+                    del entries[0]
         return out
 
     def _recall(self, relative: np.ndarray, candidates: np.ndarray) -> np.ndarray:
-        """`values`, taking a Q a recent call computed for the same model at the same input when the model
-        has not been updated since: a prediction depends only on the model and its input, so it is the
-        same number (the update asks again for the Q its decision computed)."""
+        """`values`, taking a Q recently computed for the same model at the same input when the model has
+        not been updated since: a prediction depends only on the model and its input, so it is the same
+        number (the update asks again for the Q its decision computed)."""
         out = np.full(len(candidates), self.c)
         ask = []
+        models, known = self.models, self._known
         for j, i in enumerate(candidates.tolist()):
-            model = self.models.get(i)
+            model = models.get(i)
             if model is None:
                 continue
             row = relative[j].tobytes()
-            for ids, rel, values, versions in reversed(self._recent):
-                then = versions.get(i)
-                if then is not None and then[0] is model and then[1] == model.n_updates:
-                    k = ids.index(i)
-                    if rel[k].tobytes() == row:
-                        out[j] = values[k]
-                        break
+            for then, version, key, value in reversed(known.get(i, ())):
+                if then is model and version == model.n_updates and key == row:
+                    out[j] = value
+                    break
             else:
                 ask.append(j)
         if ask:
