@@ -3,6 +3,7 @@ practice game (local tables, and LWPR) against an observation-only game."""
 
 from __future__ import annotations
 
+import gc
 import time
 
 import numpy as np
@@ -92,6 +93,9 @@ def practice_cost_ratio(maze: Maze, agent: PrimitiveAgent, games: int, seed: int
     from ..learning.practice.learner import PracticeLearner
 
     learner = PracticeLearner.attach(agent, config)
+    # The set-up's garbage collected now: a full collection scans every object of the process (the demo
+    # database, ~0.1 s on brio-medium's) and would otherwise fall into whichever timed game came next.
+    gc.collect()
     observe, practice = [], []
     for i in range(games):
         agent.practice = None
@@ -130,6 +134,7 @@ def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, 
     instances = [p for p in pool if p.game_id in picked] or observed_instances(
         [g for g in all_games if g.id in picked], maze)
     agent = agent_from_instances(maze, instances, config)
+    gc.collect()  # as in practice_cost_ratio
     runs = [time_agent_game(maze, agent, seed + i) for i in range(games)]
     cost_ratio = practice_cost_ratio(maze, agent, games, seed)
     cost_ratio_lwpr = practice_cost_ratio(maze, agent, games, seed, PracticeLearnerConfig(q="lwpr"))

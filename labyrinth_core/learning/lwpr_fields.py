@@ -2,7 +2,7 @@
 
 Rows make the hot paths vectorised: the prediction is a few numpy operations over all rows,
 whatever the number of fields; an update (lwpr_update) gathers the rows into one block, the
-compiled kernels update the rows the sample reaches, and `commit` writes the block back. Notation follows
+compiled kernels update the rows the sample reaches and write the block back. Notation follows
 Vijayakumar, D'Souza & Schaal (2005), in normalised units:
 
 - `c` centre, `D = M^T M` distance metric (M upper triangular, or diagonal), `alpha` its learning
@@ -252,13 +252,9 @@ class ReceptiveFields:
         """Named views (`c`, `M`, `U`, ...) of a block of rows gathered from `state`."""
         return BlockViews(block, self._columns)
 
-    def commit(self, state: np.ndarray, n_reg: np.ndarray, trusted: np.ndarray, changed: list[int]) -> None:
-        """Write every field's rows back (`state[k]` ... for k < count), of which the rows `changed` changed."""
-        n = self.count
-        self.state[:n] = state
-        self.n_reg[:n] = n_reg
-        self.trusted[:n] = trusted
-        self.stale.update(changed)
+    def changed(self, rows: list[int]) -> None:
+        """These rows were updated (lwpr_update.commit wrote them): their slopes and the predictor are stale."""
+        self.stale.update(rows)
         self._predictor = None
 
     # --- prediction -------------------------------------------------------------------------

@@ -15,8 +15,9 @@ For one field, in order: its weighted means; the incremental PLS regression (pro
 U, residual regressions P, slopes beta, with forgetting); the distance metric D = M^T M by one
 gradient step on the leave-one-out (PRESS) cost plus its penalty, optionally with learned learning
 rates; a new projection if the last one still cut the error enough; then the forgetting factors
-anneal. Every number is in normalised units. `Columns` says where each named array lives in a row
-(lwpr_fields._layout).
+anneal. Every number is in normalised units; `columns` says where each named array starts in a row
+(lwpr_fields._layout). error_model="numpy": a division by zero gives inf or NaN, as in numpy (the caller
+refuses an update that leaves a non-finite number), instead of raising.
 """
 
 from __future__ import annotations
@@ -33,10 +34,28 @@ NAMES = ("c", "mean_x", "var_x", "M", "D", "alpha", "b", "h_meta", "U", "P", "SX
  H_, R_, BETA0, SUM_E2, SSP) = range(len(NAMES))
 
 
-@numba.njit(cache=True)
-def distances(state: np.ndarray, owner: np.ndarray, X: np.ndarray, cols: np.ndarray) -> np.ndarray:
-    """q = (x - c)^T M^T M (x - c) of each row, x = X[owner[row]]."""
-    rows, n = state.shape[0], X.shape[1]
+@numba.njit(cache=True, error_model="numpy")
+def gather(states: tuple, n_regs: tuple, trusteds: tuple, counts: np.ndarray, X: np.ndarray,
+           cols: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The first counts[j] rows of states[j] (and of n_regs[j], trusteds[j]) for every j in one block,
+    a copy (`write_back` returns it): (state, n_reg, trusted, owner: each row's j, starts: where each j's
+    rows begin, then the end), and q = (x - c)^T M^T M (x - c) of each row at x = X[its j]."""
+    groups = len(counts)
+    starts = np.zeros(groups + 1, dtype=np.int64)
+    for j in range(groups):
+        starts[j + 1] = starts[j] + counts[j]
+    rows, n = starts[groups], X.shape[1]
+    state = np.empty((rows, states[0].shape[1]))
+    n_reg = np.empty(rows, dtype=np.int64)
+    trusted = np.empty(rows, dtype=np.bool_)
+    owner = np.empty(rows, dtype=np.int64)
+    for j in range(groups):
+        a = starts[j]
+        for k in range(counts[j]):
+            state[a + k] = states[j][k]
+            n_reg[a + k] = n_regs[j][k]
+            trusted[a + k] = trusteds[j][k]
+            owner[a + k] = j
     q = np.empty(rows)
     c, m = cols[C], cols[M_]
     for i in range(rows):
@@ -49,10 +68,22 @@ def distances(state: np.ndarray, owner: np.ndarray, X: np.ndarray, cols: np.ndar
                 mdx += row[m + a * n + k] * (x[k] - row[c + k])
             total += mdx * mdx
         q[i] = total
-    return q
+    return state, n_reg, trusted, owner, starts, q
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
+def write_back(state: np.ndarray, n_reg: np.ndarray, trusted: np.ndarray, starts: np.ndarray, states: tuple,
+               n_regs: tuple, trusteds: tuple) -> None:
+    """`gather`'s inverse: every row of the block back where it came from."""
+    for j in range(len(starts) - 1):
+        a = starts[j]
+        for k in range(starts[j + 1] - a):
+            states[j][k] = state[a + k]
+            n_regs[j][k] = n_reg[a + k]
+            trusteds[j][k] = trusted[a + k]
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _sum_project(row: np.ndarray, x: np.ndarray, n: int, used: int, u: int, p: int, s: np.ndarray,
                  xres: np.ndarray) -> None:
     """PLS projections of x: s_j = U_j . x_j, x_{j+1} = x_j - P_j s_j, for the first `used` projections;
@@ -76,7 +107,7 @@ def _sum_project(row: np.ndarray, x: np.ndarray, n: int, used: int, u: int, p: i
  TAU_LAMBDA, INIT_S2, TRUST_AFTER) = range(13)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _derivatives(w: float, q: float, gaussian: bool) -> tuple[float, float]:
     """dw/dq and d2w/dq2 at q (w = w(q))."""
     if gaussian:
@@ -85,7 +116,7 @@ def _derivatives(w: float, q: float, gaussian: bool) -> tuple[float, float]:
     return (-0.5 * root, 0.125) if root > 0 else (0.0, 0.0)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _finish(row: np.ndarray, n_reg: np.ndarray, i: int, n: int, params: np.ndarray, cols: np.ndarray,
             yp: float) -> float:
     """The end of a row's update: maybe a new projection, then the forgetting factors anneal. Returns the
@@ -122,7 +153,7 @@ def _finish(row: np.ndarray, n_reg: np.ndarray, i: int, n: int, params: np.ndarr
     return yp + row[beta0]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def update_regression(state: np.ndarray, n_reg: np.ndarray, trusted: np.ndarray, owner: np.ndarray,
                       X: np.ndarray, Y: np.ndarray, w: np.ndarray, params: np.ndarray,
                       cols: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -234,7 +265,7 @@ def update_regression(state: np.ndarray, n_reg: np.ndarray, trusted: np.ndarray,
     return out, pending, s_out, errors, n_pending
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def update_metric(state: np.ndarray, n_reg: np.ndarray, owner: np.ndarray, X: np.ndarray, w: np.ndarray,
                   q: np.ndarray, out: np.ndarray, pending: np.ndarray, s_all: np.ndarray, errors: np.ndarray,
                   ratio4: np.ndarray, params: np.ndarray, cols: np.ndarray) -> None:
@@ -355,7 +386,7 @@ def update_metric(state: np.ndarray, n_reg: np.ndarray, owner: np.ndarray, X: np
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def summarise(state: np.ndarray, predictions: np.ndarray, w: np.ndarray, trusted: np.ndarray, starts: np.ndarray,
               min_w: float, default: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Per group g (a model's output, rows starts[g]:starts[g + 1]): the activation-weighted mean of the
@@ -394,18 +425,27 @@ def summarise(state: np.ndarray, predictions: np.ndarray, w: np.ndarray, trusted
 def _load() -> None:
     """Run each kernel once on a one-field block: numba loads (or compiles) them now, at import, not inside
     the first update (the first practice game's time). The argument types are the real calls' (numba
-    compiles once per type: `params` and `columns` are read-only there)."""
+    compiles once per type: `params` and `columns` are read-only there; `gather` and `write_back` once per
+    number of models learning together: those of practice, up to 4 experiences per update, are loaded here)."""
     n = 1
     width = int(np.max(_COLUMNS_1)) + 3
-    state, owner, X, y = np.zeros((1, width)), np.zeros(1, dtype=np.int64), np.zeros((1, n)), np.zeros(1)
-    n_reg, trusted, params = np.ones(1, dtype=np.int64), np.zeros(1, dtype=np.bool_), np.zeros(13)
+    X, y = np.zeros((1, n)), np.zeros(1)
+    params = np.zeros(13)
     params.setflags(write=False)
-    q = distances(state, owner, X, _COLUMNS_1)
+    for k in range(1, 5):
+        states = tuple(np.zeros((1, width)) for _ in range(k))
+        n_regs = tuple(np.ones(1, dtype=np.int64) for _ in range(k))
+        trusteds = tuple(np.zeros(1, dtype=np.bool_) for _ in range(k))
+        counts = np.ones(k, dtype=np.int64)
+        state, n_reg, trusted, owner, starts, q = gather(states, n_regs, trusteds, counts, np.zeros((k, n)),
+                                                         _COLUMNS_1)
+        write_back(state, n_reg, trusted, starts, states, n_regs, trusteds)
+    state, n_reg, trusted, owner, starts, q = gather(states[:1], n_regs[:1], trusteds[:1], counts[:1], X, _COLUMNS_1)
     w = np.zeros(1)  # activated below MIN_W = 0: the kernels skip the row
     predictions, pending, s, errors, _ = update_regression(state, n_reg, trusted, owner, X, y, w, params, _COLUMNS_1)
     update_metric(state, n_reg, owner, X, w, q, predictions, pending, s, errors, errors[:, 3].copy(), params,
                   _COLUMNS_1)
-    summarise(state, predictions, w, trusted, np.array([0, 1]), 0.0, 0.0)
+    summarise(state, predictions, w, trusted, starts, 0.0, 0.0)
 
 
 _COLUMNS_1 = np.arange(len(NAMES), dtype=np.int64)

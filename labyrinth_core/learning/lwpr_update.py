@@ -59,7 +59,9 @@ class Learned:
     n_reg: np.ndarray
     trusted: np.ndarray
     w: np.ndarray  # each row's activation at its sample
-    starts: list[int]
+    owner: np.ndarray  # each row's fieldset
+    homes: tuple[tuple[np.ndarray, ...], ...]  # the fieldsets' state, n_reg and trusted arrays
+    starts: np.ndarray
     predictions: np.ndarray  # each fieldset's prediction at its sample from the trusted fields it updated
     top: list[float]  # each fieldset's largest activation (0 with no field) ...
     best: list[int]  # ... and its first field activated that much (-1 with no field)
@@ -70,20 +72,10 @@ def learn_fields(fieldsets: Sequence[ReceptiveFields], X: np.ndarray, y: np.ndar
     """fieldsets[j] (distinct) learning (X[j], y[j]) in normalised units; `default` is the prediction where
     no updated field is trusted. Raises `FieldsDiverged` for the first fieldset that would not stay finite.
     (An overflow shows as a non-finite number, and then nothing is written: the kernels do not warn.)"""
-    counts = [f.count for f in fieldsets]
-    starts = [0]
-    for c in counts:
-        starts.append(starts[-1] + c)
-    if len(fieldsets) == 1:
-        f, c = fieldsets[0], counts[0]
-        state, n_reg, trusted = f.state[:c].copy(), f.n_reg[:c].copy(), f.trusted[:c].copy()
-        owner = np.zeros(c, dtype=np.int64)
-    else:
-        state = np.concatenate([f.state[:c] for f, c in zip(fieldsets, counts)])
-        n_reg = np.concatenate([f.n_reg[:c] for f, c in zip(fieldsets, counts)])
-        trusted = np.concatenate([f.trusted[:c] for f, c in zip(fieldsets, counts)])
-        owner = np.repeat(np.arange(len(fieldsets)), counts)
-    q = kernel.distances(state, owner, X, st.columns)
+    homes = (tuple([f.state for f in fieldsets]), tuple([f.n_reg for f in fieldsets]),
+             tuple([f.trusted for f in fieldsets]))
+    state, n_reg, trusted, owner, starts, q = kernel.gather(*homes, np.array([f.count for f in fieldsets]), X,
+                                                            st.columns)
     w = activation(q.copy())
     predictions, pending, s, errors, steps = kernel.update_regression(state, n_reg, trusted, owner, X, y, w,
                                                                       st.params, st.columns)
@@ -92,22 +84,19 @@ def learn_fields(fieldsets: Sequence[ReceptiveFields], X: np.ndarray, y: np.ndar
         ratio4 = np.minimum(errors[:, 3], 2.0) ** 4
         kernel.update_metric(state, n_reg, owner, X, w, q, predictions, pending, s, errors, ratio4, st.params,
                              st.columns)
-    mean, bad, top, best = kernel.summarise(state, predictions, w, trusted, np.array(starts), st.params[kernel.MIN_W],
-                                            default)
+    mean, bad, top, best = kernel.summarise(state, predictions, w, trusted, starts, st.params[kernel.MIN_W], default)
     if bad.any():
         raise FieldsDiverged(int(bad.argmax()))
-    return Learned(state, n_reg, trusted, w, starts, mean, top.tolist(), best.tolist())
+    return Learned(state, n_reg, trusted, w, owner, homes, starts, mean, top.tolist(), best.tolist())
 
 
 def commit(learned: Learned, fieldsets: Sequence[ReceptiveFields], st: Settings) -> None:
     """Write each fieldset's updated rows back (the rows not reached are as they were)."""
-    reached = np.flatnonzero(learned.w > st.params[kernel.MIN_W]).tolist()
-    at = 0
-    for j, f in enumerate(fieldsets):
-        a, z = learned.starts[j], learned.starts[j + 1]
-        end = at
-        while end < len(reached) and reached[end] < z:
-            end += 1
-        if end > at:
-            f.commit(learned.state[a:z], learned.n_reg[a:z], learned.trusted[a:z], [k - a for k in reached[at:end]])
-        at = end
+    kernel.write_back(learned.state, learned.n_reg, learned.trusted, learned.starts, *learned.homes)
+    reached = np.flatnonzero(learned.w > st.params[kernel.MIN_W])
+    starts = learned.starts.tolist()
+    changed: dict[int, list[int]] = {}
+    for row, j in zip(reached.tolist(), learned.owner[reached].tolist()):
+        changed.setdefault(j, []).append(row - starts[j])
+    for j, rows in changed.items():
+        fieldsets[j].changed(rows)
