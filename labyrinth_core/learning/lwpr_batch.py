@@ -32,8 +32,10 @@ class ModelDivergedError(LWPRDivergedError):
 
 def _check(models: Sequence[LWPR], X: np.ndarray, what: str) -> np.ndarray:
     first = models[0]
-    if any(m.n_out != 1 or m.n_in != first.n_in or (m.config is not first.config and m.config != first.config)
-           for m in models):
+    settings = first._settings  # one object per (config, n_in) while lwpr._bound keeps it: the quick test
+    if any(m._settings is not settings or m.n_out != 1 for m in models) and any(
+            m.n_out != 1 or m.n_in != first.n_in or (m.config is not first.config and m.config != first.config)
+            for m in models):
         raise ValueError("models learned or asked together must have one output and share one config")
     X = np.asarray(X, dtype=np.float64)
     if X.shape != (len(models), first.n_in):

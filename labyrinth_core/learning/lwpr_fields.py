@@ -326,8 +326,7 @@ def fold_predictors(fieldsets: list[ReceptiveFields], diag_only: bool) -> list[P
     todo = [(f, np.flatnonzero(f.trusted[: f.count])) for f in fieldsets if f._predictor is None]
     for f, r in todo:
         if not len(r):  # nothing trusted yet (a young model): it predicts its default
-            f._predictor = Predictor.of_rows(_NO_ROWS[diag_only, f.n_in], _NO_ROWS[diag_only, f.n_in], f.n_in,
-                                             diag_only)
+            f._predictor = _EMPTY[diag_only, f.n_in]
     todo = [(f, r) for f, r in todo if len(r)]
     if todo:
         _refresh_slopes_of([(f, r) for f, r in todo if f.stale])
@@ -341,17 +340,19 @@ def fold_predictors(fieldsets: list[ReceptiveFields], diag_only: bool) -> list[P
     return [f._predictor for f in fieldsets]
 
 
-class _NoRows(dict):
-    """(diag_only, n_in) -> a Predictor matrix with no rows."""
+class _Empty(dict):
+    """(diag_only, n_in) -> the Predictor of no field, shared by every model with no trusted field (learning
+    from practice's young models: most of them; a prediction of it only writes its unused scratch `_z`)."""
 
-    def __missing__(self, key: tuple[bool, int]) -> np.ndarray:
+    def __missing__(self, key: tuple[bool, int]) -> Predictor:
         diag_only, n = key
-        rows = self[key] = np.zeros((0, (n if diag_only else n * n) + n + 1))
+        rows = np.zeros((0, (n if diag_only else n * n) + n + 1))
         rows.setflags(write=False)
-        return rows
+        predictor = self[key] = Predictor.of_rows(rows, rows, n, diag_only)
+        return predictor
 
 
-_NO_ROWS = _NoRows()
+_EMPTY = _Empty()
 
 
 def _refresh_slopes_of(todo: list[tuple[ReceptiveFields, np.ndarray]]) -> None:

@@ -1,11 +1,12 @@
 """The receptive fields' incremental update (Vijayakumar, D'Souza & Schaal 2005, section 3 and appendix),
 for the fields of one or many models at once: the one path of `LWPR.update` and `update_models`.
 
-The fields of every output learning a sample are gathered into one block of state rows; the compiled
-kernels (lwpr_kernel) update each row reached, in place, in two halves with numpy's exp and power
-between them (so their numbers are numpy's); the caller writes the block back only when every number
-in it is still finite. Each row's numbers depend on its own field and sample only, so a model learning
-alone and the same model learning among others end with the same numbers by construction.
+The fields of every output learning a sample are gathered into one block of state rows (with their
+distances to the sample); numpy's exp gives the activations; the compiled kernels (lwpr_kernel) update
+each row reached, in place, the metric's step of the rows that take one after numpy's power (so those
+numbers are numpy's); the block is written back only when every number in it is still finite. Each
+row's numbers depend on its own field and sample only, so a model learning alone and the same model
+learning among others end with the same numbers by construction.
 `Settings` holds the config's numbers as plain floats: no pydantic access on the hot path.
 """
 
