@@ -30,7 +30,7 @@ class Settings:
     columns: np.ndarray  # where the kernels' named arrays start in a state row (lwpr_kernel.NAMES)
 
     @classmethod
-    def of(cls, config: LWPRConfig, n_in: int, min_activation: float) -> "Settings":
+    def of(cls, config: LWPRConfig, n_in: int, min_activation: float) -> Settings:
         trust_after = config.trust_after if config.trust_after is not None else 2.0 * n_in
         # the penalty is divided by n_in, as the reference does
         params = np.array([min_activation, config.kernel == "gaussian", config.diag_only, config.penalty / n_in,

@@ -14,7 +14,7 @@ from ..lwpr_batch import ModelDivergedError, predict_models, update_models
 from ..lwpr_config import LWPRConfig
 from .config import LwprQConfig
 
-_RECENT = 3  # Q values remembered per experience: the update of a primitive comes one decision after its own
+_RECENT = 3  # calls of `values` remembered: the update of a primitive comes one decision after its own
 
 
 class LwprQ:
@@ -26,9 +26,9 @@ class LwprQ:
         self._model_config = LWPRConfig(init_D=cfg.init_d, init_alpha=cfg.init_alpha, w_gen=cfg.w_gen,
                                         trust_after=cfg.trust_after, norm_out=self.c, default=self.c)
         self.models: dict[int, LWPR] = {}
-        # per experience, the last Q values `values` computed: (model, its n_updates then, the relative
-        # query's bytes, Q), newest last, for `_recall`
-        self._known: dict[int, list[tuple[LWPR, int, bytes, float]]] = {}
+        # the last calls of `values` that asked models, for `_recall`: ({experience: its position in the
+        # call}, the models asked, their n_updates then, the relative queries, Q)
+        self._recent: list[tuple[dict[int, int], list[LWPR], list[int], np.ndarray, list[float]]] = []
 
     def values(self, relative: np.ndarray, candidates: np.ndarray) -> np.ndarray:
         out = np.full(len(candidates), self.c)
@@ -37,31 +37,30 @@ class LwprQ:
         have = [j for j, i in enumerate(ids) if i in models]
         if have:  # one pass over every model asked (exactly LWPR.predict's numbers)
             asked = [models[ids[j]] for j in have]
-            q = predict_models(asked, relative[have])
+            rows = relative[have]
+            q = predict_models(asked, rows)
             out[have] = q
-            known = self._known
-            for j, model, value in zip(have, asked, q.tolist()):
-                entries = known.setdefault(ids[j], [])
-                entries.append((model, model.n_updates, relative[j].tobytes(), value))
-                if len(entries) > _RECENT:
-                    del entries[0]
+            self._recent.append(({ids[j]: k for k, j in enumerate(have)}, asked, [m.n_updates for m in asked], rows,
+                                 q.tolist()))
+            del self._recent[:-_RECENT]
         return out
 
     def _recall(self, relative: np.ndarray, candidates: np.ndarray) -> np.ndarray:
-        """`values`, taking a Q recently computed for the same model at the same input when the model has
-        not been updated since: a prediction depends only on the model and its input, so it is the same
-        number (the update asks again for the Q its decision computed)."""
+        """`values`, taking a Q a recent call computed for the same model at the same input when the model
+        has not been updated since: a prediction depends only on the model and its input, so it is the
+        same number (the update asks again for the Q its decision computed)."""
         out = np.full(len(candidates), self.c)
         ask = []
-        models, known = self.models, self._known
+        models = self.models
         for j, i in enumerate(candidates.tolist()):
             model = models.get(i)
             if model is None:
                 continue
-            row = relative[j].tobytes()
-            for then, version, key, value in reversed(known.get(i, ())):
-                if then is model and version == model.n_updates and key == row:
-                    out[j] = value
+            row = relative[j].tobytes()  # the same bits: an equal -0.0 and 0.0 are not the same input
+            for where, asked, versions, rows, q in reversed(self._recent):
+                k = where.get(i)
+                if k is not None and asked[k] is model and versions[k] == model.n_updates and rows[k].tobytes() == row:
+                    out[j] = q[k]
                     break
             else:
                 ask.append(j)
