@@ -40,8 +40,14 @@ class ActionConfig(_Strict):
     centres: int = Field(48, ge=1, le=512, description="local linear models per primitive type")
     bandwidth: float = Field(1.0, gt=0, description="kernel width in standardised feature units")
     ridge: float = Field(1e-2, ge=0, description="ridge penalty of each local fit")
+    # The board's own tilt is left out by default: the tilt follows the last command at a limited
+    # rate, so in the teacher's data it predicts the next command almost perfectly, and a model given
+    # it learns "keep the tilt you have" (causal confusion). Off the teacher's states that holds a
+    # wrong tilt for seconds: a ball pressed into a corner it was never shown stayed there until the
+    # 4 s timeout. Without it (measured by `labyrinth experiment observe`, 12 trials x 3 games, seed 7):
+    # brio-medium, 5 demonstrations, 29.6 s -> 22.5 s and 0.14 -> 0.06 falls per game.
     features: tuple[Literal["offset", "velocity", "tilt", "goal_velocity", "goal_tilt"], ...] = Field(
-        ("offset", "velocity", "tilt", "goal_velocity"), min_length=1,
+        ("offset", "velocity", "goal_velocity"), min_length=1,
         description="inputs: subgoal minus ball position, ball velocity, board tilt, subgoal velocity, subgoal tilt",
     )
 

@@ -232,7 +232,7 @@ class BatchedGame:
         events = hole * HOLE + stuck * RESET + goal * GOAL
         self.arc = s.copy()
         for b in np.flatnonzero(hole | stuck).tolist():
-            self._move_forward(b, max(s[b], self._best[b]) if stuck[b] else s[b])
+            self._move_forward(b, max(s[b], self._best[b]))  # as Game: past the farthest point reached
             self.hole_falls[b] += hole[b]
             self.resets[b] += stuck[b]
             self._cap_at[b] = self._cap_step(int(self.hole_falls[b] + self.resets[b]))

@@ -2,7 +2,8 @@
 
 A game runs at the control rate from the start until the ball is in the goal region.
 A fall into a hole, or 15 s without progress along the marked path, moves the ball forward
-along the path past the place it failed and adds a 10 s penalty to the game clock. A game
+along the path past the place it failed (or past the farthest point it had reached, if that is
+farther) and adds a 10 s penalty to the game clock. A game
 is given up when its clock (penalties included) reaches the cap.
 
 Recording convention: row k of a game's arrays is control step k. `command[k]` is the tilt
@@ -195,7 +196,10 @@ class Game:
             rec.velocity.append(sim.velocity)
             rec.events.append(events)
         if events & (_HOLE | _RESET):
-            self._move_forward(max(s, self._best_s) if events & _RESET else s)
+            # Forward of the farthest point reached, not only of the failure: a ball put back just past
+            # a hole and rolling back into it would otherwise be put back on the same spot for ever
+            # (seen: an agent fell 340 times into one hole); now every repeated failure moves it on.
+            self._move_forward(max(s, self._best_s))
         return _EVENTS[events]
 
     def _move_forward(self, failed_at: float) -> None:

@@ -2,8 +2,10 @@
 what the code gave before it was made faster (issue 12).
 
 The hashes were computed with the unchanged learner (main at f54a891: a dict of cells, one
-`dict.get` per learner per step) and written here as literals. A change to the learner's speed
-or memory must leave them alone; a change to what it learns must say so and update them.
+`dict.get` per learner per step) and written here as literals; the lockstep run's were computed
+again when the game protocol changed (a failed ball is put back past the farthest point it had
+reached: learner 3's first game changes). A change to the learner's speed or
+memory must leave them alone; a change to what it learns must say so and update them.
 """
 
 from __future__ import annotations
@@ -44,16 +46,16 @@ def test_four_learners_three_games_on_brio_easy_are_bit_identical_to_the_pinned_
         [(60.0, False, 2400), (60.0, False, 2400), (65.8, False, 2148)],
         [(69.85, False, 2991), (60.0, False, 3000), (66.5, False, 2790)],
         [(60.0, False, 2400), (60.0, False, 3000), (62.65, False, 2559)],
-        [(68.483333333, False, 2309), (60.0, False, 3000), (60.0, False, 2400)],
+        [(60.283333333, False, 2417), (60.0, False, 3000), (60.0, False, 2400)],
     ]
     games = hashlib.sha256()
     for r in runs:
         for g in r.played:
             games.update(np.array([g.time, float(g.completed), float(g.steps)]).tobytes())
-    assert games.hexdigest() == "871d73f3fffa91dc14cfa09b5170694f34c995cbeab4331921eadf3563052cb8"
-    assert stats.learn_steps == 31397
-    assert table.cells_of().tolist() == [2852, 4088, 3486, 3300]
-    assert _table_hash(table) == "63aad22da45e2032a7a29587a1c97a4262c9a1d9b919ee948025ba107f2451d2"
+    assert games.hexdigest() == "e33edf653464d06e9339be1a04ad1d6e0a0fd1eb04721cb7a293d2cae04c2bb9"
+    assert stats.learn_steps == 31505
+    assert table.cells_of().tolist() == [2852, 4088, 3486, 3532]
+    assert _table_hash(table) == "c8d022008644ae7ccd65739af46ba0a45a335d79fa85c3b34e3ea7dd5b8101b0"
 
 
 def test_pre_training_on_two_teacher_games_is_bit_identical_to_the_pinned_table(maze: Maze) -> None:

@@ -36,19 +36,21 @@ def _practise(demos: list[GameFile], lwpr: LwprQConfig, games: int) -> dict:
             "q_far": float(np.abs(q - learner.config.c).max())}
 
 
-# Printed by `_practise` on commit f54a891 (before the batching), the shipped first two demonstrations.
+# Printed by `_practise` on commit f54a891 (before the batching), the shipped first two demonstrations;
+# printed again when the action generator's inputs and the game protocol changed (the batched code,
+# bit-identical to f54a891's on the old defaults).
 CASES: dict[str, tuple[LwprQConfig, int, dict]] = {
     "default": (LwprQConfig(), 6, {
-        "results": [(20.25, 1215, True, 0, 0), (31.25, 1275, True, 1, 0), (20.116667, 1207, True, 0, 0),
-                    (42.816667, 1369, True, 2, 0), (30.5, 1230, True, 1, 0), (37.266667, 1636, True, 1, 0)],
-        "updates": 501, "fields": 679, "models": 163, "used_sum": 139228, "used_weighted": 33996.94905497582,
-        "q_not_c": 50, "q_sum": 306284912.9811984, "q_far": 7012.321483949672}),
+        "results": [(30.2, 1212, True, 1, 0), (30.05, 1203, True, 1, 0), (20.316667, 1219, True, 0, 0),
+                    (29.916667, 1195, True, 1, 0), (30.083333, 1205, True, 1, 0), (20.383333, 1223, True, 0, 0)],
+        "updates": 515, "fields": 388, "models": 160, "used_sum": 142290, "used_weighted": 33360.117674830035,
+        "q_not_c": 113, "q_sum": 271736459.8328215, "q_far": 4132.310082324626}),
     # fields trusted after 2 updates: the models predict from the second game on, and change the games
     "trusted_early": (LwprQConfig(trust_after=2.0), 4, {
-        "results": [(20.25, 1215, True, 0, 0), (30.633333, 1238, True, 1, 0), (21.733333, 1304, True, 0, 0),
-                    (42.216667, 1333, True, 2, 0)],
-        "updates": 328, "fields": 554, "models": 162, "used_sum": 92877, "used_weighted": 22342.686136004755,
-        "q_not_c": 190, "q_sum": 271483886.9817534, "q_far": 35000.79439971622}),
+        "results": [(30.2, 1212, True, 1, 0), (30.333333, 1220, True, 1, 0), (41.35, 1281, True, 2, 0),
+                    (20.566667, 1234, True, 0, 0)],
+        "updates": 341, "fields": 398, "models": 162, "used_sum": 93845, "used_weighted": 21644.291959429753,
+        "q_not_c": 201, "q_sum": 281265231.25776964, "q_far": 8181.11433566782}),
 }
 
 

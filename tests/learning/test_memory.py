@@ -188,7 +188,9 @@ def test_frames_are_orthogonal_and_put_the_wall_below() -> None:
 def test_action_generation_is_the_same_on_a_mirrored_wall() -> None:
     rng = np.random.default_rng(5)
     insts = [wall_roll(rng, i) for i in range(40)]
-    gen = ActionGenerator(insts, ActionConfig(centres=16, bandwidth=1.5, ridge=1e-4))
+    # the law below uses the board's tilt, an input the default feature set leaves out
+    features_used = ("offset", "velocity", "tilt", "goal_velocity")
+    gen = ActionGenerator(insts, ActionConfig(centres=16, bandwidth=1.5, ridge=1e-4, features=features_used))
     model = gen.models[PrimitiveType.ROLL_OFF_WALL]
     x, y = training_pairs(insts)
     fit = model.predict_many(x)

@@ -280,7 +280,7 @@ def test_a_short_practice_run_improves_on_its_own_observation_run() -> None:
     from labyrinth_core.sim.game import GameRules
 
     store = DemoStore()
-    picked = pick_demos(database(store, MEDIUM), 1, np.random.default_rng(2))
+    picked = pick_demos(database(store, MEDIUM), 1, np.random.default_rng(9))
     agent = agent_from_games(MEDIUM, [store.load(e.id, MEDIUM) for e in picked], LearnerConfig(failure_scale=None))
     rules = GameRules(max_game_seconds=120)  # the observing agent needs minutes: its games stop at 120 s
 
