@@ -173,8 +173,9 @@ QLEARN_HELP = "the direct Q-learners: learner steps per second on the batched si
 QLEARN_DESCRIPTION = (
     "30 direct Q-learners (learning/direct) play the first --steps control steps of a game in lockstep on the "
     "batched simulator, on one core. Prints learner steps per second (learning and game protocol included), "
-    "the batched simulator's own board-steps per second timed within the same run, their ratio, and the table's "
-    "cells and bytes per cell. Takes a few seconds."
+    "the batched simulator's own board-steps per second timed within the same run, their ratio, the table's "
+    "cells and bytes per cell, and (from a second run) the shares of a step's time: Chipmunk, the simulator's "
+    "arithmetic around it, the game protocol, learning. Takes a few seconds."
 )
 
 
@@ -201,4 +202,5 @@ def run_qlearn(args: argparse.Namespace) -> int:
     print(f"  learning included: {f['learn_steps_per_s']:>10,} steps/s   (target >= 200,000)")
     print(f"  simulator alone:   {f['sim_steps_per_s']:>10,} board-steps/s   ratio {f['ratio']:.2f}")
     print(f"  table: {f['table_cells']:,} cells, {f['bytes_per_cell']:.0f} bytes per cell")
+    print("  time: " + ", ".join(f"{k.replace('_', ' ')} {v:.0%}" for k, v in f["time_shares"].items()))
     return 0

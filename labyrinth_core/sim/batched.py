@@ -4,24 +4,24 @@ The boards' balls share one ShapeFilter group, so they never touch each other, a
 a few pymunk spaces of at most `balls_per_space` balls each: balls that start on the same
 spot all overlap in the broad phase, and the cost of those pairs grows with the square of
 the crowd. `pymunk.batch`'s iterators write the forces of all bodies of a space, and read
-back their positions and velocities, in one C call each; the rest of the model is the
-same arithmetic as `BoardSim.step`, on numpy arrays.
+back their positions and velocities, in one C call each, through arrays shared by all
+spaces; the rest of the model is the same arithmetic as `BoardSim.step`, in two numba kernels
+(`_before_chipmunk`: the tilt's rate limit, its pull and rolling resistance into the forces,
+balls held at rest or in a hole stopped; `_take_states`: the new states read in, and the hole
+test). Each kernel is a plain loop over the boards with `BoardSim`'s branches, in IEEE double
+arithmetic (no fastmath: no fused or reordered operations), so the trajectories are BoardSim's
+to the bit (a test).
 
-Where the time goes (`labyrinth bench sim` prints it): Chipmunk's own work, ≈ 0.3 µs per
-ball per substep for a ball touching walls (most do, under a random policy), is the floor;
-around it, a control step costs ≈ 30 µs of numpy calls (about 45, on preallocated
-contiguous arrays) plus ≈ 5 µs of calls into Chipmunk per space. So at B = 30 the two
-halves are about equal, and at B = 256 Chipmunk is ~85 % of the time.
-
-Every branch of `BoardSim.step` is computed for all boards at once and selected with masks
-(a ball pressed into a corner is "too slow to roll" at every step: that is common); the
-rare cases (a ball in a hole, a ball held at rest) are patched on the rows they concern.
+Where the time goes (`labyrinth bench qlearn` prints it for a learning run): Chipmunk's own
+work, ≈ 0.3 µs per ball per substep for a ball touching walls, and the Python calls into it
+(≈ 10 per control step and space) are most of a step; the kernels take a few µs for 30 boards.
 """
 
 from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 import pymunk
 import pymunk.batch as pb
@@ -71,7 +71,7 @@ class _BodyIO:
         _cp.cpSpaceEachBody(self._space, _SET_BODIES, self.data)
 
     def get(self) -> np.ndarray:
-        """The records as a flat float array, valid until the next get()."""
+        """The records as a flat float array, valid until the next get() (the given array, if any)."""
         self.floats.num = 0
         _cp.cpSpaceEachBody(self._space, _GET_BODIES, self.data)
         arr = self.floats
@@ -82,7 +82,8 @@ class _BodyIO:
 
 
 class _Group:
-    """One pymunk space holding the balls of boards [lo, hi)."""
+    """One pymunk space holding the balls of boards [lo, hi); its records are rows [first, first +
+    n_records) of the simulator's shared force, velocity and state arrays (`attach`)."""
 
     def __init__(self, maze: Maze, cfg: PhysicsConfig, lo: int, hi: int) -> None:
         self.lo, self.hi = lo, hi
@@ -99,12 +100,23 @@ class _Group:
         n_records = len(order)
         if [order.index(b.id) for b in self.bodies] != list(range(hi - lo)):
             raise RuntimeError("pymunk lists this space's bodies in an unexpected order")
-        self.force = np.zeros((n_records, 2))  # written before every substep (Chipmunk clears forces)
-        self.vel = np.zeros((n_records, 2))  # written only when a ball was stopped
+        self.n_records = n_records
+
+    def attach(self, first: int, force: np.ndarray, vel: np.ndarray, state: np.ndarray) -> None:
+        """Transfer through rows [first, first + n_records) of the shared (records, 2), (records, 2) and
+        (records + spare, 4) arrays (views: the buffers are the arrays themselves)."""
+        rows = slice(first, first + self.n_records)
+        self.force = force[rows]  # written before every substep (Chipmunk clears forces)
+        self.vel = vel[rows]  # sent only when a ball was stopped
         self.force_io = _BodyIO(self.space, pb.BodyFields.FORCE, self.force)
         self.vel_io = _BodyIO(self.space, pb.BodyFields.VELOCITY, self.vel)
-        self.state_io = _BodyIO(self.space, pb.BodyFields.POSITION | pb.BodyFields.VELOCITY)
-        self.n_records = n_records
+        # Read into our own rows too: one spare record keeps pymunk's push from ever growing the buffer.
+        self.state = state[first : first + self.n_records + 1]
+        self.state_io = _BodyIO(self.space, pb.BodyFields.POSITION | pb.BodyFields.VELOCITY, self.state)
+        self.state_io.get()
+        at = int(ffi.cast("uintptr_t", self.state_io.floats.arr))
+        if at != self.state.ctypes.data or self.state_io.floats.num != 4 * self.n_records:
+            raise RuntimeError("pymunk did not read the bodies into the given buffer")
 
 
 class BatchedBoardSim:
@@ -129,17 +141,23 @@ class BatchedBoardSim:
         bounds = [round(i * n / n_spaces) for i in range(n_spaces + 1)]  # spread the balls evenly
         self.groups = [_Group(maze, cfg, lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:])]
         self._group_of = np.repeat(np.arange(n_spaces), np.diff(bounds))
+        # Every space's body records in three shared arrays; board b's ball is record _rec_row[b].
+        firsts = np.cumsum([0] + [g.n_records for g in self.groups])
+        self._force = np.zeros((firsts[-1], 2))
+        self._vel = np.zeros((firsts[-1], 2))
+        self._rec = np.zeros((firsts[-1] + 1, 4))  # x, y, vx, vy; a spare last row (see _Group.attach)
+        for g, first in zip(self.groups, firsts[:-1].tolist()):
+            g.attach(first, self._force, self._vel, self._rec)
+        self._rec_row = np.concatenate([np.arange(g.hi - g.lo) + f for g, f in zip(self.groups, firsts)]).astype(np.intp)
+        self._dirty = np.zeros(n_spaces, dtype=np.bool_)  # spaces with a ball stopped this step
         self.holes = HoleLookup(maze)
-        near, self._near_cell = _near_hole_table(maze)
-        self._near_hole = near
+        self._hole_grid = _HoleGrid(self.holes, *_near_hole_table(maze))
         self._h = cfg.dt / cfg.substeps
         self._dt = cfg.dt
-        m, r = cfg.max_tilt, cfg.max_tilt_rate * cfg.dt
-        # Constants as full arrays: numpy's ufuncs are quicker with arrays than with scalars.
-        self._lim_m = (np.full((2, n), -m), np.full((2, n), m))
-        self._lim_r = (np.full((2, n), -r), np.full((2, n), r))
-        k = tilt_coefficients(cfg)  # (power, column): sin x, sin y, cos x (scaled), cos y
-        self._k_desc = [np.repeat(row[:, None], n, axis=1) for row in k[::-1]]  # (4, n) each, highest power first
+        # max tilt, max tilt change per step, dt; the tilt polynomials highest power first (terms, 4):
+        # sin x, sin y, cos x (scaled), cos y, as physics.tilt_accelerations
+        self._limits = np.array([cfg.max_tilt, cfg.max_tilt_rate * cfg.dt, cfg.dt])
+        self._k_desc = np.ascontiguousarray(tilt_coefficients(cfg)[::-1])
         self._st = np.zeros((4, n))  # x, y, vx, vy
         self._tt = np.zeros((2, n))  # tx, ty
         self.position = self._st[0:2].T
@@ -147,23 +165,6 @@ class BatchedBoardSim:
         self.tilt = self._tt.T
         self.hole = np.full(n, -1)
         self._n_fallen = 0
-        # Scratch arrays for step().
-        self._a = np.zeros((2, n))
-        self._u = np.zeros((4, n))
-        self._p = np.zeros((4, n))
-        self._g = np.zeros((2, n))
-        self._rr = np.zeros(n)
-        self._rrdt = np.zeros(n)
-        self._d2 = np.zeros((2, n))
-        self._dir = np.zeros((2, n))
-        self._norm = np.zeros(n)
-        self._gnorm = np.zeros(n)
-        self._slow = np.zeros(n, dtype=bool)
-        self._held = np.zeros(n, dtype=bool)
-        self._acc = np.zeros((2, n))
-        self._cell = np.zeros((2, n))
-        self._cell_lo = np.zeros((2, n))
-        self._cell_hi = np.array(near.shape, dtype=float)[:, None] - 1.0 + np.zeros((2, n))
         self.reset()
 
     def reset(self, states: list[BoardState] | None = None, boards: np.ndarray | list[int] | None = None) -> None:
@@ -207,89 +208,24 @@ class BatchedBoardSim:
 
     def step(self, commands: np.ndarray) -> np.ndarray:
         """One control step for every board; commands is (B, 2). Returns `hole` (B,)."""
-        n = self.n
+        self.advance(commands)
+        self._n_fallen = _take_states(self._rec, self._rec_row, self._st, self.hole, *self._hole_grid.arrays)
+        return self.hole
+
+    def advance(self, commands: np.ndarray) -> None:
+        """The step up to Chipmunk's new states, which `_rec` then holds (`step` reads them in)."""
         cmd = np.asarray(commands, dtype=np.float64)
-        if cmd.shape != (n, 2):
-            cmd = cmd.reshape(n, 2)
-        lo_m, hi_m = self._lim_m
-        lo_r, hi_r = self._lim_r
-        a, tilt = self._a, self._tt
-        # The board follows the command at a limited rate: as BoardSim, min(max(.)) per axis.
-        np.maximum(cmd.T, lo_m, out=a)
-        np.minimum(a, hi_m, out=a)
-        if math.isnan(np.add.reduce(a, axis=None)):
+        if cmd.shape != (self.n, 2) or not cmd.flags.c_contiguous:
+            cmd = np.ascontiguousarray(cmd.reshape(self.n, 2))
+        if not _before_chipmunk(cmd, self._tt, self._st, self.hole, self._limits, self._k_desc, self._force,
+                                self._vel, self._rec_row, self._group_of, self._dirty):
             raise ValueError("tilt commands must not be NaN")
-        np.subtract(a, tilt, out=a)
-        np.maximum(a, lo_r, out=a)
-        np.minimum(a, hi_r, out=a)
-        np.add(tilt, a, out=tilt)
-        np.maximum(tilt, lo_m, out=tilt)
-        np.minimum(tilt, hi_m, out=tilt)
-
-        # Tilt accelerations: the polynomials of physics.tilt_accelerations, all four at once.
-        u, p, k = self._u, self._p, self._k_desc
-        np.multiply(tilt, tilt, out=u[0:2])
-        u[2:4] = u[0:2]
-        np.multiply(u, k[0], out=p)
-        np.add(p, k[1], out=p)
-        for row in k[2:]:
-            np.multiply(p, u, out=p)
-            np.add(p, row, out=p)
-        g, rr = self._g, self._rr
-        np.multiply(tilt, p[0:2], out=g)
-        np.multiply(p[2], p[3], out=rr)
-
-        # Rolling resistance opposes the motion: a = g - rr·d/|d| with d the velocity, or,
-        # for a ball too slow for that (|v| <= rr·dt), d = g: it starts rolling downhill,
-        # unless rolling resistance holds it (|g| <= rr). The same formulas as BoardSim.step.
-        vel, d2, norm, slow = self._st[2:4], self._d2, self._norm, self._slow
-        np.multiply(vel, vel, out=d2)
-        np.add(d2[0], d2[1], out=norm)
-        np.sqrt(norm, out=norm)
-        np.multiply(rr, self._dt, out=self._rrdt)
-        np.less_equal(norm, self._rrdt, out=slow)
-        n_slow = np.count_nonzero(slow)
-        direction = vel
-        if n_slow:
-            direction = self._dir
-            np.copyto(direction, vel)
-            np.copyto(direction, g, where=slow)
-            np.multiply(g, g, out=d2)
-            np.add(d2[0], d2[1], out=self._gnorm)
-            np.sqrt(self._gnorm, out=self._gnorm)
-            np.copyto(norm, self._gnorm, where=slow)
-        acc = self._acc
-        np.multiply(rr, direction, out=acc)
-        np.maximum(norm, _TINY, out=norm)  # a zero norm only occurs where the result is replaced
-        np.divide(acc, norm, out=acc)
-        np.subtract(g, acc, out=acc)
-        stopped = None
-        if n_slow:
-            held = self._held
-            np.less_equal(self._gnorm, rr, out=held)
-            np.logical_and(held, slow, out=held)
-            if np.count_nonzero(held):
-                stopped = np.flatnonzero(held)
-                acc[:, stopped] = 0.0
-        if self._n_fallen:  # a fallen ball stays put until the caller moves it
-            fallen = np.flatnonzero(self.hole >= 0)
-            acc[:, fallen] = 0.0
-            stopped = fallen if stopped is None else np.concatenate([stopped, fallen])
-        dirty: set[int] | tuple[()] = ()
-        if stopped is not None:
-            vel[:, stopped] = 0.0
-            dirty = set(self._group_of[stopped].tolist())
-
         h = self._h
         substeps = range(self.config.substeps)
         space_step, each_body = _cp.cpSpaceStep, _cp.cpSpaceEachBody
-        st = self._st
+        dirty = self._dirty
         for gi, grp in enumerate(self.groups):
-            lo, hi = grp.lo, grp.hi
-            mb = hi - lo
-            np.copyto(grp.force[:mb], acc[:, lo:hi].T)
-            if gi in dirty:
-                np.copyto(grp.vel[:mb], vel[:, lo:hi].T)
+            if dirty[gi]:
                 grp.vel_io.set()
             sp = grp.space_ptr
             fio = grp.force_io
@@ -298,33 +234,9 @@ class BatchedBoardSim:
                 floats.num = 0
                 each_body(sp, _SET_BODIES, data)
                 space_step(sp, h)
-            rec = grp.state_io.get()
-            np.copyto(st[:, lo:hi], rec[: 4 * mb].reshape(mb, 4).T)
-
-        self._find_holes()
-        return self.hole
-
-    def _find_holes(self) -> None:
-        """`HoleLookup.find` for every ball: a table rules out most balls, the rest are tested exactly."""
-        cell = self._cell
-        np.multiply(self._st[0:2], 1.0 / self._near_cell, out=cell)
-        np.maximum(cell, self._cell_lo, out=cell)
-        np.minimum(cell, self._cell_hi, out=cell)
-        ij = cell.astype(np.intp)
-        cands = self._near_hole[ij[0], ij[1]].nonzero()[0]
-        hole = self.hole
-        if self._n_fallen:
-            hole.fill(-1)
-            self._n_fallen = 0
-        if cands.size:
-            find = self.holes.find
-            xs, ys = self._st[0:2, cands].tolist()
-            for b, x, y in zip(cands.tolist(), xs, ys):
-                k = find(x, y)
-                if k >= 0:
-                    hole[b] = k
-                    self._st[2:4, b] = 0.0
-                    self._n_fallen += 1
+            sio = grp.state_io
+            sio.floats.num = 0
+            each_body(sp, _GET_BODIES, sio.data)
 
     def contacts(self, board: int) -> list[WallContact]:
         g = self.groups[self._group_of[board]]
@@ -350,3 +262,139 @@ def _near_hole_table(maze: Maze, cell: float = 0.002) -> tuple[np.ndarray, float
         dy = np.maximum(np.maximum(y0 - cy, cy - y1), 0.0)
         near |= dx * dx + dy * dy <= (radius + margin) ** 2
     return near, cell
+
+
+class _HoleGrid:
+    """`HoleLookup` as arrays for the kernels: the near-hole table (a cheap first test), and the
+    lookup's own grid of candidate holes (`HoleLookup._cells`) as a dense grid of lists."""
+
+    def __init__(self, holes: HoleLookup, near: np.ndarray, near_cell: float) -> None:
+        cells = holes._cells
+        i0 = min((i for i, _ in cells), default=0)
+        j0 = min((j for _, j in cells), default=0)
+        ni = max((i for i, _ in cells), default=-1) - i0 + 1
+        nj = max((j for _, j in cells), default=-1) - j0 + 1
+        start = np.zeros(ni * nj + 1, dtype=np.intp)
+        lists = [cells.get((i0 + c // nj, j0 + c % nj), ()) for c in range(ni * nj)]
+        start[1:] = np.cumsum([len(c) for c in lists])
+        cands = np.array([k for c in lists for k in c], dtype=np.intp)
+        geom = np.array([1.0 / near_cell, near.shape[0] - 1.0, near.shape[1] - 1.0, holes.cell, i0, j0, ni, nj])
+        centres = np.array(holes.centres, dtype=np.float64).reshape(-1, 2)
+        radii_sq = np.array(holes.radii_sq, dtype=np.float64)
+        self.arrays = (near, geom, start, cands, centres, radii_sq)
+
+
+@numba.njit(cache=True, nogil=True)
+def _clamp(v: float, lo: float, hi: float) -> float:
+    """min(max(v, lo), hi), as numpy's maximum and minimum (and Python's) for numbers."""
+    if v < lo:
+        v = lo
+    if v > hi:
+        v = hi
+    return v
+
+
+@numba.njit(cache=True, nogil=True)
+def _before_chipmunk(cmd, tilt, st, hole, limits, k, force, vel, rec_row, group_of, dirty) -> bool:
+    """`BoardSim.step` up to Chipmunk, for every board: the tilt follows the command at a limited rate,
+    the tilt's pull less rolling resistance becomes the ball's force (its record in `force`), and
+    a ball that is held at rest or lies in a hole is stopped (its velocity 0 in `st` and `vel`,
+    its space marked `dirty`). False, with nothing changed, if a command is NaN."""
+    n = st.shape[1]
+    for b in range(n):
+        if math.isnan(cmd[b, 0]) or math.isnan(cmd[b, 1]):
+            return False
+    m, r, dt = limits[0], limits[1], limits[2]
+    dirty[:] = False
+    for b in range(n):
+        tx = tilt[0, b]
+        ty = tilt[1, b]
+        tx = _clamp(tx + _clamp(_clamp(cmd[b, 0], -m, m) - tx, -r, r), -m, m)
+        ty = _clamp(ty + _clamp(_clamp(cmd[b, 1], -m, m) - ty, -r, r), -m, m)
+        tilt[0, b] = tx
+        tilt[1, b] = ty
+        # Tilt accelerations: physics.tilt_accelerations, Horner's rule from the highest power.
+        ux = tx * tx
+        uy = ty * ty
+        px = ux * k[0, 0] + k[1, 0]
+        py = uy * k[0, 1] + k[1, 1]
+        pr = ux * k[0, 2] + k[1, 2]
+        pc = uy * k[0, 3] + k[1, 3]
+        for i in range(2, k.shape[0]):
+            px = px * ux + k[i, 0]
+            py = py * uy + k[i, 1]
+            pr = pr * ux + k[i, 2]
+            pc = pc * uy + k[i, 3]
+        gx = tx * px
+        gy = ty * py
+        rr = pr * pc
+        # Rolling resistance opposes the motion: a = g - rr·d/|d| with d the velocity, or, for a
+        # ball too slow for that (|v| <= rr·dt), d = g: it starts rolling downhill, unless
+        # rolling resistance holds it (|g| <= rr).
+        vx = st[2, b]
+        vy = st[3, b]
+        norm = math.sqrt(vx * vx + vy * vy)
+        dx, dy = vx, vy
+        held = False
+        if norm <= rr * dt:
+            dx, dy = gx, gy
+            norm = math.sqrt(gx * gx + gy * gy)
+            held = norm <= rr
+        norm = max(norm, _TINY)
+        ax = gx - rr * dx / norm
+        ay = gy - rr * dy / norm
+        if held or hole[b] >= 0:  # a fallen ball stays put until the caller moves it
+            ax = ay = 0.0
+            st[2, b] = 0.0
+            st[3, b] = 0.0
+            dirty[group_of[b]] = True
+        row = rec_row[b]
+        force[row, 0] = ax
+        force[row, 1] = ay
+        vel[row, 0] = st[2, b]
+        vel[row, 1] = st[3, b]
+    return True
+
+
+@numba.njit(cache=True, nogil=True)
+def _hole_at(x, y, near, geom, start, cands, centres, radii_sq) -> int:
+    """`HoleLookup.find`: the hole the point is in, or -1 (the near-hole table rules out most points)."""
+    i = int(_clamp(x * geom[0], 0.0, geom[1]))
+    j = int(_clamp(y * geom[0], 0.0, geom[2]))
+    if not near[i, j]:
+        return -1
+    i = int(x // geom[3]) - int(geom[4])
+    j = int(y // geom[3]) - int(geom[5])
+    ni, nj = int(geom[6]), int(geom[7])
+    if i < 0 or i >= ni or j < 0 or j >= nj:
+        return -1
+    c = i * nj + j
+    for p in range(start[c], start[c + 1]):
+        k = cands[p]
+        cx = centres[k, 0]
+        cy = centres[k, 1]
+        if (x - cx) * (x - cx) + (y - cy) * (y - cy) < radii_sq[k]:
+            return k
+    return -1
+
+
+@numba.njit(cache=True, nogil=True)
+def _take_states(rec, rec_row, st, hole, near, geom, start, cands, centres, radii_sq) -> int:
+    """Chipmunk's new states into `st`, and the hole of every ball (a fallen ball's velocity set to 0);
+    how many balls are in a hole."""
+    fallen = 0
+    for b in range(st.shape[1]):
+        row = rec_row[b]
+        x = rec[row, 0]
+        y = rec[row, 1]
+        st[0, b] = x
+        st[1, b] = y
+        st[2, b] = rec[row, 2]
+        st[3, b] = rec[row, 3]
+        k = _hole_at(x, y, near, geom, start, cands, centres, radii_sq)
+        hole[b] = k
+        if k >= 0:
+            st[2, b] = 0.0
+            st[3, b] = 0.0
+            fallen += 1
+    return fallen

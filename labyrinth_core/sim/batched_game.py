@@ -3,9 +3,11 @@
 Each board plays its own games: a hole, or `no_progress_seconds` without progress along the path,
 moves its ball forward (`game.forward_point`) and adds the penalty to its clock; the goal or the
 clock cap ends its game, and the board waits (held still, ignored) until the caller starts its
-next one. The bookkeeping is numpy over the boards with the same arithmetic as `Game.step`; the
-rare moves are per board. The time limits are kept as step counts (the first step at which
-`Game`'s float test would fire), so a step without events costs a few integer comparisons.
+next one. The bookkeeping after the physics (the clock, the arc length along the path, progress,
+the hole, goal, no-progress and clock-cap tests) is one numba kernel over the boards, `_protocol`,
+with the same arithmetic as `Game.step`; the rare moves are per board, in Python. The time limits
+are kept as step counts (the first step at which `Game`'s float test would fire), so a step
+without events costs a few integer comparisons.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 
+import numba
 import numpy as np
 
 from .batched import BatchedBoardSim
@@ -32,52 +35,71 @@ def _first_step(dt: float, seconds: float) -> int:
     return n
 
 
-class _ArcLengths:
-    """`PathProgress.arc_length` of B positions at once, the same arithmetic on gathered segment rows.
+class _ArcTable:
+    """`PathProgress.arc_length` as arrays for the kernels: per grid cell its segment's a, d, |d|² (at
+    least MIN_LENGTH_SQ), start s0 and length (`rows`, (cells, 7)), and the grid (`geom`: cell,
+    ny, and the last cell along x and y)."""
 
-    The segment table is laid out (8, cells), so that a gather gives one contiguous row per
-    quantity; the intermediate arrays are buffers kept between calls. Its last row flags the
-    cells that may hold a point of the goal region (`near_goal`, after a call), so that the
-    exact goal test is needed only when a ball is in one."""
-
-    def __init__(self, progress: PathProgress, n: int, goal: tuple[float, float], goal_radius: float) -> None:
-        self.cell = progress.cell
-        self.ny = progress._ny
-        self._top = np.array([[progress._nx - 1], [progress._ny - 1]], dtype=float)
+    def __init__(self, progress: PathProgress) -> None:
         seg = progress._table.ravel().astype(np.intp)
         a, d = progress._a[seg], progress._d[seg]
-        near = _near_disc_table(progress.cell, progress._nx, progress._ny, goal, goal_radius).ravel()
         self.rows = np.ascontiguousarray(np.stack([a[:, 0], a[:, 1], d[:, 0], d[:, 1], progress._len_sq[seg],
-                                                   progress._s0[seg], progress._seg_len[seg], near]))  # (8, cells)
-        self._c = np.empty((2, n))
-        self._ij = np.empty((2, n), dtype=np.intp)
-        self._i = np.empty(n, dtype=np.intp)
-        self._seg = np.empty((8, n))
-        self.near_goal = self._seg[7]  # 1.0 where the ball's cell may hold a point of the goal
-        self._w = np.empty(n)
+                                                   progress._s0[seg], progress._seg_len[seg]], axis=1))
+        self.geom = np.array([progress.cell, progress._ny, progress._nx - 1, progress._ny - 1], dtype=np.float64)
 
-    def __call__(self, xy: np.ndarray) -> np.ndarray:
-        """xy: (2, B) rows x and y; a new array (B,)."""
-        c = np.divide(xy, self.cell, out=self._c)  # int(x / cell), clamped, as arc_length
-        np.maximum(c, 0.0, out=c)
-        np.minimum(c, self._top, out=c)
-        ij = self._ij
-        np.copyto(ij, c, casting="unsafe")  # truncation, as astype
-        i = np.multiply(ij[0], self.ny, out=self._i)
-        i += ij[1]
-        seg = self.rows.take(i, axis=1, out=self._seg)
-        x, y = xy
-        t = x - seg[0]
-        t *= seg[2]
-        w = np.subtract(y, seg[1], out=self._w)
-        w *= seg[3]
-        t += w
-        t /= seg[4]
-        np.maximum(t, 0.0, out=t)
-        np.minimum(t, 1.0, out=t)
-        t *= seg[6]
-        t += seg[5]
-        return t
+
+@numba.njit(cache=True, nogil=True)
+def arc_length(x: float, y: float, rows: np.ndarray, geom: np.ndarray) -> float:
+    """`PathProgress.arc_length` of one point, the same arithmetic (`_ArcTable`'s arrays)."""
+    cell = geom[0]
+    cx = x / cell  # int(x / cell), clamped
+    cy = y / cell
+    cx = min(max(cx, 0.0), geom[2])
+    cy = min(max(cy, 0.0), geom[3])
+    k = int(cx) * int(geom[1]) + int(cy)
+    t = (x - rows[k, 0]) * rows[k, 2] + (y - rows[k, 1]) * rows[k, 3]
+    t = t / rows[k, 4]
+    t = min(max(t, 0.0), 1.0)
+    return t * rows[k, 6] + rows[k, 5]
+
+
+@numba.njit(cache=True, nogil=True)
+def _protocol(st, hole, playing, steps, arc, arc_end, best, best_next, stuck_at, cap_at, events,
+              rows, geom, rules) -> bool:
+    """`Game.step`'s bookkeeping after the physics, for every board: the clock, the arc length, progress,
+    and the events in `Game`'s order (a hole, else the goal, else no progress); CAPPED where the
+    clock reached the cap without any of them (after a move, the caller tests the cap again).
+    `rules`: the goal's x, y and radius², the progress step, the no-progress steps. Whether a
+    board had an event (`events` is 0 elsewhere; waiting boards never have one)."""
+    gx, gy, r2, progress_step = rules[0], rules[1], rules[2], rules[3]
+    stuck_steps = int(rules[4])
+    eventful = False
+    for b in range(st.shape[1]):
+        x = st[0, b]
+        y = st[1, b]
+        s = arc_length(x, y, rows, geom)
+        arc[b] = s
+        arc_end[b] = s
+        ev = 0
+        if playing[b]:
+            steps[b] += 1
+            if s >= best_next[b]:
+                best[b] = s
+                best_next[b] = s + progress_step
+                stuck_at[b] = steps[b] + stuck_steps
+            dx = x - gx
+            dy = y - gy
+            if hole[b] >= 0:
+                ev = HOLE
+            elif dx * dx + dy * dy <= r2:
+                ev = GOAL
+            elif steps[b] >= stuck_at[b]:
+                ev = RESET
+            elif steps[b] >= cap_at[b]:
+                ev = CAPPED
+            eventful = eventful or ev != 0
+        events[b] = ev
+    return eventful
 
 
 class _ForwardPoint:
@@ -114,7 +136,9 @@ class _ForwardPoint:
 
 
 class BatchedGame:
-    """B boards each playing games under the protocol. Arrays are (B,) unless said otherwise."""
+    """B boards each playing games under the protocol. Arrays are (B,) unless said otherwise; they are
+    kept in place across steps (copy them to keep a snapshot), but for `playing`, which is a new
+    array whenever a game ends."""
 
     def __init__(
         self, maze: Maze, n_boards: int, rules: GameRules | None = None, physics: PhysicsConfig | None = None,
@@ -124,15 +148,15 @@ class BatchedGame:
         self.rules = rules = rules or GameRules()
         self.sim = BatchedBoardSim(maze, n_boards, physics)
         self.progress = progress or PathProgress(maze)
-        self._arc_of = _ArcLengths(self.progress, n_boards, maze.goal.centre, maze.goal.radius)
+        self._arcs = _ArcTable(self.progress)
         self._forward_point = _ForwardPoint(maze, self.progress)
         self.n = n_boards
         self.dt = self.sim.config.dt
         self.max_tilt = self.sim.config.max_tilt
         self.tilt = self.sim.tilt  # (B, 2) view: the board's measured tilt, as a player sees it
         self._stuck_steps = _first_step(self.dt, rules.no_progress_seconds)
-        self._goal = maze.goal.centre
-        self._goal_r2 = maze.goal.radius**2
+        (gx, gy), r = maze.goal.centre, maze.goal.radius
+        self._rules = np.array([gx, gy, r**2, rules.progress_step, self._stuck_steps], dtype=np.float64)
         self._start_arc = self.progress.arc_length(*maze.start)
         self.playing = np.zeros(n_boards, dtype=bool)
         self.steps = np.zeros(n_boards, dtype=np.int64)
@@ -144,14 +168,9 @@ class BatchedGame:
         self._best_next = np.zeros(n_boards)  # _best + progress_step: the arc length that counts as progress
         self._stuck_at = np.zeros(n_boards, dtype=np.int64)  # the step at which no progress resets the ball
         self._cap_at = np.zeros(n_boards, dtype=np.int64)  # the step at which the clock reaches the cap
-        self._xy = self.sim.position.T  # (2, B) view
+        self.events = np.zeros(n_boards, dtype=np.int64)  # the last step's (what step returns)
         self.n_playing = 0  # boards playing a game (the count of `playing`)
-        self.eventful = False  # whether the last step may have had an event (False: its events are all 0)
-        # Buffers of step(): the goal's distance, and the goal / no-progress / clock-cap tests, one row each.
-        self._d = np.empty((2, n_boards))
-        self._dist = np.empty(n_boards)
-        self._gained = np.empty(n_boards, dtype=bool)
-        self._tests = np.empty((3, n_boards), dtype=bool)
+        self.eventful = False  # whether the last step had an event (False: its events are all 0)
 
     def start(self, boards: list[int]) -> None:
         """Begin a new game on these boards: ball at the start, at rest, board level, clock at 0."""
@@ -159,6 +178,7 @@ class BatchedGame:
             return
         self.sim.reset([BoardState(position=self.maze.start)] * len(boards), boards)
         b = np.asarray(boards, dtype=np.intp)
+        self.playing = self.playing.copy()  # a new array, as when a game ends
         self.playing[b] = True
         self.steps[b] = self.hole_falls[b] = self.resets[b] = 0
         self._stuck_at[b] = self._stuck_steps
@@ -185,61 +205,34 @@ class BatchedGame:
         return self.steps * self.dt + self.rules.penalty_seconds * (self.hole_falls + self.resets)
 
     def step(self, commands: np.ndarray) -> np.ndarray:
-        """One control step of every board (waiting boards hold their tilt); the events (B,) of the step."""
+        """One control step of every board (waiting boards hold their tilt); the events (B,) of the step
+        (`events`: valid until the next step)."""
         playing = self.playing
-        all_playing = self.n_playing == self.n
-        if not all_playing:
-            commands = np.where(playing[:, None], commands, self.sim.tilt)
-        self.sim.step(commands)
-        self.steps += playing
-        steps = self.steps
-        x, y = self._xy
-        s = self._arc_of(self._xy)
-        self.arc_end = s
-        gained = np.greater_equal(s, self._best_next, out=self._gained)
-        if not all_playing:
-            gained &= playing
-        if np.count_nonzero(gained):  # count_nonzero: far cheaper than .any() on small arrays
-            np.copyto(self._best, s, where=gained)
-            np.add(self._best, self.rules.progress_step, out=self._best_next)
-            np.copyto(self._stuck_at, steps + self._stuck_steps, where=gained)
-        tests = self._tests  # rows: the goal, no progress, the clock cap
-        if np.count_nonzero(self._arc_of.near_goal):  # else no ball can be in the goal
-            gx, gy = self._goal
-            d = self._d
-            np.subtract(x, gx, out=d[0])
-            np.subtract(y, gy, out=d[1])
-            np.multiply(d, d, out=d)
-            np.less_equal(np.add(d[0], d[1], out=self._dist), self._goal_r2, out=tests[0])
-        else:
-            tests[0] = False
-        np.greater_equal(steps, self._stuck_at, out=tests[1])
-        np.greater_equal(steps, self._cap_at, out=tests[2])
-        fallen = self.sim.n_fallen > 0
-        if not all_playing:  # a waiting board's ball may lie in a hole or the goal: not an event
-            tests &= playing
-        self.arc = s
-        self.eventful = bool(np.count_nonzero(tests)) or (fallen and bool(np.count_nonzero(self.sim.hole[playing] >= 0)))
+        sim = self.sim
+        if self.n_playing != self.n:
+            commands = np.where(playing[:, None], commands, sim.tilt)
+        sim.step(commands)
+        events = self.events
+        self.eventful = _protocol(sim._st, sim.hole, playing, self.steps, self.arc, self.arc_end, self._best,
+                                  self._best_next, self._stuck_at, self._cap_at, events, self._arcs.rows,
+                                  self._arcs.geom, self._rules)
         if not self.eventful:
-            return np.zeros(self.n, dtype=np.int64)
-        # Something happened somewhere: the rules in Game's order (a hole, else the goal, else no progress).
-        goal, stuck = tests[0].copy(), tests[1].copy()
-        hole = self.sim.hole >= 0
-        if not all_playing:
-            hole &= playing
-        goal &= ~hole
-        stuck &= ~hole & ~goal
-        events = hole * HOLE + stuck * RESET + goal * GOAL
-        self.arc = s.copy()
-        for b in np.flatnonzero(hole | stuck).tolist():
-            self._move_forward(b, max(s[b], self._best[b]) if stuck[b] else s[b])
-            self.hole_falls[b] += hole[b]
-            self.resets[b] += stuck[b]
+            return events
+        # Something happened somewhere: move failed balls forward (their clock takes the penalty,
+        # which may reach the cap), and end the games that reached the goal or the cap.
+        for b in np.flatnonzero(events & (HOLE | RESET)).tolist():
+            hole = bool(events[b] & HOLE)
+            s = float(self.arc_end[b])
+            self._move_forward(b, s if hole else max(s, float(self._best[b])))
+            self.hole_falls[b] += hole
+            self.resets[b] += not hole
             self._cap_at[b] = self._cap_step(int(self.hole_falls[b] + self.resets[b]))
-        capped = playing & ~goal & (steps >= self._cap_at)  # penalties just added count
-        events += capped * CAPPED
-        self.playing = playing & ~goal & ~capped
-        self.n_playing = int(np.count_nonzero(self.playing))
+            if self.steps[b] >= self._cap_at[b]:
+                events[b] |= CAPPED
+        ended = (events & (GOAL | CAPPED)) != 0
+        if ended.any():
+            self.playing = playing & ~ended
+            self.n_playing = int(np.count_nonzero(self.playing))
         return events
 
     def _move_forward(self, b: int, failed_at: float) -> None:
@@ -249,20 +242,3 @@ class BatchedGame:
         self._best[b] = max(self._best[b], self.arc[b])
         self._best_next[b] = self._best[b] + self.rules.progress_step
         self._stuck_at[b] = self.steps[b] + self._stuck_steps
-
-
-def _near_disc_table(cell: float, nx: int, ny: int, centre: tuple[float, float], radius: float) -> np.ndarray:
-    """(nx, ny) floats: 1.0 where a point of the cell (i·cell, j·cell) + [0, cell)² may lie in the disc, else 0.0.
-
-    Conservative: cells are widened by a margin for rounding, and the outermost ring of cells
-    (where positions off the grid are clamped to) is always 1.0."""
-    margin = 1e-6
-    x0 = np.arange(nx)[:, None] * cell - margin
-    y0 = np.arange(ny)[None, :] * cell - margin
-    x1, y1 = x0 + cell + 2 * margin, y0 + cell + 2 * margin
-    cx, cy = centre
-    dx = np.maximum(np.maximum(x0 - cx, cx - x1), 0.0)  # distance from the centre to the cell
-    dy = np.maximum(np.maximum(y0 - cy, cy - y1), 0.0)
-    near = dx * dx + dy * dy <= (radius + margin) ** 2
-    near[0, :] = near[-1, :] = near[:, 0] = near[:, -1] = True
-    return near.astype(float)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from labyrinth_core.sim.batched_game import CAPPED, GOAL, HOLE, RESET, BatchedGame, _ArcLengths, _ForwardPoint
+from labyrinth_core.sim.batched_game import CAPPED, GOAL, HOLE, RESET, BatchedGame, _ArcTable, _ForwardPoint, arc_length
 from labyrinth_core.sim.game import Event, Game, GameRules, forward_point
 from labyrinth_core.sim.maze import Maze, load_maze
 from labyrinth_core.sim.physics import BoardState
@@ -79,16 +79,17 @@ def test_the_goal_is_found_wherever_in_it_the_ball_is(maze: Maze) -> None:
     assert ((ev & GOAL) != 0).tolist() == inside.tolist()
 
 
-def test_the_near_goal_cells_hold_every_point_of_the_goal(maze: Maze) -> None:
-    n = 20_000
-    arcs = _ArcLengths(PathProgress(maze), n, maze.goal.centre, maze.goal.radius)
+@pytest.mark.parametrize("name", ["brio-medium", "slalom"])
+def test_the_arc_lengths_are_path_progress_to_the_bit(name: str) -> None:
+    maze = load_maze(name)
+    progress = PathProgress(maze)
+    table = _ArcTable(progress)
     rng = np.random.default_rng(6)
-    (cx, cy), r = maze.goal.centre, maze.goal.radius
-    angle, dist = rng.uniform(0, 2 * np.pi, n), r * np.sqrt(rng.uniform(0, 1, n))
-    dist[:2000] = r  # the rim itself
-    arcs(np.array([cx + dist * np.cos(angle), cy + dist * np.sin(angle)]))
-    assert np.all(arcs.near_goal == 1.0)
-    assert arcs.rows[7].mean() < 0.05  # and few other cells: the exact test is almost never needed
+    w, h = maze.field_size
+    xs, ys = rng.uniform(-0.02, w + 0.02, 5000), rng.uniform(-0.02, h + 0.02, 5000)
+    xs[:100] = np.round(xs[:100], 3)  # on the grid's lines
+    assert [arc_length(x, y, table.rows, table.geom) for x, y in zip(xs.tolist(), ys.tolist())] == [
+        progress.arc_length(x, y) for x, y in zip(xs.tolist(), ys.tolist())]
 
 
 @pytest.mark.parametrize("name", ["brio-medium", "brio-hard", "slalom"])

@@ -11,12 +11,49 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from ...sim.maze import Maze
 from .config import DirectQConfig
 
 EDGE_TOLERANCE = 1e-6  # of a cell width; far above float rounding, far below any physical motion
+
+
+@numba.njit(cache=True, nogil=True)
+def cell_index(v: float, scale: float, shift: float, top: float) -> float:
+    """A coordinate's cell, counted from its first cell and clamped to the outermost ones (a float)."""
+    c = math.floor(v * scale + shift)
+    if c < 0.0:
+        c = 0.0
+    if c > top:
+        c = top
+    return c
+
+
+@numba.njit(cache=True, nogil=True)
+def cell_key(x: float, y: float, vx: float, vy: float, tx: float, ty: float, geom: np.ndarray) -> int:
+    """The key of one state; `geom` is `StateCells.geom` (rows scale, shift, top, stride)."""
+    return (int(cell_index(x, geom[0, 0], geom[1, 0], geom[2, 0])) * int(geom[3, 0])
+            + int(cell_index(y, geom[0, 1], geom[1, 1], geom[2, 1])) * int(geom[3, 1])
+            + int(cell_index(vx, geom[0, 2], geom[1, 2], geom[2, 2])) * int(geom[3, 2])
+            + int(cell_index(vy, geom[0, 3], geom[1, 3], geom[2, 3])) * int(geom[3, 3])
+            + int(cell_index(tx, geom[0, 4], geom[1, 4], geom[2, 4])) * int(geom[3, 4])
+            + int(cell_index(ty, geom[0, 5], geom[1, 5], geom[2, 5])) * int(geom[3, 5]))
+
+
+@numba.njit(cache=True, nogil=True)
+def _indices(states: np.ndarray, geom: np.ndarray, out: np.ndarray) -> None:
+    for i in range(6):
+        for b in range(states.shape[1]):
+            out[i, b] = cell_index(states[i, b], geom[0, i], geom[1, i], geom[2, i])
+
+
+@numba.njit(cache=True, nogil=True)
+def _keys(motion: np.ndarray, tilt: np.ndarray, geom: np.ndarray, offsets: np.ndarray, out: np.ndarray) -> None:
+    for b in range(motion.shape[1]):
+        out[b] = cell_key(motion[0, b], motion[1, b], motion[2, b], motion[3, b], tilt[0, b], tilt[1, b],
+                          geom) + offsets[b]
 
 
 class StateCells:
@@ -32,53 +69,40 @@ class StateCells:
         last = np.array([math.floor(b / w + EDGE_TOLERANCE) for b, w in zip(hi, widths)], dtype=np.int64)
         self.counts = last - first + 1  # cells along each coordinate
         self.n_cells = int(np.prod(self.counts))
-        self._scale = (1.0 / np.array(widths))[:, None]
-        self._shift = (EDGE_TOLERANCE - first.astype(float))[:, None]  # so that the first cell is 0
-        self._top = (self.counts - 1).astype(float)[:, None]
         strides = np.ones(6, dtype=np.int64)
         for i in range(4, -1, -1):
             strides[i] = strides[i + 1] * self.counts[i + 1]
-        self._strides = strides.astype(float)  # exact: every key is far below 2**53
+        # Rows: 1 / width, the shift that makes the first cell 0, the last cell, the key's stride
+        # (floats: exact, as every key is far below 2**53).
+        self.geom = np.ascontiguousarray(np.stack([1.0 / np.array(widths), EDGE_TOLERANCE - first.astype(float),
+                                                   (self.counts - 1).astype(float), strides.astype(float)]))
 
     def indices(self, states: np.ndarray) -> np.ndarray:
-        """Cell index along each coordinate, (6, B), counted from each coordinate's first cell."""
-        v = np.multiply(states, self._scale)
-        v += self._shift
-        np.floor(v, out=v)
-        np.maximum(v, 0.0, out=v)
-        np.minimum(v, self._top, out=v)
-        return v
+        """Cell index along each coordinate, (6, B) floats, counted from each coordinate's first cell."""
+        states = np.ascontiguousarray(states, dtype=np.float64)
+        out = np.empty(states.shape)
+        _indices(states, self.geom, out)
+        return out
 
     def keys(self, states: np.ndarray) -> np.ndarray:
         """One integer per state (B,), in [0, n_cells)."""
-        return (self._strides @ self.indices(states)).astype(np.int64)
+        states = np.ascontiguousarray(states, dtype=np.float64)
+        out = np.empty(states.shape[1], dtype=np.int64)
+        _keys(states[:4], states[4:], self.geom, np.zeros(states.shape[1], dtype=np.int64), out)
+        return out
 
 
 class CellKeys:
     """`StateCells.keys` of B states read in place from (4, B) rows x, y, vx, vy and (2, B) rows tilt x,
-    tilt y (the batched simulator's own storage: no copy of the state), each plus a fixed
-    offset per column, with the same arithmetic into buffers kept between calls."""
+    tilt y (the batched simulator's own storage: no copy of the state), each plus a fixed offset
+    per column."""
 
     def __init__(self, cells: StateCells, offsets: np.ndarray) -> None:
-        n = len(offsets)
-        self._scale = np.ascontiguousarray(np.broadcast_to(cells._scale, (6, n)))  # arrays: quicker than scalars
-        self._shift = np.ascontiguousarray(np.broadcast_to(cells._shift, (6, n)))
-        self._top = np.ascontiguousarray(np.broadcast_to(cells._top, (6, n)))
-        # Rows 0-5 the cell indices, row 6 the offsets (stride 1): one product sums both, exactly,
-        # as every key plus offset is far below 2**53.
-        self._strides = np.append(cells._strides, 1.0)
-        self._v = np.empty((7, n))
-        self._v[6] = offsets
-        self._sum = np.empty(n)
+        self.geom = cells.geom
+        self.offsets = np.ascontiguousarray(offsets, dtype=np.int64)
 
     def __call__(self, motion: np.ndarray, tilt: np.ndarray) -> np.ndarray:
         """Keys plus offsets (B,), a new array."""
-        v = self._v
-        np.multiply(motion, self._scale[:4], out=v[:4])
-        np.multiply(tilt, self._scale[4:], out=v[4:6])
-        idx = v[:6]
-        idx += self._shift
-        np.floor(idx, out=idx)
-        np.maximum(idx, 0.0, out=idx)
-        np.minimum(idx, self._top, out=idx)
-        return np.matmul(self._strides, v, out=self._sum).astype(np.int64)
+        out = np.empty(len(self.offsets), dtype=np.int64)
+        _keys(motion, tilt, self.geom, self.offsets, out)
+        return out

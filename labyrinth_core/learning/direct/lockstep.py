@@ -3,8 +3,10 @@
 Each learner plays its games one after the other with its own cells in a shared `QTable` and
 its own random numbers: the uniforms of game g come from a generator seeded by (its seed, g)
 alone, so a learner's games are the same whichever learners step beside it, and a run stopped
-at game boundaries resumes to the same numbers. The step is vectorised over the learners: the
-only per-learner Python is the index's dict lookup of the new cells, and the creation of cells.
+at game boundaries resumes to the same numbers. A step is two numba kernels around the game's
+step: `_choose` (every learner's soft-max action and command) and `_learn` (the cells' keys,
+the hash lookup, the TD targets, the creation of cells and the update); Python only starts
+games, refills the uniforms and reserves the table's room.
 """
 
 from __future__ import annotations
@@ -12,12 +14,14 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from ...sim.batched_game import GOAL, HOLE, BatchedGame
-from .cells import CellKeys, StateCells
+from .cellindex import find, insert
+from .cells import CellKeys, StateCells, cell_key
 from .config import DirectQConfig
-from .table import N_ACTIONS, QTable, SoftMax, action_deltas, td_targets
+from .table import N_ACTIONS, QTable, action_deltas, choose, row_max, td_target, update
 
 UNIFORMS_PER_DRAW = 4096  # a learner's uniforms are drawn in blocks (a block per 68 s of play)
 
@@ -49,6 +53,56 @@ class LockstepStats:
     batch_steps: int = 0
 
 
+@numba.njit(cache=True, nogil=True)
+def _choose(q, rows, uniforms, next_uniform, playing, tilt, deltas, params, actions, commands, cum) -> None:
+    """Every learner's soft-max action in its current cell (a playing learner uses up its uniform), and
+    the command: the measured tilt plus the action's change."""
+    q_init, tau = params[6], params[7]
+    for b in range(len(rows)):
+        u = uniforms[next_uniform[b]]
+        if playing[b]:
+            next_uniform[b] += 1
+        a = choose(q, rows[b], u, q_init, tau, cum)
+        actions[b] = a
+        commands[b, 0] = tilt[0, b] + deltas[a, 0]
+        commands[b, 1] = tilt[1, b] + deltas[a, 1]
+
+
+@numba.njit(cache=True, nogil=True)
+def _learn(q, slots, keys, count, rows, gkeys, actions, playing, events, arc_end, arc, arc_before,
+           motion, tilt, geom, offsets, params) -> int:
+    """The Q update of every learner that played the step, creating the cells updated for the first
+    time (in board order); each learner then stands in its new cell. Reward: cm along the path
+    × 10 - 1 per step; a hole and the goal end the look-ahead. `params`: cm reward per metre,
+    step, hole and goal rewards, γ, α. The learners updated."""
+    per_m, step_reward, hole_reward, goal_reward, gamma, alpha = (
+        params[0], params[1], params[2], params[3], params[4], params[5])
+    learned = 0
+    for b in range(len(rows)):
+        nk = cell_key(motion[0, b], motion[1, b], motion[2, b], motion[3, b], tilt[0, b], tilt[1, b], geom) + offsets[b]
+        nr = find(slots, keys, nk)
+        if playing[b]:
+            ev = events[b]
+            reward = (arc_end[b] - arc_before[b]) * per_m + step_reward
+            terminal = (ev & (HOLE | GOAL)) != 0
+            if ev & HOLE:
+                reward = hole_reward
+            elif ev & GOAL:
+                reward = goal_reward
+            target = td_target(reward, reward + gamma * row_max(q, nr), terminal)
+            row = rows[b]
+            if row == 0:
+                row = insert(slots, keys, count, gkeys[b])
+                if nk == gkeys[b]:  # it stayed in the cell just created
+                    nr = row
+            update(q, row, actions[b], target, alpha)
+            learned += 1
+        rows[b] = nr
+        gkeys[b] = nk
+        arc_before[b] = arc[b]
+    return learned
+
+
 def play_curves(
     game: BatchedGame, cells: StateCells, table: QTable, cfg: DirectQConfig, runs: Sequence[LearnerRun],
     on_game: Callable[[int, GameRecord], None] | None = None, pause: Callable[[], bool] | None = None,
@@ -65,7 +119,8 @@ def play_curves(
         raise ValueError(f"{len(runs)} runs and {table.n_learners} table learners for {n} boards")
     stats = stats or LockstepStats()
     deltas = action_deltas(cfg.tilt_step)
-    per_cm = cfg.reward_per_cm * 100.0  # the path's arc length is in metres
+    params = np.array([cfg.reward_per_cm * 100.0,  # the path's arc length is in metres
+                       cfg.step_reward, cfg.hole_reward, cfg.goal_reward, cfg.gamma, cfg.alpha, cfg.q_init, cfg.tau])
     uniforms = np.zeros((n, UNIFORMS_PER_DRAW))
     uniforms_flat = uniforms.reshape(-1)  # a view: board b's uniform i is at b * UNIFORMS_PER_DRAW + i
     first_uniform = np.arange(n, dtype=np.intp) * UNIFORMS_PER_DRAW
@@ -73,12 +128,18 @@ def play_curves(
     refill_in = 0  # steps before any board can have used its whole block (a board uses one per step)
     rngs: list[np.random.Generator | None] = [None] * n
     # Buffers kept across steps; the state is read in place from the simulator's storage.
-    soft_max = SoftMax(n, cfg.q_init, cfg.tau)
-    next_q = np.empty((n, N_ACTIONS))
     keys_of = CellKeys(cells, table.global_keys(np.zeros(n, dtype=np.int64)))
+    geom, offsets = keys_of.geom, keys_of.offsets
     motion, tilt = game.sim.motion_rows, game.sim.tilt_rows
     gkeys = np.zeros(n, dtype=np.int64)
     rows = np.zeros(n, dtype=np.intp)
+    actions = np.zeros(n, dtype=np.intp)
+    commands = np.zeros((n, 2))
+    cum = np.empty(N_ACTIONS)
+    arc_before = np.zeros(n)
+    room_steps = 256  # steps between reservations of room for the cells they may create
+    reserve_in = 0
+    index = table.index
 
     def start(ready: list[int]) -> None:
         game.start(ready)
@@ -88,14 +149,12 @@ def play_curves(
             uniforms[b] = rngs[b].random(UNIFORMS_PER_DRAW)
             next_uniform[b] = first_uniform[b]
             gkeys[b] = k[b]
-            rows[b] = table.index.get(int(gkeys[b]))
+            rows[b] = index.get(int(gkeys[b]))
+            arc_before[b] = game.arc[b]
 
     start([b for b in range(n) if len(runs[b].played) < runs[b].games])
-    gamma, step_reward = cfg.gamma, cfg.step_reward
     while game.n_playing and (max_batch_steps is None or stats.batch_steps < max_batch_steps):
         playing = game.playing
-        all_playing = game.n_playing == n
-        # Choose: soft-max over each learner's Q row of its current cell.
         if refill_in <= 0:
             used = next_uniform - first_uniform
             for b in np.flatnonzero(used >= UNIFORMS_PER_DRAW).tolist():
@@ -103,48 +162,17 @@ def play_curves(
                 next_uniform[b] = first_uniform[b]
             refill_in = UNIFORMS_PER_DRAW - int((next_uniform - first_uniform).max())
         refill_in -= 1
-        u = uniforms_flat[next_uniform]
-        next_uniform += playing
+        if reserve_in <= 0:
+            table.reserve(room_steps * n)  # may replace the arrays: read them after
+            reserve_in = room_steps
+        reserve_in -= 1
         q = table.q
-        actions = soft_max.choose(q.take(rows, axis=0, out=soft_max.rows), u)
-        arc_before = game.arc
-        events = game.step(game.tilt + deltas.take(actions, axis=0))
-        # Reward: cm along the path x 10 - 1 per step; a hole and the goal end the look-ahead.
-        reward = game.arc_end - arc_before
-        reward *= per_cm
-        reward += step_reward
-        next_gkeys = keys_of(motion, tilt)
-        next_rows = table.lookup(next_gkeys)
-        targets = q.take(next_rows, axis=0, out=next_q).max(axis=1)
-        targets *= gamma
-        targets += reward
-        any_event = game.eventful and bool(np.count_nonzero(events))
-        if any_event:
-            hole = (events & HOLE) != 0
-            goal = (events & GOAL) != 0
-            reward[hole] = cfg.hole_reward
-            reward[goal] = cfg.goal_reward
-            targets = td_targets(reward, targets, hole | goal)
-        # Update the cells just left, creating those updated for the first time.
-        fresh = (rows == 0).nonzero()[0]
-        if not all_playing:
-            fresh = fresh[playing[fresh]]
-        if fresh.size:
-            rows[fresh] = table.create(gkeys[fresh].tolist())
-            # A learner that stayed in a cell just created enters it again (the lookup found no row).
-            np.copyto(next_rows, rows, where=next_gkeys == gkeys)
-        flat = rows * N_ACTIONS
-        flat += actions
-        if all_playing:
-            table.update_flat(flat, targets)
-            stats.learn_steps += n
-        else:
-            on = playing.nonzero()[0]
-            table.update_flat(flat[on], targets[on])
-            stats.learn_steps += len(on)
+        _choose(q, rows, uniforms_flat, next_uniform, playing, tilt, deltas, params, actions, commands, cum)
+        events = game.step(commands)
+        stats.learn_steps += _learn(q, index.slots, index.keys, index.count, rows, gkeys, actions, playing, events,
+                                    game.arc_end, game.arc, arc_before, motion, tilt, geom, offsets, params)
         stats.batch_steps += 1
-        rows, gkeys = next_rows, next_gkeys
-        if not any_event:  # games end only at an event (the goal, the clock cap)
+        if not game.eventful:  # games end only at an event (the goal, the clock cap)
             continue
         ended = playing & ~game.playing
         if ended.any():

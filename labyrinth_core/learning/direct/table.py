@@ -1,14 +1,18 @@
 """The sparse Q table of many learners, with soft-max selection and the Q update, all vectorised.
 
-Every learner's cells live in one index (`cellindex.CellIndex`), keyed by `learner * n_cells +
-cell key`, whose values are rows of one growing (rows, 9) array of Q values. Row 0 is not a
-cell: it holds Qinit for every action and stands for all the cells not created yet, so a
-lookup is one index lookup for all learners and one gather. A cell is created when it is
-first updated.
+Every learner's cells live in one index (`cellindex.CellIndex`, a hash table), keyed by
+`learner * n_cells + cell key`, whose values are rows of one growing (rows, 9) array of Q
+values. Row 0 is not a cell: it holds Qinit for every action and stands for all the cells not
+created yet. A cell is created when it is first updated. The choice, the target and the update
+are numba functions of one learner's step (`choose`, `td_target`, `update`), called by the
+learners' kernels (`lockstep`, `observed`) and, over arrays, by the functions below.
 """
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
 from .cellindex import CellIndex
@@ -28,46 +32,85 @@ def nearest_actions(tilt_change: np.ndarray, step: float) -> np.ndarray:
     return k[:, 0] * 3 + k[:, 1]
 
 
+@numba.njit(cache=True, nogil=True)
+def choose(q: np.ndarray, row: int, u: float, q_init: float, tau: float, cum: np.ndarray) -> int:
+    """The soft-max action of Q row `row` for the uniform u in [0, 1): the first action whose
+    cumulative weight exp((Q(a) - Qinit) / τ) exceeds u times the total (sequential sums).
+
+    The exponent stays far inside float range: Q lies between the worst penalties (a hole,
+    -1,000, and -1 per step) and the whole path's progress reward (≈ 10 per cm), so
+    |Q - Qinit| / τ < 700. `math.exp` is libm's (correctly rounded but for rare last-bit
+    cases); numpy's own vectorised exp (AVX-512) differs from it in the last bit for ≈ 5 % of
+    arguments, which moves a draw only if u lands within that bit of a cumulative weight.
+    `cum` is scratch room for the 9 cumulative weights."""
+    total = 0.0
+    for a in range(N_ACTIONS):
+        total += math.exp((q[row, a] - q_init) / tau)
+        cum[a] = total
+    threshold = u * total
+    action = 0
+    for a in range(N_ACTIONS - 1):  # counting the first 8 cumulative weights below u·total
+        if cum[a] < threshold:
+            action += 1
+    return action
+
+
+@numba.njit(cache=True, nogil=True)
+def td_target(reward: float, lookahead: float, terminal: bool) -> float:
+    """The update's target: r + γ·max_a Q(s', a) (`lookahead`), or just r where the step ended the
+    chain (a hole, the goal)."""
+    return reward if terminal else lookahead
+
+
+@numba.njit(cache=True, nogil=True)
+def row_max(q: np.ndarray, row: int) -> float:
+    best = q[row, 0]
+    for a in range(1, N_ACTIONS):
+        if q[row, a] > best:
+            best = q[row, a]
+    return best
+
+
+@numba.njit(cache=True, nogil=True)
+def update(q: np.ndarray, row: int, action: int, target: float, alpha: float) -> None:
+    """Q(s, a) += α (target - Q(s, a)), as q + (target - q)·α."""
+    q_sa = q[row, action]
+    q[row, action] = q_sa + (target - q_sa) * alpha
+
+
+@numba.njit(cache=True, nogil=True)
+def _choose_many(q: np.ndarray, u: np.ndarray, q_init: float, tau: float, out: np.ndarray) -> None:
+    cum = np.empty(N_ACTIONS)
+    for b in range(len(u)):
+        out[b] = choose(q, b, u[b], q_init, tau, cum)
+
+
+@numba.njit(cache=True, nogil=True)
+def _targets_many(reward: np.ndarray, lookahead: np.ndarray, terminal: np.ndarray, out: np.ndarray) -> None:
+    for b in range(len(reward)):
+        out[b] = td_target(reward[b], lookahead[b], terminal[b])
+
+
+@numba.njit(cache=True, nogil=True)
+def _update_many(q: np.ndarray, rows: np.ndarray, actions: np.ndarray, targets: np.ndarray, alpha: float) -> None:
+    for b in range(len(rows)):
+        update(q, rows[b], actions[b], targets[b], alpha)
+
+
 def softmax_choice(q: np.ndarray, u: np.ndarray, q_init: float, tau: float) -> np.ndarray:
-    """Actions (B,) drawn with P(a) ∝ exp((Q(a) - Qinit) / τ), one uniform in [0, 1) per row of q (B, 9).
-
-    The action is the first whose cumulative weight exceeds u times the total. The exponent
-    stays far inside float range: Q lies between the worst penalties (a hole, -1,000, and
-    -1 per step) and the whole path's progress reward (≈ 10 per cm), so |Q - Qinit| / τ < 700."""
-    return SoftMax(len(q), q_init, tau).choose(q, u)
-
-
-class SoftMax:
-    """`softmax_choice` for B rows at a time, into buffers kept between calls (a learner step's choice).
-
-    The weights are laid out (9, B), one contiguous row per action, where numpy's ufuncs and
-    its running sum along axis 0 are quickest on few columns; the arithmetic is the same, in the
-    same order, so the draws are bit for bit those of the plain formula."""
-
-    def __init__(self, n: int, q_init: float, tau: float) -> None:
-        self.q_init, self.tau = q_init, tau
-        self.rows = np.empty((n, N_ACTIONS))  # the gathered Q rows, for callers that gather into it
-        self._w = np.empty((N_ACTIONS, n))
-        self._below = np.empty((N_ACTIONS - 1, n), dtype=bool)
-        self._threshold = np.empty(n)
-
-    def choose(self, q: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Actions (B,) for the Q rows q (B, 9) and uniforms u (B,)."""
-        w = self._w
-        np.subtract(q.T, self.q_init, out=w)
-        np.divide(w, self.tau, out=w)
-        np.exp(w, out=w)
-        np.add.accumulate(w, axis=0, out=w)  # sequential sums, as np.cumsum along the row
-        np.multiply(u, w[-1], out=self._threshold)
-        # Counting the first 8 cumulative weights below u·total is counting all 9, capped at 8.
-        np.less(w[:-1], self._threshold, out=self._below)
-        return np.add.reduce(self._below, axis=0, dtype=np.intp)
+    """Actions (B,) drawn with P(a) ∝ exp((Q(a) - Qinit) / τ), one uniform in [0, 1) per row of q (B, 9)."""
+    out = np.empty(len(q), dtype=np.intp)
+    _choose_many(np.ascontiguousarray(q, dtype=np.float64), np.ascontiguousarray(u, dtype=np.float64),
+                 float(q_init), float(tau), out)
+    return out
 
 
 def td_targets(reward: np.ndarray, lookahead: np.ndarray, terminal: np.ndarray) -> np.ndarray:
-    """The update's targets: r + γ·max_a Q(s', a) (`lookahead`), or just r where the step ended
-    the chain (a hole, the goal)."""
-    return np.where(terminal, reward, lookahead)
+    """`td_target` of B steps."""
+    out = np.empty(len(reward))
+    _targets_many(np.asarray(reward, dtype=np.float64), np.asarray(lookahead, dtype=np.float64),
+                  np.asarray(terminal, dtype=np.bool_), out)
+    return out
 
 
 class QTable:
@@ -89,30 +132,26 @@ class QTable:
         """Rows of the cells (0 for cells not created yet)."""
         return self.index.rows_of(gkeys)
 
-    def create(self, gkeys: list[int]) -> np.ndarray:
-        """New cells for these distinct keys (all actions at Qinit); their rows."""
-        first = len(self.index) + 1
-        end = first + len(gkeys)
-        rows = np.arange(first, end, dtype=np.intp)
+    def reserve(self, n: int) -> bool:
+        """Room for `n` more cells (index and Q rows) without growing; whether any array was replaced."""
+        grown = self.index.reserve(n)
+        end = self.cells + n + 1
         if end > len(self.q):  # grown by a quarter: a copy per cell every few growths, little unused room
-            grown = np.full((max(end, len(self.q) + len(self.q) // 4), N_ACTIONS), self.cfg.q_init)
-            grown[: len(self.q)] = self.q
-            self.q = grown
-        self.index.add(gkeys, rows.tolist())
-        return rows
+            q = np.full((max(end, len(self.q) + len(self.q) // 4), N_ACTIONS), self.cfg.q_init)
+            q[: len(self.q)] = self.q
+            self.q = q
+            grown = True
+        return grown
+
+    def create(self, gkeys: list[int] | np.ndarray) -> np.ndarray:
+        """New cells for these distinct keys (all actions at Qinit); their rows."""
+        self.reserve(len(gkeys))
+        return self.index.add(gkeys)
 
     def update(self, rows: np.ndarray, actions: np.ndarray, targets: np.ndarray) -> None:
         """Q(s, a) += α (target - Q(s, a)) on distinct created rows."""
-        self.update_flat(rows * N_ACTIONS + actions, targets)
-
-    def update_flat(self, flat: np.ndarray, targets: np.ndarray) -> None:
-        """`update` at flat indices row·9 + action of the Q array (one gather and one scatter)."""
-        q = self.q.reshape(-1)  # a view: the array is contiguous
-        q_sa = q[flat]
-        change = targets - q_sa
-        change *= self.cfg.alpha
-        change += q_sa  # q_sa + α (target - q_sa), in the same order
-        q[flat] = change
+        _update_many(self.q, np.asarray(rows, dtype=np.intp), np.asarray(actions, dtype=np.intp),
+                     np.asarray(targets, dtype=np.float64), self.cfg.alpha)
 
     # -- size ------------------------------------------------------------------------------
     @property
@@ -131,14 +170,14 @@ class QTable:
 
     def nbytes(self) -> int:
         """Memory the table holds: the whole Q array (its unused room included) and the index."""
-        return self.q.nbytes + self.index.nbytes()
+        return self.q.nbytes + self.index.slots.nbytes + self.index.keys.nbytes
 
     # -- the cells as plain arrays, for checkpoints (no pickle) ---------------------------
     def export(self, copy: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Every created cell's global key (learner * n_cells + cell key) and its Q row, in creation order
-        (the Q rows a view of the table's own array if not `copy`: valid until the table changes)."""
-        q = self.q[1 : self.cells + 1]
-        return self.index.keys_by_row(), q.copy() if copy else q
+        (views of the table's own arrays if not `copy`: valid until the table changes)."""
+        keys, q = self.index.keys_by_row(), self.q[1 : self.cells + 1]
+        return (keys.copy(), q.copy()) if copy else (keys, q)
 
     def load(self, keys: np.ndarray, q: np.ndarray) -> None:
         """Cells as `export` gave them, into an empty table."""
@@ -148,6 +187,6 @@ class QTable:
             raise ValueError("cell keys and Q rows do not fit this table")
         if len(np.unique(keys)) != len(keys):
             raise ValueError("cell keys repeat")
-        self.index.load(keys)
         self.q = np.full((max(len(keys) + len(keys) // 4 + 2, len(self.q)), N_ACTIONS), self.cfg.q_init)
+        self.index.load(keys)
         self.q[1 : len(keys) + 1] = q
