@@ -41,7 +41,7 @@ pytestmark = [
 ]
 MAZE = "spiral"
 LONG_SESSION = 500  # games: a session that runs until the test stops it
-RESTART_GAMES = 30  # games: more than an idle machine plays while a server stops (direct games can take 0.1 s)
+RESTART_GAMES = 100  # games: more than an idle machine plays while a server stops (direct games can take well under 0.1 s)
 @pytest.fixture
 def demos(tmp_path) -> Path:
     root = tmp_path / "spiral-demos"

@@ -244,10 +244,18 @@ def test_ctrl_c_pauses_after_the_game_and_resume_goes_on_to_the_end(tmp_path: Pa
 def test_a_second_ctrl_c_stops_mid_game_and_resume_replays_from_the_checkpoint(
         tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     db = tmp_path / "s.sqlite"
-    # the direct learner's uncapped games take seconds on brio-easy: both Ctrl-Cs land inside its second game
+    # the direct learner's uncapped games take a few tenths of a second on brio-easy (its second game
+    # ≈ 14,000 steps): both Ctrl-Cs, sent as soon as the first game's checkpoint is in, land inside it
     child = _spawn(db, "start", *TINY, "--learner", "direct", "--games", "2", "--checkpoint-every", "1")
     _until_games(db, 1, 1, child)
-    time.sleep(0.5)  # past the first game's checkpoint, into the second game
+    deadline = time.monotonic() + TIMEOUT
+    while True:  # past the first game's checkpoint, into the second game
+        with SessionStore(db) as store:
+            saved = store.checkpoint(1)
+        if saved is not None and saved.games == 1:
+            break
+        assert child.poll() is None and time.monotonic() < deadline, "no checkpoint after the first game"
+        time.sleep(0.005)
     child.send_signal(signal.SIGINT)
     first = _stderr_line(child)  # the first Ctrl-C was handled: the second one comes inside the same game
     assert first.startswith("pausing after the game in progress"), first

@@ -93,9 +93,14 @@ class CellIndex:
         need = int(self.count[0]) + n
         grown = False
         if need + 1 > len(self.keys):  # grown by a quarter (at least to the need): a copy per key every few growths
-            keys = np.full(max(need + 1, len(self.keys) + len(self.keys) // 4), -1, dtype=np.int64)
-            keys[: len(self.keys)] = self.keys
-            self.keys = keys
+            old, size = len(self.keys), max(need + 1, len(self.keys) + len(self.keys) // 4)
+            try:  # in place (realloc), unless something else holds the array or a view of it
+                self.keys.resize(size, refcheck=True)
+                self.keys[old:] = -1
+            except ValueError:
+                keys = np.full(size, -1, dtype=np.int64)
+                keys[:old] = self.keys
+                self.keys = keys
             grown = True
         if need > MAX_LOAD * len(self.slots):
             size = len(self.slots)

@@ -166,10 +166,10 @@ def play_curves(
             table.reserve(room_steps * n)  # may replace the arrays: read them after
             reserve_in = room_steps
         reserve_in -= 1
-        q = table.q
-        _choose(q, rows, uniforms_flat, next_uniform, playing, tilt, deltas, params, actions, commands, cum)
+        # (table.q is not kept in a variable: reserve can then grow it in place)
+        _choose(table.q, rows, uniforms_flat, next_uniform, playing, tilt, deltas, params, actions, commands, cum)
         events = game.step(commands)
-        stats.learn_steps += _learn(q, index.slots, index.keys, index.count, rows, gkeys, actions, playing, events,
+        stats.learn_steps += _learn(table.q, index.slots, index.keys, index.count, rows, gkeys, actions, playing, events,
                                     game.arc_end, game.arc, arc_before, motion, tilt, geom, offsets, params)
         stats.batch_steps += 1
         if not game.eventful:  # games end only at an event (the goal, the clock cap)

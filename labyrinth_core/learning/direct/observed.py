@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from ...demos.gamefile import GameFile
@@ -19,7 +20,8 @@ from ...sim.maze import Maze
 from ...sim.progress import PathProgress
 from .cells import StateCells
 from .config import DirectQConfig
-from .table import QTable, nearest_actions
+from .cellindex import find, insert
+from .table import QTable, nearest_actions, row_max, td_target, update
 
 
 @dataclass(frozen=True)
@@ -75,20 +77,30 @@ def game_transitions(
     return Transitions(keys, actions, rewards, after, hole | goal)
 
 
+@numba.njit(cache=True, nogil=True)
+def _pretrain(q, slots, keys, count, base, tkeys, actions, rewards, next_keys, terminal, passes, alpha, gamma) -> None:
+    """`passes` passes of the Q update over the transitions in order, creating each cell at its first
+    update (the learner's keys are `base` + cell key); the room for the cells must be reserved."""
+    for _ in range(passes):
+        for i in range(len(tkeys)):
+            key = base + tkeys[i]
+            row = find(slots, keys, key)
+            if row == 0:
+                row = insert(slots, keys, count, key)
+            r = rewards[i]
+            target = td_target(r, r + gamma * row_max(q, find(slots, keys, base + next_keys[i])), terminal[i])
+            update(q, row, actions[i], target, alpha)
+
+
 def pretrain(table: QTable, learner: int, games: Sequence[Transitions], passes: int) -> int:
     """Run the games' transitions through the Q update `passes` times, in order; the updates made."""
-    cfg = table.cfg
-    alpha, gamma = cfg.alpha, cfg.gamma
-    base = learner * table.n_cells
-    row_of = table.index.get
-    done = 0
-    for _ in range(passes):
-        for t in games:
-            for key, a, r, nxt, end in zip(t.keys.tolist(), t.actions.tolist(), t.rewards.tolist(),
-                                           t.next_keys.tolist(), t.terminal.tolist()):
-                row = row_of(base + key) or int(table.create([base + key])[0])
-                q = table.q  # after any growth
-                target = r if end else r + gamma * q[row_of(base + nxt)].max()
-                q[row, a] += alpha * (target - q[row, a])
-                done += 1
-    return done
+    if not games or passes == 0:
+        return 0
+    cat = [np.concatenate([getattr(t, f) for t in games]) for f in ("keys", "actions", "rewards", "next_keys", "terminal")]
+    tkeys, actions, rewards, next_keys, terminal = (
+        np.ascontiguousarray(a, dtype=d) for a, d in zip(cat, (np.int64, np.intp, np.float64, np.int64, np.bool_)))
+    table.reserve(len(tkeys))  # cells are created in the first pass only
+    index = table.index
+    _pretrain(table.q, index.slots, index.keys, index.count, learner * table.n_cells, tkeys, actions, rewards,
+              next_keys, terminal, passes, table.cfg.alpha, table.cfg.gamma)
+    return passes * len(tkeys)

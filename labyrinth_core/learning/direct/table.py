@@ -1,4 +1,4 @@
-"""The sparse Q table of many learners, with soft-max selection and the Q update, all vectorised.
+"""The sparse Q table of many learners, with soft-max selection and the Q update (numba functions).
 
 Every learner's cells live in one index (`cellindex.CellIndex`, a hash table), keyed by
 `learner * n_cells + cell key`, whose values are rows of one growing (rows, 9) array of Q
@@ -137,9 +137,14 @@ class QTable:
         grown = self.index.reserve(n)
         end = self.cells + n + 1
         if end > len(self.q):  # grown by a quarter: a copy per cell every few growths, little unused room
-            q = np.full((max(end, len(self.q) + len(self.q) // 4), N_ACTIONS), self.cfg.q_init)
-            q[: len(self.q)] = self.q
-            self.q = q
+            old, size = len(self.q), max(end, len(self.q) + len(self.q) // 4)
+            try:  # in place (realloc: the old and the new array are not both in memory at once) ...
+                self.q.resize((size, N_ACTIONS), refcheck=True)
+                self.q[old:] = self.cfg.q_init
+            except ValueError:  # ... unless something else holds the array or a view of it
+                q = np.full((size, N_ACTIONS), self.cfg.q_init)
+                q[:old] = self.q
+                self.q = q
             grown = True
         return grown
 
