@@ -244,9 +244,11 @@ def test_ctrl_c_pauses_after_the_game_and_resume_goes_on_to_the_end(tmp_path: Pa
 def test_a_second_ctrl_c_stops_mid_game_and_resume_replays_from_the_checkpoint(
         tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     db = tmp_path / "s.sqlite"
-    # the direct learner's uncapped games take a few tenths of a second on brio-easy (its second game
-    # ≈ 14,000 steps): both Ctrl-Cs, sent as soon as the first game's checkpoint is in, land inside it
-    child = _spawn(db, "start", *TINY, "--learner", "direct", "--games", "2", "--checkpoint-every", "1")
+    # the direct learner's uncapped games take a few tenths of a second on brio-easy: both Ctrl-Cs, sent
+    # as soon as the first game's checkpoint is in, land inside the second game (seed 3: the longest
+    # second game of seeds 0-8, 447 s of game time, ≈ 27,000 steps)
+    child = _spawn(db, "start", *TINY, "--learner", "direct", "--games", "2", "--checkpoint-every", "1",
+                   "--seed", "3")
     _until_games(db, 1, 1, child)
     deadline = time.monotonic() + TIMEOUT
     while True:  # past the first game's checkpoint, into the second game

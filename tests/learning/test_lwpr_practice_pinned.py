@@ -38,7 +38,8 @@ def _practise(demos: list[GameFile], lwpr: LwprQConfig, games: int) -> dict:
 
 # Printed by `_practise` on commit f54a891 (before the batching), the shipped first two demonstrations;
 # printed again when the action generator's inputs and the game protocol changed (the batched code,
-# bit-identical to f54a891's on the old defaults).
+# bit-identical to f54a891's on the old defaults); "trusted_early" again when a model's Q was held
+# within the values it was trained toward (its early-trusted fields extrapolated beyond them).
 CASES: dict[str, tuple[LwprQConfig, int, dict]] = {
     "default": (LwprQConfig(), 6, {
         "results": [(30.2, 1212, True, 1, 0), (30.05, 1203, True, 1, 0), (20.316667, 1219, True, 0, 0),
@@ -47,11 +48,10 @@ CASES: dict[str, tuple[LwprQConfig, int, dict]] = {
         "q_not_c": 113, "q_sum": 271736459.8328215, "q_far": 4132.310082324626}),
     # fields trusted after 2 updates: the models predict from the second game on, and change the games
     "trusted_early": (LwprQConfig(trust_after=2.0), 4, {
-        "results": [(30.2, 1212, True, 1, 0), (30.333333, 1220, True, 1, 0), (41.35, 1281, True, 2, 0),
-                    (20.566667, 1234, True, 0, 0)],
-        "updates": 341, "fields": 398, "models": 162, "used_sum": 93845, "used_weighted": 21644.291959429753,
-        "q_not_c": 201, "q_sum": 281265231.25776964, "q_far": 8181.11433566782}),
-}
+        "results": [(30.2, 1212, True, 1, 0), (30.566667, 1234, True, 1, 0), (41.333333, 1280, True, 2, 0),
+                    (20.483333, 1229, True, 0, 0)],
+        "updates": 343, "fields": 416, "models": 162, "used_sum": 94929, "used_weighted": 22067.784509328143,
+        "q_not_c": 195, "q_sum": 278052475.0377699, "q_far": 5433.327853157756}),}
 
 
 @pytest.mark.parametrize("name", ["default", "trusted_early"])

@@ -316,3 +316,34 @@ def test_lwpr_q_starts_from_c_learns_toward_its_targets_and_round_trips() -> Non
     arrays, meta = q.state()
     again = LwprQ.load(arrays, json.loads(json.dumps(meta)))
     assert np.array_equal(again.values(rel, both), v)
+    assert again.bounds == q.bounds and q.bounds[0][1] == 50_000.0 and q.bounds[0][0] < v[0]
+
+
+def test_an_lwpr_q_never_predicts_beyond_the_values_it_was_trained_toward() -> None:
+    """A field's local model is linear in the query: trained on a slope near its experience, it runs on
+    without bound further out. Q is held within the values the model was trained toward (C among them)."""
+    import json
+
+    from labyrinth_core.learning.practice.q_lwpr import LwprQ
+
+    q = LwprQ(20_000.0)
+    rng = np.random.default_rng(0)
+    trained = []
+    for _ in range(60):  # Q rising steeply along the first input, near the experience's own start
+        x = np.zeros((1, 6))
+        x[0, 0] = rng.uniform(-0.05, 0.05)
+        target = 20_000.0 + 400_000.0 * x[0, 0]
+        trained.append(float(q.values(x, np.array([0]))[0]) + 0.5 * (target - float(q.values(x, np.array([0]))[0])))
+        q.update(x, np.array([0]), np.array([target]), 0.5)
+    far = np.zeros((1, 6))
+    far[0, 0] = 0.3  # six times the trained span away
+    raw = q.models[0].predict(far[0])[0]
+    lo, hi = q.bounds[0]
+    assert raw > hi  # the model itself extrapolates past every value it was trained toward
+    assert q.values(far, np.array([0]))[0] == hi == max(trained + [20_000.0])
+    assert lo == min(trained + [20_000.0])
+    # a checkpoint from before the bounds were kept loads unbounded, as it was saved
+    arrays, meta = q.state()
+    del arrays["bounds"]
+    old = LwprQ.load(arrays, json.loads(json.dumps(meta)))
+    assert old.values(far, np.array([0]))[0] == raw
