@@ -49,8 +49,8 @@ class LwprQ:
             asked = [models[ids[j]] for j in have]
             rows = relative[have]
             q = predict_models(asked, rows)
-            bounds = self.bounds
-            lo, hi = np.array([bounds[ids[j]] for j in have]).T
+            bounds, c = self.bounds, (self.c, self.c)  # a model not trained yet (an update that diverged) predicts C
+            lo, hi = np.array([bounds.get(ids[j], c) for j in have]).T
             np.clip(q, lo, hi, out=q)
             out[have] = q
             self._recent.append(({ids[j]: k for k, j in enumerate(have)}, asked, [m.n_updates for m in asked], rows,
@@ -106,7 +106,7 @@ class LwprQ:
 
     def state(self) -> tuple[dict[str, np.ndarray], dict]:
         order = sorted(self.models)
-        bounds = np.array([self.bounds[i] for i in order], dtype=np.float64).reshape(-1, 2)
+        bounds = np.array([self.bounds.get(i, (self.c, self.c)) for i in order], dtype=np.float64).reshape(-1, 2)
         return ({"experiences": np.array(order, dtype=np.int64), "bounds": bounds},
                 {"kind": "lwpr", "c": self.c, "config": self.config.model_dump(mode="json"),
                  "models": [self.models[i].to_dict() for i in order]})
