@@ -22,6 +22,9 @@ from .config import ActionConfig
 from .frames import frame_matrix, snap_to_axes, to_canonical
 
 N_FEATURES = 10
+# The types whose frame a wall sets (all but Guide, whose frame points at its subgoal): see
+# `ActionConfig.scaling` for why their inputs are scaled as vectors.
+WALL_FRAMED = frozenset(PrimitiveType) - {PrimitiveType.GUIDE}
 _max = np.maximum.reduce  # ndarray.max() without its Python-level wrapper
 # The input blocks (each an x, y pair in the canonical frame), in order.
 FEATURE_BLOCKS = ("offset", "velocity", "tilt", "goal_velocity", "goal_tilt")
@@ -92,9 +95,11 @@ class LocalLinearModel:
     samples: int
 
     @classmethod
-    def fit(cls, x: np.ndarray, y: np.ndarray, config: ActionConfig, seed: int = 0) -> "LocalLinearModel":
+    def fit(cls, x: np.ndarray, y: np.ndarray, config: ActionConfig, seed: int = 0,
+            vector_scaling: bool | None = None) -> "LocalLinearModel":
         """Fit on the configured input blocks; inputs left out get a zero scale, so the model still
-        takes the full input vector and ignores them at no cost."""
+        takes the full input vector and ignores them at no cost. `vector_scaling`: one scale for both
+        components of each 2-D input, else one per component (default: `config.scaling == "vector"`)."""
         if len(x) == 0:
             raise ValueError("no training pairs")
         used = np.zeros(x.shape[1], dtype=bool)
@@ -103,6 +108,10 @@ class LocalLinearModel:
             used[2 * b:2 * b + 2] = True
         mean = np.where(used, x.mean(0), 0.0)
         std = x.std(0)
+        if vector_scaling is None:
+            vector_scaling = config.scaling == "vector"
+        if vector_scaling:
+            std = np.repeat(np.sqrt((std.reshape(-1, 2) ** 2).mean(1)), 2)
         inv_std = np.where(used, 1.0 / np.where(std > 1e-9, std, 1.0), 0.0)
         z = (x - mean) * inv_std
         centres = _kmeans(z, config.centres, np.random.default_rng(seed))
@@ -191,7 +200,9 @@ class ActionGenerator:
         for kind in PrimitiveType:
             x, y = training_pairs(p for p in instances if PrimitiveType(p.kind) == kind)
             if len(x):
-                self.models[kind] = LocalLinearModel.fit(x, y, self.config, seed)
+                scaling = self.config.scaling
+                vector = scaling == "vector" or (scaling == "walls" and kind in WALL_FRAMED)
+                self.models[kind] = LocalLinearModel.fit(x, y, self.config, seed, vector)
 
     def command(self, kind: PrimitiveType, r: np.ndarray, state: np.ndarray, subgoal: np.ndarray) -> np.ndarray:
         """The board-frame command for `state` (6,) running a `kind` primitive to `subgoal` in frame r."""

@@ -50,6 +50,22 @@ class ActionConfig(_Strict):
         ("offset", "velocity", "goal_velocity"), min_length=1,
         description="inputs: subgoal minus ball position, ball velocity, board tilt, subgoal velocity, subgoal tilt",
     )
+    # How inputs are standardised. In a wall's frame (every type but Guide) the subgoal lies on the
+    # wall, so the offset's normal component varies in the teacher's data only by the wall's give, a
+    # tenth of a millimetre: scaled on its own, a ball 5 mm off its wall looked 50 standard deviations
+    # out, and the local models ran on along slopes fitted over that give to commands no teacher gave
+    # (on the spiral maze they tilted a ball that bounced off a corner across its corridor, into the
+    # hole at the far end). There both components of each 2-D input share one scale. In a Guide's
+    # frame (+x toward the subgoal) the offset across that line is the error the player steers
+    # against, small because the player kept it small: each component keeps its own scale. Measured
+    # with `labyrinth experiment observe --demos 5 --trials 30 --games 3 --seed 7`, time x the
+    # teacher's ("component" / "vector" / "walls"): brio-medium 0.99 / 1.01 / 1.03, brio-easy
+    # 1.35 / 1.14 / 1.20, spiral 4.29 / 1.09 / 1.11, slalom 4.19 / 5.88 / 3.56.
+    scaling: Literal["walls", "vector", "component"] = Field(
+        "walls",
+        description="how inputs are standardised: 'walls', one scale per 2-D input (both its components) in "
+        "the frames a wall sets and one per component in a Guide's; 'vector' or 'component' for every type",
+    )
 
 
 class TerminationConfig(_Strict):

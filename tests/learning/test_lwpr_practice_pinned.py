@@ -9,7 +9,7 @@ import pytest
 
 from labyrinth_core.demos.gamefile import GameFile
 from labyrinth_core.learning.build import agent_from_games
-from labyrinth_core.learning.config import LearnerConfig
+from labyrinth_core.learning.config import ActionConfig, LearnerConfig
 from labyrinth_core.learning.practice.config import LwprQConfig, PracticeLearnerConfig
 from labyrinth_core.learning.practice.learner import PracticeLearner
 from labyrinth_core.learning.practice.loop import play_game
@@ -18,7 +18,9 @@ from tests.helpers import MEDIUM
 
 
 def _practise(demos: list[GameFile], lwpr: LwprQConfig, games: int) -> dict:
-    agent = agent_from_games(MEDIUM, demos, LearnerConfig(failure_scale=None))
+    # the action generator as it was when these numbers were printed (a scale per input component):
+    # the pin is of the LWPR learner's numbers, not of the observation learner's defaults
+    agent = agent_from_games(MEDIUM, demos, LearnerConfig(failure_scale=None, action=ActionConfig(scaling="component")))
     learner = PracticeLearner.attach(agent, PracticeLearnerConfig(q="lwpr", lwpr=lwpr))
     results, used, weights = [], [], []
     for seed in range(games):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from labyrinth_core.learning.actions import ActionGenerator, features, instance_frame, training_pairs
+from labyrinth_core.learning.actions import ActionGenerator, LocalLinearModel, features, instance_frame, training_pairs
 from labyrinth_core.learning.config import ActionConfig, MetricConfig
 from labyrinth_core.learning.frames import frame_matrix, to_board, to_canonical
 from labyrinth_core.learning.memory import PrimitiveMemory
@@ -216,3 +216,41 @@ def test_action_generation_is_the_same_on_a_mirrored_wall() -> None:
         assert np.allclose(features(r, other.states[k], other.subgoal), features(r0, probe.states[k], probe.subgoal))
         cmd = gen.command(other.kind, r, other.states[k], other.subgoal)
         assert np.allclose(cmd, m @ ref, atol=1e-12)  # the same command, mirrored to the other wall
+
+
+def test_vector_scaling_keeps_a_component_that_never_varied_from_dominating() -> None:
+    """A wall-riding primitive's subgoal lies on its wall: in the demonstrations the offset's normal
+    component stays within a fraction of a millimetre, and the press on the wall varies with it there.
+    Scaled on its own, that component made 5 mm off the wall look like 50 standard deviations, and
+    the local models' slope, fitted over 0.3 mm, sent commands no teacher gave (found on the spiral:
+    the ball was tilted across its corridor). Scaled together with the offset's other component, the
+    command stays among the demonstrated ones."""
+    rng = np.random.default_rng(3)
+    n = 3000
+    x = np.zeros((n, 10))
+    x[:, 0] = rng.uniform(0.0, 0.2, n)  # along the wall to the subgoal
+    x[:, 1] = rng.normal(0.0, 1e-4, n)  # off the wall: hardly varied
+    x[:, 2] = rng.uniform(0.0, 0.3, n)
+    x[:, 3] = rng.normal(0.0, 2e-3, n)
+    y = np.stack([0.1 * x[:, 0] - 0.05 * x[:, 2], -0.03 + 30.0 * x[:, 1] + rng.normal(0, 1e-3, n)], axis=1)
+    lo, hi = y[:, 1].min(), y[:, 1].max()
+    probe = np.zeros(10)
+    probe[[0, 1, 2, 3]] = 0.1, -0.005, 0.15, 0.0
+    press = {}
+    for scaling in ("component", "vector"):
+        model = LocalLinearModel.fit(x, y, ActionConfig(scaling=scaling))
+        assert np.abs(model.predict_many(x[:200]) - y[:200]).max() < 0.02  # both fit the demonstrations
+        press[scaling] = model.predict(probe)[1]
+    assert lo <= press["vector"] <= hi
+    assert press["component"] < lo - 0.05  # the slope carried 5 mm on: far past anything demonstrated
+
+
+def test_the_default_scales_inputs_as_vectors_in_a_walls_frame_and_per_component_in_a_guides() -> None:
+    rng = np.random.default_rng(5)
+    wall = [wall_roll(rng, i) for i in range(10)]
+    guide = [PrimitiveInstance(PrimitiveType.GUIDE, w.start, w.end, w.state, w.subgoal, w.states, w.commands,
+                               normals=(), game_id=w.game_id) for w in wall]
+    gen = ActionGenerator(wall + guide)
+    for kind, shared in ((PrimitiveType.ROLL_OFF_WALL, True), (PrimitiveType.GUIDE, False)):
+        scale = gen.models[kind].inv_std.reshape(-1, 2)[[0, 1, 3]]  # offset, velocity, goal velocity
+        assert np.array_equal(scale[:, 0], scale[:, 1]) == shared, kind
