@@ -93,6 +93,9 @@ class LocalLinearModel:
     gains: np.ndarray  # (2M, F)
     inv_two_h2: float
     samples: int
+    # inputs are clipped to [low, high] before a prediction (None: the models extrapolate)
+    low: np.ndarray | None = None
+    high: np.ndarray | None = None
 
     @classmethod
     def fit(cls, x: np.ndarray, y: np.ndarray, config: ActionConfig, seed: int = 0,
@@ -130,7 +133,9 @@ class LocalLinearModel:
             beta = np.linalg.solve(a, xtw @ y)  # (9, 2): y = beta0 + z @ beta[1:]
             offsets[j] = beta[0]
             gains[j] = beta[1:].T
-        return cls(mean, inv_std, centres, offsets, gains.reshape(2 * m, N_FEATURES), 1.0 / (2 * h2), len(x))
+        low, high = (x.min(0), x.max(0)) if config.clip_inputs else (None, None)
+        return cls(mean, inv_std, centres, offsets, gains.reshape(2 * m, N_FEATURES), 1.0 / (2 * h2), len(x),
+                   low, high)
 
     def __post_init__(self) -> None:
         # One matrix product gives everything a prediction needs from the raw input x:
@@ -156,11 +161,14 @@ class LocalLinearModel:
         self._logits = self._out[:m]
         self._local = self._out[m:].reshape(m, 3)
         self._w = np.empty(m)
+        self._x = np.empty(len(self.mean))
 
     def predict_pair(self, x: np.ndarray) -> tuple[float, float]:
         """Command (x, y) in the canonical frame for one input (F,), as Python floats: the numbers of
         `predict`, computed in the same order into preallocated arrays (it is not reentrant)."""
         out, w = self._out, self._w
+        if self.low is not None:
+            x = np.clip(x, self.low, self.high, out=self._x)
         np.matmul(self._big, x, out=out)
         np.add(out, self._bias, out=out)
         np.subtract(self._logits, _max(self._logits), out=w)
@@ -174,7 +182,10 @@ class LocalLinearModel:
 
     def predict_many(self, x: np.ndarray) -> np.ndarray:
         """Predictions for many inputs (n, F) at once (the same numbers as `predict`)."""
-        out = np.atleast_2d(x) @ self._big.T + self._bias
+        x = np.atleast_2d(x)
+        if self.low is not None:
+            x = np.clip(x, self.low, self.high)
+        out = x @ self._big.T + self._bias
         m = self._m
         logits = out[:, :m]
         w = np.exp(logits - logits.max(axis=1, keepdims=True))

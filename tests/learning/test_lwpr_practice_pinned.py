@@ -18,9 +18,10 @@ from tests.helpers import MEDIUM
 
 
 def _practise(demos: list[GameFile], lwpr: LwprQConfig, games: int) -> dict:
-    # the action generator as it was when these numbers were printed (a scale per input component):
+    # the action generator as it was when these numbers were printed (a scale per input component, no clip):
     # the pin is of the LWPR learner's numbers, not of the observation learner's defaults
-    agent = agent_from_games(MEDIUM, demos, LearnerConfig(failure_scale=None, action=ActionConfig(scaling="component")))
+    pinned = ActionConfig(scaling="component", clip_inputs=False)
+    agent = agent_from_games(MEDIUM, demos, LearnerConfig(failure_scale=None, action=pinned))
     learner = PracticeLearner.attach(agent, PracticeLearnerConfig(q="lwpr", lwpr=lwpr))
     results, used, weights = [], [], []
     for seed in range(games):

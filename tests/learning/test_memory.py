@@ -238,7 +238,7 @@ def test_vector_scaling_keeps_a_component_that_never_varied_from_dominating() ->
     probe[[0, 1, 2, 3]] = 0.1, -0.005, 0.15, 0.0
     press = {}
     for scaling in ("component", "vector"):
-        model = LocalLinearModel.fit(x, y, ActionConfig(scaling=scaling))
+        model = LocalLinearModel.fit(x, y, ActionConfig(scaling=scaling, clip_inputs=False))  # scaling alone
         assert np.abs(model.predict_many(x[:200]) - y[:200]).max() < 0.02  # both fit the demonstrations
         press[scaling] = model.predict(probe)[1]
     assert lo <= press["vector"] <= hi
@@ -254,3 +254,18 @@ def test_the_default_scales_inputs_as_vectors_in_a_walls_frame_and_per_component
     for kind, shared in ((PrimitiveType.ROLL_OFF_WALL, True), (PrimitiveType.GUIDE, False)):
         scale = gen.models[kind].inv_std.reshape(-1, 2)[[0, 1, 3]]  # offset, velocity, goal velocity
         assert np.array_equal(scale[:, 0], scale[:, 1]) == shared, kind
+
+
+def test_inputs_past_the_demonstrations_are_clipped_to_their_range() -> None:
+    rng = np.random.default_rng(8)
+    x = rng.uniform(-1.0, 1.0, (500, 10))
+    y = np.stack([x[:, 0] + 0.5 * x[:, 2], x[:, 1] - x[:, 3]], axis=1)
+    clipped = LocalLinearModel.fit(x, y, ActionConfig(centres=8))
+    free = LocalLinearModel.fit(x, y, ActionConfig(centres=8, clip_inputs=False))
+    far = np.zeros(10)
+    far[0] = 5.0  # five times past the largest input shown
+    edge = far.copy()
+    edge[0] = x[:, 0].max()
+    assert np.array_equal(clipped.predict(far), clipped.predict(edge))
+    assert np.allclose(clipped.predict_many(np.stack([far, edge])), clipped.predict(edge), atol=1e-12)
+    assert free.predict(far)[0] > 4.0 > 1.5 > clipped.predict(far)[0]  # the linear law, carried on or not
