@@ -167,8 +167,8 @@ class LocalLinearModel:
         """Command (x, y) in the canonical frame for one input (F,), as Python floats: the numbers of
         `predict`, computed in the same order into preallocated arrays (it is not reentrant)."""
         out, w = self._out, self._w
-        if self.low is not None:
-            x = np.clip(x, self.low, self.high, out=self._x)
+        if self.low is not None:  # np.clip's wrapper costs twice these two ufunc calls
+            x = np.minimum(np.maximum(x, self.low, out=self._x), self.high, out=self._x)
         np.matmul(self._big, x, out=out)
         np.add(out, self._bias, out=out)
         np.subtract(self._logits, _max(self._logits), out=w)
