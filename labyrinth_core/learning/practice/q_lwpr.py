@@ -51,7 +51,7 @@ class LwprQ:
             q = predict_models(asked, rows)
             bounds, c = self.bounds, (self.c, self.c)  # a model not trained yet (an update that diverged) predicts C
             lo, hi = np.array([bounds.get(ids[j], c) for j in have]).T
-            np.clip(q, lo, hi, out=q)
+            np.minimum(np.maximum(q, lo, out=q), hi, out=q)  # np.clip, without its wrapper's cost
             out[have] = q
             self._recent.append(({ids[j]: k for k, j in enumerate(have)}, asked, [m.n_updates for m in asked], rows,
                                  q.tolist()))
