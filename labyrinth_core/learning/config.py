@@ -69,9 +69,8 @@ class ActionConfig(_Strict):
 
 
     # Each input is clipped to the range it had in the demonstrations: a local model is linear, so past
-    # its data it runs on without bound (a ball at rest where the teacher's Roll To Corner always
-    # started rolling got no push along its wall and waited for the 15 s reset). Clipped, it does
-    # what the teacher did at the nearest state shown. Measured as above, time x the teacher's
+    # its data it runs on without bound; clipped, it does what the teacher did at the nearest state
+    # shown (on the spiral, falls 0.3 -> 0 a game). Measured as above, time x the teacher's
     # (off / on): brio-medium 1.03 / 1.01, brio-easy 1.20 / 1.18, spiral 1.11 / 0.81,
     # slalom 3.56 / 3.80, brio-hard 2.25 / 2.20.
     clip_inputs: bool = Field(True, description="clip each input to the range it had in the demonstrations")
