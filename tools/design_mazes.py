@@ -1,6 +1,6 @@
-"""The two boards designed here (issue 11), as code: `python -m tools.design_mazes`.
+"""The boards designed here (issue 11), as code: `python -m tools.design_mazes`.
 
-Both keep the BRIO boards' physical scale (a 0.276 x 0.231 m field, a 12.7 mm ball, 15 mm holes,
+All keep the BRIO boards' physical scale (a 0.276 x 0.231 m field, a 12.7 mm ball, 15 mm holes,
 5 mm walls) and differ from them in character, so that the practice learner is measured on boards
 no one tuned it on:
 
@@ -11,9 +11,22 @@ no one tuned it on:
   end (alternately at the bottom and the top) and closed at the other by a short wall, and the
   marked path weaves through the gaps, down and up the hole-lined lanes between the columns:
   guiding the ball, hardly ever rolling on a wall.
+- `switchback`: five corridors stacked across the field, joined at alternating ends (a 40 mm
+  opening between each dividing wall's end and the frame). Along each corridor two or three holes
+  sit against one wall and then the other (4 mm from it, too narrow for the ball), and the marked
+  path keeps to the opposite wall past each, crossing the corridor between one hole and the next;
+  at a corridor's end it rolls into the corner (or off the end of the wall) and down the frame.
+- `rooms`: a 3 x 3 grid of rooms joined by 28 mm doorways, each at a different place in its wall
+  (against the frame, against a crossing wall, or in between), with holes beside the doorways and
+  in the rooms. The marked path visits all nine rooms in a boustrophedon, along walls and frames
+  into corners and across rooms between holes.
 
-The generator is deterministic; it writes labyrinth_core/sim/mazes/spiral.json and slalom.json
-(the files are committed; tests/sim/test_design_mazes.py checks that they are what this writes).
+Spiral and slalom were used while learner settings were tuned; switchback and rooms were added
+later as held-out boards, and no learner was run on them while they were designed.
+
+The generator is deterministic; it writes labyrinth_core/sim/mazes/spiral.json, slalom.json,
+switchback.json and rooms.json (the files are committed; tests/sim/test_design_mazes.py checks that
+they are what this writes).
 """
 
 from __future__ import annotations
@@ -168,7 +181,188 @@ def slalom() -> Maze:
     )
 
 
-DESIGNS = (spiral, slalom)
+# ----------------------------------------------------------------------------- switchback
+
+SWITCHBACK_CORRIDORS = 5  # stacked across the field, top to bottom; the path runs along each in turn
+SWITCHBACK_OPENING = 0.040  # m of clear gap between a dividing wall's end and the frame: the way down
+SWITCHBACK_PATH_INSET = 0.012  # m from a wall's face to the marked path (the ball rides there)
+SWITCHBACK_HOLE_GAP = 0.004  # m between a hole's rim and the wall it sits against: narrower than the ball
+SWITCHBACK_HOLES = (2, 3, 2, 3, 2)  # holes along each corridor, alternately against its far and near wall
+SWITCHBACK_SWITCH = 0.022  # m past a hole (and before the next) where the path crosses the corridor
+SWITCHBACK_GOAL_DEPTH = 0.020  # m from the frame at the last corridor's end to the goal's centre
+
+
+def switchback() -> Maze:
+    width, height = FIELD
+    n = SWITCHBACK_CORRIDORS
+    clear = (height - (n - 1) * DEFAULT_WALL_THICKNESS) / n  # each corridor's height between wall faces
+    # Corridor k (0 at the top) spans lo[k]..hi[k] between faces; it runs to the right when k is even.
+    hi = [height - k * (clear + DEFAULT_WALL_THICKNESS) for k in range(n)]
+    lo = [h - clear for h in hi]
+    walls, holes = [], []
+    for k in range(n - 1):
+        # The wall under corridor k runs from the frame where corridor k starts to SWITCHBACK_OPENING short
+        # of the frame at its far end, where the ball goes down into corridor k + 1.
+        y = lo[k] - HALF_WALL
+        end = width - SWITCHBACK_OPENING - HALF_WALL
+        walls.append(Wall(a=_pt(0.0, y), b=_pt(end, y)) if k % 2 == 0 else Wall(a=_pt(width, y), b=_pt(width - end, y)))
+    inset = SWITCHBACK_PATH_INSET
+    reach = SWITCHBACK_HOLE_GAP + DEFAULT_HOLE_RADIUS  # a hole's centre from the face of the wall it sits against
+    path: list[Point] = []
+    for k in range(n):
+        rightwards = k % 2 == 0
+        at = (lambda s: s) if rightwards else (lambda s: width - s)  # distance along the corridor -> x
+        count = SWITCHBACK_HOLES[k]
+        # The ball enters every corridor on its floor (the dividing wall below it, or the frame): the
+        # first hole sits against the ceiling, the next against the floor, and so on, and the path keeps
+        # to the other wall past each, crossing the corridor between one hole and the next.
+        floor, ceiling = lo[k] + inset, hi[k] - inset
+        along = [(i + 1) * width / (count + 1) for i in range(count)]
+        for i, s in enumerate(along):
+            against_ceiling = i % 2 == 0
+            holes.append(Hole(centre=_pt(at(s), hi[k] - reach if against_ceiling else lo[k] + reach)))
+        side = [floor if i % 2 == 0 else ceiling for i in range(count)]
+        path.append(_pt(at(inset), floor))
+        for i in range(1, count):
+            path += [
+                _pt(at(along[i - 1] + SWITCHBACK_SWITCH), side[i - 1]),
+                _pt(at(along[i] - SWITCHBACK_SWITCH), side[i]),
+            ]
+        last_side = side[-1]
+        if k < n - 1:
+            # Into the corner at the far frame (or off the floor's end into the opening), then down along
+            # the frame to the corner on the next corridor's floor.
+            path.append(_pt(at(width - inset), last_side))
+        else:
+            path.append(_pt(at(width - SWITCHBACK_GOAL_DEPTH), last_side))
+    # Each corridor's first point sits straight below the previous one's last: the drop down the frame.
+    start, goal = path[0], path[-1]
+    return Maze(
+        name="switchback",
+        description=(
+            f"{SWITCHBACK_CORRIDORS} stacked corridors joined at alternating ends; in each, holes sit against "
+            "one wall and then the other, and the marked path keeps to the far side of each hole, crossing the "
+            "corridor between them. Designed here, unlike the BRIO boards."
+        ),
+        source=SOURCE,
+        field_size=FIELD,
+        ball_radius=DEFAULT_BALL_RADIUS,
+        walls=walls,
+        holes=holes,
+        path=path,
+        start=start,
+        goal=GoalRegion(centre=goal, radius=0.012),
+    )
+
+
+# ----------------------------------------------------------------------------- rooms
+
+# A 3 x 3 grid of rooms (88.7 x 73.7 mm between wall faces). Positions are in mm on the field.
+ROOMS_DOOR = 28.0  # mm of clear width in every doorway
+# The dividing walls' centre lines, and each one's doorways as (where the clear gap begins, along the
+# wall), at a different place in each: against the frame, against a crossing wall, or in between.
+ROOMS_VERTICAL = {91.1667: (38.0, 88.0, 203.0), 184.8333: (0.0, 124.3333, 157.3333)}
+ROOMS_HORIZONTAL = {76.1667: (217.0,), 154.8333: (0.0,)}
+# The marked path, room by room (a boustrophedon: the bottom row left to right, the middle one back,
+# the top one out again): along a frame or wall into a doorway, or across a room between holes.
+ROOMS_PATH = (
+    (12.0, 60.0),
+    (12.0, 12.0),
+    (76.6667, 12.0),  # room 1: down the frame, along it into the corner
+    (76.6667, 52.0),
+    (125.0, 52.0),  # up the wall, right through the doorway and across room 2
+    (125.0, 12.0),
+    (264.0, 12.0),  # down between two holes, along the frame through room 3 into its corner
+    (264.0, 55.0),
+    (231.0, 55.0),
+    (231.0, 90.0),  # up the frame, back above a hole, up through the doorway
+    (255.0, 115.0),
+    (264.0, 140.3333),  # room 4: round a hole into the corner
+    (105.6667, 140.3333),
+    (105.6667, 102.0),  # under the ceiling through room 5 into its corner, down the wall
+    (12.0, 102.0),
+    (12.0, 219.0),  # across room 6, up the frame through the doorway into room 7's corner
+    (35.0, 219.0),
+    (55.0, 200.0),
+    (75.0, 219.0),  # along the top frame, down round a hole on it and back
+    (120.0, 219.0),
+    (160.0, 174.0),  # along the top frame into room 8, down past a hole
+    (235.0, 174.0),
+    (235.0, 219.0),
+    (264.0, 219.0),  # through the last doorway, up short of a hole, into the corner
+    (264.0, 198.0),  # and down the frame to the goal
+)
+ROOMS_HOLES = (
+    (45.0, 38.0),
+    (40.0, 62.0),  # room 1: in the middle, away from the frame the path runs down
+    (107.0, 28.0),
+    (150.0, 35.0),
+    (145.0, 55.0),  # room 2: either side of the way down, beyond the turn
+    (231.0, 25.0),
+    (205.0, 45.0),
+    (245.0, 35.0),  # room 3: under the doorway, and either side of the way to it
+    (228.0, 118.0),
+    (205.0, 125.0),  # room 4: on the straight way up, and beside the ceiling
+    (140.0, 115.0),
+    (120.0, 90.0),  # room 5: in the middle, and below the turn into the doorway
+    (25.0, 85.0),
+    (50.0, 125.0),  # room 6: either side of the way across
+    (55.0, 224.0),
+    (30.0, 180.0),
+    (70.0, 175.0),  # room 7: on the top frame's line, and inside the corner
+    (150.0, 212.0),
+    (115.0, 180.0),  # room 8: on the top frame's line, and below the way down
+    (256.0, 174.0),
+    (215.0, 205.0),  # room 9: on the straight way to the goal, and beside the way up
+)
+
+
+def _wall_with_doors(a: Point, b: Point, doors: tuple[float, ...]) -> list[Wall]:
+    """The wall a -> b (mm, axis-aligned) less a ROOMS_DOOR gap starting at each of `doors` (mm along
+    the axis it runs on); pieces shorter than a wall's thickness are left out."""
+    axis = 0 if a[1] == b[1] else 1
+    cuts = [a[axis]]
+    for lo in doors:
+        cuts += [lo - HALF_WALL * 1000, lo + ROOMS_DOOR + HALF_WALL * 1000]
+    cuts.append(b[axis])
+    walls = []
+    for lo, hi in zip(cuts[::2], cuts[1::2]):
+        lo, hi = max(lo, a[axis]), min(hi, b[axis])
+        if hi - lo < DEFAULT_WALL_THICKNESS * 1000:
+            continue
+        p, q = list(a), list(a)
+        p[axis], q[axis] = lo, hi
+        walls.append(Wall(a=_pt(p[0] / 1000, p[1] / 1000), b=_pt(q[0] / 1000, q[1] / 1000)))
+    return walls
+
+
+def rooms() -> Maze:
+    width, height = (1000 * side for side in FIELD)
+    walls = []
+    for y, doors in ROOMS_HORIZONTAL.items():
+        walls += _wall_with_doors((0.0, y), (width, y), doors)
+    for x, doors in ROOMS_VERTICAL.items():
+        walls += _wall_with_doors((x, 0.0), (x, height), doors)
+    path = [_pt(x / 1000, y / 1000) for x, y in ROOMS_PATH]
+    return Maze(
+        name="rooms",
+        description=(
+            "Nine rooms in a 3 x 3 grid, joined by doorways at a different place in each wall; holes beside "
+            "the doorways and in the rooms. The marked path runs through all nine, along walls and across "
+            "rooms between holes. Designed here, unlike the BRIO boards."
+        ),
+        source=SOURCE,
+        field_size=FIELD,
+        ball_radius=DEFAULT_BALL_RADIUS,
+        walls=walls,
+        holes=[Hole(centre=_pt(x / 1000, y / 1000)) for x, y in ROOMS_HOLES],
+        path=path,
+        start=path[0],
+        goal=GoalRegion(centre=path[-1], radius=0.012),
+    )
+
+
+DESIGNS = (spiral, slalom, switchback, rooms)
 
 
 def main() -> None:

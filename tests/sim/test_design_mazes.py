@@ -1,4 +1,4 @@
-"""The two boards designed for issue 11 are what tools/design_mazes.py writes, and keep the BRIO scale."""
+"""The boards designed for issue 11 are what tools/design_mazes.py writes, and keep the BRIO scale."""
 
 from __future__ import annotations
 
@@ -19,7 +19,8 @@ def test_the_generator_writes_the_shipped_files_byte_for_byte(tmp_path: Path) ->
     subprocess.run([sys.executable, "-m", "tools.design_mazes", "--out", str(tmp_path)], cwd=REPO, check=True,
                    capture_output=True)
     written = sorted(p.name for p in tmp_path.iterdir())
-    assert written == sorted(f"{design().name}.json" for design in DESIGNS) == ["slalom.json", "spiral.json"]
+    assert written == sorted(f"{design().name}.json" for design in DESIGNS) == [
+        "rooms.json", "slalom.json", "spiral.json", "switchback.json"]
     for name in written:
         shipped = (resources.files("labyrinth_core.sim") / "mazes" / name).read_bytes()
         assert (tmp_path / name).read_bytes() == shipped, f"{name} differs from python -m tools.design_mazes"
