@@ -63,8 +63,11 @@ def worker_died(exit_code: int | None) -> str:
 
 
 def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the parent, which stops them (finished trials are already saved)."""
+    """Workers leave Ctrl-C to the parent, which stops them (finished trials are already saved). SIGTERM,
+    which a forked worker inherits as the command line's "stop like Ctrl-C" handler, is how the pool
+    stops a worker: it must simply end it."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _run_job(work: Callable[[Spec], Record], spec: Spec, report: Connection) -> None:
