@@ -38,6 +38,7 @@ from .physics import (
     _new_ball,
     _new_space,
     ball_contacts,
+    forget_position_correction,
     tilt_coefficients,
 )
 
@@ -179,6 +180,7 @@ class BatchedBoardSim:
             body = g.bodies[b - g.lo]
             body.position = st.position
             body.velocity = st.velocity
+            forget_position_correction(body)
             g.space.reindex_shapes_for_body(body)
             p, v = body.position, body.velocity
             self._st[:, b] = (p.x, p.y, v.x, v.y)

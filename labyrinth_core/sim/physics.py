@@ -182,6 +182,15 @@ class HoleLookup:
         return np.where(inside.any(axis=1), inside.argmax(axis=1), -1)
 
 
+def forget_position_correction(body: pymunk.Body) -> None:
+    """Clear the velocity Chipmunk's solver left to push the ball out of a wall it overlapped
+    (`v_bias`): it is spent on the body's next position update, so a ball moved by `reset` while it
+    touched a wall went on from its new place by the old contact's correction, and the first step of
+    its next game depended on where and how long it had waited before (found by a lockstep run that
+    paused between games). A position update of zero length clears it and moves nothing."""
+    _cp.cpBodyUpdatePosition(body._body, 0.0)
+
+
 class BoardSim:
     """One board. `step(cmd)` advances one control step (1/control_hz s).
 
@@ -213,6 +222,7 @@ class BoardSim:
         state = state or BoardState(position=self.maze.start)
         self.body.position = state.position
         self.body.velocity = state.velocity
+        forget_position_correction(self.body)
         p, v = self.body.position, self.body.velocity
         self.position = (p.x, p.y)
         self.velocity = (v.x, v.y)

@@ -21,8 +21,11 @@ CFG = DirectQConfig()
 RULES = GameRules(max_game_seconds=12.0)  # short games: the test is about bookkeeping, not learning
 
 
-def _setup(maze: Maze, seeds: list[tuple[int, ...]], games: int) -> tuple:
-    game = BatchedGame(maze, len(seeds), RULES)
+UNCAPPED = GameRules(max_game_seconds=3600.0)
+
+
+def _setup(maze: Maze, seeds: list[tuple[int, ...]], games: int, rules: GameRules = RULES) -> tuple:
+    game = BatchedGame(maze, len(seeds), rules)
     cells = StateCells(maze, CFG, game.sim.config.max_tilt)
     table = QTable(CFG, len(seeds), cells.n_cells)
     return game, cells, table, [LearnerRun(seed=s, games=games) for s in seeds]
@@ -75,3 +78,21 @@ def test_learners_stop_at_their_number_of_games_and_count_their_steps(maze: Maze
     assert stats.learn_steps == sum(g.steps for r in runs for g in r.played)
     assert all(g.time >= RULES.max_game_seconds - 1e-9 or g.completed for r in runs for g in r.played)
     assert not np.any(game.playing)
+
+
+def test_a_run_paused_between_games_plays_on_to_the_numbers_of_one_not_paused() -> None:
+    """A checkpoint pauses the run: learners whose game ended wait, their balls idle, until every game
+    under way has ended. The ball's reset must not carry what Chipmunk's solver left from where it
+    waited (its position correction): it did, and 1 of 30 brio-medium learners began its third game
+    0.009 nm off, which grew into different Q values and, within 40 games, different games."""
+    from labyrinth_core.sim.maze import load_maze
+
+    maze = load_maze("brio-medium")
+    seeds = [(0, 0, t) for t in range(30)]
+    game, cells, table, runs = _setup(maze, seeds, 3, UNCAPPED)
+    play_curves(game, cells, table, CFG, runs)
+    game2, cells2, table2, runs2 = _setup(maze, seeds, 3, UNCAPPED)
+    while any(len(r.played) < r.games for r in runs2):
+        play_curves(game2, cells2, table2, CFG, runs2, pause=lambda: True)
+    assert [r.played for r in runs2] == [r.played for r in runs]
+    assert all(_learner_cells(table2, b) == _learner_cells(table, b) for b in range(30))  # rows differ in order

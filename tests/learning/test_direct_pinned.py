@@ -4,7 +4,9 @@ what the code gave before it was made faster (issue 12).
 The hashes were computed with the unchanged learner (main at f54a891: a dict of cells, one
 `dict.get` per learner per step) and written here as literals; the lockstep run's were computed
 again when the game protocol changed (a failed ball is put back past the farthest point it had
-reached: learner 3's first game changes). A change to the learner's speed or
+reached: learner 3's first game changes), and the table's once more when a reset stopped carrying
+Chipmunk's position correction into the ball's next step (the games are unchanged; a few Q values
+move in their last digits). A change to the learner's speed or
 memory must leave them alone; a change to what it learns must say so and update them.
 """
 
@@ -55,7 +57,7 @@ def test_four_learners_three_games_on_brio_easy_are_bit_identical_to_the_pinned_
     assert games.hexdigest() == "e33edf653464d06e9339be1a04ad1d6e0a0fd1eb04721cb7a293d2cae04c2bb9"
     assert stats.learn_steps == 31505
     assert table.cells_of().tolist() == [2852, 4088, 3486, 3532]
-    assert _table_hash(table) == "c8d022008644ae7ccd65739af46ba0a45a335d79fa85c3b34e3ea7dd5b8101b0"
+    assert _table_hash(table) == "7ba1c38beae6b66ad9aab4080a0e8b609d25cc18c566b33ec60b917976d367ad"
 
 
 def test_pre_training_on_two_teacher_games_is_bit_identical_to_the_pinned_table(maze: Maze) -> None:
