@@ -62,6 +62,23 @@ def _pt(x: float, y: float) -> Point:
     return (_mm(x), _mm(y))
 
 
+def _board(name: str, description: str, walls: list[Wall], holes: list[Hole], path: list[Point]) -> Maze:
+    """A designed board at the BRIO scale: the ball starts at the path's first point, the goal (12 mm)
+    is its last."""
+    return Maze(
+        name=name,
+        description=f"{description} Designed here, unlike the BRIO boards.",
+        source=SOURCE,
+        field_size=FIELD,
+        ball_radius=DEFAULT_BALL_RADIUS,
+        walls=walls,
+        holes=holes,
+        path=path,
+        start=path[0],
+        goal=GoalRegion(centre=path[-1], radius=0.012),
+    )
+
+
 # ----------------------------------------------------------------------------- spiral
 
 SPIRAL_PITCH = 0.040  # m between neighbouring turns of the spiral wall: a 35 mm corridor
@@ -105,20 +122,11 @@ def spiral() -> Maze:
     start = _pt(0.02, path_level[0])
     # The goal: the dead end, the ball's centre 10 mm short of the closing wall's face.
     goal = _pt(turns[-1][0], height - wall_level[inner - 1] - HALF_WALL - 0.010)
-    return Maze(
-        name="spiral",
-        description=(
-            f"A long corridor spiralling inwards to a dead end in the middle: {SPIRAL_TURNS} corners, each "
-            "with a hole on the inside of the turn. Designed here, unlike the BRIO boards."
-        ),
-        source=SOURCE,
-        field_size=FIELD,
-        ball_radius=DEFAULT_BALL_RADIUS,
-        walls=walls,
-        holes=holes,
-        path=[start, *(_pt(*p) for p in turns), goal],
-        start=start,
-        goal=GoalRegion(centre=goal, radius=0.012),
+    return _board(
+        "spiral",
+        f"A long corridor spiralling inwards to a dead end in the middle: {SPIRAL_TURNS} corners, each "
+        "with a hole on the inside of the turn.",
+        walls, holes, [start, *(_pt(*p) for p in turns), goal],
     )
 
 
@@ -163,21 +171,11 @@ def slalom() -> Maze:
     for k, x in enumerate(lanes):
         turns += [_pt(x, high), _pt(x, low)] if k % 2 == 0 else [_pt(x, low), _pt(x, high)]
     path = [start, *turns[1:-1], goal]  # lane 0 begins at the start; the last lane ends at the goal
-    return Maze(
-        name="slalom",
-        description=(
-            f"An open field, walls only at the ends of {SLALOM_COLUMNS} columns of holes: the marked path "
-            "weaves through the gaps, down and up the hole-lined lanes between the columns. Designed here, "
-            "unlike the BRIO boards."
-        ),
-        source=SOURCE,
-        field_size=FIELD,
-        ball_radius=DEFAULT_BALL_RADIUS,
-        walls=walls,
-        holes=holes,
-        path=path,
-        start=start,
-        goal=GoalRegion(centre=goal, radius=0.012),
+    return _board(
+        "slalom",
+        f"An open field, walls only at the ends of {SLALOM_COLUMNS} columns of holes: the marked path "
+        "weaves through the gaps, down and up the hole-lined lanes between the columns.",
+        walls, holes, path,
     )
 
 
@@ -236,22 +234,12 @@ def switchback() -> Maze:
         else:
             path.append(_pt(at(width - SWITCHBACK_GOAL_DEPTH), last_side))
     # Each corridor's first point sits straight below the previous one's last: the drop down the frame.
-    start, goal = path[0], path[-1]
-    return Maze(
-        name="switchback",
-        description=(
-            f"{SWITCHBACK_CORRIDORS} stacked corridors joined at alternating ends; in each, holes sit against "
-            "one wall and then the other, and the marked path keeps to the far side of each hole, crossing the "
-            "corridor between them. Designed here, unlike the BRIO boards."
-        ),
-        source=SOURCE,
-        field_size=FIELD,
-        ball_radius=DEFAULT_BALL_RADIUS,
-        walls=walls,
-        holes=holes,
-        path=path,
-        start=start,
-        goal=GoalRegion(centre=goal, radius=0.012),
+    return _board(
+        "switchback",
+        f"{SWITCHBACK_CORRIDORS} stacked corridors joined at alternating ends; in each, holes sit against "
+        "one wall and then the other, and the marked path keeps to the far side of each hole, crossing the "
+        "corridor between them.",
+        walls, holes, path,
     )
 
 
@@ -344,21 +332,12 @@ def rooms() -> Maze:
     for x, doors in ROOMS_VERTICAL.items():
         walls += _wall_with_doors((x, 0.0), (x, height), doors)
     path = [_pt(x / 1000, y / 1000) for x, y in ROOMS_PATH]
-    return Maze(
-        name="rooms",
-        description=(
-            "Nine rooms in a 3 x 3 grid, joined by doorways at a different place in each wall; holes beside "
-            "the doorways and in the rooms. The marked path runs through all nine, along walls and across "
-            "rooms between holes. Designed here, unlike the BRIO boards."
-        ),
-        source=SOURCE,
-        field_size=FIELD,
-        ball_radius=DEFAULT_BALL_RADIUS,
-        walls=walls,
-        holes=[Hole(centre=_pt(x / 1000, y / 1000)) for x, y in ROOMS_HOLES],
-        path=path,
-        start=path[0],
-        goal=GoalRegion(centre=path[-1], radius=0.012),
+    return _board(
+        "rooms",
+        "Nine rooms in a 3 x 3 grid, joined by doorways at a different place in each wall; holes beside "
+        "the doorways and in the rooms. The marked path runs through all nine, along walls and across "
+        "rooms between holes.",
+        walls, [Hole(centre=_pt(x / 1000, y / 1000)) for x, y in ROOMS_HOLES], path,
     )
 
 

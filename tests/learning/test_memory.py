@@ -268,4 +268,4 @@ def test_inputs_past_the_demonstrations_are_clipped_to_their_range() -> None:
     edge[0] = x[:, 0].max()
     assert np.array_equal(clipped.predict(far), clipped.predict(edge))
     assert np.allclose(clipped.predict_many(np.stack([far, edge])), clipped.predict(edge), atol=1e-12)
-    assert free.predict(far)[0] > 4.0 > 1.5 > clipped.predict(far)[0]  # the linear law, carried on or not
+    assert free.predict(far)[0] > 4.0 and clipped.predict(far)[0] < 1.5  # the linear law, carried on or not
