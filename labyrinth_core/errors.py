@@ -23,6 +23,19 @@ class PolicyError(LabyrinthError):
     """A policy specification that cannot be parsed."""
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (kill, a batch scheduler, a container stop), raised by the command line where Ctrl-C's
+    KeyboardInterrupt would be, so that every clean-up written for Ctrl-C runs for it too. (Without
+    it Python dies at once, with no clean-up: an experiment's worker processes are left behind, and
+    a practice session is not marked paused.) Not a user's error: it lives here, at the bottom of
+    the layers, so that the library can tell the two interruptions apart."""
+
+
+def interruption_reason(exc: KeyboardInterrupt) -> str:
+    """What a paused session or a log says stopped it."""
+    return "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted (Ctrl-C)"
+
+
 def one_line(exc: BaseException | str) -> str:
     """An error's text on one line: every message the library raises is one line, and some causes are not."""
     text = " ".join(str(exc).split())

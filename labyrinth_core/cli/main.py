@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from types import FrameType
 
 from .. import __version__
-from ..errors import LabyrinthError
+from ..errors import LabyrinthError, Terminated
 from . import bench, demos, experiment, maze_check, mazes, play, practice, segment, serve, teacher
 
 
@@ -45,12 +45,6 @@ def build_parser() -> argparse.ArgumentParser:
     practice.add_commands(sub)
     serve.add_commands(sub)
     return parser
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised where Ctrl-C's KeyboardInterrupt would be, so that every clean-up written for
-    Ctrl-C runs for it too. (Without it Python dies at once, with no clean-up: an experiment's worker
-    processes are left behind, and a practice session is not marked paused.)"""
 
 
 def _terminate(signum: int, frame: FrameType | None) -> None:

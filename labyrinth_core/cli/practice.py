@@ -23,7 +23,7 @@ from typing import Any
 from tqdm import tqdm
 
 from ..demos.atomic import atomic_write_text
-from ..errors import LabyrinthError, one_line
+from ..errors import LabyrinthError, interruption_reason, one_line
 from ..sessions.config import LEARNERS, SessionConfig, session_config
 from ..sessions.runner import new_session, run_session
 from ..sessions.service import gone_owner, mark_orphans
@@ -43,7 +43,6 @@ from .options import (
 )
 
 RECENT_GAMES = 10  # `list`'s mean is over the last this many games
-INTERRUPTED_REASON = "interrupted (Ctrl-C)"  # as the runner says it
 GAME_FIELDS = ("game", "time", "completed", "hole_falls", "resets", "primitives", "wall_s")
 
 DESCRIPTION = (
@@ -231,10 +230,10 @@ def _run_here(store: SessionStore, sid: int, progress: bool, db: Path) -> Sessio
         try:
             with ctrl_c.installed():
                 return run_session(store, sid, should_pause=ctrl_c.should_pause, on_game=on_game)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:  # Ctrl-C twice, or SIGTERM (the command line's `Terminated`)
             now = store.get(sid)
             if now.state == "running":  # interrupted before the runner could say so: the checkpoint stands
-                store.set_state(sid, "paused", INTERRUPTED_REASON, if_owner=now.owner)
+                store.set_state(sid, "paused", interruption_reason(exc), if_owner=now.owner)
             return store.get(sid)
         except LabyrinthError:
             raise

@@ -18,7 +18,7 @@ from typing import Literal
 import numpy as np
 
 from ..demos.store import DemoEntry, DemoStore
-from ..errors import LabyrinthError, one_line
+from ..errors import LabyrinthError, interruption_reason, one_line
 from ..experiments.trials import trial_seeds
 from ..learning.agent import PrimitiveAgent
 from ..sim.game import Policy
@@ -124,7 +124,7 @@ def run_session(store: SessionStore, sid: int, owner: str | None = None,
     """Claim session `sid` and play its games until the end, a pause or a stop; its row after.
 
     Between games it obeys the store's request (pause or stop) and `should_pause()`. An exception
-    (a Ctrl-C too) leaves the session failed (paused for Ctrl-C) with the reason, the finished
+    (a Ctrl-C too) leaves the session failed (paused for Ctrl-C or SIGTERM) with the reason, the finished
     games kept, and is raised again; the learner is not checkpointed mid-game. Every change of
     state is made only while the session is still ours."""
     owner = owner or default_owner()
@@ -148,8 +148,8 @@ def run_session(store: SessionStore, sid: int, owner: str | None = None,
                 saved = game
         if game > saved and asked != "lost":
             store.save_checkpoint(sid, game, *learner.state())
-    except KeyboardInterrupt:
-        store.set_state(sid, "paused", "interrupted (Ctrl-C)", if_owner=owner)
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM through the command line
+        store.set_state(sid, "paused", interruption_reason(exc), if_owner=owner)
         raise
     except BaseException as exc:
         store.set_state(sid, "failed", f"{type(exc).__name__}: {one_line(exc)}", if_owner=owner)

@@ -272,6 +272,23 @@ def test_a_second_ctrl_c_stops_mid_game_and_resume_replays_from_the_checkpoint(
     assert capsys.readouterr().out.endswith("session 1 done: 2 of 2 games\n")
 
 
+def test_sigterm_pauses_a_foreground_session_and_says_so(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    db = tmp_path / "s.sqlite"
+    # as the second Ctrl-C above: seed 3's long second game is where the signal lands
+    child = _spawn(db, "start", *TINY, "--learner", "direct", "--games", "2", "--checkpoint-every", "1",
+                   "--seed", "3")
+    _until_games(db, 1, 1, child)
+    child.send_signal(signal.SIGTERM)
+    out, err = child.communicate(timeout=TIMEOUT)
+    assert child.returncode == 0, err
+    row = _row(db, 1)
+    assert row.state == "paused" and row.reason == "terminated (SIGTERM)" and row.games_done == 1
+    assert "Traceback" not in err and "paused after 1 of 2 games (terminated (SIGTERM))" in out
+
+    assert main(_practice(db, "resume", "1", "--no-progress")) == 0
+    assert capsys.readouterr().out.endswith("session 1 done: 2 of 2 games\n")
+
+
 def test_a_killed_foreground_session_is_failed_by_list_and_resumed(tmp_path: Path,
                                                                    capsys: pytest.CaptureFixture) -> None:
     db = tmp_path / "s.sqlite"

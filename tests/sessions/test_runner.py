@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from labyrinth_core.demos.store import DemoStore
+from labyrinth_core.errors import Terminated
 from labyrinth_core.learning.agent import PrimitiveAgent
 from labyrinth_core.sessions import runner
 from labyrinth_core.sessions.config import SessionConfig, SessionConfigError
@@ -155,21 +156,25 @@ def test_a_request_made_during_a_game_is_obeyed_after_it(store: SessionStore, tm
     other.close()
 
 
-def test_ctrl_c_pauses_the_session(store: SessionStore, monkeypatch: pytest.MonkeyPatch) -> None:
+@pytest.mark.parametrize(("interruption", "reason"), [(KeyboardInterrupt, "interrupted (Ctrl-C)"),
+                                                    (Terminated, "terminated (SIGTERM)")])
+def test_ctrl_c_or_sigterm_pauses_the_session_and_says_which(
+        store: SessionStore, monkeypatch: pytest.MonkeyPatch, interruption: type[KeyboardInterrupt],
+        reason: str) -> None:
     sid = new_session(store, config(games=4))
     real = runner.make_learner
 
     class Interrupted(Failing):
         def play(self, game: int):
             if game == 1:
-                raise KeyboardInterrupt
+                raise interruption
             return self.real.play(game)
 
     monkeypatch.setattr(runner, "make_learner", lambda cfg, ids: Interrupted(real(cfg, ids), at=-1))
-    with pytest.raises(KeyboardInterrupt):
+    with pytest.raises(interruption):
         run_session(store, sid)
     row = store.get(sid)
-    assert (row.state, row.games_done) == ("paused", 1) and "Ctrl-C" in row.reason
+    assert (row.state, row.games_done, row.reason) == ("paused", 1, reason)
 
 
 def test_a_done_or_running_session_is_refused(store: SessionStore) -> None:
