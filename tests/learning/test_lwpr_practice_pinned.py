@@ -1,6 +1,7 @@
 """LWPR practice, pinned: a short practice run's games, decisions and Q values, computed with the
 code before the LWPR learner was batched across experiences (commit f54a891). Speed work on
-learning/lwpr*.py and practice/q_lwpr.py must keep them exactly (the batched code is bit-identical)."""
+learning/lwpr*.py and practice/q_lwpr.py must keep them exactly (the batched code is bit-identical on
+one machine; across CPUs the floats are compared to 8 significant digits, see below)."""
 
 from __future__ import annotations
 
@@ -61,5 +62,12 @@ CASES: dict[str, tuple[LwprQConfig, int, dict]] = {
 def test_a_short_lwpr_practice_run_plays_and_learns_as_pinned(name: str, shipped_demos: list[GameFile]) -> None:
     lwpr, games, expected = CASES[name]
     got = _practise(shipped_demos[:2], lwpr, games)
-    for key in expected:
-        assert got[key] == expected[key], key  # floats too: every number as before, bit for bit
+    for key, want in expected.items():
+        if isinstance(want, float):
+            # 8 significant digits, not bits: OpenBLAS picks its kernels by CPU, and an AVX-512
+            # machine's products round differently from an AVX2 one's in the last bits, which 6 games
+            # of updates carry up to 5e-10 relative (measured on q_far). Any change to what the
+            # learner computes moves the games themselves, or these by far more.
+            assert got[key] == pytest.approx(want, rel=1e-8, abs=0), key
+        else:
+            assert got[key] == want, key  # games, counts, sums of indices: exactly
