@@ -159,6 +159,19 @@ def test_paper_reward_corner_only_the_first_time_per_corner_per_game() -> None:
     assert _score("paper", (0.02, 0.02, *STILL), corner, model=model).terms["corner"] == 30_000.0
 
 
+def test_a_primitive_that_never_left_its_corner_did_not_roll_into_it() -> None:
+    model = RewardModel(CORRIDOR, PathProgress(CORRIDOR), RewardConfig(), DT)
+    corner = (R, R, *STILL)
+    arrived = _score("paper", (0.02, 0.02, *STILL), corner, model=model)
+    assert arrived.terms["corner"] == 30_000.0 and arrived.restart
+    stalled = _score("paper", corner, corner, steps=200, model=model, timed_out=True)  # at rest there, 4 s
+    assert stalled.terms == pytest.approx({"progress": 0.0, "time": -40.0, "no_progress": -50_000.0,
+                                           "timeout": -20_000.0})
+    assert not stalled.restart  # its look-ahead goes on: a stall repeated is penalised as often as it is chosen
+    fresh = RewardModel(CORRIDOR, PathProgress(CORRIDOR), RewardConfig(), DT)
+    assert "corner" not in _score("paper", corner, corner, model=fresh).terms  # never rewarded, even the first time
+
+
 def test_paper_reward_goal() -> None:
     s = _score("paper", (0.25, 0.1, *STILL), (0.27, 0.1, *STILL), steps=25, goal=True)
     assert s.terms == pytest.approx({"progress": 2.0, "time": -5.0, "goal": 10_000.0}) and s.restart

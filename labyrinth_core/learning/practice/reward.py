@@ -94,6 +94,14 @@ class RewardModel:
         cm = 100.0 * (s1 - s0)
         hole = outcome.moved and self.in_hole(outcome.last)
         corner = None if outcome.moved or outcome.goal else self.corner(outcome.last)
+        # The paper rewards *rolling into* a corner and restarts learning there. A primitive that
+        # began at rest in the same corner and never left it rolled into nothing: it is a failure
+        # to move, scored as such, and its look-ahead goes on to the next choice. (Restarting there
+        # capped the penalty of a primitive that stalls in a corner at one primitive's -70,000,
+        # a distance scale of at most exp(4.5) = 90: measured on brio-medium, too little to move
+        # the choice off an experience 150 times nearer than any other type's.)
+        if corner is not None and self.corner(outcome.start) == corner:
+            corner = None
         first_corner = corner is not None and corner not in self._visited
         if corner is not None:
             self._visited.add(corner)
