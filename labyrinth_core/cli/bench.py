@@ -124,6 +124,9 @@ def _add_agent_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--demos", type=int, default=5, help="demonstrations the timed agent learns from (default: %(default)s)")
     p.add_argument("--games", type=int, default=3, help="timed agent games (default: %(default)s)")
     p.add_argument("--memory", type=int, default=1500, help="instances in the memory for the selection timing (default: %(default)s)")
+    p.add_argument("--warm-games", type=int, default=100,
+                   help="untimed practice games before each practice timing, so the learner's cost is that of "
+                        "a practice run under way, not of a fresh learner (default: %(default)s)")
     add_seed(p, "seed of the picks and games (default: %(default)s)")
     add_demos_dir(p, "demonstration database folder (default: the shipped demos/)")
     add_json(p, "print the figures as one JSON object")
@@ -133,8 +136,11 @@ def run_agent(args: argparse.Namespace) -> int:
     from ..experiments.bench_agent import bench_agent
 
     require_at_least_one(args, "demos", "games", "memory")
+    if args.warm_games < 0:
+        raise LabyrinthError(f"--warm-games must be 0 or more, got {args.warm_games}")
     demos_dir = None if args.demos_dir is None else str(args.demos_dir)
-    f = bench_agent(args.maze, args.demos, args.games, args.seed, demos_dir, args.memory)
+    f = bench_agent(args.maze, args.demos, args.games, args.seed, demos_dir, args.memory,
+                    warm_games=args.warm_games)
     print_skipped([BadFile.from_json(b) for b in f["skipped_files"]])
     if args.json:
         print_json(f)
@@ -144,10 +150,11 @@ def run_agent(args: argparse.Namespace) -> int:
     print(f"  one action step:                          {f['action_us']:8.1f} us   (target <= 30)")
     print(f"  headless agent game:                      {f['realtime_factor']:8.1f} x real time (target >= 600), "
           f"{f['steps_per_s']:,} steps/s, {f['games_completed']}/{f['games']} games completed")
+    warm = f"after {f['practice_warm_games']} practice games"
     print(f"  practice game (local tables):             {f['practice_cost_ratio']:8.2f} x an observation-only game "
-          "(target <= 1.3)")
+          f"(target <= 1.3), {warm}")
     print(f"  practice game (LWPR):                     {f['practice_cost_ratio_lwpr']:8.2f} x an observation-only game "
-          "(target <= 1.3)")
+          f"(target <= 1.3), {warm}")
     return 0
 
 

@@ -86,13 +86,22 @@ def cpu_and_game_seconds(maze: Maze, agent: PrimitiveAgent, seed: int) -> tuple[
 
 
 def practice_cost_ratio(maze: Maze, agent: PrimitiveAgent, games: int, seed: int,
-                        config: PracticeLearnerConfig | None = None) -> float:
-    """What a practice game (learning on, from a fresh learner: local tables by default) costs per game
-    second over an observation-only game of the same agent (CPU seconds per game second over all games
-    of each kind), the games of each kind taken in turn so a change in the machine's load hits both."""
+                        config: PracticeLearnerConfig | None = None, warm_games: int = 0) -> float:
+    """What a practice game (learning on; local tables by default) costs per game second over an
+    observation-only game of the same agent (CPU seconds per game second over all games of each
+    kind), the games of each kind taken in turn so a change in the machine's load hits both.
+
+    The learner first practises `warm_games` untimed games: a fresh learner has no Q to ask, and an
+    LWPR learner's cost grows with its receptive fields (measured on brio-medium: about 1.5 x an
+    observation game from fresh, 3-4 x after 100 games), so a ratio from fresh understates what
+    the games of a 300-game practice run cost."""
     from ..learning.practice.learner import PracticeLearner
+    from ..learning.practice.loop import play_game
+    from ..sim.game import Game
 
     learner = PracticeLearner.attach(agent, config)
+    for i in range(warm_games):
+        play_game(maze, agent, seed=seed + 10_000 + i, game=Game(maze, progress=agent.path, record=False))
     # The set-up's garbage collected now: a full collection scans every object of the process (the demo
     # database, ~0.1 s on brio-medium's) and would otherwise fall into whichever timed game came next.
     gc.collect()
@@ -109,10 +118,10 @@ def practice_cost_ratio(maze: Maze, agent: PrimitiveAgent, games: int, seed: int
 
 def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, seed: int = 0,
                 demos_dir: str | None = None, memory_size: int = 1500, queries: int = 2000,
-                database_games: int | None = None) -> dict:
+                database_games: int | None = None, warm_games: int = 100) -> dict:
     """The figures of `labyrinth bench agent`: selection_us, action_us, realtime_factor,
-    practice_cost_ratio (local tables), practice_cost_ratio_lwpr, and context
-    (skipped_files: the database's unreadable files, each {path, reason})."""
+    practice_cost_ratio (local tables), practice_cost_ratio_lwpr (each after `warm_games` practice
+    games), and context (skipped_files: the database's unreadable files, each {path, reason})."""
     from ..demos.store import DemoStore
     from ..learning.build import agent_from_instances, database_listing, observed_instances, pick_demos
     from ..sim.maze import load_maze
@@ -136,8 +145,8 @@ def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, 
     agent = agent_from_instances(maze, instances, config)
     gc.collect()  # as in practice_cost_ratio
     runs = [time_agent_game(maze, agent, seed + i) for i in range(games)]
-    cost_ratio = practice_cost_ratio(maze, agent, games, seed)
-    cost_ratio_lwpr = practice_cost_ratio(maze, agent, games, seed, PracticeLearnerConfig(q="lwpr"))
+    cost_ratio = practice_cost_ratio(maze, agent, games, seed, warm_games=warm_games)
+    cost_ratio_lwpr = practice_cost_ratio(maze, agent, games, seed, PracticeLearnerConfig(q="lwpr"), warm_games)
     wall = sum(r["wall_s"] for r in runs)
     play = sum(r["play_time"] for r in runs)
     return {
@@ -153,6 +162,7 @@ def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, 
         "agent_instances": len(agent.memory),
         "agent_demos": demos,
         "games": games,
+        "practice_warm_games": warm_games,
         "games_completed": sum(r["completed"] for r in runs),
         "maze": maze.name,
         "targets": {"selection_us": "<= 100", "action_us": "<= 30", "realtime_factor": ">= 600",

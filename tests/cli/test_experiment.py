@@ -39,6 +39,9 @@ def test_observe_options_are_checked(tmp_path: Path, capsys: pytest.CaptureFixtu
         assert main(argv) == 2
         err = capsys.readouterr().err
         assert err.startswith("labyrinth: error:") and err.count("\n") == 1 and "--seed must be 0 or more" in err, err
+    assert main(["bench", "agent", "--warm-games", "-1"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("labyrinth: error:") and err.count("\n") == 1 and "--warm-games must be 0 or more" in err, err
 
 
 def _observe(capsys: pytest.CaptureFixture, db: Path, out: Path, *extra: str) -> tuple[int, str]:

@@ -99,6 +99,6 @@ def test_the_agent_policy_and_bench_agent_skip_and_say_so(capsys, hostile_db):
     assert code == 0 and ("gave up" in out or "reached the goal" in out)
     skip_line(err)
     code, out, err = run(capsys, hostile_db, "bench", "agent", "--demos", "1", "--games", "1", "--memory", "50",
-                         "--demos-dir", str(hostile_db), "--json")
+                         "--warm-games", "1", "--demos-dir", str(hostile_db), "--json")
     assert code == 0 and sorted(Path(b["path"]).name for b in json.loads(out)["skipped_files"]) == sorted(BAD)
     skip_line(err)

@@ -135,10 +135,10 @@ def test_observe_experiment_cli_writes_summary_and_resumes(tmp_path: Path, capsy
 def test_bench_agent_reports_the_contract_keys() -> None:
     from labyrinth_core.experiments.bench_agent import bench_agent
 
-    f = bench_agent(demos=2, games=1, memory_size=300, queries=200, database_games=4)
+    f = bench_agent(demos=2, games=1, memory_size=300, queries=200, database_games=4, warm_games=2)
     for key in ("selection_us", "action_us", "realtime_factor", "practice_cost_ratio", "practice_cost_ratio_lwpr"):
         assert f[key] > 0
-    assert f["memory_instances"] == 300
+    assert f["memory_instances"] == 300 and f["practice_warm_games"] == 2
     assert set(f["targets"]) == {"selection_us", "action_us", "realtime_factor", "practice_cost_ratio",
                                  "practice_cost_ratio_lwpr"}
 
