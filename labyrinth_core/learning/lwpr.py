@@ -28,10 +28,12 @@ import numpy as np
 from ..errors import LabyrinthError
 from .lwpr_config import LWPRConfig
 from .lwpr_fields import ReceptiveFields
+from .lwpr_predict import predict_rows
 from .lwpr_update import FieldsDiverged, Settings, commit, learn_fields
 
 FORMAT = "labyrinth-lwpr/1"
 UPDATE_MIN_ACTIVATION = 0.001  # fields activated at most this much are not updated (the reference's constant)
+_ZERO = np.zeros(1, dtype=np.int64)  # one model's rows start at 0
 
 
 class LWPRDivergedError(LabyrinthError):
@@ -172,19 +174,18 @@ class LWPR:
         return self._predict(self._input(x))[0]
 
     def _predict(self, xn: np.ndarray) -> tuple[np.ndarray, float]:
+        """Through the loop `lwpr_batch.predict_models` takes too, so the two agree to the bit."""
         out = np.empty(self.n_out)
-        top = 0.0
+        top = np.zeros(self.n_out)
+        X = xn[None, :]
         for i, fields in enumerate(self._fields):
-            half_q, values = fields.predictor(self._diag_only).evaluate(xn)
-            w = self._activation_of_half_q(half_q)
-            w *= w > self._cutoff
-            total = np.add.reduce(w)
-            if total > 0:
-                out[i] = (w @ values) / total * self._norm_out
-                top = max(top, float(w.max()))
-            else:
+            p = fields.predictor(self._diag_only)
+            if not p.fields:
                 out[i] = self._default
-        return out, top
+                continue
+            predict_rows(p.matrix, _ZERO, np.array([p.fields]), X, self._diag_only, self._gaussian, self._cutoff,
+                         self._default, self._norm_out, out[i:i + 1], top[i:i + 1])
+        return out, float(top.max())
 
     def predict_many(self, X: Any) -> np.ndarray:
         """Predictions at each row of X, shape (m, n_out), vectorised over the rows."""

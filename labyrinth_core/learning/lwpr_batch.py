@@ -5,8 +5,8 @@ dozen of them for Q and updates the four it used: one model at a time, numpy's p
 is nearly all of the cost. Here the receptive fields of all the models are gathered into one
 block and go through the same compiled row-by-row update as `LWPR.update` (lwpr_update.learn_fields):
 `update_models` gives exactly the numbers of updating the models one after the other.
-`predict_models` stacks the models with the same number of fields into one product whose slices are
-the products `LWPR.predict` makes: its predictions are `LWPR.predict`'s, bit for bit.
+`predict_models` lays the models' folded fields end to end and runs the compiled loop `LWPR.predict`
+runs for one model (lwpr_predict.predict_rows): its predictions are `LWPR.predict`'s, bit for bit.
 
 The models must be distinct, have one output and share one config (as a Q function's models do).
 """
@@ -19,6 +19,7 @@ import numpy as np
 
 from .lwpr import LWPR, LWPRDivergedError
 from .lwpr_fields import fold_predictors
+from .lwpr_predict import predict_rows
 from .lwpr_update import FieldsDiverged
 
 
@@ -71,29 +72,23 @@ def update_models(models: Sequence[LWPR], X: np.ndarray, y: np.ndarray) -> None:
 def predict_models(models: Sequence[LWPR], X: np.ndarray) -> np.ndarray:
     """models[j]'s prediction at X[j] for every j (shape (len(models),)): exactly `LWPR.predict`'s numbers.
 
-    Models with the same number F of trusted fields go through one stacked product: each slice is the
-    matrix-vector product, and the dot product, that `LWPR.predict` makes for its one model (the same
-    BLAS calls on the same shapes), and the sums run along each model's own row."""
+    The folded fields of every model that has trusted ones are laid end to end in one matrix and
+    go through `lwpr_predict.predict_rows`, the loop `LWPR.predict` runs for its one model."""
     if not models:
         return np.zeros(0)
     first = models[0]
     Xn = _check(models, X, "inputs")
     predictors = fold_predictors([m._fields[0] for m in models], first._diag_only)
     out = np.full(len(models), first._default)
-    by_count: dict[int, list[int]] = {}
-    for j, p in enumerate(predictors):
-        if p.fields:
-            by_count.setdefault(p.fields, []).append(j)
-    if not by_count:
+    asked = [j for j, p in enumerate(predictors) if p.fields]
+    if not asked:
         return out
-    z = predictors[0].features(Xn)
-    for F, js in by_count.items():
-        r = np.matmul(np.stack([predictors[j].matrix for j in js]), z[js][:, :, None])  # (g, 2F, 1)
-        w = first._activation_of_half_q(r[:, :F, 0])  # each field's -q/2 ...
-        w *= w > first._cutoff
-        total = np.add.reduce(w, axis=1)
-        local = np.matmul(w[:, None, :], r[:, F:])[:, 0, 0]  # ... and its local prediction
-        covered = total > 0
-        out[np.asarray(js)[covered]] = local[covered] / total[covered] * first._norm_out
+    counts = np.array([predictors[j].fields for j in asked], dtype=np.int64)
+    starts = np.zeros(len(asked), dtype=np.int64)
+    np.cumsum(2 * counts[:-1], out=starts[1:])
+    matrix = np.concatenate([predictors[j].matrix for j in asked])
+    q, top = np.empty(len(asked)), np.empty(len(asked))
+    predict_rows(matrix, starts, counts, Xn[asked], first._diag_only, first._gaussian, first._cutoff, first._default,
+                 first._norm_out, q, top)
+    out[asked] = q
     return out
-

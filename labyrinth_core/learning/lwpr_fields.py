@@ -23,6 +23,8 @@ import functools
 
 import numpy as np
 
+from .lwpr_predict import fold_slopes
+
 # The named arrays, by the shape of one field's entry (a field has at most n_in projections):
 # (n_in,), (n_in, n_in), (projections, n_in), (projections,), and scalars; then the integer/boolean ones.
 VECTORS = ("c", "mean_x", "var_x")
@@ -265,14 +267,8 @@ class ReceptiveFields:
 
     def refresh_slopes(self) -> None:
         """Fold each updated field's PLS chain (U, P, beta) into one linear map of x - mean_x."""
-        for k in self.stale:
-            A = np.eye(self.n_in)
-            slope = np.zeros(self.n_in)
-            for j in range(self.projections_used(k)):
-                g = A.T @ self.U[k, j]
-                slope += self.beta[k, j] * g
-                A -= np.outer(self.P[k, j], g)
-            self.slope[k] = slope
+        if self.stale:
+            _refresh_slopes_of([(self, np.array(sorted(self.stale), dtype=np.int64))])
         self.stale.clear()
 
     def predictor(self, diag_only: bool) -> Predictor:
@@ -368,14 +364,8 @@ def _refresh_slopes_of(todo: list[tuple[ReceptiveFields, np.ndarray]]) -> None:
     b = stale[0][0].views(np.concatenate([f.state[k] for f, k in stale]))
     n_reg = np.concatenate([f.n_reg[k] for f, k in stale])
     used = np.where(b.n_data[np.arange(len(n_reg)), n_reg - 1] > 2 * n, n_reg, n_reg - 1)  # projections_used
-    U, P, beta = b.U, b.P, b.beta
-    A = np.repeat(np.eye(n)[None], len(used), axis=0)
-    slope = np.zeros((len(used), n))
-    for j in range(int(used.max())):
-        on = (j < used)[:, None]
-        g = np.matmul(np.swapaxes(A, 1, 2), U[:, j, :, None])[:, :, 0]  # A^T U_j, field by field
-        slope = np.where(on, slope + beta[:, j, None] * g, slope)
-        A = np.where(on[:, :, None], A - P[:, j, :, None] * g[:, None, :], A)
+    slope = np.empty((len(used), n))
+    fold_slopes(b.U, b.P, b.beta, used, slope)
     at = 0
     for f, k in stale:
         f.slope[k] = slope[at: at + len(k)]

@@ -1,0 +1,95 @@
+"""The two compiled loops of an LWPR prediction: folding each field's PLS chain into one slope, and
+evaluating the folded fields of many models at their inputs.
+
+Learning from practice asks a few dozen small models for Q at every decision; in numpy each model
+(or each group of models with the same number of fields) was a dozen array calls, and their
+overhead was most of the cost of a decision. Here every prediction, of one model or of many, goes
+through the same loop over the fields' `Predictor` rows, so `LWPR.predict` and
+`lwpr_batch.predict_models` give the same numbers by construction (no fastmath: IEEE double, in a
+fixed order). They differ from the numpy products of `LWPR.predict_many` in the last bits (the
+order of the sums, and the C library's exp against numpy's SIMD one).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True, nogil=True)
+def fold_slopes(U: np.ndarray, P: np.ndarray, beta: np.ndarray, used: np.ndarray, out: np.ndarray) -> None:
+    """out[f] = the linear map (x - mean_x) -> prediction of field f's first used[f] projections:
+    with A = I, for each projection j: g = A^T U_j, slope += beta_j g, A -= P_j g^T.
+    U, P: (fields, projections, n); beta: (fields, projections); out: (fields, n)."""
+    fields, _, n = U.shape
+    A = np.empty((n, n))
+    g = np.empty(n)
+    for f in range(fields):
+        for a in range(n):
+            for b in range(n):
+                A[a, b] = 1.0 if a == b else 0.0
+            out[f, a] = 0.0
+        for j in range(used[f]):
+            for i in range(n):
+                s = 0.0
+                for k in range(n):
+                    s += A[k, i] * U[f, j, k]
+                g[i] = s
+            bj = beta[f, j]
+            for i in range(n):
+                out[f, i] += bj * g[i]
+            for a in range(n):
+                pa = P[f, j, a]
+                for b in range(n):
+                    A[a, b] -= pa * g[b]
+
+
+@numba.njit(cache=True, nogil=True)
+def predict_rows(matrix: np.ndarray, starts: np.ndarray, fields: np.ndarray, X: np.ndarray, diag_only: bool,
+                 gaussian: bool, cutoff: float, default: float, norm_out: float, out: np.ndarray,
+                 top: np.ndarray) -> None:
+    """Model j's prediction at X[j] into out[j], and its largest activation into top[j] (0 where it
+    predicts `default`). Model j's `Predictor` matrix is rows starts[j] .. starts[j] + 2 fields[j] of
+    `matrix`: first each field's coefficients of -q/2 in z = [x^2 (or vec(x x^T)), x, 1], then its
+    local prediction's (zero on the quadratic part)."""
+    n = X.shape[1]
+    quad = n if diag_only else n * n
+    for j in range(len(starts)):
+        F = fields[j]
+        s0 = starts[j]
+        total = 0.0
+        acc = 0.0
+        best = 0.0
+        for k in range(F):
+            h = 0.0
+            if diag_only:
+                for i in range(n):
+                    h += matrix[s0 + k, i] * (X[j, i] * X[j, i])
+            else:
+                for a in range(n):
+                    for b in range(n):
+                        h += matrix[s0 + k, a * n + b] * (X[j, a] * X[j, b])
+            v = 0.0
+            for i in range(n):
+                h += matrix[s0 + k, quad + i] * X[j, i]
+                v += matrix[s0 + F + k, quad + i] * X[j, i]
+            h += matrix[s0 + k, quad + n]
+            v += matrix[s0 + F + k, quad + n]
+            if gaussian:
+                w = math.exp(h)
+            else:
+                w = 1.0 + 0.5 * h
+                w = w * w if w > 0.0 else 0.0
+            if w > cutoff:
+                total += w
+                acc += w * v
+                if w > best:
+                    best = w
+        if total > 0.0:
+            out[j] = acc / total * norm_out
+            top[j] = best
+        else:
+            out[j] = default
+            top[j] = 0.0
