@@ -14,7 +14,7 @@ Vijayakumar, D'Souza & Schaal (2005), in normalised units:
 - `slope`: the field's linear map (x - mean_x) -> prediction, derived from U, P, beta on demand.
 
 Predictions use a `Predictor`: the trusted fields only, folded into one matrix, rebuilt after any
-change. That keeps a prediction at about ten numpy operations.
+change, and evaluated by a compiled loop (lwpr_predict).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import functools
 
 import numpy as np
 
-from .lwpr_predict import fold_slopes
+from .lwpr_predict import fold_slopes, predictor_block
 
 # The named arrays, by the shape of one field's entry (a field has at most n_in projections):
 # (n_in,), (n_in, n_in), (projections, n_in), (projections,), and scalars; then the integer/boolean ones.
@@ -37,64 +37,24 @@ STATE = VECTORS + MATRICES + PROJECTION_VECTORS + PROJECTION_SCALARS + SCALARS +
 FLOATS = VECTORS + MATRICES + PROJECTION_VECTORS + PROJECTION_SCALARS + SCALARS + ("slope",)  # `slope` is derived
 
 
-def predictor_rows(centres: np.ndarray, D: np.ndarray, slope: np.ndarray, offset: np.ndarray,
-                   diag_only: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Each field's two rows of the `Predictor` matrix, computed field by field (a row does not depend on
-    the others): the coefficients of -q/2 in z and those of its local prediction."""
-    fields, n = centres.shape
-    quad = np.diagonal(D, axis1=1, axis2=2) if diag_only else D.reshape(fields, n * n)
-    Dc = np.einsum("kij,kj->ki", D, centres)
-    half = np.zeros((fields, quad.shape[1] + n + 1))
-    half[:, : quad.shape[1]] = -0.5 * quad
-    half[:, quad.shape[1]: -1] = Dc
-    half[:, -1] = -0.5 * (Dc * centres).sum(axis=1)
-    value = np.zeros_like(half)
-    value[:, quad.shape[1]: -1] = slope
-    value[:, -1] = offset
-    return half, value
-
-
 class Predictor:
-    """The trusted fields folded into one matrix: one product gives every field's -q/2 and its value.
-
-    With features z = [x^2 (or vec(x x^T) for full metrics), x, 1], -q/2 = -(x - c)^T D (x - c)/2 and
-    the field's local prediction beta0 + slope.(x - mean_x) are both linear in z, so a prediction
-    is one matrix-vector product plus a handful of vector operations, whatever the field count.
+    """The trusted fields folded into one matrix (made by `lwpr_predict.predictor_block`): with
+    features z = [x^2 (or vec(x x^T) for full metrics), x, 1], each field's -q/2 = -(x - c)^T D (x - c)/2
+    and its local prediction beta0 + slope.(x - mean_x) are both linear in z, so the matrix holds
+    each field's coefficients of the one (its first `fields` rows) and of the other (the rest).
+    `lwpr_predict.predict_rows` evaluates it at one input per model; `evaluate_many` at many inputs.
     """
 
-    def __init__(self, centres: np.ndarray, D: np.ndarray, slope: np.ndarray, offset: np.ndarray,
-                 diag_only: bool) -> None:
-        self._set(np.concatenate(predictor_rows(centres, D, slope, offset, diag_only)), centres.shape[1], diag_only)
-
-    @classmethod
-    def of_rows(cls, half_rows: np.ndarray, value_rows: np.ndarray, n_in: int, diag_only: bool) -> Predictor:
-        """The predictor whose matrix is these rows (`predictor_rows` of its fields)."""
-        predictor = cls.__new__(cls)
-        predictor._set(np.concatenate([half_rows, value_rows]), n_in, diag_only)
-        return predictor
-
-    def _set(self, matrix: np.ndarray, n_in: int, diag_only: bool) -> None:
+    def __init__(self, matrix: np.ndarray, n_in: int, diag_only: bool) -> None:
         self.matrix = matrix
         self.fields = len(matrix) // 2
         self.n_in = n_in
         self.diag_only = diag_only
-        self._z = np.ones(self.matrix.shape[1])
 
     def features(self, X: np.ndarray) -> np.ndarray:
         """z for each row of X, shape (m, features)."""
         quad = X * X if self.diag_only else (X[:, :, None] * X[:, None, :]).reshape(len(X), -1)
         return np.hstack([quad, X, np.ones((len(X), 1))])
-
-    def evaluate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(-q/2, local predictions) of every trusted field at one x."""
-        z, n = self._z, self.n_in
-        if self.diag_only:
-            np.multiply(x, x, out=z[:n])
-        else:
-            z[: n * n] = np.outer(x, x).ravel()
-        z[-n - 1: -1] = x
-        r = self.matrix @ z
-        return r[: self.fields], r[self.fields:]
 
     def evaluate_many(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """... at each row of X: two arrays of shape (m, fields)."""
@@ -272,14 +232,10 @@ class ReceptiveFields:
         self.stale.clear()
 
     def predictor(self, diag_only: bool) -> Predictor:
-        """The trusted fields folded for prediction (cached until a field changes)."""
+        """The trusted fields folded for prediction (cached until a field changes): `fold_predictors`'
+        one path, so a model folded alone and among others has the same matrix."""
         if self._predictor is None:
-            if self.stale:
-                self.refresh_slopes()
-            rows = np.flatnonzero(self.trusted[: self.count])
-            slope = self.slope[rows]
-            offset = self.beta0[rows] - (slope * self.mean_x[rows]).sum(axis=1)
-            self._predictor = Predictor(self.c[rows], self.D[rows], slope, offset, diag_only)
+            fold_predictors([self], diag_only)
         return self._predictor
 
     def error(self, k: int) -> float:
@@ -326,25 +282,28 @@ def fold_predictors(fieldsets: list[ReceptiveFields], diag_only: bool) -> list[P
     todo = [(f, r) for f, r in todo if len(r)]
     if todo:
         _refresh_slopes_of([(f, r) for f, r in todo if f.stale])
-        b = todo[0][0].views(np.concatenate([f.state[r] for f, r in todo]))
-        offset = b.beta0 - (b.slope * b.mean_x).sum(axis=1)
-        half, value = predictor_rows(b.c, b.D, b.slope, offset, diag_only)
+        f0 = todo[0][0]
+        b = f0.views(np.concatenate([f.state[r] for f, r in todo]) if len(todo) > 1 else f0.state[todo[0][1]])
+        n = f0.n_in
+        counts = np.array([len(r) for _, r in todo], dtype=np.int64)
+        matrix = np.empty((2 * len(b.c), (n if diag_only else n * n) + n + 1))
+        predictor_block(b.c, b.D, b.slope, b.mean_x, b.beta0, counts, diag_only, matrix)
         at = 0
         for f, r in todo:
-            f._predictor = Predictor.of_rows(half[at: at + len(r)], value[at: at + len(r)], f.n_in, diag_only)
-            at += len(r)
+            f._predictor = Predictor(matrix[at: at + 2 * len(r)], n, diag_only)
+            at += 2 * len(r)
     return [f._predictor for f in fieldsets]
 
 
 class _Empty(dict):
     """(diag_only, n_in) -> the Predictor of no field, shared by every model with no trusted field (learning
-    from practice's young models: most of them; a prediction of it only writes its unused scratch `_z`)."""
+    from practice's young models: most of them)."""
 
     def __missing__(self, key: tuple[bool, int]) -> Predictor:
         diag_only, n = key
         rows = np.zeros((0, (n if diag_only else n * n) + n + 1))
         rows.setflags(write=False)
-        predictor = self[key] = Predictor.of_rows(rows, rows, n, diag_only)
+        predictor = self[key] = Predictor(rows, n, diag_only)
         return predictor
 
 

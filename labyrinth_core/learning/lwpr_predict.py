@@ -47,6 +47,50 @@ def fold_slopes(U: np.ndarray, P: np.ndarray, beta: np.ndarray, used: np.ndarray
 
 
 @numba.njit(cache=True, nogil=True)
+def predictor_block(c: np.ndarray, D: np.ndarray, slope: np.ndarray, mean_x: np.ndarray, beta0: np.ndarray,
+                    counts: np.ndarray, diag_only: bool, out: np.ndarray) -> None:
+    """The `Predictor` matrices of several models' trusted fields, end to end in `out`: the fields are
+    rows of c, D, slope, mean_x, beta0, counts[m] of them for model m, whose matrix is its fields'
+    rows of -q/2's coefficients in z = [x^2 (or vec(x x^T)), x, 1] (-D/2 on the quadratic part, D c,
+    -c.D c / 2) followed by their local predictions' (slope, beta0 - slope.mean_x)."""
+    n = c.shape[1]
+    quad = n if diag_only else n * n
+    row = 0
+    at = 0
+    for m in range(len(counts)):
+        F = counts[m]
+        for k in range(F):
+            r = row + k
+            h = at + k
+            v = at + F + k
+            for i in range(quad + n + 1):
+                out[h, i] = 0.0
+                out[v, i] = 0.0
+            if diag_only:
+                for i in range(n):
+                    out[h, i] = -0.5 * D[r, i, i]
+            else:
+                for a in range(n):
+                    for b in range(n):
+                        out[h, a * n + b] = -0.5 * D[r, a, b]
+            cdc = 0.0
+            for a in range(n):
+                dc = 0.0
+                for b in range(n):
+                    dc += D[r, a, b] * c[r, b]
+                out[h, quad + a] = dc
+                cdc += dc * c[r, a]
+            out[h, quad + n] = -0.5 * cdc
+            sm = 0.0
+            for i in range(n):
+                out[v, quad + i] = slope[r, i]
+                sm += slope[r, i] * mean_x[r, i]
+            out[v, quad + n] = beta0[r] - sm
+        row += F
+        at += 2 * F
+
+
+@numba.njit(cache=True, nogil=True)
 def predict_rows(matrix: np.ndarray, starts: np.ndarray, fields: np.ndarray, X: np.ndarray, diag_only: bool,
                  gaussian: bool, cutoff: float, default: float, norm_out: float, out: np.ndarray,
                  top: np.ndarray) -> None:
