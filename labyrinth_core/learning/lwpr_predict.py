@@ -129,8 +129,7 @@ def predict_rows(matrix: np.ndarray, starts: np.ndarray, fields: np.ndarray, X: 
             if w > cutoff:
                 total += w
                 acc += w * v
-                if w > best:
-                    best = w
+                best = max(best, w)
         if total > 0.0:
             out[j] = acc / total * norm_out
             top[j] = best
