@@ -289,6 +289,23 @@ def running_mean(values: np.ndarray, window: int) -> np.ndarray:
     return (c[hi] - c[lo]) / (hi - lo)
 
 
+# Spans of games whose mean time the summary gives, as the paper's log axis reads: the first few
+# games, the first hundreds, the first thousand, then on to 20,000.
+BLOCKS = ((1, 10), (11, 100), (101, 300), (301, 1000), (1001, 2000), (2001, 5000), (5001, 10_000), (10_001, 20_000))
+
+
+def block_means(mean_time: Sequence[float], blocks: Sequence[tuple[int, int]] = BLOCKS) -> list[dict]:
+    """The mean over each span of games (counted from 1) that the curve reaches, the last one cut at its end."""
+    values = np.asarray(mean_time, dtype=float)
+    out = []
+    for first, last in blocks:
+        if first > len(values):
+            break
+        last = min(last, len(values))
+        out.append({"games": [first, last], "mean_time": float(values[first - 1:last].mean())})
+    return out
+
+
 def summarise(cfg: CompareConfig, records: Sequence[dict], wall_seconds: float, steps: int) -> dict:
     learners = {}
     for name in cfg.learners:
@@ -302,6 +319,7 @@ def summarise(cfg: CompareConfig, records: Sequence[dict], wall_seconds: float, 
             "mean_time": mean.tolist(),
             "std_time": times.std(axis=0).tolist(),
             "running_mean": running_mean(mean, cfg.running_window).tolist(),
+            "block_means": block_means(mean),
             "capped_games": int(np.count_nonzero(~completed)),
         }
     return {"learners": learners, "wall_seconds": round(wall_seconds, 3),
@@ -341,6 +359,11 @@ def format_summary(summary: dict, teacher_mean: float | None = None) -> str:
                 g = first_reaching(rm, f * teacher_mean)
                 line += f" {'-' if g is None else g:>13}"
         lines.append(line)
+    spans = max((s["block_means"] for s in summary["learners"].values()), key=len)
+    lines.append("mean time over spans of games (s)")
+    lines.append(f"{'learner':<16}" + "".join(f" {f'{b[0]}-{b[1]}':>11}" for b in (m["games"] for m in spans)))
+    for name, s in summary["learners"].items():
+        lines.append(f"{name:<16}" + "".join(f" {m['mean_time']:11.1f}" for m in s["block_means"]))
     if teacher_mean is not None:
         lines.append(f"teacher's mean: {teacher_mean:.1f} s")
     lines.append(f"{summary['wall_seconds']:.1f} s wall, {summary['steps_per_s']:,.0f} learner steps/s")

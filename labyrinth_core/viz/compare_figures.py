@@ -19,7 +19,8 @@ def draw_compare_figure(cfg: CompareConfig, summary: dict, out: Path) -> Path:
     for name, s in summary["learners"].items():
         games = np.arange(1, s["games"] + 1)
         rm, std = np.array(s["running_mean"]), np.array(s["std_time"])
-        (line,) = ax.plot(games, rm, label=f"{name.upper()} ({s['trials']} trials)", linewidth=1.2)
+        label = f"DIRECT: observed {cfg.observed_games} games" if name == "direct-observed" else name.upper()
+        (line,) = ax.plot(games, rm, label=f"{label} ({s['trials']} trials)", linewidth=1.2)
         # Error bars spread evenly on the log axis, not crowded at the right.
         marks = np.unique(np.geomspace(1, s["games"], max(2, int(np.log10(s["games"]) * ERROR_BARS_PER_DECADE) + 1))
                           .astype(int)) - 1

@@ -29,7 +29,8 @@ def test_a_short_run_writes_the_curves_the_summary_and_the_figure(tiny_run: tupl
     out, summary = tiny_run
     assert set(summary) == {"learners", "wall_seconds", "steps_per_s"}
     d = summary["learners"]["direct"]
-    assert set(d) == {"games", "trials", "mean_time", "std_time", "running_mean", "capped_games"}
+    assert set(d) == {"games", "trials", "mean_time", "std_time", "running_mean", "block_means", "capped_games"}
+    assert d["block_means"] == [{"games": [1, 3], "mean_time": pytest.approx(np.mean(d["mean_time"]))}]
     assert (d["games"], d["trials"], len(d["mean_time"]), len(d["std_time"])) == (3, 2, 3, 3)
     assert summary["learners"]["direct-observed"]["games"] == 2
     assert all(t >= 8.0 - 1e-9 for t in d["mean_time"])  # 8 s is far too short to finish: every game capped
@@ -75,6 +76,18 @@ def test_the_primitive_learners_curves_are_the_practice_experiments_own(tmp_path
     # the two rewards are different learners: their curves are not the same numbers
     assert _practice_config(cfg, "primitives").practice.reward.kind == "paper"
     assert _practice_config(cfg, "primitives2").practice.reward.kind == "direct"
+
+
+def test_the_mean_over_spans_of_games_stops_where_the_curve_does() -> None:
+    from labyrinth_core.experiments.compare import block_means, format_summary
+
+    curve = np.arange(1.0, 151.0)  # game g took g seconds
+    assert block_means(curve) == [{"games": [1, 10], "mean_time": 5.5}, {"games": [11, 100], "mean_time": 55.5},
+                                  {"games": [101, 150], "mean_time": 125.5}]
+    one = {"games": 150, "trials": 1, "running_mean": curve.tolist(), "capped_games": 0,
+           "block_means": block_means(curve)}
+    text = format_summary({"learners": {"direct": one}, "wall_seconds": 1.0, "steps_per_s": 1.0}, 100.0)
+    assert "1-10" in text and "101-150" in text and "125.5" in text
 
 
 def test_the_running_average_and_the_first_game_at_a_level() -> None:
