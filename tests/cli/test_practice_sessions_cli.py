@@ -262,11 +262,18 @@ def test_a_second_ctrl_c_stops_mid_game_and_resume_replays_from_the_checkpoint(
     first = _stderr_line(child)  # the first Ctrl-C was handled: the second one comes inside the same game
     assert first.startswith("pausing after the game in progress"), first
     child.send_signal(signal.SIGINT)
+    _paused_after_one_game_then_resumed(child, db, capsys, "interrupted (Ctrl-C)")
+
+
+def _paused_after_one_game_then_resumed(child: subprocess.Popen, db: Path, capsys: pytest.CaptureFixture,
+                                        reason: str) -> None:
+    """The stopped session is paused after its first game with `reason`, said without a traceback, and
+    `resume` plays it to the end."""
     out, err = child.communicate(timeout=TIMEOUT)
     assert child.returncode == 0, err
     row = _row(db, 1)
-    assert row.state == "paused" and row.reason == "interrupted (Ctrl-C)" and row.games_done == 1
-    assert "Traceback" not in err and "paused after 1 of 2 games (interrupted (Ctrl-C))" in out
+    assert row.state == "paused" and row.reason == reason and row.games_done == 1
+    assert "Traceback" not in err and f"paused after 1 of 2 games ({reason})" in out
 
     assert main(_practice(db, "resume", "1", "--no-progress")) == 0
     assert capsys.readouterr().out.endswith("session 1 done: 2 of 2 games\n")
@@ -279,14 +286,7 @@ def test_sigterm_pauses_a_foreground_session_and_says_so(tmp_path: Path, capsys:
                    "--seed", "3")
     _until_games(db, 1, 1, child)
     child.send_signal(signal.SIGTERM)
-    out, err = child.communicate(timeout=TIMEOUT)
-    assert child.returncode == 0, err
-    row = _row(db, 1)
-    assert row.state == "paused" and row.reason == "terminated (SIGTERM)" and row.games_done == 1
-    assert "Traceback" not in err and "paused after 1 of 2 games (terminated (SIGTERM))" in out
-
-    assert main(_practice(db, "resume", "1", "--no-progress")) == 0
-    assert capsys.readouterr().out.endswith("session 1 done: 2 of 2 games\n")
+    _paused_after_one_game_then_resumed(child, db, capsys, "terminated (SIGTERM)")
 
 
 def test_a_killed_foreground_session_is_failed_by_list_and_resumed(tmp_path: Path,
