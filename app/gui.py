@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from typing import Any
 
@@ -15,6 +16,41 @@ def from_user(fn: Callable[[Any], None]) -> Callable[[Any], None]:
             fn(event)
 
     return cb
+
+
+class TwoWayInput:
+    """A GUI input that both shows the app's state (`show`, from the tab's loop) and takes the
+    user's changes (`on_user`, with the value the user set).
+
+    viser stores a client's new value on the handle, then runs the callback later on a thread
+    pool; a `show` in between would overwrite the user's value before the callback read it, and
+    the change would be lost (on a busy machine, often). So `show` leaves the input alone while
+    it holds a value the app did not put there: the user's change, waiting for its callback.
+    """
+
+    def __init__(self, handle: Any, on_user: Callable[[Any], None]) -> None:
+        self.handle = handle
+        self._on_user = on_user
+        self._lock = threading.Lock()
+        self._shown = handle.value  # the last value the app put in the input (or the user's, once taken)
+        handle.on_update(from_user(self._changed))
+
+    @property
+    def value(self) -> Any:
+        return self.handle.value
+
+    def show(self, value: Any) -> None:
+        with self._lock:
+            if self.handle.value != self._shown:
+                return  # the user's change is on its way to `on_user`: do not overwrite it
+            self.handle.value = value
+            self._shown = self.handle.value  # as viser stored it (cast to the input's type)
+
+    def _changed(self, event: Any) -> None:
+        with self._lock:
+            value = self.handle.value
+            self._shown = value
+        self._on_user(value)
 
 
 def speed_label(speed: float) -> str:

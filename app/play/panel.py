@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any
 
-from app.gui import from_user
+from app.gui import TwoWayInput, from_user
 from app.play.session import Phase, Snapshot
 from app.text import escape_markdown
 
@@ -44,11 +44,12 @@ class PlayPanel:
         self.reset_button.on_click(lambda e: play.reset())
         with gui.add_folder("Tilt"):
             m = round(math.degrees(max_tilt), 1)
-            self.tilt_x = gui.add_slider("Tilt x (°)", -m, m, 0.1, 0.0, hint="+ rolls the marble to the right")
-            self.tilt_y = gui.add_slider("Tilt y (°)", -m, m, 0.1, 0.0, hint="+ rolls the marble away from you")
-            for s in (self.tilt_x, self.tilt_y):
-                s.on_update(from_user(lambda e: play.set_tilt(math.radians(self.tilt_x.value),
-                                                              math.radians(self.tilt_y.value))))
+            self.tilt_x = TwoWayInput(
+                gui.add_slider("Tilt x (°)", -m, m, 0.1, 0.0, hint="+ rolls the marble to the right"),
+                lambda x: play.set_tilt(math.radians(x), math.radians(self.tilt_y.value)))
+            self.tilt_y = TwoWayInput(
+                gui.add_slider("Tilt y (°)", -m, m, 0.1, 0.0, hint="+ rolls the marble away from you"),
+                lambda y: play.set_tilt(math.radians(self.tilt_x.value), math.radians(y)))
             self.level_button = gui.add_button("Level the board", icon="arrows-horizontal")
             self.level_button.on_click(lambda e: play.level())
         self.save_folder = gui.add_folder("Save this game", visible=False)
@@ -73,8 +74,8 @@ class PlayPanel:
         self.start_button.label = "Resume" if snap.phase is Phase.PAUSED else "Start"
         self.start_button.disabled = snap.phase not in (Phase.READY, Phase.PAUSED)
         self.pause_button.disabled = snap.phase is not Phase.RUNNING
-        self.tilt_x.value = round(math.degrees(snap.command[0]), 1)
-        self.tilt_y.value = round(math.degrees(snap.command[1]), 1)
+        self.tilt_x.show(round(math.degrees(snap.command[0]), 1))
+        self.tilt_y.show(round(math.degrees(snap.command[1]), 1))
 
     def show_finished(self, text: str | None) -> None:
         """The save form with the result, or hide it (None)."""

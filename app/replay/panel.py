@@ -8,7 +8,7 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 from app.demo_labels import outcome, played_at, player_name
-from app.gui import from_user, parse_speed, speed_label
+from app.gui import TwoWayInput, from_user, parse_speed, speed_label
 from app.replay.playback import SPEEDS
 from app.text import escape_markdown
 from labyrinth_core.demos.store import BadFile, DemoEntry
@@ -79,8 +79,7 @@ class DemosPanel:
             self.replay_play.on_click(lambda e: replay.toggle())
             self.replay_speed = gui.add_dropdown("Speed", tuple(speed_label(s) for s in SPEEDS), initial_value="1×")
             self.replay_speed.on_update(from_user(lambda e: replay.set_speed(parse_speed(self.replay_speed.value))))
-            self.replay_time = gui.add_slider("Time (s)", 0.0, 1.0, 0.01, 0.0)
-            self.replay_time.on_update(from_user(lambda e: replay.seek(self.replay_time.value)))
+            self.replay_time = TwoWayInput(gui.add_slider("Time (s)", 0.0, 1.0, 0.01, 0.0), replay.seek)
             self.replay_stop = gui.add_button("Stop replay", icon="player-stop")
             self.replay_stop.on_click(lambda e: replay.stop())
         self.demo_message = gui.add_markdown("", visible=False)
@@ -140,12 +139,12 @@ class DemosPanel:
         if title is None:
             self.replay_folder.visible = False
             return
-        self.replay_time.max = max(duration, 0.01)
-        self.replay_time.value = 0.0
+        self.replay_time.handle.max = max(duration, 0.01)
+        self.replay_time.show(0.0)
         self.replay_status.content = escape_markdown(title)
         self.replay_folder.visible = True
 
     def show_replay_head(self, t: float, playing: bool, text: str) -> None:
-        self.replay_time.value = round(min(t, self.replay_time.max), 2)
+        self.replay_time.show(round(min(t, self.replay_time.handle.max), 2))
         self.replay_play.label = "Pause replay" if playing else "Play replay"
         self.replay_status.content = text
