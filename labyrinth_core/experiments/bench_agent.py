@@ -92,9 +92,9 @@ def practice_cost_ratio(maze: Maze, agent: PrimitiveAgent, games: int, seed: int
     kind), the games of each kind taken in turn so a change in the machine's load hits both.
 
     The learner first practises `warm_games` untimed games: a fresh learner has no Q to ask, and an
-    LWPR learner's cost grows with its receptive fields (measured on brio-medium: about 1.5 x an
-    observation game from fresh, 3-4 x after 100 games), so a ratio from fresh understates what
-    the games of a 300-game practice run cost."""
+    LWPR learner's cost grows with its receptive fields, so a ratio from fresh understates what
+    the games of a 300-game practice run cost. `labyrinth bench agent --warm-games 0` against the
+    default (100) shows by how much."""
     from ..learning.practice.learner import PracticeLearner
     from ..learning.practice.loop import play_game
     from ..sim.game import Game
