@@ -151,6 +151,10 @@ def _add_compare(esub: argparse._SubParsersAction) -> None:
     p.add_argument("--max-seconds", type=float, default=3600.0,
                    help="game clock cap, far above any game (default: %(default)s; summary.json counts capped games)")
     p.add_argument("--checkpoint-minutes", type=float, default=5.0, help="between checkpoints (default: %(default)s)")
+    p.add_argument("--hole", choices=("end", "continue"), default="end",
+                   help="the direct learners' Q update at a fall into a hole: 'end' scores it -1000 and stops the "
+                   "look-ahead there; 'continue' adds the discounted value of where the ball is put back "
+                   "(default: %(default)s; the paper does not say)")
     p.add_argument("--player", help="direct-observed: use only these demonstrations (a player id, kind or prefix)")
     add_demos_dir(p, "demonstration database folder (default: the shipped demos/)")
     p.add_argument("--fresh", action="store_true", help="discard finished groups and checkpoints in --out and start again")
@@ -163,6 +167,7 @@ def run_compare_command(args: argparse.Namespace) -> int:
     from pydantic import ValidationError
 
     from ..experiments.compare import CompareConfig, format_summary, run_compare, teacher_mean_time
+    from ..learning.direct.config import DirectQConfig
     from ..viz.compare_figures import draw_compare_figure
 
     require_at_least_one(args, "trials", "jobs", "lockstep")
@@ -176,6 +181,7 @@ def run_compare_command(args: argparse.Namespace) -> int:
     try:
         cfg = CompareConfig(maze=args.maze, learners=args.learners, trials=args.trials, games=games, seed=args.seed,
                             lockstep=args.lockstep, max_game_seconds=args.max_seconds, player=args.player,
+                            direct=DirectQConfig(hole_ends_lookahead=args.hole == "end"),
                             demos_dir=None if args.demos_dir is None else str(args.demos_dir))
     except ValidationError as err:
         raise LabyrinthError(err.errors()[0]["msg"].removeprefix("Value error, ")) from None

@@ -13,6 +13,7 @@ from pydantic import ValidationError
 
 from labyrinth_core.experiments.compare import CompareConfig, first_reaching, run_compare, running_mean
 from labyrinth_core.experiments.trials import ExperimentError
+from labyrinth_core.learning.direct.config import DirectQConfig
 from labyrinth_core.viz.compare_figures import draw_compare_figure
 
 TINY = CompareConfig(learners=["direct", "direct-observed"], trials=2, games={"direct": 3, "direct-observed": 2},
@@ -51,6 +52,9 @@ def test_the_run_resumes_from_its_records_and_refuses_other_settings(tiny_run: t
     assert again["learners"] == summary["learners"] and again["steps_per_s"] == 0.0  # nothing ran again
     with pytest.raises(ExperimentError, match="other settings"):
         run_compare(TINY.model_copy(update={"seed": 1}), out, jobs=1, progress=False)
+    with pytest.raises(ExperimentError, match="other settings"):  # the direct learner's own settings count too
+        run_compare(TINY.model_copy(update={"direct": DirectQConfig(hole_ends_lookahead=False)}), out, jobs=1,
+                    progress=False)
 
 
 def test_unknown_learners_are_refused(tmp_path: Path) -> None:

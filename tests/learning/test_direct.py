@@ -15,6 +15,7 @@ from labyrinth_core.learning.direct.cells import CellKeys, StateCells
 from labyrinth_core.learning.direct.config import DirectQConfig
 from labyrinth_core.learning.direct.observed import Transitions, game_transitions, pretrain
 from labyrinth_core.learning.direct.table import QTable, nearest_actions, softmax_choice, td_targets
+from labyrinth_core.sim.game import Event
 from labyrinth_core.sim.maze import Maze
 from labyrinth_core.sim.progress import PathProgress
 
@@ -127,6 +128,30 @@ def test_pre_training_one_transition_converges_as_the_closed_form() -> None:
     pretrain(table, 0, [hole], 20)
     assert table.q[table.index.get(5), 4] == pytest.approx(-1000.0 + 500.0 * 0.8**20, rel=1e-12)
     assert table.cells == 1  # the state after it was never updated: no cell
+
+
+def test_a_fall_that_does_not_end_the_look_ahead_looks_ahead_from_where_the_ball_is_put_back(
+        demo_transitions: tuple[Transitions, GameFile], maze: Maze) -> None:
+    _, clean = demo_transitions
+    # The teacher never falls: say it fell at step 300, as the recorder would have.
+    events = clean.events.copy()
+    events[300] |= Event.HOLE
+    game = clean.model_copy(update={"arrays": {**clean.arrays, "events": events}})
+    cfg = CFG.model_copy(update={"hole_ends_lookahead": False})
+    cells, progress = StateCells(maze, CFG, 0.14), PathProgress(maze)
+    ends = game_transitions(game, maze, cells, CFG, progress)
+    goes_on = game_transitions(game, maze, cells, cfg, progress)
+    assert (ends.rewards == -1000.0).nonzero()[0].tolist() == [300]
+    assert ends.terminal[300] and not goes_on.terminal[300] and goes_on.terminal[-1]
+    assert np.array_equal(goes_on.next_keys, ends.next_keys)  # the next cell is where the ball was put back
+    put_back = game_transitions(clean, maze, cells, CFG, progress).keys[301]
+    assert goes_on.next_keys[300] == goes_on.keys[301] != put_back  # ... ahead on the path, not where it rolled on to
+    # One fall into a known cell: the target is -1000 + 0.999 * max Q(put back) = -1000 + 0.999 * -500.
+    fall = Transitions(np.array([5]), np.array([4]), np.array([-1000.0]), np.array([6]), np.array([False]))
+    table = QTable(cfg, 1, 100)
+    table.create([6])
+    pretrain(table, 0, [fall], 1)
+    assert table.q[table.index.get(5), 4] == pytest.approx(-500.0 + 0.2 * (-1000.0 - 499.5 + 500.0), abs=1e-9)
 
 
 def test_the_lockstep_keys_read_in_place_equal_the_cells_keys_plus_offsets(maze: Maze) -> None:

@@ -96,3 +96,24 @@ def test_a_run_paused_between_games_plays_on_to_the_numbers_of_one_not_paused() 
         play_curves(game2, cells2, table2, CFG, runs2, pause=lambda: True)
     assert [r.played for r in runs2] == [r.played for r in runs]
     assert all(_learner_cells(table2, b) == _learner_cells(table, b) for b in range(30))  # rows differ in order
+
+
+def test_a_fall_changes_the_update_only_where_the_look_ahead_goes_on(maze: Maze) -> None:
+    """With γ = 0 there is no look-ahead, so ending it at a fall or not must give the same table;
+    with the paper's γ a fall's update differs, and so does everything learnt after it."""
+
+    def learn(**change: object) -> tuple[QTable, LearnerRun]:
+        cfg = CFG.model_copy(update=change)
+        game, cells, table, (run,) = _setup(maze, [(3, 1)], 1, GameRules(max_game_seconds=60.0))
+        play_curves(game, cells, table, cfg, [run])
+        return table, run
+
+    def cells(table: QTable) -> dict[int, tuple[float, ...]]:
+        return _learner_cells(table, 0)
+
+    (a, _), (b, _) = learn(gamma=0.0), learn(gamma=0.0, hole_ends_lookahead=False)
+    assert cells(a) == cells(b)
+    (ends, run), (goes_on, _) = learn(), learn(hole_ends_lookahead=False)
+    assert sum(g.time for g in run.played) > sum(g.steps for g in run.played) / 60 + 5  # a fall's +10 s: it fell
+    assert cells(ends) != cells(goes_on)
+

@@ -19,6 +19,9 @@ class DirectQConfig(BaseModel):
     q_init: float = -500.0
     reward_per_cm: float = Field(10.0, description="per cm travelled along the path towards the goal")
     step_reward: float = Field(-1.0, description="every control step")
-    hole_reward: float = Field(-1000.0, description="a fall into a hole (ends the update's look-ahead)")
+    hole_reward: float = Field(-1000.0, description="a fall into a hole")
+    hole_ends_lookahead: bool = Field(
+        True, description="a fall is a terminal step of the Q update (True), or its look-ahead goes on from "
+        "where the ball is put back (False); the paper does not say which")
     goal_reward: float = Field(0.0, description="reaching the goal (ends the game)")
     observed_passes: int = Field(20, ge=0, description="passes over the observed games' transitions")

@@ -73,10 +73,12 @@ def _learn(q, slots, keys, count, rows, gkeys, actions, playing, events, arc_end
            motion, tilt, geom, offsets, params) -> int:
     """The Q update of every learner that played the step, creating the cells updated for the first
     time (in board order); each learner then stands in its new cell. Reward: cm along the path
-    × 10 - 1 per step; a hole and the goal end the look-ahead. `params`: cm reward per metre,
-    step, hole and goal rewards, γ, α. The learners updated."""
+    × 10 - 1 per step; the goal ends the look-ahead, and so does a hole if `params[8]` is set (else
+    it goes on from where the ball was put back). `params`: cm reward per metre, step, hole and goal
+    rewards, γ, α, (Qinit, τ), hole ends. The learners updated."""
     per_m, step_reward, hole_reward, goal_reward, gamma, alpha = (
         params[0], params[1], params[2], params[3], params[4], params[5])
+    ends = GOAL | HOLE if params[8] != 0.0 else GOAL
     learned = 0
     for b in range(len(rows)):
         nk = cell_key(motion[0, b], motion[1, b], motion[2, b], motion[3, b], tilt[0, b], tilt[1, b], geom) + offsets[b]
@@ -84,7 +86,7 @@ def _learn(q, slots, keys, count, rows, gkeys, actions, playing, events, arc_end
         if playing[b]:
             ev = events[b]
             reward = (arc_end[b] - arc_before[b]) * per_m + step_reward
-            terminal = (ev & (HOLE | GOAL)) != 0
+            terminal = (ev & ends) != 0
             if ev & HOLE:
                 reward = hole_reward
             elif ev & GOAL:
@@ -120,7 +122,8 @@ def play_curves(
     stats = stats or LockstepStats()
     deltas = action_deltas(cfg.tilt_step)
     params = np.array([cfg.reward_per_cm * 100.0,  # the path's arc length is in metres
-                       cfg.step_reward, cfg.hole_reward, cfg.goal_reward, cfg.gamma, cfg.alpha, cfg.q_init, cfg.tau])
+                       cfg.step_reward, cfg.hole_reward, cfg.goal_reward, cfg.gamma, cfg.alpha, cfg.q_init, cfg.tau,
+                       float(cfg.hole_ends_lookahead)])
     uniforms = np.zeros((n, UNIFORMS_PER_DRAW))
     uniforms_flat = uniforms.reshape(-1)  # a view: board b's uniform i is at b * UNIFORMS_PER_DRAW + i
     first_uniform = np.arange(n, dtype=np.intp) * UNIFORMS_PER_DRAW

@@ -32,7 +32,7 @@ class Transitions:
     actions: np.ndarray  # (N,)
     rewards: np.ndarray  # (N,)
     next_keys: np.ndarray  # (N,)
-    terminal: np.ndarray  # (N,) bool: a hole or the goal
+    terminal: np.ndarray  # (N,) bool: the goal, and a hole if the config ends the look-ahead there
 
 
 def game_transitions(
@@ -74,7 +74,7 @@ def game_transitions(
     after[:-1] = keys[1:]
     after[-1] = cells.keys(post[:, -1:])[0]
     actions = nearest_actions(game.tilt - pre[4:6].T, cfg.tilt_step)
-    return Transitions(keys, actions, rewards, after, hole | goal)
+    return Transitions(keys, actions, rewards, after, (hole & cfg.hole_ends_lookahead) | goal)
 
 
 @numba.njit(cache=True, nogil=True)
