@@ -46,6 +46,14 @@ class TwoWayInput:
             self.handle.value = value
             self._shown = self.handle.value  # as viser stored it (cast to the input's type)
 
+    def set_options(self, options: tuple[str, ...]) -> None:
+        """A dropdown's new options (viser moves its value to the first when it is not among them)."""
+        with self._lock:
+            pending = self.handle.value != self._shown
+            self.handle.options = options
+            if not pending:
+                self._shown = self.handle.value
+
     def _changed(self, event: Any) -> None:
         with self._lock:
             value = self.handle.value

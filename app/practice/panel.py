@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any, get_args
 
 import numpy as np
 
-from app.gui import from_user
+from app.gui import TwoWayInput, from_user
 from app.practice.curve import CURVE_SCALES, curve_axes, curve_series, overlay_series
 from app.text import escape_markdown
 from app.watch.panel import checkbox_label
@@ -192,9 +192,9 @@ class PracticePanel:
 
         self.opened = gui.add_folder("Session", expand_by_default=True)
         with self.opened:
-            self.session = gui.add_dropdown("Open", (NO_SESSION,), initial_value=NO_SESSION,
-                                            hint="every session of the server, newest first")
-            self.session.on_update(from_user(lambda e: self._pick_session()))
+            self.session = TwoWayInput(gui.add_dropdown("Open", (NO_SESSION,), initial_value=NO_SESSION,
+                                                        hint="every session of the server, newest first"),
+                                       self._pick_session)
             self.status = gui.add_markdown("")
             self.curve = LivePlot(gui, self.opened, curve_series(), scales=CURVE_SCALES, axes=curve_axes(),
                                   title="learning curve", aspect=1.4)
@@ -242,8 +242,8 @@ class PracticePanel:
             fields |= {"demos": int(self.picker.k.value), "demo_ids": None}
         return fields
 
-    def _pick_session(self) -> None:
-        sid = self._session_ids.get(self.session.value)
+    def _pick_session(self, label: str) -> None:
+        sid = self._session_ids.get(label)
         if sid is not None:
             self.feature.select(sid)
 
@@ -266,10 +266,10 @@ class PracticePanel:
         labels = {session_label(r): r.id for r in newest}
         if labels != self._session_ids:
             self._session_ids = labels
-            self.session.options = tuple(labels) or (NO_SESSION,)
+            self.session.set_options(tuple(labels) or (NO_SESSION,))
         chosen = next((label for label, sid in labels.items() if sid == selected), None)
-        if chosen is not None and self.session.value != chosen:
-            self.session.value = chosen
+        if chosen is not None:
+            self.session.show(chosen)
         self.listing.content = session_list(newest, unreadable=unreadable)
         if set(self._compare_boxes) != set(labels.values()):
             self._rebuild_compare(newest)

@@ -56,3 +56,33 @@ def test_values_set_from_python_do_not_echo_back_as_the_users():
     for cb in slider.callbacks:
         cb(SimpleNamespace(client=None, target=slider))  # viser fires callbacks for Python's own sets too
     assert taken == []
+
+
+class FakeDropdown(FakeSlider):
+    def __init__(self, value: str, options: tuple[str, ...]) -> None:
+        super().__init__(value)  # type: ignore[arg-type]
+        self._options = options
+
+    @property
+    def options(self) -> tuple[str, ...]:
+        return self._options
+
+    @options.setter
+    def options(self, options: tuple[str, ...]) -> None:
+        self._options = options
+        if self.value not in options:  # as viser's dropdown does
+            self.value = options[0]
+
+
+def test_new_options_keep_a_users_pick_that_is_on_its_way():
+    menu, taken = FakeDropdown("#1", ("#1",)), []
+    box = TwoWayInput(menu, taken.append)
+    box.set_options(("#2", "#1"))  # a new session appears; the app's pick stays
+    menu.user_sets("#2")
+    box.set_options(("#3", "#2", "#1"))
+    box.show("#1")  # the app still shows its old pick
+    menu.run_callbacks()
+    assert taken == ["#2"]
+    box.set_options(("#4",))  # the pick is gone: the menu moves to the first, and the app shows its own again
+    box.show("#4")
+    assert menu.value == "#4"

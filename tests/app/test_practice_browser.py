@@ -221,7 +221,7 @@ def test_compare_the_agent_against_the_baseline(ctx, pages, make_app, demos, scr
     legend = plots.nth(1).inner_text()
     assert session_label(a) in legend and session_label(b) in legend, legend
     # the agent's session on the board and its curve, with the comparison below (README picture)
-    choose(page, "Open", next(o for o in tab.practice.panel.session.options if o.startswith(f"#{agent} ")))
+    choose(page, "Open", next(o for o in tab.practice.panel.session.handle.options if o.startswith(f"#{agent} ")))
     wait_for(lambda: tab.practice.selected == agent and tab.practice_board.active, 10, "the agent's last game")
     assert tab.board_holder() is tab.practice_board
     page.get_by_text("New session", exact=True).click()  # folded: the curve in view

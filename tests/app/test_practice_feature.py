@@ -198,7 +198,7 @@ def test_start_opens_the_session_and_its_curve_grows_as_games_finish(server, hub
     assert row.config.maze == MAZE and row.config.seed == 7 and len(row.demo_ids) == 2 and row.config.games == 4
     assert panel.session.value == session_label(row)
     other.update(1.0)
-    assert session_label(row) in other.panel.session.options  # every tab lists it
+    assert session_label(row) in other.panel.session.handle.options  # every tab lists it
 
     store = SessionStore(hub.db_path)  # the runner's side: a worker claims it and records games
     assert store.claim(sid, "worker:1")
