@@ -18,6 +18,7 @@ from .experiment_options import (
     experiment_errors,
     game_cap,
     learner_config,
+    overridden,
     report,
     results_folder,
 )
@@ -151,10 +152,11 @@ def _add_compare(esub: argparse._SubParsersAction) -> None:
     p.add_argument("--max-seconds", type=float, default=3600.0,
                    help="game clock cap, far above any game (default: %(default)s; summary.json counts capped games)")
     p.add_argument("--checkpoint-minutes", type=float, default=5.0, help="between checkpoints (default: %(default)s)")
-    p.add_argument("--hole", choices=("end", "continue"), default="end",
-                   help="the direct learners' Q update at a fall into a hole: 'end' scores it -1000 and stops the "
-                   "look-ahead there; 'continue' adds the discounted value of where the ball is put back "
-                   "(default: %(default)s; the paper does not say)")
+    p.add_argument("--direct", metavar="JSON", default=None,
+                   help="override the direct learners' settings (labyrinth_core/learning/direct/config.py), e.g. "
+                   "'{\"hole_ends_lookahead\": false}' (a fall's Q update looks ahead from where the ball is put "
+                   "back, rather than ending there; the paper does not say which) or '{\"max_speed\": 0.5}' (the "
+                   "velocity range of the cells, m/s)")
     p.add_argument("--player", help="direct-observed: use only these demonstrations (a player id, kind or prefix)")
     add_demos_dir(p, "demonstration database folder (default: the shipped demos/)")
     p.add_argument("--fresh", action="store_true", help="discard finished groups and checkpoints in --out and start again")
@@ -181,7 +183,7 @@ def run_compare_command(args: argparse.Namespace) -> int:
     try:
         cfg = CompareConfig(maze=args.maze, learners=args.learners, trials=args.trials, games=games, seed=args.seed,
                             lockstep=args.lockstep, max_game_seconds=args.max_seconds, player=args.player,
-                            direct=DirectQConfig(hole_ends_lookahead=args.hole == "end"),
+                            direct=overridden(args.direct, DirectQConfig(), "--direct", '{"max_speed": 0.5}'),
                             demos_dir=None if args.demos_dir is None else str(args.demos_dir))
     except ValidationError as err:
         raise LabyrinthError(err.errors()[0]["msg"].removeprefix("Value error, ")) from None

@@ -13,14 +13,18 @@ import sys
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from ..demos.store import BadFile
 from ..errors import LabyrinthError
 from .options import add_demos_dir, add_executor, add_json, file_on_the_path, print_json, print_skipped
 
 if TYPE_CHECKING:
+    from pydantic import BaseModel
+
     from ..learning.config import LearnerConfig
+
+M = TypeVar("M", bound="BaseModel")
 
 
 # -- checking types ------------------------------------------------------------------------
@@ -83,22 +87,21 @@ def distance_weights(flag: str) -> Callable[[str], list[float]]:
     return check
 
 
-def learner_config(text: str | None, base: LearnerConfig | None = None) -> LearnerConfig:
-    """`base` (default: the default learner settings) with the overrides of a JSON object (nested like LearnerConfig)."""
+def overridden(text: str | None, base: M, flag: str, example: str) -> M:
+    """`base` (a pydantic model) with the overrides of `flag`'s JSON object, nested like the model;
+    a clear error naming `flag` for bad JSON or a value the model refuses."""
     from pydantic import ValidationError
 
-    from ..learning.config import LearnerConfig
     from ..strict_json import parse_json
 
-    base = base or LearnerConfig()
     if not text:
         return base
     try:
         update = parse_json(text)
     except ValueError as exc:  # any failure, deep nesting and overlong numbers included
-        raise LabyrinthError(f"--learner is not valid JSON: {exc}") from None
+        raise LabyrinthError(f"{flag} is not valid JSON: {exc}") from None
     if not isinstance(update, dict):
-        raise LabyrinthError("--learner must be a JSON object, e.g. '{\"metric\": {\"position\": 50}}'")
+        raise LabyrinthError(f"{flag} must be a JSON object, e.g. '{example}'")
     merged = base.model_dump()
 
     def merge(into: dict, new: dict) -> None:
@@ -110,11 +113,18 @@ def learner_config(text: str | None, base: LearnerConfig | None = None) -> Learn
 
     merge(merged, update)
     try:
-        return LearnerConfig.model_validate(merged)
+        return type(base).model_validate(merged)
     except ValidationError as err:
         e = err.errors()[0]
         loc = ".".join(str(x) for x in e["loc"])
-        raise LabyrinthError(f"--learner: {loc}: {e['msg']}") from None
+        raise LabyrinthError(f"{flag}: {loc}: {e['msg']}") from None
+
+
+def learner_config(text: str | None, base: LearnerConfig | None = None) -> LearnerConfig:
+    """`base` (default: the default learner settings) with the overrides of a JSON object (nested like LearnerConfig)."""
+    from ..learning.config import LearnerConfig
+
+    return overridden(text, base or LearnerConfig(), "--learner", '{"metric": {"position": 50}}')
 
 
 # -- the shared options, in the order each experiment's --help lists them ---------------------

@@ -101,3 +101,16 @@ def test_observe_keeps_failure_avoidance_only_when_asked(tmp_path: Path, capsys:
         main(["experiment", "observe", "--help"])
     text = " ".join(capsys.readouterr().out.split())  # whatever the terminal's width
     assert "--failure-avoidance" in text and "(default: 3,600 s" in text and "180 s" not in text
+
+
+def test_compare_takes_the_direct_learners_settings_as_json(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    out = tmp_path / "c"
+    for bad, text in (('{"max_speed": -1}', "--direct: max_speed:"), ("[1]", "--direct must be a JSON object"),
+                      ('{"holes": 1}', "--direct: holes: Extra inputs"), ("{", "--direct is not valid JSON")):
+        assert main(["experiment", "compare", "--learners", "direct", "--out", str(out), "--direct", bad]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("labyrinth: error:") and err.count("\n") == 1 and text in err, err
+    assert main(["experiment", "compare", "--learners", "direct", "--trials", "1", "--games", "1", "--max-seconds", "2",
+                 "--no-progress", "--jobs", "1", "--out", str(out), "--direct", '{"hole_ends_lookahead": false}']) == 0
+    config = json.loads((out / "config.json").read_text())
+    assert config["config"]["direct"]["hole_ends_lookahead"] is False
