@@ -255,15 +255,17 @@ def _stats(trials: Sequence[dict], key: str = "games") -> dict:
 def summarise(cfg: PracticeConfig, records: dict[tuple[int, int, str], dict], entries: Sequence,
               skipped: Sequence) -> dict:
     by: dict[str, dict] = {}
-    wall: dict[str, list[float]] = {"test_s": [], "test_play_s": [], "practice_s": [], "practice_play_s": []}
+    # wall seconds and game seconds: of the observation agents' test games, and of each learner's practice games
+    wall: dict[str, list[float]] = {"observe": [0.0, 0.0], **{part: [0.0, 0.0] for part in cfg.q}}
     for k in cfg.demos:
         row: dict[str, dict] = {}
         for part in cfg.parts():
             trials = [records[(k, t, part)] for t in range(cfg.trials)]
             s = _stats(trials)
-            for r in trials:
-                wall["test_s"].append(r["test_wall_s"])
-                wall["test_play_s"].append(sum(g["play_time"] for g in r["games"]))
+            if part == "observe":
+                for r in trials:
+                    wall["observe"][0] += r["test_wall_s"]
+                    wall["observe"][1] += sum(g["play_time"] for g in r["games"])
             if part != "observe":
                 curve = np.array([[g["time"] for g in r["practice"]] for r in trials])
                 s["curve"] = [round(float(v), 3) for v in curve.mean(axis=0)]
@@ -271,13 +273,15 @@ def summarise(cfg: PracticeConfig, records: dict[tuple[int, int, str], dict], en
                 s["practice_capped_games"] = int(sum(not g["completed"] for r in trials for g in r["practice"]))
                 s["practice_hole_falls"] = float(np.mean([g["hole_falls"] for r in trials for g in r["practice"]]))
                 for r in trials:
-                    wall["practice_s"].append(sum(g["wall_s"] for g in r["practice"]))
-                    wall["practice_play_s"].append(sum(g["play_time"] for g in r["practice"]))
+                    wall[part][0] += sum(g["wall_s"] for g in r["practice"])
+                    wall[part][1] += sum(g["play_time"] for g in r["practice"])
             row[part] = s
         by[str(k)] = row
     teacher = np.array([e.meta.result.time for e in entries])
-    test_rate = sum(wall["test_s"]) / max(sum(wall["test_play_s"]), 1e-9)
-    practice_rate = sum(wall["practice_s"]) / max(sum(wall["practice_play_s"]), 1e-9) if wall["practice_s"] else None
+    def rate(parts: Sequence[str]) -> float:
+        return sum(wall[p][0] for p in parts) / max(sum(wall[p][1] for p in parts), 1e-9)
+
+    test_rate, practice_rate = rate(["observe"]), rate(cfg.q)
     fig_k = cfg.figure_demos if cfg.figure_demos in cfg.demos else max(cfg.demos)
     fig = records.get((fig_k, 0, cfg.q[0]), {}).get("figure")
     return {
@@ -293,10 +297,13 @@ def summarise(cfg: PracticeConfig, records: dict[tuple[int, int, str], dict], en
                                 for row in by.values() for p in row.values())),
         "figure4": None if fig is None else {"demos": fig_k, "learner": cfg.q[0], "after_practice_games": cfg.figure_after,
                                              "games": fig},
+        # what a practice game costs per game second over an observation agent's test game, over the whole run
+        # (wall clock: on a busy machine both kinds are slowed, as they run interleaved)
         "speed": {
             "observe_wall_per_game_second": round(test_rate, 6),
-            "practice_wall_per_game_second": None if practice_rate is None else round(practice_rate, 6),
-            "practice_cost_ratio": None if practice_rate is None else round(practice_rate / test_rate, 3),
+            "practice_wall_per_game_second": round(practice_rate, 6),
+            "practice_cost_ratio": round(practice_rate / test_rate, 3),
+            "practice_cost_ratio_by_learner": {part: round(rate([part]) / test_rate, 3) for part in cfg.q},
         },
         "config": cfg.model_dump(mode="json"),
         "inputs_fingerprint": inputs_fingerprint(entries),
@@ -307,8 +314,8 @@ def summarise(cfg: PracticeConfig, records: dict[tuple[int, int, str], dict], en
         "notes": "time is the game clock with 10 s per hole fall or reset; mean_time is over all test games, "
                  "std_time over the trials' mean times (the paper's error bars), std_games over the test games; "
                  "hole_falls per game; curve: per practice game, the mean time over the trials; capped_games did "
-                 "not reach the goal within max_game_seconds; the speed ratio is wall time per game second of "
-                 "practice games over that of test games",
+                 "not reach the goal within max_game_seconds; speed: wall time per game second of the practice games "
+                 "over that of the observation agents' test games, of all learners and of each",
     }
 
 

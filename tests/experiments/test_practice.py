@@ -45,6 +45,20 @@ def test_practice_experiment_writes_figure_5_and_the_curve_and_resumes(tmp_path:
     assert {p.name: p.stat().st_mtime_ns for p in (tmp_path / "trials").glob("*.json")} == stamp
 
 
+def test_the_cost_of_practice_is_per_learner_against_the_observation_agents_games(tmp_path: Path) -> None:
+    cfg = PracticeConfig.from_options(q="both", **{**TINY, "practice_games": 2, "test_games": 1})
+    speed = run_practice(cfg, tmp_path, jobs=1, progress=False, log=lambda _: None)["speed"]
+    units = {p.stem.rsplit("-", 1)[1]: json.loads(p.read_text()) for p in (tmp_path / "trials").glob("*.json")}
+    assert set(units) == {"observe", "tables", "lwpr"}
+    observe = units["observe"]["test_wall_s"] / sum(g["play_time"] for g in units["observe"]["games"])
+    for part in ("tables", "lwpr"):
+        games = units[part]["practice"]
+        rate = sum(g["wall_s"] for g in games) / sum(g["play_time"] for g in games)
+        assert speed["practice_cost_ratio_by_learner"][part] == pytest.approx(rate / observe, abs=1e-3)
+    lo, hi = sorted(speed["practice_cost_ratio_by_learner"].values())
+    assert lo - 1e-3 <= speed["practice_cost_ratio"] <= hi + 1e-3  # both learners' games together
+
+
 def test_practice_options_that_make_no_sense_are_refused(tmp_path: Path) -> None:
     with pytest.raises(ExperimentError, match="--q"):
         PracticeConfig.from_options(q="forest", **TINY)
