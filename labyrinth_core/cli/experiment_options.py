@@ -117,7 +117,7 @@ def overridden(text: str | None, base: M, flag: str, example: str) -> M:
     except ValidationError as err:
         e = err.errors()[0]
         loc = ".".join(str(x) for x in e["loc"])
-        raise LabyrinthError(f"{flag}: {loc}: {e['msg']}") from None
+        raise LabyrinthError(f"{flag}: {loc}: {e['msg'].removeprefix('Value error, ')}") from None
 
 
 def learner_config(text: str | None, base: LearnerConfig | None = None) -> LearnerConfig:

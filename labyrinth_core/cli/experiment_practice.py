@@ -10,6 +10,8 @@ from __future__ import annotations
 import argparse
 from typing import TYPE_CHECKING
 
+from ..errors import LabyrinthError
+from ..strict_json import parse_json
 from .experiment_options import (
     add_game_cap,
     add_learner,
@@ -21,12 +23,14 @@ from .experiment_options import (
     game_cap,
     learner_config,
     one_of,
+    overridden,
     progress_log,
     report,
 )
 from .options import add_maze, add_seed, check_output, executor_of, require_at_least_one
 
 if TYPE_CHECKING:
+    from ..experiments.practice import PracticeConfig
     from ..experiments.weights import WeightsConfig
 
 RESUME = ("run the same command again to resume (refused if the settings or the demonstrations changed; --fresh, or "
@@ -113,10 +117,32 @@ def _add_weight_lists(p: argparse.ArgumentParser) -> None:
 
 
 def _add_finish(p: argparse.ArgumentParser) -> None:
-    """--max-seconds, --learner, --fresh/--restart, --no-progress, --json."""
+    """--max-seconds, --learner, --practice, --fresh/--restart, --no-progress, --json."""
     add_game_cap(p, "a game (practice or test)")
     add_learner(p)
+    p.add_argument("--practice", metavar="JSON", default=None,
+                   help="override the practice settings (labyrinth_core/learning/practice/config.py) other than "
+                   "--q, --scale and --reward, e.g. '{\"beta\": 10000}' or '{\"edges\": {\"velocity\": "
+                   "[-1, -0.4, 0.4, 1]}}'")
     add_resume_and_output(p)
+
+
+_PRACTICE_FLAGS = {"q": "--q", "scale": "--scale"}
+
+
+def _practice_settings(args: argparse.Namespace, q: str) -> PracticeConfig:
+    """--q, --scale, --reward and --practice, as one PracticeConfig (its q and practice fields)."""
+    from ..experiments.practice import PracticeConfig
+    from ..learning.practice.config import PracticeLearnerConfig
+
+    base = overridden(args.practice, PracticeLearnerConfig(), "--practice", '{"beta": 10000}')
+    if args.practice:  # a key that one of the flags sets would be overwritten by the flag's default
+        given = parse_json(args.practice)
+        flags = [flag for key, flag in _PRACTICE_FLAGS.items() if key in given]
+        flags += ["--reward"] if isinstance(given.get("reward"), dict) and "kind" in given["reward"] else []
+        if flags:
+            raise LabyrinthError(f"--practice: set {flags[0].lstrip('-')} with {flags[0]}, not in --practice")
+    return PracticeConfig.from_options(q=q, scale=args.scale, reward=args.reward, practice=base)
 
 
 def _shared_fields(args: argparse.Namespace) -> dict:
@@ -140,8 +166,9 @@ def run_practice_command(args: argparse.Namespace) -> int:
     from ..viz.practice_figures import draw_practice_figures
 
     learner = learner_config(args.learner, PracticeConfig().learner)
-    cfg = PracticeConfig.from_options(q=args.q, scale=args.scale, reward=args.reward, demos=args.demos,
-                                      figure_demos=max(1, args.figure_demos), learner=learner, **_shared_fields(args))
+    practised = _practice_settings(args, args.q)
+    cfg = PracticeConfig(q=practised.q, practice=practised.practice, demos=args.demos,
+                         figure_demos=max(1, args.figure_demos), learner=learner, **_shared_fields(args))
     with experiment_errors():
         summary = run_practice(cfg, args.out, draw=draw_practice_figures, **_run_options(args))
     figures = "practice_bars.png, practice_curve.png" + (", practice_games.png" if summary["figure4"] else "")
@@ -150,14 +177,13 @@ def run_practice_command(args: argparse.Namespace) -> int:
 
 
 def run_weights_command(args: argparse.Namespace) -> int:
-    from ..experiments.practice import PracticeConfig
     from ..experiments.weights import WeightsConfig, format_weights_summary, run_weights
     from ..viz.practice_figures import draw_weights_figure
 
     require_at_least_one(args, "demos")
     learner = learner_config(args.learner, WeightsConfig().learner)
     shared = _shared_fields(args)
-    practised = PracticeConfig.from_options(q=args.q, scale=args.scale, reward=args.reward)  # as `practice` reads them
+    practised = _practice_settings(args, args.q)  # as `practice` reads them
     cfg = WeightsConfig(demos=args.demos, q=practised.q, practice=practised.practice, position=args.position,
                         velocity=args.velocity, tilt=args.tilt, learner=learner, **shared)
     with experiment_errors():

@@ -65,6 +65,11 @@ def test_practice_writes_its_results_and_resumes(tmp_path: Path, capsys: pytest.
     line = one_line_error(capsys, *_practice(out, "--reward", "direct"))
     assert line.startswith(f"labyrinth: error: {out} holds an experiment with other settings") and line.endswith(
         "use another --out, or --fresh to discard its trials")
+    line = one_line_error(capsys, *_practice(out, "--practice", '{"beta": 10000}'))  # other practice settings too
+    assert "holds an experiment with other settings" in line
+    assert main(_practice(tmp_path / "beta", "--practice", '{"beta": 10000}', "--scale", "v1", "--json")) == 0
+    config = json.loads(capsys.readouterr().out)["config"]["practice"]
+    assert (config["beta"], config["scale"], config["reward"]["kind"]) == (10000.0, "v1", "paper")
 
 
 def test_weights_writes_figure_6_and_reads_the_options_as_practice_does(
@@ -105,6 +110,12 @@ def test_weights_writes_figure_6_and_reads_the_options_as_practice_does(
     ("practice", ["--max-seconds", "inf"], "--max-seconds must be a positive finite number"),
     ("weights", ["--learner", '{"metric": {"tilt": -1}}'], "--learner: metric.tilt:"),
     ("practice", ["--ray-address", "127.0.0.1:1"], "--ray-address needs --executor ray"),
+    ("practice", ["--practice", '{"scale": "v1"}'], "--practice: set scale with --scale, not in --practice"),
+    ("weights", ["--practice", '{"reward": {"kind": "direct"}}'], "set reward with --reward"),
+    ("practice", ["--practice", '{"edges": {"velocity": [1, 0, 2, 3]}}'],
+     "--practice: edges: cell edges for velocity must increase strictly"),
+    ("weights", ["--practice", '{"beta": -1}'], "--practice: beta: Input should be greater than 0"),
+    ("practice", ["--practice", "[1]"], "--practice must be a JSON object"),
 ])
 def test_each_mistake_is_one_line_naming_its_flag(tmp_path: Path, capsys: pytest.CaptureFixture, command: str,
                                                   extra: list[str], words: str) -> None:
