@@ -19,6 +19,7 @@ from .experiment_options import (
     game_cap,
     learner_config,
     overridden,
+    progress_log,
     report,
     results_folder,
 )
@@ -101,7 +102,7 @@ def run_observe(args: argparse.Namespace) -> int:
                         failure_avoidance=args.failure_avoidance, **cap)
     with experiment_errors():
         summary = run_experiment(cfg, args.out, jobs=args.jobs, fresh=args.fresh, progress=not args.no_progress,
-                                 draw=draw_observe_figures, executor=executor_of(args))
+                                 draw=draw_observe_figures, executor=executor_of(args), log=progress_log(args))
     report(args, summary, format_summary(summary), "results.csv, summary.json, observe_bars.png, observe_games.png")
     return 0
 
@@ -188,7 +189,8 @@ def run_compare_command(args: argparse.Namespace) -> int:
     except ValidationError as err:
         raise LabyrinthError(err.errors()[0]["msg"].removeprefix("Value error, ")) from None
     summary = run_compare(cfg, args.out, jobs=args.jobs, progress=not args.no_progress, draw=draw_compare_figure,
-                          fresh=args.fresh, executor=executor_of(args), checkpoint_seconds=60 * args.checkpoint_minutes)
+                          fresh=args.fresh, executor=executor_of(args), checkpoint_seconds=60 * args.checkpoint_minutes,
+                          log=progress_log(args))
     if args.json:
         print_json(summary)
     else:

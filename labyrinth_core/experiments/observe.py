@@ -57,7 +57,8 @@ class ObserveConfig(BaseModel):
         "from practice, so the observation-only bars leave it off")
 
     def fingerprint(self) -> str:
-        keep = self.model_dump(mode="json", exclude={"figure_demos"})
+        # A trial's numbers depend on (seed, k, trial) alone: more trials later extend the folder.
+        keep = self.model_dump(mode="json", exclude={"trials", "figure_demos"})
         return hashlib.sha256(dumps_json(keep, sort_keys=True).encode()).hexdigest()[:16]
 
 

@@ -45,6 +45,24 @@ def test_practice_experiment_writes_figure_5_and_the_curve_and_resumes(tmp_path:
     assert {p.name: p.stat().st_mtime_ns for p in (tmp_path / "trials").glob("*.json")} == stamp
 
 
+def test_a_folder_grows_by_trials_and_the_grown_run_equals_a_fresh_one(tmp_path: Path) -> None:
+    small = PracticeConfig.from_options(q="tables", **{**TINY, "practice_games": 2, "test_games": 1})
+    big = small.model_copy(update={"trials": 2})
+    run_practice(small, tmp_path / "grown", jobs=1, progress=False, log=lambda _: None)
+    first = (tmp_path / "grown" / "trials" / "k1-t0-tables.json").stat().st_mtime_ns
+    logs: list[str] = []
+    grown = run_practice(big, tmp_path / "grown", jobs=1, progress=False, log=logs.append)
+    assert "resuming: 2 of 4 units already done" in logs  # trial 0's observe and tables units kept
+    assert (tmp_path / "grown" / "trials" / "k1-t0-tables.json").stat().st_mtime_ns == first
+    fresh = run_practice(big, tmp_path / "fresh", jobs=1, progress=False, log=lambda _: None)
+    for part in ("observe", "tables"):
+        for key in ("mean_time", "std_time", "hole_falls", "trials"):
+            assert grown["by_demos"]["1"][part][key] == fresh["by_demos"]["1"][part][key]
+    # another setting than the trial count is still refused
+    with pytest.raises(ExperimentError, match="other settings"):
+        run_practice(big.model_copy(update={"test_games": 2}), tmp_path / "grown", jobs=1, progress=False)
+
+
 def test_the_cost_of_practice_is_per_learner_against_the_observation_agents_games(tmp_path: Path) -> None:
     cfg = PracticeConfig.from_options(q="both", **{**TINY, "practice_games": 2, "test_games": 1})
     speed = run_practice(cfg, tmp_path, jobs=1, progress=False, log=lambda _: None)["speed"]

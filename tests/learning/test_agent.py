@@ -126,6 +126,14 @@ def test_observe_experiment_cli_writes_summary_and_resumes(tmp_path: Path, capsy
     assert main(args) == 0
     again = json.loads(capsys.readouterr().out)
     assert again["by_demos"] == summary["by_demos"]
+    # more trials grow the folder: the two kept, one more per k played
+    stamps = {p.name: p.stat().st_mtime_ns for p in (out / "trials").glob("*.json")}
+    grown = [*args[:4], "--trials", "3", *args[6:]]
+    assert main(grown) == 0
+    assert json.loads(capsys.readouterr().out)["config"]["trials"] == 3
+    assert len(list((out / "trials").glob("*.json"))) == 6
+    assert {n: t for n, t in stamps.items()} == {p.name: p.stat().st_mtime_ns for p in (out / "trials").glob("*.json")
+                                                if p.name in stamps}
     # other settings in the same folder are refused, with one line
     assert main([*args[:-2], "--games", "2"]) == 2
     assert "other settings" in capsys.readouterr().err
