@@ -104,6 +104,9 @@ class LabyrinthApp:
         if self._stopped.is_set():
             return
         self._stopped.set()
+        # Running sessions pause first (the next server on this database resumes them): closing the
+        # tabs and viser's server takes seconds, in which a fast learner would play on to its end.
+        self.sessions.stop()
         with self._lock:
             tabs = list(self.tabs.values())
             self.tabs.clear()
@@ -114,7 +117,6 @@ class LabyrinthApp:
             self.server.stop()
         origin.forget_port(port)
         self._poller.join(2.0)
-        self.sessions.stop()  # running sessions pause; the next server on this database resumes them
 
 
 def serve(config: AppConfig, ready: threading.Event | None = None) -> int:

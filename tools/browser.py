@@ -57,14 +57,17 @@ def browser(width: int = 1280, height: int = 800) -> Iterator[Any]:
             ctx.close()
 
 
-def open_app(ctx: Any, app: Any, size: tuple[int, int] | None = None, timeout: float = 20.0) -> tuple[Any, Any]:
+def open_app(ctx: Any, app: Any, size: tuple[int, int] | None = None, timeout: float = 20.0,
+             fixed_resolution: bool = False) -> tuple[Any, Any]:
     """Open the app in a new page (of `size` pixels, default the context's); returns
-    (page, the server's Tab for it) once the board is drawn."""
+    (page, the server's Tab for it) once the board is drawn. `fixed_resolution`: the page keeps
+    drawing at one pixel per CSS pixel (viser's `?fixedDpr=1`) instead of lowering its resolution
+    when frames are slow, so the canvas sizes it reports are the window's."""
     before = set(app.tabs)
     page = ctx.new_page()
     if size is not None:
         page.set_viewport_size({"width": size[0], "height": size[1]})
-    page.goto(app.url)
+    page.goto(app.url + ("?fixedDpr=1" if fixed_resolution else ""))
     page.wait_for_selector("canvas", timeout=timeout * 1000)
     deadline = time.monotonic() + timeout
     tab = None

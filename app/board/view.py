@@ -64,6 +64,12 @@ class BoardView:
         self.build(maze)
         client.camera.on_update(self._camera_reported)
 
+    @property
+    def canvas_css_size(self) -> tuple[float, float] | None:
+        """The canvas in CSS pixels as this tab last framed for (None before the client reported it):
+        not the reported drawing-buffer size, which viser's client lowers when frames are slow."""
+        return self._css_size
+
     def build(self, maze: Maze, move_camera: bool = True) -> None:
         """(Re)draw the board for `maze`, replacing any board already in the scene."""
         with self._lock:

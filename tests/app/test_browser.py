@@ -104,7 +104,8 @@ def test_drag_tilts_the_board_and_the_ball_moves(ctx, make_app, pages, screensho
 
     framings = tab.view.framings
     page.set_viewport_size({"width": SMALL[0], "height": SMALL[1]})
-    wait_for(lambda: tab.client.camera.image_width == SMALL[0] and tab.view.framings > framings, 5, "the smaller window")
+    wait_for(lambda: tab.view.framings > framings and np.allclose(tab.view.canvas_css_size or (0, 0), SMALL, atol=2), 5,
+             "the smaller window")
     wait_for(lambda: np.allclose(tab.client.camera.look_at, tab.view.pose.look_at, atol=1e-4), 5, "the board framed in it")
     result = measure(page, tab, trials=3)
     with capsys.disabled():

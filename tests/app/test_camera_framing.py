@@ -155,8 +155,13 @@ def assert_board_clear_of_panel(page, tab, size) -> None:
 def wait_until_framed(tab, size: tuple[int, int], after: int = 0) -> None:
     """Until the tab has framed its camera for a canvas of `size` and the browser shows that view."""
     view, camera = tab.view, tab.client.camera
-    wait_for(lambda: view.framings > after and view.pose is not None and camera.image_width == size[0], 5,
-             f"the framing for {size}")
+
+    def framed_for_size() -> bool:
+        # the CSS size the tab framed for: a loaded page may report its canvas at a lowered resolution
+        css = view.canvas_css_size
+        return view.framings > after and view.pose is not None and css is not None and np.allclose(css, size, atol=2)
+
+    wait_for(framed_for_size, 5, f"the framing for {size}")
     wait_for(lambda: np.allclose(camera.look_at, view.pose.look_at, atol=1e-4), 5, "the framed view")
 
 
@@ -185,7 +190,10 @@ def test_the_whole_board_is_seen_beside_the_panel_at_every_size(ctx, make_app, p
 @pytest.mark.skipif(chromium_path() is None, reason="needs Debian's chromium (apt-get install chromium)")
 def test_the_board_is_framed_again_when_the_window_changes_size(ctx, make_app, pages):
     app = make_app()
-    page, tab = open_app(ctx, app, size=SIZES[0])
+    # At a fixed resolution: a loaded page that lowers its drawing resolution while the window
+    # changes size reports both at once, which no server can tell apart (CanvasScale's own test
+    # above covers resolution changes).
+    page, tab = open_app(ctx, app, size=SIZES[0], fixed_resolution=True)
     pages(page)
     open_panel(page, PANEL_TAB)
     for size in ((960, 600), SIZES[0], SIZES[2], SIZES[1]):  # the first in the same proportions as the page

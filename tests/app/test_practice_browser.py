@@ -62,10 +62,20 @@ def number_box(page: Any, label: str) -> Any:
     return text_input(page, label).locator("visible=true")
 
 
-def type_number(page: Any, label: str, value: int) -> None:
+def type_number(page: Any, label: str, value: int, handle: Any) -> None:
+    """Type `value` into the number box and wait until the server holds it. viser's page sends every
+    input through one ~50 ms throttle that keeps only the newest message of a burst, so a second box
+    typed within 50 ms of the first (a test types that fast; no person does) drops the first one."""
     box = number_box(page, label)
-    box.fill(str(value))
-    box.press("Enter")
+    for attempt in range(3):
+        box.fill(str(value))
+        box.press("Enter")
+        try:
+            wait_for(lambda: handle.value == value, 2, f"{label} = {value} on the server")
+            return
+        except TimeoutError:
+            if attempt == 2:
+                raise
 
 
 def choose(page: Any, menu: str, option: str) -> None:
@@ -77,23 +87,15 @@ def start_session(page: Any, tab: Any, learner: str, games: int, k: int = 2, see
     """Fill the Practice tab's form and press Start; returns the new session's id."""
     page.get_by_role("tab", name="Practice").click()
     before = {r.id for r in tab.sessions.rows()}
-    if tab.practice.panel.learner.value != learner:
-        choose(page, "Learner", learner)
-    type_number(page, "k (demonstrations)", k)
-    type_number(page, "Seed", seed)
-    type_number(page, "Games", games)
     panel = tab.practice.panel
+    if panel.learner.value != learner:
+        choose(page, "Learner", learner)
+        wait_for(lambda: panel.learner.value == learner, 5, "the learner on the server")
+    type_number(page, "k (demonstrations)", k, panel.picker.k)
+    type_number(page, "Seed", seed, panel.seed)
+    type_number(page, "Games", games, panel.games)
     wanted = {"learner": learner, "q": "tables", "seed": seed, "games": games, "demos": k, "demo_ids": None}
-    for attempt in range(3):  # a loaded page may drop a keystroke: type the form again
-        try:
-            wait_for(lambda: panel.choice() == wanted, 5, "the form")
-            break
-        except TimeoutError:
-            if attempt == 2:
-                raise
-            type_number(page, "k (demonstrations)", k)
-            type_number(page, "Seed", seed)
-            type_number(page, "Games", games)
+    wait_for(lambda: panel.choice() == wanted, 5, "the form")
     page.get_by_role("button", name="Start", exact=True).click()
     new = wait_for(lambda: {r.id for r in tab.sessions.rows()} - before, 10, "the session to be queued")
     (sid,) = new
