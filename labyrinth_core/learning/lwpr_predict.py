@@ -136,3 +136,76 @@ def predict_rows(matrix: np.ndarray, starts: np.ndarray, fields: np.ndarray, X: 
         else:
             out[j] = default
             top[j] = 0.0
+
+
+# `fold_fields_into`'s columns: where each array it reads starts in a receptive field's state row
+FOLD_NAMES = ("U", "P", "beta", "n_data", "c", "D", "mean_x", "beta0")
+
+
+@numba.njit(cache=True, nogil=True)
+def fold_fields_into(state: np.ndarray, trusted: np.ndarray, n_reg: np.ndarray, count: int, cols: np.ndarray,
+                     n: int, diag_only: bool, out: np.ndarray, start: int) -> int:
+    """The `Predictor` matrix of one output's trusted fields (rows of `state`, lwpr_fields' layout; `cols`
+    as FOLD_NAMES) into out[start:], straight from their PLS chains: `fold_slopes` then `predictor_block`,
+    operation for operation (so the same numbers), without the cached slopes. Returns the number of
+    trusted fields F (2 F rows written)."""
+    u_, p_, beta_, nd_, c_, d_, mx_, b0_ = cols[0], cols[1], cols[2], cols[3], cols[4], cols[5], cols[6], cols[7]
+    quad = n if diag_only else n * n
+    F = 0
+    for r in range(count):
+        if trusted[r]:
+            F += 1
+    A = np.empty((n, n))
+    g = np.empty(n)
+    slope = np.empty(n)
+    k = 0
+    for r in range(count):
+        if not trusted[r]:
+            continue
+        row = state[r]
+        nr = n_reg[r]
+        used = nr if row[nd_ + nr - 1] > 2 * n else nr - 1
+        for a in range(n):  # fold_slopes
+            for b in range(n):
+                A[a, b] = 1.0 if a == b else 0.0
+            slope[a] = 0.0
+        for j in range(used):
+            for i in range(n):
+                s = 0.0
+                for m in range(n):
+                    s += A[m, i] * row[u_ + j * n + m]
+                g[i] = s
+            bj = row[beta_ + j]
+            for i in range(n):
+                slope[i] += bj * g[i]
+            for a in range(n):
+                pa = row[p_ + j * n + a]
+                for b in range(n):
+                    A[a, b] -= pa * g[b]
+        h = start + k  # predictor_block
+        v = start + F + k
+        for i in range(quad + n + 1):
+            out[h, i] = 0.0
+            out[v, i] = 0.0
+        if diag_only:
+            for i in range(n):
+                out[h, i] = -0.5 * row[d_ + i * n + i]
+        else:
+            for a in range(n):
+                for b in range(n):
+                    out[h, a * n + b] = -0.5 * row[d_ + a * n + b]
+        cdc = 0.0
+        for a in range(n):
+            dc = 0.0
+            for b in range(n):
+                dc += row[d_ + a * n + b] * row[c_ + b]
+            out[h, quad + a] = dc
+            cdc += dc * row[c_ + a]
+        out[h, quad + n] = -0.5 * cdc
+        sm = 0.0
+        for i in range(n):
+            out[v, quad + i] = slope[i]
+            sm += slope[i] * row[mx_ + i]
+        out[v, quad + n] = row[b0_] - sm
+        k += 1
+    return F

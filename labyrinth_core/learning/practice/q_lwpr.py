@@ -18,11 +18,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..lwpr import LWPR
-from ..lwpr_batch import ModelDivergedError, predict_models, update_models
+from ..lwpr_batch import ModelDivergedError, update_models
 from ..lwpr_config import LWPRConfig
+from ..lwpr_pool import PredictorPool
 from .config import LwprQConfig
-
-_RECENT = 3  # calls of `values` remembered: the update of a primitive comes one decision after its own
 
 
 class LwprQ:
@@ -34,79 +33,65 @@ class LwprQ:
         self._model_config = LWPRConfig(init_D=cfg.init_d, init_alpha=cfg.init_alpha, w_gen=cfg.w_gen,
                                         trust_after=cfg.trust_after, norm_out=self.c, default=self.c)
         self.models: dict[int, LWPR] = {}
-        # per experience: the least and greatest value its model was trained toward, C included
-        self.bounds: dict[int, tuple[float, float]] = {}
-        # the last calls of `values` that asked models, for `_recall`: ({experience: its position in the
-        # call}, the models asked, their n_updates then, the relative queries, Q)
-        self._recent: list[tuple[dict[int, int], list[LWPR], list[int], np.ndarray, list[float]]] = []
+        self._pool = PredictorPool(LWPR(6, 1, self._model_config))  # every model's folded fields, for `values`
+        # per experience: the least and greatest value its model was trained toward, C included (C, C for an
+        # experience with no model, or one whose first update diverged)
+        self._lo, self._hi = np.zeros(0), np.zeros(0)
+        self._has = np.zeros(0, dtype=bool)  # which experiences have a model
+
+    @property
+    def bounds(self) -> dict[int, tuple[float, float]]:
+        return {i: (float(self._lo[i]), float(self._hi[i])) for i in sorted(self.models)}
+
+    def _grow(self, top: int) -> None:
+        """Room in the per-experience arrays for experiences below `top`."""
+        if top > len(self._has):
+            grow = max(top, 2 * len(self._has)) - len(self._has)
+            self._lo = np.concatenate([self._lo, np.full(grow, self.c)])
+            self._hi = np.concatenate([self._hi, np.full(grow, self.c)])
+            self._has = np.concatenate([self._has, np.zeros(grow, dtype=bool)])
 
     def values(self, relative: np.ndarray, candidates: np.ndarray) -> np.ndarray:
-        out = np.full(len(candidates), self.c)
-        ids = candidates.tolist() if isinstance(candidates, np.ndarray) else [int(i) for i in candidates]
-        models = self.models
-        have = [j for j, i in enumerate(ids) if i in models]
-        if have:  # one pass over every model asked (exactly LWPR.predict's numbers)
-            asked = [models[ids[j]] for j in have]
-            rows = relative[have]
-            q = predict_models(asked, rows)
-            bounds, c = self.bounds, (self.c, self.c)  # a model not trained yet (an update that diverged) predicts C
-            lo, hi = np.array([bounds.get(ids[j], c) for j in have]).T
-            np.minimum(np.maximum(q, lo, out=q), hi, out=q)  # np.clip, without its wrapper's cost
+        ids = np.asarray(candidates, dtype=np.int64)
+        out = np.full(len(ids), self.c)
+        have = np.flatnonzero(ids < len(self._has))
+        have = have[self._has[ids[have]]]
+        if len(have):  # one pass over every model asked (exactly LWPR.predict's numbers)
+            asked = ids[have]
+            q = self._pool.predict(self.models, asked, relative[have])
+            np.minimum(np.maximum(q, self._lo[asked], out=q), self._hi[asked], out=q)  # np.clip, without its cost
             out[have] = q
-            self._recent.append(({ids[j]: k for k, j in enumerate(have)}, asked, [m.n_updates for m in asked], rows,
-                                 q.tolist()))
-            del self._recent[:-_RECENT]
-        return out
-
-    def _recall(self, relative: np.ndarray, candidates: np.ndarray) -> np.ndarray:
-        """`values`, taking a Q a recent call computed for the same model at the same input when the model
-        has not been updated since: a prediction depends only on the model and its input, so it is the
-        same number (the update asks again for the Q its decision computed)."""
-        out = np.full(len(candidates), self.c)
-        ask = []
-        models = self.models
-        for j, i in enumerate(candidates.tolist()):
-            model = models.get(i)
-            if model is None:
-                continue
-            row = relative[j].tobytes()  # the same bits: an equal -0.0 and 0.0 are not the same input
-            for where, asked, versions, rows, q in reversed(self._recent):
-                k = where.get(i)
-                if k is not None and asked[k] is model and versions[k] == model.n_updates and rows[k].tobytes() == row:
-                    out[j] = q[k]
-                    break
-            else:
-                ask.append(j)
-        if ask:
-            out[ask] = self.values(relative[ask], candidates[ask])
         return out
 
     def update(self, relative: np.ndarray, candidates: np.ndarray, targets: np.ndarray, alpha: float) -> None:
-        current = self._recall(relative, np.asarray(candidates, dtype=np.int64))
+        ids = np.asarray(candidates, dtype=np.int64)
+        current = self.values(relative, ids)
+        keys = ids.tolist()
         models = []
-        for i in candidates:
-            model = self.models.get(int(i))
+        for i in keys:
+            model = self.models.get(i)
             if model is None:
-                model = self.models[int(i)] = LWPR(6, 1, self._model_config)
+                model = self.models[i] = LWPR(6, 1, self._model_config)
             models.append(model)
+        self._grow(max(keys, default=-1) + 1)
+        self._has[ids] = True
         trained_toward = current + alpha * (np.asarray(targets, dtype=float) - current)
+        self._pool.changed(keys)  # a new model, or one about to learn, is refolded before it next predicts
         try:  # all of them in one pass: the numbers of updating them one by one
             update_models(models, relative, trained_toward)
         except ModelDivergedError as exc:
             from .learner import PracticeError
 
-            raise PracticeError(f"the LWPR model of experience {int(candidates[exc.model])} diverged: {exc}") from None
-        c = self.c
-        for i, y in zip(np.asarray(candidates, dtype=np.int64).tolist(), trained_toward.tolist()):
-            lo, hi = self.bounds.get(i, (c, c))
-            self.bounds[i] = (min(lo, y), max(hi, y))
+            raise PracticeError(f"the LWPR model of experience {keys[exc.model]} diverged: {exc}") from None
+        self._lo[ids] = np.minimum(self._lo[ids], trained_toward)
+        self._hi[ids] = np.maximum(self._hi[ids], trained_toward)
 
     def learned(self) -> np.ndarray:
         return np.array(sorted(self.models), dtype=np.int64)
 
     def state(self) -> tuple[dict[str, np.ndarray], dict]:
         order = sorted(self.models)
-        bounds = np.array([self.bounds.get(i, (self.c, self.c)) for i in order], dtype=np.float64).reshape(-1, 2)
+        bounds = np.stack([self._lo[order], self._hi[order]], axis=1) if order else np.zeros((0, 2))
         return ({"experiences": np.array(order, dtype=np.int64), "bounds": bounds},
                 {"kind": "lwpr", "c": self.c, "config": self.config.model_dump(mode="json"),
                  "models": [self.models[i].to_dict() for i in order]})
@@ -117,10 +102,15 @@ class LwprQ:
         order = [int(i) for i in arrays["experiences"]]
         if len(order) != len(meta["models"]):
             raise ValueError("an LWPR Q checkpoint needs one model per listed experience")
+        if len(set(order)) != len(order) or min(order, default=0) < 0:
+            raise ValueError("an LWPR Q checkpoint lists each experience once, by a non-negative index")
         q.models = {i: LWPR.from_dict(m) for i, m in zip(order, meta["models"])}
+        q._grow(max(order, default=-1) + 1)
+        q._has[order] = True
+        q._pool.changed(order)
         # checkpoints from before the bounds were kept: unbounded, as they were saved
         bounds = arrays.get("bounds", np.tile([-np.inf, np.inf], (len(order), 1)))
         if bounds.shape != (len(order), 2) or np.isnan(bounds).any() or (bounds[:, 0] > bounds[:, 1]).any():
             raise ValueError("an LWPR Q checkpoint needs a (least, greatest) pair per listed experience")
-        q.bounds = {i: (float(lo), float(hi)) for i, (lo, hi) in zip(order, bounds.tolist())}
+        q._lo[order], q._hi[order] = bounds[:, 0], bounds[:, 1]
         return q
