@@ -25,6 +25,8 @@ from .lwpr_predict import FOLD_NAMES, fold_fields_into, predict_rows
 
 
 class PredictorPool:
+    """The folded fields of the models that share `prototype`'s config, each in its own slot of rows."""
+
     def __init__(self, prototype: LWPR) -> None:
         if prototype.n_out != 1:
             raise ValueError("a predictor pool holds one-output models")
