@@ -53,41 +53,46 @@ def predictor_block(c: np.ndarray, D: np.ndarray, slope: np.ndarray, mean_x: np.
     rows of c, D, slope, mean_x, beta0, counts[m] of them for model m, whose matrix is its fields'
     rows of -q/2's coefficients in z = [x^2 (or vec(x x^T)), x, 1] (-D/2 on the quadratic part, D c,
     -c.D c / 2) followed by their local predictions' (slope, beta0 - slope.mean_x)."""
-    n = c.shape[1]
-    quad = n if diag_only else n * n
     row = 0
     at = 0
     for m in range(len(counts)):
         F = counts[m]
         for k in range(F):
             r = row + k
-            h = at + k
-            v = at + F + k
-            for i in range(quad + n + 1):
-                out[h, i] = 0.0
-                out[v, i] = 0.0
-            if diag_only:
-                for i in range(n):
-                    out[h, i] = -0.5 * D[r, i, i]
-            else:
-                for a in range(n):
-                    for b in range(n):
-                        out[h, a * n + b] = -0.5 * D[r, a, b]
-            cdc = 0.0
-            for a in range(n):
-                dc = 0.0
-                for b in range(n):
-                    dc += D[r, a, b] * c[r, b]
-                out[h, quad + a] = dc
-                cdc += dc * c[r, a]
-            out[h, quad + n] = -0.5 * cdc
-            sm = 0.0
-            for i in range(n):
-                out[v, quad + i] = slope[r, i]
-                sm += slope[r, i] * mean_x[r, i]
-            out[v, quad + n] = beta0[r] - sm
+            _field_rows(out, at + k, at + F + k, D[r], c[r], slope[r], mean_x[r], beta0[r], diag_only)
         row += F
         at += 2 * F
+
+
+@numba.njit(cache=True, nogil=True)
+def _field_rows(out: np.ndarray, h: int, v: int, D: np.ndarray, c: np.ndarray, slope: np.ndarray,
+                mean_x: np.ndarray, beta0: float, diag_only: bool) -> None:
+    """One field's two `Predictor` rows: out[h] the coefficients of -q/2, out[v] its local prediction's."""
+    n = len(c)
+    quad = n if diag_only else n * n
+    for i in range(quad + n + 1):
+        out[h, i] = 0.0
+        out[v, i] = 0.0
+    if diag_only:
+        for i in range(n):
+            out[h, i] = -0.5 * D[i, i]
+    else:
+        for a in range(n):
+            for b in range(n):
+                out[h, a * n + b] = -0.5 * D[a, b]
+    cdc = 0.0
+    for a in range(n):
+        dc = 0.0
+        for b in range(n):
+            dc += D[a, b] * c[b]
+        out[h, quad + a] = dc
+        cdc += dc * c[a]
+    out[h, quad + n] = -0.5 * cdc
+    sm = 0.0
+    for i in range(n):
+        out[v, quad + i] = slope[i]
+        sm += slope[i] * mean_x[i]
+    out[v, quad + n] = beta0 - sm
 
 
 @numba.njit(cache=True, nogil=True)
@@ -150,7 +155,6 @@ def fold_fields_into(state: np.ndarray, trusted: np.ndarray, n_reg: np.ndarray, 
     operation for operation (so the same numbers), without the cached slopes. Returns the number of
     trusted fields F (2 F rows written)."""
     u_, p_, beta_, nd_, c_, d_, mx_, b0_ = cols[0], cols[1], cols[2], cols[3], cols[4], cols[5], cols[6], cols[7]
-    quad = n if diag_only else n * n
     F = 0
     for r in range(count):
         if trusted[r]:
@@ -182,30 +186,7 @@ def fold_fields_into(state: np.ndarray, trusted: np.ndarray, n_reg: np.ndarray, 
                 pa = row[p_ + j * n + a]
                 for b in range(n):
                     A[a, b] -= pa * g[b]
-        h = start + k  # predictor_block
-        v = start + F + k
-        for i in range(quad + n + 1):
-            out[h, i] = 0.0
-            out[v, i] = 0.0
-        if diag_only:
-            for i in range(n):
-                out[h, i] = -0.5 * row[d_ + i * n + i]
-        else:
-            for a in range(n):
-                for b in range(n):
-                    out[h, a * n + b] = -0.5 * row[d_ + a * n + b]
-        cdc = 0.0
-        for a in range(n):
-            dc = 0.0
-            for b in range(n):
-                dc += row[d_ + a * n + b] * row[c_ + b]
-            out[h, quad + a] = dc
-            cdc += dc * row[c_ + a]
-        out[h, quad + n] = -0.5 * cdc
-        sm = 0.0
-        for i in range(n):
-            out[v, quad + i] = slope[i]
-            sm += slope[i] * row[mx_ + i]
-        out[v, quad + n] = row[b0_] - sm
+        _field_rows(out, start + k, start + F + k, row[d_: d_ + n * n].reshape((n, n)), row[c_: c_ + n], slope,
+                    row[mx_: mx_ + n], row[b0_], diag_only)  # predictor_block
         k += 1
     return F
