@@ -9,8 +9,8 @@ changed, and a prediction is one call of the compiled loop `LWPR.predict` runs
 the same numbers, bit for bit.
 
 A model is named by a key (a non-negative integer: learning from practice uses the experience's
-index). A slot that outgrows its room moves to the end; the matrix is compacted when the rows left
-behind outnumber the rows in use.
+index). A slot that outgrows its room moves to the end; when the end is reached, the slots are
+compacted to the front if that leaves the matrix at most half full, else the matrix doubles.
 """
 
 from __future__ import annotations

@@ -27,23 +27,32 @@ def fold_slopes(U: np.ndarray, P: np.ndarray, beta: np.ndarray, used: np.ndarray
     A = np.empty((n, n))
     g = np.empty(n)
     for f in range(fields):
+        _fold_slope(U[f], P[f], beta[f], used[f], A, g, out[f])
+
+
+@numba.njit(cache=True, nogil=True)
+def _fold_slope(U: np.ndarray, P: np.ndarray, beta: np.ndarray, used: int, A: np.ndarray, g: np.ndarray,
+                out: np.ndarray) -> None:
+    """One field's slope into out (n,): U, P (projections, n), beta (projections,); A (n, n) and g (n,)
+    are scratch."""
+    n = len(out)
+    for a in range(n):
+        for b in range(n):
+            A[a, b] = 1.0 if a == b else 0.0
+        out[a] = 0.0
+    for j in range(used):
+        for i in range(n):
+            s = 0.0
+            for k in range(n):
+                s += A[k, i] * U[j, k]
+            g[i] = s
+        bj = beta[j]
+        for i in range(n):
+            out[i] += bj * g[i]
         for a in range(n):
+            pa = P[j, a]
             for b in range(n):
-                A[a, b] = 1.0 if a == b else 0.0
-            out[f, a] = 0.0
-        for j in range(used[f]):
-            for i in range(n):
-                s = 0.0
-                for k in range(n):
-                    s += A[k, i] * U[f, j, k]
-                g[i] = s
-            bj = beta[f, j]
-            for i in range(n):
-                out[f, i] += bj * g[i]
-            for a in range(n):
-                pa = P[f, j, a]
-                for b in range(n):
-                    A[a, b] -= pa * g[b]
+                A[a, b] -= pa * g[b]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -151,8 +160,8 @@ FOLD_NAMES = ("U", "P", "beta", "n_data", "c", "D", "mean_x", "beta0")
 def fold_fields_into(state: np.ndarray, trusted: np.ndarray, n_reg: np.ndarray, count: int, cols: np.ndarray,
                      n: int, diag_only: bool, out: np.ndarray, start: int) -> int:
     """The `Predictor` matrix of one output's trusted fields (rows of `state`, lwpr_fields' layout; `cols`
-    as FOLD_NAMES) into out[start:], straight from their PLS chains: `fold_slopes` then `predictor_block`,
-    operation for operation (so the same numbers), without the cached slopes. Returns the number of
+    as FOLD_NAMES) into out[start:], straight from their PLS chains through the per-field helpers of
+    `fold_slopes` and `predictor_block` (so the same numbers), without the cached slopes. Returns the number of
     trusted fields F (2 F rows written)."""
     u_, p_, beta_, nd_, c_, d_, mx_, b0_ = cols[0], cols[1], cols[2], cols[3], cols[4], cols[5], cols[6], cols[7]
     F = 0
@@ -169,23 +178,8 @@ def fold_fields_into(state: np.ndarray, trusted: np.ndarray, n_reg: np.ndarray, 
         row = state[r]
         nr = n_reg[r]
         used = nr if row[nd_ + nr - 1] > 2 * n else nr - 1
-        for a in range(n):  # fold_slopes
-            for b in range(n):
-                A[a, b] = 1.0 if a == b else 0.0
-            slope[a] = 0.0
-        for j in range(used):
-            for i in range(n):
-                s = 0.0
-                for m in range(n):
-                    s += A[m, i] * row[u_ + j * n + m]
-                g[i] = s
-            bj = row[beta_ + j]
-            for i in range(n):
-                slope[i] += bj * g[i]
-            for a in range(n):
-                pa = row[p_ + j * n + a]
-                for b in range(n):
-                    A[a, b] -= pa * g[b]
+        _fold_slope(row[u_: u_ + n * n].reshape((n, n)), row[p_: p_ + n * n].reshape((n, n)), row[beta_: beta_ + n],
+                    used, A, g, slope)  # fold_slopes
         _field_rows(out, start + k, start + F + k, row[d_: d_ + n * n].reshape((n, n)), row[c_: c_ + n], slope,
                     row[mx_: mx_ + n], row[b0_], diag_only)  # predictor_block
         k += 1
