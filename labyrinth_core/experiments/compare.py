@@ -166,8 +166,10 @@ def _run_direct_group(cfg: CompareConfig, unit: CompareUnit, checkpoints: Path, 
     return {"learner": unit.learner, "trials": list(unit.trials),
             "time": [[g.time for g in r.played] for r in runs],
             "completed": [[g.completed for g in r.played] for r in runs],
+            "falls": [[g.falls for g in r.played] for r in runs],
+            "resets": [[g.resets for g in r.played] for r in runs],
             "steps": int(stats.learn_steps), "seconds": time.perf_counter() - t0,
-            "table_cells": table.cells_of().tolist()}
+            "table_cells": table.cells_of().tolist(), "policy": table.policy_stats()}
 
 
 def _practice_config(cfg: CompareConfig, learner: str) -> PracticeConfig:
@@ -193,13 +195,15 @@ def _run_primitives_group(cfg: CompareConfig, unit: CompareUnit, checkpoints: Pa
     t0 = time.perf_counter()
     pcfg = _practice_config(cfg, unit.learner)
     k = cfg.observed_games
-    times, completed = [], []
+    times, completed, falls, resets = [], [], [], []
     for t in unit.trials:
         rec = run_part(pcfg, PracticeTrial(k, t, "tables", checkpoints / unit.learner, False))
         times.append([g["time"] for g in rec["practice"]])
         completed.append([g["completed"] for g in rec["practice"]])
+        falls.append([g["hole_falls"] for g in rec["practice"]])
+        resets.append([g["resets"] for g in rec["practice"]])
     return {"learner": unit.learner, "trials": list(unit.trials), "time": times, "completed": completed,
-            "steps": 0, "seconds": time.perf_counter() - t0, "table_cells": []}
+            "falls": falls, "resets": resets, "steps": 0, "seconds": time.perf_counter() - t0, "table_cells": []}
 
 
 @dataclass(frozen=True)
@@ -294,7 +298,8 @@ def running_mean(values: np.ndarray, window: int) -> np.ndarray:
 BLOCKS = ((1, 10), (11, 100), (101, 300), (301, 1000), (1001, 2000), (2001, 5000), (5001, 10_000), (10_001, 20_000))
 
 
-def block_means(mean_time: Sequence[float], blocks: Sequence[tuple[int, int]] = BLOCKS) -> list[dict]:
+def block_means(mean_time: Sequence[float], blocks: Sequence[tuple[int, int]] = BLOCKS,
+                key: str = "mean_time") -> list[dict]:
     """The mean over each span of games (counted from 1) that the curve reaches, the last one cut at its end."""
     values = np.asarray(mean_time, dtype=float)
     out = []
@@ -302,7 +307,29 @@ def block_means(mean_time: Sequence[float], blocks: Sequence[tuple[int, int]] = 
         if first > len(values):
             break
         last = min(last, len(values))
-        out.append({"games": [first, last], "mean_time": float(values[first - 1:last].mean())})
+        out.append({"games": [first, last], key: float(values[first - 1:last].mean())})
+    return out
+
+
+def _per_game_counts(recs: Sequence[dict], field: str) -> np.ndarray | None:
+    """(trials, games) of a per-game count, or None where some game's is not on record (a record
+    made before the count was kept)."""
+    rows = [row for r in recs for row in r.get(field) or [None] * len(r["time"])]
+    if any(row is None or any(v is None for v in row) for row in rows):
+        return None
+    return np.array(rows, dtype=float)
+
+
+def _policy_totals(recs: Sequence[dict]) -> dict | None:
+    """The groups' `QTable.policy_stats` added up (None unless every group has them)."""
+    stats = [r.get("policy") for r in recs]
+    if not stats or any(s is None for s in stats):
+        return None
+    out = dict(stats[0])
+    for s in stats[1:]:
+        for k in ("cells", "actions_tried", "decided_cells"):
+            out[k] += s[k]
+        out["q_minus_init_counts"] = [a + b for a, b in zip(out["q_minus_init_counts"], s["q_minus_init_counts"])]
     return out
 
 
@@ -322,6 +349,13 @@ def summarise(cfg: CompareConfig, records: Sequence[dict], wall_seconds: float, 
             "block_means": block_means(mean),
             "capped_games": int(np.count_nonzero(~completed)),
         }
+        for field, key in (("falls", "falls_per_game"), ("resets", "resets_per_game")):
+            counts = _per_game_counts(recs, field)
+            if counts is not None:
+                learners[name][key] = block_means(counts.mean(axis=0), key=key)
+        policy = _policy_totals(recs)
+        if policy is not None:
+            learners[name]["policy"] = policy
     return {"learners": learners, "wall_seconds": round(wall_seconds, 3),
             "steps_per_s": round(steps / wall_seconds, 1) if wall_seconds > 0 else 0.0}
 
@@ -364,6 +398,19 @@ def format_summary(summary: dict, teacher_mean: float | None = None) -> str:
     lines.append(f"{'learner':<16}" + "".join(f" {f'{b[0]}-{b[1]}':>11}" for b in (m["games"] for m in spans)))
     for name, s in summary["learners"].items():
         lines.append(f"{name:<16}" + "".join(f" {m['mean_time']:11.1f}" for m in s["block_means"]))
+    for key, what in (("falls_per_game", "hole falls"), ("resets_per_game", "resets (15 s without progress)")):
+        known = {n: s[key] for n, s in summary["learners"].items() if key in s}
+        if known:
+            lines.append(f"{what} per game over the same spans")
+            lines.extend(f"{n:<16}" + "".join(f" {m[key]:11.2f}" for m in v) for n, v in known.items())
+    for name, s in summary["learners"].items():
+        if "policy" in s:
+            p = s["policy"]
+            near = p["q_minus_init_counts"][p["q_minus_init_edges"].index(1.0)]  # the bin (-1, 1]
+            lines.append(f"{name}: {p['cells']:,} cells at the end, {p['actions_tried'] / max(9 * p['cells'], 1):.0%} of "
+                         f"their actions tried, {near / max(p['actions_tried'], 1):.0%} of those within 1 of Qinit; "
+                         f"the soft-max picks the best action with p >= 1/2 in {p['decided_cells'] / max(p['cells'], 1):.1%} "
+                         "of the cells")
     if teacher_mean is not None:
         lines.append(f"teacher's mean: {teacher_mean:.1f} s")
     lines.append(f"{summary['wall_seconds']:.1f} s wall, {summary['steps_per_s']:,.0f} learner steps/s")

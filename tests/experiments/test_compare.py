@@ -30,8 +30,18 @@ def test_a_short_run_writes_the_curves_the_summary_and_the_figure(tiny_run: tupl
     out, summary = tiny_run
     assert set(summary) == {"learners", "wall_seconds", "steps_per_s"}
     d = summary["learners"]["direct"]
-    assert set(d) == {"games", "trials", "mean_time", "std_time", "running_mean", "block_means", "capped_games"}
+    assert set(d) == {"games", "trials", "mean_time", "std_time", "running_mean", "block_means", "capped_games",
+                      "falls_per_game", "resets_per_game", "policy"}
     assert d["block_means"] == [{"games": [1, 3], "mean_time": pytest.approx(np.mean(d["mean_time"]))}]
+    # falls and resets per game over the same spans, from the trials' records
+    groups = [json.loads(p.read_text()) for p in sorted((out / "trials").glob("direct-t*.json"))]
+    assert [len(g["falls"][0]) for g in groups] == [3, 3]  # one trial per group (lockstep 1), 3 games each
+    falls = np.array([g["falls"][0] for g in groups], dtype=float)
+    assert d["falls_per_game"] == [{"games": [1, 3], "falls_per_game": pytest.approx(falls.mean())}]
+    # what learning did to the tables, added up over the groups
+    policy = d["policy"]
+    assert policy["cells"] == sum(sum(g["table_cells"]) for g in groups) > 0
+    assert 0 < policy["actions_tried"] == sum(policy["q_minus_init_counts"]) <= 9 * policy["cells"]
     assert (d["games"], d["trials"], len(d["mean_time"]), len(d["std_time"])) == (3, 2, 3, 3)
     assert summary["learners"]["direct-observed"]["games"] == 2
     assert all(t >= 8.0 - 1e-9 for t in d["mean_time"])  # 8 s is far too short to finish: every game capped
@@ -98,3 +108,19 @@ def test_the_running_average_and_the_first_game_at_a_level() -> None:
     assert running_mean(np.array([4.0, 2.0, 6.0, 0.0]), 2).tolist() == [4.0, 3.0, 4.0, 3.0]
     assert first_reaching([9.0, 5.0, 3.0, 4.0], 4.0) == 3
     assert first_reaching([9.0, 5.0], 1.0) is None
+
+
+def test_a_summary_of_records_made_before_falls_were_kept_leaves_them_out() -> None:
+    from labyrinth_core.experiments.compare import summarise
+
+    cfg = CompareConfig(learners=["direct"], trials=2, games={"direct": 2})
+    new = {"learner": "direct", "trials": [0], "time": [[30.0, 20.0]], "completed": [[True, True]],
+           "falls": [[2, 0]], "resets": [[0, 1]], "steps": 0}
+    old = {"learner": "direct", "trials": [1], "time": [[40.0, 10.0]], "completed": [[True, True]], "steps": 0}
+    both = summarise(cfg, [new, dict(new, trials=[1], falls=[[0, 0]])], 1.0, 0)["learners"]["direct"]
+    assert both["falls_per_game"] == [{"games": [1, 2], "falls_per_game": 0.5}]
+    assert both["resets_per_game"] == [{"games": [1, 2], "resets_per_game": 0.5}]
+    assert "policy" not in both  # no group gave its table's stats
+    mixed = summarise(cfg, [new, old], 1.0, 0)["learners"]["direct"]
+    assert "falls_per_game" not in mixed and "resets_per_game" not in mixed  # not known for every game
+    assert mixed["block_means"] == [{"games": [1, 2], "mean_time": 25.0}]

@@ -164,3 +164,20 @@ def test_the_lockstep_keys_read_in_place_equal_the_cells_keys_plus_offsets(maze:
     offsets = np.arange(n, dtype=np.int64) * cells.n_cells
     keys_of = CellKeys(cells, offsets)
     assert np.array_equal(keys_of(states[:4], states[4:]), cells.keys(states) + offsets)
+
+
+def test_the_policy_stats_count_what_learning_moved_and_how_decided_each_cell_is() -> None:
+    table = QTable(CFG, 2, 100)
+    rows = table.create([3, 100 + 3, 50])  # learner 0's cell 3, learner 1's cell 3, learner 0's cell 50
+    # row 0: one action 0.5 above Qinit (within 1), soft-max nearly uniform (p_best = e^0.05 / (8 + e^0.05))
+    table.q[rows[0], 2] += 0.5
+    # row 1: one action 30 above the rest: p_best = 1 / (1 + 8 e^-3) = 0.715; another 200 below
+    table.q[rows[1], 7] += 30.0
+    table.q[rows[1], 0] -= 200.0
+    # row 2: two actions 5000 below Qinit: the best of the 7 untouched ties, p_best = 1/7
+    table.q[rows[2], [1, 2]] -= 5000.0
+    s = table.policy_stats(chunk=2)  # chunks of 2 rows: the counts add up across them
+    assert s["cells"] == 3 and s["actions_tried"] == 5 and s["decided_cells"] == 1
+    assert s["q_minus_init_edges"] == [-1000.0, -100.0, -10.0, -1.0, 1.0, 10.0, 100.0, 1000.0]
+    # bins: < -1000 | -1000..-100 | -100..-10 | -10..-1 | -1..1 | 1..10 | 10..100 | 100..1000 | > 1000
+    assert s["q_minus_init_counts"] == [2, 1, 0, 0, 1, 0, 1, 0, 0]

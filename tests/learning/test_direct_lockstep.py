@@ -115,5 +115,9 @@ def test_a_fall_changes_the_update_only_where_the_look_ahead_goes_on(maze: Maze)
     assert cells(a) == cells(b)
     (ends, run), (goes_on, _) = learn(), learn(hole_ends_lookahead=False)
     assert sum(g.time for g in run.played) > sum(g.steps for g in run.played) / 60 + 5  # a fall's +10 s: it fell
+    # each game's record counts its falls and resets: its clock is its play plus 10 s for each
+    assert sum(g.falls for g in run.played) >= 1
+    for g in run.played:
+        assert g.time == pytest.approx(g.steps / 60 + 10.0 * (g.falls + g.resets), abs=1e-6)
     assert cells(ends) != cells(goes_on)
 

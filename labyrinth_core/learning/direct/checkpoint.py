@@ -28,6 +28,9 @@ def save_checkpoint(path: Path, fingerprint: str, runs: Sequence[LearnerRun], ta
         arrays[f"time{b}"] = np.array([g.time for g in run.played], dtype=np.float64)
         arrays[f"completed{b}"] = np.array([g.completed for g in run.played], dtype=bool)
         arrays[f"steps{b}"] = np.array([g.steps for g in run.played], dtype=np.int64)
+        if all(g.falls is not None and g.resets is not None for g in run.played):
+            arrays[f"falls{b}"] = np.array([g.falls for g in run.played], dtype=np.int64)
+            arrays[f"resets{b}"] = np.array([g.resets for g in run.played], dtype=np.int64)
     with atomic_output(path) as f:
         np.savez(f, **arrays)
 
@@ -40,8 +43,12 @@ def load_checkpoint(path: Path, fingerprint: str, runs: Sequence[LearnerRun], ta
                 raise CheckpointError(f"the checkpoint {path} was made with other settings: use another folder, "
                                       "or --fresh to discard it")
             for b, run in enumerate(runs):
-                run.played[:] = [GameRecord(t, c, s) for t, c, s in zip(
-                    z[f"time{b}"].tolist(), z[f"completed{b}"].tolist(), z[f"steps{b}"].tolist())]
+                n = len(z[f"time{b}"])
+                # A checkpoint from before falls were recorded has none: those games' stay unknown.
+                falls = z[f"falls{b}"].tolist() if f"falls{b}" in z.files else [None] * n
+                resets = z[f"resets{b}"].tolist() if f"resets{b}" in z.files else [None] * n
+                run.played[:] = [GameRecord(*g) for g in zip(
+                    z[f"time{b}"].tolist(), z[f"completed{b}"].tolist(), z[f"steps{b}"].tolist(), falls, resets)]
             table.load(z["keys"], z["q"])
     except (OSError, KeyError, ValueError) as exc:
         raise CheckpointError(f"cannot read the checkpoint {path}: {exc}") from None

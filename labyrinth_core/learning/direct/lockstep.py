@@ -33,6 +33,8 @@ class GameRecord:
     time: float  # game clock with penalties, s
     completed: bool
     steps: int
+    falls: int | None = None  # hole falls (None: not recorded, as in runs saved before it was)
+    resets: int | None = None  # balls moved on after 15 s without progress
 
 
 @dataclass
@@ -183,7 +185,7 @@ def play_curves(
             ready = []
             for b in np.flatnonzero(ended).tolist():
                 rec = GameRecord(time=round(float(clock[b]), 9), completed=bool(events[b] & GOAL),
-                                 steps=int(game.steps[b]))
+                                 steps=int(game.steps[b]), falls=int(game.hole_falls[b]), resets=int(game.resets[b]))
                 runs[b].played.append(rec)
                 rngs[b] = None
                 if on_game is not None:

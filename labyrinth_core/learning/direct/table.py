@@ -19,6 +19,8 @@ from .cellindex import CellIndex
 from .config import DirectQConfig
 
 N_ACTIONS = 9
+# Where `QTable.policy_stats` bins Q - Qinit of the actions tried (and the two open ends beyond).
+Q_SPREAD_EDGES = (-1000.0, -100.0, -10.0, -1.0, 1.0, 10.0, 100.0, 1000.0)
 
 
 def action_deltas(step: float) -> np.ndarray:
@@ -176,6 +178,27 @@ class QTable:
     def nbytes(self) -> int:
         """Memory the table holds: the whole Q array (its unused room included) and the index."""
         return self.q.nbytes + self.index.slots.nbytes + self.index.keys.nbytes
+
+    # -- what learning has done to the table -----------------------------------------------
+    def policy_stats(self, chunk: int = 1 << 18) -> dict:
+        """How far learning has moved Q from Qinit, and how decided the soft-max has become, over
+        every created cell: `cells`; `actions_tried` (entries no longer at Qinit);
+        `q_minus_init_counts` (those entries binned by Q - Qinit at `Q_SPREAD_EDGES`, the first bin
+        below the first edge, the last above the last); `decided_cells` (cells whose soft-max picks
+        their best action with probability at least 1/2). Counts, so groups of learners add up."""
+        tau, q_init = self.cfg.tau, self.cfg.q_init
+        edges = np.array(Q_SPREAD_EDGES)
+        counts = np.zeros(len(edges) + 1, dtype=np.int64)
+        tried = decided = 0
+        for lo in range(1, self.cells + 1, chunk):
+            q = self.q[lo : min(lo + chunk, self.cells + 1)]
+            moved = q != q_init
+            tried += int(np.count_nonzero(moved))
+            counts += np.bincount(np.searchsorted(edges, q[moved] - q_init), minlength=len(edges) + 1)
+            p_best = 1.0 / np.exp((q - q.max(axis=1, keepdims=True)) / tau).sum(axis=1)
+            decided += int(np.count_nonzero(p_best >= 0.5))
+        return {"cells": self.cells, "actions_tried": tried, "q_minus_init_edges": list(Q_SPREAD_EDGES),
+                "q_minus_init_counts": counts.tolist(), "decided_cells": decided}
 
     # -- the cells as plain arrays, for checkpoints (no pickle) ---------------------------
     def export(self, copy: bool = True) -> tuple[np.ndarray, np.ndarray]:
