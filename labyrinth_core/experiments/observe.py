@@ -137,10 +137,11 @@ def trial_agent(ctx: dict, seed: int, k: int, trial: int, games: int, learner: L
     rng, seeds = trial_seeds(seed, (k, trial), games)
     picked = pick_demos(ctx["entries"], k, rng)
     instances = []
-    for e in picked:  # each process segments a demonstration once
-        if e.id not in ctx["instances"]:
-            ctx["instances"][e.id] = observed_instances([store.load(e.id, maze)], maze)
-        instances.extend(ctx["instances"][e.id])
+    for e in picked:  # each process segments a demonstration once (per segmenter setting)
+        key = (e.id, learner.segmenter)
+        if key not in ctx["instances"]:
+            ctx["instances"][key] = observed_instances([store.load(e.id, maze)], maze, learner.segmenter)
+        instances.extend(ctx["instances"][key])
     agent = agent_from_instances(maze, instances, learner, name=name, progress=ctx["progress"], physics=physics)
     return TrialAgent(agent, [e.id for e in picked], len(instances), seeds)
 

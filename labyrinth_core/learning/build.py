@@ -12,6 +12,7 @@ from ..demos.gamefile import GameFile
 from ..demos.store import DemoEntry, DemoStore, Listing
 from ..errors import LabyrinthError
 from ..segmentation.primitives import PrimitiveInstance
+from ..segmentation.recognizers import SegmenterConfig
 from ..sim.maze import Maze
 from ..sim.physics import PhysicsConfig
 from ..sim.progress import PathProgress
@@ -24,14 +25,15 @@ class LearningError(LabyrinthError):
     """Demonstrations that cannot make an agent (none, too few, of another maze)."""
 
 
-def observed_instances(games: Sequence[GameFile], maze: Maze) -> list[PrimitiveInstance]:
+def observed_instances(games: Sequence[GameFile], maze: Maze,
+                       segmenter: SegmenterConfig | None = None) -> list[PrimitiveInstance]:
     """Every primitive instance the segmenter finds in the games, except those that ended in a
     hole fall or a reset (their subgoal is where the player failed: nothing to imitate)."""
     from ..segmentation import segment_game
 
     out: list[PrimitiveInstance] = []
     for game in games:
-        found = segment_game(game, maze, game_id=getattr(game, "id", "")).instances
+        found = segment_game(game, maze, segmenter, game_id=getattr(game, "id", "")).instances
         out.extend(p for p in found if not p.extra.get("failed"))
     return out
 
@@ -57,7 +59,8 @@ def agent_from_games(
 ) -> PrimitiveAgent:
     if not games:
         raise LearningError("no demonstrations to learn from")
-    return agent_from_instances(maze, observed_instances(games, maze), config, name, physics=physics)
+    segmenter = config.segmenter if config is not None else None
+    return agent_from_instances(maze, observed_instances(games, maze, segmenter), config, name, physics=physics)
 
 
 def pick_demos(entries: Sequence[DemoEntry], k: int, rng: np.random.Generator) -> list[DemoEntry]:

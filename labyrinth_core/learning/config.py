@@ -6,6 +6,8 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from ..segmentation.recognizers import SegmenterConfig
+
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
@@ -99,6 +101,9 @@ class PiecesConfig(_Strict):
 
 
 class LearnerConfig(_Strict):
+    segmenter: SegmenterConfig = Field(
+        default_factory=SegmenterConfig,
+        description="how the demonstrations are cut into primitive instances (segmentation/recognizers.py)")
     metric: MetricConfig = Field(default_factory=MetricConfig)
     subgoal: SubgoalConfig = Field(default_factory=SubgoalConfig)
     action: ActionConfig = Field(default_factory=ActionConfig)

@@ -101,7 +101,7 @@ class PrimitiveSessionLearner:
         self.config = config
         self.world = w = world or session_world(config)
         games = [w.demos.load(i, w.maze) for i in demo_ids]
-        self.agent = agent_from_instances(w.maze, observed_instances(games, w.maze), config.observation,
+        self.agent = agent_from_instances(w.maze, observed_instances(games, w.maze, config.observation.segmenter), config.observation,
                                           name=f"agent:practice-{config.learner}", progress=w.progress,
                                           physics=w.physics)
         # The config already carries q and the reward kind of the learner (SessionConfig normalises them).

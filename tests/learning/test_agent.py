@@ -215,3 +215,30 @@ def test_the_agent_runs_on_the_games_physics(shipped_demos: list[GameFile]) -> N
     assert agent._timeout_steps == 120  # 4 s at 30 Hz
     game = run_game(MEDIUM, agent, seed=0, physics=slow, rules=GameRules(max_game_seconds=5))
     assert all(abs(c) <= 0.1 for cmd in game.recording.command for c in cmd)
+
+
+def _starting_at_rest(instances: list[PrimitiveInstance], steps: int = 10) -> int:
+    """Instances of the moving primitives whose ball stays at rest for their first `steps` steps."""
+    moving = {PrimitiveType.ROLL_TO_CORNER, PrimitiveType.ROLL_FROM_WALL, PrimitiveType.ROLL_OFF_WALL,
+              PrimitiveType.GUIDE}
+    n = 0
+    for p in instances:
+        st = np.asarray(p.states, dtype=float).reshape(-1, 6)
+        if p.kind in moving and len(st) > steps and np.all(np.hypot(st[:steps, 2], st[:steps, 3]) < 0.01):
+            n += 1
+    return n
+
+
+def test_the_learners_segmenter_settings_cut_its_demonstrations(shipped_demos: list[GameFile]) -> None:
+    """The teacher holds the board in a corner leaning a little into it, sometimes more than the
+    0.02 rad the segmenter calls level: that pause then opens the next primitive, at rest. With
+    `level_tilt` 0.03 the pause is the Corner's, and no moving primitive starts at rest."""
+    from labyrinth_core.learning.config import LearnerConfig
+
+    cfg = LearnerConfig.model_validate({"segmenter": {"level_tilt": 0.03}})
+    games = shipped_demos[:20]
+    assert _starting_at_rest(observed_instances(games, MEDIUM)) > 0
+    assert _starting_at_rest(observed_instances(games, MEDIUM, cfg.segmenter)) == 0
+    # the agent is built from the instances its settings cut
+    default, wider = agent_from_games(MEDIUM, games[:5]), agent_from_games(MEDIUM, games[:5], cfg)
+    assert len(wider.memory) != len(default.memory) or not np.array_equal(wider.memory.states, default.memory.states)
