@@ -121,3 +121,25 @@ def test_a_fall_changes_the_update_only_where_the_look_ahead_goes_on(maze: Maze)
         assert g.time == pytest.approx(g.steps / 60 + 10.0 * (g.falls + g.resets), abs=1e-6)
     assert cells(ends) != cells(goes_on)
 
+
+
+def test_a_reset_scores_nothing_special_unless_the_config_says_so(maze: Maze) -> None:
+    """The paper's reward has no term for a reset (the ball moved on after 15 s without progress):
+    that step is an ordinary one. `reset_reward` scores it (with γ = 0 the target is the reward
+    alone, so the entry updated at the reset is pulled far below anything an ordinary step gives)."""
+
+    def learn(**change: object) -> tuple[QTable, LearnerRun]:
+        cfg = CFG.model_copy(update={"gamma": 0.0, **change})
+        game, cells, table, (run,) = _setup(maze, [(3, 0)], 1, GameRules(max_game_seconds=40.0))
+        play_curves(game, cells, table, cfg, [run])
+        return table, run
+
+    (paper, run), (scored, _) = learn(), learn(reset_reward=-1e6)
+    assert run.played[0].resets >= 1 and run.played[0].falls == 0
+    assert table_min(paper) > -600.0  # ordinary steps only: targets near 0, from Qinit -500
+    assert table_min(scored) < -1e5  # 0.2 of the way to -1e6
+    assert learn(reset_reward=None)[0].q.tolist() == paper.q.tolist()
+
+
+def table_min(table: QTable) -> float:
+    return float(table.export()[1].min())

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from ...sim.batched_game import GOAL, HOLE, BatchedGame
+from ...sim.batched_game import GOAL, HOLE, RESET, BatchedGame
 from .cellindex import find, insert
 from .cells import CellKeys, StateCells, cell_key
 from .config import DirectQConfig
@@ -76,11 +76,15 @@ def _learn(q, slots, keys, count, rows, gkeys, actions, playing, events, arc_end
     """The Q update of every learner that played the step, creating the cells updated for the first
     time (in board order); each learner then stands in its new cell. Reward: cm along the path
     × 10 - 1 per step; the goal ends the look-ahead, and so does a hole if `params[8]` is set (else
-    it goes on from where the ball was put back). `params`: cm reward per metre, step, hole and goal
-    rewards, γ, α, (Qinit, τ), hole ends. The learners updated."""
+    it goes on from where the ball was put back). If `params[9]` is set a reset scores `params[10]`
+    and ends the look-ahead where a hole does. `params`: cm reward per metre, step, hole and goal
+    rewards, γ, α, (Qinit, τ), hole ends, reset scored, reset reward. The learners updated."""
     per_m, step_reward, hole_reward, goal_reward, gamma, alpha = (
         params[0], params[1], params[2], params[3], params[4], params[5])
+    scored_reset = params[9] != 0.0
     ends = GOAL | HOLE if params[8] != 0.0 else GOAL
+    if scored_reset and params[8] != 0.0:
+        ends |= RESET
     learned = 0
     for b in range(len(rows)):
         nk = cell_key(motion[0, b], motion[1, b], motion[2, b], motion[3, b], tilt[0, b], tilt[1, b], geom) + offsets[b]
@@ -93,6 +97,8 @@ def _learn(q, slots, keys, count, rows, gkeys, actions, playing, events, arc_end
                 reward = hole_reward
             elif ev & GOAL:
                 reward = goal_reward
+            elif scored_reset and ev & RESET:
+                reward = params[10]
             target = td_target(reward, reward + gamma * row_max(q, nr), terminal)
             row = rows[b]
             if row == 0:
@@ -125,7 +131,8 @@ def play_curves(
     deltas = action_deltas(cfg.tilt_step)
     params = np.array([cfg.reward_per_cm * 100.0,  # the path's arc length is in metres
                        cfg.step_reward, cfg.hole_reward, cfg.goal_reward, cfg.gamma, cfg.alpha, cfg.q_init, cfg.tau,
-                       float(cfg.hole_ends_lookahead)])
+                       float(cfg.hole_ends_lookahead), float(cfg.reset_reward is not None),
+                       cfg.reset_reward or 0.0])
     uniforms = np.zeros((n, UNIFORMS_PER_DRAW))
     uniforms_flat = uniforms.reshape(-1)  # a view: board b's uniform i is at b * UNIFORMS_PER_DRAW + i
     first_uniform = np.arange(n, dtype=np.intp) * UNIFORMS_PER_DRAW

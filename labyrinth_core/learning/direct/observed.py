@@ -69,12 +69,16 @@ def game_transitions(
     goal = (events & Event.GOAL) != 0
     rewards[hole] = cfg.hole_reward
     rewards[goal] = cfg.goal_reward
+    scored_reset = np.zeros_like(hole)
+    if cfg.reset_reward is not None:  # a reset scored as the config says, and ended where a hole is
+        scored_reset = ((events & Event.RESET) != 0) & ~hole & ~goal
+        rewards[scored_reset] = cfg.reset_reward
     keys = cells.keys(pre)
     after = np.empty(n, dtype=np.int64)
     after[:-1] = keys[1:]
     after[-1] = cells.keys(post[:, -1:])[0]
     actions = nearest_actions(game.tilt - pre[4:6].T, cfg.tilt_step)
-    return Transitions(keys, actions, rewards, after, (hole & cfg.hole_ends_lookahead) | goal)
+    return Transitions(keys, actions, rewards, after, ((hole | scored_reset) & cfg.hole_ends_lookahead) | goal)
 
 
 @numba.njit(cache=True, nogil=True)
