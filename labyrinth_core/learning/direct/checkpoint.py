@@ -44,7 +44,7 @@ def load_checkpoint(path: Path, fingerprint: str, runs: Sequence[LearnerRun], ta
                                       "or --fresh to discard it")
             for b, run in enumerate(runs):
                 n = len(z[f"time{b}"])
-                # A checkpoint from before falls were recorded has none: those games' stay unknown.
+                # A checkpoint from before falls were recorded has none: its games' falls stay unknown.
                 falls = z[f"falls{b}"].tolist() if f"falls{b}" in z.files else [None] * n
                 resets = z[f"resets{b}"].tolist() if f"resets{b}" in z.files else [None] * n
                 run.played[:] = [GameRecord(*g) for g in zip(
