@@ -136,7 +136,7 @@ class LWPR:
         from the fields it updated. `FieldsDiverged` names the first that would not stay finite: then none
         changes."""
         learned = learn_fields(fieldsets, X, y, self._activation, self._settings, self._default / self._norm_out)
-        commit(learned, fieldsets, self._settings)
+        commit(learned, fieldsets)
         for j, fields in enumerate(fieldsets):
             a, z = learned.starts[j], learned.starts[j + 1]
             self._add_or_prune(fields, learned.w[a:z], learned.top[j], learned.best[j], X[j], float(y[j]))

@@ -35,52 +35,76 @@ NAMES = ("c", "mean_x", "var_x", "M", "D", "alpha", "b", "h_meta", "U", "P", "SX
 
 
 @numba.njit(cache=True, error_model="numpy")
-def gather(states: tuple, n_regs: tuple, trusteds: tuple, counts: np.ndarray, X: np.ndarray,
-           cols: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The first counts[j] rows of states[j] (and of n_regs[j], trusteds[j]) for every j in one block,
-    a copy (`write_back` returns it): (state, n_reg, trusted, owner: each row's j, starts: where each j's
-    rows begin, then the end), and q = (x - c)^T M^T M (x - c) of each row at x = X[its j]."""
+def distances(states: tuple, counts: np.ndarray, X: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """q = (x - c)^T M^T M (x - c) of the first counts[j] rows of states[j] at x = X[j], for every j, end to end,
+    and starts: where each j's rows begin, then the end. Reads only each row's centre and metric."""
     groups = len(counts)
     starts = np.zeros(groups + 1, dtype=np.int64)
     for j in range(groups):
         starts[j + 1] = starts[j] + counts[j]
-    rows, n = starts[groups], X.shape[1]
+    n = X.shape[1]
+    q = np.empty(starts[groups])
+    c, m = cols[C], cols[M_]
+    for j in range(groups):
+        x = X[j]
+        for k in range(counts[j]):
+            row = states[j][k]
+            total = 0.0
+            for a in range(n):
+                mdx = 0.0
+                for b in range(n):
+                    mdx += row[m + a * n + b] * (x[b] - row[c + b])
+                total += mdx * mdx
+            q[starts[j] + k] = total
+    return q, starts
+
+
+@numba.njit(cache=True, error_model="numpy")
+def gather_reached(states: tuple, n_regs: tuple, trusteds: tuple, starts: np.ndarray, w: np.ndarray,
+                   min_w: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                          np.ndarray]:
+    """A copy of the rows activated above min_w (w: every row's activation, j's rows from starts[j]), in order, as
+    one block (`write_back` returns it): (state, n_reg, trusted, owner: each row's j, local: its row in states[j],
+    top: each j's largest activation (0 with no row), best: its first row activated that much (-1 with no row))."""
+    groups = len(starts) - 1
+    top = np.zeros(groups)
+    best = np.full(groups, -1)
+    rows = 0
+    for g in range(groups):
+        for i in range(starts[g], starts[g + 1]):
+            if best[g] < 0 or w[i] > top[g]:
+                top[g] = w[i]
+                best[g] = i - starts[g]
+            if w[i] > min_w:
+                rows += 1
     state = np.empty((rows, states[0].shape[1]))
     n_reg = np.empty(rows, dtype=np.int64)
     trusted = np.empty(rows, dtype=np.bool_)
     owner = np.empty(rows, dtype=np.int64)
-    for j in range(groups):
-        a = starts[j]
-        for k in range(counts[j]):
-            state[a + k] = states[j][k]
-            n_reg[a + k] = n_regs[j][k]
-            trusted[a + k] = trusteds[j][k]
-            owner[a + k] = j
-    q = np.empty(rows)
-    c, m = cols[C], cols[M_]
-    for i in range(rows):
-        row = state[i]
-        x = X[owner[i]]
-        total = 0.0
-        for a in range(n):
-            mdx = 0.0
-            for k in range(n):
-                mdx += row[m + a * n + k] * (x[k] - row[c + k])
-            total += mdx * mdx
-        q[i] = total
-    return state, n_reg, trusted, owner, starts, q
+    local = np.empty(rows, dtype=np.int64)
+    at = 0
+    for g in range(groups):
+        for i in range(starts[g], starts[g + 1]):
+            if w[i] > min_w:
+                k = i - starts[g]
+                state[at] = states[g][k]
+                n_reg[at] = n_regs[g][k]
+                trusted[at] = trusteds[g][k]
+                owner[at] = g
+                local[at] = k
+                at += 1
+    return state, n_reg, trusted, owner, local, top, best
 
 
 @numba.njit(cache=True, error_model="numpy")
-def write_back(state: np.ndarray, n_reg: np.ndarray, trusted: np.ndarray, starts: np.ndarray, states: tuple,
-               n_regs: tuple, trusteds: tuple) -> None:
-    """`gather`'s inverse: every row of the block back where it came from."""
-    for j in range(len(starts) - 1):
-        a = starts[j]
-        for k in range(starts[j + 1] - a):
-            states[j][k] = state[a + k]
-            n_regs[j][k] = n_reg[a + k]
-            trusteds[j][k] = trusted[a + k]
+def write_back(state: np.ndarray, n_reg: np.ndarray, trusted: np.ndarray, owner: np.ndarray, local: np.ndarray,
+               states: tuple, n_regs: tuple, trusteds: tuple) -> None:
+    """`gather_reached`'s inverse: every row of the block back where it came from."""
+    for i in range(len(owner)):
+        g, k = owner[i], local[i]
+        states[g][k] = state[i]
+        n_regs[g][k] = n_reg[i]
+        trusteds[g][k] = trusted[i]
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -387,65 +411,57 @@ def update_metric(state: np.ndarray, n_reg: np.ndarray, owner: np.ndarray, X: np
 
 
 @numba.njit(cache=True, error_model="numpy")
-def summarise(state: np.ndarray, predictions: np.ndarray, w: np.ndarray, trusted: np.ndarray, starts: np.ndarray,
-              min_w: float, default: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Per group g (a model's output, rows starts[g]:starts[g + 1]): the activation-weighted mean of the
-    predictions of its updated trusted fields (`default` where there is none); whether that mean or an
-    updated field is not finite; its largest activation (0 with no field) and the first row having it,
-    counted from the group's first row (-1 with no field)."""
-    groups = len(starts) - 1
+def summarise(state: np.ndarray, predictions: np.ndarray, w: np.ndarray, trusted: np.ndarray, owner: np.ndarray,
+              groups: int, default: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per group g (a model's output; `owner` gives each updated row's group): the activation-weighted mean of
+    the predictions of its updated trusted fields (`default` where there is none), and whether that mean or an
+    updated field is not finite."""
     mean = np.empty(groups)
     bad = np.zeros(groups, dtype=np.bool_)
-    top = np.zeros(groups)
-    best = np.full(groups, -1)
-    for g in range(groups):
-        total = 0.0
-        weighted = 0.0
-        for i in range(starts[g], starts[g + 1]):
-            if best[g] < 0 or w[i] > top[g]:
-                top[g] = w[i]
-                best[g] = i - starts[g]
-            if not w[i] > min_w:
-                continue
-            if not math.isfinite(predictions[i]):
+    total = np.zeros(groups)
+    weighted = np.zeros(groups)
+    for i in range(len(owner)):
+        g = owner[i]
+        if not math.isfinite(predictions[i]):
+            bad[g] = True
+        for v in state[i]:
+            if not math.isfinite(v):
                 bad[g] = True
-            for v in state[i]:
-                if not math.isfinite(v):
-                    bad[g] = True
-                    break
-            if trusted[i]:
-                total += w[i]
-                weighted += w[i] * predictions[i]
-        mean[g] = weighted / total if total > 0 else default
+                break
+        if trusted[i]:
+            total[g] += w[i]
+            weighted[g] += w[i] * predictions[i]
+    for g in range(groups):
+        mean[g] = weighted[g] / total[g] if total[g] > 0 else default
         if not math.isfinite(mean[g]):
             bad[g] = True
-    return mean, bad, top, best
+    return mean, bad
 
 
 def _load() -> None:
     """Run each kernel once on a one-field block: numba loads (or compiles) them now, at import, not inside
     the first update (the first practice game's time). The argument types are the real calls' (numba
-    compiles once per type: `params` and `columns` are read-only there; `gather` and `write_back` once per
-    number of models learning together: those of practice, up to 4 experiences per update, are loaded here)."""
+    compiles once per type: `params` and `columns` are read-only there; `distances`, `gather_reached` and
+    `write_back` once per number of models learning together: those of practice, up to 4 experiences per
+    update, are loaded here)."""
     n = 1
     width = int(np.max(_COLUMNS_1)) + 3
-    X, y = np.zeros((1, n)), np.zeros(1)
     params = np.zeros(13)
     params.setflags(write=False)
     for k in range(1, 5):
         states = tuple(np.zeros((1, width)) for _ in range(k))
         n_regs = tuple(np.ones(1, dtype=np.int64) for _ in range(k))
         trusteds = tuple(np.zeros(1, dtype=np.bool_) for _ in range(k))
-        counts = np.ones(k, dtype=np.int64)
-        state, n_reg, trusted, owner, starts, q = gather(states, n_regs, trusteds, counts, np.zeros((k, n)),
-                                                         _COLUMNS_1)
-        write_back(state, n_reg, trusted, starts, states, n_regs, trusteds)
-    state, n_reg, trusted, owner, starts, q = gather(states[:1], n_regs[:1], trusteds[:1], counts[:1], X, _COLUMNS_1)
-    w = np.zeros(1)  # activated below MIN_W = 0: the kernels skip the row
+        X = np.zeros((k, n))
+        q, starts = distances(states, np.ones(k, dtype=np.int64), X, _COLUMNS_1)
+        w = np.ones(len(q))  # every row reached
+        state, n_reg, trusted, owner, local, top, best = gather_reached(states, n_regs, trusteds, starts, w, 0.0)
+        write_back(state, n_reg, trusted, owner, local, states, n_regs, trusteds)
+    y, w = np.zeros(k), np.zeros(k)  # activated below MIN_W = 0: the kernels skip the rows
     predictions, pending, s, errors, _ = update_regression(state, n_reg, trusted, owner, X, y, w, params, _COLUMNS_1)
     update_metric(state, n_reg, owner, X, w, q, predictions, pending, s, errors, errors[:, 3].copy(), params,
                   _COLUMNS_1)
-    summarise(state, predictions, w, trusted, starts, 0.0, 0.0)
+    summarise(state, predictions, w, trusted, owner, k, 0.0)
 
 
 _COLUMNS_1 = np.arange(len(NAMES), dtype=np.int64)

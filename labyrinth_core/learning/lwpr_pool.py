@@ -21,7 +21,7 @@ import numpy as np
 
 from .lwpr import LWPR
 from .lwpr_fields import _layout
-from .lwpr_predict import FOLD_NAMES, fold_fields_into, predict_rows
+from .lwpr_predict import FOLD_NAMES, fold_fields_into, predict_keys_bounded, predict_rows
 
 
 class PredictorPool:
@@ -71,10 +71,32 @@ class PredictorPool:
                      self._cutoff, self._default, self._norm_out, out, top)
         return out
 
+    def predict_bounded(self, models: Mapping[int, LWPR], keys: np.ndarray, X: np.ndarray, lo: np.ndarray,
+                        hi: np.ndarray) -> np.ndarray:
+        """`predict`'s numbers, each held within [lo[key], hi[key]] (NaN stays NaN), in one compiled call; a key
+        that was never passed to `changed`, or is past `lo`, gives the models' default. Keys index `lo` and `hi`."""
+        if self._stale:
+            stale = self._stale.intersection(keys.tolist())
+            if stale:
+                self._refold(models, sorted(stale))
+        X = np.asarray(X, dtype=np.float64)
+        if self._norm_in is not None:
+            X = X / self._norm_in
+        out = np.empty(len(keys))
+        if not predict_keys_bounded(self._matrix, self._start, self._fields, keys, X, self._diag_only, self._gaussian,
+                                    self._cutoff, self._default, self._norm_out, lo, hi, out):
+            raise ValueError("LWPR inputs must be finite")
+        return out
+
+    def refold(self, models: Mapping[int, LWPR], keys: list[int]) -> None:
+        """Fold these models (each passed to `changed` before) now."""
+        self._refold(models, keys)
+
     def _refold(self, models: Mapping[int, LWPR], keys: list[int]) -> None:
         for k in keys:
             fields = models[k]._fields[0]
-            rows = 2 * int(np.count_nonzero(fields.trusted[: fields.count]))
+            # room for every field (trusted or not): the count is at hand, the trusted ones are not
+            rows = 2 * fields.count
             if rows > self._room[k]:  # move to the end, with room to grow
                 room = max(rows, 4)
                 if self._end + room > len(self._matrix):

@@ -105,6 +105,43 @@ def _field_rows(out: np.ndarray, h: int, v: int, D: np.ndarray, c: np.ndarray, s
 
 
 @numba.njit(cache=True, nogil=True)
+def _predict_slot(matrix: np.ndarray, s0: int, F: int, X: np.ndarray, j: int, diag_only: bool, gaussian: bool,
+                  cutoff: float) -> tuple[float, float, float]:
+    """One model's fields (rows s0 .. s0 + 2 F of `matrix`) at X[j]: (sum of w v, sum of w, largest w) over
+    the fields activated above `cutoff`."""
+    n = X.shape[1]
+    quad = n if diag_only else n * n
+    total = 0.0
+    acc = 0.0
+    best = 0.0
+    for k in range(F):
+        h = 0.0
+        if diag_only:
+            for i in range(n):
+                h += matrix[s0 + k, i] * (X[j, i] * X[j, i])
+        else:
+            for a in range(n):
+                for b in range(n):
+                    h += matrix[s0 + k, a * n + b] * (X[j, a] * X[j, b])
+        v = 0.0
+        for i in range(n):
+            h += matrix[s0 + k, quad + i] * X[j, i]
+            v += matrix[s0 + F + k, quad + i] * X[j, i]
+        h += matrix[s0 + k, quad + n]
+        v += matrix[s0 + F + k, quad + n]
+        if gaussian:
+            w = math.exp(h)
+        else:
+            w = 1.0 + 0.5 * h
+            w = w * w if w > 0.0 else 0.0
+        if w > cutoff:
+            total += w
+            acc += w * v
+            best = max(best, w)
+    return acc, total, best
+
+
+@numba.njit(cache=True, nogil=True)
 def predict_rows(matrix: np.ndarray, starts: np.ndarray, fields: np.ndarray, X: np.ndarray, diag_only: bool,
                  gaussian: bool, cutoff: float, default: float, norm_out: float, out: np.ndarray,
                  top: np.ndarray) -> None:
@@ -112,44 +149,42 @@ def predict_rows(matrix: np.ndarray, starts: np.ndarray, fields: np.ndarray, X: 
     predicts `default`). Model j's `Predictor` matrix is rows starts[j] .. starts[j] + 2 fields[j] of
     `matrix`: first each field's coefficients of -q/2 in z = [x^2 (or vec(x x^T)), x, 1], then its
     local prediction's (zero on the quadratic part)."""
-    n = X.shape[1]
-    quad = n if diag_only else n * n
     for j in range(len(starts)):
-        F = fields[j]
-        s0 = starts[j]
-        total = 0.0
-        acc = 0.0
-        best = 0.0
-        for k in range(F):
-            h = 0.0
-            if diag_only:
-                for i in range(n):
-                    h += matrix[s0 + k, i] * (X[j, i] * X[j, i])
-            else:
-                for a in range(n):
-                    for b in range(n):
-                        h += matrix[s0 + k, a * n + b] * (X[j, a] * X[j, b])
-            v = 0.0
-            for i in range(n):
-                h += matrix[s0 + k, quad + i] * X[j, i]
-                v += matrix[s0 + F + k, quad + i] * X[j, i]
-            h += matrix[s0 + k, quad + n]
-            v += matrix[s0 + F + k, quad + n]
-            if gaussian:
-                w = math.exp(h)
-            else:
-                w = 1.0 + 0.5 * h
-                w = w * w if w > 0.0 else 0.0
-            if w > cutoff:
-                total += w
-                acc += w * v
-                best = max(best, w)
+        acc, total, best = _predict_slot(matrix, starts[j], fields[j], X, j, diag_only, gaussian, cutoff)
         if total > 0.0:
             out[j] = acc / total * norm_out
             top[j] = best
         else:
             out[j] = default
             top[j] = 0.0
+
+
+@numba.njit(cache=True, nogil=True)
+def predict_keys_bounded(matrix: np.ndarray, starts: np.ndarray, fields: np.ndarray, keys: np.ndarray,
+                         X: np.ndarray, diag_only: bool, gaussian: bool, cutoff: float, default: float,
+                         norm_out: float, lo: np.ndarray, hi: np.ndarray, out: np.ndarray) -> bool:
+    """`predict_rows` for the models named by `keys` (model k's slot: starts[k], fields[k]; a key past the
+    arrays has no fields), each prediction held within [lo[k], hi[k]] as np.minimum(np.maximum(q, lo), hi)
+    holds it (a NaN stays NaN; a key past `lo` is held at `default`). Returns False, computing nothing, if X
+    holds a number that is not finite."""
+    for j in range(X.shape[0]):
+        for i in range(X.shape[1]):
+            if not math.isfinite(X[j, i]):
+                return False
+    for j in range(len(keys)):
+        k = keys[j]
+        F = fields[k] if k < len(fields) else 0
+        acc, total, best = _predict_slot(matrix, starts[k] if F else 0, F, X, j, diag_only, gaussian, cutoff)
+        q = acc / total * norm_out if total > 0.0 else default
+        if k < len(lo):
+            a, b = lo[k], hi[k]
+            if q == q:
+                q = q if q > a else a
+                q = q if q < b else b
+        else:
+            q = default
+        out[j] = q
+    return True
 
 
 # `fold_fields_into`'s columns: where each array it reads starts in a receptive field's state row

@@ -1,9 +1,9 @@
 """The receptive fields' incremental update (Vijayakumar, D'Souza & Schaal 2005, section 3 and appendix),
 for the fields of one or many models at once: the one path of `LWPR.update` and `update_models`.
 
-The fields of every output learning a sample are gathered into one block of state rows (with their
-distances to the sample); numpy's exp gives the activations; the compiled kernels (lwpr_kernel) update
-each row reached, in place, the metric's step of the rows that take one after numpy's power (so those
+The distances of every field of every output learning a sample are computed in place; numpy's exp gives
+the activations; the rows the sample reaches are copied into one block, which the compiled kernels
+(lwpr_kernel) update in place, the metric's step of the rows that take one after numpy's power (so those
 numbers are numpy's); the block is written back only when every number in it is still finite. Each
 row's numbers depend on its own field and sample only, so a model learning alone and the same model
 learning among others end with the same numbers by construction.
@@ -53,15 +53,16 @@ class FieldsDiverged(Exception):
 
 @dataclass
 class Learned:
-    """The updated block of every fieldset's rows (fieldsets[j] owns rows starts[j]:starts[j + 1]),
-    not yet written back."""
+    """The updated block of the rows each fieldset's sample reached, not yet written back (row i is row
+    local[i] of fieldsets[owner[i]]; fieldsets[j]'s activations are w[starts[j]:starts[j + 1]])."""
 
     state: np.ndarray
     n_reg: np.ndarray
     trusted: np.ndarray
-    w: np.ndarray  # each row's activation at its sample
-    owner: np.ndarray  # each row's fieldset
+    owner: np.ndarray
+    local: np.ndarray
     homes: tuple[tuple[np.ndarray, ...], ...]  # the fieldsets' state, n_reg and trusted arrays
+    w: np.ndarray  # every row's activation at its sample, reached or not
     starts: np.ndarray
     predictions: np.ndarray  # each fieldset's prediction at its sample from the trusted fields it updated
     top: list[float]  # each fieldset's largest activation (0 with no field) ...
@@ -72,32 +73,37 @@ def learn_fields(fieldsets: Sequence[ReceptiveFields], X: np.ndarray, y: np.ndar
                  activation: Callable[[np.ndarray], np.ndarray], st: Settings, default: float) -> Learned:
     """fieldsets[j] (distinct) learning (X[j], y[j]) in normalised units; `default` is the prediction where
     no updated field is trusted. Raises `FieldsDiverged` for the first fieldset that would not stay finite.
-    (An overflow shows as a non-finite number, and then nothing is written: the kernels do not warn.)"""
-    homes = (tuple([f.state for f in fieldsets]), tuple([f.n_reg for f in fieldsets]),
-             tuple([f.trusted for f in fieldsets]))
-    state, n_reg, trusted, owner, starts, q = kernel.gather(*homes, np.array([f.count for f in fieldsets]), X,
-                                                            st.columns)
+    (An overflow shows as a non-finite number, and then nothing is written: the kernels do not warn.)
+    Only the rows a sample reaches (activated above MIN_W) are copied out: the others do not change."""
+    states = tuple([f.state for f in fieldsets])
+    q, starts = kernel.distances(states, np.array([f.count for f in fieldsets], dtype=np.int64), X, st.columns)
     w = activation(q.copy())
-    predictions, pending, s, errors, steps = kernel.update_regression(state, n_reg, trusted, owner, X, y, w,
+    homes = (states, tuple([f.n_reg for f in fieldsets]), tuple([f.trusted for f in fieldsets]))
+    state, n_reg, trusted, owner, local, top, best = kernel.gather_reached(*homes, starts, w, st.params[kernel.MIN_W])
+    at = starts[owner] + local  # the block's rows among all rows
+    w_block, q_block = w[at], q[at]
+    predictions, pending, s, errors, steps = kernel.update_regression(state, n_reg, trusted, owner, X, y, w_block,
                                                                       st.params, st.columns)
     if steps:  # fields with enough data for a step of their metric (a young model's have none)
         # min(1, ratio^4) is min(1, min(ratio, 2)^4): the same numbers, and no overflow
         ratio4 = np.minimum(errors[:, 3], 2.0) ** 4
-        kernel.update_metric(state, n_reg, owner, X, w, q, predictions, pending, s, errors, ratio4, st.params,
-                             st.columns)
-    mean, bad, top, best = kernel.summarise(state, predictions, w, trusted, starts, st.params[kernel.MIN_W], default)
+        kernel.update_metric(state, n_reg, owner, X, w_block, q_block, predictions, pending, s, errors, ratio4,
+                             st.params, st.columns)
+    mean, bad = kernel.summarise(state, predictions, w_block, trusted, owner, len(fieldsets), default)
     if bad.any():
         raise FieldsDiverged(int(bad.argmax()))
-    return Learned(state, n_reg, trusted, w, owner, homes, starts, mean, top.tolist(), best.tolist())
+    return Learned(state, n_reg, trusted, owner, local, homes, w, starts, mean, top.tolist(), best.tolist())
 
 
-def commit(learned: Learned, fieldsets: Sequence[ReceptiveFields], st: Settings) -> None:
+def commit(learned: Learned, fieldsets: Sequence[ReceptiveFields]) -> None:
     """Write each fieldset's updated rows back (the rows not reached are as they were)."""
-    kernel.write_back(learned.state, learned.n_reg, learned.trusted, learned.starts, *learned.homes)
-    reached = np.flatnonzero(learned.w > st.params[kernel.MIN_W])
-    starts = learned.starts.tolist()
-    changed: dict[int, list[int]] = {}
-    for row, j in zip(reached.tolist(), learned.owner[reached].tolist()):
-        changed.setdefault(j, []).append(row - starts[j])
-    for j, rows in changed.items():
-        fieldsets[j].changed(rows)
+    kernel.write_back(learned.state, learned.n_reg, learned.trusted, learned.owner, learned.local, *learned.homes)
+    owner, local = learned.owner.tolist(), learned.local.tolist()
+    a = 0
+    while a < len(owner):  # the block's rows come owner by owner
+        j = owner[a]
+        z = a + 1
+        while z < len(owner) and owner[z] == j:
+            z += 1
+        fieldsets[j].changed(local[a:z])
+        a = z

@@ -56,7 +56,10 @@ class PracticeLearner:
         self.q = q if q is not None else make_q(self.config)
         self._learned = np.zeros(len(memory), dtype=bool)  # experiences whose Q may differ from C
         self._learned[self.q.learned()] = True
-        self._decided: tuple[np.ndarray | None, np.ndarray] = (None, np.empty(0))
+        # The last two decisions' queries and Q values (every experience's, C where unlearned): the next
+        # update's Q_hat comes from the newest, and the Q it moves from from the one it was decided at. An
+        # update marks what it changed NaN in both: not known any more.
+        self._decided: list[tuple[np.ndarray, np.ndarray]] = []
         self.reward = reward
         self.learning = True
         self.updates = 0
@@ -94,9 +97,15 @@ class PracticeLearner:
             q_learned = self.q_values(query, learned)
             q[learned] = q_learned
             out[mask] = distance_scale(q_learned, self.config)
-        # The decision's Q values: the next update's Q_hat needs them for the experiences it uses.
-        self._decided = (query, q)
+        self._decided = [*self._decided[-1:], (query, q)]
         return out
+
+    def _decided_at(self, query: np.ndarray) -> np.ndarray | None:
+        """The Q values of the decision taken at `query` (the same array), if it is one of the last two."""
+        for at, q in self._decided:
+            if at is query:
+                return q
+        return None
 
     def primitive_ended(self, record: PrimitiveRecord, outcome: Outcome,
                         next_record: PrimitiveRecord | None) -> Scored:
@@ -105,17 +114,21 @@ class PracticeLearner:
             if scored.restart or next_record is None or not len(next_record.used):
                 q_hat = 0.0
             else:  # Eq. 6
-                query, q = self._decided
-                used_q = (q[next_record.used] if query is next_record.start_state
-                          else self.q_values(next_record.start_state, next_record.used))
+                q = self._decided_at(next_record.start_state)
+                used_q = q[next_record.used] if q is not None else None
+                if used_q is None or np.isnan(used_q).any():
+                    used_q = self.q_values(next_record.start_state, next_record.used)
                 q_hat = float(next_record.weights @ used_q)
             target = scored.reward + self.config.gamma * q_hat
             if not np.isfinite(target):  # a NaN or infinite Q at the next query: nothing sensible to learn
                 raise PracticeError(f"the target of update {self.updates + 1} is {target} (Q_hat {q_hat}): "
                                     f"the {self.config.q} learner diverged")
             used = np.asarray(record.used, dtype=np.int64)
+            q = self._decided_at(record.start_state)
             self.q.update(self.relative(record.start_state, used), used, np.full(len(used), target),
-                          self.config.alpha)  # Eq. 5
+                          self.config.alpha, None if q is None else q[used])  # Eq. 5
+            for _, q in self._decided:
+                q[used] = np.nan
             self._learned[used] = True
             self.updates += 1
         return scored

@@ -52,20 +52,21 @@ class LwprQ:
             self._has = np.concatenate([self._has, np.zeros(grow, dtype=bool)])
 
     def values(self, relative: np.ndarray, candidates: np.ndarray) -> np.ndarray:
-        ids = np.asarray(candidates, dtype=np.int64)
-        out = np.full(len(ids), self.c)
-        have = np.flatnonzero(ids < len(self._has))
-        have = have[self._has[ids[have]]]
-        if len(have):  # one pass over every model asked (exactly LWPR.predict's numbers)
-            asked = ids[have]
-            q = self._pool.predict(self.models, asked, relative[have])
-            np.minimum(np.maximum(q, self._lo[asked], out=q), self._hi[asked], out=q)  # np.clip, without its cost
-            out[have] = q
-        return out
+        # One compiled pass over every model asked (exactly LWPR.predict's numbers, held within the model's
+        # bounds); an experience with no model predicts C, its bounds (C, C) hold it there.
+        return self._pool.predict_bounded(self.models, np.asarray(candidates, dtype=np.int64), relative, self._lo,
+                                          self._hi)
 
-    def update(self, relative: np.ndarray, candidates: np.ndarray, targets: np.ndarray, alpha: float) -> None:
+    def update(self, relative: np.ndarray, candidates: np.ndarray, targets: np.ndarray, alpha: float,
+               current: np.ndarray | None = None) -> None:
         ids = np.asarray(candidates, dtype=np.int64)
-        current = self.values(relative, ids)
+        if current is None:
+            current = self.values(relative, ids)
+        else:  # the caller's values, asked again only where it does not know them
+            current = np.array(current, dtype=float)
+            unknown = np.flatnonzero(np.isnan(current))
+            if len(unknown):
+                current[unknown] = self.values(relative[unknown], ids[unknown])
         keys = ids.tolist()
         models = []
         for i in keys:
@@ -76,13 +77,14 @@ class LwprQ:
         self._grow(max(keys, default=-1) + 1)
         self._has[ids] = True
         trained_toward = current + alpha * (np.asarray(targets, dtype=float) - current)
-        self._pool.changed(keys)  # a new model, or one about to learn, is refolded before it next predicts
+        self._pool.changed(keys)
         try:  # all of them in one pass: the numbers of updating them one by one
             update_models(models, relative, trained_toward)
         except ModelDivergedError as exc:
             from .learner import PracticeError
 
             raise PracticeError(f"the LWPR model of experience {keys[exc.model]} diverged: {exc}") from None
+        self._pool.refold(self.models, keys)  # now, while they are at hand: most are asked at the next decision
         self._lo[ids] = np.minimum(self._lo[ids], trained_toward)
         self._hi[ids] = np.maximum(self._hi[ids], trained_toward)
 

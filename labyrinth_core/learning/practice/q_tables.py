@@ -45,7 +45,9 @@ class TableQ:
             out[found] = self.q[pos[found]]
         return out
 
-    def update(self, relative: np.ndarray, candidates: np.ndarray, targets: np.ndarray, alpha: float) -> None:
+    def update(self, relative: np.ndarray, candidates: np.ndarray, targets: np.ndarray, alpha: float,
+               current: np.ndarray | None = None) -> None:
+        # `current` is not needed: the cells' positions are looked up anyway, and the values come with them
         keys = np.asarray(candidates, dtype=np.int64) * CELLS + self.cells(relative)
         targets = np.asarray(targets, dtype=float)
         pos, found = self._find(keys)
