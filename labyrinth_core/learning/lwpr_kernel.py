@@ -438,6 +438,44 @@ def summarise(state: np.ndarray, predictions: np.ndarray, w: np.ndarray, trusted
     return mean, bad
 
 
+@numba.njit(cache=True, error_model="numpy")
+def learn_reached(states: tuple, n_regs: tuple, trusteds: tuple, starts: np.ndarray, w: np.ndarray, q: np.ndarray,
+                  X: np.ndarray, Y: np.ndarray, params: np.ndarray, cols: np.ndarray) -> tuple:
+    """`gather_reached` then `update_regression` on its block, in one call: the block (state, n_reg, trusted,
+    owner, local), top and best, the block's activations and distances, and update_regression's results
+    (predictions, pending, s, errors, the number of pending rows)."""
+    state, n_reg, trusted, owner, local, top, best = gather_reached(states, n_regs, trusteds, starts, w,
+                                                                    params[MIN_W])
+    rows = len(owner)
+    w_block = np.empty(rows)
+    q_block = np.empty(rows)
+    for i in range(rows):
+        w_block[i] = w[starts[owner[i]] + local[i]]
+        q_block[i] = q[starts[owner[i]] + local[i]]
+    predictions, pending, s, errors, steps = update_regression(state, n_reg, trusted, owner, X, Y, w_block, params,
+                                                               cols)
+    return (state, n_reg, trusted, owner, local, top, best, w_block, q_block, predictions, pending, s, errors,
+            steps)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def finish_block(state: np.ndarray, n_reg: np.ndarray, trusted: np.ndarray, owner: np.ndarray, local: np.ndarray,
+                 X: np.ndarray, w: np.ndarray, q: np.ndarray, predictions: np.ndarray, pending: np.ndarray,
+                 s: np.ndarray, errors: np.ndarray, ratio4: np.ndarray, steps: int, params: np.ndarray,
+                 cols: np.ndarray, groups: int, default: float, states: tuple, n_regs: tuple,
+                 trusteds: tuple) -> tuple[np.ndarray, np.ndarray]:
+    """After `learn_reached` (and numpy's ratio4 of its errors, when `steps`): `update_metric` of the pending
+    rows, `summarise`, and, when every group stays finite, `write_back`. Returns summarise's (mean, bad)."""
+    if steps:
+        update_metric(state, n_reg, owner, X, w, q, predictions, pending, s, errors, ratio4, params, cols)
+    mean, bad = summarise(state, predictions, w, trusted, owner, groups, default)
+    for g in range(groups):
+        if bad[g]:
+            return mean, bad
+    write_back(state, n_reg, trusted, owner, local, states, n_regs, trusteds)
+    return mean, bad
+
+
 def _load() -> None:
     """Run each kernel once on a one-field block: numba loads (or compiles) them now, at import, not inside
     the first update (the first practice game's time). The argument types are the real calls' (numba
@@ -457,6 +495,10 @@ def _load() -> None:
         w = np.ones(len(q))  # every row reached
         state, n_reg, trusted, owner, local, top, best = gather_reached(states, n_regs, trusteds, starts, w, 0.0)
         write_back(state, n_reg, trusted, owner, local, states, n_regs, trusteds)
+        y, w = np.zeros(k), np.zeros(len(q))  # activated below MIN_W = 0: the kernels skip the rows
+        b = learn_reached(states, n_regs, trusteds, starts, w, q, X, y, params, _COLUMNS_1)
+        finish_block(*b[:5], X, *b[7:13], b[12][:, 3].copy(), b[13], params, _COLUMNS_1, k, 0.0, states, n_regs,
+                     trusteds)
     y, w = np.zeros(k), np.zeros(k)  # activated below MIN_W = 0: the kernels skip the rows
     predictions, pending, s, errors, _ = update_regression(state, n_reg, trusted, owner, X, y, w, params, _COLUMNS_1)
     update_metric(state, n_reg, owner, X, w, q, predictions, pending, s, errors, errors[:, 3].copy(), params,

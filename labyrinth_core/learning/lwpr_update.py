@@ -53,15 +53,11 @@ class FieldsDiverged(Exception):
 
 @dataclass
 class Learned:
-    """The updated block of the rows each fieldset's sample reached, not yet written back (row i is row
-    local[i] of fieldsets[owner[i]]; fieldsets[j]'s activations are w[starts[j]:starts[j + 1]])."""
+    """What an update did: each fieldset's rows its sample reached (row i of the block is row local[i] of
+    fieldsets[owner[i]]; fieldsets[j]'s activations are w[starts[j]:starts[j + 1]])."""
 
-    state: np.ndarray
-    n_reg: np.ndarray
-    trusted: np.ndarray
     owner: np.ndarray
     local: np.ndarray
-    homes: tuple[tuple[np.ndarray, ...], ...]  # the fieldsets' state, n_reg and trusted arrays
     w: np.ndarray  # every row's activation at its sample, reached or not
     starts: np.ndarray
     predictions: np.ndarray  # each fieldset's prediction at its sample from the trusted fields it updated
@@ -72,32 +68,30 @@ class Learned:
 def learn_fields(fieldsets: Sequence[ReceptiveFields], X: np.ndarray, y: np.ndarray,
                  activation: Callable[[np.ndarray], np.ndarray], st: Settings, default: float) -> Learned:
     """fieldsets[j] (distinct) learning (X[j], y[j]) in normalised units; `default` is the prediction where
-    no updated field is trusted. Raises `FieldsDiverged` for the first fieldset that would not stay finite.
-    (An overflow shows as a non-finite number, and then nothing is written: the kernels do not warn.)
-    Only the rows a sample reaches (activated above MIN_W) are copied out: the others do not change."""
-    states = tuple([f.state for f in fieldsets])
-    q, starts = kernel.distances(states, np.array([f.count for f in fieldsets], dtype=np.int64), X, st.columns)
+    no updated field is trusted. Raises `FieldsDiverged` for the first fieldset that would not stay finite, and
+    then writes nothing. (An overflow shows as a non-finite number: the kernels do not warn.) Only the rows a
+    sample reaches (activated above MIN_W) are copied out and written back: the others do not change. The
+    fieldsets' `changed` is `commit`'s to call."""
+    homes = (tuple([f.state for f in fieldsets]), tuple([f.n_reg for f in fieldsets]),
+             tuple([f.trusted for f in fieldsets]))
+    q, starts = kernel.distances(homes[0], np.array([f.count for f in fieldsets], dtype=np.int64), X, st.columns)
     w = activation(q.copy())
-    homes = (states, tuple([f.n_reg for f in fieldsets]), tuple([f.trusted for f in fieldsets]))
-    state, n_reg, trusted, owner, local, top, best = kernel.gather_reached(*homes, starts, w, st.params[kernel.MIN_W])
-    at = starts[owner] + local  # the block's rows among all rows
-    w_block, q_block = w[at], q[at]
-    predictions, pending, s, errors, steps = kernel.update_regression(state, n_reg, trusted, owner, X, y, w_block,
-                                                                      st.params, st.columns)
-    if steps:  # fields with enough data for a step of their metric (a young model's have none)
-        # min(1, ratio^4) is min(1, min(ratio, 2)^4): the same numbers, and no overflow
-        ratio4 = np.minimum(errors[:, 3], 2.0) ** 4
-        kernel.update_metric(state, n_reg, owner, X, w_block, q_block, predictions, pending, s, errors, ratio4,
-                             st.params, st.columns)
-    mean, bad = kernel.summarise(state, predictions, w_block, trusted, owner, len(fieldsets), default)
+    block = kernel.learn_reached(*homes, starts, w, q, X, y, st.params, st.columns)
+    owner, local, top, best, steps = block[3], block[4], block[5], block[6], block[13]
+    # min(1, ratio^4) is min(1, min(ratio, 2)^4): the same numbers, and no overflow
+    ratio4 = np.minimum(block[12][:, 3], 2.0) ** 4 if steps else _NONE
+    mean, bad = kernel.finish_block(*block[:5], X, *block[7:13], ratio4, steps, st.params, st.columns,
+                                    len(fieldsets), default, *homes)
     if bad.any():
         raise FieldsDiverged(int(bad.argmax()))
-    return Learned(state, n_reg, trusted, owner, local, homes, w, starts, mean, top.tolist(), best.tolist())
+    return Learned(owner, local, w, starts, mean, top.tolist(), best.tolist())
+
+
+_NONE = np.zeros(0)
 
 
 def commit(learned: Learned, fieldsets: Sequence[ReceptiveFields]) -> None:
-    """Write each fieldset's updated rows back (the rows not reached are as they were)."""
-    kernel.write_back(learned.state, learned.n_reg, learned.trusted, learned.owner, learned.local, *learned.homes)
+    """Tell each fieldset which of its rows changed (`learn_fields` wrote them)."""
     owner, local = learned.owner.tolist(), learned.local.tolist()
     a = 0
     while a < len(owner):  # the block's rows come owner by owner
