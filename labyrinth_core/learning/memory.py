@@ -53,6 +53,9 @@ class PrimitiveMemory:
         self.by_kind: dict[int, np.ndarray] = {
             code: np.flatnonzero(self.kinds == code) for code in range(len(KINDS)) if np.any(self.kinds == code)
         }
+        # the same, end to end (type by type, in by_kind's order) with where each type starts: for compiled loops
+        self.kind_order = np.concatenate(list(self.by_kind.values()))
+        self.kind_starts = np.cumsum([0, *map(len, self.by_kind.values())]).astype(np.int64)
 
     def __len__(self) -> int:
         return len(self.instances)

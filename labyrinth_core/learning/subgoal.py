@@ -11,6 +11,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from ..segmentation.primitives import PrimitiveType
@@ -47,13 +48,65 @@ def nearest_of_kind(memory: PrimitiveMemory, distances: np.ndarray, kind: Primit
 
 def nearest_of_each_kind(memory: PrimitiveMemory, distances: np.ndarray, n: int) -> np.ndarray:
     """Indices of the n nearest experiences (finite distance) of every type, in no particular order."""
-    out = []
+    out = np.empty(len(distances), dtype=np.int64)
+    found = _nearest_of_each_kind(distances, memory.kind_order, memory.kind_starts, n, out)
+    if found >= 0:
+        return out[:found]
+    # Two experiences tie for the n-th place: numpy's choice between them, as before the compiled loop.
+    chosen = []
     for idx in memory.by_kind.values():
         if len(idx) > n:
             idx = idx[distances[idx].argpartition(n - 1)[:n]]
-        out.append(idx)
-    cand = np.concatenate(out)
+        chosen.append(idx)
+    cand = np.concatenate(chosen)
     return cand[np.isfinite(distances[cand])]
+
+
+@numba.njit(cache=True)
+def _nearest_of_each_kind(d: np.ndarray, order: np.ndarray, starts: np.ndarray, n: int, out: np.ndarray) -> int:
+    """The experiences order[starts[g]:starts[g + 1]] of each type g: the n of smallest distance d among them, those
+    with a finite one, into out; returns how many, or -1 where a type's n-th and (n+1)-th smallest finite
+    distances are equal (which one is taken is then numpy's argpartition's to say). A NaN counts as infinite."""
+    m = 0
+    value = np.empty(max(n, 1))
+    index = np.empty(max(n, 1), dtype=np.int64)
+    for g in range(len(starts) - 1):
+        a, b = starts[g], starts[g + 1]
+        if b - a <= n:
+            for i in range(a, b):
+                if math.isfinite(d[order[i]]):
+                    out[m] = order[i]
+                    m += 1
+            continue
+        k = 0  # value[:k]: the smallest so far, ascending (insertion into a sorted buffer of n)
+        for i in range(a, b):
+            v = d[order[i]]
+            if v != v:
+                v = math.inf
+            if k == n and not v < value[n - 1]:
+                continue
+            j = k if k < n else n - 1
+            while j > 0 and value[j - 1] > v:
+                value[j] = value[j - 1]
+                index[j] = index[j - 1]
+                j -= 1
+            value[j] = v
+            index[j] = order[i]
+            if k < n:
+                k += 1
+        threshold = value[n - 1]
+        if math.isfinite(threshold):
+            at_most = 0
+            for i in range(a, b):
+                if d[order[i]] <= threshold:
+                    at_most += 1
+            if at_most > n:
+                return -1
+        for j in range(n):
+            if math.isfinite(value[j]):
+                out[m] = index[j]
+                m += 1
+    return m
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ from labyrinth_core.learning.config import ActionConfig, MetricConfig
 from labyrinth_core.learning.frames import frame_matrix, to_board, to_canonical
 from labyrinth_core.learning.memory import PrimitiveMemory
 from labyrinth_core.learning.selection import select_primitive
-from labyrinth_core.learning.subgoal import decide, kernel_regression, kernel_weights, nearest_of_kind
+from labyrinth_core.learning.subgoal import decide, kernel_regression, kernel_weights, nearest_of_each_kind, nearest_of_kind
 from labyrinth_core.segmentation.primitives import PrimitiveInstance, PrimitiveType
 
 KINDS = list(PrimitiveType)
@@ -88,6 +88,32 @@ def test_subgoal_uses_the_n_nearest_of_the_selected_type() -> None:
             k = np.exp(-d[expect] ** 2 / 2.0)
             assert np.allclose(dec.subgoal, (k[:, None] * mem.subgoals[expect]).sum(0) / k.sum())
             assert np.allclose(nearest_of_kind(mem, mem.distances(q), dec.kind, n), expect)
+
+
+def _nearest_of_each_kind_by_sorting(memory: PrimitiveMemory, d: np.ndarray, n: int) -> set[int]:
+    out: set[int] = set()
+    for idx in memory.by_kind.values():
+        order = idx[np.argsort(np.where(np.isnan(d[idx]), np.inf, d[idx]), kind="stable")]
+        out.update(int(i) for i in order[:n] if np.isfinite(d[i]))
+    return out
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_candidates_of_each_type_are_its_n_nearest_with_a_finite_distance(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    memory = PrimitiveMemory(random_instances(300, rng))
+    d = rng.random(300)
+    d[rng.random(300) < 0.3] = np.inf  # outside the progress window
+    d[rng.random(300) < 0.02] = np.nan
+    for n in (1, 4, 8, 200):
+        assert set(nearest_of_each_kind(memory, d, n).tolist()) == _nearest_of_each_kind_by_sorting(memory, d, n)
+    # a tie for the n-th place: one of the two, as numpy's argpartition picks it
+    kind = next(iter(memory.by_kind.values()))
+    d = rng.random(300)
+    five = kind[np.argsort(d[kind])[:5]]
+    d[five[4]] = d[kind[np.argsort(d[kind])[5]]]
+    got = set(nearest_of_each_kind(memory, d, 5).tolist()) & set(kind.tolist())
+    assert len(got) == 5 and set(five[:4].tolist()) <= got
 
 
 def test_kernel_regression_reproduces_a_known_function() -> None:
