@@ -137,7 +137,10 @@ class LWPR:
         changes."""
         learned = learn_fields(fieldsets, X, y, self._activation, self._settings, self._default / self._norm_out)
         commit(learned, fieldsets)
+        never_prunes = self._w_prune >= 1.0
         for j, fields in enumerate(fieldsets):
+            if never_prunes and learned.top[j] > self._w_gen:
+                continue  # a field covers the sample and none is pruned: `_add_or_prune` would do nothing
             a, z = learned.starts[j], learned.starts[j + 1]
             self._add_or_prune(fields, learned.w[a:z], learned.top[j], learned.best[j], X[j], float(y[j]))
         return learned.predictions

@@ -46,18 +46,26 @@ def _check(models: Sequence[LWPR], X: np.ndarray, what: str) -> np.ndarray:
     return X / first._norm_in if first._scaled_in else X
 
 
-def update_models(models: Sequence[LWPR], X: np.ndarray, y: np.ndarray) -> None:
+def update_models(models: Sequence[LWPR], X: np.ndarray, y: np.ndarray, validate: bool = True) -> None:
     """models[j] learns (X[j], y[j]) for every j, as `models[j].update(X[j], y[j])` would. When any update
-    would make a model non-finite, `ModelDivergedError` names the first such model and no model changes."""
+    would make a model non-finite, `ModelDivergedError` names the first such model and no model changes.
+    validate=False: the caller vouches that the models are distinct, have one output and share one config,
+    and that X (len(models), n_in) and y (len(models),) are float arrays (learning from practice, on its own
+    models); they must still be finite (a ValueError says so, and no model changes)."""
     if not models:
         return
-    if len({id(m) for m in models}) != len(models):
-        raise ValueError("each model may learn only one sample per update_models call")
     first = models[0]
-    Xn = _check(models, X, "inputs")
-    y = np.asarray(y, dtype=np.float64)
-    if y.shape != (len(models),) or not np.isfinite(y).all():
-        raise ValueError(f"LWPR targets must be {len(models)} finite numbers, got shape {y.shape}")
+    if validate:
+        if len({id(m) for m in models}) != len(models):
+            raise ValueError("each model may learn only one sample per update_models call")
+        Xn = _check(models, X, "inputs")
+        y = np.asarray(y, dtype=np.float64)
+        if y.shape != (len(models),) or not np.isfinite(y).all():
+            raise ValueError(f"LWPR targets must be {len(models)} finite numbers, got shape {y.shape}")
+    else:
+        if not (np.isfinite(X).all() and np.isfinite(y).all()):
+            raise ValueError("LWPR inputs and targets must be finite")
+        Xn = X / first._norm_in if first._scaled_in else X
     try:  # the one path of LWPR.update, for the fields of all the models at once
         first.learn_fields([m._fields[0] for m in models], Xn, y / first._norm_out)
     except FieldsDiverged as exc:

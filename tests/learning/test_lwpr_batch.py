@@ -16,7 +16,8 @@ from labyrinth_core.learning.lwpr_fields import fold_predictors
 CONFIG = LWPRConfig(init_D=8.0, init_alpha=50.0, w_gen=0.2, trust_after=3.0, norm_out=100.0, default=100.0)
 
 
-def _twins(models: int, steps: int, seed: int, config: LWPRConfig = CONFIG) -> tuple[list[LWPR], list[LWPR]]:
+def _twins(models: int, steps: int, seed: int, config: LWPRConfig = CONFIG,
+           validate: bool = True) -> tuple[list[LWPR], list[LWPR]]:
     """The same models twice, taught the same samples: one model at a time, and all at once."""
     rng = np.random.default_rng(seed)
     alone = [LWPR(6, 1, config) for _ in range(models)]
@@ -27,13 +28,13 @@ def _twins(models: int, steps: int, seed: int, config: LWPRConfig = CONFIG) -> t
         y = 100.0 * np.sin(3 * X[:, 0]) + 20.0 * X[:, 1] + rng.normal(0.0, 1.0, len(pick))
         for j, i in enumerate(pick):
             alone[i].update(X[j], y[j])
-        update_models([together[i] for i in pick], X, y)
+        update_models([together[i] for i in pick], X, y, validate=validate)
     return alone, together
 
 
-@pytest.mark.parametrize("seed", [0, 1])
-def test_models_learning_together_end_exactly_as_learning_one_by_one(seed: int) -> None:
-    alone, together = _twins(models=6, steps=150, seed=seed)
+@pytest.mark.parametrize("seed, validate", [(0, True), (1, True), (2, False)])
+def test_models_learning_together_end_exactly_as_learning_one_by_one(seed: int, validate: bool) -> None:
+    alone, together = _twins(models=6, steps=150, seed=seed, validate=validate)
     assert sum(m.n_rfs for m in alone) > 12 and any(m._fields[0].trusted.any() for m in alone)
     for a, b in zip(alone, together):
         assert json.dumps(a.to_dict()) == json.dumps(b.to_dict())  # every number, bit for bit
@@ -80,6 +81,10 @@ def test_bad_input_is_refused_and_changes_no_model() -> None:
         update_models(models, np.zeros((2, 6)), np.array([0.0, np.inf]))
     with pytest.raises(ValueError, match="shape"):
         update_models(models, np.zeros((2, 5)), np.zeros(2))
+    with pytest.raises(ValueError, match="finite"):  # unchecked shapes, still finite numbers only
+        update_models(models, np.array([[0.0] * 6, [np.nan] * 6]), np.zeros(2), validate=False)
+    with pytest.raises(ValueError, match="finite"):
+        update_models(models, np.zeros((2, 6)), np.array([0.0, np.nan]), validate=False)
     with pytest.raises(ValueError, match="one sample"):
         update_models([models[0], models[0]], np.zeros((2, 6)), np.zeros(2))
     with pytest.raises(ValueError, match="share one config"):

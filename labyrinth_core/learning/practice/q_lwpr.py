@@ -79,7 +79,7 @@ class LwprQ:
         trained_toward = current + alpha * (np.asarray(targets, dtype=float) - current)
         self._pool.changed(keys)
         try:  # all of them in one pass: the numbers of updating them one by one
-            update_models(models, relative, trained_toward)
+            update_models(models, relative, trained_toward, validate=False)  # its own models, distinct experiences
         except ModelDivergedError as exc:
             from .learner import PracticeError
 
