@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from ..sim.game import Event
 from .events import Contacts, DetectorConfig, Track
 from .pieces import Piece
 from .primitives import PrimitiveType
@@ -196,10 +197,23 @@ def heading_into_corner(ctx: Context, p: Piece) -> bool:
     return bool((gap < ctx.contacts.tolerance).any())
 
 
+def _is_ride(ctx: Context, p: Piece) -> bool:
+    """A ride that makes a primitive: one that slides `min_slide`, or the ride into the goal that ends the game
+    (the goal cut it short: from a corner next to the goal the last ride is shorter than a ball's width)."""
+    if p.kind != "ride":
+        return False
+    return p.slide >= ctx.config.min_slide or (p.exit == "game_end" and ends_in_goal(ctx))
+
+
+def ends_in_goal(ctx: Context) -> bool:
+    events = ctx.track.events
+    return len(events) > 0 and bool(int(events[-1]) & int(Event.GOAL))
+
+
 def find_roll_to_corner(ctx: Context) -> list[Claim]:
     out = []
     for i, p in enumerate(ctx.pieces):
-        if p.kind != "ride" or p.slide < ctx.config.min_slide:
+        if not _is_ride(ctx, p):
             continue
         if p.exit == "corner":
             corner = ctx.pieces[i + 1]
@@ -217,7 +231,7 @@ def find_roll_to_corner(ctx: Context) -> list[Claim]:
 def find_roll_off_wall(ctx: Context) -> list[Claim]:
     out = []
     for i, p in enumerate(ctx.pieces):
-        if p.kind != "ride" or p.slide < ctx.config.min_slide:
+        if not _is_ride(ctx, p):
             continue
         walls, normals = _walls_of(p)
         if p.exit == "free_end":

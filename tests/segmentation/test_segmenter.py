@@ -272,3 +272,26 @@ def test_all_five_types_in_one_scripted_tour():
     assert seg.coverage == 1.0
     corner = seg.instances[4]
     np.testing.assert_allclose(corner.subgoal[:2], (0.2 - R, R), atol=0.0015)
+
+
+def test_the_last_ride_into_the_goal_is_a_primitive_however_short() -> None:
+    """On rooms the teacher settles the ball in the corner by the goal and rolls it 1.7 cm down the wall into
+    the goal: a ride shorter than min_slide. It is the game's last primitive (its subgoal the ball in the goal);
+    a short ride that does not end the game in the goal stays a gap."""
+    from labyrinth_core.demos.store import DemoStore
+    from labyrinth_core.sim.maze import load_maze
+
+    maze = load_maze("rooms")
+    game = DemoStore().load("teacher-0-013", maze)
+    seg = segment_game(game, maze)
+    steps = len(game.arrays["time"])
+    last, ride = seg.instances[-1], seg.pieces[-1]
+    assert ride.kind == "ride" and ride.exit == "game_end" and ride.slide < SegmenterConfig().min_slide
+    assert last.end == steps and last.kind in (P.ROLL_TO_CORNER, P.ROLL_OFF_WALL)
+    assert last.extra.get("truncated") and seg.instances[-2].kind is P.CORNER
+    assert np.hypot(*(np.asarray(last.subgoal[:2]) - maze.goal.centre)) <= maze.goal.radius
+    # the same game, its goal event taken away (as if the tab was closed there): the short ride is a gap
+    arrays = {k: np.array(v) for k, v in game.arrays.items()}
+    arrays["events"][-1] &= ~np.uint8(int(Event.GOAL))
+    cut = segment_game(arrays, maze)
+    assert cut.instances[-1].end < steps
