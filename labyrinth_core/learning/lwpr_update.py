@@ -76,12 +76,12 @@ def learn_fields(fieldsets: Sequence[ReceptiveFields], X: np.ndarray, y: np.ndar
              tuple([f.trusted for f in fieldsets]))
     q, starts = kernel.distances(homes[0], np.array([f.count for f in fieldsets], dtype=np.int64), X, st.columns)
     w = activation(q.copy())
-    block = kernel.learn_reached(*homes, starts, w, q, X, y, st.params, st.columns)
-    owner, local, top, best, steps = block[3], block[4], block[5], block[6], block[13]
+    (state, n_reg, trusted, owner, local, top, best, w_block, q_block, predictions, pending, s, errors,
+     steps) = kernel.learn_reached(*homes, starts, w, q, X, y, st.params, st.columns)
     # min(1, ratio^4) is min(1, min(ratio, 2)^4): the same numbers, and no overflow
-    ratio4 = np.minimum(block[12][:, 3], 2.0) ** 4 if steps else _NONE
-    mean, bad = kernel.finish_block(*block[:5], X, *block[7:13], ratio4, steps, st.params, st.columns,
-                                    len(fieldsets), default, *homes)
+    ratio4 = np.minimum(errors[:, 3], 2.0) ** 4 if steps else _NONE  # numpy's power, between the kernels
+    mean, bad = kernel.finish_block(state, n_reg, trusted, owner, local, X, w_block, q_block, predictions, pending,
+                                    s, errors, ratio4, steps, st.params, st.columns, len(fieldsets), default, *homes)
     if bad.any():
         raise FieldsDiverged(int(bad.argmax()))
     return Learned(owner, local, w, starts, mean, top.tolist(), best.tolist())
