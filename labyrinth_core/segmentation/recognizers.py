@@ -22,6 +22,7 @@ A primitive that follows a corner starts when the corner lets the ball go (see
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -42,6 +43,10 @@ class SegmenterConfig(BaseModel):
     clear_gap: float = Field(0.003, ge=0, description="m from the wall at which a ball is clear of it")
     approach: float = Field(0.015, ge=0, description="m of free flight before a corner that belong to Corner")
     level_tilt: float = Field(0.02, gt=0, description="rad: the board counts as almost level below this tilt")
+    corner_hold: Literal["level", "into_walls"] = Field(
+        "level", description="when a Corner lets the ball go: when the board last leaves the level band "
+        "('level'), or when it last stops holding the ball in the corner ('into_walls': level, or leaning it "
+        "into the corner's walls, tilting it off none of them by more than level_tilt)")
     min_guide_steps: int = Field(6, ge=1)
     min_guide_travel: float = Field(0.003, ge=0, description="m the ball must travel in a Guide")
     min_steps: int = Field(2, ge=1, description="shorter instances are left as gaps")
@@ -96,7 +101,13 @@ def corner_release(ctx: Context, i: int) -> tuple[bool, int]:
     level = ctx.tilt_magnitude[p.start:p.end] < ctx.config.level_tilt
     if not level.any():
         return False, p.end
-    return True, min(p.end, p.start + int(np.flatnonzero(level)[-1]) + 1)
+    holding = level
+    if ctx.config.corner_hold == "into_walls" and p.normals:
+        # A tilt pulls the ball off a wall along the wall's normal (from the wall to the ball); leaning
+        # into the walls still holds it in the corner, as the teacher does for a moment after it settles.
+        off = ctx.track.tilt[p.start:p.end] @ np.asarray(p.normals, dtype=float).T
+        holding = level | (off.max(axis=1) < ctx.config.level_tilt)
+    return True, min(p.end, p.start + int(np.flatnonzero(holding)[-1]) + 1)
 
 
 def _long_ride(p: Piece | None, ctx: Context) -> bool:

@@ -295,3 +295,30 @@ def test_the_last_ride_into_the_goal_is_a_primitive_however_short() -> None:
     arrays["events"][-1] &= ~np.uint8(int(Event.GOAL))
     cut = segment_game(arrays, maze)
     assert cut.instances[-1].end < steps
+
+
+def test_a_corner_held_by_leaning_into_its_walls_lasts_until_the_board_pulls_the_ball_out() -> None:
+    """corner_hold="into_walls": the teacher's lean into the corner after the ball settles (just over
+    level_tilt) belongs to the Corner, not to the next primitive; the Corner ends after the last step at
+    which the board held the ball in (level, or pulling it off none of its walls by level_tilt)."""
+    from labyrinth_core.demos.store import DemoStore
+    from labyrinth_core.sim.maze import load_maze
+
+    maze = load_maze("brio-medium")
+    store = DemoStore()
+    level, hold = SegmenterConfig(), SegmenterConfig(corner_hold="into_walls")
+    longer = 0
+    for entry in store.list(maze.name)[:5]:
+        game = store.load(entry.id, maze)
+        tilt = np.asarray(game.arrays["tilt"], dtype=float)
+        by_level = {i.extra["arrival"]: i for i in segment_game(game, maze, level).instances if i.kind is P.CORNER}
+        by_hold = {i.extra["arrival"]: i for i in segment_game(game, maze, hold).instances if i.kind is P.CORNER}
+        assert by_level.keys() == by_hold.keys()  # the same corners, found the same way
+        for arrival, held in by_hold.items():
+            before = by_level[arrival]
+            assert held.start == before.start and held.end >= before.end
+            if held.end > before.end:
+                longer += 1
+                off = tilt[held.end - 1] @ np.asarray(held.normals, dtype=float).T
+                assert off.max() < hold.level_tilt < np.hypot(*tilt[held.end - 1])  # leaning in, not level
+    assert longer >= 3
