@@ -122,7 +122,9 @@ def run_sim(args: argparse.Namespace) -> int:
 def _add_agent_options(p: argparse.ArgumentParser) -> None:
     add_maze(p, "built-in maze name or maze file (default: %(default)s)")
     p.add_argument("--demos", type=int, default=5, help="demonstrations the timed agent learns from (default: %(default)s)")
-    p.add_argument("--games", type=int, default=3, help="timed agent games (default: %(default)s)")
+    p.add_argument("--games", type=int, default=10,
+                   help="timed games of each kind (default: %(default)s; with 3 the practice cost ratios moved "
+                   "by up to 0.3 from run to run)")
     p.add_argument("--memory", type=int, default=1500, help="instances in the memory for the selection timing (default: %(default)s)")
     p.add_argument("--warm-games", type=int, default=100,
                    help="untimed practice games before each practice timing, so the learner's cost is that of "

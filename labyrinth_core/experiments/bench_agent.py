@@ -116,7 +116,7 @@ def practice_cost_ratio(maze: Maze, agent: PrimitiveAgent, games: int, seed: int
     return float(practice_cpu / practice_play) / float(observe_cpu / observe_play)
 
 
-def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 3, seed: int = 0,
+def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 10, seed: int = 0,
                 demos_dir: str | None = None, memory_size: int = 1500, queries: int = 2000,
                 database_games: int | None = None, warm_games: int = 100) -> dict:
     """The figures of `labyrinth bench agent`: selection_us, action_us, realtime_factor,
