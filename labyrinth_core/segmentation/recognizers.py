@@ -15,8 +15,8 @@ The patterns, from the paper's definitions:
   into free space. It ends when the ball is clear of the wall.
 - Guide: free flight, touching no wall, from one place to another (at least `min_guide_steps`
   long and `min_guide_travel` far).
-A primitive that follows a corner starts when the corner lets the ball go (see
-`handover_step`). Each recognizer returns claims; the segmenter resolves overlaps by priority.
+A ride into the goal that ends the game counts whatever its slide (`_is_ride`). A primitive that
+follows a corner starts when the corner lets the ball go (see `handover_step`). Each recognizer returns claims; the segmenter resolves overlaps by priority.
 """
 
 from __future__ import annotations

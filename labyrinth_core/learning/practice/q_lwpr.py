@@ -37,7 +37,6 @@ class LwprQ:
         # per experience: the least and greatest value its model was trained toward, C included (C, C for an
         # experience with no model, or one whose first update diverged)
         self._lo, self._hi = np.zeros(0), np.zeros(0)
-        self._has = np.zeros(0, dtype=bool)  # which experiences have a model
 
     @property
     def bounds(self) -> dict[int, tuple[float, float]]:
@@ -45,11 +44,10 @@ class LwprQ:
 
     def _grow(self, top: int) -> None:
         """Room in the per-experience arrays for experiences below `top`."""
-        if top > len(self._has):
-            grow = max(top, 2 * len(self._has)) - len(self._has)
+        if top > len(self._lo):
+            grow = max(top, 2 * len(self._lo)) - len(self._lo)
             self._lo = np.concatenate([self._lo, np.full(grow, self.c)])
             self._hi = np.concatenate([self._hi, np.full(grow, self.c)])
-            self._has = np.concatenate([self._has, np.zeros(grow, dtype=bool)])
 
     def values(self, relative: np.ndarray, candidates: np.ndarray) -> np.ndarray:
         # One compiled pass over every model asked (exactly LWPR.predict's numbers, held within the model's
@@ -75,7 +73,6 @@ class LwprQ:
                 model = self.models[i] = LWPR(6, 1, self._model_config)
             models.append(model)
         self._grow(max(keys, default=-1) + 1)
-        self._has[ids] = True
         trained_toward = current + alpha * (np.asarray(targets, dtype=float) - current)
         self._pool.changed(keys)
         try:  # all of them in one pass: the numbers of updating them one by one
@@ -108,7 +105,6 @@ class LwprQ:
             raise ValueError("an LWPR Q checkpoint lists each experience once, by a non-negative index")
         q.models = {i: LWPR.from_dict(m) for i, m in zip(order, meta["models"])}
         q._grow(max(order, default=-1) + 1)
-        q._has[order] = True
         q._pool.changed(order)
         # checkpoints from before the bounds were kept: unbounded, as they were saved
         bounds = arrays.get("bounds", np.tile([-np.inf, np.inf], (len(order), 1)))
