@@ -477,11 +477,11 @@ def finish_block(state: np.ndarray, n_reg: np.ndarray, trusted: np.ndarray, owne
 
 
 def _load() -> None:
-    """Run each kernel once on a one-field block: numba loads (or compiles) them now, at import, not inside
-    the first update (the first practice game's time). The argument types are the real calls' (numba
-    compiles once per type: `params` and `columns` are read-only there; `distances`, `gather_reached` and
-    `write_back` once per number of models learning together: those of practice, up to 4 experiences per
-    update, are loaded here)."""
+    """Run the kernels `lwpr_update` calls once on a one-field block: numba loads (or compiles) them now, at
+    import, not inside the first update (the first practice game's time); the kernels they call come with
+    them. The argument types are the real calls' (numba compiles once per type: `params` and `columns` are
+    read-only there; once per number of models learning together: those of practice, up to 4 experiences
+    per update, are loaded here)."""
     n = 1
     width = int(np.max(_COLUMNS_1)) + 3
     params = np.zeros(13)
@@ -490,20 +490,13 @@ def _load() -> None:
         states = tuple(np.zeros((1, width)) for _ in range(k))
         n_regs = tuple(np.ones(1, dtype=np.int64) for _ in range(k))
         trusteds = tuple(np.zeros(1, dtype=np.bool_) for _ in range(k))
-        X = np.zeros((k, n))
+        X, y = np.zeros((k, n)), np.zeros(k)
         q, starts = distances(states, np.ones(k, dtype=np.int64), X, _COLUMNS_1)
-        w = np.ones(len(q))  # every row reached
-        state, n_reg, trusted, owner, local, top, best = gather_reached(states, n_regs, trusteds, starts, w, 0.0)
-        write_back(state, n_reg, trusted, owner, local, states, n_regs, trusteds)
-        y, w = np.zeros(k), np.zeros(len(q))  # activated below MIN_W = 0: the kernels skip the rows
-        b = learn_reached(states, n_regs, trusteds, starts, w, q, X, y, params, _COLUMNS_1)
-        finish_block(*b[:5], X, *b[7:13], b[12][:, 3].copy(), b[13], params, _COLUMNS_1, k, 0.0, states, n_regs,
-                     trusteds)
-    y, w = np.zeros(k), np.zeros(k)  # activated below MIN_W = 0: the kernels skip the rows
-    predictions, pending, s, errors, _ = update_regression(state, n_reg, trusted, owner, X, y, w, params, _COLUMNS_1)
-    update_metric(state, n_reg, owner, X, w, q, predictions, pending, s, errors, errors[:, 3].copy(), params,
-                  _COLUMNS_1)
-    summarise(state, predictions, w, trusted, owner, k, 0.0)
+        w = np.zeros(len(q))  # activated below MIN_W = 0: the kernels skip the rows
+        (state, n_reg, trusted, owner, local, _, _, w_block, q_block, predictions, pending, s, errors,
+         steps) = learn_reached(states, n_regs, trusteds, starts, w, q, X, y, params, _COLUMNS_1)
+        finish_block(state, n_reg, trusted, owner, local, X, w_block, q_block, predictions, pending, s, errors,
+                     errors[:, 3].copy(), steps, params, _COLUMNS_1, k, 0.0, states, n_regs, trusteds)
 
 
 _COLUMNS_1 = np.arange(len(NAMES), dtype=np.int64)

@@ -60,12 +60,7 @@ class PredictorPool:
         X = np.asarray(X, dtype=np.float64)
         if not np.isfinite(X).all():
             raise ValueError("LWPR inputs must be finite")
-        if self._stale:
-            stale = self._stale.intersection(keys.tolist())
-            if stale:
-                self._refold(models, sorted(stale))
-        if self._norm_in is not None:
-            X = X / self._norm_in
+        X = self._ready(models, keys, X)
         out, top = np.empty(len(keys)), np.empty(len(keys))
         predict_rows(self._matrix, self._start[keys], self._fields[keys], X, self._diag_only, self._gaussian,
                      self._cutoff, self._default, self._norm_out, out, top)
@@ -75,24 +70,23 @@ class PredictorPool:
                         hi: np.ndarray) -> np.ndarray:
         """`predict`'s numbers, each held within [lo[key], hi[key]] (NaN stays NaN), in one compiled call; a key
         that was never passed to `changed`, or is past `lo`, gives the models' default. Keys index `lo` and `hi`."""
-        if self._stale:
-            stale = self._stale.intersection(keys.tolist())
-            if stale:
-                self._refold(models, sorted(stale))
-        X = np.asarray(X, dtype=np.float64)
-        if self._norm_in is not None:
-            X = X / self._norm_in
+        X = self._ready(models, keys, np.asarray(X, dtype=np.float64))
         out = np.empty(len(keys))
         if not predict_keys_bounded(self._matrix, self._start, self._fields, keys, X, self._diag_only, self._gaussian,
                                     self._cutoff, self._default, self._norm_out, lo, hi, out):
             raise ValueError("LWPR inputs must be finite")
         return out
 
+    def _ready(self, models: Mapping[int, LWPR], keys: np.ndarray, X: np.ndarray) -> np.ndarray:
+        """Refold the asked models that changed; X in the models' input units."""
+        if self._stale:
+            stale = self._stale.intersection(keys.tolist())
+            if stale:
+                self.refold(models, sorted(stale))
+        return X / self._norm_in if self._norm_in is not None else X
+
     def refold(self, models: Mapping[int, LWPR], keys: list[int]) -> None:
         """Fold these models (each passed to `changed` before) now."""
-        self._refold(models, keys)
-
-    def _refold(self, models: Mapping[int, LWPR], keys: list[int]) -> None:
         for k in keys:
             fields = models[k]._fields[0]
             # room for every field (trusted or not): the count is at hand, the trusted ones are not

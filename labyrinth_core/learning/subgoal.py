@@ -48,6 +48,8 @@ def nearest_of_kind(memory: PrimitiveMemory, distances: np.ndarray, kind: Primit
 
 def nearest_of_each_kind(memory: PrimitiveMemory, distances: np.ndarray, n: int) -> np.ndarray:
     """Indices of the n nearest experiences (finite distance) of every type, in no particular order."""
+    if n < 1:
+        raise ValueError(f"n must be at least 1, got {n}")
     out = np.empty(len(distances), dtype=np.int64)
     found = _nearest_of_each_kind(distances, memory.kind_order, memory.kind_starts, n, out)
     if found >= 0:
