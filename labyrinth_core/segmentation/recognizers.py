@@ -47,6 +47,18 @@ class SegmenterConfig(BaseModel):
         "level", description="when a Corner lets the ball go: when the board last leaves the level band "
         "('level'), or when it last stops holding the ball in the corner ('into_walls': level, or leaning it "
         "into the corner's walls, tilting it off none of them by more than level_tilt)")
+    # The next primitive often starts with the ball striking a wall, and its first row's velocity is then the
+    # rebound: the wall's doing, not the primitive's. The action generator takes the subgoal's velocity as
+    # an input, and taught to reach a rebound it braked the ball short of the wall (a Guide on switchback
+    # stopped it 2 mm above the wall it was sent to, swung it back up into the hole beside it). Measured by
+    # `labyrinth experiment observe --demos 5 --trials 30 --games 10 --seed 0` (next_start -> arrival):
+    # switchback 26.3 -> 20.2 s and 0.58 -> 0.07 falls a game, rooms 22.9 -> 19.2 s and 0.21 -> 0.06,
+    # brio-medium 25.4 -> 23.1 s, brio-easy 27.5 -> 23.3 s; no board worse.
+    subgoal_velocity: Literal["arrival", "next_start"] = Field(
+        "arrival", description="the subgoal's velocity: the ball's as the primitive hands over ('arrival': its "
+        "own last row, before a wall the next primitive starts against has changed it) or the next primitive's "
+        "first row's ('next_start': after the wall's rebound); the subgoal's position and tilt are the next "
+        "primitive's first row's either way")
     min_guide_steps: int = Field(6, ge=1)
     min_guide_travel: float = Field(0.003, ge=0, description="m the ball must travel in a Guide")
     min_steps: int = Field(2, ge=1, description="shorter instances are left as gaps")

@@ -5,9 +5,11 @@ sequence (pieces.py), the five recognizers (recognizers.py), and the resolution 
 claims into non-overlapping instances. What no primitive explains is left as gaps.
 
 Conventions: steps are rows of the game's arrays; an instance covers [start, end). Its `state`
-is row `start`, its `subgoal` row `end` (the state at the start of the next primitive). When
-the instance ends where the ball was moved (a hole fall or a reset) the subgoal is the last row
-before the move, and `extra["failed"]` says why; at the end of the game it is the last row.
+is row `start`, its `subgoal` row `end` (the state at the start of the next primitive), with the
+velocity of row end - 1 (the ball's as it arrives, before a wall struck at row `end` rebounds it;
+`SegmenterConfig.subgoal_velocity`). When the instance ends where the ball was moved (a hole fall
+or a reset) the subgoal is the last row before the move, and `extra["failed"]` says why; at the
+end of the game it is the last row.
 """
 
 from __future__ import annotations
@@ -177,13 +179,16 @@ def _resolve(claims: list[Claim], ctx: Context, game_id: str) -> list[PrimitiveI
             extra["failed"] = "hole" if breaks[b - 1] & int(Event.HOLE) else "reset"
         else:
             goal_row = min(b, n - 1)
+        subgoal = states[goal_row].copy()
+        if cfg.subgoal_velocity == "arrival":
+            subgoal[2:4] = states[b - 1, 2:4]  # b - 1 >= a: an instance has at least one row
         out.append(
             PrimitiveInstance(
                 kind=c.kind,
                 start=a,
                 end=b,
                 state=states[a].copy(),
-                subgoal=states[goal_row].copy(),
+                subgoal=subgoal,
                 states=states[a:b].copy(),
                 commands=track.command[a:b].copy(),
                 walls=c.walls,

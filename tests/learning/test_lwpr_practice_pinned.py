@@ -14,15 +14,18 @@ from labyrinth_core.learning.config import ActionConfig, LearnerConfig
 from labyrinth_core.learning.practice.config import LwprQConfig, PracticeLearnerConfig
 from labyrinth_core.learning.practice.learner import PracticeLearner
 from labyrinth_core.learning.practice.loop import play_game
+from labyrinth_core.segmentation import SegmenterConfig
 from labyrinth_core.sim.game import GameRules
 from tests.helpers import MEDIUM
 
 
 def _practise(demos: list[GameFile], lwpr: LwprQConfig, games: int) -> dict:
-    # the action generator as it was when these numbers were printed (a scale per input component, no clip):
-    # the pin is of the LWPR learner's numbers, not of the observation learner's defaults
+    # the action generator and the subgoals as they were when these numbers were printed (a scale per input
+    # component, no clip; the subgoal's velocity after a wall's rebound): the pin is of the LWPR learner's
+    # numbers, not of the observation learner's defaults
     pinned = ActionConfig(scaling="component", clip_inputs=False)
-    agent = agent_from_games(MEDIUM, demos, LearnerConfig(failure_scale=None, action=pinned))
+    subgoals = SegmenterConfig(subgoal_velocity="next_start")
+    agent = agent_from_games(MEDIUM, demos, LearnerConfig(failure_scale=None, action=pinned, segmenter=subgoals))
     learner = PracticeLearner.attach(agent, PracticeLearnerConfig(q="lwpr", lwpr=lwpr))
     results, used, weights = [], [], []
     for seed in range(games):

@@ -123,7 +123,7 @@ def test_roll_off_wall(manoeuvres, noise):
     inst = seg.instances[0]
     assert inst.start == 0 and abs(inst.end - clear) <= (2 if not noise else 4)
     assert inst.walls == (0,)
-    np.testing.assert_array_equal(inst.subgoal, _state(seen, inst.end))
+    np.testing.assert_array_equal(inst.subgoal, _subgoal(seen, inst.end))
 
 
 @pytest.mark.parametrize("noise", [0.0, NOISE])
@@ -137,7 +137,7 @@ def test_roll_from_wall(manoeuvres, noise):
     assert kinds(seg)[0] is P.ROLL_FROM_WALL and set(kinds(seg)[1:]) <= {P.GUIDE}
     inst = seg.instances[0]
     assert inst.start == 0 and abs(inst.end - clear) <= (2 if not noise else 4)
-    np.testing.assert_array_equal(inst.subgoal, _state(seen, inst.end))
+    np.testing.assert_array_equal(inst.subgoal, _subgoal(seen, inst.end))
     assert inst.normals and inst.normals[0][1] > 0.99  # the wall's top face points up
 
 
@@ -150,12 +150,38 @@ def test_hit_then_off_is_guide_then_roll_from_wall(manoeuvres, noise):
     assert kinds(seg)[:2] == [P.GUIDE, P.ROLL_FROM_WALL]
     guide, rfw = seg.instances[:2]
     assert guide.start == 0 and guide.end == rfw.start and abs(rfw.start - hit) <= 2
-    np.testing.assert_array_equal(guide.subgoal, _state(seen, rfw.start))  # subgoal: where the next begins
+    np.testing.assert_array_equal(guide.subgoal, _subgoal(seen, rfw.start))  # subgoal: where the next begins
     assert any(c.impact for c in seg.contacts)
+
+
+def test_a_subgoal_at_a_wall_has_the_velocity_the_ball_arrived_with_not_the_rebound(manoeuvres):
+    # The Guide ends where the ball strikes the wall and the Roll From Wall begins: that row's velocity is
+    # already the wall's rebound. The subgoal keeps the velocity the Guide brought the ball in with (its own
+    # last row), moving into the wall; 'next_start' keeps the rebound (the subgoal as it was first defined).
+    arrays, _ = manoeuvres["hit"]
+    guide, rfw = segment_game(arrays, BOX).instances[:2]
+    hit = rfw.start
+    assert guide.end == hit
+    normal = np.asarray(rfw.normals[0])  # the struck wall's face, pointing back at the ball
+    np.testing.assert_array_equal(guide.subgoal[:2], arrays["position"][hit])
+    np.testing.assert_array_equal(guide.subgoal[2:4], arrays["velocity"][hit - 1])
+    np.testing.assert_array_equal(guide.subgoal[4:], arrays["tilt"][hit])
+    assert guide.subgoal[2:4] @ normal < 0  # into the wall
+    rebound = segment_game(arrays, BOX, SegmenterConfig(subgoal_velocity="next_start")).instances[0]
+    np.testing.assert_array_equal(rebound.subgoal, _state(arrays, hit))
+    assert rebound.subgoal[2:4] @ normal > guide.subgoal[2:4] @ normal  # the wall took speed out of it
 
 
 def _state(arrays, k: int) -> np.ndarray:
     return np.concatenate([arrays["position"][k], arrays["velocity"][k], arrays["tilt"][k]])
+
+
+def _subgoal(arrays, end: int) -> np.ndarray:
+    """The subgoal of an instance ending at row `end`: that row's position and tilt, and the velocity of the
+    instance's own last row (SegmenterConfig.subgoal_velocity = 'arrival')."""
+    state = _state(arrays, end)
+    state[2:4] = arrays["velocity"][end - 1]
+    return state
 
 
 def test_instances_carry_what_the_learner_needs(manoeuvres):
