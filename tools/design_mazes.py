@@ -21,12 +21,19 @@ no one tuned it on:
   in the rooms. The marked path visits all nine rooms in a boustrophedon, along walls and frames
   into corners and across rooms between holes.
 
+- `wedges`: three slanted dividing walls, each fixed to a side frame at its own slope, so the
+  corridors between them are wedges and every corner the path rolls into is off the square (no
+  wall but the frame is axis-aligned); holes a few millimetres below the walls the path rides, and
+  in the openings where a ball cutting the corner would roll.
+
 Spiral and slalom were used while learner settings were tuned; switchback and rooms were added
-later as held-out boards, and no learner was run on them while they were designed.
+later as held-out boards, and no learner was run on them while they were designed; fixes were
+later found by reading games on both. `wedges` was added after that as the held-out board: no
+learner was run on it before it was measured once.
 
 The generator is deterministic; it writes labyrinth_core/sim/mazes/spiral.json, slalom.json,
-switchback.json and rooms.json (the files are committed; tests/sim/test_design_mazes.py checks that
-they are what this writes).
+switchback.json, rooms.json and wedges.json (the files are committed; tests/sim/test_design_mazes.py
+checks that they are what this writes).
 """
 
 from __future__ import annotations
@@ -341,7 +348,40 @@ def rooms() -> Maze:
     )
 
 
-DESIGNS = (spiral, slalom, switchback, rooms)
+# ----------------------------------------------------------------------------- wedges
+
+# mm. Three slanted dividing walls, each fixed to a side frame and 60 mm short of the other, at
+# different slopes, so every corridor between them is a wedge (from 66 to 41 mm between faces) and
+# every corner the path rolls into is off the square: no wall of this board but the frame is
+# axis-aligned.
+WEDGES_WALLS = (((0.0, 40.0), (216.0, 70.0)), ((276.0, 125.0), (60.0, 105.0)), ((0.0, 175.0), (216.0, 160.0)))
+WEDGES_PATH = ((15.0, 13.0), (262.0, 13.0),  # right along the bottom frame, into its corner
+               (262.0, 110.0), (70.0, 93.0),  # up the right frame to under the second wall, left along it
+               (14.0, 95.0), (14.0, 160.0),  # off its end, across to the left frame and up it
+               (200.0, 148.0),  # right along the third wall's underside (it falls to the right)
+               (262.0, 150.0), (262.0, 218.0),  # off its end to the right frame, up into the top corner
+               (22.0, 218.0))  # and left along the top frame to the goal
+# in the corridors, a few millimetres below the walls the path rides (a ball that lets go of the wall
+# drops into them), and in the openings where a ball cutting the corner would roll
+WEDGES_HOLES = ((150.0, 36.0), (238.0, 92.0), (150.0, 86.0), (36.0, 130.0), (100.0, 142.0), (235.0, 172.0),
+                (150.0, 203.0), (70.0, 203.0))
+
+
+def wedges() -> Maze:
+    def scale(p: tuple[float, float]) -> Point:
+        return _pt(p[0] / 1000, p[1] / 1000)
+
+    return _board(
+        "wedges",
+        "Three slanted dividing walls at different slopes, each fixed to a side frame, make wedge-shaped "
+        "corridors joined at alternating ends; holes in the corridors and the openings. Every corner the "
+        "marked path rolls into is off the square.",
+        [Wall(a=scale(a), b=scale(b)) for a, b in WEDGES_WALLS], [Hole(centre=scale(h)) for h in WEDGES_HOLES],
+        [scale(p) for p in WEDGES_PATH],
+    )
+
+
+DESIGNS = (spiral, slalom, switchback, rooms, wedges)
 
 
 def main() -> None:
