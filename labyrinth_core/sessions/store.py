@@ -53,6 +53,16 @@ def default_sessions_db() -> Path:
     return Path("runs") / "sessions.sqlite"
 
 
+def _as_created(stored: Any) -> Any:
+    """A stored config as the session was created with it: configs are stored whole, so one without a
+    setting added since was created before it, with the behaviour it had then. The subgoal's velocity was
+    the next primitive's first row's until commit 241e5be (SegmenterConfig.subgoal_velocity)."""
+    segmenter = stored.get("observation", {}).get("segmenter") if isinstance(stored, dict) else None
+    if isinstance(segmenter, dict) and "subgoal_velocity" not in segmenter:
+        segmenter["subgoal_velocity"] = "next_start"
+    return stored
+
+
 class _Unreadable(Exception):
     """A stored value that does not load (raised inside the store, reported with the session's id)."""
 
@@ -228,9 +238,11 @@ class SessionStore:
         if cached is not None and cached[0] == text:
             return cached[1]
         try:
-            cfg = SessionConfig.model_validate_json(text)
+            cfg = SessionConfig.model_validate(_as_created(parse_json(text)))
         except ValidationError as err:
             raise _Unreadable(f"its config does not load ({validation_message(err)})") from None
+        except ValueError as err:  # not JSON at all
+            raise _Unreadable(f"its config does not load ({err})") from None
         self._configs[sid] = (text, cfg)
         return cfg
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import json
 import logging
 import os
 import sqlite3
@@ -256,6 +257,20 @@ def test_a_config_changed_in_the_file_is_read_again(store, db):
     with sqlite3.connect(db) as raw:
         raw.execute("UPDATE sessions SET config = '{}x'")
     assert [u.id for u in store.scan().unreadable] == [sid]
+
+
+def test_a_config_stored_before_the_subgoal_velocity_setting_resumes_with_the_old_subgoals(store, db):
+    # Configs are stored whole, so one without `subgoal_velocity` was created before commit 241e5be, when a
+    # subgoal's velocity was the next primitive's first row's: a session resumed after upgrading keeps it.
+    sid = store.create(CONFIG, IDS, None)
+    assert store.get(sid).config.observation.segmenter.subgoal_velocity == "arrival"  # the default now
+    data = json.loads(CONFIG.model_dump_json())
+    del data["observation"]["segmenter"]["subgoal_velocity"]
+    with sqlite3.connect(db) as raw:
+        raw.execute("UPDATE sessions SET config = ?", (json.dumps(data),))
+    old = store.get(sid).config
+    assert old.observation.segmenter.subgoal_velocity == "next_start"
+    assert old.model_copy(update={"observation": CONFIG.observation}) == CONFIG  # nothing else moved
 
 
 def test_an_oversized_config_is_not_read(db):
