@@ -157,6 +157,9 @@ def run_agent(args: argparse.Namespace) -> int:
           f"(target <= 1.3), {warm}")
     print(f"  practice game (LWPR):                     {f['practice_cost_ratio_lwpr']:8.2f} x an observation-only game "
           f"(target <= 1.3), {warm}")
+    d = f["decisions_per_game_s"]
+    print(f"  decisions per game second:                {d['observe']:8.2f} observation-only, {d['tables']:.2f} practice "
+          f"(local tables), {d['lwpr']:.2f} practice (LWPR)")
     return 0
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import gc
 import time
+from typing import NamedTuple
 
 import numpy as np
 
@@ -74,19 +75,26 @@ def time_agent_game(maze: Maze, agent: PrimitiveAgent, seed: int) -> dict:
     }
 
 
-def cpu_and_game_seconds(maze: Maze, agent: PrimitiveAgent, seed: int) -> tuple[float, float]:
-    """This process's CPU seconds and the game seconds of one unrecorded headless game (as the
-    experiments play them): CPU time, so other work on a shared machine moves it less."""
+def cpu_and_game_seconds(maze: Maze, agent: PrimitiveAgent, seed: int) -> tuple[float, float, int]:
+    """This process's CPU seconds, the game seconds and the agent's decisions (primitives begun) of one
+    unrecorded headless game (as the experiments play them): CPU time, so other work on a shared
+    machine moves it less."""
     from ..learning.practice.loop import play_game
     from ..sim.game import Game
 
     t0 = time.process_time()
     game = play_game(maze, agent, seed=seed, game=Game(maze, progress=agent.path, record=False))
-    return time.process_time() - t0, game.play_time
+    return time.process_time() - t0, game.play_time, len(agent.log.records)
+
+
+class PracticeCost(NamedTuple):
+    ratio: float  # CPU seconds per game second, practice over observation-only
+    observe_decisions_per_s: float  # decisions per game second, observation-only games ...
+    practice_decisions_per_s: float  # ... and practice games (each decision is where practice's work is done)
 
 
 def practice_cost_ratio(maze: Maze, agent: PrimitiveAgent, games: int, seed: int,
-                        config: PracticeLearnerConfig | None = None, warm_games: int = 0) -> float:
+                        config: PracticeLearnerConfig | None = None, warm_games: int = 0) -> PracticeCost:
     """What a practice game (learning on; local tables by default) costs per game second over an
     observation-only game of the same agent (CPU seconds per game second over all games of each
     kind), the games of each kind taken in turn so a change in the machine's load hits both.
@@ -112,8 +120,10 @@ def practice_cost_ratio(maze: Maze, agent: PrimitiveAgent, games: int, seed: int
         agent.practice = learner
         practice.append(cpu_and_game_seconds(maze, agent, seed + i))
     agent.practice = None
-    (observe_cpu, observe_play), (practice_cpu, practice_play) = (np.sum(r, axis=0) for r in (observe, practice))
-    return float(practice_cpu / practice_play) / float(observe_cpu / observe_play)
+    (observe_cpu, observe_play, observe_n), (practice_cpu, practice_play, practice_n) = (
+        np.sum(r, axis=0) for r in (observe, practice))
+    return PracticeCost(float(practice_cpu / practice_play) / float(observe_cpu / observe_play),
+                        float(observe_n / observe_play), float(practice_n / practice_play))
 
 
 def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 10, seed: int = 0,
@@ -153,8 +163,12 @@ def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 10,
         "selection_us": round(selection_us, 2),
         "action_us": round(float(np.median([r["action_us"] for r in runs])), 2),
         "realtime_factor": round(play / wall, 1),
-        "practice_cost_ratio": round(cost_ratio, 3),
-        "practice_cost_ratio_lwpr": round(cost_ratio_lwpr, 3),
+        "practice_cost_ratio": round(cost_ratio.ratio, 3),
+        "practice_cost_ratio_lwpr": round(cost_ratio_lwpr.ratio, 3),
+        # a practice game's extra cost is paid per decision, and practised agents decide more often
+        "decisions_per_game_s": {"observe": round(cost_ratio.observe_decisions_per_s, 3),
+                                 "tables": round(cost_ratio.practice_decisions_per_s, 3),
+                                 "lwpr": round(cost_ratio_lwpr.practice_decisions_per_s, 3)},
         "act_with_selection_us": round(float(np.median([r["act_with_selection_us"] for r in runs])), 2),
         "steps_per_s": round(sum(r["steps"] for r in runs) / wall),
         "memory_instances": len(memory),

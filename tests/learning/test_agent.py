@@ -147,6 +147,8 @@ def test_bench_agent_reports_the_contract_keys() -> None:
     for key in ("selection_us", "action_us", "realtime_factor", "practice_cost_ratio", "practice_cost_ratio_lwpr"):
         assert f[key] > 0
     assert f["memory_instances"] == 300 and f["practice_warm_games"] == 2
+    assert set(f["decisions_per_game_s"]) == {"observe", "tables", "lwpr"}
+    assert all(0 < v < 60 for v in f["decisions_per_game_s"].values())  # at most one a 60 Hz step
     assert set(f["targets"]) == {"selection_us", "action_us", "realtime_factor", "practice_cost_ratio",
                                  "practice_cost_ratio_lwpr"}
 
