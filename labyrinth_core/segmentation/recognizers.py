@@ -52,8 +52,8 @@ class SegmenterConfig(BaseModel):
     # an input, and taught to reach a rebound it braked the ball short of the wall (a Guide on switchback
     # stopped it 2 mm above the wall it was sent to, swung it back up into the hole beside it). Measured by
     # `labyrinth experiment observe --demos 5 --trials 30 --games 10 --seed 0` (next_start -> arrival):
-    # switchback 26.3 -> 20.2 s and 0.58 -> 0.07 falls a game, rooms 22.9 -> 19.2 s and 0.21 -> 0.06,
-    # brio-medium 25.4 -> 23.1 s, brio-easy 27.5 -> 23.3 s; no board worse.
+    # switchback 26.3 -> 20.3 s and 0.58 -> 0.08 falls a game, rooms 22.9 -> 19.3 s and 0.21 -> 0.06,
+    # brio-medium 25.4 -> 23.4 s, brio-easy 27.5 -> 23.4 s; no board worse.
     subgoal_velocity: Literal["arrival", "next_start"] = Field(
         "arrival", description="the subgoal's velocity: the ball's as the primitive hands over ('arrival': its "
         "own last row, before a wall the next primitive starts against has changed it) or the next primitive's "

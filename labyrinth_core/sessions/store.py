@@ -57,7 +57,8 @@ def _as_created(stored: Any) -> Any:
     """A stored config as the session was created with it: configs are stored whole, so one without a
     setting added since was created before it, with the behaviour it had then. The subgoal's velocity was
     the next primitive's first row's until commit 241e5be (SegmenterConfig.subgoal_velocity)."""
-    segmenter = stored.get("observation", {}).get("segmenter") if isinstance(stored, dict) else None
+    observation = stored.get("observation") if isinstance(stored, dict) else None
+    segmenter = observation.get("segmenter") if isinstance(observation, dict) else None
     if isinstance(segmenter, dict) and "subgoal_velocity" not in segmenter:
         segmenter["subgoal_velocity"] = "next_start"
     return stored

@@ -271,6 +271,10 @@ def test_a_config_stored_before_the_subgoal_velocity_setting_resumes_with_the_ol
     old = store.get(sid).config
     assert old.observation.segmenter.subgoal_velocity == "next_start"
     assert old.model_copy(update={"observation": CONFIG.observation}) == CONFIG  # nothing else moved
+    for damaged in ({"observation": "x"}, {"observation": {"segmenter": 3}}, [1]):  # named, not a crash
+        with sqlite3.connect(db) as raw:
+            raw.execute("UPDATE sessions SET config = ?", (json.dumps(damaged),))
+        assert [u.id for u in store.scan().unreadable] == [sid]
 
 
 def test_an_oversized_config_is_not_read(db):
