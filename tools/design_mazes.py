@@ -69,6 +69,11 @@ def _pt(x: float, y: float) -> Point:
     return (_mm(x), _mm(y))
 
 
+def _from_mm(p: tuple[float, float]) -> Point:
+    """A point given in mm (the rooms' and wedges' tables), in m."""
+    return _pt(p[0] / 1000, p[1] / 1000)
+
+
 def _board(name: str, description: str, walls: list[Wall], holes: list[Hole], path: list[Point]) -> Maze:
     """A designed board at the BRIO scale: the ball starts at the path's first point, the goal (12 mm)
     is its last."""
@@ -327,7 +332,7 @@ def _wall_with_doors(a: Point, b: Point, doors: tuple[float, ...]) -> list[Wall]
             continue
         p, q = list(a), list(a)
         p[axis], q[axis] = lo, hi
-        walls.append(Wall(a=_pt(p[0] / 1000, p[1] / 1000), b=_pt(q[0] / 1000, q[1] / 1000)))
+        walls.append(Wall(a=_from_mm(p), b=_from_mm(q)))
     return walls
 
 
@@ -338,20 +343,20 @@ def rooms() -> Maze:
         walls += _wall_with_doors((0.0, y), (width, y), doors)
     for x, doors in ROOMS_VERTICAL.items():
         walls += _wall_with_doors((x, 0.0), (x, height), doors)
-    path = [_pt(x / 1000, y / 1000) for x, y in ROOMS_PATH]
+    path = [_from_mm(p) for p in ROOMS_PATH]
     return _board(
         "rooms",
         "Nine rooms in a 3 x 3 grid, joined by doorways at a different place in each wall; holes beside "
         "the doorways and in the rooms. The marked path runs through all nine, along walls and across "
         "rooms between holes.",
-        walls, [Hole(centre=_pt(x / 1000, y / 1000)) for x, y in ROOMS_HOLES], path,
+        walls, [Hole(centre=_from_mm(h)) for h in ROOMS_HOLES], path,
     )
 
 
 # ----------------------------------------------------------------------------- wedges
 
 # mm. Three slanted dividing walls, each fixed to a side frame and 60 mm short of the other, at
-# different slopes, so every corridor between them is a wedge (from 66 to 41 mm between faces) and
+# different slopes, so every corridor between them is a wedge (36 to 68 mm between faces) and
 # every corner the path rolls into is off the square: no wall of this board but the frame is
 # axis-aligned.
 WEDGES_WALLS = (((0.0, 40.0), (216.0, 70.0)), ((276.0, 125.0), (60.0, 105.0)), ((0.0, 175.0), (216.0, 160.0)))
@@ -368,16 +373,13 @@ WEDGES_HOLES = ((150.0, 36.0), (238.0, 92.0), (150.0, 86.0), (36.0, 130.0), (100
 
 
 def wedges() -> Maze:
-    def scale(p: tuple[float, float]) -> Point:
-        return _pt(p[0] / 1000, p[1] / 1000)
-
     return _board(
         "wedges",
         "Three slanted dividing walls at different slopes, each fixed to a side frame, make wedge-shaped "
         "corridors joined at alternating ends; holes in the corridors and the openings. Every corner the "
         "marked path rolls into is off the square.",
-        [Wall(a=scale(a), b=scale(b)) for a, b in WEDGES_WALLS], [Hole(centre=scale(h)) for h in WEDGES_HOLES],
-        [scale(p) for p in WEDGES_PATH],
+        [Wall(a=_from_mm(a), b=_from_mm(b)) for a, b in WEDGES_WALLS], [Hole(centre=_from_mm(h)) for h in WEDGES_HOLES],
+        [_from_mm(p) for p in WEDGES_PATH],
     )
 
 
