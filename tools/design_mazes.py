@@ -25,14 +25,17 @@ no one tuned it on:
   corridors between them are wedges and every corner the path rolls into is off the square (no
   wall but the frame is axis-aligned); holes a few millimetres below the walls the path rides, and
   in the openings where a ball cutting the corner would roll.
+- `hooks`: two free-standing L-shaped walls in the open field, touching neither the frame nor each
+  other; the path rides on top of one arm and under the other, into each hook's corner and off the
+  end of its other arm, and round the frames at the start and the end.
 
 Spiral and slalom were used while learner settings were tuned; switchback and rooms were added
 later as held-out boards, and no learner was run on them while they were designed; fixes were
 later found by reading games on both. `wedges` was added after that as the held-out board: no
-learner was run on it before it was measured once.
+learner was run on it before it was measured once; `hooks` after that measurement, as the second.
 
 The generator is deterministic; it writes labyrinth_core/sim/mazes/spiral.json, slalom.json,
-switchback.json, rooms.json and wedges.json (the files are committed; tests/sim/test_design_mazes.py
+switchback.json, rooms.json, wedges.json and hooks.json (the files are committed; tests/sim/test_design_mazes.py
 checks that they are what this writes).
 """
 
@@ -383,7 +386,40 @@ def wedges() -> Maze:
     )
 
 
-DESIGNS = (spiral, slalom, switchback, rooms, wedges)
+# ----------------------------------------------------------------------------- hooks
+
+# mm. Two free-standing L-shaped walls (hooks) in the open field, touching neither the frame nor each
+# other. The frame carries the ball along the bottom and up the left side; it leaves the frame in open
+# field, rides on top of one hook's arm and under the other's, rolls into each hook's inside corner and
+# off the end of its other arm, and the frame carries it round the top to the goal.
+HOOKS_WALLS = (((40.0, 50.0), (110.0, 50.0)), ((110.0, 50.0), (110.0, 100.0)),  # hook A, open up and left
+               ((140.0, 150.0), (210.0, 150.0)), ((210.0, 150.0), (210.0, 100.0)))  # hook B, open down and left
+HOOKS_PATH = ((255.0, 30.0), (255.0, 13.35),  # down onto the bottom frame
+              (13.35, 13.35), (13.35, 78.0),  # left along it into the corner, up the left frame and off it
+              (50.0, 78.0), (50.0, 58.85),  # right, and down onto hook A's lower arm
+              (101.15, 58.85), (101.15, 110.0),  # right along it into the corner, up the other arm and off its end
+              (150.0, 141.15), (201.15, 141.15),  # across to under hook B's upper arm, along it into the corner
+              (201.15, 80.0), (263.65, 80.0),  # down the other arm and off its end, right to the frame
+              (263.65, 217.65), (13.35, 217.65),  # up the right frame into the corner, along the top frame
+              (13.35, 150.0))  # and down the left frame to the goal
+# a few millimetres inside the frames the path rides, where a ball that misses an arm or leaves it too
+# early rolls, and either side of the way across to the right frame
+HOOKS_HOLES = ((90.0, 32.0), (180.0, 32.0), (32.0, 40.0), (35.0, 97.0), (82.0, 110.0), (127.0, 146.0), (180.0, 118.0), (232.0, 100.0), (232.0, 60.0),
+               (243.0, 170.0), (150.0, 198.0), (30.0, 125.0))
+
+
+def hooks() -> Maze:
+    return _board(
+        "hooks",
+        "Two free-standing L-shaped walls in the open field, touching neither the frame nor each other: the "
+        "marked path rides on top of one arm and under the other, into each hook's corner and off the end of "
+        "its other arm, then round the frame to the goal; holes where a ball that misses an arm would roll.",
+        [Wall(a=_from_mm(a), b=_from_mm(b)) for a, b in HOOKS_WALLS], [Hole(centre=_from_mm(h)) for h in HOOKS_HOLES],
+        [_from_mm(p) for p in HOOKS_PATH],
+    )
+
+
+DESIGNS = (spiral, slalom, switchback, rooms, wedges, hooks)
 
 
 def main() -> None:

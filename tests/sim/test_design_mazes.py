@@ -20,7 +20,7 @@ def test_the_generator_writes_the_shipped_files_byte_for_byte(tmp_path: Path) ->
                    capture_output=True)
     written = sorted(p.name for p in tmp_path.iterdir())
     assert written == sorted(f"{design().name}.json" for design in DESIGNS) == [
-        "rooms.json", "slalom.json", "spiral.json", "switchback.json", "wedges.json"]
+        "hooks.json", "rooms.json", "slalom.json", "spiral.json", "switchback.json", "wedges.json"]
     for name in written:
         shipped = (resources.files("labyrinth_core.sim") / "mazes" / name).read_bytes()
         assert (tmp_path / name).read_bytes() == shipped, f"{name} differs from python -m tools.design_mazes"
