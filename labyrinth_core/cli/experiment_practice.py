@@ -33,8 +33,8 @@ if TYPE_CHECKING:
     from ..experiments.practice import PracticeConfig
     from ..experiments.weights import WeightsConfig
 
-RESUME = ("run the same command again to resume, or with a larger --trials to add trials (refused if other settings "
-          "or the demonstrations changed; --fresh, or its alias --restart, starts again).")
+RESUME = ("run the same command again to resume, or with a larger --trials or other --demos to add trials (refused "
+          "if other settings or the demonstrations changed; --fresh, or its alias --restart, starts again).")
 
 PRACTICE_DESCRIPTION = (
     "For each number of demonstrations k and each trial, pick k games at random (seeded: the same picks and test "

@@ -57,8 +57,9 @@ class ObserveConfig(BaseModel):
         "from practice, so the observation-only bars leave it off")
 
     def fingerprint(self) -> str:
-        # A trial's numbers depend on (seed, k, trial) alone: more trials later extend the folder.
-        keep = self.model_dump(mode="json", exclude={"trials", "figure_demos"})
+        # A trial's numbers depend on (seed, k, trial) alone: more trials, or other numbers of
+        # demonstrations, later extend the folder.
+        keep = self.model_dump(mode="json", exclude={"trials", "demos", "figure_demos"})
         return hashlib.sha256(dumps_json(keep, sort_keys=True).encode()).hexdigest()[:16]
 
 

@@ -87,9 +87,11 @@ class PracticeConfig(BaseModel):
         return cls(q=["tables", "lwpr"] if q == "both" else [q], practice=practice, **rest)
 
     def fingerprint(self) -> str:
-        # A unit's numbers depend on (seed, k, trial) alone, so the trial count is left out: a
-        # folder run again with more trials keeps the ones it has and runs only the new ones.
-        keep = self.model_dump(mode="json", exclude={"trials", "figure_demos", "figure_after", "figure_games"})
+        # A unit's numbers depend on (seed, k, trial) alone, so the trial count and the k asked are
+        # left out: a folder run again with more trials, or more k (`--demos 5`, then `--demos 1..5`),
+        # keeps the units it has and runs only the new ones.
+        keep = self.model_dump(mode="json", exclude={"trials", "demos", "figure_demos", "figure_after",
+                                                      "figure_games"})
         return hashlib.sha256(dumps_json(keep, sort_keys=True).encode()).hexdigest()[:16]
 
     def parts(self) -> list[str]:

@@ -134,6 +134,12 @@ def test_observe_experiment_cli_writes_summary_and_resumes(tmp_path: Path, capsy
     assert len(list((out / "trials").glob("*.json"))) == 6
     assert {n: t for n, t in stamps.items()} == {p.name: p.stat().st_mtime_ns for p in (out / "trials").glob("*.json")
                                                 if p.name in stamps}
+    # so do more numbers of demonstrations: k = 1 and 2 kept, k = 3 played, the summary of all three
+    stamps = {p.name: p.stat().st_mtime_ns for p in (out / "trials").glob("*.json")}
+    assert main([*grown[:2], "--demos", "1..3", *grown[4:]]) == 0
+    assert set(json.loads(capsys.readouterr().out)["by_demos"]) == {"1", "2", "3"}
+    assert len(list((out / "trials").glob("*.json"))) == 9
+    assert stamps == {p.name: p.stat().st_mtime_ns for p in (out / "trials").glob("*.json") if p.name in stamps}
     # other settings in the same folder are refused, with one line
     assert main([*args[:-2], "--games", "2"]) == 2
     assert "other settings" in capsys.readouterr().err
