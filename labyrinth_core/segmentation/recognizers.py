@@ -43,10 +43,22 @@ class SegmenterConfig(BaseModel):
     clear_gap: float = Field(0.003, ge=0, description="m from the wall at which a ball is clear of it")
     approach: float = Field(0.015, ge=0, description="m of free flight before a corner that belong to Corner")
     level_tilt: float = Field(0.02, gt=0, description="rad: the board counts as almost level below this tilt")
+    # The teacher lets the ball settle in a corner and holds the board leaning it into the corner's walls
+    # for a moment, sometimes by a little more than level_tilt. Under 'level' that hold opened the next
+    # primitive at rest, and the action generator learned from it that a ball at rest in a corner gets no
+    # push: on brio-medium one trial's Roll To Corner from rest held the board still into the 4 s timeout,
+    # again and again, before and after practice. The paper's Corner is "moved into a corner and the board
+    # is then almost leveled": the hold is part of it. Measured by `labyrinth experiment practice --demos 5
+    # --trials 30 --practice-games 300 --q both --seed 0` (level -> into_walls; observation alone, tables,
+    # LWPR, mean +- std over trials in s): brio-medium 23.4 +- 9.0 / 19.8 +- 2.2 / 20.1 +- 3.5 ->
+    # 19.3 +- 1.7 / 19.3 +- 1.0 / 19.1 +- 0.8; brio-easy 23.4 +- 5.7 / 21.5 +- 1.0 / 21.4 +- 0.8 ->
+    # 21.9 +- 2.0 / 21.7 +- 2.0 / 21.5 +- 1.2; rooms 19.3 / 18.5 / 18.6 -> 20.0 / 18.7 / 18.7;
+    # switchback 20.3 / 20.4 / 21.1 -> 20.5 / 20.0 / 20.6.
     corner_hold: Literal["level", "into_walls"] = Field(
-        "level", description="when a Corner lets the ball go: when the board last leaves the level band "
-        "('level'), or when it last stops holding the ball in the corner ('into_walls': level, or leaning it "
-        "into the corner's walls, tilting it off none of them by more than level_tilt)")
+        "into_walls", description="when a Corner lets the ball go: when it last stops holding the ball in the "
+        "corner ('into_walls': level, or leaning it into the corner's walls, tilting it off none of them by "
+        "more than level_tilt), or when the board last leaves the level band ('level', the default until the hold "
+        "was measured on four boards at full size)")
     # The next primitive often starts with the ball striking a wall, and its first row's velocity is then the
     # rebound: the wall's doing, not the primitive's. The action generator takes the subgoal's velocity as
     # an input, and taught to reach a rebound it braked the ball short of the wall (a Guide on switchback

@@ -56,11 +56,14 @@ def default_sessions_db() -> Path:
 def _as_created(stored: Any) -> Any:
     """A stored config as the session was created with it: configs are stored whole, so one without a
     setting added since was created before it, with the behaviour it had then. The subgoal's velocity was
-    the next primitive's first row's until commit 241e5be (SegmenterConfig.subgoal_velocity)."""
+    the next primitive's first row's until commit 241e5be (SegmenterConfig.subgoal_velocity), and a Corner
+    let the ball go when the board left the level band until corner_hold's default changed (a config from
+    before that holds corner_hold = "level" itself, or, older still, no corner_hold at all)."""
     observation = stored.get("observation") if isinstance(stored, dict) else None
     segmenter = observation.get("segmenter") if isinstance(observation, dict) else None
-    if isinstance(segmenter, dict) and "subgoal_velocity" not in segmenter:
-        segmenter["subgoal_velocity"] = "next_start"
+    if isinstance(segmenter, dict):
+        segmenter.setdefault("subgoal_velocity", "next_start")
+        segmenter.setdefault("corner_hold", "level")
     return stored
 
 

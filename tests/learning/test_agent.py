@@ -15,6 +15,7 @@ from labyrinth_core.errors import LabyrinthError, PolicyError
 from labyrinth_core.learning.build import agent_from_games, observed_instances
 from labyrinth_core.learning.pieces import continuations, split_instance
 from labyrinth_core.policies import make_policy
+from labyrinth_core.segmentation import SegmenterConfig
 from labyrinth_core.segmentation.primitives import PrimitiveInstance, PrimitiveType
 from labyrinth_core.sim.game import Game, GameRules, Observation, run_game
 from labyrinth_core.sim.maze import load_maze
@@ -239,14 +240,17 @@ def _starting_at_rest(instances: list[PrimitiveInstance], steps: int = 10) -> in
 
 def test_the_learners_segmenter_settings_cut_its_demonstrations(shipped_demos: list[GameFile]) -> None:
     """The teacher holds the board in a corner leaning a little into it, sometimes more than the
-    0.02 rad the segmenter calls level: that pause then opens the next primitive, at rest. With
-    `level_tilt` 0.03 the pause is the Corner's, and no moving primitive starts at rest."""
+    0.02 rad the segmenter calls level. Where only a level board holds the ball (`corner_hold` "level")
+    that pause opens the next primitive, at rest; by default (and with `level_tilt` 0.03) it is the
+    Corner's, and no moving primitive starts at rest."""
     from labyrinth_core.learning.config import LearnerConfig
 
-    cfg = LearnerConfig.model_validate({"segmenter": {"level_tilt": 0.03}})
+    cfg = LearnerConfig.model_validate({"segmenter": {"corner_hold": "level"}})
     games = shipped_demos[:20]
-    assert _starting_at_rest(observed_instances(games, MEDIUM)) > 0
-    assert _starting_at_rest(observed_instances(games, MEDIUM, cfg.segmenter)) == 0
+    assert _starting_at_rest(observed_instances(games, MEDIUM, cfg.segmenter)) > 0
+    assert _starting_at_rest(observed_instances(games, MEDIUM)) == 0
+    wider = SegmenterConfig(corner_hold="level", level_tilt=0.03)
+    assert _starting_at_rest(observed_instances(games, MEDIUM, wider)) == 0
     # the agent is built from the instances its settings cut
     default, wider = agent_from_games(MEDIUM, games[:5]), agent_from_games(MEDIUM, games[:5], cfg)
     assert len(wider.memory) != len(default.memory) or not np.array_equal(wider.memory.states, default.memory.states)

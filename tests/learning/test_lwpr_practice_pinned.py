@@ -21,10 +21,10 @@ from tests.helpers import MEDIUM
 
 def _practise(demos: list[GameFile], lwpr: LwprQConfig, games: int) -> dict:
     # the action generator and the subgoals as they were when these numbers were printed (a scale per input
-    # component, no clip; the subgoal's velocity after a wall's rebound): the pin is of the LWPR learner's
-    # numbers, not of the observation learner's defaults
+    # component, no clip; the subgoal's velocity after a wall's rebound; a Corner let go when the board left
+    # the level band): the pin is of the LWPR learner's numbers, not of the observation learner's defaults
     pinned = ActionConfig(scaling="component", clip_inputs=False)
-    subgoals = SegmenterConfig(subgoal_velocity="next_start")
+    subgoals = SegmenterConfig(subgoal_velocity="next_start", corner_hold="level")
     agent = agent_from_games(MEDIUM, demos, LearnerConfig(failure_scale=None, action=pinned, segmenter=subgoals))
     learner = PracticeLearner.attach(agent, PracticeLearnerConfig(q="lwpr", lwpr=lwpr))
     results, used, weights = [], [], []

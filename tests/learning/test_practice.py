@@ -286,14 +286,14 @@ def test_checkpoint_round_trip_is_exact(tmp_path: Path, shipped_demos: list[Game
 
 
 def test_a_short_practice_run_improves_on_its_own_observation_run() -> None:
-    """One demonstration the observing agent imitates badly (it falls again and again): 15 practice
-    games make the same agent, frozen, faster on the same test games."""
+    """One demonstration the observing agent imitates badly (about 44 s a game, against the teacher's 23):
+    15 practice games make the same agent, frozen, faster on the same test games."""
     from labyrinth_core.demos.store import DemoStore
     from labyrinth_core.learning.build import database, pick_demos
     from labyrinth_core.sim.game import GameRules
 
     store = DemoStore()
-    picked = pick_demos(database(store, MEDIUM), 1, np.random.default_rng(9))
+    picked = pick_demos(database(store, MEDIUM), 1, np.random.default_rng(6))
     agent = agent_from_games(MEDIUM, [store.load(e.id, MEDIUM) for e in picked], LearnerConfig(failure_scale=None))
     rules = GameRules(max_game_seconds=120)  # the observing agent needs minutes: its games stop at 120 s
 

@@ -332,7 +332,7 @@ def test_a_corner_held_by_leaning_into_its_walls_lasts_until_the_board_pulls_the
 
     maze = load_maze("brio-medium")
     store = DemoStore()
-    level, hold = SegmenterConfig(), SegmenterConfig(corner_hold="into_walls")
+    level, hold = SegmenterConfig(corner_hold="level"), SegmenterConfig(corner_hold="into_walls")
     longer = 0
     for entry in store.list(maze.name)[:5]:
         game = store.load(entry.id, maze)

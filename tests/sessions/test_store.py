@@ -259,7 +259,7 @@ def test_a_config_changed_in_the_file_is_read_again(store, db):
     assert [u.id for u in store.scan().unreadable] == [sid]
 
 
-def test_a_config_stored_before_the_subgoal_velocity_setting_resumes_with_the_old_subgoals(store, db):
+def test_a_config_stored_before_a_segmenter_setting_resumes_with_the_old_segmentation(store, db):
     # Configs are stored whole, so one without `subgoal_velocity` was created before commit 241e5be, when a
     # subgoal's velocity was the next primitive's first row's: a session resumed after upgrading keeps it.
     sid = store.create(CONFIG, IDS, None)
@@ -270,7 +270,13 @@ def test_a_config_stored_before_the_subgoal_velocity_setting_resumes_with_the_ol
         raw.execute("UPDATE sessions SET config = ?", (json.dumps(data),))
     old = store.get(sid).config
     assert old.observation.segmenter.subgoal_velocity == "next_start"
+    assert old.observation.segmenter.corner_hold == "into_walls"  # stored with the config: kept as it was
     assert old.model_copy(update={"observation": CONFIG.observation}) == CONFIG  # nothing else moved
+    # older still, from before corner_hold existed: the Corner let go when the board left the level band
+    del data["observation"]["segmenter"]["corner_hold"]
+    with sqlite3.connect(db) as raw:
+        raw.execute("UPDATE sessions SET config = ?", (json.dumps(data),))
+    assert store.get(sid).config.observation.segmenter.corner_hold == "level"
     for damaged in ({"observation": "x"}, {"observation": {"segmenter": 3}}, [1]):  # named, not a crash
         with sqlite3.connect(db) as raw:
             raw.execute("UPDATE sessions SET config = ?", (json.dumps(damaged),))
