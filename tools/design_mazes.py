@@ -73,8 +73,18 @@ def _pt(x: float, y: float) -> Point:
 
 
 def _from_mm(p: tuple[float, float]) -> Point:
-    """A point given in mm (the rooms' and wedges' tables), in m."""
+    """A point given in mm (the rooms', wedges' and hooks' tables), in m."""
     return _pt(p[0] / 1000, p[1] / 1000)
+
+
+MmSegment = tuple[tuple[float, float], tuple[float, float]]
+
+
+def _board_from_mm(name: str, description: str, walls: tuple[MmSegment, ...], holes: tuple[tuple[float, float], ...],
+                   path: tuple[tuple[float, float], ...]) -> Maze:
+    """`_board` from tables in mm: walls as (a, b) segments, hole centres, path points."""
+    return _board(name, description, [Wall(a=_from_mm(a), b=_from_mm(b)) for a, b in walls],
+                  [Hole(centre=_from_mm(h)) for h in holes], [_from_mm(p) for p in path])
 
 
 def _board(name: str, description: str, walls: list[Wall], holes: list[Hole], path: list[Point]) -> Maze:
@@ -376,13 +386,12 @@ WEDGES_HOLES = ((150.0, 36.0), (238.0, 92.0), (150.0, 86.0), (36.0, 130.0), (100
 
 
 def wedges() -> Maze:
-    return _board(
+    return _board_from_mm(
         "wedges",
         "Three slanted dividing walls at different slopes, each fixed to a side frame, make wedge-shaped "
         "corridors joined at alternating ends; holes in the corridors and the openings. Every corner the "
         "marked path rolls into is off the square.",
-        [Wall(a=_from_mm(a), b=_from_mm(b)) for a, b in WEDGES_WALLS], [Hole(centre=_from_mm(h)) for h in WEDGES_HOLES],
-        [_from_mm(p) for p in WEDGES_PATH],
+        WEDGES_WALLS, WEDGES_HOLES, WEDGES_PATH,
     )
 
 
@@ -404,18 +413,17 @@ HOOKS_PATH = ((255.0, 30.0), (255.0, 13.35),  # down onto the bottom frame
               (13.35, 150.0))  # and down the left frame to the goal
 # a few millimetres inside the frames the path rides, where a ball that misses an arm or leaves it too
 # early rolls, and either side of the way across to the right frame
-HOOKS_HOLES = ((90.0, 32.0), (180.0, 32.0), (32.0, 40.0), (35.0, 97.0), (82.0, 110.0), (127.0, 146.0), (180.0, 118.0), (232.0, 100.0), (232.0, 60.0),
-               (243.0, 170.0), (150.0, 198.0), (30.0, 125.0))
+HOOKS_HOLES = ((90.0, 32.0), (180.0, 32.0), (32.0, 40.0), (35.0, 97.0), (82.0, 110.0), (127.0, 146.0),
+               (180.0, 118.0), (232.0, 100.0), (232.0, 60.0), (243.0, 170.0), (150.0, 198.0), (30.0, 125.0))
 
 
 def hooks() -> Maze:
-    return _board(
+    return _board_from_mm(
         "hooks",
         "Two free-standing L-shaped walls in the open field, touching neither the frame nor each other: the "
         "marked path rides on top of one arm and under the other, into each hook's corner and off the end of "
         "its other arm, then round the frame to the goal; holes where a ball that misses an arm would roll.",
-        [Wall(a=_from_mm(a), b=_from_mm(b)) for a, b in HOOKS_WALLS], [Hole(centre=_from_mm(h)) for h in HOOKS_HOLES],
-        [_from_mm(p) for p in HOOKS_PATH],
+        HOOKS_WALLS, HOOKS_HOLES, HOOKS_PATH,
     )
 
 
