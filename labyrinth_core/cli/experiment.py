@@ -42,8 +42,8 @@ OBSERVE_DESCRIPTION = (
     "under the game protocol. Writes results.csv, summary.json, observe_bars.png and observe_games.png "
     "into --out, prints mean ± std of the game time with penalties, hole falls and resets per k. "
     "Finished trials are kept in --out/trials: run the same command again to resume, or with a larger --trials "
-    "or other --demos to add trials (refused if other settings or the demonstrations changed; --fresh, or its alias --restart, "
-    "starts again)."
+    "or other --demos to add trials (refused if other settings or the demonstrations changed; --fresh, or its "
+    "alias --restart, starts again)."
 )
 
 
