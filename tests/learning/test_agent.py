@@ -249,8 +249,8 @@ def test_the_learners_segmenter_settings_cut_its_demonstrations(shipped_demos: l
     games = shipped_demos[:20]
     assert _starting_at_rest(observed_instances(games, MEDIUM, cfg.segmenter)) > 0
     assert _starting_at_rest(observed_instances(games, MEDIUM)) == 0
-    wider = SegmenterConfig(corner_hold="level", level_tilt=0.03)
-    assert _starting_at_rest(observed_instances(games, MEDIUM, wider)) == 0
+    wider_band = SegmenterConfig(corner_hold="level", level_tilt=0.03)
+    assert _starting_at_rest(observed_instances(games, MEDIUM, wider_band)) == 0
     # the agent is built from the instances its settings cut
-    default, wider = agent_from_games(MEDIUM, games[:5]), agent_from_games(MEDIUM, games[:5], cfg)
-    assert len(wider.memory) != len(default.memory) or not np.array_equal(wider.memory.states, default.memory.states)
+    default, level = agent_from_games(MEDIUM, games[:5]), agent_from_games(MEDIUM, games[:5], cfg)
+    assert len(level.memory) != len(default.memory) or not np.array_equal(level.memory.states, default.memory.states)
