@@ -109,6 +109,7 @@ class PracticeGame(GameResult):
     game: int
     seed: int
     wall_s: float
+    cpu_s: float | None = None  # this thread's CPU seconds (trials from before it was kept have none)
 
 
 class PracticeRecord(BaseModel):
@@ -124,6 +125,7 @@ class PracticeRecord(BaseModel):
     games: list[GameRecord]
     test_wall_s: float
     practice_wall_s: float
+    test_cpu_s: float | None = None  # as PracticeGame.cpu_s
     practice: list[PracticeGame] | None = None
     figure: list[GameRecord] | None = None
     updates: int | None = None
@@ -146,8 +148,8 @@ def figure_game(out: Path, game: int) -> Path:
     return out / "figure" / f"practice-g{game}.npz"
 
 
-def _game_row(j: int, seed: int, game, wall: float) -> dict:
-    return {"game": j, "seed": seed, **game.result().model_dump(), "wall_s": round(wall, 4)}
+def _game_row(j: int, seed: int, game, wall: float, cpu: float) -> dict:
+    return {"game": j, "seed": seed, **game.result().model_dump(), "wall_s": round(wall, 4), "cpu_s": round(cpu, 4)}
 
 
 def run_part(cfg: PracticeConfig, spec: PracticeTrial) -> dict:
@@ -177,17 +179,18 @@ def run_part(cfg: PracticeConfig, spec: PracticeTrial) -> dict:
                 record["figure"] = play_test_games(ctx, agent, fig_seeds, rules, physics,
                                                    functools.partial(figure_game, spec.out))
                 learner.learning = True
-            g0 = time.perf_counter()
+            g0, c0 = time.perf_counter(), time.thread_time()
             game = play_game(maze, agent, seed=s, game=Game(maze, rules, physics, progress=ctx["progress"],
                                                             record=False))
-            rows.append(_game_row(j, s, game, time.perf_counter() - g0))
+            rows.append(_game_row(j, s, game, time.perf_counter() - g0, time.thread_time() - c0))
         record["practice"] = rows
         learner.learning = False
         record["updates"] = learner.updates
         save_checkpoint(learner, spec.out / "checkpoints" / trial_name(k, t, part))
-    t1 = time.perf_counter()
+    t1, c1 = time.perf_counter(), time.thread_time()
     record["games"] = play_test_games(ctx, agent, made.test_seeds, rules, physics)
     record["test_wall_s"] = round(time.perf_counter() - t1, 3)
+    record["test_cpu_s"] = round(time.thread_time() - c1, 4)
     record["practice_wall_s"] = round(t1 - t0, 3)
     return record
 
@@ -259,8 +262,15 @@ def _stats(trials: Sequence[dict], key: str = "games") -> dict:
 def summarise(cfg: PracticeConfig, records: dict[tuple[int, int, str], dict], entries: Sequence,
               skipped: Sequence) -> dict:
     by: dict[str, dict] = {}
-    # wall seconds and game seconds: of the observation agents' test games, and of each learner's practice games
-    wall: dict[str, list[float]] = {"observe": [0.0, 0.0], **{part: [0.0, 0.0] for part in cfg.q}}
+    # (wall seconds, CPU seconds, game seconds) of the observation agents' test games and of each learner's
+    # practice games; CPU seconds are None once a trial from before they were kept is among them
+    spent: dict[str, list] = {part: [0.0, 0.0, 0.0] for part in ("observe", *cfg.q)}
+
+    def add(part: str, wall: float, cpu: float | None, play: float) -> None:
+        acc = spent[part]
+        acc[0] += wall
+        acc[1] = None if cpu is None or acc[1] is None else acc[1] + cpu
+        acc[2] += play
     for k in cfg.demos:
         row: dict[str, dict] = {}
         for part in cfg.parts():
@@ -268,8 +278,7 @@ def summarise(cfg: PracticeConfig, records: dict[tuple[int, int, str], dict], en
             s = _stats(trials)
             if part == "observe":
                 for r in trials:
-                    wall["observe"][0] += r["test_wall_s"]
-                    wall["observe"][1] += sum(g["play_time"] for g in r["games"])
+                    add("observe", r["test_wall_s"], r.get("test_cpu_s"), sum(g["play_time"] for g in r["games"]))
             if part != "observe":
                 curve = np.array([[g["time"] for g in r["practice"]] for r in trials])
                 s["curve"] = [round(float(v), 3) for v in curve.mean(axis=0)]
@@ -277,13 +286,18 @@ def summarise(cfg: PracticeConfig, records: dict[tuple[int, int, str], dict], en
                 s["practice_capped_games"] = int(sum(not g["completed"] for r in trials for g in r["practice"]))
                 s["practice_hole_falls"] = float(np.mean([g["hole_falls"] for r in trials for g in r["practice"]]))
                 for r in trials:
-                    wall[part][0] += sum(g["wall_s"] for g in r["practice"])
-                    wall[part][1] += sum(g["play_time"] for g in r["practice"])
+                    games = r["practice"]
+                    cpu = None if any(g.get("cpu_s") is None for g in games) else sum(g["cpu_s"] for g in games)
+                    add(part, sum(g["wall_s"] for g in games), cpu, sum(g["play_time"] for g in games))
             row[part] = s
         by[str(k)] = row
     teacher = np.array([e.meta.result.time for e in entries])
+    # CPU time where every unit kept it: a run beside other work, or grown later under another load, times
+    # the same; wall time (as older folders have it) is slowed by whatever else the machine ran
+    clock = 1 if all(acc[1] is not None for acc in spent.values()) else 0
+
     def rate(parts: Sequence[str]) -> float:
-        return sum(wall[p][0] for p in parts) / max(sum(wall[p][1] for p in parts), 1e-9)
+        return sum(spent[p][clock] for p in parts) / max(sum(spent[p][2] for p in parts), 1e-9)
 
     test_rate, practice_rate = rate(["observe"]), rate(cfg.q)
     fig_k = cfg.figure_demos if cfg.figure_demos in cfg.demos else max(cfg.demos)
@@ -302,10 +316,10 @@ def summarise(cfg: PracticeConfig, records: dict[tuple[int, int, str], dict], en
         "figure4": None if fig is None else {"demos": fig_k, "learner": cfg.q[0], "after_practice_games": cfg.figure_after,
                                              "games": fig},
         # what a practice game costs per game second over an observation agent's test game, over the whole run
-        # (wall clock: on a busy machine both kinds are slowed, as they run interleaved)
         "speed": {
-            "observe_wall_per_game_second": round(test_rate, 6),
-            "practice_wall_per_game_second": round(practice_rate, 6),
+            "clock": "cpu" if clock else "wall",
+            "observe_seconds_per_game_second": round(test_rate, 6),
+            "practice_seconds_per_game_second": round(practice_rate, 6),
             "practice_cost_ratio": round(practice_rate / test_rate, 3),
             "practice_cost_ratio_by_learner": {part: round(rate([part]) / test_rate, 3) for part in cfg.q},
         },
@@ -318,8 +332,10 @@ def summarise(cfg: PracticeConfig, records: dict[tuple[int, int, str], dict], en
         "notes": "time is the game clock with 10 s per hole fall or reset; mean_time is over all test games, "
                  "std_time over the trials' mean times (the paper's error bars), std_games over the test games; "
                  "hole_falls per game; curve: per practice game, the mean time over the trials; capped_games did "
-                 "not reach the goal within max_game_seconds; speed: wall time per game second of the practice games "
-                 "over that of the observation agents' test games, of all learners and of each",
+                 "not reach the goal within max_game_seconds; speed: time per game second of the practice games "
+                 "over that of the observation agents' test games, of all learners and of each, in the worker's CPU "
+                 "time (clock: cpu) or, when a trial from before that was kept is among them, in wall time "
+                 "(clock: wall, slowed by whatever else the machine ran)",
     }
 
 

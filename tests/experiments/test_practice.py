@@ -66,15 +66,31 @@ def test_a_folder_grows_by_trials_and_the_grown_run_equals_a_fresh_one(tmp_path:
 def test_the_cost_of_practice_is_per_learner_against_the_observation_agents_games(tmp_path: Path) -> None:
     cfg = PracticeConfig.from_options(q="both", **{**TINY, "practice_games": 2, "test_games": 1})
     speed = run_practice(cfg, tmp_path, jobs=1, progress=False, log=lambda _: None)["speed"]
-    units = {p.stem.rsplit("-", 1)[1]: json.loads(p.read_text()) for p in (tmp_path / "trials").glob("*.json")}
+    assert speed["clock"] == "cpu"  # the worker's own CPU time: what else the machine runs does not count
+    paths = {p.stem.rsplit("-", 1)[1]: p for p in (tmp_path / "trials").glob("*.json")}
+    units = {part: json.loads(p.read_text()) for part, p in paths.items()}
     assert set(units) == {"observe", "tables", "lwpr"}
-    observe = units["observe"]["test_wall_s"] / sum(g["play_time"] for g in units["observe"]["games"])
-    for part in ("tables", "lwpr"):
-        games = units[part]["practice"]
-        rate = sum(g["wall_s"] for g in games) / sum(g["play_time"] for g in games)
-        assert speed["practice_cost_ratio_by_learner"][part] == pytest.approx(rate / observe, abs=1e-3)
+
+    def rates(clock: str) -> dict[str, float]:
+        test_key, game_key = ("test_cpu_s", "cpu_s") if clock == "cpu" else ("test_wall_s", "wall_s")
+        observe = units["observe"][test_key] / sum(g["play_time"] for g in units["observe"]["games"])
+        return {part: sum(g[game_key] for g in units[part]["practice"])
+                / sum(g["play_time"] for g in units[part]["practice"]) / observe for part in ("tables", "lwpr")}
+
+    for part, ratio in rates("cpu").items():
+        assert speed["practice_cost_ratio_by_learner"][part] == pytest.approx(ratio, abs=1e-3)
     lo, hi = sorted(speed["practice_cost_ratio_by_learner"].values())
     assert lo - 1e-3 <= speed["practice_cost_ratio"] <= hi + 1e-3  # both learners' games together
+    # a trial kept from before CPU time was recorded: it is read back, and the whole run falls back to wall time
+    old = {k: v for k, v in units["tables"].items() if k != "test_cpu_s"}
+    old["practice"] = [{k: v for k, v in g.items() if k != "cpu_s"} for g in old["practice"]]
+    paths["tables"].write_text(json.dumps(old))
+    kept = paths["tables"].stat().st_mtime_ns
+    speed = run_practice(cfg, tmp_path, jobs=1, progress=False, log=lambda _: None)["speed"]
+    assert paths["tables"].stat().st_mtime_ns == kept
+    assert speed["clock"] == "wall"
+    for part, ratio in rates("wall").items():
+        assert speed["practice_cost_ratio_by_learner"][part] == pytest.approx(ratio, abs=1e-3)
 
 
 def test_practice_options_that_make_no_sense_are_refused(tmp_path: Path) -> None:
