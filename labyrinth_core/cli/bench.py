@@ -160,6 +160,9 @@ def run_agent(args: argparse.Namespace) -> int:
     d = f["decisions_per_game_s"]
     print(f"  decisions per game second:                {d['observe']:8.2f} observation-only, {d['tables']:.2f} practice "
           f"(local tables), {d['lwpr']:.2f} practice (LWPR)")
+    u, w = f["practice_update_us"], f["practice_cost_ratio_without_update"]
+    print(f"  one Q update (after each primitive):      {u['tables']:8.1f} us local tables, {u['lwpr']:.1f} us LWPR; "
+          f"without them the ratios would be {w['tables']:.2f} and {w['lwpr']:.2f}")
     return 0
 
 

@@ -91,6 +91,23 @@ class PracticeCost(NamedTuple):
     ratio: float  # CPU seconds per game second, practice over observation-only
     observe_decisions_per_s: float  # decisions per game second, observation-only games ...
     practice_decisions_per_s: float  # ... and practice games (each decision is where practice's work is done)
+    update_us: float  # CPU microseconds per update of the Q function (one per primitive that ended) ...
+    ratio_without_update: float  # ... and the ratio with the updates' CPU time taken out: what the rest costs
+
+
+class _TimedUpdates:
+    """Wraps a Q function's `update`, adding up its calls and their CPU seconds."""
+
+    def __init__(self, update) -> None:
+        self._update, self.calls, self.seconds = update, 0, 0.0
+
+    def __call__(self, *args, **kwargs):
+        t0 = time.process_time()
+        try:
+            return self._update(*args, **kwargs)
+        finally:
+            self.seconds += time.process_time() - t0
+            self.calls += 1
 
 
 def practice_cost_ratio(maze: Maze, agent: PrimitiveAgent, games: int, seed: int,
@@ -113,6 +130,7 @@ def practice_cost_ratio(maze: Maze, agent: PrimitiveAgent, games: int, seed: int
     # The set-up's garbage collected now: a full collection scans every object of the process (the demo
     # database, ~0.1 s on brio-medium's) and would otherwise fall into whichever timed game came next.
     gc.collect()
+    updates = learner.q.update = _TimedUpdates(learner.q.update)  # the timed games' updates (the timer: < 1 µs)
     observe, practice = [], []
     for i in range(games):
         agent.practice = None
@@ -120,10 +138,13 @@ def practice_cost_ratio(maze: Maze, agent: PrimitiveAgent, games: int, seed: int
         agent.practice = learner
         practice.append(cpu_and_game_seconds(maze, agent, seed + i))
     agent.practice = None
+    del learner.q.update
     (observe_cpu, observe_play, observe_n), (practice_cpu, practice_play, practice_n) = (
         np.sum(r, axis=0) for r in (observe, practice))
-    return PracticeCost(float(practice_cpu / practice_play) / float(observe_cpu / observe_play),
-                        float(observe_n / observe_play), float(practice_n / practice_play))
+    observe_rate = float(observe_cpu / observe_play)
+    return PracticeCost(float(practice_cpu / practice_play) / observe_rate, float(observe_n / observe_play),
+                        float(practice_n / practice_play), updates.seconds / max(updates.calls, 1) * 1e6,
+                        float((practice_cpu - updates.seconds) / practice_play) / observe_rate)
 
 
 def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 10, seed: int = 0,
@@ -169,6 +190,11 @@ def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 10,
         "decisions_per_game_s": {"observe": round(cost_ratio.observe_decisions_per_s, 3),
                                  "tables": round(cost_ratio.practice_decisions_per_s, 3),
                                  "lwpr": round(cost_ratio_lwpr.practice_decisions_per_s, 3)},
+        # the Q functions' updates (Eq. 5, after every primitive), in CPU time: each update's cost, and the
+        # ratios they would leave if they cost nothing (how much of each ratio is the update's)
+        "practice_update_us": {"tables": round(cost_ratio.update_us, 1), "lwpr": round(cost_ratio_lwpr.update_us, 1)},
+        "practice_cost_ratio_without_update": {"tables": round(cost_ratio.ratio_without_update, 3),
+                                               "lwpr": round(cost_ratio_lwpr.ratio_without_update, 3)},
         "act_with_selection_us": round(float(np.median([r["act_with_selection_us"] for r in runs])), 2),
         "steps_per_s": round(sum(r["steps"] for r in runs) / wall),
         "memory_instances": len(memory),

@@ -156,6 +156,9 @@ def test_bench_agent_reports_the_contract_keys() -> None:
     assert f["memory_instances"] == 300 and f["practice_warm_games"] == 2
     assert set(f["decisions_per_game_s"]) == {"observe", "tables", "lwpr"}
     assert all(0 < v < 60 for v in f["decisions_per_game_s"].values())  # at most one a 60 Hz step
+    for part in ("tables", "lwpr"):  # the updates were timed, and taking them out leaves less than the whole
+        assert f["practice_update_us"][part] > 0
+        assert 0 < f["practice_cost_ratio_without_update"][part] < f[f"practice_cost_ratio{'' if part == 'tables' else '_lwpr'}"]
     assert set(f["targets"]) == {"selection_us", "action_us", "realtime_factor", "practice_cost_ratio",
                                  "practice_cost_ratio_lwpr"}
 
