@@ -203,7 +203,14 @@ def _run_primitives_group(cfg: CompareConfig, unit: CompareUnit, checkpoints: Pa
         falls.append([g["hole_falls"] for g in rec["practice"]])
         resets.append([g["resets"] for g in rec["practice"]])
     return {"learner": unit.learner, "trials": list(unit.trials), "time": times, "completed": completed,
-            "falls": falls, "resets": resets, "steps": 0, "seconds": time.perf_counter() - t0, "table_cells": []}
+            "falls": falls, "resets": resets, "steps": 0, "seconds": time.perf_counter() - t0, "table_cells": [],
+            "settings": pcfg.fingerprint()}
+
+
+def _primitives_settings(cfg: CompareConfig, learner: str) -> str:
+    """A primitive learner's practice experiment's fingerprint: the observation learner's and the practice
+    learner's settings, whose defaults live in the code, not in `CompareConfig`."""
+    return _practice_config(cfg, learner).fingerprint()
 
 
 @dataclass(frozen=True)
@@ -212,14 +219,22 @@ class Learner:
     default_games: int
     run_group: Callable[[CompareConfig, CompareUnit, Path, bool, float], dict]
     lockstep: bool = True  # its trials learn together in groups of `CompareConfig.lockstep`; else one unit each
+    # what its groups were made with beyond CompareConfig (the direct learners: nothing, `direct` is all theirs)
+    settings: Callable[[CompareConfig, str], str | None] = lambda cfg, learner: None
 
 
 LEARNERS: dict[str, Learner] = {
     "direct": Learner(0, 20_000, _run_direct_group),
     "direct-observed": Learner(1, 20_000, _run_direct_group),
-    "primitives": Learner(2, 2_000, _run_primitives_group, lockstep=False),
-    "primitives2": Learner(3, 2_000, _run_primitives_group, lockstep=False),
+    "primitives": Learner(2, 2_000, _run_primitives_group, lockstep=False, settings=_primitives_settings),
+    "primitives2": Learner(3, 2_000, _run_primitives_group, lockstep=False, settings=_primitives_settings),
 }
+
+
+def learner_settings(cfg: CompareConfig, learner: str) -> str | None:
+    """What a group of `learner` was made with beyond the folder's own settings (None: nothing): a folder resumed
+    after it changed runs those groups again instead of mixing the curves of two learners."""
+    return LEARNERS[learner].settings(cfg, learner)
 
 
 def _run_unit(cfg: CompareConfig, checkpoints: Path, progress: bool, checkpoint_seconds: float,
@@ -258,12 +273,19 @@ def run_compare(
              for lo in range(0, cfg.trials, size)]
     records: dict[str, dict] = {}
     todo = []
+    outdated: dict[str, int] = {}
     for u in units:
         rec = folder.load(unit_name(u))
+        if rec is not None and rec.get("settings") != learner_settings(cfg, u.learner):
+            outdated[u.learner] = outdated.get(u.learner, 0) + 1
+            rec = None
         if rec is None:
             todo.append(u._replace(position=len(todo) + 1))
         else:
             records[unit_name(u)] = rec
+    for name, n in outdated.items():
+        log(f"{name}: {n} of its groups were made with other learner settings (or before they were kept): "
+            "running them again")
     if records and todo:
         log(f"resuming: {len(records)} of {len(units)} lockstep groups already done")
 

@@ -92,6 +92,32 @@ def test_the_primitive_learners_curves_are_the_practice_experiments_own(tmp_path
     assert _practice_config(cfg, "primitives2").practice.reward.kind == "direct"
 
 
+def test_a_primitive_learners_groups_made_with_other_learner_settings_are_run_again(tmp_path: Path) -> None:
+    # The observation and practice learners' settings are not CompareConfig's (their defaults live in the code):
+    # each group keeps its practice experiment's fingerprint, and a resume runs the groups whose differs again.
+    cfg = CompareConfig(learners=["direct", "primitives"], trials=2, games={"direct": 2, "primitives": 2},
+                        lockstep=1, observed_games=2, max_game_seconds=20.0)
+    out = tmp_path / "cmp"
+    first = run_compare(cfg, out, jobs=1, progress=False, log=lambda _: None)
+    files = {p.name: p for p in (out / "trials").glob("*.json")}
+    assert sorted(files) == ["direct-t0-0.json", "direct-t1-1.json", "primitives-t0-0.json", "primitives-t1-1.json"]
+    made_by_another = json.loads(files["primitives-t1-1.json"].read_text())
+    made_by_another["settings"] = "0123456789abcdef"  # a learner whose defaults have changed since
+    files["primitives-t1-1.json"].write_text(json.dumps(made_by_another))
+    made_before = json.loads(files["primitives-t0-0.json"].read_text())
+    del made_before["settings"]  # a group from before the settings were kept
+    files["primitives-t0-0.json"].write_text(json.dumps(made_before))
+    stamps = {name: p.stat().st_mtime_ns for name, p in files.items()}
+    logs: list[str] = []
+    again = run_compare(cfg, out, jobs=1, progress=False, log=logs.append)
+    assert "primitives: 2 of its groups were made with other learner settings (or before they were kept): " \
+        "running them again" in logs
+    assert {name: p.stat().st_mtime_ns == stamps[name] for name, p in files.items()} == {
+        "direct-t0-0.json": True, "direct-t1-1.json": True, "primitives-t0-0.json": False,
+        "primitives-t1-1.json": False}  # the direct learner's groups kept
+    assert again["learners"] == first["learners"]  # the same learner: the same curves
+
+
 def test_the_mean_over_spans_of_games_stops_where_the_curve_does() -> None:
     from labyrinth_core.experiments.compare import block_means, format_summary
 
