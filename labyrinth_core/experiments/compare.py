@@ -82,7 +82,16 @@ class CompareConfig(BaseModel):
     def fingerprint(self) -> str:
         keep = self.model_dump(mode="json", exclude={"running_window"})
         keep["games"] = {n: self.games_of(n) for n in self.learners}
+        # a setting added since, at the value that behaves as before it existed, is left out: folders made
+        # before it still resume
+        for (part, name), before in SETTINGS_ADDED_SINCE.items():
+            if keep[part].get(name, before) == before:
+                keep[part].pop(name, None)
         return hashlib.sha256(dumps_json(keep, sort_keys=True).encode()).hexdigest()[:16]
+
+
+# (section, setting) -> its value that behaves as folders made before the setting existed did
+SETTINGS_ADDED_SINCE: dict[tuple[str, str], object] = {("direct", "reset_reward"): None}
 
 
 class CompareUnit(NamedTuple):

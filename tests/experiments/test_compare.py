@@ -67,6 +67,21 @@ def test_the_run_resumes_from_its_records_and_refuses_other_settings(tiny_run: t
                     progress=False)
 
 
+def test_a_folder_made_before_a_direct_setting_was_added_still_resumes() -> None:
+    import hashlib
+
+    from labyrinth_core.strict_json import dumps_json
+
+    # what a folder made before DirectQConfig.reset_reward existed holds as its fingerprint
+    before = TINY.model_dump(mode="json", exclude={"running_window"})
+    before["games"] = {n: TINY.games_of(n) for n in TINY.learners}
+    del before["direct"]["reset_reward"]
+    assert TINY.fingerprint() == hashlib.sha256(dumps_json(before, sort_keys=True).encode()).hexdigest()[:16]
+    # the setting used is another experiment
+    other = TINY.model_copy(update={"direct": DirectQConfig(reset_reward=-1000.0)})
+    assert other.fingerprint() != TINY.fingerprint()
+
+
 def test_unknown_learners_are_refused(tmp_path: Path) -> None:
     with pytest.raises(ValidationError, match="unknown learner 'straight'"):
         CompareConfig(learners=["direct", "straight"])
