@@ -19,6 +19,7 @@ RANKS = {
     "errors": 0,
     "files": 0,
     "strict_json": 0,
+    "settings_history": 0,
     "sim": 1,
     "demos": 2,
     "policies": 3,

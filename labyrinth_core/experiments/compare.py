@@ -29,6 +29,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 from ..demos.atomic import atomic_write_text
 from ..learning.direct.config import DirectQConfig
+from ..settings_history import SettingsBefore, drop_before
 from ..strict_json import dumps_json
 from .executors import Executor
 from .trials import ExperimentError, TrialFolder, run_trials, trial_seeds
@@ -82,16 +83,13 @@ class CompareConfig(BaseModel):
     def fingerprint(self) -> str:
         keep = self.model_dump(mode="json", exclude={"running_window"})
         keep["games"] = {n: self.games_of(n) for n in self.learners}
-        # a setting added since, at the value that behaves as before it existed, is left out: folders made
-        # before it still resume
-        for (part, name), before in SETTINGS_ADDED_SINCE.items():
-            if keep[part].get(name, before) == before:
-                keep[part].pop(name, None)
+        # a setting added since, at its value before, is left out: folders made before it still resume
+        drop_before(keep, COMPARE_SETTINGS_BEFORE)
         return hashlib.sha256(dumps_json(keep, sort_keys=True).encode()).hexdigest()[:16]
 
 
-# (section, setting) -> its value that behaves as folders made before the setting existed did
-SETTINGS_ADDED_SINCE: dict[tuple[str, str], object] = {("direct", "reset_reward"): None}
+# settings added since folders were made, and the value of each that behaves as the code did before it
+COMPARE_SETTINGS_BEFORE: SettingsBefore = {("direct", "reset_reward"): None}
 
 
 class CompareUnit(NamedTuple):

@@ -28,6 +28,7 @@ from pydantic import ValidationError
 
 from ..errors import one_line
 from ..files import describe_size, not_regular_reason
+from ..settings_history import SettingsBefore, fill_before
 from ..strict_json import parse_json
 from .arrays import pack_arrays, unpack_arrays
 from .config import SESSION_STATES, SessionConfig, SessionState, validation_message
@@ -53,18 +54,14 @@ def default_sessions_db() -> Path:
     return Path("runs") / "sessions.sqlite"
 
 
-def _as_created(stored: Any) -> Any:
-    """A stored config as the session was created with it: configs are stored whole, so one without a
-    setting added since was created before it, with the behaviour it had then. The subgoal's velocity was
-    the next primitive's first row's until commit 241e5be (SegmenterConfig.subgoal_velocity), and a Corner
-    let the ball go when the board left the level band until corner_hold's default changed (a config from
-    before that holds corner_hold = "level" itself, or, older still, no corner_hold at all)."""
-    observation = stored.get("observation") if isinstance(stored, dict) else None
-    segmenter = observation.get("segmenter") if isinstance(observation, dict) else None
-    if isinstance(segmenter, dict):
-        segmenter.setdefault("subgoal_velocity", "next_start")
-        segmenter.setdefault("corner_hold", "level")
-    return stored
+# A stored config was stored whole, so one without a setting added since was created before it, with the
+# behaviour it had then: the subgoal's velocity was the next primitive's first row's until commit 241e5be
+# (SegmenterConfig.subgoal_velocity), and a Corner let the ball go when the board left the level band until
+# corner_hold's default changed (a config from between the two holds corner_hold = "level" itself).
+SESSION_SETTINGS_BEFORE: SettingsBefore = {
+    ("observation", "segmenter", "subgoal_velocity"): "next_start",
+    ("observation", "segmenter", "corner_hold"): "level",
+}
 
 
 class _Unreadable(Exception):
@@ -242,7 +239,7 @@ class SessionStore:
         if cached is not None and cached[0] == text:
             return cached[1]
         try:
-            cfg = SessionConfig.model_validate(_as_created(parse_json(text)))
+            cfg = SessionConfig.model_validate(fill_before(parse_json(text), SESSION_SETTINGS_BEFORE))
         except ValidationError as err:
             raise _Unreadable(f"its config does not load ({validation_message(err)})") from None
         except ValueError as err:  # not JSON at all
