@@ -238,12 +238,6 @@ LEARNERS: dict[str, Learner] = {
 }
 
 
-def learner_settings(cfg: CompareConfig, learner: str) -> str | None:
-    """What a group of `learner` was made with beyond the folder's own settings (None: nothing): a folder resumed
-    after it changed runs those groups again instead of mixing the curves of two learners."""
-    return LEARNERS[learner].settings(cfg, learner)
-
-
 def _run_unit(cfg: CompareConfig, checkpoints: Path, progress: bool, checkpoint_seconds: float,
               unit: CompareUnit) -> dict:
     return LEARNERS[unit.learner].run_group(cfg, unit, checkpoints, progress, checkpoint_seconds)
@@ -280,10 +274,13 @@ def run_compare(
              for lo in range(0, cfg.trials, size)]
     records: dict[str, dict] = {}
     todo = []
+    # what each learner's groups are made with beyond the folder's settings: a group made otherwise (after the
+    # learner changed) runs again instead of mixing the curves of two learners
+    settings = {name: LEARNERS[name].settings(cfg, name) for name in cfg.learners}
     outdated: dict[str, int] = {}
     for u in units:
         rec = folder.load(unit_name(u))
-        if rec is not None and rec.get("settings") != learner_settings(cfg, u.learner):
+        if rec is not None and rec.get("settings") != settings[u.learner]:
             outdated[u.learner] = outdated.get(u.learner, 0) + 1
             rec = None
         if rec is None:
