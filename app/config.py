@@ -41,7 +41,8 @@ def check_host(host: str) -> None:
     """
     try:
         family, kind, proto, _, address = socket.getaddrinfo(
-            host or None, 0, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)[0]
+            host or None, 0, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE
+        )[0]
         with socket.socket(family, kind, proto) as probe:
             probe.bind(address)
     except OSError as exc:
@@ -64,6 +65,15 @@ def config_from_args(args: argparse.Namespace) -> AppConfig:
         raise LabyrinthError(f"--max-sessions must be at least 1, got {max_sessions}")
     # A namespace built without the --allow-origin flag allows no other page.
     origins = tuple(normalise_origin(url) for url in getattr(args, "allow_origin", None) or ())
-    return AppConfig(args.host, args.port, args.maze, args.demos_dir, args.mazes_dir, args.replays_dir,
-                     allow_origins=origins, sessions_db=sessions_db, ray_address=getattr(args, "ray_address", None),
-                     max_sessions=max_sessions)
+    return AppConfig(
+        args.host,
+        args.port,
+        args.maze,
+        args.demos_dir,
+        args.mazes_dir,
+        args.replays_dir,
+        allow_origins=origins,
+        sessions_db=sessions_db,
+        ray_address=getattr(args, "ray_address", None),
+        max_sessions=max_sessions,
+    )

@@ -42,8 +42,16 @@ def normalise_origin(url: str) -> str:
         port = parts.port
     except ValueError:
         port = -1
-    if parts.scheme not in ("http", "https") or not parts.hostname or port == -1 or parts.path not in ("", "/") \
-            or parts.query or parts.fragment or parts.username or parts.password:
+    if (
+        parts.scheme not in ("http", "https")
+        or not parts.hostname
+        or port == -1
+        or parts.path not in ("", "/")
+        or parts.query
+        or parts.fragment
+        or parts.username
+        or parts.password
+    ):
         raise LabyrinthError(f"--allow-origin {url!r}: give an origin such as http://host:8080 (scheme, host, port)")
     return f"{parts.scheme}://{parts.netloc.lower()}"
 
@@ -134,10 +142,17 @@ def install() -> None:
             return
         original = ws_server.serve
 
-        def serve(handler: Callable, host: str | None = None, port: int | None = None, *args: Any,
-                  process_request: Callable | None = None, **kwargs: Any) -> Any:
-            return original(handler, host, port, *args, process_request=OriginGuard(host).wrap(process_request),
-                            **kwargs)
+        def serve(
+            handler: Callable,
+            host: str | None = None,
+            port: int | None = None,
+            *args: Any,
+            process_request: Callable | None = None,
+            **kwargs: Any,
+        ) -> Any:
+            return original(
+                handler, host, port, *args, process_request=OriginGuard(host).wrap(process_request), **kwargs
+            )
 
         serve.labyrinth_guarded = True  # type: ignore[attr-defined]
         ws_server.serve = serve  # type: ignore[assignment, misc]

@@ -44,8 +44,12 @@ class LabyrinthApp:
         self._stopped = threading.Event()
         # The sessions first: a database that is locked, corrupt, newer or another server's stops us here.
         executor = "ray" if config.ray_address else "local"
-        self.sessions = SessionHub(config.sessions_db or default_sessions_db(), max_running=config.max_sessions,
-                                   executor=executor, ray_address=config.ray_address)
+        self.sessions = SessionHub(
+            config.sessions_db or default_sessions_db(),
+            max_running=config.max_sessions,
+            executor=executor,
+            ray_address=config.ray_address,
+        )
         self.sessions.start()
         import viser
 
@@ -80,8 +84,16 @@ class LabyrinthApp:
 
     def _connect(self, client: Any) -> None:
         maze = self.maze
-        tab = Tab(client, self.maze_label, maze, self.catalog, self.library, self.replays_dir, self.sessions,
-                  initial_camera=self.initial_camera)
+        tab = Tab(
+            client,
+            self.maze_label,
+            maze,
+            self.catalog,
+            self.library,
+            self.replays_dir,
+            self.sessions,
+            initial_camera=self.initial_camera,
+        )
         with self._lock:
             self.tabs[client.client_id] = tab
         if client.client_id not in self.server.get_clients():  # the tab closed while it was being set up
@@ -132,8 +144,11 @@ def serve(config: AppConfig, ready: threading.Event | None = None) -> int:
             previous[sig] = signal.signal(sig, lambda *_: stop.set())
     if config.port and app.port != config.port:
         print(f"port {config.port} is busy: using {app.port} instead", flush=True)
-    print(f"Labyrinth is running at {app.url}  (maze {app.maze_label}, demonstrations in {app.library.store.root}, "
-          f"practice sessions in {app.sessions.db_path}; Ctrl-C to stop)", flush=True)
+    print(
+        f"Labyrinth is running at {app.url}  (maze {app.maze_label}, demonstrations in {app.library.store.root}, "
+        f"practice sessions in {app.sessions.db_path}; Ctrl-C to stop)",
+        flush=True,
+    )
     if ready is not None:
         ready.set()
     try:

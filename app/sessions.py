@@ -28,12 +28,19 @@ def _fingerprint(row: SessionRow) -> tuple:
 
 
 class SessionHub:
-    def __init__(self, db_path: Path, max_running: int | None = None, executor: str = "local",
-                 ray_address: str | None = None, poll_seconds: float = 0.5) -> None:
+    def __init__(
+        self,
+        db_path: Path,
+        max_running: int | None = None,
+        executor: str = "local",
+        ray_address: str | None = None,
+        poll_seconds: float = 0.5,
+    ) -> None:
         self.db_path = Path(db_path)
         self.poll_seconds = poll_seconds
-        self.service = PracticeService(self.db_path, max_running=max_running, executor=executor,
-                                       ray_address=ray_address, poll_seconds=poll_seconds)
+        self.service = PracticeService(
+            self.db_path, max_running=max_running, executor=executor, ray_address=ray_address, poll_seconds=poll_seconds
+        )
         self.error: str | None = None  # why the latest poll could not read the database, if it could not
         self._local = threading.local()
         self._lock = threading.Lock()
@@ -91,7 +98,9 @@ class SessionHub:
             seen: dict[int, tuple] = {r.id: _fingerprint(r) for r in rows}
             seen |= {bad.id: ("unreadable", bad.reason) for bad in listing.unreadable}
             with self._lock:
-                changed = {sid for sid, fp in seen.items() if self._seen.get(sid) != fp} | (self._seen.keys() - seen.keys())
+                changed = {sid for sid, fp in seen.items() if self._seen.get(sid) != fp} | (
+                    self._seen.keys() - seen.keys()
+                )
                 self._rows, self._seen, self.unreadable = rows, seen, listing.unreadable
                 listeners = list(self._listeners.values()) if changed else []
         for bad in listing.unreadable:

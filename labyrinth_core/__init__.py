@@ -21,10 +21,10 @@ try:
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0+src"
 
-from .errors import LabyrinthError  # noqa: E402
-from .sim.game import Event, Game, GameResult, GameRules, Observation, Policy, run_game  # noqa: E402
-from .sim.maze import DEFAULT_MAZE, Maze, builtin_maze_names, load_maze  # noqa: E402
-from .sim.physics import BoardSim, BoardState, PhysicsConfig  # noqa: E402
+from .errors import LabyrinthError
+from .sim.game import Event, Game, GameResult, GameRules, Observation, Policy, run_game
+from .sim.maze import DEFAULT_MAZE, Maze, builtin_maze_names, load_maze
+from .sim.physics import BoardSim, BoardState, PhysicsConfig
 
 # Imported on first use: name -> "module:attribute" (like Gymnasium's registry of entry points).
 _LAZY = {
@@ -57,7 +57,7 @@ def __dir__() -> list[str]:
     return sorted(set(globals()) | set(_LAZY))
 
 
-__all__ = [
+__all__ = [  # noqa: RUF022 (eager names, then the lazy ones in _LAZY order)
     "DEFAULT_MAZE",
     "BoardSim",
     "BoardState",
@@ -73,5 +73,17 @@ __all__ = [
     "builtin_maze_names",
     "load_maze",
     "run_game",
-    *_LAZY,
+    # the lazy names, written out so that tools can read __all__ without importing
+    "BatchedBoardSim",
+    "PathProgress",
+    "DemoStore",
+    "GameFile",
+    "load_game",
+    "save_game",
+    "Teacher",
+    "make_policy",
+    "segment_game",
+    "LearnerConfig",
+    "PrimitiveAgent",
+    "agent_from_games",
 ]

@@ -9,8 +9,10 @@ BEFORE = {("learner", "segmenter", "corner_hold"): "level", ("direct", "reset_re
 
 def test_a_stored_config_without_a_setting_gets_its_value_before() -> None:
     stored = {"learner": {"segmenter": {"level_tilt": 0.02}}, "direct": {"alpha": 0.2, "reset_reward": -5.0}}
-    assert fill_before(stored, BEFORE) == {"learner": {"segmenter": {"level_tilt": 0.02, "corner_hold": "level"}},
-                                           "direct": {"alpha": 0.2, "reset_reward": -5.0}}  # one it has is kept
+    assert fill_before(stored, BEFORE) == {
+        "learner": {"segmenter": {"level_tilt": 0.02, "corner_hold": "level"}},
+        "direct": {"alpha": 0.2, "reset_reward": -5.0},
+    }  # one it has is kept
     # a section it lacks, or data that is not a config at all, is left for validation to refuse
     assert fill_before({"learner": 3}, BEFORE) == {"learner": 3}
     assert fill_before([1, 2], BEFORE) == [1, 2]

@@ -36,39 +36,101 @@ class WallEnd(NamedTuple):
 # `labyrinth check-maze` lists what is still blocked (labyrinth_core/maze_check.py).
 _HARD = "Hard board: wall ends moved to open gaps on the marked path narrower than the 12.7 mm ball to 14 mm:"
 CORRECTIONS: list[WallEnd] = [
-    WallEnd("medium", 23, "b", (0.0455, 0.042), (0.0455, 0.04),
-            "Wall 23 (x 0.0455) ends at y 0.040, not 0.042: the measured 12.2 mm gap between it and wall 22 "
-            "on the marked path is narrower than the 12.7 mm ball."),
-    WallEnd("hard", 2, "a", (0.015, 0.182), (0.0165, 0.182),
-            "wall 2 starts at x 0.0165, not 0.015 (12.5 mm gap to the frame);"),
-    WallEnd("hard", 5, "a", (0.015, 0.137), (0.0165, 0.137),
-            "wall 5 starts at x 0.0165, not 0.015 (12.5 mm gap to the frame);"),
-    WallEnd("hard", 41, "b", (0.022, 0.121), (0.022, 0.118),
-            "wall 41 ends at y 0.118, not 0.121 (11.0 mm gap to wall 5);"),
-    WallEnd("hard", 6, "a", (0.015, 0.0795), (0.0165, 0.0795),
-            "wall 6 starts at x 0.0165, not 0.015 (12.5 mm gap to the frame);"),
-    WallEnd("hard", 44, "b", (0.092, 0.121), (0.092, 0.12),
-            "wall 44 ends at y 0.120, not 0.121 (13.0 mm gap to wall 23);"),
-    WallEnd("hard", 21, "a", (0.069, 0.177), (0.069, 0.18),
-            "wall 21 starts at y 0.180, not 0.177 (11.0 mm gap to wall 20);"),
-    WallEnd("hard", 27, "a", (0.139, 0.169), (0.139, 0.171),
-            "wall 27 starts at y 0.171, not 0.169 (12.0 mm gap to wall 26);"),
-    WallEnd("hard", 26, "a", (0.139, 0.132), (0.139, 0.134),
-            "wall 26 starts at y 0.134, not 0.132,"),
-    WallEnd("hard", 52, "b", (0.139, 0.117), (0.139, 0.115),
-            "and wall 52 ends at y 0.115, not 0.117 (10.0 mm gap between them);"),
-    WallEnd("hard", 38, "b", (0.231, 0.038), (0.231, 0.036),
-            "wall 38 ends at y 0.036, not 0.038,"),
-    WallEnd("hard", 39, "a", (0.231, 0.053), (0.231, 0.055),
-            "and wall 39 starts at y 0.055, not 0.053 (10.0 mm gap between them);"),
-    WallEnd("hard", 31, "a", (0.231, 0.122), (0.231, 0.123),
-            "wall 31 starts at y 0.123, not 0.122 (13.0 mm gap to wall 39);"),
-    WallEnd("hard", 37, "b", (0.208, 0.075), (0.208, 0.073),
-            "wall 37 ends at y 0.073, not 0.075 (12.0 mm gap to wall 29);"),
-    WallEnd("hard", 36, "b", (0.185, 0.092), (0.185, 0.0885),
-            "wall 36 ends at y 0.0885, not 0.092 (10.5 mm gap to wall 14);"),
-    WallEnd("hard", 33, "a", (0.255, 0.166), (0.255, 0.169),
-            "wall 33 starts at y 0.169, not 0.166 (11.0 mm gap to wall 34)."),
+    WallEnd(
+        "medium",
+        23,
+        "b",
+        (0.0455, 0.042),
+        (0.0455, 0.04),
+        "Wall 23 (x 0.0455) ends at y 0.040, not 0.042: the measured 12.2 mm gap between it and wall 22 "
+        "on the marked path is narrower than the 12.7 mm ball.",
+    ),
+    WallEnd(
+        "hard",
+        2,
+        "a",
+        (0.015, 0.182),
+        (0.0165, 0.182),
+        "wall 2 starts at x 0.0165, not 0.015 (12.5 mm gap to the frame);",
+    ),
+    WallEnd(
+        "hard",
+        5,
+        "a",
+        (0.015, 0.137),
+        (0.0165, 0.137),
+        "wall 5 starts at x 0.0165, not 0.015 (12.5 mm gap to the frame);",
+    ),
+    WallEnd(
+        "hard", 41, "b", (0.022, 0.121), (0.022, 0.118), "wall 41 ends at y 0.118, not 0.121 (11.0 mm gap to wall 5);"
+    ),
+    WallEnd(
+        "hard",
+        6,
+        "a",
+        (0.015, 0.0795),
+        (0.0165, 0.0795),
+        "wall 6 starts at x 0.0165, not 0.015 (12.5 mm gap to the frame);",
+    ),
+    WallEnd(
+        "hard", 44, "b", (0.092, 0.121), (0.092, 0.12), "wall 44 ends at y 0.120, not 0.121 (13.0 mm gap to wall 23);"
+    ),
+    WallEnd(
+        "hard", 21, "a", (0.069, 0.177), (0.069, 0.18), "wall 21 starts at y 0.180, not 0.177 (11.0 mm gap to wall 20);"
+    ),
+    WallEnd(
+        "hard",
+        27,
+        "a",
+        (0.139, 0.169),
+        (0.139, 0.171),
+        "wall 27 starts at y 0.171, not 0.169 (12.0 mm gap to wall 26);",
+    ),
+    WallEnd("hard", 26, "a", (0.139, 0.132), (0.139, 0.134), "wall 26 starts at y 0.134, not 0.132,"),
+    WallEnd(
+        "hard",
+        52,
+        "b",
+        (0.139, 0.117),
+        (0.139, 0.115),
+        "and wall 52 ends at y 0.115, not 0.117 (10.0 mm gap between them);",
+    ),
+    WallEnd("hard", 38, "b", (0.231, 0.038), (0.231, 0.036), "wall 38 ends at y 0.036, not 0.038,"),
+    WallEnd(
+        "hard",
+        39,
+        "a",
+        (0.231, 0.053),
+        (0.231, 0.055),
+        "and wall 39 starts at y 0.055, not 0.053 (10.0 mm gap between them);",
+    ),
+    WallEnd(
+        "hard",
+        31,
+        "a",
+        (0.231, 0.122),
+        (0.231, 0.123),
+        "wall 31 starts at y 0.123, not 0.122 (13.0 mm gap to wall 39);",
+    ),
+    WallEnd(
+        "hard", 37, "b", (0.208, 0.075), (0.208, 0.073), "wall 37 ends at y 0.073, not 0.075 (12.0 mm gap to wall 29);"
+    ),
+    WallEnd(
+        "hard",
+        36,
+        "b",
+        (0.185, 0.092),
+        (0.185, 0.0885),
+        "wall 36 ends at y 0.0885, not 0.092 (10.5 mm gap to wall 14);",
+    ),
+    WallEnd(
+        "hard",
+        33,
+        "a",
+        (0.255, 0.166),
+        (0.255, 0.169),
+        "wall 33 starts at y 0.169, not 0.166 (11.0 mm gap to wall 34).",
+    ),
 ]
 LAYOUT_NOTES = {"hard": _HARD}
 
@@ -92,8 +154,10 @@ def convert(layouts_file: Path) -> list[Maze]:
             if fix.layout == key:
                 measured = getattr(walls[fix.wall], fix.end)
                 if measured != fix.was:  # the layouts file changed under the table
-                    raise SystemExit(f"{layouts_file}: layout {key!r} wall {fix.wall} end {fix.end} is {measured}, "
-                                     f"not {fix.was}; update CORRECTIONS")
+                    raise SystemExit(
+                        f"{layouts_file}: layout {key!r} wall {fix.wall} end {fix.end} is {measured}, "
+                        f"not {fix.was}; update CORRECTIONS"
+                    )
                 walls[fix.wall] = walls[fix.wall].model_copy(update={fix.end: fix.point})
                 notes.append(fix.note)
         path = [tuple(p) for p in layout["waypoints"]]
@@ -120,7 +184,9 @@ def convert(layouts_file: Path) -> list[Maze]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("layouts", type=Path)
-    parser.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "labyrinth_core" / "sim" / "mazes")
+    parser.add_argument(
+        "--out", type=Path, default=Path(__file__).resolve().parents[1] / "labyrinth_core" / "sim" / "mazes"
+    )
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     for maze in convert(args.layouts):

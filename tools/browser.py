@@ -57,8 +57,9 @@ def browser(width: int = 1280, height: int = 800) -> Iterator[Any]:
             ctx.close()
 
 
-def open_app(ctx: Any, app: Any, size: tuple[int, int] | None = None, timeout: float = 20.0,
-             fixed_resolution: bool = False) -> tuple[Any, Any]:
+def open_app(
+    ctx: Any, app: Any, size: tuple[int, int] | None = None, timeout: float = 20.0, fixed_resolution: bool = False
+) -> tuple[Any, Any]:
     """Open the app in a new page (of `size` pixels, default the context's); returns
     (page, the server's Tab for it) once the board is drawn. `fixed_resolution`: the page keeps
     drawing at one pixel per CSS pixel (viser's `?fixedDpr=1`) instead of lowering its resolution
@@ -76,7 +77,7 @@ def open_app(ctx: Any, app: Any, size: tuple[int, int] | None = None, timeout: f
         if new and new[0].view.board is not None:
             tab = new[0]
             try:
-                tab.client.camera.position  # known once the browser has reported its camera
+                _ = tab.client.camera.position  # known once the browser has reported its camera
                 break
             except AssertionError:
                 pass
@@ -98,8 +99,11 @@ def wait_until_shown_framed(tab: Any, timeout: float = 20.0, steady: float = 0.5
 
     def steady_framed() -> bool:
         pose = view.pose
-        shown = pose is not None and np.allclose(camera.position, pose.position, atol=1e-4) and np.allclose(
-            camera.look_at, pose.look_at, atol=1e-4)
+        shown = (
+            pose is not None
+            and np.allclose(camera.position, pose.position, atol=1e-4)
+            and np.allclose(camera.look_at, pose.look_at, atol=1e-4)
+        )
         if not shown:
             since.clear()
             return False
@@ -152,8 +156,9 @@ def drag(page: Any, start: tuple[float, float], end: tuple[float, float], steps:
     page.mouse.up()
 
 
-def push(page: Any, tab: Any, at: tuple[float, float], by: tuple[float, float], hold: float = 0.0,
-         steps: int = 3) -> None:
+def push(
+    page: Any, tab: Any, at: tuple[float, float], by: tuple[float, float], hold: float = 0.0, steps: int = 3
+) -> None:
     """Grab the board at board point `at` and push the pointer `by` metres across the board;
     returns once the app has seen the drag end.
 

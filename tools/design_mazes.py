@@ -80,11 +80,21 @@ def _from_mm(p: tuple[float, float]) -> Point:
 MmSegment = tuple[tuple[float, float], tuple[float, float]]
 
 
-def _board_from_mm(name: str, description: str, walls: tuple[MmSegment, ...], holes: tuple[tuple[float, float], ...],
-                   path: tuple[tuple[float, float], ...]) -> Maze:
+def _board_from_mm(
+    name: str,
+    description: str,
+    walls: tuple[MmSegment, ...],
+    holes: tuple[tuple[float, float], ...],
+    path: tuple[tuple[float, float], ...],
+) -> Maze:
     """`_board` from tables in mm: walls as (a, b) segments, hole centres, path points."""
-    return _board(name, description, [Wall(a=_from_mm(a), b=_from_mm(b)) for a, b in walls],
-                  [Hole(centre=_from_mm(h)) for h in holes], [_from_mm(p) for p in path])
+    return _board(
+        name,
+        description,
+        [Wall(a=_from_mm(a), b=_from_mm(b)) for a, b in walls],
+        [Hole(centre=_from_mm(h)) for h in holes],
+        [_from_mm(p) for p in path],
+    )
 
 
 def _board(name: str, description: str, walls: list[Wall], holes: list[Hole], path: list[Point]) -> Maze:
@@ -151,7 +161,9 @@ def spiral() -> Maze:
         "spiral",
         f"A long corridor spiralling inwards to a dead end in the middle: {SPIRAL_TURNS} corners, each "
         "with a hole on the inside of the turn.",
-        walls, holes, [start, *(_pt(*p) for p in turns), goal],
+        walls,
+        holes,
+        [start, *(_pt(*p) for p in turns), goal],
     )
 
 
@@ -200,7 +212,9 @@ def slalom() -> Maze:
         "slalom",
         f"An open field, walls only at the ends of {SLALOM_COLUMNS} columns of holes: the marked path "
         "weaves through the gaps, down and up the hole-lined lanes between the columns.",
-        walls, holes, path,
+        walls,
+        holes,
+        path,
     )
 
 
@@ -264,7 +278,9 @@ def switchback() -> Maze:
         f"{SWITCHBACK_CORRIDORS} stacked corridors joined at alternating ends; in each, holes sit against "
         "one wall and then the other, and the marked path keeps to the far side of each hole, crossing the "
         "corridor between them.",
-        walls, holes, path,
+        walls,
+        holes,
+        path,
     )
 
 
@@ -362,7 +378,9 @@ def rooms() -> Maze:
         "Nine rooms in a 3 x 3 grid, joined by doorways at a different place in each wall; holes beside "
         "the doorways and in the rooms. The marked path runs through all nine, along walls and across "
         "rooms between holes.",
-        walls, [Hole(centre=_from_mm(h)) for h in ROOMS_HOLES], path,
+        walls,
+        [Hole(centre=_from_mm(h)) for h in ROOMS_HOLES],
+        path,
     )
 
 
@@ -373,16 +391,30 @@ def rooms() -> Maze:
 # every corner the path rolls into is off the square: no wall of this board but the frame is
 # axis-aligned.
 WEDGES_WALLS = (((0.0, 40.0), (216.0, 70.0)), ((276.0, 125.0), (60.0, 105.0)), ((0.0, 175.0), (216.0, 160.0)))
-WEDGES_PATH = ((15.0, 13.0), (262.0, 13.0),  # right along the bottom frame, into its corner
-               (262.0, 110.0), (70.0, 93.0),  # up the right frame to under the second wall, left along it
-               (14.0, 95.0), (14.0, 160.0),  # off its end, across to the left frame and up it
-               (200.0, 148.0),  # right along the third wall's underside (it falls to the right)
-               (262.0, 150.0), (262.0, 218.0),  # off its end to the right frame, up into the top corner
-               (22.0, 218.0))  # and left along the top frame to the goal
+WEDGES_PATH = (
+    (15.0, 13.0),
+    (262.0, 13.0),  # right along the bottom frame, into its corner
+    (262.0, 110.0),
+    (70.0, 93.0),  # up the right frame to under the second wall, left along it
+    (14.0, 95.0),
+    (14.0, 160.0),  # off its end, across to the left frame and up it
+    (200.0, 148.0),  # right along the third wall's underside (it falls to the right)
+    (262.0, 150.0),
+    (262.0, 218.0),  # off its end to the right frame, up into the top corner
+    (22.0, 218.0),
+)  # and left along the top frame to the goal
 # in the corridors, a few millimetres below the walls the path rides (a ball that lets go of the wall
 # drops into them), and in the openings where a ball cutting the corner would roll
-WEDGES_HOLES = ((150.0, 36.0), (238.0, 92.0), (150.0, 86.0), (36.0, 130.0), (100.0, 142.0), (235.0, 172.0),
-                (150.0, 203.0), (70.0, 203.0))
+WEDGES_HOLES = (
+    (150.0, 36.0),
+    (238.0, 92.0),
+    (150.0, 86.0),
+    (36.0, 130.0),
+    (100.0, 142.0),
+    (235.0, 172.0),
+    (150.0, 203.0),
+    (70.0, 203.0),
+)
 
 
 def wedges() -> Maze:
@@ -391,7 +423,9 @@ def wedges() -> Maze:
         "Three slanted dividing walls at different slopes, each fixed to a side frame, make wedge-shaped "
         "corridors joined at alternating ends; holes in the corridors and the openings. Every corner the "
         "marked path rolls into is off the square.",
-        WEDGES_WALLS, WEDGES_HOLES, WEDGES_PATH,
+        WEDGES_WALLS,
+        WEDGES_HOLES,
+        WEDGES_PATH,
     )
 
 
@@ -401,20 +435,45 @@ def wedges() -> Maze:
 # other. The frame carries the ball along the bottom and up the left side; it leaves the frame in open
 # field, rides on top of one hook's arm and under the other's, rolls into each hook's inside corner and
 # off the end of its other arm, and the frame carries it round the top to the goal.
-HOOKS_WALLS = (((40.0, 50.0), (110.0, 50.0)), ((110.0, 50.0), (110.0, 100.0)),  # hook A, open up and left
-               ((140.0, 150.0), (210.0, 150.0)), ((210.0, 150.0), (210.0, 100.0)))  # hook B, open down and left
-HOOKS_PATH = ((255.0, 30.0), (255.0, 13.35),  # down onto the bottom frame
-              (13.35, 13.35), (13.35, 78.0),  # left along it into the corner, up the left frame and off it
-              (50.0, 78.0), (50.0, 58.85),  # right, and down onto hook A's lower arm
-              (101.15, 58.85), (101.15, 110.0),  # right along it into the corner, up the other arm and off its end
-              (150.0, 141.15), (201.15, 141.15),  # across to under hook B's upper arm, along it into the corner
-              (201.15, 80.0), (263.65, 80.0),  # down the other arm and off its end, right to the frame
-              (263.65, 217.65), (13.35, 217.65),  # up the right frame into the corner, along the top frame
-              (13.35, 150.0))  # and down the left frame to the goal
+HOOKS_WALLS = (
+    ((40.0, 50.0), (110.0, 50.0)),
+    ((110.0, 50.0), (110.0, 100.0)),  # hook A, open up and left
+    ((140.0, 150.0), (210.0, 150.0)),
+    ((210.0, 150.0), (210.0, 100.0)),
+)  # hook B, open down and left
+HOOKS_PATH = (
+    (255.0, 30.0),
+    (255.0, 13.35),  # down onto the bottom frame
+    (13.35, 13.35),
+    (13.35, 78.0),  # left along it into the corner, up the left frame and off it
+    (50.0, 78.0),
+    (50.0, 58.85),  # right, and down onto hook A's lower arm
+    (101.15, 58.85),
+    (101.15, 110.0),  # right along it into the corner, up the other arm and off its end
+    (150.0, 141.15),
+    (201.15, 141.15),  # across to under hook B's upper arm, along it into the corner
+    (201.15, 80.0),
+    (263.65, 80.0),  # down the other arm and off its end, right to the frame
+    (263.65, 217.65),
+    (13.35, 217.65),  # up the right frame into the corner, along the top frame
+    (13.35, 150.0),
+)  # and down the left frame to the goal
 # a few millimetres inside the frames the path rides, where a ball that misses an arm or leaves it too
 # early rolls, and either side of the way across to the right frame
-HOOKS_HOLES = ((90.0, 32.0), (180.0, 32.0), (32.0, 40.0), (35.0, 97.0), (82.0, 110.0), (127.0, 146.0),
-               (180.0, 118.0), (232.0, 100.0), (232.0, 60.0), (243.0, 170.0), (150.0, 198.0), (30.0, 125.0))
+HOOKS_HOLES = (
+    (90.0, 32.0),
+    (180.0, 32.0),
+    (32.0, 40.0),
+    (35.0, 97.0),
+    (82.0, 110.0),
+    (127.0, 146.0),
+    (180.0, 118.0),
+    (232.0, 100.0),
+    (232.0, 60.0),
+    (243.0, 170.0),
+    (150.0, 198.0),
+    (30.0, 125.0),
+)
 
 
 def hooks() -> Maze:
@@ -423,7 +482,9 @@ def hooks() -> Maze:
         "Two free-standing L-shaped walls in the open field, touching neither the frame nor each other: the "
         "marked path rides on top of one arm and under the other, into each hook's corner and off the end of "
         "its other arm, then round the frame to the goal; holes where a ball that misses an arm would roll.",
-        HOOKS_WALLS, HOOKS_HOLES, HOOKS_PATH,
+        HOOKS_WALLS,
+        HOOKS_HOLES,
+        HOOKS_PATH,
     )
 
 

@@ -138,8 +138,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("labyrinth: error: chromium is not installed (apt-get install -y chromium)", file=sys.stderr)
         return 2
     with tempfile.TemporaryDirectory(prefix="labyrinth-latency-") as tmp:
-        app = LabyrinthApp(AppConfig(port=0, demos_dir=Path(tmp) / "demos", replays_dir=Path(tmp) / "replays",
-                                     sessions_db=Path(tmp) / "sessions.sqlite"))
+        app = LabyrinthApp(
+            AppConfig(
+                port=0,
+                demos_dir=Path(tmp) / "demos",
+                replays_dir=Path(tmp) / "replays",
+                sessions_db=Path(tmp) / "sessions.sqlite",
+            )
+        )
         try:
             with browser(args.width, args.height) as ctx:
                 page, tab = open_app(ctx, app)

@@ -78,11 +78,13 @@ def free_rect(width: float, height: float) -> Rect:
 def rotation(wxyz: np.ndarray) -> np.ndarray:
     """The 3 × 3 rotation matrix of a unit quaternion (w, x, y, z)."""
     w, x, y, z = wxyz
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 TILT_SAMPLES = 5  # per axis, from -max_tilt to max_tilt: a corner's extremes lie at or near the samples
@@ -113,8 +115,14 @@ def view_axes(tipped: float = VIEW_FROM_VERTICAL) -> tuple[np.ndarray, np.ndarra
     return np.cross(down, forward), down, forward
 
 
-def project(points: np.ndarray, position: np.ndarray, axes: tuple[np.ndarray, np.ndarray, np.ndarray],
-            width: float, height: float, fov: float) -> np.ndarray:
+def project(
+    points: np.ndarray,
+    position: np.ndarray,
+    axes: tuple[np.ndarray, np.ndarray, np.ndarray],
+    width: float,
+    height: float,
+    fov: float,
+) -> np.ndarray:
     """(n, 2) pixels of world `points` seen from `position` with camera `axes` (right, down, forward)."""
     right, down, forward = axes
     d = np.asarray(points, dtype=float) - position
@@ -143,8 +151,14 @@ def _centred(along: np.ndarray, depth0: np.ndarray, c: float, lo: float, hi: flo
     return (a_min + a_max) / 2
 
 
-def frame_board(corners: np.ndarray, width: float, height: float, rect: Rect | None = None, fov: float = FOV,
-                tipped: float = VIEW_FROM_VERTICAL) -> CameraPose:
+def frame_board(
+    corners: np.ndarray,
+    width: float,
+    height: float,
+    rect: Rect | None = None,
+    fov: float = FOV,
+    tipped: float = VIEW_FROM_VERTICAL,
+) -> CameraPose:
     """The camera (position, look_at on the board's plane, fov) that shows `corners` as large as they
     fit in `rect` (default: `free_rect(width, height)`, less a margin), centred in it."""
     rect = rect or free_rect(width, height)
@@ -171,8 +185,9 @@ def frame_board(corners: np.ndarray, width: float, height: float, rect: Rect | N
     return CameraPose(tuple(float(v) for v in position), tuple(float(v) for v in look_at), float(fov))
 
 
-def app_camera(maze: Maze, max_tilt: float = PhysicsConfig().max_tilt,
-               size: tuple[float, float] = DEFAULT_WINDOW) -> CameraPose:
+def app_camera(
+    maze: Maze, max_tilt: float = PhysicsConfig().max_tilt, size: tuple[float, float] = DEFAULT_WINDOW
+) -> CameraPose:
     """The camera that frames `maze`'s board in a page of `size` CSS px beside viser's panel."""
     return frame_board(board_corners(maze, max_tilt), *size)
 

@@ -96,5 +96,4 @@ SVG_SYMBOL = {
 
 
 def svg_icon(body: str, size: int = 16) -> str:
-    return (f'<svg width="{size}" height="{size}" viewBox="0 0 16 16" style="vertical-align:middle">'
-            f"{body}</svg>")
+    return f'<svg width="{size}" height="{size}" viewBox="0 0 16 16" style="vertical-align:middle">{body}</svg>'

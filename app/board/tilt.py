@@ -48,7 +48,7 @@ class DragTilt:
     def active(self) -> bool:
         return self._grab is not None
 
-    def begin(self, grab_point, camera, tilt) -> None:  # noqa: ANN001 - 3-vectors
+    def begin(self, grab_point, camera, tilt) -> None:
         """A drag started at world point `grab_point` with the board at `tilt` (commanded)."""
         grab_point = np.asarray(grab_point, dtype=float)
         self._plane_z = float(grab_point[2])
@@ -61,7 +61,7 @@ class DragTilt:
         fall): the next pointer position becomes the new grab point, so the board stays there."""
         self._rebase = (float(tilt[0]), float(tilt[1]))
 
-    def update(self, pointer, camera) -> tuple[float, float]:  # noqa: ANN001
+    def update(self, pointer, camera) -> tuple[float, float]:
         """The tilt for the pointer's current world point (on viser's drag plane)."""
         if self._grab is None:
             raise RuntimeError("update() before begin()")

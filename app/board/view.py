@@ -127,8 +127,10 @@ class BoardView:
         initial, framed = self._initial_camera, self.pose
         if initial is None or framed is None or np.allclose(framed.position, initial.position, atol=1e-6):
             return False
-        return bool(np.allclose(camera.position, initial.position, atol=1e-6)
-                    and np.allclose(camera.look_at, initial.look_at, atol=1e-6))
+        return bool(
+            np.allclose(camera.position, initial.position, atol=1e-6)
+            and np.allclose(camera.look_at, initial.look_at, atol=1e-6)
+        )
 
     def _frame_camera(self) -> None:
         board = self.board

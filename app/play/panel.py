@@ -46,10 +46,12 @@ class PlayPanel:
             m = round(math.degrees(max_tilt), 1)
             self.tilt_x = TwoWayInput(
                 gui.add_slider("Tilt x (°)", -m, m, 0.1, 0.0, hint="+ rolls the marble to the right"),
-                lambda x: play.set_tilt(math.radians(x), math.radians(self.tilt_y.value)))
+                lambda x: play.set_tilt(math.radians(x), math.radians(self.tilt_y.value)),
+            )
             self.tilt_y = TwoWayInput(
                 gui.add_slider("Tilt y (°)", -m, m, 0.1, 0.0, hint="+ rolls the marble away from you"),
-                lambda y: play.set_tilt(math.radians(self.tilt_x.value), math.radians(y)))
+                lambda y: play.set_tilt(math.radians(self.tilt_x.value), math.radians(y)),
+            )
             self.level_button = gui.add_button("Level the board", icon="arrows-horizontal")
             self.level_button.on_click(lambda e: play.level())
         self.save_folder = gui.add_folder("Save this game", visible=False)

@@ -39,9 +39,7 @@ def player_id(name: str) -> str:
     if not _NAME_CHARS.match(name):
         bad = sorted({c for c in name if not _NAME_CHARS.match(c)})
         shown = " ".join(f"'{c}'" if c.isprintable() else repr(c) for c in bad[:5])
-        raise PlayerNameError(
-            f"the player name may use letters, digits, spaces, '_', '.' and '-' only (not {shown})"
-        )
+        raise PlayerNameError(f"the player name may use letters, digits, spaces, '_', '.' and '-' only (not {shown})")
     if not any(c.isalnum() for c in name):
         raise PlayerNameError("the player name needs at least one letter or digit")
     return f"human:{name}"
@@ -182,4 +180,3 @@ class PlaySession:
                 return False
             self._new_game()
             return True
-

@@ -32,8 +32,10 @@ log = logging.getLogger(__name__)
 Z_EXPERIENCES = 0.0012  # m above the field: over the holes and the path, under the ball
 POINT_SIZE = 0.0032
 NO_GAME = "no game finished yet"
-LEGEND = ("Experiences in memory, coloured by practice: **green** brought nearer (chosen more often), "
-          "grey unchanged, **red** pushed farther.")
+LEGEND = (
+    "Experiences in memory, coloured by practice: **green** brought nearer (chosen more often), "
+    "grey unchanged, **red** pushed farther."
+)
 
 
 class PracticeBoard:
@@ -70,8 +72,10 @@ class PracticeBoard:
             if last is None:
                 return self._refuse(NO_GAME)
             if self._geometry(row.config.maze) != tab.maze.geometry_hash():
-                return self._refuse(f"session {sid} practised on the maze {row.config.maze}; "
-                                    f"the board shows {tab.maze.name}: pick that maze in Play to see its games")
+                return self._refuse(
+                    f"session {sid} practised on the maze {row.config.maze}; "
+                    f"the board shows {tab.maze.name}: pick that maze in Play to see its games"
+                )
             game, arrays = last
             loop = GameLoop(arrays)
             checkpoint = store.checkpoint(sid) if row.config.is_primitive else None
@@ -88,8 +92,12 @@ class PracticeBoard:
             if primitive and key in self._scales_cache:
                 self._draw_scales(self._scales_cache[key])
             elif primitive:
-                worker = threading.Thread(target=self._work_out_scales, args=(key, generation),
-                                          name=f"practice-board-{tab.client.client_id}", daemon=True)
+                worker = threading.Thread(
+                    target=self._work_out_scales,
+                    args=(key, generation),
+                    name=f"practice-board-{tab.client.client_id}",
+                    daemon=True,
+                )
                 self._workers = [w for w in self._workers if w.is_alive()] + [worker]
                 worker.start()
             self._show_legend(row.config.is_primitive)
@@ -135,12 +143,20 @@ class PracticeBoard:
         if self.points is not None:
             self.points.remove()
         self.points = self.tab.client.scene.add_point_cloud(
-            f"{board.prefix}/practice_experiences", at_height(positions, Z_EXPERIENCES), colors=scale_colours(factors),
-            point_size=POINT_SIZE, point_shape="circle", point_shading="flat", precision="float32")
+            f"{board.prefix}/practice_experiences",
+            at_height(positions, Z_EXPERIENCES),
+            colors=scale_colours(factors),
+            point_size=POINT_SIZE,
+            point_shape="circle",
+            point_shading="flat",
+            precision="float32",
+        )
         self.scales = scales
 
     def _show_legend(self, primitive: bool) -> None:
-        lines = [f"**On the board:** session {self.sid}'s game {(self.game or 0) + 1}, its last finished, replayed at 1×."]
+        lines = [
+            f"**On the board:** session {self.sid}'s game {(self.game or 0) + 1}, its last finished, replayed at 1×."
+        ]
         if not primitive:
             lines.append("A direct Q-learning session keeps no experiences to colour.")
         elif self.scales is not None:

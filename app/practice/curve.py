@@ -61,8 +61,13 @@ class SessionCurve:
         """(game number from 1, time, running average, hole falls, teacher's mean) for `curve_series`."""
         n = len(self._times)
         teacher = np.nan if self.teacher_mean is None else float(self.teacher_mean)
-        return (np.arange(1, n + 1, dtype=float), self.times(), self.average(),
-                np.asarray(self._falls, dtype=float), np.full(n, teacher))
+        return (
+            np.arange(1, n + 1, dtype=float),
+            self.times(),
+            self.average(),
+            np.asarray(self._falls, dtype=float),
+            np.full(n, teacher),
+        )
 
 
 def curve_series() -> tuple[dict[str, Any], ...]:
@@ -85,8 +90,10 @@ def curve_axes() -> tuple[dict[str, Any], ...]:
 
 
 # The falls axis starts at 0 and shows at least 0..3 (uPlot's own range for all-zero data is 0..100).
-CURVE_SCALES: dict[str, Any] = {"x": {"time": False}, "falls": {"range": {
-    "min": {"pad": 0, "soft": 0, "mode": 1}, "max": {"pad": 0.1, "soft": 3, "mode": 1}}}}
+CURVE_SCALES: dict[str, Any] = {
+    "x": {"time": False},
+    "falls": {"range": {"min": {"pad": 0, "soft": 0, "mode": 1}, "max": {"pad": 0.1, "soft": 3, "mode": 1}}},
+}
 
 
 def overlay(curves: Sequence[SessionCurve]) -> tuple[np.ndarray, ...]:
@@ -101,5 +108,7 @@ def overlay(curves: Sequence[SessionCurve]) -> tuple[np.ndarray, ...]:
 
 
 def overlay_series(labels: Sequence[str]) -> tuple[dict[str, Any], ...]:
-    return ({"label": "game"}, *({"label": label, "stroke": PALETTE[i % len(PALETTE)], "width": 2}
-                                 for i, label in enumerate(labels)))
+    return (
+        {"label": "game"},
+        *({"label": label, "stroke": PALETTE[i % len(PALETTE)], "width": 2} for i, label in enumerate(labels)),
+    )

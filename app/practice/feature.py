@@ -28,8 +28,9 @@ UPDATE_HZ = 4  # panel redraws a second at most: a curve that grows a point per 
 
 def baseline_config(row: SessionRow) -> SessionConfig:
     """The direct Q-learner on the session's maze, with its demonstrations, seed and number of games."""
-    fields = row.config.model_dump(include={"maze", "games", "seed", "demos_dir", "player", "checkpoint_every",
-                                            "max_game_seconds"})
+    fields = row.config.model_dump(
+        include={"maze", "games", "seed", "demos_dir", "player", "checkpoint_every", "max_game_seconds"}
+    )
     return session_config(**fields, learner="direct", q="tables", demos=None, demo_ids=list(row.demo_ids))
 
 

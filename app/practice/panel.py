@@ -74,8 +74,7 @@ def status_text(row: SessionRow, position: int | None, max_running: int) -> str:
     return line
 
 
-def session_list(rows: Sequence[SessionRow], most: int = LISTED,
-                 unreadable: Sequence[UnreadableSession] = ()) -> str:
+def session_list(rows: Sequence[SessionRow], most: int = LISTED, unreadable: Sequence[UnreadableSession] = ()) -> str:
     """Markdown lines for the newest sessions (rows newest first), then those that do not load."""
     if not rows and not unreadable:
         return "No practice sessions yet: choose a learner and press **Start**."
@@ -98,8 +97,14 @@ class DemoPicker:
         self._boxes: dict[str, Any] = {}
         self._ticked: set[str] = set()
         self.mode = gui.add_dropdown("Learn from", (RANDOM, CHOSEN), initial_value=RANDOM)
-        self.k = gui.add_number("k (demonstrations)", 5, min=1, max=50, step=1,
-                                hint="how many of this maze's demonstrations to pick at random (seeded)")
+        self.k = gui.add_number(
+            "k (demonstrations)",
+            5,
+            min=1,
+            max=50,
+            step=1,
+            hint="how many of this maze's demonstrations to pick at random (seeded)",
+        )
         self.folder = gui.add_folder("Demonstrations to practise from", expand_by_default=False)
         with self.folder:
             self.none = gui.add_markdown("No demonstrations for this maze yet.")
@@ -153,8 +158,9 @@ class LivePlot:
     def visible(self) -> bool:
         return self.handle.visible
 
-    def show(self, data: tuple[np.ndarray, ...], series: Sequence[dict[str, Any]] | None = None,
-             visible: bool = True) -> None:
+    def show(
+        self, data: tuple[np.ndarray, ...], series: Sequence[dict[str, Any]] | None = None, visible: bool = True
+    ) -> None:
         series = self.series if series is None else tuple(series)
         empty = len(data[0]) == 0
         if self.handle is not None and series == self.series and (empty or not self._empty):
@@ -180,11 +186,16 @@ class PracticePanel:
         self.form = gui.add_folder("New session", expand_by_default=True)
         with self.form:
             self.learner = gui.add_dropdown("Learner", get_args(LearnerName), initial_value="primitives")
-            self.q = gui.add_dropdown("Q representation", get_args(QName), initial_value="tables",
-                                      hint="how the primitive learners keep their Q values (the direct learners use tables)")
+            self.q = gui.add_dropdown(
+                "Q representation",
+                get_args(QName),
+                initial_value="tables",
+                hint="how the primitive learners keep their Q values (the direct learners use tables)",
+            )
             self.picker = DemoPicker(gui)
-            self.seed = gui.add_number("Seed", 0, min=0, max=2**31 - 1, step=1,
-                                       hint="seeds the pick of demonstrations and every practice game")
+            self.seed = gui.add_number(
+                "Seed", 0, min=0, max=2**31 - 1, step=1, hint="seeds the pick of demonstrations and every practice game"
+            )
             self.games = gui.add_number("Games", 300, min=1, max=100_000, step=1, hint="practice games to play")
             self.start_button = gui.add_button("Start", icon="player-play", color="green")
             self.start_button.on_click(lambda e: self._start())
@@ -192,21 +203,34 @@ class PracticePanel:
 
         self.opened = gui.add_folder("Session", expand_by_default=True)
         with self.opened:
-            self.session = TwoWayInput(gui.add_dropdown("Open", (NO_SESSION,), initial_value=NO_SESSION,
-                                                        hint="every session of the server, newest first"),
-                                       self._pick_session)
+            self.session = TwoWayInput(
+                gui.add_dropdown(
+                    "Open", (NO_SESSION,), initial_value=NO_SESSION, hint="every session of the server, newest first"
+                ),
+                self._pick_session,
+            )
             self.status = gui.add_markdown("")
-            self.curve = LivePlot(gui, self.opened, curve_series(), scales=CURVE_SCALES, axes=curve_axes(),
-                                  title="learning curve", aspect=1.4)
+            self.curve = LivePlot(
+                gui,
+                self.opened,
+                curve_series(),
+                scales=CURVE_SCALES,
+                axes=curve_axes(),
+                title="learning curve",
+                aspect=1.4,
+            )
             self.pause_button = gui.add_button("Pause", icon="player-pause", disabled=True)
             self.pause_button.on_click(lambda e: feature.pause())
             self.resume_button = gui.add_button("Resume", icon="player-play", disabled=True)
             self.resume_button.on_click(lambda e: feature.resume())
             self.stop_button = gui.add_button("Stop", icon="player-stop", color="red", disabled=True)
             self.stop_button.on_click(lambda e: feature.stop())
-            self.baseline_button = gui.add_button("Against the baseline", icon="scale", disabled=True,
-                                                  hint="start a direct Q-learning session on the same maze, "
-                                                  "demonstrations and seed as this one")
+            self.baseline_button = gui.add_button(
+                "Against the baseline",
+                icon="scale",
+                disabled=True,
+                hint="start a direct Q-learning session on the same maze, demonstrations and seed as this one",
+            )
             self.baseline_button.on_click(lambda e: feature.against_baseline())
             self.board_note = gui.add_markdown("", visible=False)
 
@@ -218,9 +242,15 @@ class PracticePanel:
             self.compare_picker = gui.add_folder("Sessions to overlay", expand_by_default=True)
             with self.compare_picker:
                 self.compare_none = gui.add_markdown("No sessions yet.")
-            self.overlay = LivePlot(gui, self.compare, overlay_series(("",)), scales={"x": {"time": False}},
-                                    axes=({"label": "game"}, {"label": "running average (s)"}),
-                                    title="running averages", aspect=1.4)
+            self.overlay = LivePlot(
+                gui,
+                self.compare,
+                overlay_series(("",)),
+                scales={"x": {"time": False}},
+                axes=({"label": "game"}, {"label": "running average (s)"}),
+                title="running averages",
+                aspect=1.4,
+            )
             self.overlay.show((np.zeros(0), np.zeros(0)), visible=False)
 
     # --- from the widgets ---------------------------------------------------------------
@@ -234,8 +264,12 @@ class PracticePanel:
 
     def choice(self) -> dict[str, Any]:
         """The session the widgets describe (SessionConfig's fields, the maze left to the feature)."""
-        fields: dict[str, Any] = {"learner": self.learner.value, "q": self.q.value,
-                                  "seed": int(self.seed.value), "games": int(self.games.value)}
+        fields: dict[str, Any] = {
+            "learner": self.learner.value,
+            "q": self.q.value,
+            "seed": int(self.seed.value),
+            "games": int(self.games.value),
+        }
         if self.picker.chosen():
             fields |= {"demos": None, "demo_ids": self.picker.ticked()}
         else:
@@ -259,8 +293,9 @@ class PracticePanel:
         self.board_note.content = f"*{escape_markdown(text)}*" if text else ""
         self.board_note.visible = bool(text)
 
-    def show_sessions(self, rows: Sequence[SessionRow], selected: int | None,
-                      unreadable: Sequence[UnreadableSession] = ()) -> None:
+    def show_sessions(
+        self, rows: Sequence[SessionRow], selected: int | None, unreadable: Sequence[UnreadableSession] = ()
+    ) -> None:
         """Every session, newest first: the menu, the list and Compare's boxes."""
         newest = sorted(rows, key=lambda r: r.id, reverse=True)
         labels = {session_label(r): r.id for r in newest}

@@ -39,8 +39,10 @@ class GameLoop:
         columns = [np.asarray(arrays[k], dtype=float).reshape(-1) for k in TRAJECTORY_KEYS]
         n = len(columns[0])
         if n == 0 or any(len(c) != n for c in columns):
-            raise TrajectoryError(f"the stored game's arrays are empty or of different lengths "
-                                  f"({', '.join(str(len(c)) for c in columns)})")
+            raise TrajectoryError(
+                f"the stored game's arrays are empty or of different lengths "
+                f"({', '.join(str(len(c)) for c in columns)})"
+            )
         if not all(np.all(np.isfinite(c)) for c in columns):
             raise TrajectoryError("the stored game holds values that are not finite")
         t = columns[0]
@@ -66,7 +68,10 @@ class GameLoop:
     def at(self, now: float) -> tuple[tuple[float, float], tuple[float, float]]:
         """(tilt, ball position) at wall time `now`."""
         i = self.index(now)
-        return (float(self.tilt[i, 0]), float(self.tilt[i, 1])), (float(self.position[i, 0]), float(self.position[i, 1]))
+        return (float(self.tilt[i, 0]), float(self.tilt[i, 1])), (
+            float(self.position[i, 0]),
+            float(self.position[i, 1]),
+        )
 
 
 def scale_colours(scales: np.ndarray) -> np.ndarray:

@@ -16,6 +16,7 @@ from labyrinth_core.demos.store import BadFile, DemoEntry
 if TYPE_CHECKING:
     from app.replay.feature import ReplayFeature
 
+
 def demo_label(entry: DemoEntry) -> str:
     falls = entry.meta.result.hole_falls
     return f"{player_name(entry.meta)} · {outcome(entry)} · {falls} falls · {played_at(entry)}"
@@ -98,7 +99,8 @@ class DemosPanel:
         with self.gui.add_modal("Delete this demonstration?") as modal:
             self._confirm = modal
             self.gui.add_markdown(
-                f"**{escape_markdown(label)}**\n\nThe game file is removed from disk; this cannot be undone.")
+                f"**{escape_markdown(label)}**\n\nThe game file is removed from disk; this cannot be undone."
+            )
             yes = self.gui.add_button("Delete", color="red", icon="trash")
             no = self.gui.add_button("Cancel")
 

@@ -38,19 +38,33 @@ class SegmentationOverlay:
         segs = [polyline_segments(p, Z_TRAJECTORY) for p in data["trajectory"]]
         segs = [s for s in segs if len(s)]
         if segs:
-            self.layers["trajectory"].append(scene.add_line_segments(
-                f"{self.root_name}/trajectory", np.concatenate(segs), colors=hex_rgb(RAW), thickness=0.0009))
+            self.layers["trajectory"].append(
+                scene.add_line_segments(
+                    f"{self.root_name}/trajectory", np.concatenate(segs), colors=hex_rgb(RAW), thickness=0.0009
+                )
+            )
         contact_rgb = hex_rgb(CONTACT)
         lines = [polyline_segments(c["points"], Z_CONTACT) for c in data["contacts"]]
         lines = [s for s in lines if len(s)]
         if lines:
-            self.layers["contacts"].append(scene.add_line_segments(
-                f"{self.root_name}/contacts", np.concatenate(lines), colors=contact_rgb, thickness=0.003))
+            self.layers["contacts"].append(
+                scene.add_line_segments(
+                    f"{self.root_name}/contacts", np.concatenate(lines), colors=contact_rgb, thickness=0.003
+                )
+            )
         touches = [c["points"][0] for c in data["contacts"] if len(c["points"]) == 1]  # a one-step touch: a dot
         if touches:
-            self.layers["contacts"].append(scene.add_point_cloud(
-                f"{self.root_name}/touches", at_height(touches, Z_CONTACT), colors=contact_rgb, point_size=0.003,
-                point_shape="circle", point_shading="flat", precision="float32"))
+            self.layers["contacts"].append(
+                scene.add_point_cloud(
+                    f"{self.root_name}/touches",
+                    at_height(touches, Z_CONTACT),
+                    colors=contact_rgb,
+                    point_size=0.003,
+                    point_shape="circle",
+                    point_shading="flat",
+                    precision="float32",
+                )
+            )
         size = 2.2 * r
         for kind in PrimitiveType:
             prims = [p for p in data["primitives"] if p["kind"] == kind.value]
@@ -58,12 +72,22 @@ class SegmentationOverlay:
                 continue
             rgb = hex_rgb(data["legend"][kind.value]["colour"])
             segs = symbol_segments(kind, np.array([p["position"] for p in prims]), size, Z_SYMBOL)
-            self.layers["starts"].append(scene.add_line_segments(
-                f"{self.root_name}/starts/{kind.value}", segs, colors=rgb, thickness=SYMBOL_LINE * size))
-            self.layers["subgoals"].append(scene.add_point_cloud(
-                f"{self.root_name}/subgoals/{kind.value}", at_height([p["subgoal"] for p in prims], Z_SUBGOAL),
-                colors=rgb,
-                point_size=0.45 * r, point_shape="circle", point_shading="flat", precision="float32"))
+            self.layers["starts"].append(
+                scene.add_line_segments(
+                    f"{self.root_name}/starts/{kind.value}", segs, colors=rgb, thickness=SYMBOL_LINE * size
+                )
+            )
+            self.layers["subgoals"].append(
+                scene.add_point_cloud(
+                    f"{self.root_name}/subgoals/{kind.value}",
+                    at_height([p["subgoal"] for p in prims], Z_SUBGOAL),
+                    colors=rgb,
+                    point_size=0.45 * r,
+                    point_shape="circle",
+                    point_shading="flat",
+                    precision="float32",
+                )
+            )
 
     def node_names(self) -> list[str]:
         return [h.name for hs in self.layers.values() for h in hs]

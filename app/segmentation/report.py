@@ -48,8 +48,7 @@ def legend_html(data: dict[str, Any]) -> str:
         f"<div>{svg_icon(line(CONTACT, 4))} wall contact</div>",
         f"<div>{svg_icon(dot)} subgoal (in the primitive's colour)</div>",
     ]
-    return ("<div style='font-size:0.85em;line-height:1.6;columns:2;column-gap:10px'>"
-            + "".join(rows) + "</div>")
+    return "<div style='font-size:0.85em;line-height:1.6;columns:2;column-gap:10px'>" + "".join(rows) + "</div>"
 
 
 def wall_name(index: int, maze: Maze) -> str:

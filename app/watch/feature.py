@@ -105,9 +105,17 @@ class WatchFeature:
         n = len(demos)
         ids = ", ".join(escape_markdown(e.id) for e in demos)
         panel.show_status(f"**Learning** from {n} demonstration{'s' * (n != 1)}: {ids} …")
-        self._load_and_play(generation, maze, lambda: WatchRun.play(
-            maze, self.builder.build(maze, demos),  # segments the games and fits the action generator
-            [e.id for e in demos], seed=choice.seed, speed=panel.speed_value()))
+        self._load_and_play(
+            generation,
+            maze,
+            lambda: WatchRun.play(
+                maze,
+                self.builder.build(maze, demos),  # segments the games and fits the action generator
+                [e.id for e in demos],
+                seed=choice.seed,
+                speed=panel.speed_value(),
+            ),
+        )
 
     def watch_session(self, sid: int, seed: int) -> None:
         """Watch practice session `sid`'s player, at its newest checkpoint, play this maze."""
@@ -115,8 +123,13 @@ class WatchFeature:
         maze = tab.maze
         generation = self._begin()
         panel.show_status(f"**Loading** session {sid}'s player at its newest checkpoint …")
-        self._load_and_play(generation, maze, lambda: WatchRun.play_practised(
-            maze, load_practised(tab.sessions.store(), sid, maze), seed=seed, speed=panel.speed_value()))
+        self._load_and_play(
+            generation,
+            maze,
+            lambda: WatchRun.play_practised(
+                maze, load_practised(tab.sessions.store(), sid, maze), seed=seed, speed=panel.speed_value()
+            ),
+        )
 
     def _load_and_play(self, generation: int, maze: Maze, load: Callable[[], WatchRun]) -> None:
         """Build the agent's game (slow, in the GUI's thread) and play it, unless Stop, another Watch, a

@@ -33,19 +33,48 @@ class AgentMarks:
         self._shown = -1  # the primitive number drawn
         r = board.maze.ball_radius
         self.root = scene.add_frame(self.root_name, show_axes=False)
-        self.memory = scene.add_point_cloud(f"{self.root_name}/memory", at_height(memory_positions, Z_MEMORY),
-                                            colors=MEMORY_RGB, point_size=0.0018,
-                                            point_shape="circle", point_shading="flat", precision="float32")
-        self.used = scene.add_point_cloud(f"{self.root_name}/used", np.zeros((1, 3), np.float32), colors=MEMORY_RGB,
-                                          point_size=0.0045, point_shape="circle", point_shading="flat",
-                                          precision="float32", visible=False)
-        self.used_lines = scene.add_line_segments(f"{self.root_name}/used_lines", np.zeros((1, 2, 3), np.float32),
-                                                  colors=MEMORY_RGB, thickness=0.0007, visible=False)
-        self.subgoal = scene.add_line_segments(f"{self.root_name}/subgoal", ring_segments((0.0, 0.0), 1.35 * r, 0.0),
-                                               colors=MEMORY_RGB, thickness=0.35 * r, position=(0.0, 0.0, Z_SUBGOAL),
-                                               visible=False)
-        self.label = scene.add_label(f"{self.root_name}/subgoal/label", "", position=(0.0, 1.7 * r, 0.002),
-                                     font_screen_scale=0.9, anchor="bottom-center", visible=False)
+        self.memory = scene.add_point_cloud(
+            f"{self.root_name}/memory",
+            at_height(memory_positions, Z_MEMORY),
+            colors=MEMORY_RGB,
+            point_size=0.0018,
+            point_shape="circle",
+            point_shading="flat",
+            precision="float32",
+        )
+        self.used = scene.add_point_cloud(
+            f"{self.root_name}/used",
+            np.zeros((1, 3), np.float32),
+            colors=MEMORY_RGB,
+            point_size=0.0045,
+            point_shape="circle",
+            point_shading="flat",
+            precision="float32",
+            visible=False,
+        )
+        self.used_lines = scene.add_line_segments(
+            f"{self.root_name}/used_lines",
+            np.zeros((1, 2, 3), np.float32),
+            colors=MEMORY_RGB,
+            thickness=0.0007,
+            visible=False,
+        )
+        self.subgoal = scene.add_line_segments(
+            f"{self.root_name}/subgoal",
+            ring_segments((0.0, 0.0), 1.35 * r, 0.0),
+            colors=MEMORY_RGB,
+            thickness=0.35 * r,
+            position=(0.0, 0.0, Z_SUBGOAL),
+            visible=False,
+        )
+        self.label = scene.add_label(
+            f"{self.root_name}/subgoal/label",
+            "",
+            position=(0.0, 1.7 * r, 0.002),
+            font_screen_scale=0.9,
+            anchor="bottom-center",
+            visible=False,
+        )
 
     def show(self, fr: AgentFrame) -> bool:
         """Draw the primitive of this frame if it is not the one drawn; True if anything was sent."""
@@ -79,4 +108,3 @@ class AgentMarks:
     def remove(self) -> None:
         with self._lock:
             self.root.remove()
-

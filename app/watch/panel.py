@@ -49,15 +49,26 @@ class WatchPanel:
         self._ticked: set[str] = set()
         self._session_ids: dict[str, int] = {}  # agent menu label -> practice session id
         gui.add_markdown(INTRO)
-        self.agent = gui.add_dropdown("Agent", (OBSERVATION,), initial_value=OBSERVATION,
-                                      hint="the agent learned from the demonstrations below, or a practice session's "
-                                           "player at its newest checkpoint (sessions on this maze)")
+        self.agent = gui.add_dropdown(
+            "Agent",
+            (OBSERVATION,),
+            initial_value=OBSERVATION,
+            hint="the agent learned from the demonstrations below, or a practice session's "
+            "player at its newest checkpoint (sessions on this maze)",
+        )
         self.agent.on_update(from_user(lambda e: self._agent_changed()))
         self.mode = gui.add_dropdown("Learn from", (RANDOM, CHOSEN), initial_value=RANDOM)
-        self.k = gui.add_number("k (demonstrations)", 2, min=1, max=50, step=1,
-                                hint="how many of this maze's finished demonstrations to pick at random")
-        self.seed = gui.add_number("Seed", 0, min=0, max=2**31 - 1, step=1,
-                                   hint="seeds the random pick and the agent's command noise")
+        self.k = gui.add_number(
+            "k (demonstrations)",
+            2,
+            min=1,
+            max=50,
+            step=1,
+            hint="how many of this maze's finished demonstrations to pick at random",
+        )
+        self.seed = gui.add_number(
+            "Seed", 0, min=0, max=2**31 - 1, step=1, hint="seeds the random pick and the agent's command noise"
+        )
         self.picker = gui.add_folder("Demonstrations to learn from", expand_by_default=False)
         with self.picker:
             self.none = gui.add_markdown("No demonstrations for this maze yet.")
@@ -75,8 +86,12 @@ class WatchPanel:
 
     def choice(self) -> WatchChoice:
         ids = tuple(i for i, box in self._boxes.items() if box.value)
-        return WatchChoice(mode="chosen" if self.mode.value == CHOSEN else "random", k=int(self.k.value),
-                           seed=int(self.seed.value), ids=ids)
+        return WatchChoice(
+            mode="chosen" if self.mode.value == CHOSEN else "random",
+            k=int(self.k.value),
+            seed=int(self.seed.value),
+            ids=ids,
+        )
 
     def session(self) -> int | None:
         """The practice session picked as the agent; None: the agent learned from observation."""

@@ -69,8 +69,9 @@ def load_practised(store: SessionStore, sid: int, maze: Maze) -> Practised:
     """Session `sid`'s player at its newest checkpoint, to play `maze`; LabyrinthError says why not."""
     row = store.get(sid)
     if load_maze(row.config.maze).geometry_hash() != maze.geometry_hash():
-        raise LearningError(f"session {sid} practised on the maze {row.config.maze}, not this one: "
-                            "pick that maze in Play to watch it")
+        raise LearningError(
+            f"session {sid} practised on the maze {row.config.maze}, not this one: pick that maze in Play to watch it"
+        )
     player = practised_agent(store, sid)
     checkpoint = store.checkpoint(sid)  # read after the player: a newer checkpoint only makes this an undercount
     return Practised(row, 0 if checkpoint is None else checkpoint.games, player)
@@ -87,8 +88,24 @@ class PolicyRun(AgentRun):
     def frame(self) -> AgentFrame:
         g = self.game
         st = g.sim.state
-        return AgentFrame(g.steps, float(g.clock), float(g.play_time), _pair(st.position), _pair(st.velocity),
-                          _pair(st.tilt), 0, None, None, (), (), (), g.hole_falls, g.resets, self.done, g.completed)
+        return AgentFrame(
+            g.steps,
+            float(g.clock),
+            float(g.play_time),
+            _pair(st.position),
+            _pair(st.velocity),
+            _pair(st.tilt),
+            0,
+            None,
+            None,
+            (),
+            (),
+            (),
+            g.hole_falls,
+            g.resets,
+            self.done,
+            g.completed,
+        )
 
     def memory_positions(self) -> np.ndarray:
         return np.zeros((0, 2))

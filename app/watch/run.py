@@ -101,8 +101,9 @@ class WatchRun:
         self.set_speed(speed)
 
     @classmethod
-    def play(cls, maze: Maze, agent: PrimitiveAgent, demo_ids: list[str], seed: int = 0,
-             speed: float = 1.0) -> WatchRun:
+    def play(
+        cls, maze: Maze, agent: PrimitiveAgent, demo_ids: list[str], seed: int = 0, speed: float = 1.0
+    ) -> WatchRun:
         """A fresh game of `agent` on `maze` (with the path-progress table every tab shares)."""
         return cls(AgentRun(maze, agent, demo_ids, seed, progress=shared_progress(maze)), speed)
 
@@ -166,8 +167,10 @@ def watch_text(watched: WatchRun, fr: AgentFrame) -> str:
         head = "**Starting…**"
     else:
         x, y = fr.subgoal
-        head = (f"### {fr.kind.title}\n\nprimitive #{fr.primitive}, subgoal at ({x * 100:.1f}, {y * 100:.1f}) cm "
-                f"from {len(fr.memory_points)} stored experience{'s' * (len(fr.memory_points) != 1)}")
+        head = (
+            f"### {fr.kind.title}\n\nprimitive #{fr.primitive}, subgoal at ({x * 100:.1f}, {y * 100:.1f}) cm "
+            f"from {len(fr.memory_points)} stored experience{'s' * (len(fr.memory_points) != 1)}"
+        )
     ids = run.demo_ids
     shown = ", ".join(escape_markdown(i) for i in ids[:4]) + (f" and {len(ids) - 4} more" if len(ids) > 4 else "")
     learned = f"{len(ids)} demonstration{'s' * (len(ids) != 1)} ({shown})"
@@ -175,8 +178,11 @@ def watch_text(watched: WatchRun, fr: AgentFrame) -> str:
     if p is None:
         source = f"learned from {learned}: {len(run.agent.memory)} experiences in memory"
     else:
-        at = (f"{p.games} practice game{'s' * (p.games != 1)} at its newest checkpoint" if p.games
-              else "no checkpoint yet, so the player as practice starts")
+        at = (
+            f"{p.games} practice game{'s' * (p.games != 1)} at its newest checkpoint"
+            if p.games
+            else "no checkpoint yet, so the player as practice starts"
+        )
         source = f"practised in session {p.row.id}, {escape_markdown(learner_text(p.row))}: {at}"
         if p.is_primitive:
             source += f"; observed {learned}: {len(run.agent.memory)} experiences in memory"

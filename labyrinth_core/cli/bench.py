@@ -49,10 +49,16 @@ LWPR_DESCRIPTION = (
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
-    bsub = command_group(sub, "bench", "measure throughput (simulators, learners) on this machine",
-                         "Throughput benchmarks. Each prints its figures, or JSON with --json.", "BENCHMARK")
-    sim = bsub.add_parser("sim", help="simulator throughput: single board vs batched at B=30 and B=256",
-                          description=SIM_DESCRIPTION)
+    bsub = command_group(
+        sub,
+        "bench",
+        "measure throughput (simulators, learners) on this machine",
+        "Throughput benchmarks. Each prints its figures, or JSON with --json.",
+        "BENCHMARK",
+    )
+    sim = bsub.add_parser(
+        "sim", help="simulator throughput: single board vs batched at B=30 and B=256", description=SIM_DESCRIPTION
+    )
     _add_sim_options(sim)
     sim.set_defaults(func=run_sim)
     agent = bsub.add_parser("agent", help=AGENT_HELP, description=AGENT_HELP)
@@ -79,16 +85,31 @@ def tilt_pair(text: str) -> tuple[float, float]:
 
 def _add_sim_options(p: argparse.ArgumentParser) -> None:
     add_maze(p, f"{MAZE_HELP} (default: %(default)s)")
-    p.add_argument("--rounds", type=int, default=15, help="timed rounds per figure; the best counts (default: %(default)s)")
-    p.add_argument("--round-seconds", type=float, default=0.1,
-                   help="approximate length of one timed round (default: %(default)s)")
-    p.add_argument("--constant", type=tilt_pair, default="0.02,0.01", metavar="BX,BY",
-                   help="the single board's constant tilt command in radians (default: %(default)s)")
-    p.add_argument("--balls-per-space", type=int, default=None,
-                   help="batched simulator: balls per pymunk space (default: the simulator's)")
+    p.add_argument(
+        "--rounds", type=int, default=15, help="timed rounds per figure; the best counts (default: %(default)s)"
+    )
+    p.add_argument(
+        "--round-seconds", type=float, default=0.1, help="approximate length of one timed round (default: %(default)s)"
+    )
+    p.add_argument(
+        "--constant",
+        type=tilt_pair,
+        default="0.02,0.01",
+        metavar="BX,BY",
+        help="the single board's constant tilt command in radians (default: %(default)s)",
+    )
+    p.add_argument(
+        "--balls-per-space",
+        type=int,
+        default=None,
+        help="batched simulator: balls per pymunk space (default: the simulator's)",
+    )
     add_seed(p, "seed of the random policy (default: %(default)s)")
-    p.add_argument("--wall-clock", action="store_true",
-                   help="time by the wall clock instead of this process's CPU time (default: CPU time)")
+    p.add_argument(
+        "--wall-clock",
+        action="store_true",
+        help="time by the wall clock instead of this process's CPU time (default: CPU time)",
+    )
     add_json(p, "print the figures as one JSON object")
 
 
@@ -102,33 +123,60 @@ def run_sim(args: argparse.Namespace) -> int:
     if args.balls_per_space is not None:
         require_at_least_one(args, "balls_per_space")
     maze = load_maze(args.maze)
-    f = measure_sim(maze, args.rounds, args.round_seconds, args.constant, args.balls_per_space, args.seed,
-                    progress=sys.stderr.isatty(), clock="wall" if args.wall_clock else "process")
+    f = measure_sim(
+        maze,
+        args.rounds,
+        args.round_seconds,
+        args.constant,
+        args.balls_per_space,
+        args.seed,
+        progress=sys.stderr.isatty(),
+        clock="wall" if args.wall_clock else "process",
+    )
     if args.json:
         print_json(f)
         return 0
     print(f"{f['maze']}: best of {f['rounds']} rounds ({f['clock']} time), {f['substeps']} substeps per control step")
-    print(f"  single board ({f['single_policy']}): {f['single_steps_per_s']:>10,} steps/s"
-          f"   {f['single_us_per_step']:.2f} us/step, of which Chipmunk {f['single_chipmunk_us_per_step']:.2f}")
+    print(
+        f"  single board ({f['single_policy']}): {f['single_steps_per_s']:>10,} steps/s"
+        f"   {f['single_us_per_step']:.2f} us/step, of which Chipmunk {f['single_chipmunk_us_per_step']:.2f}"
+    )
     print(f"  the same in a Game (rules, recording): {f['game_steps_per_s']:>8,} steps/s")
     for key, b in (("b30", 30), ("b256", 256)):
-        print(f"  batched B={b:<3} (random):  {f[f'{key}_board_steps_per_s']:>10,} board-steps/s"
-              f"  = {f[f'{key}_ratio']:.2f}x single   {f[f'{key}_us_per_step']:.1f} us/step, of which Chipmunk "
-              f"{f[f'{key}_chipmunk_us_per_step']:.1f} ({f[f'{key}_spaces']} spaces)")
+        print(
+            f"  batched B={b:<3} (random):  {f[f'{key}_board_steps_per_s']:>10,} board-steps/s"
+            f"  = {f[f'{key}_ratio']:.2f}x single   {f[f'{key}_us_per_step']:.1f} us/step, of which Chipmunk "
+            f"{f[f'{key}_chipmunk_us_per_step']:.1f} ({f[f'{key}_spaces']} spaces)"
+        )
     return 0
 
 
 # -- bench agent ---------------------------------------------------------------------------
 def _add_agent_options(p: argparse.ArgumentParser) -> None:
     add_maze(p, "built-in maze name or maze file (default: %(default)s)")
-    p.add_argument("--demos", type=int, default=5, help="demonstrations the timed agent learns from (default: %(default)s)")
-    p.add_argument("--games", type=int, default=10,
-                   help="timed games of each kind (default: %(default)s; with 3 the practice cost ratios moved "
-                   "by up to 0.3 from run to run)")
-    p.add_argument("--memory", type=int, default=1500, help="instances in the memory for the selection timing (default: %(default)s)")
-    p.add_argument("--warm-games", type=int, default=100,
-                   help="untimed practice games before each practice timing, so the learner's cost is that of "
-                        "a practice run under way, not of a fresh learner (default: %(default)s)")
+    p.add_argument(
+        "--demos", type=int, default=5, help="demonstrations the timed agent learns from (default: %(default)s)"
+    )
+    p.add_argument(
+        "--games",
+        type=int,
+        default=10,
+        help="timed games of each kind (default: %(default)s; with 3 the practice cost ratios moved "
+        "by up to 0.3 from run to run)",
+    )
+    p.add_argument(
+        "--memory",
+        type=int,
+        default=1500,
+        help="instances in the memory for the selection timing (default: %(default)s)",
+    )
+    p.add_argument(
+        "--warm-games",
+        type=int,
+        default=100,
+        help="untimed practice games before each practice timing, so the learner's cost is that of "
+        "a practice run under way, not of a fresh learner (default: %(default)s)",
+    )
     add_seed(p, "seed of the picks and games (default: %(default)s)")
     add_demos_dir(p, "demonstration database folder (default: the shipped demos/)")
     add_json(p, "print the figures as one JSON object")
@@ -141,28 +189,41 @@ def run_agent(args: argparse.Namespace) -> int:
     if args.warm_games < 0:
         raise LabyrinthError(f"--warm-games must be 0 or more, got {args.warm_games}")
     demos_dir = None if args.demos_dir is None else str(args.demos_dir)
-    f = bench_agent(args.maze, args.demos, args.games, args.seed, demos_dir, args.memory,
-                    warm_games=args.warm_games)
+    f = bench_agent(args.maze, args.demos, args.games, args.seed, demos_dir, args.memory, warm_games=args.warm_games)
     print_skipped([BadFile.from_json(b) for b in f["skipped_files"]])
     if args.json:
         print_json(f)
         return 0
-    print(f"{f['maze']}: agent learned from {f['agent_demos']} demonstrations ({f['agent_instances']} stored experiences)")
-    print(f"  selection + subgoal over {f['memory_instances']} instances: {f['selection_us']:8.1f} us   (target <= 100)")
+    print(
+        f"{f['maze']}: agent learned from {f['agent_demos']} demonstrations ({f['agent_instances']} stored experiences)"
+    )
+    print(
+        f"  selection + subgoal over {f['memory_instances']} instances: {f['selection_us']:8.1f} us   (target <= 100)"
+    )
     print(f"  one action step:                          {f['action_us']:8.1f} us   (target <= 30)")
-    print(f"  headless agent game:                      {f['realtime_factor']:8.1f} x real time (target >= 600), "
-          f"{f['steps_per_s']:,} steps/s, {f['games_completed']}/{f['games']} games completed")
+    print(
+        f"  headless agent game:                      {f['realtime_factor']:8.1f} x real time (target >= 600), "
+        f"{f['steps_per_s']:,} steps/s, {f['games_completed']}/{f['games']} games completed"
+    )
     warm = f"after {f['practice_warm_games']} practice games"
-    print(f"  practice game (local tables):             {f['practice_cost_ratio']:8.2f} x an observation-only game "
-          f"(target <= 1.3), {warm}")
-    print(f"  practice game (LWPR):                     {f['practice_cost_ratio_lwpr']:8.2f} x an observation-only game "
-          f"(target <= 1.3), {warm}")
+    print(
+        f"  practice game (local tables):             {f['practice_cost_ratio']:8.2f} x an observation-only game "
+        f"(target <= 1.3), {warm}"
+    )
+    print(
+        f"  practice game (LWPR):                     {f['practice_cost_ratio_lwpr']:8.2f} x an observation-only game "
+        f"(target <= 1.3), {warm}"
+    )
     d = f["decisions_per_game_s"]
-    print(f"  decisions per game second:                {d['observe']:8.2f} observation-only, {d['tables']:.2f} practice "
-          f"(local tables), {d['lwpr']:.2f} practice (LWPR)")
+    print(
+        f"  decisions per game second:                {d['observe']:8.2f} observation-only, {d['tables']:.2f} practice "
+        f"(local tables), {d['lwpr']:.2f} practice (LWPR)"
+    )
     u, w = f["practice_update_us"], f["practice_cost_ratio_without_update"]
-    print(f"  one Q update (after each primitive):      {u['tables']:8.1f} us local tables, {u['lwpr']:.1f} us LWPR; "
-          f"without them the ratios would be {w['tables']:.2f} and {w['lwpr']:.2f}")
+    print(
+        f"  one Q update (after each primitive):      {u['tables']:8.1f} us local tables, {u['lwpr']:.1f} us LWPR; "
+        f"without them the ratios would be {w['tables']:.2f} and {w['lwpr']:.2f}"
+    )
     return 0
 
 
@@ -174,12 +235,18 @@ def run_lwpr(args: argparse.Namespace) -> int:
     if args.json:
         print_json(f)
         return 0
-    print(f"cross: test MSE {f['cross_test_mse']:.4f} with {f['cross_rfs']} receptive fields (seed {f['seed']}; "
-          "the reference C LWPR: 0.0026-0.0031 with 54-57)")
-    print(f"  update:  {f['updates_per_s']:8,.0f} per s ({f['update_us']:.0f} us, {f['update_per_dot']:.0f}x a numpy "
-          "dot of the same size)")
-    print(f"  predict: {f['predict_us']:8.1f} us ({f['predict_per_dot']:.0f}x that dot); a 6-D model with "
-          f"{f['small6d_rfs']} fields: {f['small6d_predict_us']:.1f} us ({f['small6d_predict_per_dot']:.0f}x)")
+    print(
+        f"cross: test MSE {f['cross_test_mse']:.4f} with {f['cross_rfs']} receptive fields (seed {f['seed']}; "
+        "the reference C LWPR: 0.0026-0.0031 with 54-57)"
+    )
+    print(
+        f"  update:  {f['updates_per_s']:8,.0f} per s ({f['update_us']:.0f} us, {f['update_per_dot']:.0f}x a numpy "
+        "dot of the same size)"
+    )
+    print(
+        f"  predict: {f['predict_us']:8.1f} us ({f['predict_per_dot']:.0f}x that dot); a 6-D model with "
+        f"{f['small6d_rfs']} fields: {f['small6d_predict_us']:.1f} us ({f['small6d_predict_per_dot']:.0f}x)"
+    )
     return 0
 
 
@@ -212,8 +279,10 @@ def run_qlearn(args: argparse.Namespace) -> int:
     if args.json:
         print_json(f)
         return 0
-    print(f"{f['maze']}: {f['learners']} direct Q-learners in lockstep, {f['learn_steps']:,} learner steps "
-          f"({f['clock']} time)")
+    print(
+        f"{f['maze']}: {f['learners']} direct Q-learners in lockstep, {f['learn_steps']:,} learner steps "
+        f"({f['clock']} time)"
+    )
     print(f"  learning included: {f['learn_steps_per_s']:>10,} steps/s   (target >= 200,000)")
     print(f"  simulator alone:   {f['sim_steps_per_s']:>10,} board-steps/s   ratio {f['ratio']:.2f}")
     print(f"  table: {f['table_cells']:,} cells, {f['bytes_per_cell']:.0f} bytes per cell")

@@ -35,60 +35,96 @@ VALIDATE_HINT = "run `labyrinth demos validate` for why"
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
     dsub = command_group(
-        sub, "demos", "list, inspect, check, replay and delete recorded games",
+        sub,
+        "demos",
+        "list, inspect, check, replay and delete recorded games",
         "The demonstration database: one game per .npz file under DEMOS_DIR/<maze>/<id>.npz "
-        "(the shipped database is the repository's demos/ folder).", "ACTION",
+        "(the shipped database is the repository's demos/ folder).",
+        "ACTION",
     )
     common = argparse.ArgumentParser(add_help=False)  # every action's first option
     add_demos_dir(common, default_demos_help("root of the database"), metavar="D")
 
-    lp = dsub.add_parser("list", parents=[common], help="list the stored games",
-                         description="List the usable games, sorted by maze and id. Unreadable files are "
-                         "skipped (and counted on stderr); `demos validate` says why.")
+    lp = dsub.add_parser(
+        "list",
+        parents=[common],
+        help="list the stored games",
+        description="List the usable games, sorted by maze and id. Unreadable files are "
+        "skipped (and counted on stderr); `demos validate` says why.",
+    )
     add_maze(lp, "only this maze's games (a maze name)", default=None, metavar="M")
-    lp.add_argument("--player", metavar="P",
-                    help="only this player: a whole id (teacher:7), a kind (human, teacher, agent, policy) "
-                    "or a prefix ending in ':'")
+    lp.add_argument(
+        "--player",
+        metavar="P",
+        help="only this player: a whole id (teacher:7), a kind (human, teacher, agent, policy) "
+        "or a prefix ending in ':'",
+    )
     add_json(lp, "print a JSON list of games")
     lp.set_defaults(func=run_list)
 
-    sp = dsub.add_parser("show", parents=[common], help="describe one game and draw its trajectory",
-                         description="Describe one game (by store id, or a path to a .npz file) and "
-                         "optionally draw the trajectory on the maze, hole falls and resets marked.")
+    sp = dsub.add_parser(
+        "show",
+        parents=[common],
+        help="describe one game and draw its trajectory",
+        description="Describe one game (by store id, or a path to a .npz file) and "
+        "optionally draw the trajectory on the maze, hole falls and resets marked.",
+    )
     sp.add_argument("game", metavar="ID", help="store id, or the path of a .npz game file")
     add_maze(sp, f"{MAZE_HELP} (default: the maze the game names)", default=None, metavar="M")
-    sp.add_argument("--png", metavar="OUT.png", type=picture_file, help="write a top view of the trajectory on the maze")
+    sp.add_argument(
+        "--png", metavar="OUT.png", type=picture_file, help="write a top view of the trajectory on the maze"
+    )
     add_json(sp, "print the metadata as JSON")
     sp.set_defaults(func=run_show)
 
-    vp = dsub.add_parser("validate", parents=[common], help="check game files; exit 1 listing the bad ones",
-                         description="Check game files: readable, complete, consistent and played on the "
-                         "maze's current geometry. Without PATHs, every file in the database. Exits 1 "
-                         "and lists each bad file with the reason if any is bad.")
+    vp = dsub.add_parser(
+        "validate",
+        parents=[common],
+        help="check game files; exit 1 listing the bad ones",
+        description="Check game files: readable, complete, consistent and played on the "
+        "maze's current geometry. Without PATHs, every file in the database. Exits 1 "
+        "and lists each bad file with the reason if any is bad.",
+    )
     vp.add_argument("paths", nargs="*", metavar="PATH", type=Path, help="game files or folders of them")
-    add_maze(vp, f"{MAZE_HELP}: check the games against it (default: the built-in maze each game names)",
-             default=None, metavar="M")
+    add_maze(
+        vp,
+        f"{MAZE_HELP}: check the games against it (default: the built-in maze each game names)",
+        default=None,
+        metavar="M",
+    )
     add_json(vp, "print {checked, ok, bad: [{path, reason}]} as JSON")
     vp.set_defaults(func=run_validate)
 
-    tp = dsub.add_parser("stats", parents=[common], help="counts, completions, falls and times of a maze's games",
-                         description="Summarise the stored games of one maze. Times are on the game clock "
-                         "(play time plus the penalties), in seconds.")
+    tp = dsub.add_parser(
+        "stats",
+        parents=[common],
+        help="counts, completions, falls and times of a maze's games",
+        description="Summarise the stored games of one maze. Times are on the game clock "
+        "(play time plus the penalties), in seconds.",
+    )
     add_maze(tp, "maze name (default: %(default)s)", metavar="M")
     tp.add_argument("--player", metavar="P", help="only this player (as for `demos list`)")
     add_json(tp, "print flat JSON: games, completed, hole_falls, resets, time_min, time_median, time_max, ...")
     tp.set_defaults(func=run_stats)
 
-    xp = dsub.add_parser("delete", parents=[common], help="delete one stored game",
-                         description="Delete one stored game by id (asks first unless --yes).")
+    xp = dsub.add_parser(
+        "delete",
+        parents=[common],
+        help="delete one stored game",
+        description="Delete one stored game by id (asks first unless --yes).",
+    )
     xp.add_argument("game", metavar="ID", help="store id")
     add_maze(xp, "the maze's name, if the id is stored for several mazes", default=None, metavar="M")
     xp.add_argument("--yes", "-y", action="store_true", help="do not ask for confirmation")
     xp.set_defaults(func=run_delete)
 
-    rp = dsub.add_parser("replay", parents=[common], help="write a 3D replay page that plays offline",
-                         description="Write a self-contained HTML page that plays the game back in 3D "
-                         "(viser's offline player: pause, scrub, speed). Open it from disk in a browser.")
+    rp = dsub.add_parser(
+        "replay",
+        parents=[common],
+        help="write a 3D replay page that plays offline",
+        description="Write a self-contained HTML page that plays the game back in 3D "
+        "(viser's offline player: pause, scrub, speed). Open it from disk in a browser.",
+    )
     rp.add_argument("game", metavar="ID", help="store id, or the path of a .npz game file")
     rp.add_argument("--html", metavar="OUT.html", required=True, type=Path, help="the page to write")
     add_maze(rp, f"{MAZE_HELP} (default: the maze the game names)", default=None, metavar="M")
@@ -135,11 +171,15 @@ def run_list(args: argparse.Namespace) -> int:
         print(f"no games{what}{who} in {store.root}")
     else:
         width = max(len(r["id"]) for r in rows)
-        print(f"{'ID':<{width}}  {'MAZE':<12} {'PLAYER':<16} {'RESULT':<9} {'TIME':>8} {'FALLS':>5} {'RESETS':>6}  CREATED")
+        print(
+            f"{'ID':<{width}}  {'MAZE':<12} {'PLAYER':<16} {'RESULT':<9} {'TIME':>8} {'FALLS':>5} {'RESETS':>6}  CREATED"
+        )
         for r in rows:
             result = "completed" if r["completed"] else "gave up"
-            print(f"{r['id']:<{width}}  {r['maze']:<12} {r['player']:<16} {result:<9} {r['time']:>6.2f} s "
-                  f"{r['hole_falls']:>5} {r['resets']:>6}  {r['created']}")
+            print(
+                f"{r['id']:<{width}}  {r['maze']:<12} {r['player']:<16} {result:<9} {r['time']:>6.2f} s "
+                f"{r['hole_falls']:>5} {r['resets']:>6}  {r['created']}"
+            )
         print(f"{len(rows)} game{'s' * (len(rows) != 1)}")
     print_skipped(skipped, VALIDATE_HINT)
     return 0
@@ -161,11 +201,15 @@ def run_show(args: argparse.Namespace) -> int:
     else:
         status = "completed" if r.completed else "gave up"
         print(f"{game.id} ({game.path})")
-        print(f"  maze {m.maze} (geometry {m.maze_hash}), played by {m.player} on {m.created}, "
-              f"software {m.software_version}, format {m.format_version}")
-        print(f"  {status} in {r.time:.2f} s: {r.play_time:.2f} s of play + {r.penalties} x "
-              f"{m.rules.penalty_seconds:g} s penalties ({_n(r.hole_falls, 'hole fall')}, {_n(r.resets, 'reset')}); "
-              f"{r.steps} steps at {m.control_hz} Hz")
+        print(
+            f"  maze {m.maze} (geometry {m.maze_hash}), played by {m.player} on {m.created}, "
+            f"software {m.software_version}, format {m.format_version}"
+        )
+        print(
+            f"  {status} in {r.time:.2f} s: {r.play_time:.2f} s of play + {r.penalties} x "
+            f"{m.rules.penalty_seconds:g} s penalties ({_n(r.hole_falls, 'hole fall')}, {_n(r.resets, 'reset')}); "
+            f"{r.steps} steps at {m.control_hz} Hz"
+        )
         for kind, ev in (("hole fall", Event.HOLE), ("reset", Event.RESET)):
             for k in game.steps_with(ev):
                 x, y = game.position[k]
@@ -281,12 +325,18 @@ def run_stats(args: argparse.Namespace) -> int:
     if args.json:
         print_json(s)
     else:
-        print(f"{s['maze']}: {s['games']} games ({s['players']} player{'s' * (s['players'] != 1)}, "
-              f"{s['distinct_games']} distinct) in {store.folder(args.maze)}")
-        print(f"  {s['completed']} completed, {s['games_without_failure']} without a fall or reset; "
-              f"{s['hole_falls']} hole falls, {s['resets']} resets in all")
-        print(f"  time (penalties included): min {s['time_min']:.2f} s, median {s['time_median']:.2f} s, "
-              f"max {s['time_max']:.2f} s")
+        print(
+            f"{s['maze']}: {s['games']} games ({s['players']} player{'s' * (s['players'] != 1)}, "
+            f"{s['distinct_games']} distinct) in {store.folder(args.maze)}"
+        )
+        print(
+            f"  {s['completed']} completed, {s['games_without_failure']} without a fall or reset; "
+            f"{s['hole_falls']} hole falls, {s['resets']} resets in all"
+        )
+        print(
+            f"  time (penalties included): min {s['time_min']:.2f} s, median {s['time_median']:.2f} s, "
+            f"max {s['time_max']:.2f} s"
+        )
     print_skipped(skipped, f"run `labyrinth demos validate --maze {args.maze}` for why")
     return 0
 
@@ -326,6 +376,8 @@ def run_replay(args: argparse.Namespace) -> int:
     check_output("--html", args.html, args.demos_dir)
     game, maze = open_game(args.game, args.maze, DemoStore(args.demos_dir))
     info = write_replay_html(game, maze, args.html, fps=args.fps)
-    print(f"wrote {info.path}: {info.frames} frames, {info.seconds:.1f} s of play, {info.bytes / 1024:.0f} KiB "
-          f"(open it in a browser; it plays offline)")
+    print(
+        f"wrote {info.path}: {info.frames} frames, {info.seconds:.1f} s of play, {info.bytes / 1024:.0f} KiB "
+        f"(open it in a browser; it plays offline)"
+    )
     return 0

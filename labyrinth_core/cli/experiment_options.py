@@ -37,13 +37,16 @@ def demo_counts(text: str) -> list[int]:
             if sep:
                 a, b = int(lo), int(hi)
                 if b < a:
-                    raise LabyrinthError(f"--demos range {part.strip()!r} is empty: write the smaller number first, "
-                                         f"e.g. {b}..{a}")
+                    raise LabyrinthError(
+                        f"--demos range {part.strip()!r} is empty: write the smaller number first, e.g. {b}..{a}"
+                    )
                 out.extend(range(a, b + 1))
             else:
                 out.append(int(lo))
     except ValueError:
-        raise LabyrinthError(f"--demos takes a number, a range like 1..5, or a list like 1,3,5 (got {text!r})") from None
+        raise LabyrinthError(
+            f"--demos takes a number, a range like 1..5, or a list like 1,3,5 (got {text!r})"
+        ) from None
     if any(k < 1 for k in out):
         raise LabyrinthError(f"--demos must be at least 1 (got {text!r})")
     return sorted(set(out))
@@ -130,7 +133,9 @@ def learner_config(text: str | None, base: LearnerConfig | None = None) -> Learn
 # -- the shared options, in the order each experiment's --help lists them ---------------------
 def add_run_options(p: argparse.ArgumentParser) -> None:
     """--out, --jobs, --executor/--ray-address, --player, --demos-dir: where the trials run and what they read."""
-    p.add_argument("--out", type=results_folder, required=True, help="folder for the results (created; reused to resume)")
+    p.add_argument(
+        "--out", type=results_folder, required=True, help="folder for the results (created; reused to resume)"
+    )
     p.add_argument("--jobs", type=int, default=2, help="parallel worker processes (default: %(default)s)")
     add_executor(p)
     p.add_argument("--player", help="use only these demonstrations: a player id, a kind (teacher, human) or a prefix")
@@ -141,9 +146,13 @@ def add_game_cap(p: argparse.ArgumentParser, games: str) -> None:
     """`--max-seconds`: the experiments' cap on a game's clock, one no game should reach (see `game_cap`)."""
     from ..experiments.observe import UNCAPPED_GAME_SECONDS
 
-    p.add_argument("--max-seconds", type=float, default=None,
-                   help=f"give {games} up when its clock reaches this (default: {UNCAPPED_GAME_SECONDS:,.0f} s, far "
-                   "above any game: the paper's games have no cap; summary.json counts the games that reached it)")
+    p.add_argument(
+        "--max-seconds",
+        type=float,
+        default=None,
+        help=f"give {games} up when its clock reaches this (default: {UNCAPPED_GAME_SECONDS:,.0f} s, far "
+        "above any game: the paper's games have no cap; summary.json counts the games that reached it)",
+    )
 
 
 def game_cap(args: argparse.Namespace) -> dict[str, float]:
@@ -156,10 +165,14 @@ def game_cap(args: argparse.Namespace) -> dict[str, float]:
 
 
 def add_learner(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--learner", metavar="JSON", default=None,
-                   help="override learner settings, e.g. '{\"metric\": {\"velocity\": 1}}' or, for the paper's plain "
-                   "memory lookup, '{\"subgoal\": {\"progress_window\": null}, \"failure_scale\": null}' "
-                   "(see labyrinth_core/learning/config.py)")
+    p.add_argument(
+        "--learner",
+        metavar="JSON",
+        default=None,
+        help='override learner settings, e.g. \'{"metric": {"velocity": 1}}\' or, for the paper\'s plain '
+        'memory lookup, \'{"subgoal": {"progress_window": null}, "failure_scale": null}\' '
+        "(see labyrinth_core/learning/config.py)",
+    )
 
 
 def add_resume_and_output(p: argparse.ArgumentParser) -> None:
@@ -179,8 +192,9 @@ def experiment_errors() -> Iterator[None]:
     try:
         yield
     except TooFewDemonstrations as exc:
-        raise LabyrinthError(f"--demos goes up to {exc.wanted} but the database has {exc.available} usable games"
-                             ) from None
+        raise LabyrinthError(
+            f"--demos goes up to {exc.wanted} but the database has {exc.available} usable games"
+        ) from None
     except ResumeRefused as exc:
         raise LabyrinthError(f"{exc.problem}: use another --out, or --fresh to discard its trials") from None
 

@@ -33,8 +33,10 @@ if TYPE_CHECKING:
     from ..experiments.practice import PracticeConfig
     from ..experiments.weights import WeightsConfig
 
-RESUME = ("run the same command again to resume, or with a larger --trials or other --demos to add trials (refused "
-          "if other settings or the demonstrations changed; --fresh, or its alias --restart, starts again).")
+RESUME = (
+    "run the same command again to resume, or with a larger --trials or other --demos to add trials (refused "
+    "if other settings or the demonstrations changed; --fresh, or its alias --restart, starts again)."
+)
 
 PRACTICE_DESCRIPTION = (
     "For each number of demonstrations k and each trial, pick k games at random (seeded: the same picks and test "
@@ -63,18 +65,26 @@ def add_commands(esub: argparse._SubParsersAction) -> None:
         description=PRACTICE_DESCRIPTION,
     )
     add_maze(practice, "built-in maze name or maze file (default: %(default)s)")
-    practice.add_argument("--demos", type=demo_counts, default="1..5",
-                          help="numbers of demonstrations: N, A..B or A,B,C (default: %(default)s)")
+    practice.add_argument(
+        "--demos",
+        type=demo_counts,
+        default="1..5",
+        help="numbers of demonstrations: N, A..B or A,B,C (default: %(default)s)",
+    )
     _add_practice_options(practice, "k")
     add_run_options(practice)
-    practice.add_argument("--figure-demos", type=int, default=3,
-                          help="k whose first trial Figure 4's bottom panel shows (default: %(default)s, or the "
-                          "largest k)")
+    practice.add_argument(
+        "--figure-demos",
+        type=int,
+        default=3,
+        help="k whose first trial Figure 4's bottom panel shows (default: %(default)s, or the largest k)",
+    )
     _add_finish(practice)
     practice.set_defaults(func=run_practice_command)
 
     weights = esub.add_parser(
-        "weights", help="the distance weights varied, before and after practice (Figure 6)",
+        "weights",
+        help="the distance weights varied, before and after practice (Figure 6)",
         description=WEIGHTS_DESCRIPTION,
     )
     add_maze(weights, "built-in maze name or maze file (default: %(default)s)")
@@ -88,21 +98,40 @@ def add_commands(esub: argparse._SubParsersAction) -> None:
 
 def _add_practice_options(p: argparse.ArgumentParser, per: str) -> None:
     """--trials, --practice-games, --test-games, --q, --scale, --reward, --seed."""
-    p.add_argument("--trials", type=int, default=30,
-                   help=f"random picks of demonstrations per {per} (default: %(default)s)")
-    p.add_argument("--practice-games", type=int, default=300,
-                   help="practice games per trial and learner (default: %(default)s)")
-    p.add_argument("--test-games", type=int, default=10,
-                   help="test games per trial, of observation alone and of each learner (learning frozen) "
-                   "(default: %(default)s)")
-    p.add_argument("--q", type=one_of("--q", ("tables", "lwpr", "both")), default="both", metavar="tables|lwpr|both",
-                   help="how each experience's Q is held: local tables, LWPR, or both side by side (default: "
-                   "%(default)s)")
-    p.add_argument("--scale", type=one_of("--scale", ("v1", "v2")), default="v2", metavar="v1|v2",
-                   help="how Q scales an experience's distance: v1, d·C/Q; v2, d·exp((C − Q)/β), as in the paper's "
-                   "simulations (default: %(default)s)")
-    p.add_argument("--reward", type=one_of("--reward", ("paper", "direct")), default="paper", metavar="paper|direct",
-                   help="the paper's reward terms, or the direct Q-learner's (PRIMITIVES2) (default: %(default)s)")
+    p.add_argument(
+        "--trials", type=int, default=30, help=f"random picks of demonstrations per {per} (default: %(default)s)"
+    )
+    p.add_argument(
+        "--practice-games", type=int, default=300, help="practice games per trial and learner (default: %(default)s)"
+    )
+    p.add_argument(
+        "--test-games",
+        type=int,
+        default=10,
+        help="test games per trial, of observation alone and of each learner (learning frozen) (default: %(default)s)",
+    )
+    p.add_argument(
+        "--q",
+        type=one_of("--q", ("tables", "lwpr", "both")),
+        default="both",
+        metavar="tables|lwpr|both",
+        help="how each experience's Q is held: local tables, LWPR, or both side by side (default: %(default)s)",
+    )
+    p.add_argument(
+        "--scale",
+        type=one_of("--scale", ("v1", "v2")),
+        default="v2",
+        metavar="v1|v2",
+        help="how Q scales an experience's distance: v1, d·C/Q; v2, d·exp((C − Q)/β), as in the paper's "
+        "simulations (default: %(default)s)",
+    )
+    p.add_argument(
+        "--reward",
+        type=one_of("--reward", ("paper", "direct")),
+        default="paper",
+        metavar="paper|direct",
+        help="the paper's reward terms, or the direct Q-learner's (PRIMITIVES2) (default: %(default)s)",
+    )
     add_seed(p, "seed of every pick, practice game and test game (default: %(default)s)")
 
 
@@ -111,19 +140,27 @@ def _add_weight_lists(p: argparse.ArgumentParser) -> None:
 
     defaults = WeightsConfig()
     for dim in DIMENSIONS:
-        p.add_argument(f"--{dim}", type=distance_weights(f"--{dim}"), metavar="W,W,...",
-                       default=",".join(f"{w:g}" for w in getattr(defaults, dim)),
-                       help=f"the weights on {dim} to try, the others at their defaults (default: %(default)s)")
+        p.add_argument(
+            f"--{dim}",
+            type=distance_weights(f"--{dim}"),
+            metavar="W,W,...",
+            default=",".join(f"{w:g}" for w in getattr(defaults, dim)),
+            help=f"the weights on {dim} to try, the others at their defaults (default: %(default)s)",
+        )
 
 
 def _add_finish(p: argparse.ArgumentParser) -> None:
     """--max-seconds, --learner, --practice, --fresh/--restart, --no-progress, --json."""
     add_game_cap(p, "a game (practice or test)")
     add_learner(p)
-    p.add_argument("--practice", metavar="JSON", default=None,
-                   help="override the practice settings (labyrinth_core/learning/practice/config.py) other than "
-                   "--q, --scale and --reward, e.g. '{\"beta\": 10000}' or '{\"edges\": {\"velocity\": "
-                   "[-1, -0.4, 0.4, 1]}}'")
+    p.add_argument(
+        "--practice",
+        metavar="JSON",
+        default=None,
+        help="override the practice settings (labyrinth_core/learning/practice/config.py) other than "
+        '--q, --scale and --reward, e.g. \'{"beta": 10000}\' or \'{"edges": {"velocity": '
+        "[-1, -0.4, 0.4, 1]}}'",
+    )
     add_resume_and_output(p)
 
 
@@ -150,15 +187,27 @@ def _shared_fields(args: argparse.Namespace) -> dict:
     require_at_least_one(args, "trials", "practice_games", "test_games", "jobs")
     cap = game_cap(args)
     check_output("--out", args.out, args.demos_dir)
-    return dict(maze=args.maze, trials=args.trials, practice_games=args.practice_games, test_games=args.test_games,
-                seed=args.seed, player=args.player, demos_dir=None if args.demos_dir is None else str(args.demos_dir),
-                **cap)
+    return dict(
+        maze=args.maze,
+        trials=args.trials,
+        practice_games=args.practice_games,
+        test_games=args.test_games,
+        seed=args.seed,
+        player=args.player,
+        demos_dir=None if args.demos_dir is None else str(args.demos_dir),
+        **cap,
+    )
 
 
 def _run_options(args: argparse.Namespace) -> dict:
     """How both commands run their experiment: where, how many at once, resumed or fresh, what they say."""
-    return {"jobs": args.jobs, "progress": not args.no_progress, "fresh": args.fresh, "log": progress_log(args),
-            "executor": executor_of(args)}
+    return {
+        "jobs": args.jobs,
+        "progress": not args.no_progress,
+        "fresh": args.fresh,
+        "log": progress_log(args),
+        "executor": executor_of(args),
+    }
 
 
 def run_practice_command(args: argparse.Namespace) -> int:
@@ -167,8 +216,14 @@ def run_practice_command(args: argparse.Namespace) -> int:
 
     learner = learner_config(args.learner, PracticeConfig().learner)
     practised = _practice_settings(args, args.q)
-    cfg = PracticeConfig(q=practised.q, practice=practised.practice, demos=args.demos,
-                         figure_demos=max(1, args.figure_demos), learner=learner, **_shared_fields(args))
+    cfg = PracticeConfig(
+        q=practised.q,
+        practice=practised.practice,
+        demos=args.demos,
+        figure_demos=max(1, args.figure_demos),
+        learner=learner,
+        **_shared_fields(args),
+    )
     with experiment_errors():
         summary = run_practice(cfg, args.out, draw=draw_practice_figures, **_run_options(args))
     figures = "practice_bars.png, practice_curve.png" + (", practice_games.png" if summary["figure4"] else "")
@@ -184,13 +239,25 @@ def run_weights_command(args: argparse.Namespace) -> int:
     learner = learner_config(args.learner, WeightsConfig().learner)
     shared = _shared_fields(args)
     practised = _practice_settings(args, args.q)  # as `practice` reads them
-    cfg = WeightsConfig(demos=args.demos, q=practised.q, practice=practised.practice, position=args.position,
-                        velocity=args.velocity, tilt=args.tilt, learner=learner, **shared)
+    cfg = WeightsConfig(
+        demos=args.demos,
+        q=practised.q,
+        practice=practised.practice,
+        position=args.position,
+        velocity=args.velocity,
+        tilt=args.tilt,
+        learner=learner,
+        **shared,
+    )
     with experiment_errors():
         _check_database(cfg)
         summary = run_weights(cfg, args.out, draw=draw_weights_figure, **_run_options(args))
-    report(args, summary, format_weights_summary(summary),
-           f"summary.json, weights.png; each setting's results in {', '.join(summary['settings'].values())}")
+    report(
+        args,
+        summary,
+        format_weights_summary(summary),
+        f"summary.json, weights.png; each setting's results in {', '.join(summary['settings'].values())}",
+    )
     return 0
 
 

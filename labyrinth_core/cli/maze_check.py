@@ -22,12 +22,27 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "every gap be that much wider than the ball. Exit status 1 if any maze is blocked.",
     )
     p.add_argument("mazes", nargs="*", metavar="NAME_OR_FILE", help="mazes to check (default: every built-in maze)")
-    p.add_argument("--margin", type=float, default=0.0, metavar="MM",
-                   help="demand gaps this many millimetres wider than the ball (default: %(default)s)")
-    p.add_argument("--cell", type=float, default=DEFAULT_CELL * 1000, metavar="MM",
-                   help="grid spacing in millimetres (default: %(default)s)")
-    p.add_argument("--corridor", type=float, default=DEFAULT_CORRIDOR * 1000, metavar="MM",
-                   help="how far from the marked path the ball may stray, millimetres (default: %(default)s)")
+    p.add_argument(
+        "--margin",
+        type=float,
+        default=0.0,
+        metavar="MM",
+        help="demand gaps this many millimetres wider than the ball (default: %(default)s)",
+    )
+    p.add_argument(
+        "--cell",
+        type=float,
+        default=DEFAULT_CELL * 1000,
+        metavar="MM",
+        help="grid spacing in millimetres (default: %(default)s)",
+    )
+    p.add_argument(
+        "--corridor",
+        type=float,
+        default=DEFAULT_CORRIDOR * 1000,
+        metavar="MM",
+        help="how far from the marked path the ball may stray, millimetres (default: %(default)s)",
+    )
     add_json(p, "print a JSON list, one entry per maze")
     p.set_defaults(func=run)
 
@@ -44,8 +59,14 @@ def run(args: argparse.Namespace) -> int:
     rows = []
     for name, maze in zip(names, mazes):
         found = passage_blockages(maze, cell=args.cell / 1000, corridor=args.corridor / 1000, margin=args.margin / 1000)
-        rows.append({"maze": maze.name, "source": name, "passable": not found,
-                     "blockages": [b.model_dump(mode="json") for b in found]})
+        rows.append(
+            {
+                "maze": maze.name,
+                "source": name,
+                "passable": not found,
+                "blockages": [b.model_dump(mode="json") for b in found],
+            }
+        )
         if not args.json:
             print(f"{maze.name}: " + ("passable" if not found else f"{len(found)} blockage(s) along the marked path"))
             for b in found:

@@ -15,7 +15,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     lp.set_defaults(func=run_list)
     sp = msub.add_parser("show", help="describe a maze and optionally draw it")
     sp.add_argument("maze", metavar="NAME_OR_FILE", help="built-in maze name or maze JSON file")
-    sp.add_argument("--png", metavar="OUT.png", type=picture_file, help="write a top-view picture (walls, holes, path, start, goal)")
+    sp.add_argument(
+        "--png", metavar="OUT.png", type=picture_file, help="write a top-view picture (walls, holes, path, start, goal)"
+    )
     add_json(sp, "print the summary as JSON")
     sp.set_defaults(func=run_show)
 
@@ -39,7 +41,9 @@ def run_list(args: argparse.Namespace) -> int:
         print_json(rows)
     else:
         for r in rows:
-            print(f"{r['name']:<14} {r['holes']:>3} holes {r['walls']:>3} walls  path {r['path_length_m']:.2f} m  {r['description']}")
+            print(
+                f"{r['name']:<14} {r['holes']:>3} holes {r['walls']:>3} walls  path {r['path_length_m']:.2f} m  {r['description']}"
+            )
     return 0
 
 

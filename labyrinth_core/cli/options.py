@@ -39,13 +39,16 @@ MAZE_HELP = "built-in maze name or maze JSON file"
 
 # -- checking types ------------------------------------------------------------------------
 
-def command_group(sub: argparse._SubParsersAction, name: str, help: str, description: str,
-                  metavar: str) -> argparse._SubParsersAction:
+
+def command_group(
+    sub: argparse._SubParsersAction, name: str, help: str, description: str, metavar: str
+) -> argparse._SubParsersAction:
     """`labyrinth NAME ACTION ...`: a command whose first argument picks one of its subcommands."""
     p = sub.add_parser(name, help=help, description=description)
     group = p.add_subparsers(dest=f"{name}_command", metavar=metavar)
     group.required = True
     return group
+
 
 def seed(text: str) -> int:
     """A seed: numpy's generators take non-negative integers only."""
@@ -118,11 +121,19 @@ def add_json(p: argparse.ArgumentParser, help: str) -> None:
 
 def add_executor(p: argparse.ArgumentParser) -> None:
     """`--executor local|ray` and `--ray-address`: where an experiment's trials run (see `executor_of`)."""
-    p.add_argument("--executor", choices=["local", "ray"], default="local",
-                   help="where trials run: local worker processes (--jobs of them) or tasks on a Ray cluster "
-                   "(default: %(default)s)")
-    p.add_argument("--ray-address", metavar="HOST:PORT", default=None,
-                   help="with --executor ray: the cluster's head (default: start a local Ray with --jobs CPUs)")
+    p.add_argument(
+        "--executor",
+        choices=["local", "ray"],
+        default="local",
+        help="where trials run: local worker processes (--jobs of them) or tasks on a Ray cluster "
+        "(default: %(default)s)",
+    )
+    p.add_argument(
+        "--ray-address",
+        metavar="HOST:PORT",
+        default=None,
+        help="with --executor ray: the cluster's head (default: start a local Ray with --jobs CPUs)",
+    )
 
 
 def executor_of(args: argparse.Namespace) -> Executor:

@@ -22,8 +22,12 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     add_maze(p, f"{MAZE_HELP} (default: %(default)s)")
     p.add_argument("--policy", default="constant:0,0", help=f"policy to play: {policy_help()} (default: %(default)s)")
     add_seed(p, "seed for the policy's random choices (default: %(default)s)")
-    p.add_argument("--max-seconds", type=float, default=GameRules().max_game_seconds,
-                   help="give up when the game clock (penalties included) reaches this (default: %(default)s)")
+    p.add_argument(
+        "--max-seconds",
+        type=float,
+        default=GameRules().max_game_seconds,
+        help="give up when the game clock (penalties included) reaches this (default: %(default)s)",
+    )
     p.add_argument("--out", help="write the game to this .npz file")
     add_json(p, "print the result as JSON")
     p.set_defaults(func=run)

@@ -73,8 +73,13 @@ def demos_choice(text: str) -> int | list[str]:
 
 
 def _add_db(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--sessions-db", type=sessions_db, default=None, metavar="FILE",
-                   help=f"the sessions database (default: {default_sessions_db()})")
+    p.add_argument(
+        "--sessions-db",
+        type=sessions_db,
+        default=None,
+        metavar="FILE",
+        help=f"the sessions database (default: {default_sessions_db()})",
+    )
 
 
 def _add_id(p: argparse.ArgumentParser, what: str) -> None:
@@ -82,71 +87,111 @@ def _add_id(p: argparse.ArgumentParser, what: str) -> None:
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
-    psub = command_group(sub, "practice", "practice sessions kept in a database (start, list, show, resume, ...)",
-                         DESCRIPTION, "ACTION")
+    psub = command_group(
+        sub, "practice", "practice sessions kept in a database (start, list, show, resume, ...)", DESCRIPTION, "ACTION"
+    )
     start = psub.add_parser(
-        "start", help="create a practice session and run it here, with a progress bar",
+        "start",
+        help="create a practice session and run it here, with a progress bar",
         description="Create a session (its maze and demonstrations checked first; nothing is made if they do not "
         "fit) and run it in the foreground. Ctrl-C pauses it after the game in progress (a second Ctrl-C: at "
-        "once); `practice resume ID` goes on from its newest checkpoint.")
+        "once); `practice resume ID` goes on from its newest checkpoint.",
+    )
     add_maze(start, MAZE_HELP + " (default: %(default)s)")
-    start.add_argument("--learner", choices=LEARNERS, default="primitives",
-                       help="primitives: the paper's practice (its reward); primitives2: the same with the direct "
-                       "reward; direct: tabular Q-learning from scratch; direct-observed: the same, first trained "
-                       "on the demonstrations (default: %(default)s)")
-    start.add_argument("--q", choices=["tables", "lwpr"], default="tables",
-                       help="the primitive learners' Q representation (direct learners: tables) (default: "
-                       "%(default)s)")
-    start.add_argument("--demos", type=demos_choice, default=5, metavar="K_OR_IDS",
-                       help="K demonstrations picked at random (seeded by --seed), or ids a,b,c "
-                       "(default: %(default)s)")
+    start.add_argument(
+        "--learner",
+        choices=LEARNERS,
+        default="primitives",
+        help="primitives: the paper's practice (its reward); primitives2: the same with the direct "
+        "reward; direct: tabular Q-learning from scratch; direct-observed: the same, first trained "
+        "on the demonstrations (default: %(default)s)",
+    )
+    start.add_argument(
+        "--q",
+        choices=["tables", "lwpr"],
+        default="tables",
+        help="the primitive learners' Q representation (direct learners: tables) (default: %(default)s)",
+    )
+    start.add_argument(
+        "--demos",
+        type=demos_choice,
+        default=5,
+        metavar="K_OR_IDS",
+        help="K demonstrations picked at random (seeded by --seed), or ids a,b,c (default: %(default)s)",
+    )
     start.add_argument("--games", type=int, default=300, help="practice games (default: %(default)s)")
     add_seed(start, "seed of the demonstrations' pick and of every game (default: %(default)s)")
     add_demos_dir(start, default_demos_help("demonstration database"))
     start.add_argument("--player", default=None, help="pick only this player's demonstrations (e.g. teacher)")
-    start.add_argument("--checkpoint-every", type=int, default=5,
-                       help="games between checkpoints of the learner (default: %(default)s)")
-    start.add_argument("--max-seconds", type=float, default=None,
-                       help="cap on each game's clock, seconds (default: none, the game protocol's rules)")
-    start.add_argument("--detach", action="store_true",
-                       help="only queue the session: a running `labyrinth serve` on the database starts it")
+    start.add_argument(
+        "--checkpoint-every",
+        type=int,
+        default=5,
+        help="games between checkpoints of the learner (default: %(default)s)",
+    )
+    start.add_argument(
+        "--max-seconds",
+        type=float,
+        default=None,
+        help="cap on each game's clock, seconds (default: none, the game protocol's rules)",
+    )
+    start.add_argument(
+        "--detach",
+        action="store_true",
+        help="only queue the session: a running `labyrinth serve` on the database starts it",
+    )
     start.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_db(start)
     start.set_defaults(func=run_start)
 
-    lst = psub.add_parser("list", help="every session: state, maze, learner, games, recent mean",
-                          description="Every session in the database, by id: its state, maze, learner, Q, games "
-                          "done of those asked, the mean game time of its last 10 games and when it was created.")
+    lst = psub.add_parser(
+        "list",
+        help="every session: state, maze, learner, games, recent mean",
+        description="Every session in the database, by id: its state, maze, learner, Q, games "
+        "done of those asked, the mean game time of its last 10 games and when it was created.",
+    )
     add_json(lst, "print the list as JSON")
     _add_db(lst)
     lst.set_defaults(func=run_list)
 
-    show = psub.add_parser("show", help="a session's config, state and every game's result",
-                           description="A session's settings, state (and why, if failed or stopped) and each "
-                           "practice game's time with penalties, hole falls, resets and primitives used.")
+    show = psub.add_parser(
+        "show",
+        help="a session's config, state and every game's result",
+        description="A session's settings, state (and why, if failed or stopped) and each "
+        "practice game's time with penalties, hole falls, resets and primitives used.",
+    )
     _add_id(show, "to show")
     add_json(show, "print as JSON: id, state, reason, config, games (each game's time, hole_falls, resets, ...)")
     _add_db(show)
     show.set_defaults(func=run_show)
 
-    resume = psub.add_parser("resume", help="go on with a paused or failed session here, from its newest checkpoint",
-                             description="Run a paused or failed session in the foreground from its newest "
-                             "checkpoint (games after it are played again, with the same seeds). A session "
-                             "running elsewhere, or done, is refused. Ctrl-C pauses as in `start`.")
+    resume = psub.add_parser(
+        "resume",
+        help="go on with a paused or failed session here, from its newest checkpoint",
+        description="Run a paused or failed session in the foreground from its newest "
+        "checkpoint (games after it are played again, with the same seeds). A session "
+        "running elsewhere, or done, is refused. Ctrl-C pauses as in `start`.",
+    )
     _add_id(resume, "to resume")
     resume.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_db(resume)
     resume.set_defaults(func=run_resume)
 
-    stop = psub.add_parser("stop", help="end a session for good (a running one after its game)",
-                           description="End a session: it becomes done (reason: stopped). A running one, here or "
-                           "in a server, stops after the game in progress, checkpointed.")
+    stop = psub.add_parser(
+        "stop",
+        help="end a session for good (a running one after its game)",
+        description="End a session: it becomes done (reason: stopped). A running one, here or "
+        "in a server, stops after the game in progress, checkpointed.",
+    )
     _add_id(stop, "to stop")
     _add_db(stop)
     stop.set_defaults(func=run_stop)
 
-    export = psub.add_parser("export", help="write a session's games as CSV",
-                             description="Write one CSV row per practice game: " + ", ".join(GAME_FIELDS) + ".")
+    export = psub.add_parser(
+        "export",
+        help="write a session's games as CSV",
+        description="Write one CSV row per practice game: " + ", ".join(GAME_FIELDS) + ".",
+    )
     _add_id(export, "to export")
     export.add_argument("--csv", required=True, metavar="OUT", help="the CSV file to write (atomically)")
     _add_db(export)
@@ -184,8 +229,10 @@ def _fmt(value: float | None, digits: int = 1) -> str:
 
 def _describe(sid: int, config: SessionConfig, demo_ids: list[str]) -> str:
     games = f"{config.games} game{'s' if config.games != 1 else ''}"
-    return (f"session {sid}: {config.learner} ({config.q}) on {config.maze}, {games}, seed {config.seed}, "
-            f"demonstrations {', '.join(demo_ids)}")
+    return (
+        f"session {sid}: {config.learner} ({config.q}) on {config.maze}, {games}, seed {config.seed}, "
+        f"demonstrations {', '.join(demo_ids)}"
+    )
 
 
 class _CtrlC:
@@ -217,12 +264,19 @@ def _run_here(store: SessionStore, sid: int, progress: bool, db: Path) -> Sessio
     """Run the session in this process with a progress bar; Ctrl-C as the module says."""
     row = store.get(sid)
     times = [g.time for g in store.games(sid)]
-    with tqdm(total=row.config.games, initial=row.games_done, desc=f"session {sid}", unit="game",
-              disable=not progress, file=sys.stderr, dynamic_ncols=True) as bar:
+    with tqdm(
+        total=row.config.games,
+        initial=row.games_done,
+        desc=f"session {sid}",
+        unit="game",
+        disable=not progress,
+        file=sys.stderr,
+        dynamic_ncols=True,
+    ) as bar:
         ctrl_c = _CtrlC(lambda text: bar.write(text, file=sys.stderr))  # tqdm.write defaults to stdout
 
         def on_game(game: GameRow) -> None:
-            times[game.game:] = [game.time]  # a game played again after a resume replaces its old time
+            times[game.game :] = [game.time]  # a game played again after a resume replaces its old time
             bar.n = len(times)
             bar.set_postfix_str(f"last {game.time:.1f} s, mean {_mean(times):.1f} s", refresh=False)
             bar.refresh()
@@ -238,8 +292,10 @@ def _run_here(store: SessionStore, sid: int, progress: bool, db: Path) -> Sessio
         except LabyrinthError:
             raise
         except Exception as exc:  # noqa: BLE001 - the runner marked it failed; say so in one line
-            raise LabyrinthError(f"session {sid} failed ({type(exc).__name__}: {one_line(exc)}); its finished "
-                                 f"games are kept: labyrinth practice resume {sid}{_db_flag(db)}") from None
+            raise LabyrinthError(
+                f"session {sid} failed ({type(exc).__name__}: {one_line(exc)}); its finished "
+                f"games are kept: labyrinth practice resume {sid}{_db_flag(db)}"
+            ) from None
 
 
 def _report(row: SessionRow, db: Path) -> None:
@@ -248,8 +304,10 @@ def _report(row: SessionRow, db: Path) -> None:
         print(f"session {row.id} {'stopped' if row.reason == 'stopped' else 'done'}: {games}")
     elif row.state in ("paused", "failed"):
         why = f" ({row.reason})" if row.reason else ""
-        print(f"session {row.id} {row.state} after {games}{why}; go on with: "
-              f"labyrinth practice resume {row.id}{_db_flag(db)}")
+        print(
+            f"session {row.id} {row.state} after {games}{why}; go on with: "
+            f"labyrinth practice resume {row.id}{_db_flag(db)}"
+        )
     else:
         print(f"session {row.id} is {row.state}: {games}")
 
@@ -257,8 +315,13 @@ def _report(row: SessionRow, db: Path) -> None:
 # -- the commands -------------------------------------------------------------------------------
 def run_start(args: argparse.Namespace) -> None:
     fields: dict[str, Any] = {
-        "maze": _absolute_maze(args.maze), "learner": args.learner, "q": args.q, "games": args.games,
-        "seed": args.seed, "checkpoint_every": args.checkpoint_every, "player": args.player,
+        "maze": _absolute_maze(args.maze),
+        "learner": args.learner,
+        "q": args.q,
+        "games": args.games,
+        "seed": args.seed,
+        "checkpoint_every": args.checkpoint_every,
+        "player": args.player,
         "demos_dir": None if args.demos_dir is None else str(args.demos_dir.resolve()),
     }
     fields.update({"demo_ids": args.demos} if isinstance(args.demos, list) else {"demos": args.demos})
@@ -271,8 +334,10 @@ def run_start(args: argparse.Namespace) -> None:
         row = store.get(sid)
         print(_describe(sid, config, row.demo_ids), flush=True)
         if args.detach:
-            print(f"queued: a running `labyrinth serve{_db_flag(db)}` starts it (or: labyrinth practice resume "
-                  f"{sid}{_db_flag(db)})")
+            print(
+                f"queued: a running `labyrinth serve{_db_flag(db)}` starts it (or: labyrinth practice resume "
+                f"{sid}{_db_flag(db)})"
+            )
             return
         _report(_run_here(store, sid, not args.no_progress, db), db)
 
@@ -283,8 +348,9 @@ def run_resume(args: argparse.Namespace) -> None:
         mark_orphans(store)
         row = store.get(args.id)
         if row.state == "running":
-            raise LabyrinthError(f"session {row.id} is running (in {row.owner}): `labyrinth practice stop {row.id}` "
-                                 "to end it, or wait")
+            raise LabyrinthError(
+                f"session {row.id} is running (in {row.owner}): `labyrinth practice stop {row.id}` to end it, or wait"
+            )
         if row.state == "done":
             raise LabyrinthError(f"session {row.id} is done ({row.games_done} games): nothing to resume")
         print(_describe(row.id, row.config, row.demo_ids), flush=True)
@@ -305,9 +371,18 @@ def run_stop(args: argparse.Namespace) -> None:
 
 
 def _summary(store: SessionStore, row: SessionRow) -> dict[str, Any]:
-    return {"id": row.id, "state": row.state, "reason": row.reason, "maze": row.config.maze,
-            "learner": row.config.learner, "q": row.config.q, "games_done": row.games_done,
-            "games": row.config.games, "recent_mean": _recent_mean(store, row), "created": row.created}
+    return {
+        "id": row.id,
+        "state": row.state,
+        "reason": row.reason,
+        "maze": row.config.maze,
+        "learner": row.config.learner,
+        "q": row.config.q,
+        "games_done": row.games_done,
+        "games": row.config.games,
+        "recent_mean": _recent_mean(store, row),
+        "created": row.created,
+    }
 
 
 def run_list(args: argparse.Namespace) -> None:
@@ -326,8 +401,10 @@ def run_list(args: argparse.Namespace) -> None:
     head = f"{'id':>4}  {'state':<7}  {'maze':<14}  {'learner':<15}  {'q':<6}  {'games':>9}  {'last10':>6}  created"
     print(head)
     for r in rows:
-        print(f"{r['id']:>4}  {r['state']:<7}  {r['maze']:<14}  {r['learner']:<15}  {r['q']:<6}  "
-              f"{str(r['games_done']) + '/' + str(r['games']):>9}  {_fmt(r['recent_mean']):>6}  {r['created']}")
+        print(
+            f"{r['id']:>4}  {r['state']:<7}  {r['maze']:<14}  {r['learner']:<15}  {r['q']:<6}  "
+            f"{str(r['games_done']) + '/' + str(r['games']):>9}  {_fmt(r['recent_mean']):>6}  {r['created']}"
+        )
 
 
 def _game_dict(game: GameRow) -> dict[str, Any]:
@@ -340,21 +417,34 @@ def run_show(args: argparse.Namespace) -> None:
         row = store.get(args.id)
         games = store.games(row.id)
     if args.json:
-        print_json({"id": row.id, "state": row.state, "reason": row.reason, "created": row.created,
-                    "config": row.config.model_dump(mode="json"), "demo_ids": row.demo_ids,
-                    "teacher_mean": row.teacher_mean, "games_done": row.games_done,
-                    "games": [_game_dict(g) for g in games]})
+        print_json(
+            {
+                "id": row.id,
+                "state": row.state,
+                "reason": row.reason,
+                "created": row.created,
+                "config": row.config.model_dump(mode="json"),
+                "demo_ids": row.demo_ids,
+                "teacher_mean": row.teacher_mean,
+                "games_done": row.games_done,
+                "games": [_game_dict(g) for g in games],
+            }
+        )
         return
     c = row.config
     print(_describe(row.id, c, row.demo_ids))
     print(f"state: {row.state}" + (f" ({row.reason})" if row.reason else "") + f"; created {row.created}")
-    print(f"games: {row.games_done} of {c.games}; checkpoint every {c.checkpoint_every}; teacher's mean "
-          f"{_fmt(row.teacher_mean)} s")
+    print(
+        f"games: {row.games_done} of {c.games}; checkpoint every {c.checkpoint_every}; teacher's mean "
+        f"{_fmt(row.teacher_mean)} s"
+    )
     if games:
         print(f"{'game':>5}  {'time (s)':>8}  {'done':<4}  {'falls':>5}  {'resets':>6}  {'prims':>5}")
         for g in games:
-            print(f"{g.game:>5}  {g.time:>8.1f}  {'yes' if g.completed else 'no':<4}  {g.hole_falls:>5}  "
-                  f"{g.resets:>6}  {'-' if g.primitives is None else g.primitives:>5}")
+            print(
+                f"{g.game:>5}  {g.time:>8.1f}  {'yes' if g.completed else 'no':<4}  {g.hole_falls:>5}  "
+                f"{g.resets:>6}  {'-' if g.primitives is None else g.primitives:>5}"
+            )
         print(f"mean {_mean([g.time for g in games]):.1f} s over {len(games)} games")
 
 

@@ -31,13 +31,19 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     demos_dir = argparse.ArgumentParser(add_help=False)
     add_demos_dir(demos_dir, default_demos_help("root of the game database"), metavar="D")
     noise = argparse.ArgumentParser(add_help=False)
-    noise.add_argument("--noise-mm", type=float, default=0.0, metavar="MM",
-                       help="observe the ball as a camera would: add Gaussian noise of this many mm to each "
-                       "position coordinate and re-estimate velocities from the noisy positions (default: 0)")
+    noise.add_argument(
+        "--noise-mm",
+        type=float,
+        default=0.0,
+        metavar="MM",
+        help="observe the ball as a camera would: add Gaussian noise of this many mm to each "
+        "position coordinate and re-estimate velocities from the noisy positions (default: 0)",
+    )
     add_seed(noise, "seed of the noise (default: %(default)s)")
 
     p = sub.add_parser(
-        "segment", parents=[demos_dir, noise],
+        "segment",
+        parents=[demos_dir, noise],
         help="find the primitives in one game and draw the paper's Figure 3",
         description="Segment one observed game into primitive instances (Roll To Corner, Corner, Roll Off "
         "Wall, Roll From Wall, Guide) from what an observer sees: ball position and velocity, board tilt and "
@@ -52,7 +58,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run_segment)
 
     sp = sub.add_parser(
-        "segment-stats", parents=[demos_dir, noise],
+        "segment-stats",
+        parents=[demos_dir, noise],
         help="segment every stored game of a maze and measure the result",
         description="Segment every stored game of one maze and print the instances per primitive type, the "
         "fraction of game time covered by primitives, the per-step agreement with the teacher's intent labels "
@@ -102,17 +109,23 @@ def run_segment(args: argparse.Namespace) -> int:
     if args.json:
         print_json(seg.to_dict(full=args.full))
         return 0
-    print(f"{game.id or args.game}: {seg.steps} steps ({seg.steps * seg.dt:.2f} s), {len(seg.contacts)} wall contacts, "
-          f"{len(seg.instances)} primitives covering {seg.coverage:.1%} of the game "
-          f"(measured position noise {seg.noise * 1000:.2f} mm; {seg.elapsed_ms:.1f} ms)")
-    print(f"  {'#':>3} {'primitive':<15} {'start':>6} {'end':>6} {'time s':>7} {'dur s':>6}  "
-          f"{'from (cm)':>13}  {'subgoal (cm)':>13}  {'v goal (cm/s)':>13}  walls")
+    print(
+        f"{game.id or args.game}: {seg.steps} steps ({seg.steps * seg.dt:.2f} s), {len(seg.contacts)} wall contacts, "
+        f"{len(seg.instances)} primitives covering {seg.coverage:.1%} of the game "
+        f"(measured position noise {seg.noise * 1000:.2f} mm; {seg.elapsed_ms:.1f} ms)"
+    )
+    print(
+        f"  {'#':>3} {'primitive':<15} {'start':>6} {'end':>6} {'time s':>7} {'dur s':>6}  "
+        f"{'from (cm)':>13}  {'subgoal (cm)':>13}  {'v goal (cm/s)':>13}  walls"
+    )
     for k, inst in enumerate(seg.instances):
         x, y = inst.state[:2] * 100
         gx, gy, gvx, gvy = inst.subgoal[:4] * 100
         walls = ",".join(str(w) for w in inst.walls) or "-"
-        print(f"  {k:>3} {inst.kind.title:<15} {inst.start:>6} {inst.end:>6} {inst.start * seg.dt:>7.2f} "
-              f"{inst.duration_steps * seg.dt:>6.2f}  ({x:5.1f},{y:5.1f})  ({gx:5.1f},{gy:5.1f})  ({gvx:5.1f},{gvy:5.1f})  {walls}")
+        print(
+            f"  {k:>3} {inst.kind.title:<15} {inst.start:>6} {inst.end:>6} {inst.start * seg.dt:>7.2f} "
+            f"{inst.duration_steps * seg.dt:>6.2f}  ({x:5.1f},{y:5.1f})  ({gx:5.1f},{gy:5.1f})  ({gvx:5.1f},{gvy:5.1f})  {walls}"
+        )
     if seg.gaps:
         print("  gaps: " + ", ".join(f"{a}-{b}" for a, b in seg.gaps))
     counts = ", ".join(f"{n} {k.replace('_', ' ')}" for k, n in seg.counts().items())
@@ -140,15 +153,23 @@ def run_stats(args: argparse.Namespace) -> int:
     if args.json:
         print_json(stats.model_dump())
         return 0
-    print(f"{stats.games} games on {stats.maze} ({stats.seconds_per_game:.1f} s each on average), "
-          f"noise {stats.noise_mm:g} mm (seed {stats.seed})")
-    print("  instances per type: " + ", ".join(f"{k.replace('_', ' ')} {n}" for k, n in stats.instances_per_type.items()))
+    print(
+        f"{stats.games} games on {stats.maze} ({stats.seconds_per_game:.1f} s each on average), "
+        f"noise {stats.noise_mm:g} mm (seed {stats.seed})"
+    )
+    print(
+        "  instances per type: " + ", ".join(f"{k.replace('_', ' ')} {n}" for k, n in stats.instances_per_type.items())
+    )
     print(f"  coverage {stats.coverage:.1%} of game time (gaps {stats.gap_fraction:.1%})")
     if stats.agreement is None:
         print("  agreement: no game carries the teacher's intent labels")
     else:
-        print(f"  agreement with the teacher's labels ({stats.labelled_games} games): {stats.agreement:.1%} "
-              f"(label for label: {stats.agreement_one_to_one:.1%})")
-    print(f"  {stats.ms_per_game:.1f} ms per game (median {stats.ms_median:.1f}, max {stats.ms_max:.1f}; "
-          f"CPU {stats.cpu_ms_per_game:.1f} ms)")
+        print(
+            f"  agreement with the teacher's labels ({stats.labelled_games} games): {stats.agreement:.1%} "
+            f"(label for label: {stats.agreement_one_to_one:.1%})"
+        )
+    print(
+        f"  {stats.ms_per_game:.1f} ms per game (median {stats.ms_median:.1f}, max {stats.ms_max:.1f}; "
+        f"CPU {stats.cpu_ms_per_game:.1f} ms)"
+    )
     return 0

@@ -13,26 +13,63 @@ from ..viz.replay import default_replays_dir
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--host", default="127.0.0.1", help="address to listen on (default: %(default)s; 0.0.0.0 for all)")
-    p.add_argument("--port", type=int, default=8080,
-                   help="port to listen on, 0 for any free one; if it is busy the next free one is used (default: %(default)s)")
-    p.add_argument("--maze", default=DEFAULT_MAZE, help="built-in maze name or maze JSON file to open (default: %(default)s)")
-    p.add_argument("--demos-dir", type=Path, default=None,
-                   help=f"demonstration store to list and save into (default: {default_demos_dir()})")
-    p.add_argument("--mazes-dir", type=Path, default=None,
-                   help="a folder of maze JSON files to offer in the maze menu besides the built-in mazes")
-    p.add_argument("--replays-dir", type=Path, default=None,
-                   help=f"where 'Export replay page' writes HTML replays (default: {default_replays_dir()})")
-    p.add_argument("--allow-origin", action="append", default=[], metavar="URL",
-                   help="also let the page at this origin (e.g. https://lab.example.com) use the app; repeatable. "
-                   "Otherwise only the app's own page may connect: other origins and Host names get HTTP 403")
-    p.add_argument("--sessions-db", type=Path, default=None, metavar="FILE",
-                   help=f"the practice sessions' SQLite database (default: {default_sessions_db()}); "
-                   "one server per file, `labyrinth practice` may share it")
-    p.add_argument("--ray-address", default=None, metavar="ADDRESS",
-                   help="run practice sessions as tasks on this Ray cluster (e.g. ray://head:10001 or auto) "
-                   "instead of local worker processes")
-    p.add_argument("--max-sessions", type=int, default=None, metavar="N",
-                   help="practice sessions that run at once, the rest queue (default: cores - 1, at least 1)")
+    p.add_argument(
+        "--port",
+        type=int,
+        default=8080,
+        help="port to listen on, 0 for any free one; if it is busy the next free one is used (default: %(default)s)",
+    )
+    p.add_argument(
+        "--maze", default=DEFAULT_MAZE, help="built-in maze name or maze JSON file to open (default: %(default)s)"
+    )
+    p.add_argument(
+        "--demos-dir",
+        type=Path,
+        default=None,
+        help=f"demonstration store to list and save into (default: {default_demos_dir()})",
+    )
+    p.add_argument(
+        "--mazes-dir",
+        type=Path,
+        default=None,
+        help="a folder of maze JSON files to offer in the maze menu besides the built-in mazes",
+    )
+    p.add_argument(
+        "--replays-dir",
+        type=Path,
+        default=None,
+        help=f"where 'Export replay page' writes HTML replays (default: {default_replays_dir()})",
+    )
+    p.add_argument(
+        "--allow-origin",
+        action="append",
+        default=[],
+        metavar="URL",
+        help="also let the page at this origin (e.g. https://lab.example.com) use the app; repeatable. "
+        "Otherwise only the app's own page may connect: other origins and Host names get HTTP 403",
+    )
+    p.add_argument(
+        "--sessions-db",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help=f"the practice sessions' SQLite database (default: {default_sessions_db()}); "
+        "one server per file, `labyrinth practice` may share it",
+    )
+    p.add_argument(
+        "--ray-address",
+        default=None,
+        metavar="ADDRESS",
+        help="run practice sessions as tasks on this Ray cluster (e.g. ray://head:10001 or auto) "
+        "instead of local worker processes",
+    )
+    p.add_argument(
+        "--max-sessions",
+        type=int,
+        default=None,
+        metavar="N",
+        help="practice sessions that run at once, the rest queue (default: cores - 1, at least 1)",
+    )
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:

@@ -65,11 +65,17 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     add_maze(p, f"{MAZE_HELP} (default: %(default)s)")
     p.add_argument("--games", type=int, default=50, metavar="N", help="games to keep (default: %(default)s)")
-    add_seed(p, "seed of the whole run; game k is played with a seed derived from (S, k) (default: %(default)s)",
-             metavar="S")
+    add_seed(
+        p, "seed of the whole run; game k is played with a seed derived from (S, k) (default: %(default)s)", metavar="S"
+    )
     add_demos_dir(p, default_demos_help("root of the demonstration database"), metavar="D")
-    p.add_argument("--max-attempts", type=int, default=None, metavar="K",
-                   help="stop after playing K games even if fewer than N were kept (default: 10 x N)")
+    p.add_argument(
+        "--max-attempts",
+        type=int,
+        default=None,
+        metavar="K",
+        help="stop after playing K games even if fewer than N were kept (default: 10 x N)",
+    )
     add_json(p, "print the summary as JSON")
     p.set_defaults(func=run)
 
@@ -110,8 +116,9 @@ def play(maze: Maze, games: int, seed: int, attempts: int, store: DemoStore, pro
     times: list[float] = []
     played = 0
     start = time.perf_counter()
-    with tqdm(total=games, desc=f"teacher on {maze.name}", unit="game", disable=not progress_bar,
-              file=sys.stderr, leave=False) as bar:
+    with tqdm(
+        total=games, desc=f"teacher on {maze.name}", unit="game", disable=not progress_bar, file=sys.stderr, leave=False
+    ) as bar:
         for attempt in range(attempts):
             if len(kept_ids) == games:
                 break
@@ -121,8 +128,12 @@ def play(maze: Maze, games: int, seed: int, attempts: int, store: DemoStore, pro
             bar.set_postfix(played=played, refresh=False)
             result = game.result()
             if result.completed and result.penalties == 0:
-                entry = store.save(game, _meta(game, teacher, seed, attempt, gseed),
-                                   game_id=teacher_id(seed, len(kept_ids)), overwrite=True)
+                entry = store.save(
+                    game,
+                    _meta(game, teacher, seed, attempt, gseed),
+                    game_id=teacher_id(seed, len(kept_ids)),
+                    overwrite=True,
+                )
                 kept_ids.append(entry.id)
                 times.append(result.time)
                 bar.update(1)
@@ -152,13 +163,18 @@ def run(args: argparse.Namespace) -> int:
         print_json(summary)
     else:
         s = summary
-        print(f"{s['maze']}: played {s['played']} games, kept {s['kept']} without a hole fall or reset "
-              f"(success rate {s['success_rate']:.0%}) in {s['seconds']:.1f} s")
+        print(
+            f"{s['maze']}: played {s['played']} games, kept {s['kept']} without a hole fall or reset "
+            f"(success rate {s['success_rate']:.0%}) in {s['seconds']:.1f} s"
+        )
         if s["kept"]:
             print(f"  times: min {s['time_min']:.2f} s, median {s['time_median']:.2f} s, max {s['time_max']:.2f} s")
             print(f"  wrote {s['ids'][0]} .. {s['ids'][-1]} to {s['folder']}")
     if summary["kept"] < args.games:
-        print(f"labyrinth: kept only {summary['kept']} of the {args.games} games wanted after "
-              f"{summary['played']} attempts (raise --max-attempts to try longer)", file=sys.stderr)
+        print(
+            f"labyrinth: kept only {summary['kept']} of the {args.games} games wanted after "
+            f"{summary['played']} attempts (raise --max-attempts to try longer)",
+            file=sys.stderr,
+        )
         return 1
     return 0

@@ -74,7 +74,7 @@ class IntentSpan(BaseModel):
     label: str = Field(min_length=1, max_length=60)
 
     @model_validator(mode="after")
-    def _ordered(self) -> "IntentSpan":
+    def _ordered(self) -> IntentSpan:
         if self.end <= self.start:
             raise ValueError(f"intent span [{self.start}, {self.end}) is empty or reversed")
         return self
@@ -120,7 +120,7 @@ class GameMeta(BaseModel):
         return value
 
     @model_validator(mode="after")
-    def _consistent(self) -> "GameMeta":
+    def _consistent(self) -> GameMeta:
         if self.control_hz != self.physics.control_hz:
             raise ValueError(f"control_hz {self.control_hz} differs from physics.control_hz {self.physics.control_hz}")
         r = self.result
@@ -142,7 +142,7 @@ class GameMeta(BaseModel):
         created: str | None = None,
         start: StartState | None = None,
         **extra: Any,
-    ) -> "GameMeta":
+    ) -> GameMeta:
         """Metadata for a finished `Game`. Pass `created` for reproducible files (default: now, UTC),
         and `start` if the game was reset to a state other than the maze's start."""
         from .. import __version__
@@ -296,9 +296,7 @@ def game_arrays(game: Game) -> dict[str, np.ndarray]:
     return game.recording.arrays()
 
 
-def save_game(
-    path: str | Path, game: Game | dict[str, np.ndarray], meta: GameMeta, overwrite: bool = True
-) -> Path:
+def save_game(path: str | Path, game: Game | dict[str, np.ndarray], meta: GameMeta, overwrite: bool = True) -> Path:
     """Write a game file atomically (temporary file, fsync, rename). Returns the path.
 
     With `overwrite=False` an existing file is never replaced, even by a racing writer
@@ -349,7 +347,9 @@ def _read_container(raw: bytes, origin: str) -> dict[str, np.ndarray]:
         raise
     except ValueError as exc:
         if "pickle" in str(exc):
-            raise GameFileError(f"{origin}: holds Python objects (pickled data); game files hold plain arrays only") from None
+            raise GameFileError(
+                f"{origin}: holds Python objects (pickled data); game files hold plain arrays only"
+            ) from None
         raise GameFileError(f"{origin}: not a readable game file (truncated or corrupted: {one_line(exc)})") from None
     except Exception as exc:  # noqa: BLE001 - zlib, zip and .npy header errors all mean a damaged file
         raise GameFileError(f"{origin}: not a readable game file (truncated or corrupted: {one_line(exc)})") from None
@@ -357,7 +357,9 @@ def _read_container(raw: bytes, origin: str) -> dict[str, np.ndarray]:
 
 def _parse_meta(meta_arr: np.ndarray, origin: str) -> GameMeta:
     if meta_arr.dtype != np.uint8 or meta_arr.ndim != 1:
-        raise GameFileError(f"{origin}: the 'meta' record is not UTF-8 bytes (dtype {meta_arr.dtype}, shape {meta_arr.shape})")
+        raise GameFileError(
+            f"{origin}: the 'meta' record is not UTF-8 bytes (dtype {meta_arr.dtype}, shape {meta_arr.shape})"
+        )
     if meta_arr.nbytes > MAX_META_BYTES:
         raise GameFileError(f"{origin}: the 'meta' record is over the {MAX_META_BYTES >> 20} MiB limit")
     try:

@@ -315,7 +315,7 @@ class TeacherStyle:
     dwell: float  # s: typical pause in a corner with the board almost level
 
     @classmethod
-    def sample(cls, rng: np.random.Generator) -> "TeacherStyle":
+    def sample(cls, rng: np.random.Generator) -> TeacherStyle:
         boldness = float(rng.uniform(0.9, 1.1))
         return cls(
             delay_steps=int(rng.integers(2, 6)),
@@ -516,9 +516,9 @@ class Teacher:
         previous = self.labels[-1] if self.labels else GUIDE
         if leg.corner and remaining < 0.02:
             return INTO_CORNER
-        if leg.wall_ends_early and leg.wall_to - 0.012 <= s <= leg.wall_to + 0.012:
-            if at_wall or previous in (WALL_ROLL, OFF_WALL_END):
-                return OFF_WALL_END
+        near_wall_end = leg.wall_ends_early and leg.wall_to - 0.012 <= s <= leg.wall_to + 0.012
+        if near_wall_end and (at_wall or previous in (WALL_ROLL, OFF_WALL_END)):
+            return OFF_WALL_END
         if at_wall:
             return WALL_ROLL
         if leg.starts_on_wall and s < 0.012 and previous in (INTO_CORNER, WALL_ROLL, OFF_WALL):

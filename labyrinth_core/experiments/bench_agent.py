@@ -26,8 +26,20 @@ def memory_of_size(instances: list[PrimitiveInstance], size: int, rng: np.random
     while len(out) < size:
         src = instances[int(rng.integers(len(instances)))]
         jitter = rng.normal(0.0, [0.001, 0.001, 0.01, 0.01, 0.001, 0.001])
-        out.append(PrimitiveInstance(src.kind, src.start, src.end, src.state + jitter, src.subgoal, src.states,
-                                     src.commands, src.walls, src.normals, src.game_id))
+        out.append(
+            PrimitiveInstance(
+                src.kind,
+                src.start,
+                src.end,
+                src.state + jitter,
+                src.subgoal,
+                src.states,
+                src.commands,
+                src.walls,
+                src.normals,
+                src.game_id,
+            )
+        )
     return PrimitiveMemory(out)
 
 
@@ -110,8 +122,14 @@ class _TimedUpdates:
             self.calls += 1
 
 
-def practice_cost_ratio(maze: Maze, agent: PrimitiveAgent, games: int, seed: int,
-                        config: PracticeLearnerConfig | None = None, warm_games: int = 0) -> PracticeCost:
+def practice_cost_ratio(
+    maze: Maze,
+    agent: PrimitiveAgent,
+    games: int,
+    seed: int,
+    config: PracticeLearnerConfig | None = None,
+    warm_games: int = 0,
+) -> PracticeCost:
     """What a practice game (learning on; local tables by default) costs per game second over an
     observation-only game of the same agent (CPU seconds per game second over all games of each
     kind), the games of each kind taken in turn so a change in the machine's load hits both.
@@ -140,16 +158,29 @@ def practice_cost_ratio(maze: Maze, agent: PrimitiveAgent, games: int, seed: int
     agent.practice = None
     del learner.q.update
     (observe_cpu, observe_play, observe_n), (practice_cpu, practice_play, practice_n) = (
-        np.sum(r, axis=0) for r in (observe, practice))
+        np.sum(r, axis=0) for r in (observe, practice)
+    )
     observe_rate = float(observe_cpu / observe_play)
-    return PracticeCost(float(practice_cpu / practice_play) / observe_rate, float(observe_n / observe_play),
-                        float(practice_n / practice_play), updates.seconds / max(updates.calls, 1) * 1e6,
-                        float((practice_cpu - updates.seconds) / practice_play) / observe_rate)
+    return PracticeCost(
+        float(practice_cpu / practice_play) / observe_rate,
+        float(observe_n / observe_play),
+        float(practice_n / practice_play),
+        updates.seconds / max(updates.calls, 1) * 1e6,
+        float((practice_cpu - updates.seconds) / practice_play) / observe_rate,
+    )
 
 
-def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 10, seed: int = 0,
-                demos_dir: str | None = None, memory_size: int = 1500, queries: int = 2000,
-                database_games: int | None = None, warm_games: int = 100) -> dict:
+def bench_agent(
+    maze_name: str = "brio-medium",
+    demos: int = 5,
+    games: int = 10,
+    seed: int = 0,
+    demos_dir: str | None = None,
+    memory_size: int = 1500,
+    queries: int = 2000,
+    database_games: int | None = None,
+    warm_games: int = 100,
+) -> dict:
     """The figures of `labyrinth bench agent`: selection_us, action_us, realtime_factor,
     practice_cost_ratio (local tables), practice_cost_ratio_lwpr (each after `warm_games` practice
     games), and context (skipped_files: the database's unreadable files, each {path, reason})."""
@@ -172,7 +203,8 @@ def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 10,
 
     picked = {e.id for e in pick_demos(entries, demos, np.random.default_rng(seed))}
     instances = [p for p in pool if p.game_id in picked] or observed_instances(
-        [g for g in all_games if g.id in picked], maze)
+        [g for g in all_games if g.id in picked], maze
+    )
     agent = agent_from_instances(maze, instances, config)
     gc.collect()  # as in practice_cost_ratio
     runs = [time_agent_game(maze, agent, seed + i) for i in range(games)]
@@ -187,14 +219,18 @@ def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 10,
         "practice_cost_ratio": round(cost_ratio.ratio, 3),
         "practice_cost_ratio_lwpr": round(cost_ratio_lwpr.ratio, 3),
         # a practice game's extra cost is paid per decision, and practised agents decide more often
-        "decisions_per_game_s": {"observe": round(cost_ratio.observe_decisions_per_s, 3),
-                                 "tables": round(cost_ratio.practice_decisions_per_s, 3),
-                                 "lwpr": round(cost_ratio_lwpr.practice_decisions_per_s, 3)},
+        "decisions_per_game_s": {
+            "observe": round(cost_ratio.observe_decisions_per_s, 3),
+            "tables": round(cost_ratio.practice_decisions_per_s, 3),
+            "lwpr": round(cost_ratio_lwpr.practice_decisions_per_s, 3),
+        },
         # the Q functions' updates (Eq. 5, after every primitive), in CPU time: each update's cost, and the
         # ratios they would leave if they cost nothing (how much of each ratio is the update's)
         "practice_update_us": {"tables": round(cost_ratio.update_us, 1), "lwpr": round(cost_ratio_lwpr.update_us, 1)},
-        "practice_cost_ratio_without_update": {"tables": round(cost_ratio.ratio_without_update, 3),
-                                               "lwpr": round(cost_ratio_lwpr.ratio_without_update, 3)},
+        "practice_cost_ratio_without_update": {
+            "tables": round(cost_ratio.ratio_without_update, 3),
+            "lwpr": round(cost_ratio_lwpr.ratio_without_update, 3),
+        },
         "act_with_selection_us": round(float(np.median([r["act_with_selection_us"] for r in runs])), 2),
         "steps_per_s": round(sum(r["steps"] for r in runs) / wall),
         "memory_instances": len(memory),
@@ -205,7 +241,12 @@ def bench_agent(maze_name: str = "brio-medium", demos: int = 5, games: int = 10,
         "practice_warm_games": warm_games,
         "games_completed": sum(r["completed"] for r in runs),
         "maze": maze.name,
-        "targets": {"selection_us": "<= 100", "action_us": "<= 30", "realtime_factor": ">= 600",
-                    "practice_cost_ratio": "<= 1.3", "practice_cost_ratio_lwpr": "<= 1.3"},
+        "targets": {
+            "selection_us": "<= 100",
+            "action_us": "<= 30",
+            "realtime_factor": ">= 600",
+            "practice_cost_ratio": "<= 1.3",
+            "practice_cost_ratio_lwpr": "<= 1.3",
+        },
         "skipped_files": [b.to_json() for b in skipped],
     }

@@ -16,7 +16,7 @@ with a handful of fields.
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -44,8 +44,9 @@ def cross_grid() -> np.ndarray:
     return np.stack(np.meshgrid(axis, axis), axis=-1).reshape(-1, 2)
 
 
-def train_cross(seed: int, passes: int = CROSS_PASSES, samples: int = CROSS_SAMPLES,
-                config: LWPRConfig | None = None) -> LWPR:
+def train_cross(
+    seed: int, passes: int = CROSS_PASSES, samples: int = CROSS_SAMPLES, config: LWPRConfig | None = None
+) -> LWPR:
     """An LWPR model trained on `passes` passes of `samples` fresh noisy samples of the cross."""
     rng = np.random.default_rng(seed)
     model = LWPR(2, 1, config or cross_config())

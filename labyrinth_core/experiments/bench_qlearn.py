@@ -49,6 +49,7 @@ def _timed(fn: Callable, clock: Callable[[], float], total: list[float]) -> Call
         out = fn(*args)
         total[0] += clock() - t
         return out
+
     return timed
 
 
@@ -92,6 +93,10 @@ def _time_shares(maze_name: str, learners: int, steps: int, seed: int, progress:
         total = clock() - t0
     finally:
         batched._before_chipmunk, batched._take_states = kernels
-    parts = {"chipmunk": sim[0] - arith[0], "sim_arithmetic": arith[0], "protocol": step[0] - sim[0],
-             "learning": total - step[0]}
+    parts = {
+        "chipmunk": sim[0] - arith[0],
+        "sim_arithmetic": arith[0],
+        "protocol": step[0] - sim[0],
+        "learning": total - step[0],
+    }
     return {k: round(float(np.clip(v / total, 0.0, 1.0)), 3) for k, v in parts.items()}

@@ -51,7 +51,9 @@ class CompareConfig(BaseModel):
     games: dict[str, int] = Field(default_factory=dict, description="games per learner (default: the learner's)")
     seed: int = Field(0, ge=0)
     lockstep: int = Field(30, ge=1, description="trials that learn together on one batched simulator")
-    max_game_seconds: float = Field(3600.0, gt=0, description="a cap the paper's games do not have: high enough never to bind")
+    max_game_seconds: float = Field(
+        3600.0, gt=0, description="a cap the paper's games do not have: high enough never to bind"
+    )
     observed_games: int = Field(5, ge=1, description="demonstrations for direct-observed")
     demos_dir: str | None = None
     player: str | None = None
@@ -123,12 +125,15 @@ def _observed_transitions(cfg: CompareConfig, ctx: dict, trial: int, cells: Stat
     store = DemoStore(cfg.demos_dir)
     entries = ctx.setdefault("entries", database(store, maze, cfg.player))
     rng, _ = trial_seeds(cfg.seed, (LEARNERS["direct-observed"].key, trial), 0)
-    return [game_transitions(store.load(e.id, maze), maze, cells, cfg.direct, ctx["progress"])
-            for e in pick_demos(entries, cfg.observed_games, rng)]
+    return [
+        game_transitions(store.load(e.id, maze), maze, cells, cfg.direct, ctx["progress"])
+        for e in pick_demos(entries, cfg.observed_games, rng)
+    ]
 
 
-def _run_direct_group(cfg: CompareConfig, unit: CompareUnit, checkpoints: Path, progress: bool,
-                      checkpoint_seconds: float) -> dict:
+def _run_direct_group(
+    cfg: CompareConfig, unit: CompareUnit, checkpoints: Path, progress: bool, checkpoint_seconds: float
+) -> dict:
     """One lockstep group of direct Q-learners: every trial's game results."""
     from tqdm import tqdm
 
@@ -157,26 +162,48 @@ def _run_direct_group(cfg: CompareConfig, unit: CompareUnit, checkpoints: Path, 
             pretrain(table, b, _observed_transitions(cfg, ctx, t, cells), cfg.direct.observed_passes)
     stats = LockstepStats()
     t_play = time.perf_counter()
-    bar = tqdm(total=n * games, initial=sum(len(r.played) for r in runs), desc=unit_name(unit), unit="game",
-               position=unit.position, leave=False, disable=not progress)
+    bar = tqdm(
+        total=n * games,
+        initial=sum(len(r.played) for r in runs),
+        desc=unit_name(unit),
+        unit="game",
+        position=unit.position,
+        leave=False,
+        disable=not progress,
+    )
 
     def on_game(b: int, rec: object) -> None:
         bar.update(1)
-        bar.set_postfix_str(f"{stats.learn_steps / max(time.perf_counter() - t_play, 1e-9):,.0f} steps/s", refresh=False)
+        bar.set_postfix_str(
+            f"{stats.learn_steps / max(time.perf_counter() - t_play, 1e-9):,.0f} steps/s", refresh=False
+        )
 
     while any(len(r.played) < r.games for r in runs):
         deadline = time.monotonic() + checkpoint_seconds
-        play_curves(game, cells, table, cfg.direct, runs, on_game=on_game,
-                    pause=lambda until=deadline: time.monotonic() >= until, stats=stats)
+        play_curves(
+            game,
+            cells,
+            table,
+            cfg.direct,
+            runs,
+            on_game=on_game,
+            pause=lambda until=deadline: time.monotonic() >= until,
+            stats=stats,
+        )
         save_checkpoint(path, cfg.fingerprint(), runs, table)
     bar.close()
-    return {"learner": unit.learner, "trials": list(unit.trials),
-            "time": [[g.time for g in r.played] for r in runs],
-            "completed": [[g.completed for g in r.played] for r in runs],
-            "falls": [[g.falls for g in r.played] for r in runs],
-            "resets": [[g.resets for g in r.played] for r in runs],
-            "steps": int(stats.learn_steps), "seconds": time.perf_counter() - t0,
-            "table_cells": table.cells_of().tolist(), "policy": table.policy_stats()}
+    return {
+        "learner": unit.learner,
+        "trials": list(unit.trials),
+        "time": [[g.time for g in r.played] for r in runs],
+        "completed": [[g.completed for g in r.played] for r in runs],
+        "falls": [[g.falls for g in r.played] for r in runs],
+        "resets": [[g.resets for g in r.played] for r in runs],
+        "steps": int(stats.learn_steps),
+        "seconds": time.perf_counter() - t0,
+        "table_cells": table.cells_of().tolist(),
+        "policy": table.policy_stats(),
+    }
 
 
 def _practice_config(cfg: CompareConfig, learner: str) -> PracticeConfig:
@@ -185,15 +212,25 @@ def _practice_config(cfg: CompareConfig, learner: str) -> PracticeConfig:
     from .practice import PracticeConfig
 
     return PracticeConfig.from_options(
-        q="tables", scale="v2", reward="paper" if learner == "primitives" else "direct",
-        maze=cfg.maze, demos=[cfg.observed_games], trials=cfg.trials, practice_games=cfg.games_of(learner),
-        test_games=1, seed=cfg.seed, player=cfg.player, demos_dir=cfg.demos_dir,
-        max_game_seconds=cfg.max_game_seconds, figure_after=cfg.games_of(learner),  # no Figure-4 games
+        q="tables",
+        scale="v2",
+        reward="paper" if learner == "primitives" else "direct",
+        maze=cfg.maze,
+        demos=[cfg.observed_games],
+        trials=cfg.trials,
+        practice_games=cfg.games_of(learner),
+        test_games=1,
+        seed=cfg.seed,
+        player=cfg.player,
+        demos_dir=cfg.demos_dir,
+        max_game_seconds=cfg.max_game_seconds,
+        figure_after=cfg.games_of(learner),  # no Figure-4 games
     )
 
 
-def _run_primitives_group(cfg: CompareConfig, unit: CompareUnit, checkpoints: Path, progress: bool,
-                          checkpoint_seconds: float) -> dict:
+def _run_primitives_group(
+    cfg: CompareConfig, unit: CompareUnit, checkpoints: Path, progress: bool, checkpoint_seconds: float
+) -> dict:
     """The trials of a primitive learner, one after another: each is the practice experiment's own
     unit (learning from observation, then `games` practice games with learning on), whose
     practice games make the curve. A unit resumes from its start (its trials are short)."""
@@ -209,9 +246,18 @@ def _run_primitives_group(cfg: CompareConfig, unit: CompareUnit, checkpoints: Pa
         completed.append([g["completed"] for g in rec["practice"]])
         falls.append([g["hole_falls"] for g in rec["practice"]])
         resets.append([g["resets"] for g in rec["practice"]])
-    return {"learner": unit.learner, "trials": list(unit.trials), "time": times, "completed": completed,
-            "falls": falls, "resets": resets, "steps": 0, "seconds": time.perf_counter() - t0, "table_cells": [],
-            "settings": pcfg.fingerprint()}
+    return {
+        "learner": unit.learner,
+        "trials": list(unit.trials),
+        "time": times,
+        "completed": completed,
+        "falls": falls,
+        "resets": resets,
+        "steps": 0,
+        "seconds": time.perf_counter() - t0,
+        "table_cells": [],
+        "settings": pcfg.fingerprint(),
+    }
 
 
 def _primitives_settings(cfg: CompareConfig, learner: str) -> str:
@@ -238,8 +284,9 @@ LEARNERS: dict[str, Learner] = {
 }
 
 
-def _run_unit(cfg: CompareConfig, checkpoints: Path, progress: bool, checkpoint_seconds: float,
-              unit: CompareUnit) -> dict:
+def _run_unit(
+    cfg: CompareConfig, checkpoints: Path, progress: bool, checkpoint_seconds: float, unit: CompareUnit
+) -> dict:
     return LEARNERS[unit.learner].run_group(cfg, unit, checkpoints, progress, checkpoint_seconds)
 
 
@@ -254,8 +301,14 @@ DrawCompare = Callable[[CompareConfig, dict, Path], None]
 
 
 def run_compare(
-    cfg: CompareConfig, out: str | Path, jobs: int = 2, progress: bool = True, draw: DrawCompare | None = None,
-    fresh: bool = False, executor: Executor | None = None, checkpoint_seconds: float = 300.0,
+    cfg: CompareConfig,
+    out: str | Path,
+    jobs: int = 2,
+    progress: bool = True,
+    draw: DrawCompare | None = None,
+    fresh: bool = False,
+    executor: Executor | None = None,
+    checkpoint_seconds: float = 300.0,
     log: Callable[[str], None] = print,
 ) -> dict:
     """Run (or resume) the comparison into `out`, then `draw` its figure; returns the summary."""
@@ -269,9 +322,12 @@ def run_compare(
     if fresh:
         for p in checkpoints.glob("*.npz"):
             p.unlink()
-    units = [CompareUnit(n, tuple(range(lo, min(lo + size, cfg.trials))), 0)
-             for n in cfg.learners for size in [cfg.lockstep if LEARNERS[n].lockstep else 1]
-             for lo in range(0, cfg.trials, size)]
+    units = [
+        CompareUnit(n, tuple(range(lo, min(lo + size, cfg.trials))), 0)
+        for n in cfg.learners
+        for size in [cfg.lockstep if LEARNERS[n].lockstep else 1]
+        for lo in range(0, cfg.trials, size)
+    ]
     records: dict[str, dict] = {}
     todo = []
     # what each learner's groups are made with beyond the folder's settings: a group made otherwise (after the
@@ -288,8 +344,10 @@ def run_compare(
         else:
             records[unit_name(u)] = rec
     for name, n in outdated.items():
-        log(f"{name}: {n} of its groups were made with other learner settings (or before they were kept): "
-            "running them again")
+        log(
+            f"{name}: {n} of its groups were made with other learner settings (or before they were kept): "
+            "running them again"
+        )
     if records and todo:
         log(f"resuming: {len(records)} of {len(units)} lockstep groups already done")
 
@@ -299,8 +357,15 @@ def run_compare(
         records[name] = rec
         (checkpoints / f"{name}.npz").unlink(missing_ok=True)  # the record holds all it is needed for
 
-    run_trials(todo, functools.partial(_run_unit, cfg, checkpoints, progress, checkpoint_seconds), keep, jobs=jobs,
-               progress=progress, desc="compare groups", executor=executor)
+    run_trials(
+        todo,
+        functools.partial(_run_unit, cfg, checkpoints, progress, checkpoint_seconds),
+        keep,
+        jobs=jobs,
+        progress=progress,
+        desc="compare groups",
+        executor=executor,
+    )
     wall = time.perf_counter() - t0
     steps = sum(records[unit_name(u)]["steps"] for u in todo)
     summary = summarise(cfg, [records[unit_name(u)] for u in units], wall, steps)
@@ -324,8 +389,9 @@ def running_mean(values: np.ndarray, window: int) -> np.ndarray:
 BLOCKS = ((1, 10), (11, 100), (101, 300), (301, 1000), (1001, 2000), (2001, 5000), (5001, 10_000), (10_001, 20_000))
 
 
-def block_means(mean_time: Sequence[float], blocks: Sequence[tuple[int, int]] = BLOCKS,
-                key: str = "mean_time") -> list[dict]:
+def block_means(
+    mean_time: Sequence[float], blocks: Sequence[tuple[int, int]] = BLOCKS, key: str = "mean_time"
+) -> list[dict]:
     """The mean over each span of games (counted from 1) that the curve reaches, the last one cut at its end."""
     values = np.asarray(mean_time, dtype=float)
     out = []
@@ -333,7 +399,7 @@ def block_means(mean_time: Sequence[float], blocks: Sequence[tuple[int, int]] = 
         if first > len(values):
             break
         last = min(last, len(values))
-        out.append({"games": [first, last], key: float(values[first - 1:last].mean())})
+        out.append({"games": [first, last], key: float(values[first - 1 : last].mean())})
     return out
 
 
@@ -382,8 +448,11 @@ def summarise(cfg: CompareConfig, records: Sequence[dict], wall_seconds: float, 
         policy = _policy_totals(recs)
         if policy is not None:
             learners[name]["policy"] = policy
-    return {"learners": learners, "wall_seconds": round(wall_seconds, 3),
-            "steps_per_s": round(steps / wall_seconds, 1) if wall_seconds > 0 else 0.0}
+    return {
+        "learners": learners,
+        "wall_seconds": round(wall_seconds, 3),
+        "steps_per_s": round(steps / wall_seconds, 1) if wall_seconds > 0 else 0.0,
+    }
 
 
 CSV_FIELDS = ["learner", "game", "mean_time", "std_time", "running_mean"]
@@ -433,10 +502,12 @@ def format_summary(summary: dict, teacher_mean: float | None = None) -> str:
         if "policy" in s:
             p = s["policy"]
             near = p["q_minus_init_counts"][p["q_minus_init_edges"].index(1.0)]  # the bin (-1, 1]
-            lines.append(f"{name}: {p['cells']:,} cells at the end, {p['actions_tried'] / max(9 * p['cells'], 1):.0%} of "
-                         f"their actions tried, {near / max(p['actions_tried'], 1):.0%} of those within 1 of Qinit; "
-                         f"the soft-max picks the best action with p >= 1/2 in {p['decided_cells'] / max(p['cells'], 1):.1%} "
-                         "of the cells")
+            lines.append(
+                f"{name}: {p['cells']:,} cells at the end, {p['actions_tried'] / max(9 * p['cells'], 1):.0%} of "
+                f"their actions tried, {near / max(p['actions_tried'], 1):.0%} of those within 1 of Qinit; "
+                f"the soft-max picks the best action with p >= 1/2 in {p['decided_cells'] / max(p['cells'], 1):.1%} "
+                "of the cells"
+            )
     if teacher_mean is not None:
         lines.append(f"teacher's mean: {teacher_mean:.1f} s")
     lines.append(f"{summary['wall_seconds']:.1f} s wall, {summary['steps_per_s']:,.0f} learner steps/s")

@@ -181,8 +181,10 @@ def check_ray_address(address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
         with socket.create_connection((host, port), timeout=timeout):
             pass
     except OSError as exc:
-        raise ExperimentError(f"--ray-address {address} does not answer ({exc.strerror or exc}): start the "
-                              "cluster's head with `ray start --head`, or give its address") from None
+        raise ExperimentError(
+            f"--ray-address {address} does not answer ({exc.strerror or exc}): start the "
+            "cluster's head with `ray start --head`, or give its address"
+        ) from None
 
 
 def _call(work: Callable[[Spec], Record], spec: Spec) -> Record:
@@ -272,8 +274,12 @@ class RayExecutor:
         """Connect (or start a local cluster) unless this process already has; True if this call did."""
         if ray.is_initialized():
             return False
-        ray.init(address=self.address, num_cpus=None if self.address else self.num_cpus,
-                 include_dashboard=False, log_to_driver=False)
+        ray.init(
+            address=self.address,
+            num_cpus=None if self.address else self.num_cpus,
+            include_dashboard=False,
+            log_to_driver=False,
+        )
         return True
 
     def start(self, work: Callable[[Spec], Record], spec: Spec) -> RayJob:

@@ -53,8 +53,10 @@ class ObserveConfig(BaseModel):
     figure_demos: int = Field(3, ge=1, description="k of the trial drawn in the Figure-4 picture")
     learner: LearnerConfig = Field(default_factory=LearnerConfig)
     failure_avoidance: bool = Field(
-        False, description="keep the learner's within-game failure avoidance (failure_scale): that is learning "
-        "from practice, so the observation-only bars leave it off")
+        False,
+        description="keep the learner's within-game failure avoidance (failure_scale): that is learning "
+        "from practice, so the observation-only bars leave it off",
+    )
 
     def fingerprint(self) -> str:
         # A trial's numbers depend on (seed, k, trial) alone: more trials, or other numbers of
@@ -117,8 +119,14 @@ def worker_context(cfg: ObserveConfig) -> dict:
         _WORKER.clear()
         # One PathProgress per process (building its table takes longer than an agent game): it only
         # answers lookups, so every test game and agent can share it.
-        _WORKER.update(key=cfg.fingerprint(), maze=maze, store=store, entries=database(store, maze, cfg.player),
-                       instances={}, progress=PathProgress(maze))
+        _WORKER.update(
+            key=cfg.fingerprint(),
+            maze=maze,
+            store=store,
+            entries=database(store, maze, cfg.player),
+            instances={},
+            progress=PathProgress(maze),
+        )
     return _WORKER
 
 
@@ -129,8 +137,9 @@ class TrialAgent(NamedTuple):
     test_seeds: list[int]
 
 
-def trial_agent(ctx: dict, seed: int, k: int, trial: int, games: int, learner: LearnerConfig, name: str,
-                physics: PhysicsConfig) -> TrialAgent:
+def trial_agent(
+    ctx: dict, seed: int, k: int, trial: int, games: int, learner: LearnerConfig, name: str, physics: PhysicsConfig
+) -> TrialAgent:
     """The agent of trial (k, trial): k demonstrations picked at random (seeded), and its test games' seeds."""
     from ..learning.build import agent_from_instances, observed_instances, pick_demos
 
@@ -147,8 +156,14 @@ def trial_agent(ctx: dict, seed: int, k: int, trial: int, games: int, learner: L
     return TrialAgent(agent, [e.id for e in picked], len(instances), seeds)
 
 
-def play_test_games(ctx: dict, agent, seeds: Sequence[int], rules: GameRules, physics: PhysicsConfig,
-                    save_to: Callable[[int], Path] | None = None) -> list[dict]:
+def play_test_games(
+    ctx: dict,
+    agent,
+    seeds: Sequence[int],
+    rules: GameRules,
+    physics: PhysicsConfig,
+    save_to: Callable[[int], Path] | None = None,
+) -> list[dict]:
     """The agent's test games, one record each; `save_to(j)`: where to save game j (None: not recorded)."""
     from ..learning.practice.loop import play_game
     from ..sim.game import Game
@@ -156,8 +171,9 @@ def play_test_games(ctx: dict, agent, seeds: Sequence[int], rules: GameRules, ph
     maze = ctx["maze"]
     games = []
     for j, s in enumerate(seeds):
-        game = play_game(maze, agent, seed=s, game=Game(maze, rules, physics, progress=ctx["progress"],
-                                                        record=save_to is not None))
+        game = play_game(
+            maze, agent, seed=s, game=Game(maze, rules, physics, progress=ctx["progress"], record=save_to is not None)
+        )
         r = game.result()
         games.append({"game": j, "seed": s, **r.model_dump(), "primitives": len(agent.log.records)})
         if save_to is not None:
@@ -172,11 +188,20 @@ def run_trial(cfg: ObserveConfig, k: int, trial: int, figure_dir: Path | None = 
     """Learn from k random demonstrations and play the test games; the unit's record."""
     ctx = worker_context(cfg)
     physics = PhysicsConfig()  # the games' and so the agent's
-    made = trial_agent(ctx, cfg.seed, k, trial, cfg.games, observation_learner(cfg.learner, cfg.failure_avoidance),
-                       f"agent:observe-k{k}-t{trial}", physics)
+    made = trial_agent(
+        ctx,
+        cfg.seed,
+        k,
+        trial,
+        cfg.games,
+        observation_learner(cfg.learner, cfg.failure_avoidance),
+        f"agent:observe-k{k}-t{trial}",
+        physics,
+    )
     save_to = None if figure_dir is None else functools.partial(figure_game, figure_dir, k, trial)
-    games = play_test_games(ctx, made.agent, made.test_seeds, GameRules(max_game_seconds=cfg.max_game_seconds),
-                            physics, save_to)
+    games = play_test_games(
+        ctx, made.agent, made.test_seeds, GameRules(max_game_seconds=cfg.max_game_seconds), physics, save_to
+    )
     return {"demos": k, "trial": trial, "demo_ids": made.demo_ids, "instances": made.instances, "games": games}
 
 
@@ -196,8 +221,10 @@ def _trial_name(k: int, trial: int) -> str:
 
 # --- the whole experiment ------------------------------------------------------------------------
 
-def open_experiment(cfg, out: Path, jobs: int, fresh: bool,
-                    record: type[BaseModel]) -> tuple[list[DemoEntry], list[BadFile], TrialFolder]:
+
+def open_experiment(
+    cfg, out: Path, jobs: int, fresh: bool, record: type[BaseModel]
+) -> tuple[list[DemoEntry], list[BadFile], TrialFolder]:
     """The database of `cfg` (any experiment config with maze, demos, demos_dir, player and
     fingerprint()) checked against its demos and jobs, the files skipped, and its results folder,
     whose trial files must fit `record`."""
@@ -222,8 +249,14 @@ DrawFigures = Callable[[ObserveConfig, dict, dict, Path], None]
 
 
 def run_experiment(
-    cfg: ObserveConfig, out: str | Path, jobs: int = 2, fresh: bool = False, progress: bool = True,
-    log: Callable[[str], None] = print, draw: DrawFigures | None = None, executor: Executor | None = None,
+    cfg: ObserveConfig,
+    out: str | Path,
+    jobs: int = 2,
+    fresh: bool = False,
+    progress: bool = True,
+    log: Callable[[str], None] = print,
+    draw: DrawFigures | None = None,
+    executor: Executor | None = None,
 ) -> dict:
     """Run (or resume) the experiment into `out`, then `draw` its figures; returns the summary."""
     out = Path(out)
@@ -250,8 +283,15 @@ def run_experiment(
         folder.save(_trial_name(rec["demos"], rec["trial"]), rec)
         records[(rec["demos"], rec["trial"])] = rec
 
-    run_trials(todo, functools.partial(_run_observe_trial, cfg), keep, jobs=jobs, progress=progress,
-               desc="observe trials", executor=executor)
+    run_trials(
+        todo,
+        functools.partial(_run_observe_trial, cfg),
+        keep,
+        jobs=jobs,
+        progress=progress,
+        desc="observe trials",
+        executor=executor,
+    )
     summary = summarise(cfg, records, entries, skipped)
     folder.write_text("results.csv", results_csv(records))
     folder.write_text("summary.json", dumps_json(summary, indent=1) + "\n")
@@ -283,8 +323,9 @@ def figure_games_readable(figure_dir: Path, k: int, games: int) -> bool:
     return True
 
 
-def summarise(cfg: ObserveConfig, records: dict[tuple[int, int], dict], entries: Sequence[DemoEntry],
-              skipped: Sequence[BadFile]) -> dict:
+def summarise(
+    cfg: ObserveConfig, records: dict[tuple[int, int], dict], entries: Sequence[DemoEntry], skipped: Sequence[BadFile]
+) -> dict:
     """summary.json: per-k statistics, the teacher's, the seeds, and which database files were skipped."""
     by: dict[str, dict] = {}
     for k in cfg.demos:
@@ -318,16 +359,35 @@ def summarise(cfg: ObserveConfig, records: dict[tuple[int, int], dict], entries:
         "inputs_fingerprint": inputs_fingerprint(entries),
         "skipped_files": [b.to_json() for b in skipped],
         "config": cfg.model_dump(mode="json"),
-        "seeds": {f"{k}-{t}": {"demo_ids": records[(k, t)]["demo_ids"], "game_seeds": [g["seed"] for g in records[(k, t)]["games"]]}
-                  for k in cfg.demos for t in range(cfg.trials)},
+        "seeds": {
+            f"{k}-{t}": {
+                "demo_ids": records[(k, t)]["demo_ids"],
+                "game_seeds": [g["seed"] for g in records[(k, t)]["games"]],
+            }
+            for k in cfg.demos
+            for t in range(cfg.trials)
+        },
         "notes": "time is the game clock with 10 s per hole fall or reset; std_time is over all test games of k, "
-                 "std_trial_means over the trials' mean times; capped_games did not reach the goal within "
-                 "max_game_seconds",
+        "std_trial_means over the trials' mean times; capped_games did not reach the goal within "
+        "max_game_seconds",
     }
 
 
-CSV_FIELDS = ["demos", "trial", "game", "seed", "demo_ids", "completed", "time", "play_time", "penalties",
-              "hole_falls", "resets", "steps", "primitives"]
+CSV_FIELDS = [
+    "demos",
+    "trial",
+    "game",
+    "seed",
+    "demo_ids",
+    "completed",
+    "time",
+    "play_time",
+    "penalties",
+    "hole_falls",
+    "resets",
+    "steps",
+    "primitives",
+]
 
 
 def results_csv(records: dict[tuple[int, int], dict]) -> str:
@@ -335,7 +395,7 @@ def results_csv(records: dict[tuple[int, int], dict]) -> str:
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=CSV_FIELDS, extrasaction="ignore", lineterminator="\n")
     w.writeheader()
-    for (k, t) in sorted(records):
+    for k, t in sorted(records):
         rec = records[(k, t)]
         for g in rec["games"]:
             w.writerow({"demos": k, "trial": t, "demo_ids": "+".join(rec["demo_ids"]), **g})
@@ -346,8 +406,12 @@ def format_summary(summary: dict) -> str:
     lines = [f"learning from observation on {summary['maze']}: game time with penalties (mean ± std over test games)"]
     lines.append(f"{'demos':>5}  {'time (s)':>15}  {'hole falls':>10}  {'resets':>7}  {'capped':>6}")
     for k, s in summary["by_demos"].items():
-        lines.append(f"{k:>5}  {s['mean_time']:7.1f} ± {s['std_time']:5.1f}  {s['mean_falls']:10.2f}  "
-                     f"{s['mean_resets']:7.2f}  {s['capped_games']:>3}/{s['games']}")
-    lines.append(f"teacher (database of {summary['database_games']}): {summary['teacher_mean_time']:.1f} ± "
-                 f"{summary['teacher_std_time']:.1f} s")
+        lines.append(
+            f"{k:>5}  {s['mean_time']:7.1f} ± {s['std_time']:5.1f}  {s['mean_falls']:10.2f}  "
+            f"{s['mean_resets']:7.2f}  {s['capped_games']:>3}/{s['games']}"
+        )
+    lines.append(
+        f"teacher (database of {summary['database_games']}): {summary['teacher_mean_time']:.1f} ± "
+        f"{summary['teacher_std_time']:.1f} s"
+    )
     return "\n".join(lines)

@@ -57,8 +57,11 @@ class PracticeConfig(BaseModel):
     trials: int = Field(30, ge=1)
     practice_games: int = Field(300, ge=1, description="practice games per trial and learner")
     test_games: int = Field(10, ge=1, description="test games per trial and part, learning frozen")
-    q: list[Learner] = Field(default_factory=lambda: ["tables", "lwpr"], min_length=1,
-                             description="the practised learners (the CLI's --q tables|lwpr|both)")
+    q: list[Learner] = Field(
+        default_factory=lambda: ["tables", "lwpr"],
+        min_length=1,
+        description="the practised learners (the CLI's --q tables|lwpr|both)",
+    )
     seed: int = 0
     player: str | None = Field(None, description="use only this player's demonstrations (e.g. 'teacher')")
     demos_dir: str | None = None
@@ -82,16 +85,16 @@ class PracticeConfig(BaseModel):
             raise ExperimentError(f"--q takes tables, lwpr or both (got {q!r})")
         base: PracticeLearnerConfig = rest.pop("practice", PracticeLearnerConfig())
         reward_cfg = RewardConfig.model_validate({**base.reward.model_dump(), "kind": reward})
-        practice = PracticeLearnerConfig.model_validate({**base.model_dump(), "scale": scale,
-                                                         "reward": reward_cfg.model_dump()})
+        practice = PracticeLearnerConfig.model_validate(
+            {**base.model_dump(), "scale": scale, "reward": reward_cfg.model_dump()}
+        )
         return cls(q=["tables", "lwpr"] if q == "both" else [q], practice=practice, **rest)
 
     def fingerprint(self) -> str:
         # A unit's numbers depend on (seed, k, trial) alone, so the trial count and the k asked are
         # left out: a folder run again with more trials, or more k (`--demos 5`, then `--demos 1..5`),
         # keeps the units it has and runs only the new ones.
-        keep = self.model_dump(mode="json", exclude={"trials", "demos", "figure_demos", "figure_after",
-                                                      "figure_games"})
+        keep = self.model_dump(mode="json", exclude={"trials", "demos", "figure_demos", "figure_after", "figure_games"})
         return hashlib.sha256(dumps_json(keep, sort_keys=True).encode()).hexdigest()[:16]
 
     def parts(self) -> list[str]:
@@ -162,8 +165,9 @@ def run_part(cfg: PracticeConfig, spec: PracticeTrial) -> dict:
     ctx = worker_context(cfg)
     physics = PhysicsConfig()  # the games' and so the agent's
     k, t, part = spec.demos, spec.trial, spec.part
-    made = trial_agent(ctx, cfg.seed, k, t, cfg.test_games, cfg.learner, f"agent:practice-{trial_name(k, t, part)}",
-                       physics)
+    made = trial_agent(
+        ctx, cfg.seed, k, t, cfg.test_games, cfg.learner, f"agent:practice-{trial_name(k, t, part)}", physics
+    )
     agent, maze = made.agent, ctx["maze"]
     rules = GameRules(max_game_seconds=cfg.max_game_seconds)
     record = {"demos": k, "trial": t, "part": part, "demo_ids": made.demo_ids, "instances": made.instances}
@@ -176,12 +180,14 @@ def run_part(cfg: PracticeConfig, spec: PracticeTrial) -> dict:
             if spec.figure and j == cfg.figure_after:
                 learner.learning = False
                 _, fig_seeds = trial_seeds(cfg.seed, (k, t, _PRACTICE_KEY + 1), cfg.figure_games)
-                record["figure"] = play_test_games(ctx, agent, fig_seeds, rules, physics,
-                                                   functools.partial(figure_game, spec.out))
+                record["figure"] = play_test_games(
+                    ctx, agent, fig_seeds, rules, physics, functools.partial(figure_game, spec.out)
+                )
                 learner.learning = True
             g0, c0 = time.perf_counter(), time.thread_time()
-            game = play_game(maze, agent, seed=s, game=Game(maze, rules, physics, progress=ctx["progress"],
-                                                            record=False))
+            game = play_game(
+                maze, agent, seed=s, game=Game(maze, rules, physics, progress=ctx["progress"], record=False)
+            )
             rows.append(_game_row(j, s, game, time.perf_counter() - g0, time.thread_time() - c0))
         record["practice"] = rows
         learner.learning = False
@@ -201,9 +207,16 @@ DrawFigures = Callable[[PracticeConfig, dict, Path], None]
 """draw(cfg, summary, out folder): the caller's pictures."""
 
 
-def run_practice(cfg: PracticeConfig, out: str | Path, jobs: int = 2, progress: bool = True, fresh: bool = False,
-                 log: Callable[[str], None] = print, draw: DrawFigures | None = None,
-                 executor: Executor | None = None) -> dict:
+def run_practice(
+    cfg: PracticeConfig,
+    out: str | Path,
+    jobs: int = 2,
+    progress: bool = True,
+    fresh: bool = False,
+    log: Callable[[str], None] = print,
+    draw: DrawFigures | None = None,
+    executor: Executor | None = None,
+) -> dict:
     """Run (or resume) the experiment into `out`, then `draw` its figures; returns the summary.
     The units run on `executor` (default: `jobs` local processes)."""
     out = Path(out)
@@ -233,8 +246,15 @@ def run_practice(cfg: PracticeConfig, out: str | Path, jobs: int = 2, progress: 
         folder.save(trial_name(rec["demos"], rec["trial"], rec["part"]), rec)
         records[(rec["demos"], rec["trial"], rec["part"])] = rec
 
-    run_trials(todo, functools.partial(run_part, cfg), keep, jobs=jobs, progress=progress, desc="practice units",
-               executor=executor)
+    run_trials(
+        todo,
+        functools.partial(run_part, cfg),
+        keep,
+        jobs=jobs,
+        progress=progress,
+        desc="practice units",
+        executor=executor,
+    )
     summary = summarise(cfg, records, entries, skipped)
     folder.write_text("results.csv", results_csv(records))
     folder.write_text("summary.json", dumps_json(summary, indent=1) + "\n")
@@ -259,8 +279,9 @@ def _stats(trials: Sequence[dict], key: str = "games") -> dict:
     }
 
 
-def summarise(cfg: PracticeConfig, records: dict[tuple[int, int, str], dict], entries: Sequence,
-              skipped: Sequence) -> dict:
+def summarise(
+    cfg: PracticeConfig, records: dict[tuple[int, int, str], dict], entries: Sequence, skipped: Sequence
+) -> dict:
     by: dict[str, dict] = {}
     # (wall seconds, CPU seconds, game seconds) of the observation agents' test games and of each learner's
     # practice games; CPU seconds are None once a trial from before they were kept is among them
@@ -271,6 +292,7 @@ def summarise(cfg: PracticeConfig, records: dict[tuple[int, int, str], dict], en
         acc[0] += wall
         acc[1] = None if cpu is None or acc[1] is None else acc[1] + cpu
         acc[2] += play
+
     for k in cfg.demos:
         row: dict[str, dict] = {}
         for part in cfg.parts():
@@ -311,10 +333,16 @@ def summarise(cfg: PracticeConfig, records: dict[tuple[int, int, str], dict], en
         "teacher_best_time": float(teacher.min()),
         "teacher_std_time": float(teacher.std()),
         "database_games": len(entries),
-        "capped_games": int(sum(p.get("capped_games", 0) + p.get("practice_capped_games", 0)
-                                for row in by.values() for p in row.values())),
-        "figure4": None if fig is None else {"demos": fig_k, "learner": cfg.q[0], "after_practice_games": cfg.figure_after,
-                                             "games": fig},
+        "capped_games": int(
+            sum(
+                p.get("capped_games", 0) + p.get("practice_capped_games", 0)
+                for row in by.values()
+                for p in row.values()
+            )
+        ),
+        "figure4": None
+        if fig is None
+        else {"demos": fig_k, "learner": cfg.q[0], "after_practice_games": cfg.figure_after, "games": fig},
         # what a practice game costs per game second over an observation agent's test game, over the whole run
         "speed": {
             "clock": "cpu" if clock else "wall",
@@ -326,21 +354,40 @@ def summarise(cfg: PracticeConfig, records: dict[tuple[int, int, str], dict], en
         "config": cfg.model_dump(mode="json"),
         "inputs_fingerprint": inputs_fingerprint(entries),
         "skipped_files": [b.to_json() for b in skipped],
-        "seeds": {trial_name(k, t, "observe"): {"demo_ids": records[(k, t, "observe")]["demo_ids"],
-                                                "game_seeds": [g["seed"] for g in records[(k, t, "observe")]["games"]]}
-                  for k in cfg.demos for t in range(cfg.trials)},
+        "seeds": {
+            trial_name(k, t, "observe"): {
+                "demo_ids": records[(k, t, "observe")]["demo_ids"],
+                "game_seeds": [g["seed"] for g in records[(k, t, "observe")]["games"]],
+            }
+            for k in cfg.demos
+            for t in range(cfg.trials)
+        },
         "notes": "time is the game clock with 10 s per hole fall or reset; mean_time is over all test games, "
-                 "std_time over the trials' mean times (the paper's error bars), std_games over the test games; "
-                 "hole_falls per game; curve: per practice game, the mean time over the trials; capped_games did "
-                 "not reach the goal within max_game_seconds; speed: time per game second of the practice games "
-                 "over that of the observation agents' test games, of all learners and of each, in the worker's CPU "
-                 "time (clock: cpu) or, when a trial from before that was kept is among them, in wall time "
-                 "(clock: wall, slowed by whatever else the machine ran)",
+        "std_time over the trials' mean times (the paper's error bars), std_games over the test games; "
+        "hole_falls per game; curve: per practice game, the mean time over the trials; capped_games did "
+        "not reach the goal within max_game_seconds; speed: time per game second of the practice games "
+        "over that of the observation agents' test games, of all learners and of each, in the worker's CPU "
+        "time (clock: cpu) or, when a trial from before that was kept is among them, in wall time "
+        "(clock: wall, slowed by whatever else the machine ran)",
     }
 
 
-CSV_FIELDS = ["demos", "trial", "part", "phase", "game", "seed", "demo_ids", "completed", "time", "play_time",
-              "penalties", "hole_falls", "resets", "steps"]
+CSV_FIELDS = [
+    "demos",
+    "trial",
+    "part",
+    "phase",
+    "game",
+    "seed",
+    "demo_ids",
+    "completed",
+    "time",
+    "play_time",
+    "penalties",
+    "hole_falls",
+    "resets",
+    "steps",
+]
 
 
 def results_csv(records: dict[tuple[int, int, str], dict]) -> str:
@@ -349,7 +396,12 @@ def results_csv(records: dict[tuple[int, int, str], dict]) -> str:
     w.writeheader()
     for key in sorted(records, key=lambda x: (x[0], x[1], PARTS.index(x[2]))):
         rec = records[key]
-        base = {"demos": rec["demos"], "trial": rec["trial"], "part": rec["part"], "demo_ids": "+".join(rec["demo_ids"])}
+        base = {
+            "demos": rec["demos"],
+            "trial": rec["trial"],
+            "part": rec["part"],
+            "demo_ids": "+".join(rec["demo_ids"]),
+        }
         for phase in ("practice", "test"):
             for g in rec.get("practice" if phase == "practice" else "games", []):
                 w.writerow({**base, "phase": phase, **g})
@@ -357,13 +409,23 @@ def results_csv(records: dict[tuple[int, int, str], dict]) -> str:
 
 
 def format_summary(summary: dict) -> str:
-    lines = [f"learning from practice on {summary['maze']}: test game time with penalties "
-             f"(mean ± std over trial means), hole falls per game"]
+    lines = [
+        (
+            f"learning from practice on {summary['maze']}: test game time with penalties "
+            f"(mean ± std over trial means), hole falls per game"
+        )
+    ]
     parts = [p for p in PARTS if p in next(iter(summary["by_demos"].values()))]
     lines.append(f"{'demos':>5}  " + "  ".join(f"{p:>24}" for p in parts))
     for k, row in summary["by_demos"].items():
-        lines.append(f"{k:>5}  " + "  ".join(
-            f"{row[p]['mean_time']:7.1f} ± {row[p]['std_time']:5.1f} ({row[p]['hole_falls']:.2f})" for p in parts))
-    lines.append(f"teacher (database of {summary['database_games']}): mean {summary['teacher_mean_time']:.1f} s, "
-                 f"best {summary['teacher_best_time']:.1f} s; games that reached the cap: {summary['capped_games']}")
+        lines.append(
+            f"{k:>5}  "
+            + "  ".join(
+                f"{row[p]['mean_time']:7.1f} ± {row[p]['std_time']:5.1f} ({row[p]['hole_falls']:.2f})" for p in parts
+            )
+        )
+    lines.append(
+        f"teacher (database of {summary['database_games']}): mean {summary['teacher_mean_time']:.1f} s, "
+        f"best {summary['teacher_best_time']:.1f} s; games that reached the cap: {summary['capped_games']}"
+    )
     return "\n".join(lines)

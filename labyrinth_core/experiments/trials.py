@@ -45,8 +45,14 @@ def trial_seeds(seed: int, key: Sequence[int], games: int) -> tuple[np.random.Ge
 
 
 def run_trials(
-    specs: Sequence[Spec], work: Callable[[Spec], Record], on_result: Callable[[Record], None], *, jobs: int = 2,
-    progress: bool = True, desc: str = "trials", executor: Executor | None = None,
+    specs: Sequence[Spec],
+    work: Callable[[Spec], Record],
+    on_result: Callable[[Record], None],
+    *,
+    jobs: int = 2,
+    progress: bool = True,
+    desc: str = "trials",
+    executor: Executor | None = None,
 ) -> None:
     """Run `work(spec)` for every spec and pass each record to `on_result` as it comes (in any order).
 
@@ -117,8 +123,16 @@ class TrialFolder:
     `record` is the pydantic model a trial's record must fit: a trial file that does not (empty,
     truncated, not a regular file, too large) counts as not finished and is run again."""
 
-    def __init__(self, out: Path, fingerprint: str, config: dict, fresh: bool = False, *,
-                 inputs: Mapping[str, str] | None = None, record: type[BaseModel] | None = None) -> None:
+    def __init__(
+        self,
+        out: Path,
+        fingerprint: str,
+        config: dict,
+        fresh: bool = False,
+        *,
+        inputs: Mapping[str, str] | None = None,
+        record: type[BaseModel] | None = None,
+    ) -> None:
         self.out = out
         self.record = record
         if out.exists() and not out.is_dir():
@@ -142,8 +156,9 @@ class TrialFolder:
                 raise ResumeRefused(self.out, f"{self.out} holds trials but no config.json to tell what made them")
             return
         try:
-            old = FolderState.model_validate(parse_json(read_regular_file(path, MAX_TRIAL_FILE_BYTES, "settings file",
-                                                                          ExperimentError)))
+            old = FolderState.model_validate(
+                parse_json(read_regular_file(path, MAX_TRIAL_FILE_BYTES, "settings file", ExperimentError))
+            )
         except ExperimentError as exc:  # not a regular file, too large
             raise ResumeRefused(self.out, str(exc)) from None
         except ValidationError:

@@ -53,11 +53,21 @@ class WeightsConfig(BaseModel):
         return out
 
     def practice_config(self, metric: MetricConfig) -> PracticeConfig:
-        return PracticeConfig(maze=self.maze, demos=[self.demos], trials=self.trials, practice_games=self.practice_games,
-                              test_games=self.test_games, q=self.q, seed=self.seed, player=self.player,
-                              demos_dir=self.demos_dir, max_game_seconds=self.max_game_seconds,
-                              figure_after=self.practice_games,  # no Figure-4 games here
-                              learner=self.learner.model_copy(update={"metric": metric}), practice=self.practice)
+        return PracticeConfig(
+            maze=self.maze,
+            demos=[self.demos],
+            trials=self.trials,
+            practice_games=self.practice_games,
+            test_games=self.test_games,
+            q=self.q,
+            seed=self.seed,
+            player=self.player,
+            demos_dir=self.demos_dir,
+            max_game_seconds=self.max_game_seconds,
+            figure_after=self.practice_games,  # no Figure-4 games here
+            learner=self.learner.model_copy(update={"metric": metric}),
+            practice=self.practice,
+        )
 
 
 def setting_folder(out: Path, metric: MetricConfig) -> Path:
@@ -68,9 +78,16 @@ DrawWeights = Callable[[dict, Path], None]
 """draw(summary, out folder): the caller's picture."""
 
 
-def run_weights(cfg: WeightsConfig, out: str | Path, jobs: int = 2, progress: bool = True, fresh: bool = False,
-                log: Callable[[str], None] = print, draw: DrawWeights | None = None,
-                executor: Executor | None = None) -> dict:
+def run_weights(
+    cfg: WeightsConfig,
+    out: str | Path,
+    jobs: int = 2,
+    progress: bool = True,
+    fresh: bool = False,
+    log: Callable[[str], None] = print,
+    draw: DrawWeights | None = None,
+    executor: Executor | None = None,
+) -> dict:
     """Run (or resume) every weight setting into `out`, then `draw` Figure 6; returns the summary.
     Every setting's units run on `executor` (default: `jobs` local processes)."""
     out = Path(out)
@@ -83,8 +100,15 @@ def run_weights(cfg: WeightsConfig, out: str | Path, jobs: int = 2, progress: bo
         folder = setting_folder(out, metric)
         if folder not in done:
             log(f"weights: {dim} = {value:g} ({folder.name})")
-            done[folder] = run_practice(cfg.practice_config(metric), folder, jobs=jobs, progress=progress,
-                                        fresh=fresh, log=log, executor=executor)
+            done[folder] = run_practice(
+                cfg.practice_config(metric),
+                folder,
+                jobs=jobs,
+                progress=progress,
+                fresh=fresh,
+                log=log,
+                executor=executor,
+            )
         s = done[folder]
         teacher = s["teacher_mean_time"]
         by[dim][f"{value:g}"] = s["by_demos"][str(cfg.demos)]
@@ -99,7 +123,7 @@ def run_weights(cfg: WeightsConfig, out: str | Path, jobs: int = 2, progress: bo
         "settings": {p.name: str(p.relative_to(out)) for p in done},
         "skipped_files": next(iter(done.values()))["skipped_files"],  # every setting reads the same database
         "notes": "by_weight[dimension][value] holds the observe / tables / lwpr statistics of that setting, the "
-                 "other weights at their defaults; std_time is over the trials' mean times",
+        "other weights at their defaults; std_time is over the trials' mean times",
     }
     atomic_write_text(out / "summary.json", dumps_json(summary, indent=1) + "\n")
     if draw is not None:
@@ -111,7 +135,11 @@ def format_weights_summary(summary: dict) -> str:
     lines = [f"distance weights on {summary['maze']}: test game time with penalties (mean ± std over trial means)"]
     for dim, by_value in summary["by_weight"].items():
         for value, row in by_value.items():
-            lines.append(f"{dim:>8} {value:>6}  " + "  ".join(
-                f"{part} {s['mean_time']:6.1f} ± {s['std_time']:4.1f}" for part, s in row.items()))
-    lines.append(f"teacher mean {summary['teacher_mean_time']:.1f} s; games that reached the cap: {summary['capped_games']}")
+            lines.append(
+                f"{dim:>8} {value:>6}  "
+                + "  ".join(f"{part} {s['mean_time']:6.1f} ± {s['std_time']:4.1f}" for part, s in row.items())
+            )
+    lines.append(
+        f"teacher mean {summary['teacher_mean_time']:.1f} s; games that reached the cap: {summary['capped_games']}"
+    )
     return "\n".join(lines)

@@ -98,8 +98,9 @@ class LocalLinearModel:
     high: np.ndarray | None = None
 
     @classmethod
-    def fit(cls, x: np.ndarray, y: np.ndarray, config: ActionConfig, seed: int = 0,
-            vector_scaling: bool | None = None) -> "LocalLinearModel":
+    def fit(
+        cls, x: np.ndarray, y: np.ndarray, config: ActionConfig, seed: int = 0, vector_scaling: bool | None = None
+    ) -> LocalLinearModel:
         """Fit on the configured input blocks; inputs left out get a zero scale, so the model still
         takes the full input vector and ignores them at no cost. `vector_scaling`: one scale for both
         components of each 2-D input, else one per component (default: `config.scaling == "vector"`)."""
@@ -108,7 +109,7 @@ class LocalLinearModel:
         used = np.zeros(x.shape[1], dtype=bool)
         for name in config.features:
             b = FEATURE_BLOCKS.index(name)
-            used[2 * b:2 * b + 2] = True
+            used[2 * b : 2 * b + 2] = True
         mean = np.where(used, x.mean(0), 0.0)
         std = x.std(0)
         if vector_scaling is None:
@@ -134,8 +135,7 @@ class LocalLinearModel:
             offsets[j] = beta[0]
             gains[j] = beta[1:].T
         low, high = (x.min(0), x.max(0)) if config.clip_inputs else (None, None)
-        return cls(mean, inv_std, centres, offsets, gains.reshape(2 * m, N_FEATURES), 1.0 / (2 * h2), len(x),
-                   low, high)
+        return cls(mean, inv_std, centres, offsets, gains.reshape(2 * m, N_FEATURES), 1.0 / (2 * h2), len(x), low, high)
 
     def __post_init__(self) -> None:
         # One matrix product gives everything a prediction needs from the raw input x:

@@ -124,7 +124,7 @@ class PrimitiveAgent:
         term = self.config.termination
         self._timeout_steps = int(round(term.timeout / self.dt))
         self._min_steps = term.min_steps
-        self._reach2 = term.reach_tolerance ** 2
+        self._reach2 = term.reach_tolerance**2
         self._settle2 = term.settle_speed**2
         self._walls = WallProximity(maze, term.release_tolerance)
         self.path = progress or PathProgress(maze)  # the path line drawn on the board
@@ -136,9 +136,14 @@ class PrimitiveAgent:
 
     @classmethod
     def from_instances(
-        cls, maze: Maze, instances: list[PrimitiveInstance], config: LearnerConfig | None = None, seed: int = 0,
-        memory_instances: list[PrimitiveInstance] | None = None, **kw,
-    ) -> "PrimitiveAgent":
+        cls,
+        maze: Maze,
+        instances: list[PrimitiveInstance],
+        config: LearnerConfig | None = None,
+        seed: int = 0,
+        memory_instances: list[PrimitiveInstance] | None = None,
+        **kw,
+    ) -> PrimitiveAgent:
         """Memory and action generator from observed instances (the memory may hold more entries,
         e.g. continuations of the same instances, than the action generator learns from)."""
         config = config or LearnerConfig()
@@ -186,8 +191,16 @@ class PrimitiveAgent:
                 if self.practice is not None:
                     last = self._prev if moved else s  # where the ball was before it was put back
                     self.practice.primitive_ended(
-                        rec, Outcome(tuple(rec.start_state.tolist()), last, rec.end_step - rec.start_step,
-                                     timed_out=reason == "timeout", moved=moved), self._rec)
+                        rec,
+                        Outcome(
+                            tuple(rec.start_state.tolist()),
+                            last,
+                            rec.end_step - rec.start_step,
+                            timed_out=reason == "timeout",
+                            moved=moved,
+                        ),
+                        self._rec,
+                    )
         self._prev = s
         c0, c1 = self._command(s)
         noise = self.config.command_noise
@@ -215,8 +228,9 @@ class PrimitiveAgent:
         rec.reason = "goal" if completed else "game_over"
         if self.practice is not None:
             last = (*obs.position, *obs.velocity, *obs.tilt)
-            self.practice.primitive_ended(rec, Outcome(tuple(rec.start_state.tolist()), last, rec.end_step - rec.start_step,
-                                                       goal=completed), None)
+            self.practice.primitive_ended(
+                rec, Outcome(tuple(rec.start_state.tolist()), last, rec.end_step - rec.start_step, goal=completed), None
+            )
 
     # --- choosing and ending primitives ------------------------------------------------------
     def decide(self, state: np.ndarray) -> Decision:
@@ -225,8 +239,17 @@ class PrimitiveAgent:
         practice = self.practice
         if practice is None:
             return decide(self.memory, state, sg.neighbours, sg.kernel_width, s, sg.progress_window, self._avoid)
-        return decide(self.memory, state, sg.neighbours, sg.kernel_width, s, sg.progress_window, self._avoid,
-                      functools.partial(practice.scale, state), max(practice.candidates, sg.neighbours))
+        return decide(
+            self.memory,
+            state,
+            sg.neighbours,
+            sg.kernel_width,
+            s,
+            sg.progress_window,
+            self._avoid,
+            functools.partial(practice.scale, state),
+            max(practice.candidates, sg.neighbours),
+        )
 
     def _begin(self, s: tuple[float, ...]) -> None:
         state = np.array(s)
@@ -247,8 +270,12 @@ class PrimitiveAgent:
         # The action model's input, its last four entries (the subgoal's velocity and tilt in the
         # frame) fixed for the whole primitive; `_command` fills in the first six each step.
         self._features = np.empty(10)
-        self._features[6:] = (r00 * g[2] + r01 * g[3], r10 * g[2] + r11 * g[3],
-                              r00 * g[4] + r01 * g[5], r10 * g[4] + r11 * g[5])
+        self._features[6:] = (
+            r00 * g[2] + r01 * g[3],
+            r10 * g[2] + r11 * g[3],
+            r00 * g[4] + r01 * g[5],
+            r10 * g[4] + r11 * g[5],
+        )
         ux, uy = g[0] - s[0], g[1] - s[1]
         norm = math.hypot(ux, uy)
         self._u = (ux / norm, uy / norm) if norm > 1e-6 else None
@@ -310,8 +337,12 @@ class PrimitiveAgent:
         if self._wall_riding:
             if touching:
                 self._touched = True
-                if (kind is PrimitiveType.ROLL_TO_CORNER and len(touching) >= 2 and touching - self._start_walls
-                        and speed2 <= self._settle2):
+                if (
+                    kind is PrimitiveType.ROLL_TO_CORNER
+                    and len(touching) >= 2
+                    and touching - self._start_walls
+                    and speed2 <= self._settle2
+                ):
                     return "corner"  # stopped against a wall it did not start on
             elif self._touched:
                 return "contact_end"
@@ -324,8 +355,13 @@ class PrimitiveAgent:
         g = self._g
         a, b = g[0] - s[0], g[1] - s[1]
         f = self._features
-        f[:6] = (r00 * a + r01 * b, r10 * a + r11 * b,
-                 r00 * s[2] + r01 * s[3], r10 * s[2] + r11 * s[3],
-                 r00 * s[4] + r01 * s[5], r10 * s[4] + r11 * s[5])
+        f[:6] = (
+            r00 * a + r01 * b,
+            r10 * a + r11 * b,
+            r00 * s[2] + r01 * s[3],
+            r10 * s[2] + r11 * s[3],
+            r00 * s[4] + r01 * s[5],
+            r10 * s[4] + r11 * s[5],
+        )
         c0, c1 = self._model.predict_pair(f)
         return r00 * c0 + r10 * c1, r01 * c0 + r11 * c1

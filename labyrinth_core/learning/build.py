@@ -25,8 +25,9 @@ class LearningError(LabyrinthError):
     """Demonstrations that cannot make an agent (none, too few, of another maze)."""
 
 
-def observed_instances(games: Sequence[GameFile], maze: Maze,
-                       segmenter: SegmenterConfig | None = None) -> list[PrimitiveInstance]:
+def observed_instances(
+    games: Sequence[GameFile], maze: Maze, segmenter: SegmenterConfig | None = None
+) -> list[PrimitiveInstance]:
     """Every primitive instance the segmenter finds in the games, except those that ended in a
     hole fall or a reset (their subgoal is where the player failed: nothing to imitate)."""
     from ..segmentation import segment_game
@@ -39,8 +40,12 @@ def observed_instances(games: Sequence[GameFile], maze: Maze,
 
 
 def agent_from_instances(
-    maze: Maze, instances: Sequence[PrimitiveInstance], config: LearnerConfig | None = None, name: str = "agent",
-    progress: PathProgress | None = None, physics: PhysicsConfig | None = None,
+    maze: Maze,
+    instances: Sequence[PrimitiveInstance],
+    config: LearnerConfig | None = None,
+    name: str = "agent",
+    progress: PathProgress | None = None,
+    physics: PhysicsConfig | None = None,
 ) -> PrimitiveAgent:
     """`physics`: the game's (the agent's time step and tilt limits are the board's)."""
     if not instances:
@@ -49,12 +54,16 @@ def agent_from_instances(
     pc = config.pieces
     pieces = straight_pieces(instances, pc.tolerance, pc.min_steps) if pc.split else list(instances)
     stored = pieces + continuations(pieces, pc.continuation_every) if pc.continuation_every else pieces
-    return PrimitiveAgent.from_instances(maze, pieces, config, name=name, memory_instances=stored,
-                                       progress=progress, physics=physics)
+    return PrimitiveAgent.from_instances(
+        maze, pieces, config, name=name, memory_instances=stored, progress=progress, physics=physics
+    )
 
 
 def agent_from_games(
-    maze: Maze, games: Sequence[GameFile], config: LearnerConfig | None = None, name: str = "agent",
+    maze: Maze,
+    games: Sequence[GameFile],
+    config: LearnerConfig | None = None,
+    name: str = "agent",
     physics: PhysicsConfig | None = None,
 ) -> PrimitiveAgent:
     if not games:

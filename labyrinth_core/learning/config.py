@@ -30,7 +30,8 @@ class SubgoalConfig(_Strict):
     neighbours: int = Field(4, ge=2, le=6, description="N: experiences averaged into a subgoal")
     kernel_width: float = Field(4.0, gt=0, description="s in K(d) = exp(-d^2 / s), d the weighted distance")
     progress_window: float | None = Field(
-        0.06, gt=0,
+        0.06,
+        gt=0,
         description="m: only experiences that started within this distance along the marked path of the "
         "ball take part in a lookup (None: the whole memory, as in the paper)",
     )
@@ -49,7 +50,8 @@ class ActionConfig(_Strict):
     # 4 s timeout. Without it (measured by `labyrinth experiment observe`, 12 trials x 3 games, seed 7):
     # brio-medium, 5 demonstrations, 29.6 s -> 22.5 s and 0.14 -> 0.06 falls per game.
     features: tuple[Literal["offset", "velocity", "tilt", "goal_velocity", "goal_tilt"], ...] = Field(
-        ("offset", "velocity", "goal_velocity"), min_length=1,
+        ("offset", "velocity", "goal_velocity"),
+        min_length=1,
         description="inputs: subgoal minus ball position, ball velocity, board tilt, subgoal velocity, subgoal tilt",
     )
     # How inputs are standardised. In a wall's frame (every type but Guide) the subgoal lies on the
@@ -68,7 +70,6 @@ class ActionConfig(_Strict):
         description="how inputs are standardised: 'walls', one scale per 2-D input (both its components) in "
         "the frames a wall sets and one per component in a Guide's; 'vector' or 'component' for every type",
     )
-
 
     # Each input is clipped to the range it had in the demonstrations: a local model is linear, so past
     # its data it runs on without bound; clipped, it does what the teacher did at the nearest state
@@ -103,14 +104,16 @@ class PiecesConfig(_Strict):
 class LearnerConfig(_Strict):
     segmenter: SegmenterConfig = Field(
         default_factory=SegmenterConfig,
-        description="how the demonstrations are cut into primitive instances (segmentation/recognizers.py)")
+        description="how the demonstrations are cut into primitive instances (segmentation/recognizers.py)",
+    )
     metric: MetricConfig = Field(default_factory=MetricConfig)
     subgoal: SubgoalConfig = Field(default_factory=SubgoalConfig)
     action: ActionConfig = Field(default_factory=ActionConfig)
     termination: TerminationConfig = Field(default_factory=TerminationConfig)
     pieces: PiecesConfig = Field(default_factory=PiecesConfig)
     failure_scale: float | None = Field(
-        10.0, gt=1,
+        10.0,
+        gt=1,
         description="within one game, the distances of the experiences that chose and shaped a primitive that "
         "ended in a fall or reset are multiplied by this (None: never; the memory itself is not changed)",
     )

@@ -21,8 +21,9 @@ class WallProximity:
         for w in maze.all_walls:
             (ax, ay), (bx, by) = w.a, w.b
             dx, dy = bx - ax, by - ay
-            self._walls.append((ax, ay, dx, dy, max(dx * dx + dy * dy, MIN_LENGTH_SQ),
-                                maze.ball_radius + w.thickness / 2 + tolerance))
+            self._walls.append(
+                (ax, ay, dx, dy, max(dx * dx + dy * dy, MIN_LENGTH_SQ), maze.ball_radius + w.thickness / 2 + tolerance)
+            )
         self._grid: dict[tuple[int, int], tuple[int, ...]] = {}
         pad = cell * 1.5
         for k, (ax, ay, dx, dy, _, reach) in enumerate(self._walls):

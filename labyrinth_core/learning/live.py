@@ -67,8 +67,15 @@ def _pair(v: Sequence[float]) -> Point:
 class AgentRun:
     """One game of the agent, stepped by the caller."""
 
-    def __init__(self, maze: Maze, agent: PrimitiveAgent, demo_ids: Sequence[str], seed: int = 0,
-                 rules: GameRules | None = None, progress: PathProgress | None = None) -> None:
+    def __init__(
+        self,
+        maze: Maze,
+        agent: PrimitiveAgent,
+        demo_ids: Sequence[str],
+        seed: int = 0,
+        rules: GameRules | None = None,
+        progress: PathProgress | None = None,
+    ) -> None:
         """`progress`: the maze's path-progress table, if the caller shares one between games."""
         self.maze = maze
         self.agent = agent
@@ -78,8 +85,15 @@ class AgentRun:
         self.restart(seed)
 
     @classmethod
-    def start(cls, maze: Maze, demo_ids: Sequence[str] | None = None, k: int | None = None, seed: int = 0,
-              store: DemoStore | None = None, config: LearnerConfig | None = None) -> "AgentRun":
+    def start(
+        cls,
+        maze: Maze,
+        demo_ids: Sequence[str] | None = None,
+        k: int | None = None,
+        seed: int = 0,
+        store: DemoStore | None = None,
+        config: LearnerConfig | None = None,
+    ) -> AgentRun:
         """Learn from `demo_ids`, or from `k` demonstrations picked at random with `seed`."""
         store = store or DemoStore()
         if demo_ids is None:
@@ -135,9 +149,24 @@ class AgentRun:
             points = tuple(_pair(mem.states[i]) for i in rec.used)
             subgoals = tuple(_pair(mem.subgoals[i]) for i in rec.used)
             weights = tuple(float(w) for w in rec.weights)
-        return AgentFrame(g.steps, float(g.clock), float(g.play_time), _pair(st.position), _pair(st.velocity),
-                          _pair(st.tilt), len(recs), kind, subgoal, points, subgoals, weights, g.hole_falls, g.resets,
-                          self.done, g.completed)
+        return AgentFrame(
+            g.steps,
+            float(g.clock),
+            float(g.play_time),
+            _pair(st.position),
+            _pair(st.velocity),
+            _pair(st.tilt),
+            len(recs),
+            kind,
+            subgoal,
+            points,
+            subgoals,
+            weights,
+            g.hole_falls,
+            g.resets,
+            self.done,
+            g.completed,
+        )
 
     def memory_positions(self) -> np.ndarray:
         """(M, 2) where every stored experience starts."""

@@ -49,12 +49,19 @@ def _bound(config: LWPRConfig, n: int) -> dict[str, Any]:
     for shared in (norm_in, init_M, init_alpha):
         shared.setflags(write=False)
     return {
-        "_settings": Settings.of(config, n, UPDATE_MIN_ACTIVATION), "_norm_in": norm_in,
+        "_settings": Settings.of(config, n, UPDATE_MIN_ACTIVATION),
+        "_norm_in": norm_in,
         "_scaled_in": bool((norm_in != 1.0).any()),
-        "_norm_out": config.norm_out, "_default": config.default, "_cutoff": config.predict_cutoff,
-        "_gaussian": config.kernel == "gaussian", "_diag_only": config.diag_only, "_w_gen": config.w_gen,
-        "_w_prune": config.w_prune, "_init_M": init_M,
-        "_init_alpha": init_alpha, "_init_n_reg": min(config.init_n_reg, n),
+        "_norm_out": config.norm_out,
+        "_default": config.default,
+        "_cutoff": config.predict_cutoff,
+        "_gaussian": config.kernel == "gaussian",
+        "_diag_only": config.diag_only,
+        "_w_gen": config.w_gen,
+        "_w_prune": config.w_prune,
+        "_init_M": init_M,
+        "_init_alpha": init_alpha,
+        "_init_n_reg": min(config.init_n_reg, n),
     }
 
 
@@ -126,7 +133,8 @@ class LWPR:
         except FieldsDiverged:
             raise LWPRDivergedError(
                 f"LWPR update diverged at x={np.asarray(x).tolist()}, y={np.asarray(y).tolist()}: it would make "
-                "the model non-finite; the model is unchanged (try a smaller init_alpha or normalised data)") from None
+                "the model non-finite; the model is unchanged (try a smaller init_alpha or normalised data)"
+            ) from None
         self.n_updates += 1
         return predictions * self._norm_out
 
@@ -145,18 +153,33 @@ class LWPR:
             self._add_or_prune(fields, learned.w[a:z], learned.top[j], learned.best[j], X[j], float(y[j]))
         return learned.predictions
 
-    def _add_or_prune(self, fields: ReceptiveFields, w: np.ndarray, top: float, best: int, x: np.ndarray,
-                      y: float) -> None:
+    def _add_or_prune(
+        self, fields: ReceptiveFields, w: np.ndarray, top: float, best: int, x: np.ndarray, y: float
+    ) -> None:
         """A new field where no field is activated above w_gen; else drop one of two that overlap above w_prune.
         `top` is the largest of the activations w, at field `best` (the first, -1 with no field)."""
         if top <= self._w_gen:
             if best >= 0 and top > 0.1 * self._w_gen and fields.trusted[best]:
                 # near a trusted field: start from its metric, rates and mean output
-                fields.add(x, float(fields.beta0[best]), fields.M[best].copy(), fields.alpha[best].copy(),
-                           int(fields.n_reg[best]), self._settings.init_lambda, self._settings.init_S2)
+                fields.add(
+                    x,
+                    float(fields.beta0[best]),
+                    fields.M[best].copy(),
+                    fields.alpha[best].copy(),
+                    int(fields.n_reg[best]),
+                    self._settings.init_lambda,
+                    self._settings.init_S2,
+                )
             else:
-                fields.add(x, y, self._init_M, self._init_alpha, self._init_n_reg, self._settings.init_lambda,
-                           self._settings.init_S2)
+                fields.add(
+                    x,
+                    y,
+                    self._init_M,
+                    self._init_alpha,
+                    self._init_n_reg,
+                    self._settings.init_lambda,
+                    self._settings.init_S2,
+                )
             return
         if len(w) < 2 or self._w_prune >= 1.0:  # an activation is at most 1: w_prune = 1 never prunes
             return
@@ -186,8 +209,19 @@ class LWPR:
             if not p.fields:
                 out[i] = self._default
                 continue
-            predict_rows(p.matrix, _ZERO, np.array([p.fields]), X, self._diag_only, self._gaussian, self._cutoff,
-                         self._default, self._norm_out, out[i:i + 1], top[i:i + 1])
+            predict_rows(
+                p.matrix,
+                _ZERO,
+                np.array([p.fields]),
+                X,
+                self._diag_only,
+                self._gaussian,
+                self._cutoff,
+                self._default,
+                self._norm_out,
+                out[i : i + 1],
+                top[i : i + 1],
+            )
         return out, float(top.max())
 
     def predict_many(self, X: Any) -> np.ndarray:
@@ -211,11 +245,17 @@ class LWPR:
     # --- serialisation -------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
         """The whole model as plain numbers and lists (JSON-ready); `from_dict` rebuilds it exactly."""
-        return {"format": FORMAT, "n_in": self.n_in, "n_out": self.n_out, "n_updates": self.n_updates,
-                "config": self.config.model_dump(mode="json"), "outputs": [f.to_dict() for f in self._fields]}
+        return {
+            "format": FORMAT,
+            "n_in": self.n_in,
+            "n_out": self.n_out,
+            "n_updates": self.n_updates,
+            "config": self.config.model_dump(mode="json"),
+            "outputs": [f.to_dict() for f in self._fields],
+        }
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "LWPR":
+    def from_dict(cls, data: dict[str, Any]) -> LWPR:
         if data.get("format") != FORMAT:
             raise ValueError(f"not an LWPR state of format {FORMAT!r}: {data.get('format')!r}")
         missing = {"n_in", "n_out", "n_updates", "config", "outputs"} - set(data)

@@ -35,8 +35,9 @@ def _check(models: Sequence[LWPR], X: np.ndarray, what: str) -> np.ndarray:
     first = models[0]
     settings = first._settings  # one object per (config, n_in) while lwpr._bound keeps it: the quick test
     if any(m._settings is not settings or m.n_out != 1 for m in models) and any(
-            m.n_out != 1 or m.n_in != first.n_in or (m.config is not first.config and m.config != first.config)
-            for m in models):
+        m.n_out != 1 or m.n_in != first.n_in or (m.config is not first.config and m.config != first.config)
+        for m in models
+    ):
         raise ValueError("models learned or asked together must have one output and share one config")
     X = np.asarray(X, dtype=np.float64)
     if X.shape != (len(models), first.n_in):
@@ -72,7 +73,9 @@ def update_models(models: Sequence[LWPR], X: np.ndarray, y: np.ndarray, validate
         j = exc.index
         raise ModelDivergedError(
             f"LWPR update diverged at x={Xn[j].tolist()}, y={float(y[j])}: it would make the model non-finite; "
-            "no model was changed (try a smaller init_alpha or normalised data)", j) from None
+            "no model was changed (try a smaller init_alpha or normalised data)",
+            j,
+        ) from None
     for model in models:
         model.n_updates += 1
 
@@ -96,7 +99,18 @@ def predict_models(models: Sequence[LWPR], X: np.ndarray) -> np.ndarray:
     np.cumsum(2 * counts[:-1], out=starts[1:])
     matrix = np.concatenate([predictors[j].matrix for j in asked])
     q, top = np.empty(len(asked)), np.empty(len(asked))
-    predict_rows(matrix, starts, counts, Xn[asked], first._diag_only, first._gaussian, first._cutoff, first._default,
-                 first._norm_out, q, top)
+    predict_rows(
+        matrix,
+        starts,
+        counts,
+        Xn[asked],
+        first._diag_only,
+        first._gaussian,
+        first._cutoff,
+        first._default,
+        first._norm_out,
+        q,
+        top,
+    )
     out[asked] = q
     return out

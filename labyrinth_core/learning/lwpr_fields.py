@@ -59,7 +59,7 @@ class Predictor:
     def evaluate_many(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """... at each row of X: two arrays of shape (m, fields)."""
         r = self.features(X) @ self.matrix.T
-        return r[:, : self.fields], r[:, self.fields:]
+        return r[:, : self.fields], r[:, self.fields :]
 
 
 def _shape(name: str, n: int) -> tuple[int, ...]:
@@ -156,8 +156,16 @@ class ReceptiveFields:
         self.capacity = capacity
 
     # --- rows -------------------------------------------------------------------------------
-    def add(self, centre: np.ndarray, y: float, M: np.ndarray, alpha: np.ndarray, n_reg: int, init_lambda: float,
-            init_S2: float) -> int:
+    def add(
+        self,
+        centre: np.ndarray,
+        y: float,
+        M: np.ndarray,
+        alpha: np.ndarray,
+        n_reg: int,
+        init_lambda: float,
+        init_S2: float,
+    ) -> int:
         """A new, untrusted field at `centre` predicting `y`, with metric M^T M and rates `alpha`."""
         if self.count == self.capacity:
             self._allocate(2 * self.capacity)
@@ -250,7 +258,7 @@ class ReceptiveFields:
         return {name: getattr(self, name)[: self.count].tolist() for name in STATE}
 
     @classmethod
-    def from_dict(cls, n_in: int, data: dict[str, list]) -> "ReceptiveFields":
+    def from_dict(cls, n_in: int, data: dict[str, list]) -> ReceptiveFields:
         missing = set(STATE) - set(data)
         if missing:
             raise ValueError(f"LWPR state lacks {sorted(missing)}")
@@ -290,7 +298,7 @@ def fold_predictors(fieldsets: list[ReceptiveFields], diag_only: bool) -> list[P
         predictor_block(b.c, b.D, b.slope, b.mean_x, b.beta0, counts, diag_only, matrix)
         at = 0
         for f, r in todo:
-            f._predictor = Predictor(matrix[at: at + 2 * len(r)], n, diag_only)
+            f._predictor = Predictor(matrix[at : at + 2 * len(r)], n, diag_only)
             at += 2 * len(r)
     return [f._predictor for f in fieldsets]
 
@@ -327,6 +335,6 @@ def _refresh_slopes_of(todo: list[tuple[ReceptiveFields, np.ndarray]]) -> None:
     fold_slopes(b.U, b.P, b.beta, used, slope)
     at = 0
     for f, k in stale:
-        f.slope[k] = slope[at: at + len(k)]
+        f.slope[k] = slope[at : at + len(k)]
         at += len(k)
         f.stale.difference_update(k.tolist())

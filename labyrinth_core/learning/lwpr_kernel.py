@@ -28,10 +28,58 @@ import numba
 import numpy as np
 
 # The state row's named arrays this kernel reads, in the order of `columns` (their first column each).
-NAMES = ("c", "mean_x", "var_x", "M", "D", "alpha", "b", "h_meta", "U", "P", "SXresYres", "SSXres", "beta",
-         "SSs2", "SSYres", "sum_w", "sum_e_cv2", "n_data", "lam", "H", "r", "beta0", "sum_e2", "SSp")
-(C, MEAN_X, VAR_X, M_, D_, ALPHA, B, H_META, U_, P_, SXY, SSX, BETA, SSS2, SSY, SUM_W, SUM_E_CV2, N_DATA, LAM,
- H_, R_, BETA0, SUM_E2, SSP) = range(len(NAMES))
+NAMES = (
+    "c",
+    "mean_x",
+    "var_x",
+    "M",
+    "D",
+    "alpha",
+    "b",
+    "h_meta",
+    "U",
+    "P",
+    "SXresYres",
+    "SSXres",
+    "beta",
+    "SSs2",
+    "SSYres",
+    "sum_w",
+    "sum_e_cv2",
+    "n_data",
+    "lam",
+    "H",
+    "r",
+    "beta0",
+    "sum_e2",
+    "SSp",
+)
+(
+    C,
+    MEAN_X,
+    VAR_X,
+    M_,
+    D_,
+    ALPHA,
+    B,
+    H_META,
+    U_,
+    P_,
+    SXY,
+    SSX,
+    BETA,
+    SSS2,
+    SSY,
+    SUM_W,
+    SUM_E_CV2,
+    N_DATA,
+    LAM,
+    H_,
+    R_,
+    BETA0,
+    SUM_E2,
+    SSP,
+) = range(len(NAMES))
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -60,9 +108,9 @@ def distances(states: tuple, counts: np.ndarray, X: np.ndarray, cols: np.ndarray
 
 
 @numba.njit(cache=True, error_model="numpy")
-def gather_reached(states: tuple, n_regs: tuple, trusteds: tuple, starts: np.ndarray, w: np.ndarray,
-                   min_w: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-                                          np.ndarray]:
+def gather_reached(
+    states: tuple, n_regs: tuple, trusteds: tuple, starts: np.ndarray, w: np.ndarray, min_w: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """A copy of the rows activated above min_w (w: every row's activation, j's rows from starts[j]), in order, as
     one block (`write_back` returns it): (state, n_reg, trusted, owner: each row's j, local: its row in states[j],
     top: each j's largest activation (0 with no row), best: its first row activated that much (-1 with no row))."""
@@ -97,8 +145,16 @@ def gather_reached(states: tuple, n_regs: tuple, trusteds: tuple, starts: np.nda
 
 
 @numba.njit(cache=True, error_model="numpy")
-def write_back(state: np.ndarray, n_reg: np.ndarray, trusted: np.ndarray, owner: np.ndarray, local: np.ndarray,
-               states: tuple, n_regs: tuple, trusteds: tuple) -> None:
+def write_back(
+    state: np.ndarray,
+    n_reg: np.ndarray,
+    trusted: np.ndarray,
+    owner: np.ndarray,
+    local: np.ndarray,
+    states: tuple,
+    n_regs: tuple,
+    trusteds: tuple,
+) -> None:
     """`gather_reached`'s inverse: every row of the block back where it came from."""
     for i in range(len(owner)):
         g, k = owner[i], local[i]
@@ -108,8 +164,9 @@ def write_back(state: np.ndarray, n_reg: np.ndarray, trusted: np.ndarray, owner:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _sum_project(row: np.ndarray, x: np.ndarray, n: int, used: int, u: int, p: int, s: np.ndarray,
-                 xres: np.ndarray) -> None:
+def _sum_project(
+    row: np.ndarray, x: np.ndarray, n: int, used: int, u: int, p: int, s: np.ndarray, xres: np.ndarray
+) -> None:
     """PLS projections of x: s_j = U_j . x_j, x_{j+1} = x_j - P_j s_j, for the first `used` projections;
     s_j = 0 beyond them."""
     for k in range(n):
@@ -127,8 +184,21 @@ def _sum_project(row: np.ndarray, x: np.ndarray, n: int, used: int, u: int, p: i
 
 
 # `params`: the settings as one array (a compiled call's cost grows with its argument count)
-(MIN_W, GAUSSIAN, DIAG_ONLY, PENALTY, META, META_RATE, UPDATE_D, ADD_THRESHOLD, INIT_LAMBDA, FINAL_LAMBDA,
- TAU_LAMBDA, INIT_S2, TRUST_AFTER) = range(13)
+(
+    MIN_W,
+    GAUSSIAN,
+    DIAG_ONLY,
+    PENALTY,
+    META,
+    META_RATE,
+    UPDATE_D,
+    ADD_THRESHOLD,
+    INIT_LAMBDA,
+    FINAL_LAMBDA,
+    TAU_LAMBDA,
+    INIT_S2,
+    TRUST_AFTER,
+) = range(13)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -141,8 +211,9 @@ def _derivatives(w: float, q: float, gaussian: bool) -> tuple[float, float]:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _finish(row: np.ndarray, n_reg: np.ndarray, i: int, n: int, params: np.ndarray, cols: np.ndarray,
-            yp: float) -> float:
+def _finish(
+    row: np.ndarray, n_reg: np.ndarray, i: int, n: int, params: np.ndarray, cols: np.ndarray, yp: float
+) -> float:
     """The end of a row's update: maybe a new projection, then the forgetting factors anneal. Returns the
     row's prediction at its sample (yp, the regression's, plus the mean output)."""
     u_, p_, sss2, sum_w, sum_e_cv2 = cols[U_], cols[P_], cols[SSS2], cols[SUM_W], cols[SUM_E_CV2]
@@ -156,8 +227,11 @@ def _finish(row: np.ndarray, n_reg: np.ndarray, i: int, n: int, params: np.ndarr
         mse_last = row[sum_e_cv2 + last] / row[sum_w + last] + 1e-10
         mse_before = row[sum_e_cv2 + before] / row[sum_w + before] + 1e-10
         n_last = row[n_data + last]
-        if (mse_last < params[ADD_THRESHOLD] * mse_before and n_last > 0.99 * row[n_data]
-                and n_last * (1.0 - row[lam + last]) > 0.5):
+        if (
+            mse_last < params[ADD_THRESHOLD] * mse_before
+            and n_last > 0.99 * row[n_data]
+            and n_last * (1.0 - row[lam + last]) > 0.5
+        ):
             j = nr
             row[sss2 + j] = params[INIT_S2]
             for k in range(n):
@@ -178,9 +252,17 @@ def _finish(row: np.ndarray, n_reg: np.ndarray, i: int, n: int, params: np.ndarr
 
 
 @numba.njit(cache=True, error_model="numpy")
-def update_regression(state: np.ndarray, n_reg: np.ndarray, trusted: np.ndarray, owner: np.ndarray,
-                      X: np.ndarray, Y: np.ndarray, w: np.ndarray, params: np.ndarray,
-                      cols: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def update_regression(
+    state: np.ndarray,
+    n_reg: np.ndarray,
+    trusted: np.ndarray,
+    owner: np.ndarray,
+    X: np.ndarray,
+    Y: np.ndarray,
+    w: np.ndarray,
+    params: np.ndarray,
+    cols: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The first half of the update of every row activated above params[MIN_W], in place: means, PLS
     regression, error statistics, trust; the rows that take no metric step are finished too (`_finish`).
     Returns each row's prediction at its sample after the update (NaN for the rows not reached, and for
@@ -290,9 +372,21 @@ def update_regression(state: np.ndarray, n_reg: np.ndarray, trusted: np.ndarray,
 
 
 @numba.njit(cache=True, error_model="numpy")
-def update_metric(state: np.ndarray, n_reg: np.ndarray, owner: np.ndarray, X: np.ndarray, w: np.ndarray,
-                  q: np.ndarray, out: np.ndarray, pending: np.ndarray, s_all: np.ndarray, errors: np.ndarray,
-                  ratio4: np.ndarray, params: np.ndarray, cols: np.ndarray) -> None:
+def update_metric(
+    state: np.ndarray,
+    n_reg: np.ndarray,
+    owner: np.ndarray,
+    X: np.ndarray,
+    w: np.ndarray,
+    q: np.ndarray,
+    out: np.ndarray,
+    pending: np.ndarray,
+    s_all: np.ndarray,
+    errors: np.ndarray,
+    ratio4: np.ndarray,
+    params: np.ndarray,
+    cols: np.ndarray,
+) -> None:
     """The second half, after `update_regression`, of its `pending` rows: the distance metric's
     (meta-)gradient step on J = E/W + penalty * sum(D^2), then `_finish`; their predictions go to `out`."""
     rows, n = state.shape[0], X.shape[1]
@@ -305,8 +399,15 @@ def update_metric(state: np.ndarray, n_reg: np.ndarray, owner: np.ndarray, X: np
     gaussian, diag_only, meta = params[GAUSSIAN] != 0, params[DIAG_ONLY] != 0, params[META] != 0
     penalty, meta_rate = params[PENALTY], params[META_RATE]
     c, m_, d_, alpha_, b_, hm = cols[C], cols[M_], cols[D_], cols[ALPHA], cols[B], cols[H_META]
-    sss2, sum_w, sum_e_cv2, n_data, lam, h_, r_ = cols[SSS2], cols[SUM_W], cols[SUM_E_CV2], cols[N_DATA], \
-        cols[LAM], cols[H_], cols[R_]
+    sss2, sum_w, sum_e_cv2, n_data, lam, h_, r_ = (
+        cols[SSS2],
+        cols[SUM_W],
+        cols[SUM_E_CV2],
+        cols[N_DATA],
+        cols[LAM],
+        cols[H_],
+        cols[R_],
+    )
     for i in range(rows):
         if not pending[i]:
             continue
@@ -411,8 +512,15 @@ def update_metric(state: np.ndarray, n_reg: np.ndarray, owner: np.ndarray, X: np
 
 
 @numba.njit(cache=True, error_model="numpy")
-def summarise(state: np.ndarray, predictions: np.ndarray, w: np.ndarray, trusted: np.ndarray, owner: np.ndarray,
-              groups: int, default: float) -> tuple[np.ndarray, np.ndarray]:
+def summarise(
+    state: np.ndarray,
+    predictions: np.ndarray,
+    w: np.ndarray,
+    trusted: np.ndarray,
+    owner: np.ndarray,
+    groups: int,
+    default: float,
+) -> tuple[np.ndarray, np.ndarray]:
     """Per group g (a model's output; `owner` gives each updated row's group): the activation-weighted mean of
     the predictions of its updated trusted fields (`default` where there is none), and whether that mean or an
     updated field is not finite."""
@@ -439,31 +547,58 @@ def summarise(state: np.ndarray, predictions: np.ndarray, w: np.ndarray, trusted
 
 
 @numba.njit(cache=True, error_model="numpy")
-def learn_reached(states: tuple, n_regs: tuple, trusteds: tuple, starts: np.ndarray, w: np.ndarray, q: np.ndarray,
-                  X: np.ndarray, Y: np.ndarray, params: np.ndarray, cols: np.ndarray) -> tuple:
+def learn_reached(
+    states: tuple,
+    n_regs: tuple,
+    trusteds: tuple,
+    starts: np.ndarray,
+    w: np.ndarray,
+    q: np.ndarray,
+    X: np.ndarray,
+    Y: np.ndarray,
+    params: np.ndarray,
+    cols: np.ndarray,
+) -> tuple:
     """`gather_reached` then `update_regression` on its block, in one call: the block (state, n_reg, trusted,
     owner, local), top and best, the block's activations and distances, and update_regression's results
     (predictions, pending, s, errors, the number of pending rows)."""
-    state, n_reg, trusted, owner, local, top, best = gather_reached(states, n_regs, trusteds, starts, w,
-                                                                    params[MIN_W])
+    state, n_reg, trusted, owner, local, top, best = gather_reached(states, n_regs, trusteds, starts, w, params[MIN_W])
     rows = len(owner)
     w_block = np.empty(rows)
     q_block = np.empty(rows)
     for i in range(rows):
         w_block[i] = w[starts[owner[i]] + local[i]]
         q_block[i] = q[starts[owner[i]] + local[i]]
-    predictions, pending, s, errors, steps = update_regression(state, n_reg, trusted, owner, X, Y, w_block, params,
-                                                               cols)
-    return (state, n_reg, trusted, owner, local, top, best, w_block, q_block, predictions, pending, s, errors,
-            steps)
+    predictions, pending, s, errors, steps = update_regression(
+        state, n_reg, trusted, owner, X, Y, w_block, params, cols
+    )
+    return (state, n_reg, trusted, owner, local, top, best, w_block, q_block, predictions, pending, s, errors, steps)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def finish_block(state: np.ndarray, n_reg: np.ndarray, trusted: np.ndarray, owner: np.ndarray, local: np.ndarray,
-                 X: np.ndarray, w: np.ndarray, q: np.ndarray, predictions: np.ndarray, pending: np.ndarray,
-                 s: np.ndarray, errors: np.ndarray, ratio4: np.ndarray, steps: int, params: np.ndarray,
-                 cols: np.ndarray, groups: int, default: float, states: tuple, n_regs: tuple,
-                 trusteds: tuple) -> tuple[np.ndarray, np.ndarray]:
+def finish_block(
+    state: np.ndarray,
+    n_reg: np.ndarray,
+    trusted: np.ndarray,
+    owner: np.ndarray,
+    local: np.ndarray,
+    X: np.ndarray,
+    w: np.ndarray,
+    q: np.ndarray,
+    predictions: np.ndarray,
+    pending: np.ndarray,
+    s: np.ndarray,
+    errors: np.ndarray,
+    ratio4: np.ndarray,
+    steps: int,
+    params: np.ndarray,
+    cols: np.ndarray,
+    groups: int,
+    default: float,
+    states: tuple,
+    n_regs: tuple,
+    trusteds: tuple,
+) -> tuple[np.ndarray, np.ndarray]:
     """After `learn_reached` (and numpy's ratio4 of its errors, when `steps`): `update_metric` of the pending
     rows, `summarise`, and, when every group stays finite, `write_back`. Returns summarise's (mean, bad)."""
     if steps:
@@ -493,10 +628,32 @@ def _load() -> None:
         X, y = np.zeros((k, n)), np.zeros(k)
         q, starts = distances(states, np.ones(k, dtype=np.int64), X, _COLUMNS_1)
         w = np.zeros(len(q))  # activated below MIN_W = 0: the kernels skip the rows
-        (state, n_reg, trusted, owner, local, _, _, w_block, q_block, predictions, pending, s, errors,
-         steps) = learn_reached(states, n_regs, trusteds, starts, w, q, X, y, params, _COLUMNS_1)
-        finish_block(state, n_reg, trusted, owner, local, X, w_block, q_block, predictions, pending, s, errors,
-                     errors[:, 3].copy(), steps, params, _COLUMNS_1, k, 0.0, states, n_regs, trusteds)
+        (state, n_reg, trusted, owner, local, _, _, w_block, q_block, predictions, pending, s, errors, steps) = (
+            learn_reached(states, n_regs, trusteds, starts, w, q, X, y, params, _COLUMNS_1)
+        )
+        finish_block(
+            state,
+            n_reg,
+            trusted,
+            owner,
+            local,
+            X,
+            w_block,
+            q_block,
+            predictions,
+            pending,
+            s,
+            errors,
+            errors[:, 3].copy(),
+            steps,
+            params,
+            _COLUMNS_1,
+            k,
+            0.0,
+            states,
+            n_regs,
+            trusteds,
+        )
 
 
 _COLUMNS_1 = np.arange(len(NAMES), dtype=np.int64)

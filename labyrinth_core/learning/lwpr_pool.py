@@ -62,18 +62,43 @@ class PredictorPool:
             raise ValueError("LWPR inputs must be finite")
         X = self._ready(models, keys, X)
         out, top = np.empty(len(keys)), np.empty(len(keys))
-        predict_rows(self._matrix, self._start[keys], self._fields[keys], X, self._diag_only, self._gaussian,
-                     self._cutoff, self._default, self._norm_out, out, top)
+        predict_rows(
+            self._matrix,
+            self._start[keys],
+            self._fields[keys],
+            X,
+            self._diag_only,
+            self._gaussian,
+            self._cutoff,
+            self._default,
+            self._norm_out,
+            out,
+            top,
+        )
         return out
 
-    def predict_bounded(self, models: Mapping[int, LWPR], keys: np.ndarray, X: np.ndarray, lo: np.ndarray,
-                        hi: np.ndarray) -> np.ndarray:
+    def predict_bounded(
+        self, models: Mapping[int, LWPR], keys: np.ndarray, X: np.ndarray, lo: np.ndarray, hi: np.ndarray
+    ) -> np.ndarray:
         """`predict`'s numbers, each held within [lo[key], hi[key]] (NaN stays NaN), in one compiled call; a key
         that was never passed to `changed`, or is past `lo`, gives the models' default. Keys index `lo` and `hi`."""
         X = self._ready(models, keys, np.asarray(X, dtype=np.float64))
         out = np.empty(len(keys))
-        if not predict_keys_bounded(self._matrix, self._start, self._fields, keys, X, self._diag_only, self._gaussian,
-                                    self._cutoff, self._default, self._norm_out, lo, hi, out):
+        if not predict_keys_bounded(
+            self._matrix,
+            self._start,
+            self._fields,
+            keys,
+            X,
+            self._diag_only,
+            self._gaussian,
+            self._cutoff,
+            self._default,
+            self._norm_out,
+            lo,
+            hi,
+            out,
+        ):
             raise ValueError("LWPR inputs must be finite")
         return out
 
@@ -97,8 +122,17 @@ class PredictorPool:
                     self._make_room(room)
                 self._start[k], self._room[k] = self._end, room
                 self._end += room
-            self._fields[k] = fold_fields_into(fields.state, fields.trusted, fields.n_reg, fields.count, self._columns,
-                                               self._n, self._diag_only, self._matrix, int(self._start[k]))
+            self._fields[k] = fold_fields_into(
+                fields.state,
+                fields.trusted,
+                fields.n_reg,
+                fields.count,
+                self._columns,
+                self._n,
+                self._diag_only,
+                self._matrix,
+                int(self._start[k]),
+            )
             self._stale.discard(k)
 
     def _make_room(self, rows: int) -> None:
@@ -110,7 +144,7 @@ class PredictorPool:
             at = 0
             for k, room in zip(keep[order].tolist(), rooms[order].tolist()):
                 used, s = 2 * int(self._fields[k]), int(self._start[k])
-                self._matrix[at: at + used] = self._matrix[s: s + used]  # at <= s: rooms only shrink here
+                self._matrix[at : at + used] = self._matrix[s : s + used]  # at <= s: rooms only shrink here
                 self._start[k], self._room[k] = at, room
                 at += room
             self._end = at

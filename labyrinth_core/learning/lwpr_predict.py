@@ -31,8 +31,9 @@ def fold_slopes(U: np.ndarray, P: np.ndarray, beta: np.ndarray, used: np.ndarray
 
 
 @numba.njit(cache=True, nogil=True)
-def _fold_slope(U: np.ndarray, P: np.ndarray, beta: np.ndarray, used: int, A: np.ndarray, g: np.ndarray,
-                out: np.ndarray) -> None:
+def _fold_slope(
+    U: np.ndarray, P: np.ndarray, beta: np.ndarray, used: int, A: np.ndarray, g: np.ndarray, out: np.ndarray
+) -> None:
     """One field's slope into out (n,): U, P (projections, n), beta (projections,); A (n, n) and g (n,)
     are scratch."""
     n = len(out)
@@ -56,8 +57,16 @@ def _fold_slope(U: np.ndarray, P: np.ndarray, beta: np.ndarray, used: int, A: np
 
 
 @numba.njit(cache=True, nogil=True)
-def predictor_block(c: np.ndarray, D: np.ndarray, slope: np.ndarray, mean_x: np.ndarray, beta0: np.ndarray,
-                    counts: np.ndarray, diag_only: bool, out: np.ndarray) -> None:
+def predictor_block(
+    c: np.ndarray,
+    D: np.ndarray,
+    slope: np.ndarray,
+    mean_x: np.ndarray,
+    beta0: np.ndarray,
+    counts: np.ndarray,
+    diag_only: bool,
+    out: np.ndarray,
+) -> None:
     """The `Predictor` matrices of several models' trusted fields, end to end in `out`: the fields are
     rows of c, D, slope, mean_x, beta0, counts[m] of them for model m, whose matrix is its fields'
     rows of -q/2's coefficients in z = [x^2 (or vec(x x^T)), x, 1] (-D/2 on the quadratic part, D c,
@@ -74,8 +83,17 @@ def predictor_block(c: np.ndarray, D: np.ndarray, slope: np.ndarray, mean_x: np.
 
 
 @numba.njit(cache=True, nogil=True)
-def _field_rows(out: np.ndarray, h: int, v: int, D: np.ndarray, c: np.ndarray, slope: np.ndarray,
-                mean_x: np.ndarray, beta0: float, diag_only: bool) -> None:
+def _field_rows(
+    out: np.ndarray,
+    h: int,
+    v: int,
+    D: np.ndarray,
+    c: np.ndarray,
+    slope: np.ndarray,
+    mean_x: np.ndarray,
+    beta0: float,
+    diag_only: bool,
+) -> None:
     """One field's two `Predictor` rows: out[h] the coefficients of -q/2, out[v] its local prediction's."""
     n = len(c)
     quad = n if diag_only else n * n
@@ -105,8 +123,9 @@ def _field_rows(out: np.ndarray, h: int, v: int, D: np.ndarray, c: np.ndarray, s
 
 
 @numba.njit(cache=True, nogil=True)
-def _predict_slot(matrix: np.ndarray, s0: int, F: int, X: np.ndarray, j: int, diag_only: bool, gaussian: bool,
-                  cutoff: float) -> tuple[float, float, float]:
+def _predict_slot(
+    matrix: np.ndarray, s0: int, F: int, X: np.ndarray, j: int, diag_only: bool, gaussian: bool, cutoff: float
+) -> tuple[float, float, float]:
     """One model's fields (rows s0 .. s0 + 2 F of `matrix`) at X[j]: (sum of w v, sum of w, largest w) over
     the fields activated above `cutoff`."""
     n = X.shape[1]
@@ -142,9 +161,19 @@ def _predict_slot(matrix: np.ndarray, s0: int, F: int, X: np.ndarray, j: int, di
 
 
 @numba.njit(cache=True, nogil=True)
-def predict_rows(matrix: np.ndarray, starts: np.ndarray, fields: np.ndarray, X: np.ndarray, diag_only: bool,
-                 gaussian: bool, cutoff: float, default: float, norm_out: float, out: np.ndarray,
-                 top: np.ndarray) -> None:
+def predict_rows(
+    matrix: np.ndarray,
+    starts: np.ndarray,
+    fields: np.ndarray,
+    X: np.ndarray,
+    diag_only: bool,
+    gaussian: bool,
+    cutoff: float,
+    default: float,
+    norm_out: float,
+    out: np.ndarray,
+    top: np.ndarray,
+) -> None:
     """Model j's prediction at X[j] into out[j], and its largest activation into top[j] (0 where it
     predicts `default`). Model j's `Predictor` matrix is rows starts[j] .. starts[j] + 2 fields[j] of
     `matrix`: first each field's coefficients of -q/2 in z = [x^2 (or vec(x x^T)), x, 1], then its
@@ -160,9 +189,21 @@ def predict_rows(matrix: np.ndarray, starts: np.ndarray, fields: np.ndarray, X: 
 
 
 @numba.njit(cache=True, nogil=True)
-def predict_keys_bounded(matrix: np.ndarray, starts: np.ndarray, fields: np.ndarray, keys: np.ndarray,
-                         X: np.ndarray, diag_only: bool, gaussian: bool, cutoff: float, default: float,
-                         norm_out: float, lo: np.ndarray, hi: np.ndarray, out: np.ndarray) -> bool:
+def predict_keys_bounded(
+    matrix: np.ndarray,
+    starts: np.ndarray,
+    fields: np.ndarray,
+    keys: np.ndarray,
+    X: np.ndarray,
+    diag_only: bool,
+    gaussian: bool,
+    cutoff: float,
+    default: float,
+    norm_out: float,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    out: np.ndarray,
+) -> bool:
     """`predict_rows` for the models named by `keys` (model k's slot: starts[k], fields[k]; a key past the
     arrays has no fields), each prediction held within [lo[k], hi[k]] as np.minimum(np.maximum(q, lo), hi)
     holds it (a NaN stays NaN; a key past `lo` is held at `default`). Returns False, computing nothing, if X
@@ -174,7 +215,7 @@ def predict_keys_bounded(matrix: np.ndarray, starts: np.ndarray, fields: np.ndar
     for j in range(len(keys)):
         k = keys[j]
         F = fields[k] if k < len(fields) else 0
-        acc, total, best = _predict_slot(matrix, starts[k] if F else 0, F, X, j, diag_only, gaussian, cutoff)
+        acc, total, _best = _predict_slot(matrix, starts[k] if F else 0, F, X, j, diag_only, gaussian, cutoff)
         q = acc / total * norm_out if total > 0.0 else default
         if k < len(lo):
             a, b = lo[k], hi[k]
@@ -192,8 +233,17 @@ FOLD_NAMES = ("U", "P", "beta", "n_data", "c", "D", "mean_x", "beta0")
 
 
 @numba.njit(cache=True, nogil=True)
-def fold_fields_into(state: np.ndarray, trusted: np.ndarray, n_reg: np.ndarray, count: int, cols: np.ndarray,
-                     n: int, diag_only: bool, out: np.ndarray, start: int) -> int:
+def fold_fields_into(
+    state: np.ndarray,
+    trusted: np.ndarray,
+    n_reg: np.ndarray,
+    count: int,
+    cols: np.ndarray,
+    n: int,
+    diag_only: bool,
+    out: np.ndarray,
+    start: int,
+) -> int:
     """The `Predictor` matrix of one output's trusted fields (rows of `state`, lwpr_fields' layout; `cols`
     as FOLD_NAMES) into out[start:], straight from their PLS chains through the per-field helpers of
     `fold_slopes` and `predictor_block` (so the same numbers), without the cached slopes. Returns the number of
@@ -213,9 +263,25 @@ def fold_fields_into(state: np.ndarray, trusted: np.ndarray, n_reg: np.ndarray, 
         row = state[r]
         nr = n_reg[r]
         used = nr if row[nd_ + nr - 1] > 2 * n else nr - 1
-        _fold_slope(row[u_: u_ + n * n].reshape((n, n)), row[p_: p_ + n * n].reshape((n, n)), row[beta_: beta_ + n],
-                    used, A, g, slope)  # fold_slopes
-        _field_rows(out, start + k, start + F + k, row[d_: d_ + n * n].reshape((n, n)), row[c_: c_ + n], slope,
-                    row[mx_: mx_ + n], row[b0_], diag_only)  # predictor_block
+        _fold_slope(
+            row[u_ : u_ + n * n].reshape((n, n)),
+            row[p_ : p_ + n * n].reshape((n, n)),
+            row[beta_ : beta_ + n],
+            used,
+            A,
+            g,
+            slope,
+        )  # fold_slopes
+        _field_rows(
+            out,
+            start + k,
+            start + F + k,
+            row[d_ : d_ + n * n].reshape((n, n)),
+            row[c_ : c_ + n],
+            slope,
+            row[mx_ : mx_ + n],
+            row[b0_],
+            diag_only,
+        )  # predictor_block
         k += 1
     return F

@@ -33,9 +33,24 @@ class Settings:
     def of(cls, config: LWPRConfig, n_in: int, min_activation: float) -> Settings:
         trust_after = config.trust_after if config.trust_after is not None else 2.0 * n_in
         # the penalty is divided by n_in, as the reference does
-        params = np.array([min_activation, config.kernel == "gaussian", config.diag_only, config.penalty / n_in,
-                           config.meta, config.meta_rate, config.update_D, config.add_threshold, config.init_lambda,
-                           config.final_lambda, config.tau_lambda, config.init_S2, trust_after], dtype=np.float64)
+        params = np.array(
+            [
+                min_activation,
+                config.kernel == "gaussian",
+                config.diag_only,
+                config.penalty / n_in,
+                config.meta,
+                config.meta_rate,
+                config.update_D,
+                config.add_threshold,
+                config.init_lambda,
+                config.final_lambda,
+                config.tau_lambda,
+                config.init_S2,
+                trust_after,
+            ],
+            dtype=np.float64,
+        )
         layout = _layout(n_in)[0]
         columns = np.array([layout[name][0] for name in kernel.NAMES], dtype=np.int64)
         for shared in (params, columns):
@@ -65,23 +80,52 @@ class Learned:
     best: list[int]  # ... and its first field activated that much (-1 with no field)
 
 
-def learn_fields(fieldsets: Sequence[ReceptiveFields], X: np.ndarray, y: np.ndarray,
-                 activation: Callable[[np.ndarray], np.ndarray], st: Settings, default: float) -> Learned:
+def learn_fields(
+    fieldsets: Sequence[ReceptiveFields],
+    X: np.ndarray,
+    y: np.ndarray,
+    activation: Callable[[np.ndarray], np.ndarray],
+    st: Settings,
+    default: float,
+) -> Learned:
     """fieldsets[j] (distinct) learning (X[j], y[j]) in normalised units; `default` is the prediction where
     no updated field is trusted. Raises `FieldsDiverged` for the first fieldset that would not stay finite, and
     then writes nothing. (An overflow shows as a non-finite number: the kernels do not warn.) Only the rows a
     sample reaches (activated above MIN_W) are copied out and written back: the others do not change. The
     fieldsets' `changed` is `commit`'s to call."""
-    homes = (tuple([f.state for f in fieldsets]), tuple([f.n_reg for f in fieldsets]),
-             tuple([f.trusted for f in fieldsets]))
+    homes = (
+        tuple([f.state for f in fieldsets]),
+        tuple([f.n_reg for f in fieldsets]),
+        tuple([f.trusted for f in fieldsets]),
+    )
     q, starts = kernel.distances(homes[0], np.array([f.count for f in fieldsets], dtype=np.int64), X, st.columns)
     w = activation(q.copy())
-    (state, n_reg, trusted, owner, local, top, best, w_block, q_block, predictions, pending, s, errors,
-     steps) = kernel.learn_reached(*homes, starts, w, q, X, y, st.params, st.columns)
+    (state, n_reg, trusted, owner, local, top, best, w_block, q_block, predictions, pending, s, errors, steps) = (
+        kernel.learn_reached(*homes, starts, w, q, X, y, st.params, st.columns)
+    )
     # min(1, ratio^4) is min(1, min(ratio, 2)^4): the same numbers, and no overflow
     ratio4 = np.minimum(errors[:, 3], 2.0) ** 4 if steps else _NONE  # numpy's power, between the kernels
-    mean, bad = kernel.finish_block(state, n_reg, trusted, owner, local, X, w_block, q_block, predictions, pending,
-                                    s, errors, ratio4, steps, st.params, st.columns, len(fieldsets), default, *homes)
+    mean, bad = kernel.finish_block(
+        state,
+        n_reg,
+        trusted,
+        owner,
+        local,
+        X,
+        w_block,
+        q_block,
+        predictions,
+        pending,
+        s,
+        errors,
+        ratio4,
+        steps,
+        st.params,
+        st.columns,
+        len(fieldsets),
+        default,
+        *homes,
+    )
     if bad.any():
         raise FieldsDiverged(int(bad.argmax()))
     return Learned(owner, local, w, starts, mean, top.tolist(), best.tolist())

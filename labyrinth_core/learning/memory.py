@@ -89,4 +89,4 @@ class PrimitiveMemory:
         return KINDS[int(self.kinds[index])]
 
     def counts(self) -> dict[str, int]:
-        return {KINDS[c].value: int(len(ix)) for c, ix in self.by_kind.items()}
+        return {KINDS[c].value: len(ix) for c, ix in self.by_kind.items()}

@@ -27,29 +27,53 @@ def split_instance(inst: PrimitiveInstance, tolerance: float, min_steps: int) ->
     pos = np.asarray(inst.states, dtype=float)[:, :2]
     dev = point_segment_distance(pos, pos[0], np.asarray(inst.subgoal, dtype=float)[:2])[:, 0]
     dev[:min_steps] = 0.0
-    dev[n - min_steps + 1:] = 0.0
+    dev[n - min_steps + 1 :] = 0.0
     j = int(np.argmax(dev))
     if dev[j] <= tolerance:
         return [inst]
     states = np.asarray(inst.states, dtype=float)
     cmds = np.asarray(inst.commands, dtype=float)
-    first = PrimitiveInstance(inst.kind, inst.start, inst.start + j, inst.state, states[j].copy(), states[:j],
-                              cmds[:j], inst.walls, inst.normals, inst.game_id, dict(inst.extra, piece=True))
-    rest = PrimitiveInstance(inst.kind, inst.start + j, inst.end, states[j].copy(), inst.subgoal, states[j:],
-                             cmds[j:], inst.walls, inst.normals, inst.game_id, dict(inst.extra, piece=True))
+    first = PrimitiveInstance(
+        inst.kind,
+        inst.start,
+        inst.start + j,
+        inst.state,
+        states[j].copy(),
+        states[:j],
+        cmds[:j],
+        inst.walls,
+        inst.normals,
+        inst.game_id,
+        dict(inst.extra, piece=True),
+    )
+    rest = PrimitiveInstance(
+        inst.kind,
+        inst.start + j,
+        inst.end,
+        states[j].copy(),
+        inst.subgoal,
+        states[j:],
+        cmds[j:],
+        inst.walls,
+        inst.normals,
+        inst.game_id,
+        dict(inst.extra, piece=True),
+    )
     return split_instance(first, tolerance, min_steps) + split_instance(rest, tolerance, min_steps)
 
 
-def straight_pieces(instances: Iterable[PrimitiveInstance], tolerance: float = 0.005,
-                    min_steps: int = 8) -> list[PrimitiveInstance]:
+def straight_pieces(
+    instances: Iterable[PrimitiveInstance], tolerance: float = 0.005, min_steps: int = 8
+) -> list[PrimitiveInstance]:
     out: list[PrimitiveInstance] = []
     for inst in instances:
         out.extend(split_instance(inst, tolerance, min_steps))
     return out
 
 
-def continuations(instances: Iterable[PrimitiveInstance], every: int = 10, min_remaining: int = 12,
-                  min_distance: float = 0.015) -> list[PrimitiveInstance]:
+def continuations(
+    instances: Iterable[PrimitiveInstance], every: int = 10, min_remaining: int = 12, min_distance: float = 0.015
+) -> list[PrimitiveInstance]:
     """What is left of each observed primitive, seen from every `every`-th of its states: the same
     primitive towards the same subgoal, from a state the ball passed through on the way. Stored
     beside the instances, they let a lookup from the middle of a demonstrated path (or from where
@@ -63,8 +87,19 @@ def continuations(instances: Iterable[PrimitiveInstance], every: int = 10, min_r
         for j in range(every, len(states) - min_remaining + 1, every):
             if np.hypot(*(goal - states[j, :2])) < min_distance:
                 continue  # nearly there: from here the next primitive is what matters
-            out.append(PrimitiveInstance(inst.kind, inst.start + j, inst.end, states[j].copy(), inst.subgoal,
-                                         states[j:], cmds[j:], inst.walls, inst.normals, inst.game_id,
-                                         dict(inst.extra, continuation=j)))
+            out.append(
+                PrimitiveInstance(
+                    inst.kind,
+                    inst.start + j,
+                    inst.end,
+                    states[j].copy(),
+                    inst.subgoal,
+                    states[j:],
+                    cmds[j:],
+                    inst.walls,
+                    inst.normals,
+                    inst.game_id,
+                    dict(inst.extra, continuation=j),
+                )
+            )
     return out
-

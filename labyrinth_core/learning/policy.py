@@ -33,7 +33,7 @@ def parse_spec(args: str) -> dict[str, str]:
     return out
 
 
-def make_agent_policy(args: str):  # noqa: ANN201 - a Policy
+def make_agent_policy(args: str):
     """`agent[:ARGS]`, as POLICIES names it."""
     from .build import agent_from_games, database_listing, pick_demos
 

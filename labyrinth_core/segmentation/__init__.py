@@ -20,8 +20,8 @@ __all__ = [
     "ContactInterval",
     "CriticalEvent",
     "DetectorConfig",
-    "SegmenterConfig",
     "Segmentation",
+    "SegmenterConfig",
     "observe_with_noise",
     "segment_game",
 ]

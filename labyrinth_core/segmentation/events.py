@@ -30,18 +30,25 @@ class DetectorConfig(BaseModel):
     gap_tol: float = Field(3e-4, gt=0, description="m: how close counts as touching, on clean data")
     gap_noise_sigmas: float = Field(4.0, ge=0, description="extra tolerance, in smoothed-noise sigmas")
     normal_speed_tol: float = Field(0.02, gt=0, description="m/s: a touching ball hardly moves across the wall")
-    release_accel: float = Field(0.05, ge=0, description="m/s²: tilt pulling the ball off harder than this ends contact")
+    release_accel: float = Field(
+        0.05, ge=0, description="m/s²: tilt pulling the ball off harder than this ends contact"
+    )
     press_accel: float = Field(0.03, ge=0, description="m/s²: a tilt pushing into a wall harder than this is a push")
     rest_speed: float = Field(0.01, ge=0, description="m/s: a ball slower than this is at rest")
-    persist_seconds: float = Field(0.1, ge=0, description="s at a wall, not moving across it, that count as touching it")
+    persist_seconds: float = Field(
+        0.1, ge=0, description="s at a wall, not moving across it, that count as touching it"
+    )
     impact_dv: float = Field(0.03, gt=0, description="m/s: a velocity jump away from a wall this big is an impact")
     max_hole_steps: int = Field(2, ge=0, description="losses of contact this short (steps) are always bridged")
     hover_seconds: float = Field(0.25, ge=0, description="s: longer losses are bridged if the ball stays close ...")
     hover_gap: float = Field(7e-4, ge=0, description="m: ... within this (plus the contact tolerance) of the wall")
     min_contact_steps: int = Field(2, ge=1, description="shorter contacts without an impact are dropped")
-    end_reach: float = Field(0.006, ge=0, description="m: contact lost this close to a wall's end (along it) was "
-                             "lost off that end")
-    corner_angle_deg: float = Field(45.0, gt=0, lt=180, description="two walls whose normals differ this much form a corner")
+    end_reach: float = Field(
+        0.006, ge=0, description="m: contact lost this close to a wall's end (along it) was lost off that end"
+    )
+    corner_angle_deg: float = Field(
+        45.0, gt=0, lt=180, description="two walls whose normals differ this much form a corner"
+    )
     gravity: float = Field(9.81, gt=0)
 
 
@@ -68,7 +75,7 @@ class Track:
         return len(self.time)
 
     @classmethod
-    def from_arrays(cls, arrays: dict[str, np.ndarray], gravity: float = 9.81) -> "Track":
+    def from_arrays(cls, arrays: dict[str, np.ndarray], gravity: float = 9.81) -> Track:
         time = np.asarray(arrays["time"], dtype=float)
         pos = np.asarray(arrays["position"], dtype=float)
         vel = np.asarray(arrays["velocity"], dtype=float)
@@ -82,8 +89,21 @@ class Track:
         else:
             spos, svel = pos, vel
         accel = G57 * gravity * np.sin(tilt)
-        return cls(time, np.asarray(arrays["command"], dtype=float), tilt, pos, vel, events, dt, noise, window,
-                   spos, svel, accel, run_bounds(events))
+        return cls(
+            time,
+            np.asarray(arrays["command"], dtype=float),
+            tilt,
+            pos,
+            vel,
+            events,
+            dt,
+            noise,
+            window,
+            spos,
+            svel,
+            accel,
+            run_bounds(events),
+        )
 
     def smoothed_noise(self) -> tuple[float, float]:
         """σ of the smoothed position (m) and velocity (m/s) left by the quadratic fit."""
@@ -144,7 +164,7 @@ class Contacts:
     def any(self) -> np.ndarray:
         return self.mask.any(axis=1)
 
-    def expand(self, cols: np.ndarray, m: int) -> "Contacts":
+    def expand(self, cols: np.ndarray, m: int) -> Contacts:
         """These contacts, found on walls `cols` only, in terms of all `m` walls (the others are far)."""
         n = len(self.mask)
         idx = [int(c) for c in cols]
@@ -198,12 +218,18 @@ def _long_runs(flags: np.ndarray, min_len: int, runs: list[tuple[int, int]]) -> 
         for a, b in runs:
             for s, e in true_runs(flags[a:b, j]):
                 if e - s >= min_len:
-                    out[a + s:a + e, j] = True
+                    out[a + s : a + e, j] = True
     return out
 
 
-def _close_holes(mask: np.ndarray, max_hole: int, runs: list[tuple[int, int]], gap: np.ndarray | None = None,
-                 hover_steps: int = 0, hover_gap: float = 0.0) -> np.ndarray:
+def _close_holes(
+    mask: np.ndarray,
+    max_hole: int,
+    runs: list[tuple[int, int]],
+    gap: np.ndarray | None = None,
+    hover_steps: int = 0,
+    hover_gap: float = 0.0,
+) -> np.ndarray:
     """Bridge losses of contact inside each run: any of at most `max_hole` steps, and those of at
     most `hover_steps` during which the ball stays within `hover_gap` of the wall (it bounces
     on the wall it is pressed against, a fraction of a millimetre high)."""
@@ -229,7 +255,9 @@ NEAR_WALL = 0.02
 def detect_contacts(track: Track, walls: WallSet, config: DetectorConfig | None = None) -> Contacts:
     """Wall contacts, corners, impacts and critical events of one observed game."""
     cfg = config or DetectorConfig()
-    near_any = walls.gaps(track.pos).min(axis=0) < NEAR_WALL + 4.0 * track.noise if track.steps else np.zeros(len(walls), bool)
+    near_any = (
+        walls.gaps(track.pos).min(axis=0) < NEAR_WALL + 4.0 * track.noise if track.steps else np.zeros(len(walls), bool)
+    )
     cols = np.flatnonzero(near_any)
     return _detect(track, walls.subset(cols), cfg).expand(cols, len(walls))
 
@@ -290,7 +318,7 @@ def _detect(track: Track, walls: WallSet, cfg: DetectorConfig) -> Contacts:
         score = np.where(cand, jump, -np.inf)
         pad = np.full((h, m), -np.inf)
         padded = np.vstack([pad, score, pad])
-        local = np.max(np.stack([padded[i:i + len(k)] for i in range(2 * h + 1)]), axis=0)
+        local = np.max(np.stack([padded[i : i + len(k)] for i in range(2 * h + 1)]), axis=0)
         for i, j in zip(*np.nonzero(cand & (score >= local))):
             step = int(k[i])
             impacts.append((step, int(j)))
@@ -320,12 +348,31 @@ def _detect(track: Track, walls: WallSet, cfg: DetectorConfig) -> Contacts:
                 intervals.append(_interval(int(j), s, e, hit, track, walls, normal, t, break_steps, cfg.end_reach))
     intervals.sort(key=lambda c: (c.start, c.wall))
     corner = _corner_mask(mask, normal, cfg.corner_angle_deg)
-    return Contacts(mask, intervals, corner, sorted(impacts), _critical_events(mask, corner, impacts, track),
-                    normal, t, gap, gap_tol)
+    return Contacts(
+        mask,
+        intervals,
+        corner,
+        sorted(impacts),
+        _critical_events(mask, corner, impacts, track),
+        normal,
+        t,
+        gap,
+        gap_tol,
+    )
 
 
-def _interval(j: int, s: int, e: int, hit: bool, track: Track, walls: WallSet, normal: np.ndarray, t: np.ndarray,
-              break_steps: set[int], end_reach: float) -> ContactInterval:
+def _interval(
+    j: int,
+    s: int,
+    e: int,
+    hit: bool,
+    track: Track,
+    walls: WallSet,
+    normal: np.ndarray,
+    t: np.ndarray,
+    break_steps: set[int],
+    end_reach: float,
+) -> ContactInterval:
     nrm = normal[s:e, j].mean(axis=0)
     nrm = nrm / max(float(np.linalg.norm(nrm)), 1e-12)
     along = track.pos[s:e] @ walls.direction(j)
@@ -367,8 +414,9 @@ def _corner_mask(mask: np.ndarray, normal: np.ndarray, angle_deg: float) -> np.n
     return corner
 
 
-def _critical_events(mask: np.ndarray, corner: np.ndarray, impacts: list[tuple[int, int]], track: Track
-                     ) -> list[CriticalEvent]:
+def _critical_events(
+    mask: np.ndarray, corner: np.ndarray, impacts: list[tuple[int, int]], track: Track
+) -> list[CriticalEvent]:
     """Contact and corner starts and ends, impacts and breaks, in time order.
 
     A start at step k means the ball touches from row k on; an end at step k means row k is the

@@ -92,9 +92,7 @@ def smoothing_window(noise_m: float, dt: float) -> int:
     return max(5, steps | 1)
 
 
-def smooth_track(
-    position: np.ndarray, events: np.ndarray, dt: float, window: int
-) -> tuple[np.ndarray, np.ndarray]:
+def smooth_track(position: np.ndarray, events: np.ndarray, dt: float, window: int) -> tuple[np.ndarray, np.ndarray]:
     """Smoothed positions and their velocities (local quadratic fits inside each run)."""
     if window <= 1:
         return position.copy(), finite_difference_velocity(position, dt, events)

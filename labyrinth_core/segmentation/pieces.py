@@ -48,9 +48,18 @@ def _mean_normal(normals: np.ndarray) -> tuple[float, float]:
     return (round(float(n[0]), 6), round(float(n[1]), 6))
 
 
-def build_pieces(track: Track, contacts: Contacts, walls: WallSet, corner_bridge: int = 3, end_reach: float = 0.006,
-                 corner_radius: float = 0.008, corner_gap: float = 0.0035, settle_speed: float = 0.03,
-                 bounce_seconds: float = 0.5, bounce_gap: float = 0.006) -> list[Piece]:
+def build_pieces(
+    track: Track,
+    contacts: Contacts,
+    walls: WallSet,
+    corner_bridge: int = 3,
+    end_reach: float = 0.006,
+    corner_radius: float = 0.008,
+    corner_gap: float = 0.0035,
+    settle_speed: float = 0.03,
+    bounce_seconds: float = 0.5,
+    bounce_gap: float = 0.006,
+) -> list[Piece]:
     """The pieces of a game, in time order.
 
     `end_reach`: a ride that loses its wall within this distance (m, along the wall) of a free end
@@ -77,8 +86,9 @@ def build_pieces(track: Track, contacts: Contacts, walls: WallSet, corner_bridge
             elif kind == 2:
                 pairs, counts = np.unique(pair[s:e], axis=0, return_counts=True)
                 js = [int(j) for j in pairs[int(np.argmax(counts))]]
-                nrm = tuple(_mean_normal(normal[s:e, j][mask[s:e, j]] if mask[s:e, j].any() else normal[s:e, j])
-                            for j in js)
+                nrm = tuple(
+                    _mean_normal(normal[s:e, j][mask[s:e, j]] if mask[s:e, j].any() else normal[s:e, j]) for j in js
+                )
                 run_pieces.append(Piece("corner", s, e, tuple(js), nrm))
             else:
                 run_pieces.extend(_rides(s, e, track, contacts, walls))
@@ -106,8 +116,9 @@ def build_pieces(track: Track, contacts: Contacts, walls: WallSet, corner_bridge
     return _extend_corners(pieces, track, contacts, walls, corner_radius)
 
 
-def corner_stays(track: Track, contacts: Contacts, corner_gap: float, settle_speed: float, bridge: int
-                 ) -> tuple[np.ndarray, np.ndarray]:
+def corner_stays(
+    track: Track, contacts: Contacts, corner_gap: float, settle_speed: float, bridge: int
+) -> tuple[np.ndarray, np.ndarray]:
     """Steps the ball spends in a corner, and the corner's two walls at each step.
 
     A corner zone is where the ball is within `corner_gap` (plus the contact tolerance) of two
@@ -153,49 +164,58 @@ def corner_stays(track: Track, contacts: Contacts, corner_gap: float, settle_spe
     return stay, pair
 
 
-def _merge_bounces(pieces: list[Piece], track: Track, contacts: Contacts, walls: WallSet, max_steps: int,
-                   max_gap: float) -> list[Piece]:
+def _merge_bounces(
+    pieces: list[Piece], track: Track, contacts: Contacts, walls: WallSet, max_steps: int, max_gap: float
+) -> list[Piece]:
     """A ball that bounces off a wall while the tilt keeps pushing it back, and returns to the same
     wall within `max_steps` and `max_gap`, was never manoeuvred off it: one ride, not three pieces."""
     out: list[Piece] = []
     i = 0
     while i < len(pieces):
         p = pieces[i]
-        while (p.kind == "ride" and not p.ends_run and i + 2 < len(pieces)
-               and pieces[i + 1].kind == "free" and not pieces[i + 1].ends_run and pieces[i + 2].kind == "ride"):
+        while (
+            p.kind == "ride"
+            and not p.ends_run
+            and i + 2 < len(pieces)
+            and pieces[i + 1].kind == "free"
+            and not pieces[i + 1].ends_run
+            and pieces[i + 2].kind == "ride"
+        ):
             f, q = pieces[i + 1], pieces[i + 2]
             j = p.walls[-1]
             same = q.walls[0] in p.walls or (
                 abs(_cross(walls.direction(j), walls.direction(q.walls[0]))) < 0.2
-                and float(np.dot(p.normals[-1], q.normals[0])) > 0.9)
+                and float(np.dot(p.normals[-1], q.normals[0])) > 0.9
+            )
             if not same or f.steps > max_steps:
                 break
-            g_n = track.tilt_accel[f.start:f.end] @ np.asarray(p.normals[-1])
-            if float(g_n.mean()) >= 0.0 or float(contacts.gap[f.start:f.end, j].max()) > max_gap:
+            g_n = track.tilt_accel[f.start : f.end] @ np.asarray(p.normals[-1])
+            if float(g_n.mean()) >= 0.0 or float(contacts.gap[f.start : f.end, j].max()) > max_gap:
                 break
             ws = list(p.walls) + [w for w in q.walls if w not in p.walls]
             ns = list(p.normals) + [n for w, n in zip(q.walls, q.normals) if w not in p.walls]
-            along = track.pos[p.start:q.end] @ walls.direction(p.walls[0])
-            p = Piece("ride", p.start, q.end, tuple(ws), tuple(ns), q.exit, float(along.max() - along.min()),
-                      q.ends_run)
+            along = track.pos[p.start : q.end] @ walls.direction(p.walls[0])
+            p = Piece(
+                "ride", p.start, q.end, tuple(ws), tuple(ns), q.exit, float(along.max() - along.min()), q.ends_run
+            )
             i += 2
         out.append(p)
         i += 1
     return out
 
 
-def _extend_corners(pieces: list[Piece], track: Track, contacts: Contacts, walls: WallSet, radius: float
-                    ) -> list[Piece]:
+def _extend_corners(
+    pieces: list[Piece], track: Track, contacts: Contacts, walls: WallSet, radius: float
+) -> list[Piece]:
     """A ball that bounces a little way out of a corner along one of its walls is still in it."""
     out: list[Piece] = []
     i = 0
     while i < len(pieces):
         p = pieces[i]
         nxt = pieces[i + 1] if i + 1 < len(pieces) else None
-        if (p.kind == "corner" and nxt is not None and not p.ends_run and nxt.kind == "ride"
-                and nxt.walls[0] in p.walls):
+        if p.kind == "corner" and nxt is not None and not p.ends_run and nxt.kind == "ride" and nxt.walls[0] in p.walls:
             target = track.pos[p.start]
-            d = np.hypot(*(track.pos[nxt.start:nxt.end] - target).T)
+            d = np.hypot(*(track.pos[nxt.start : nxt.end] - target).T)
             away = np.flatnonzero(d > radius)
             k = nxt.start + (int(away[0]) if len(away) else nxt.steps)
             if k > nxt.start:
@@ -204,7 +224,7 @@ def _extend_corners(pieces: list[Piece], track: Track, contacts: Contacts, walls
                     i += 2
                     continue
                 out.append(_replace(p, end=k))
-                along = track.pos[k:nxt.end] @ walls.direction(nxt.walls[0])
+                along = track.pos[k : nxt.end] @ walls.direction(nxt.walls[0])
                 pieces[i + 1] = _replace(nxt, start=k, slide=float(along.max() - along.min()))
                 i += 1
                 continue
@@ -246,7 +266,7 @@ def _rides(s: int, e: int, track: Track, contacts: Contacts, walls: WallSet) -> 
             if j not in ws:
                 ws.append(j)
         d = walls.direction(ws[0])
-        along = track.pos[s + x0:s + x1] @ d
+        along = track.pos[s + x0 : s + x1] @ d
         slide = float(along.max() - along.min())
         nrm = []
         for j in ws:

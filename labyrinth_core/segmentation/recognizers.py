@@ -55,10 +55,12 @@ class SegmenterConfig(BaseModel):
     # 21.9 +- 2.0 / 21.7 +- 2.0 / 21.5 +- 1.2; rooms 19.3 / 18.5 / 18.6 -> 20.0 / 18.7 / 18.7;
     # switchback 20.3 / 20.4 / 21.1 -> 20.5 / 20.0 / 20.6.
     corner_hold: Literal["level", "into_walls"] = Field(
-        "into_walls", description="when a Corner lets the ball go: when it last stops holding the ball in the "
+        "into_walls",
+        description="when a Corner lets the ball go: when it last stops holding the ball in the "
         "corner ('into_walls': level, or leaning it into the corner's walls, tilting it off none of them by "
         "more than level_tilt), or when the board last leaves the level band ('level', the default until the hold "
-        "was measured on four boards at full size)")
+        "was measured on four boards at full size)",
+    )
     # The next primitive often starts with the ball striking a wall, and its first row's velocity is then the
     # rebound: the wall's doing, not the primitive's. The action generator takes the subgoal's velocity as
     # an input, and taught to reach a rebound it braked the ball short of the wall (a Guide on switchback
@@ -67,17 +69,21 @@ class SegmenterConfig(BaseModel):
     # switchback 26.3 -> 20.3 s and 0.58 -> 0.08 falls a game, rooms 22.9 -> 19.3 s and 0.21 -> 0.06,
     # brio-medium 25.4 -> 23.4 s, brio-easy 27.5 -> 23.4 s; no board worse.
     subgoal_velocity: Literal["arrival", "next_start"] = Field(
-        "arrival", description="the subgoal's velocity: the ball's as the primitive hands over ('arrival': its "
+        "arrival",
+        description="the subgoal's velocity: the ball's as the primitive hands over ('arrival': its "
         "own last row, before a wall the next primitive starts against has changed it) or the next primitive's "
         "first row's ('next_start': after the wall's rebound); the subgoal's position and tilt are the next "
-        "primitive's first row's either way")
+        "primitive's first row's either way",
+    )
     min_guide_steps: int = Field(6, ge=1)
     min_guide_travel: float = Field(0.003, ge=0, description="m the ball must travel in a Guide")
     min_steps: int = Field(2, ge=1, description="shorter instances are left as gaps")
     corner_gap: float = Field(0.0035, ge=0, description="m: within this of two walls at an angle is in their corner")
     corner_radius: float = Field(0.008, ge=0, description="m: a ball this close to where it reached a corner is in it")
     settle_speed: float = Field(0.03, ge=0, description="m/s: a ball slower than this in a corner zone has settled")
-    bounce_seconds: float = Field(0.5, ge=0, description="s: a bounce off a wall and back within this is not a primitive")
+    bounce_seconds: float = Field(
+        0.5, ge=0, description="s: a bounce off a wall and back within this is not a primitive"
+    )
     bounce_gap: float = Field(0.006, ge=0, description="m: ... if the ball stays within this of the wall")
     detector: DetectorConfig = Field(default_factory=DetectorConfig)
 
@@ -122,14 +128,14 @@ def _next(ctx: Context, i: int) -> Piece | None:
 def corner_release(ctx: Context, i: int) -> tuple[bool, int]:
     """(was the board almost levelled in this corner, step at which the next manoeuvre begins)."""
     p = ctx.pieces[i]
-    level = ctx.tilt_magnitude[p.start:p.end] < ctx.config.level_tilt
+    level = ctx.tilt_magnitude[p.start : p.end] < ctx.config.level_tilt
     if not level.any():
         return False, p.end
     holding = level
     if ctx.config.corner_hold == "into_walls" and p.normals:
         # A tilt pulls the ball off a wall along the wall's normal (from the wall to the ball); leaning
         # into the walls still holds it in the corner, as the teacher does for a moment after it settles.
-        off = ctx.track.tilt[p.start:p.end] @ np.asarray(p.normals, dtype=float).T
+        off = ctx.track.tilt[p.start : p.end] @ np.asarray(p.normals, dtype=float).T
         holding = level | (off.max(axis=1) < ctx.config.level_tilt)
     return True, min(p.end, p.start + int(np.flatnonzero(holding)[-1]) + 1)
 
@@ -162,7 +168,7 @@ def clear_step(ctx: Context, i: int, walls: tuple[int, ...]) -> int:
     p, nxt = ctx.pieces[i], _next(ctx, i)
     if nxt is None or nxt.kind != "free":
         return p.end
-    gap = ctx.contacts.gap[nxt.start:nxt.end][:, list(walls)].min(axis=1)
+    gap = ctx.contacts.gap[nxt.start : nxt.end][:, list(walls)].min(axis=1)
     clear = np.flatnonzero(gap >= ctx.config.clear_gap)
     return nxt.start + int(clear[0]) if len(clear) else nxt.end
 
@@ -196,7 +202,7 @@ def find_corners(ctx: Context) -> list[Claim]:
             prev = _prev(ctx, j)
             if prev is None or prev.kind == "corner":
                 break
-            d = np.hypot(*(pos[prev.start:prev.end] - target).T)
+            d = np.hypot(*(pos[prev.start : prev.end] - target).T)
             far = np.flatnonzero(d >= cfg.approach)
             if len(far) == 0:
                 start, j = prev.start, j - 1  # the whole piece is within reach: keep walking back
@@ -206,7 +212,7 @@ def find_corners(ctx: Context) -> list[Claim]:
             start = prev.start + int(far[-1]) + 1
             if prev.kind == "ride":
                 parts.append(prev)
-                along = pos[prev.start:start + 1] @ ctx.walls.direction(prev.walls[0])
+                along = pos[prev.start : start + 1] @ ctx.walls.direction(prev.walls[0])
                 if float(along.max() - along.min()) < cfg.min_slide:
                     start = start_of(ctx, j - 1)
             break
@@ -220,7 +226,7 @@ def heading_into_corner(ctx: Context, p: Piece) -> bool:
     j = p.walls[-1]
     d = ctx.walls.direction(j)
     x = ctx.track.pos[p.end - 1]
-    v = float(ctx.track.vel[max(p.start, p.end - 4):p.end].mean(axis=0) @ d)
+    v = float(ctx.track.vel[max(p.start, p.end - 4) : p.end].mean(axis=0) @ d)
     if abs(v) < 1e-3:
         return False
     u = d if v > 0 else -d
@@ -253,13 +259,31 @@ def find_roll_to_corner(ctx: Context) -> list[Claim]:
         if p.exit == "corner":
             corner = ctx.pieces[i + 1]
             walls, normals = _walls_of(p, corner)
-            out.append(Claim(PrimitiveType.ROLL_TO_CORNER, start_of(ctx, i), corner.end, 1, walls, normals,
-                             {"slide": p.slide, "arrival": corner.start}))
+            out.append(
+                Claim(
+                    PrimitiveType.ROLL_TO_CORNER,
+                    start_of(ctx, i),
+                    corner.end,
+                    1,
+                    walls,
+                    normals,
+                    {"slide": p.slide, "arrival": corner.start},
+                )
+            )
         elif p.exit == "game_end" and heading_into_corner(ctx, p):
             # The game ended (the goal) during the ride: its type is where it was heading.
             walls, normals = _walls_of(p)
-            out.append(Claim(PrimitiveType.ROLL_TO_CORNER, start_of(ctx, i), p.end, 1, walls, normals,
-                             {"slide": p.slide, "truncated": True}))
+            out.append(
+                Claim(
+                    PrimitiveType.ROLL_TO_CORNER,
+                    start_of(ctx, i),
+                    p.end,
+                    1,
+                    walls,
+                    normals,
+                    {"slide": p.slide, "truncated": True},
+                )
+            )
     return out
 
 
@@ -270,11 +294,29 @@ def find_roll_off_wall(ctx: Context) -> list[Claim]:
             continue
         walls, normals = _walls_of(p)
         if p.exit == "free_end":
-            out.append(Claim(PrimitiveType.ROLL_OFF_WALL, start_of(ctx, i), clear_step(ctx, i, walls), 1, walls,
-                             normals, {"slide": p.slide, "left_wall": p.end}))
+            out.append(
+                Claim(
+                    PrimitiveType.ROLL_OFF_WALL,
+                    start_of(ctx, i),
+                    clear_step(ctx, i, walls),
+                    1,
+                    walls,
+                    normals,
+                    {"slide": p.slide, "left_wall": p.end},
+                )
+            )
         elif p.exit == "game_end" and not heading_into_corner(ctx, p):
-            out.append(Claim(PrimitiveType.ROLL_OFF_WALL, start_of(ctx, i), p.end, 1, walls, normals,
-                             {"slide": p.slide, "truncated": True}))
+            out.append(
+                Claim(
+                    PrimitiveType.ROLL_OFF_WALL,
+                    start_of(ctx, i),
+                    p.end,
+                    1,
+                    walls,
+                    normals,
+                    {"slide": p.slide, "truncated": True},
+                )
+            )
     return out
 
 
@@ -286,14 +328,32 @@ def find_roll_from_wall(ctx: Context) -> list[Claim]:
             short = p.slide < cfg.min_slide
             if p.exit in ("side", "wall") or (p.exit == "free_end" and short):
                 walls, normals = _walls_of(p)
-                out.append(Claim(PrimitiveType.ROLL_FROM_WALL, start_of(ctx, i), clear_step(ctx, i, walls), 1, walls,
-                                 normals, {"slide": p.slide, "left_wall": p.end}))
+                out.append(
+                    Claim(
+                        PrimitiveType.ROLL_FROM_WALL,
+                        start_of(ctx, i),
+                        clear_step(ctx, i, walls),
+                        1,
+                        walls,
+                        normals,
+                        {"slide": p.slide, "left_wall": p.end},
+                    )
+                )
         elif p.kind == "corner":
             nxt = _next(ctx, i)
             if nxt is not None and nxt.kind == "free":  # straight out of the corner into free space
                 walls, normals = _walls_of(p)
-                out.append(Claim(PrimitiveType.ROLL_FROM_WALL, handover_step(ctx, i), clear_step(ctx, i, walls), 1,
-                                 walls, normals, {"left_wall": p.end, "from_corner": True}))
+                out.append(
+                    Claim(
+                        PrimitiveType.ROLL_FROM_WALL,
+                        handover_step(ctx, i),
+                        clear_step(ctx, i, walls),
+                        1,
+                        walls,
+                        normals,
+                        {"left_wall": p.end, "from_corner": True},
+                    )
+                )
     return out
 
 

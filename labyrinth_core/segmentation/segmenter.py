@@ -52,7 +52,7 @@ class Segmentation:
         """(N,) per step: index into `KINDS` of the primitive covering it, or -1 in a gap."""
         out = np.full(self.steps, -1, dtype=np.int8)
         for inst in self.instances:
-            out[inst.start:inst.end] = KINDS.index(PrimitiveType(inst.kind))
+            out[inst.start : inst.end] = KINDS.index(PrimitiveType(inst.kind))
         return out
 
     @property
@@ -68,6 +68,7 @@ class Segmentation:
 
     def to_dict(self, full: bool = False) -> dict[str, Any]:
         """A JSON-able summary; `full` adds each instance's states and commands."""
+
         def inst_dict(i: PrimitiveInstance) -> dict[str, Any]:
             d = {
                 "kind": PrimitiveType(i.kind).value,
@@ -97,8 +98,15 @@ class Segmentation:
             "instances_per_type": self.counts(),
             "instances": [inst_dict(i) for i in self.instances],
             "contacts": [
-                {"wall": c.wall, "start": c.start, "end": c.end, "impact": c.impact, "exit": c.exit,
-                 "normal": list(c.normal), "slide": round(c.slide, 5)}
+                {
+                    "wall": c.wall,
+                    "start": c.start,
+                    "end": c.end,
+                    "impact": c.impact,
+                    "exit": c.exit,
+                    "normal": list(c.normal),
+                    "slide": round(c.slide, 5),
+                }
                 for c in self.contacts
             ],
             "gaps": [list(g) for g in self.gaps],
@@ -132,19 +140,38 @@ def segment_game(
     wallset = walls or WallSet.from_maze(maze)
     track = Track.from_arrays(arrays, gravity=gravity)
     contacts = detect_contacts(track, wallset, cfg.detector)
-    pieces = build_pieces(track, contacts, wallset, end_reach=cfg.detector.end_reach, corner_radius=cfg.corner_radius,
-                          corner_gap=cfg.corner_gap, settle_speed=cfg.settle_speed,
-                          bounce_seconds=cfg.bounce_seconds, bounce_gap=cfg.bounce_gap)
+    pieces = build_pieces(
+        track,
+        contacts,
+        wallset,
+        end_reach=cfg.detector.end_reach,
+        corner_radius=cfg.corner_radius,
+        corner_gap=cfg.corner_gap,
+        settle_speed=cfg.settle_speed,
+        bounce_seconds=cfg.bounce_seconds,
+        bounce_gap=cfg.bounce_gap,
+    )
     ctx = Context(track, contacts, wallset, pieces, cfg)
     claims = [c for find in RECOGNIZERS for c in find(ctx)]
     instances = _resolve(claims, ctx, game_id)
     covered = np.zeros(track.steps, dtype=bool)
     for inst in instances:
-        covered[inst.start:inst.end] = True
+        covered[inst.start : inst.end] = True
     gaps = true_runs(~covered)
     elapsed = (_time.perf_counter() - t0) * 1000
-    return Segmentation(instances, contacts.intervals, contacts.events, gaps, track.steps, track.dt, track.noise,
-                        track.position, pieces, elapsed, game_id)
+    return Segmentation(
+        instances,
+        contacts.intervals,
+        contacts.events,
+        gaps,
+        track.steps,
+        track.dt,
+        track.noise,
+        track.position,
+        pieces,
+        elapsed,
+        game_id,
+    )
 
 
 def _resolve(claims: list[Claim], ctx: Context, game_id: str) -> list[PrimitiveInstance]:
@@ -198,4 +225,3 @@ def _resolve(claims: list[Claim], ctx: Context, game_id: str) -> list[PrimitiveI
             )
         )
     return out
-

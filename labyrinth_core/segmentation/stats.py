@@ -67,7 +67,7 @@ def intent_labels(game: GameFile) -> np.ndarray | None:
         return None
     out = np.full(game.steps, "", dtype=object)
     for span in game.meta.intent:
-        out[span.start:min(span.end, game.steps)] = span.label
+        out[span.start : min(span.end, game.steps)] = span.label
     return out
 
 
@@ -118,15 +118,18 @@ class SegmentStats(BaseModel):
     seed: int
     instances_per_type: dict[str, int]
     coverage: float = Field(description="fraction of game time covered by primitives (0-1)")
-    agreement: float | None = Field(description="per-step agreement with the teacher's labels translated into "
-                                    "primitives (0-1); None without labelled games")
+    agreement: float | None = Field(
+        description="per-step agreement with the teacher's labels translated into "
+        "primitives (0-1); None without labelled games"
+    )
     agreement_one_to_one: float | None = Field(description="the same, label for label (0-1)")
     gap_fraction: float
     ms_per_game: float = Field(description="mean time to segment one game (ms), loading excluded")
     ms_median: float
     ms_max: float
-    cpu_ms_per_game: float = Field(description="mean CPU time of this process per game (ms): what other work on a "
-                                   "shared machine does not inflate")
+    cpu_ms_per_game: float = Field(
+        description="mean CPU time of this process per game (ms): what other work on a shared machine does not inflate"
+    )
     seconds_per_game: float = Field(description="mean game length (s of play)")
 
 

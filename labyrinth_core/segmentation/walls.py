@@ -24,7 +24,7 @@ class WallSet:
     maze_walls: int  # walls [0, maze_walls) are the maze's, the rest the frame's
 
     @classmethod
-    def from_maze(cls, maze: Maze) -> "WallSet":
+    def from_maze(cls, maze: Maze) -> WallSet:
         walls = maze.all_walls
         a = np.array([w.a for w in walls], dtype=float)
         b = np.array([w.b for w in walls], dtype=float)
@@ -41,11 +41,12 @@ class WallSet:
         s, length = self.along(wall, point)
         return s <= reach or s >= length - reach
 
-    def subset(self, walls: np.ndarray) -> "WallSet":
+    def subset(self, walls: np.ndarray) -> WallSet:
         """The given walls only (indices into this set, ascending)."""
         idx = np.asarray(walls, dtype=int)
-        return WallSet(self.a[idx], self.b[idx], self.half_thickness[idx], self.ball_radius,
-                       int((idx < self.maze_walls).sum()))
+        return WallSet(
+            self.a[idx], self.b[idx], self.half_thickness[idx], self.ball_radius, int((idx < self.maze_walls).sum())
+        )
 
     def __len__(self) -> int:
         return len(self.a)

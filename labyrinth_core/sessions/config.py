@@ -39,8 +39,10 @@ class SessionConfig(BaseModel):
 
     maze: str = Field(DEFAULT_MAZE, min_length=1, description="a built-in maze name or a maze file path")
     learner: LearnerName = Field(
-        "primitives", description="primitives: the paper's reward; primitives2: the direct reward (PRIMITIVES2); "
-        "direct: tabular Q-learning; direct-observed: the same, first trained on the demonstrations")
+        "primitives",
+        description="primitives: the paper's reward; primitives2: the direct reward (PRIMITIVES2); "
+        "direct: tabular Q-learning; direct-observed: the same, first trained on the demonstrations",
+    )
     q: QName = Field("tables", description="the primitive learners' Q representation (direct learners: tables)")
     demos: int | None = Field(5, ge=1, description="k demonstrations picked at random (seeded by `seed`)")
     demo_ids: list[str] | None = Field(None, description="exactly these demonstrations")

@@ -66,15 +66,18 @@ class DirectSessionLearner:
             from ..learning.direct.observed import game_transitions, pretrain
 
             w = self.world
-            games = [game_transitions(w.demos.load(i, w.maze), w.maze, self.cells, self.config.direct, w.progress)
-                     for i in self.demo_ids]
+            games = [
+                game_transitions(w.demos.load(i, w.maze), w.maze, self.cells, self.config.direct, w.progress)
+                for i in self.demo_ids
+            ]
             pretrain(self.table, 0, games, self.config.direct.observed_passes)
         self._ready = True
 
     def play(self, game: int) -> tuple[GameRow, dict[str, np.ndarray] | None]:
         if game != len(self.run.played) or game >= self.config.games:
-            raise ValueError(f"the direct learner stands at game {len(self.run.played)} of {self.config.games}, "
-                             f"not at game {game}")
+            raise ValueError(
+                f"the direct learner stands at game {len(self.run.played)} of {self.config.games}, not at game {game}"
+            )
         self._prepare()
         got: dict = {}
 
@@ -82,34 +85,52 @@ class DirectSessionLearner:
             got.update(hole_falls=int(self.game.hole_falls[b]), resets=int(self.game.resets[b]))
 
         t0 = time.perf_counter()
-        play_curves(self.game, self.cells, self.table, self.config.direct, [self.run], on_game=ended,
-                    pause=lambda: True)
+        play_curves(
+            self.game, self.cells, self.table, self.config.direct, [self.run], on_game=ended, pause=lambda: True
+        )
         rec = self.run.played[-1]
-        row = GameRow(game=game, time=rec.time, completed=rec.completed, primitives=None,
-                      wall_s=round(time.perf_counter() - t0, 4), **got)
+        row = GameRow(
+            game=game,
+            time=rec.time,
+            completed=rec.completed,
+            primitives=None,
+            wall_s=round(time.perf_counter() - t0, 4),
+            **got,
+        )
         return row, self.game.trajectory()
 
     def state(self) -> tuple[dict[str, np.ndarray], dict]:
         self._prepare()
         keys, q = self.table.export()
         played = self.run.played
-        arrays = {"keys": keys, "q": q,
-                  "time": np.array([g.time for g in played], dtype=np.float64),
-                  "completed": np.array([g.completed for g in played], dtype=bool),
-                  "steps": np.array([g.steps for g in played], dtype=np.int64)}
-        return arrays, {"format": STATE_FORMAT, "learner": self.config.learner, "games": len(played),
-                        "n_cells": self.cells.n_cells}
+        arrays = {
+            "keys": keys,
+            "q": q,
+            "time": np.array([g.time for g in played], dtype=np.float64),
+            "completed": np.array([g.completed for g in played], dtype=bool),
+            "steps": np.array([g.steps for g in played], dtype=np.int64),
+        }
+        return arrays, {
+            "format": STATE_FORMAT,
+            "learner": self.config.learner,
+            "games": len(played),
+            "n_cells": self.cells.n_cells,
+        }
 
     def load(self, arrays: dict[str, np.ndarray], meta: dict) -> None:
         check_meta(meta, self.config.learner)
         if meta.get("n_cells") != self.cells.n_cells or len(arrays["time"]) != meta.get("games"):
-            raise SessionConfigError(f"the checkpoint's table ({meta.get('n_cells')} cells, {meta.get('games')} "
-                                     f"games) does not fit this maze's ({self.cells.n_cells} cells)")
+            raise SessionConfigError(
+                f"the checkpoint's table ({meta.get('n_cells')} cells, {meta.get('games')} "
+                f"games) does not fit this maze's ({self.cells.n_cells} cells)"
+            )
         table = QTable(self.config.direct, 1, self.cells.n_cells)
         table.load(arrays["keys"], arrays["q"])
         self.table = table
-        self.run.played[:] = [GameRecord(t, c, s) for t, c, s in zip(
-            arrays["time"].tolist(), arrays["completed"].tolist(), arrays["steps"].tolist())]
+        self.run.played[:] = [
+            GameRecord(t, c, s)
+            for t, c, s in zip(arrays["time"].tolist(), arrays["completed"].tolist(), arrays["steps"].tolist())
+        ]
         self._ready = True
 
     def practised(self) -> GreedyTablePolicy:

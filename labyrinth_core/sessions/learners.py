@@ -64,8 +64,13 @@ class SessionWorld(NamedTuple):
 
 def session_world(config: SessionConfig) -> SessionWorld:
     maze = load_maze(config.maze)
-    return SessionWorld(maze, PathProgress(maze), GameRules(max_game_seconds=config.max_game_seconds),
-                        PhysicsConfig(), DemoStore(config.demos_dir))
+    return SessionWorld(
+        maze,
+        PathProgress(maze),
+        GameRules(max_game_seconds=config.max_game_seconds),
+        PhysicsConfig(),
+        DemoStore(config.demos_dir),
+    )
 
 
 def game_seed(config: SessionConfig, game: int) -> int:
@@ -78,17 +83,23 @@ def game_seed(config: SessionConfig, game: int) -> int:
 
 def check_meta(meta: dict, learner: str) -> None:
     if meta.get("format") != STATE_FORMAT or meta.get("learner") != learner:
-        raise SessionConfigError(f"the checkpoint is of format {meta.get('format')!r} for learner "
-                                 f"{meta.get('learner')!r}; this session's {learner} learner reads format "
-                                 f"{STATE_FORMAT}")
+        raise SessionConfigError(
+            f"the checkpoint is of format {meta.get('format')!r} for learner "
+            f"{meta.get('learner')!r}; this session's {learner} learner reads format "
+            f"{STATE_FORMAT}"
+        )
 
 
 def trajectory(time_s: np.ndarray, position: np.ndarray, tilt: np.ndarray) -> dict[str, np.ndarray]:
     """A game's path as the board replays it: float32 arrays t, x, y, tilt_x, tilt_y (one per step)."""
     f = np.float32
-    return {"t": np.asarray(time_s, dtype=f), "x": np.asarray(position[:, 0], dtype=f),
-            "y": np.asarray(position[:, 1], dtype=f), "tilt_x": np.asarray(tilt[:, 0], dtype=f),
-            "tilt_y": np.asarray(tilt[:, 1], dtype=f)}
+    return {
+        "t": np.asarray(time_s, dtype=f),
+        "x": np.asarray(position[:, 0], dtype=f),
+        "y": np.asarray(position[:, 1], dtype=f),
+        "tilt_x": np.asarray(tilt[:, 0], dtype=f),
+        "tilt_y": np.asarray(tilt[:, 1], dtype=f),
+    }
 
 
 class PrimitiveSessionLearner:
@@ -101,9 +112,14 @@ class PrimitiveSessionLearner:
         self.config = config
         self.world = w = world or session_world(config)
         games = [w.demos.load(i, w.maze) for i in demo_ids]
-        self.agent = agent_from_instances(w.maze, observed_instances(games, w.maze, config.observation.segmenter), config.observation,
-                                          name=f"agent:practice-{config.learner}", progress=w.progress,
-                                          physics=w.physics)
+        self.agent = agent_from_instances(
+            w.maze,
+            observed_instances(games, w.maze, config.observation.segmenter),
+            config.observation,
+            name=f"agent:practice-{config.learner}",
+            progress=w.progress,
+            physics=w.physics,
+        )
         # The config already carries q and the reward kind of the learner (SessionConfig normalises them).
         self.learner = PracticeLearner.attach(self.agent, config.practice)
 
@@ -113,11 +129,22 @@ class PrimitiveSessionLearner:
 
         w = self.world
         t0 = time.perf_counter()
-        played = play_game(w.maze, self.agent, seed=game_seed(self.config, game),
-                           game=Game(w.maze, w.rules, w.physics, progress=w.progress, record=True))
+        played = play_game(
+            w.maze,
+            self.agent,
+            seed=game_seed(self.config, game),
+            game=Game(w.maze, w.rules, w.physics, progress=w.progress, record=True),
+        )
         r = played.result()
-        row = GameRow(game=game, time=r.time, completed=r.completed, hole_falls=r.hole_falls, resets=r.resets,
-                      primitives=len(self.agent.log.records), wall_s=round(time.perf_counter() - t0, 4))
+        row = GameRow(
+            game=game,
+            time=r.time,
+            completed=r.completed,
+            hole_falls=r.hole_falls,
+            resets=r.resets,
+            primitives=len(self.agent.log.records),
+            wall_s=round(time.perf_counter() - t0, 4),
+        )
         rec = played.recording.arrays()
         return row, trajectory(rec["time"], rec["position"], rec["tilt"])
 

@@ -51,7 +51,8 @@ class ServerLock:
             os.close(fd)
             raise SessionDatabaseError(
                 f"another labyrinth server (pid {holder}) uses {self.db_path}: stop it, "
-                "or give --sessions-db another file") from None
+                "or give --sessions-db another file"
+            ) from None
         except OSError as exc:
             os.close(fd)
             raise SessionDatabaseError(f"{self.path}: cannot lock it ({one_line(exc)})") from None

@@ -35,6 +35,7 @@ def default_owner() -> str:
 
 # --- queueing --------------------------------------------------------------------------------------
 
+
 def _entries(store: DemoStore, maze: Maze, player: str | None) -> list[DemoEntry]:
     """The maze's completed demonstrations ([] when there are none)."""
     from ..learning.build import LearningError, database
@@ -57,13 +58,16 @@ def pick_demo_ids(config: SessionConfig, maze: Maze) -> list[str]:
         known = {e.id for e in entries}
         missing = [i for i in config.demo_ids if i not in known]
         if missing:
-            raise SessionConfigError(f"no completed demonstration {missing[0]!r}{who} for maze {maze.name!r} "
-                                     f"in {store.root}")
+            raise SessionConfigError(
+                f"no completed demonstration {missing[0]!r}{who} for maze {maze.name!r} in {store.root}"
+            )
         return list(config.demo_ids)
     k = config.demos or 0
     if len(entries) < k:
-        raise SessionConfigError(f"asked for {k} demonstrations but {store.root} has {len(entries)} completed "
-                                 f"ones{who} for maze {maze.name!r}")
+        raise SessionConfigError(
+            f"asked for {k} demonstrations but {store.root} has {len(entries)} completed "
+            f"ones{who} for maze {maze.name!r}"
+        )
     rng, _ = trial_seeds(config.seed, (k, 0), 0)
     return [e.id for e in pick_demos(entries, k, rng)]
 
@@ -86,6 +90,7 @@ def new_session(store: SessionStore, config: SessionConfig) -> int:
 
 # --- running ---------------------------------------------------------------------------------------
 
+
 def _claim(store: SessionStore, sid: int, owner: str) -> SessionRow:
     row = store.get(sid)
     if row.state == "done":
@@ -106,8 +111,9 @@ def _load_newest(store: SessionStore, sid: int, learner: SessionLearner) -> int:
     return ck.games
 
 
-def _between_games(store: SessionStore, sid: int, owner: str,
-                   should_pause: Callable[[], bool] | None) -> Literal["pause", "stop", "lost"] | None:
+def _between_games(
+    store: SessionStore, sid: int, owner: str, should_pause: Callable[[], bool] | None
+) -> Literal["pause", "stop", "lost"] | None:
     """What to do before the next game: a request, `should_pause()`, or "lost" when the session is no
     longer ours (another process marked it failed, e.g. after a missed heartbeat, and may run it)."""
     row = store.get(sid)
@@ -118,9 +124,13 @@ def _between_games(store: SessionStore, sid: int, owner: str,
     return "pause" if should_pause is not None and should_pause() else None
 
 
-def run_session(store: SessionStore, sid: int, owner: str | None = None,
-                should_pause: Callable[[], bool] | None = None,
-                on_game: Callable[[GameRow], None] | None = None) -> SessionRow:
+def run_session(
+    store: SessionStore,
+    sid: int,
+    owner: str | None = None,
+    should_pause: Callable[[], bool] | None = None,
+    on_game: Callable[[GameRow], None] | None = None,
+) -> SessionRow:
     """Claim session `sid` and play its games until the end, a pause or a stop; its row after.
 
     Between games it obeys the store's request (pause or stop) and `should_pause()`. An exception
@@ -172,6 +182,7 @@ def run_session_job(spec: tuple[str, int]) -> str:
 
 
 # --- the practised learner -------------------------------------------------------------------------
+
 
 def practised_agent(store: SessionStore, sid: int) -> PrimitiveAgent | Policy:
     """The session's player at its newest checkpoint (before any: as it starts), learning frozen."""

@@ -60,16 +60,19 @@ def check_schema(path: Path, version: int, tables: set[str]) -> None:
     if version > SCHEMA_VERSION:
         raise SessionDatabaseError(
             f"{path} was made by a newer labyrinth (schema {version} > {SCHEMA_VERSION}): "
-            "upgrade labyrinth, or give --sessions-db another file")
+            "upgrade labyrinth, or give --sessions-db another file"
+        )
     if version == 0 and tables:
         raise SessionDatabaseError(
             f"{path} is an SQLite database of something else (tables: {', '.join(sorted(tables)[:5])}), "
-            "not a labyrinth sessions database")
+            "not a labyrinth sessions database"
+        )
     missing = TABLES - tables
     if version == SCHEMA_VERSION and missing:
         raise SessionDatabaseError(
             f"{path} is not a labyrinth sessions database: schema {version} without the table(s) "
-            f"{', '.join(sorted(missing))}")
+            f"{', '.join(sorted(missing))}"
+        )
 
 
 def create_schema(db: sqlite3.Connection) -> None:

@@ -86,8 +86,9 @@ def mark_orphans(store: SessionStore, skip: set[int] | frozenset[int] = frozense
             continue
         pid = gone_owner(row.owner)
         # if_owner: a session claimed again since the list was read is left alone
-        if pid is not None and store.set_state(row.id, "failed", f"interrupted: process {pid} is gone",
-                                               if_owner=row.owner):
+        if pid is not None and store.set_state(
+            row.id, "failed", f"interrupted: process {pid} is gone", if_owner=row.owner
+        ):
             rows[i] = store.get(row.id)
     return rows
 
@@ -96,8 +97,15 @@ class PracticeService:
     """Runs the database's queued sessions in worker jobs. Thread-safe: its methods may be called from
     any thread (each call opens its own store; the service's thread has its own)."""
 
-    def __init__(self, db_path: Path | str, max_running: int | None = None, executor: str = "local",
-                 ray_address: str | None = None, poll_seconds: float = 0.5, work: Work | None = None) -> None:
+    def __init__(
+        self,
+        db_path: Path | str,
+        max_running: int | None = None,
+        executor: str = "local",
+        ray_address: str | None = None,
+        poll_seconds: float = 0.5,
+        work: Work | None = None,
+    ) -> None:
         if max_running is not None and max_running < 1:
             raise LabyrinthError(f"at most how many sessions run at once must be at least 1, got {max_running}")
         self.db_path = Path(db_path)
@@ -281,14 +289,16 @@ class PracticeService:
         elif row.state == "queued" and failure is not None:  # the worker failed before claiming it
             store.set_state(sid, "failed", failure)
 
-    def _cancel(self, store: SessionStore, sid: int, job: Job, state: Literal["paused", "done"],
-                reason: str | None) -> bool:
+    def _cancel(
+        self, store: SessionStore, sid: int, job: Job, state: Literal["paused", "done"], reason: str | None
+    ) -> bool:
         """Kill a job; if its worker had claimed the session meanwhile, set the session's state. True if so."""
         job.kill()
         self._jobs.pop(sid, None)
         row = store.get(sid)
-        return (row.state == "running" and self._owns(row, job)
-                and store.set_state(sid, state, reason, if_owner=row.owner))
+        return (
+            row.state == "running" and self._owns(row, job) and store.set_state(sid, state, reason, if_owner=row.owner)
+        )
 
     @contextmanager
     def _store(self) -> Iterator[SessionStore]:

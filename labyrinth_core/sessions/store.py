@@ -37,8 +37,15 @@ from .rows import Checkpoint, GameRow, Request, SessionListing, SessionRow, Unre
 from .schema import SCHEMA_VERSION, check_schema, create_schema, read_schema
 
 __all__ = [
-    "SCHEMA_VERSION", "Checkpoint", "GameRow", "SessionDatabaseError", "SessionListing", "SessionRow",
-    "SessionStore", "UnreadableSession", "default_sessions_db",
+    "SCHEMA_VERSION",
+    "Checkpoint",
+    "GameRow",
+    "SessionDatabaseError",
+    "SessionListing",
+    "SessionRow",
+    "SessionStore",
+    "UnreadableSession",
+    "default_sessions_db",
 ]
 
 log = logging.getLogger(__name__)
@@ -71,8 +78,13 @@ class _Unreadable(Exception):
 class SessionStore:
     """The sessions database at `path`, created (with its folders) if missing, checked on every open."""
 
-    def __init__(self, path: Path | str, busy_seconds: float = BUSY_SECONDS,
-                 max_blob_bytes: int = MAX_BLOB_BYTES, max_text_chars: int = MAX_TEXT_CHARS) -> None:
+    def __init__(
+        self,
+        path: Path | str,
+        busy_seconds: float = BUSY_SECONDS,
+        max_blob_bytes: int = MAX_BLOB_BYTES,
+        max_text_chars: int = MAX_TEXT_CHARS,
+    ) -> None:
         self.path = Path(path)
         self.busy_seconds = busy_seconds
         self.max_blob_bytes = int(max_blob_bytes)
@@ -144,7 +156,8 @@ class SessionStore:
         name = getattr(exc, "sqlite_errorname", "")
         if name.startswith(("SQLITE_BUSY", "SQLITE_LOCKED")) or "locked" in text:
             return SessionDatabaseError(
-                f"{self.path} is locked by another process (waited {self.busy_seconds:g} s): try again later")
+                f"{self.path} is locked by another process (waited {self.busy_seconds:g} s): try again later"
+            )
         if name.startswith(("SQLITE_NOTADB", "SQLITE_CORRUPT")) or "not a database" in text or "malformed" in text:
             return SessionDatabaseError(f"{self.path} is not a readable sessions database ({text})")
         return SessionDatabaseError(f"{self.path}: {text}")
@@ -203,8 +216,13 @@ class SessionStore:
         with self._guard(), self._write() as db:
             cur = db.execute(
                 "INSERT INTO sessions (created, config, state, demo_ids, teacher_mean) VALUES (?, ?, 'queued', ?, ?)",
-                (created, config.model_dump_json(), json.dumps(list(demo_ids)),
-                 None if teacher_mean is None else float(teacher_mean)))
+                (
+                    created,
+                    config.model_dump_json(),
+                    json.dumps(list(demo_ids)),
+                    None if teacher_mean is None else float(teacher_mean),
+                ),
+            )
             return int(cur.lastrowid)
 
     def _select_sessions(self, db: sqlite3.Connection, where: str = "", args: tuple = ()) -> list[tuple]:
@@ -213,7 +231,9 @@ class SessionStore:
         return db.execute(
             f"SELECT id, created, CASE WHEN length(config) <= {limit} THEN config END, length(config), state, reason, "
             f"CASE WHEN length(demo_ids) <= {limit} THEN demo_ids END, length(demo_ids), teacher_mean, games_done, "
-            f"request, owner, heartbeat FROM sessions {where} ORDER BY id", args).fetchall()
+            f"request, owner, heartbeat FROM sessions {where} ORDER BY id",
+            args,
+        ).fetchall()
 
     def _session(self, r: tuple) -> SessionRow:
         sid, created, config, config_len, state, reason, ids, ids_len, teacher, done, request, owner, beat = r
@@ -227,8 +247,19 @@ class SessionStore:
         except ValueError as exc:
             raise _Unreadable(f"its demo_ids are not JSON ({exc})") from None
         try:
-            return SessionRow(id=sid, created=created, config=cfg, state=state, reason=reason, demo_ids=demo_ids,
-                              teacher_mean=teacher, games_done=done, request=request, owner=owner, heartbeat=beat)
+            return SessionRow(
+                id=sid,
+                created=created,
+                config=cfg,
+                state=state,
+                reason=reason,
+                demo_ids=demo_ids,
+                teacher_mean=teacher,
+                games_done=done,
+                request=request,
+                owner=owner,
+                heartbeat=beat,
+            )
         except ValidationError as err:
             raise _Unreadable(validation_message(err)) from None
 
@@ -285,12 +316,23 @@ class SessionStore:
                 raise self._missing(sid)
             rows = db.execute(
                 "SELECT game, time, completed, hole_falls, resets, primitives, wall_s FROM games "
-                "WHERE session = ? AND game >= ? ORDER BY game", (sid, since)).fetchall()
+                "WHERE session = ? AND game >= ? ORDER BY game",
+                (sid, since),
+            ).fetchall()
         out = []
         for game, t, completed, falls, resets, prims, wall in rows:
             try:
-                out.append(GameRow(game=game, time=t, completed=completed, hole_falls=falls, resets=resets,
-                                   primitives=prims, wall_s=wall))
+                out.append(
+                    GameRow(
+                        game=game,
+                        time=t,
+                        completed=completed,
+                        hole_falls=falls,
+                        resets=resets,
+                        primitives=prims,
+                        wall_s=wall,
+                    )
+                )
             except ValidationError as err:
                 raise self._unreadable(sid, f"game {game}: {validation_message(err)}") from None
         return out
@@ -307,12 +349,19 @@ class SessionStore:
                 "VALUES (?, ?, ?, ?, ?, ?, ?, ?) ON CONFLICT (session, game) DO UPDATE SET time = excluded.time, "
                 "completed = excluded.completed, hole_falls = excluded.hole_falls, resets = excluded.resets, "
                 "primitives = excluded.primitives, wall_s = excluded.wall_s",
-                (sid, row.game, row.time, int(row.completed), row.hole_falls, row.resets, row.primitives, row.wall_s))
-            db.execute("UPDATE sessions SET games_done = (SELECT COUNT(*) FROM games WHERE session = ?), "
-                       "heartbeat = ? WHERE id = ?", (sid, time.time(), sid))
+                (sid, row.game, row.time, int(row.completed), row.hole_falls, row.resets, row.primitives, row.wall_s),
+            )
+            db.execute(
+                "UPDATE sessions SET games_done = (SELECT COUNT(*) FROM games WHERE session = ?), "
+                "heartbeat = ? WHERE id = ?",
+                (sid, time.time(), sid),
+            )
             if blob is not None:
-                db.execute("INSERT INTO last_games (session, game, arrays) VALUES (?, ?, ?) ON CONFLICT (session) "
-                           "DO UPDATE SET game = excluded.game, arrays = excluded.arrays", (sid, row.game, blob))
+                db.execute(
+                    "INSERT INTO last_games (session, game, arrays) VALUES (?, ?, ?) ON CONFLICT (session) "
+                    "DO UPDATE SET game = excluded.game, arrays = excluded.arrays",
+                    (sid, row.game, blob),
+                )
 
     def last_game(self, sid: int) -> tuple[int, dict[str, np.ndarray]] | None:
         """The newest recorded trajectory (its game index and arrays), None if no game left one."""
@@ -342,24 +391,28 @@ class SessionStore:
         with self._guard(), self._write() as db:
             if not self._exists(db, sid):
                 raise self._missing(sid)
-            db.execute("INSERT INTO checkpoints (session, games, arrays, meta) VALUES (?, ?, ?, ?) ON CONFLICT "
-                       "(session) DO UPDATE SET games = excluded.games, arrays = excluded.arrays, meta = excluded.meta",
-                       (sid, games, blob, meta_text))
+            db.execute(
+                "INSERT INTO checkpoints (session, games, arrays, meta) VALUES (?, ?, ?, ?) ON CONFLICT "
+                "(session) DO UPDATE SET games = excluded.games, arrays = excluded.arrays, meta = excluded.meta",
+                (sid, games, blob, meta_text),
+            )
 
     def checkpoint(self, sid: int) -> Checkpoint | None:
         """The newest checkpoint, None before the first."""
         with self._read() as db:
             if not self._exists(db, sid):
                 raise self._missing(sid)
-            found = db.execute("SELECT games, length(arrays), length(meta) FROM checkpoints WHERE session = ?",
-                               (sid,)).fetchone()
+            found = db.execute(
+                "SELECT games, length(arrays), length(meta) FROM checkpoints WHERE session = ?", (sid,)
+            ).fetchone()
             if found is None:
                 return None
             games, size, meta_len = found
             self._check_blob(sid, size, "its checkpoint")
             if meta_len > self.max_text_chars:
                 raise self._unreadable(
-                    sid, f"its checkpoint's meta is {meta_len} characters, over the limit of {self.max_text_chars}")
+                    sid, f"its checkpoint's meta is {meta_len} characters, over the limit of {self.max_text_chars}"
+                )
             blob, meta_text = db.execute("SELECT arrays, meta FROM checkpoints WHERE session = ?", (sid,)).fetchone()
         arrays = self._unpack(sid, blob, "its checkpoint")
         try:
@@ -377,7 +430,8 @@ class SessionStore:
             raise SessionDatabaseError(f"{what} cannot be stored: {exc}") from None
         if len(blob) > self.max_blob_bytes:
             raise SessionDatabaseError(
-                f"{what} is {len(blob)} bytes, over the {describe_size(self.max_blob_bytes)} limit")
+                f"{what} is {len(blob)} bytes, over the {describe_size(self.max_blob_bytes)} limit"
+            )
         return blob
 
     def _check_blob(self, sid: int, size: int | None, what: str) -> None:
@@ -402,15 +456,18 @@ class SessionStore:
         with self._guard(), self._write() as db:
             cur = db.execute(
                 "UPDATE sessions SET state = 'running', owner = ?, heartbeat = ?, request = NULL, reason = NULL "
-                f"WHERE id = ? AND state IN {_CLAIMABLE}", (owner, time.time(), sid))
+                f"WHERE id = ? AND state IN {_CLAIMABLE}",
+                (owner, time.time(), sid),
+            )
             if cur.rowcount == 1:
                 return True
             if not self._exists(db, sid):
                 raise self._missing(sid)
             return False
 
-    def set_state(self, sid: int, state: SessionState, reason: str | None = None, *,
-                  if_owner: str | None = None) -> bool:
+    def set_state(
+        self, sid: int, state: SessionState, reason: str | None = None, *, if_owner: str | None = None
+    ) -> bool:
         """Set the state (and its reason, None clears it); leaving `running` clears the owner and any request.
 
         With `if_owner`, only while the session is running under that owner (True if it was): a runner
@@ -423,7 +480,9 @@ class SessionStore:
         with self._guard(), self._write() as db:
             cur = db.execute(
                 "UPDATE sessions SET state = ?1, reason = ?2, owner = CASE WHEN ?1 = 'running' THEN owner END, "
-                f"request = CASE WHEN ?1 = 'running' THEN request END WHERE id = ?3{guard}", args)
+                f"request = CASE WHEN ?1 = 'running' THEN request END WHERE id = ?3{guard}",
+                args,
+            )
             if cur.rowcount == 1:
                 return True
             if not self._exists(db, sid):
@@ -444,11 +503,15 @@ class SessionStore:
             if state == "done":
                 raise SessionDatabaseError(f"session {sid} is done")
             if state == "running":
-                db.execute("UPDATE sessions SET request = ? WHERE id = ?",
-                           ("stop" if "stop" in (what, asked) else "pause", sid))
+                db.execute(
+                    "UPDATE sessions SET request = ? WHERE id = ?",
+                    ("stop" if "stop" in (what, asked) else "pause", sid),
+                )
             elif what == "stop":
-                db.execute("UPDATE sessions SET state = 'done', reason = 'stopped', request = NULL, owner = NULL "
-                           "WHERE id = ?", (sid,))
+                db.execute(
+                    "UPDATE sessions SET state = 'done', reason = 'stopped', request = NULL, owner = NULL WHERE id = ?",
+                    (sid,),
+                )
             elif state == "queued":
                 db.execute("UPDATE sessions SET state = 'paused', reason = NULL WHERE id = ?", (sid,))
         return self.get(sid)
@@ -469,8 +532,9 @@ class SessionStore:
                 raise self._missing(sid)
             if found[0] in ("running", "done"):
                 raise SessionDatabaseError(f"session {sid} is {found[0]}")
-            db.execute("UPDATE sessions SET state = 'queued', reason = NULL, request = NULL, owner = NULL "
-                       "WHERE id = ?", (sid,))
+            db.execute(
+                "UPDATE sessions SET state = 'queued', reason = NULL, request = NULL, owner = NULL WHERE id = ?", (sid,)
+            )
         return self.get(sid)
 
     # -- lifetime ---------------------------------------------------------------------------

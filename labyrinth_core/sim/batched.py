@@ -149,7 +149,9 @@ class BatchedBoardSim:
         self._rec = np.zeros((firsts[-1] + 1, 4))  # x, y, vx, vy; a spare last row (see _Group.attach)
         for g, first in zip(self.groups, firsts[:-1].tolist()):
             g.attach(first, self._force, self._vel, self._rec)
-        self._rec_row = np.concatenate([np.arange(g.hi - g.lo) + f for g, f in zip(self.groups, firsts)]).astype(np.intp)
+        self._rec_row = np.concatenate([np.arange(g.hi - g.lo) + f for g, f in zip(self.groups, firsts)]).astype(
+            np.intp
+        )
         self._dirty = np.zeros(n_spaces, dtype=np.bool_)  # spaces with a ball stopped this step
         self.holes = HoleLookup(maze)
         self._hole_grid = _HoleGrid(self.holes, *_near_hole_table(maze))
@@ -219,8 +221,19 @@ class BatchedBoardSim:
         cmd = np.asarray(commands, dtype=np.float64)
         if cmd.shape != (self.n, 2) or not cmd.flags.c_contiguous:
             cmd = np.ascontiguousarray(cmd.reshape(self.n, 2))
-        if not _before_chipmunk(cmd, self._tt, self._st, self.hole, self._limits, self._k_desc, self._force,
-                                self._vel, self._rec_row, self._group_of, self._dirty):
+        if not _before_chipmunk(
+            cmd,
+            self._tt,
+            self._st,
+            self.hole,
+            self._limits,
+            self._k_desc,
+            self._force,
+            self._vel,
+            self._rec_row,
+            self._group_of,
+            self._dirty,
+        ):
             raise ValueError("tilt commands must not be NaN")
         h = self._h
         substeps = range(self.config.substeps)

@@ -43,8 +43,12 @@ class _ArcTable:
     def __init__(self, progress: PathProgress) -> None:
         seg = progress._table.ravel().astype(np.intp)
         a, d = progress._a[seg], progress._d[seg]
-        self.rows = np.ascontiguousarray(np.stack([a[:, 0], a[:, 1], d[:, 0], d[:, 1], progress._len_sq[seg],
-                                                   progress._s0[seg], progress._seg_len[seg]], axis=1))
+        self.rows = np.ascontiguousarray(
+            np.stack(
+                [a[:, 0], a[:, 1], d[:, 0], d[:, 1], progress._len_sq[seg], progress._s0[seg], progress._seg_len[seg]],
+                axis=1,
+            )
+        )
         self.geom = np.array([progress.cell, progress._ny, progress._nx - 1, progress._ny - 1], dtype=np.float64)
 
 
@@ -64,8 +68,9 @@ def arc_length(x: float, y: float, rows: np.ndarray, geom: np.ndarray) -> float:
 
 
 @numba.njit(cache=True, nogil=True)
-def _protocol(st, hole, playing, steps, arc, arc_end, best, best_next, stuck_at, cap_at, events,
-              rows, geom, rules) -> bool:
+def _protocol(
+    st, hole, playing, steps, arc, arc_end, best, best_next, stuck_at, cap_at, events, rows, geom, rules
+) -> bool:
     """`Game.step`'s bookkeeping after the physics, for every board: the clock, the arc length, progress,
     and the events in `Game`'s order (a hole, else the goal, else no progress); CAPPED where the
     clock reached the cap without any of them (after a move, the caller tests the cap again).
@@ -114,8 +119,9 @@ class _ForwardPoint:
         self._s0 = progress._s0.tolist()
         self._seg = list(zip(progress._seg_len.tolist(), progress._a.tolist(), progress._d.tolist()))
         clearance = maze.ball_radius + 0.002
-        self._holes = [(cx, cy, r + clearance)
-                       for (cx, cy), r in zip(maze.hole_centres.tolist(), maze.hole_radii.tolist())]
+        self._holes = [
+            (cx, cy, r + clearance) for (cx, cy), r in zip(maze.hole_centres.tolist(), maze.hole_radii.tolist())
+        ]
 
     def point_at(self, s: float) -> tuple[float, float]:
         """`PathProgress.point_at`."""
@@ -141,7 +147,11 @@ class BatchedGame:
     array whenever a game ends."""
 
     def __init__(
-        self, maze: Maze, n_boards: int, rules: GameRules | None = None, physics: PhysicsConfig | None = None,
+        self,
+        maze: Maze,
+        n_boards: int,
+        rules: GameRules | None = None,
+        physics: PhysicsConfig | None = None,
         progress: PathProgress | None = None,
     ) -> None:
         self.maze = maze
@@ -213,9 +223,22 @@ class BatchedGame:
             commands = np.where(playing[:, None], commands, sim.tilt)
         sim.step(commands)
         events = self.events
-        self.eventful = _protocol(sim._st, sim.hole, playing, self.steps, self.arc, self.arc_end, self._best,
-                                  self._best_next, self._stuck_at, self._cap_at, events, self._arcs.rows,
-                                  self._arcs.geom, self._rules)
+        self.eventful = _protocol(
+            sim._st,
+            sim.hole,
+            playing,
+            self.steps,
+            self.arc,
+            self.arc_end,
+            self._best,
+            self._best_next,
+            self._stuck_at,
+            self._cap_at,
+            events,
+            self._arcs.rows,
+            self._arcs.geom,
+            self._rules,
+        )
         if not self.eventful:
             return events
         # Something happened somewhere: move failed balls forward (their clock takes the penalty,

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -96,7 +96,7 @@ _Base: Any = _gym.Env if _gym is not None else object
 class LabyrinthEnv(_Base):
     """One Labyrinth game per episode; see the module docstring for the spaces and reward."""
 
-    metadata = {"render_modes": [], "render_fps": 60}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": [], "render_fps": 60}
     render_mode = None
 
     def __init__(
@@ -146,8 +146,10 @@ class LabyrinthEnv(_Base):
         events = game.step(bx, by)
         reward = step_reward(events, game.last_arc_length - self._s)
         # After a hole or a reset the ball was moved forward: progress counts from there.
-        self._s = game.progress.arc_length(*game.sim.position) if events & (Event.HOLE | Event.RESET) else (
-            game.last_arc_length
+        self._s = (
+            game.progress.arc_length(*game.sim.position)
+            if events & (Event.HOLE | Event.RESET)
+            else (game.last_arc_length)
         )
         terminated = game.completed
         truncated = game.given_up
@@ -193,8 +195,9 @@ class LabyrinthEnv(_Base):
         if isinstance(start, BoardState):
             return start
         if not isinstance(start, dict) or "position" not in start:
-            raise ValueError('options["start"] must be a BoardState or a dict with "position" (and optional '
-                             '"velocity", "tilt")')
+            raise ValueError(
+                'options["start"] must be a BoardState or a dict with "position" (and optional "velocity", "tilt")'
+            )
         unknown = set(start) - _START_KEYS
         if unknown:
             raise ValueError(f'unknown key(s) {sorted(unknown)} in options["start"]; known: {sorted(_START_KEYS)}')

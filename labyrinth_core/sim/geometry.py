@@ -55,7 +55,12 @@ def point_segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> 
 
 
 def segment_offsets(
-    x: np.ndarray, y: np.ndarray, ax: np.ndarray, ay: np.ndarray, dx: np.ndarray, dy: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    ax: np.ndarray,
+    ay: np.ndarray,
+    dx: np.ndarray,
+    dy: np.ndarray,
     length_sq: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Clamped projection parameter t and offset (x, y) from the closest point of each segment.

@@ -88,7 +88,7 @@ class Maze(_Strict):
     goal: GoalRegion
 
     @model_validator(mode="after")
-    def _check_geometry(self) -> "Maze":
+    def _check_geometry(self) -> Maze:
         if self.format_version > MAZE_FORMAT_VERSION:
             raise ValueError(
                 f"format_version {self.format_version} is newer than this software reads ({MAZE_FORMAT_VERSION})"
@@ -138,7 +138,10 @@ class Maze(_Strict):
     def _check_grid_size(self) -> None:
         width, height = self.field_size
         nx, ny = math.ceil(width / GRID_CELL), math.ceil(height / GRID_CELL)
-        for label, count in (("path segments", len(self.path) - 1), ("walls (with the frame's 4)", len(self.walls) + 4)):
+        for label, count in (
+            ("path segments", len(self.path) - 1),
+            ("walls (with the frame's 4)", len(self.walls) + 4),
+        ):
             if nx * ny * count > MAX_GRID_ENTRIES:
                 raise ValueError(
                     f"field_size {width:g} x {height:g} m with {count} {label} is too much to simulate: "
@@ -153,7 +156,7 @@ class Maze(_Strict):
             return NotImplemented
         return all(getattr(self, f) == getattr(other, f) for f in type(self).model_fields)
 
-    def model_copy(self, *, update: dict | None = None, deep: bool = False) -> "Maze":
+    def model_copy(self, *, update: dict | None = None, deep: bool = False) -> Maze:
         """A validated copy; never carries the cached arrays of the original over."""
         data = {name: getattr(self, name) for name in type(self).model_fields}
         data.update(update or {})

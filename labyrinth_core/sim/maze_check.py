@@ -69,8 +69,9 @@ def _grid(maze: Maze, cell: float) -> tuple[np.ndarray, np.ndarray]:
     return (np.arange(int(round(width / cell))) + 0.5) * cell, (np.arange(int(round(height / cell))) + 0.5) * cell
 
 
-def _mark_near_segments(mask: np.ndarray, xs: np.ndarray, ys: np.ndarray, a: np.ndarray, b: np.ndarray,
-                        reach: np.ndarray, strict: bool) -> None:
+def _mark_near_segments(
+    mask: np.ndarray, xs: np.ndarray, ys: np.ndarray, a: np.ndarray, b: np.ndarray, reach: np.ndarray, strict: bool
+) -> None:
     """Set mask where a cell centre is within reach[k] of segment a[k]-b[k] (< if strict), one bounding box at a time."""
     cell = xs[1] - xs[0]
     for (ax, ay), (bx, by), d in zip(a, b, reach):
@@ -84,7 +85,9 @@ def _mark_near_segments(mask: np.ndarray, xs: np.ndarray, ys: np.ndarray, a: np.
         mask[i0:i1, j0:j1] |= hit.reshape(gx.shape)
 
 
-def free_space(maze: Maze, cell: float = DEFAULT_CELL, margin: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def free_space(
+    maze: Maze, cell: float = DEFAULT_CELL, margin: float = 0.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Grid cell centres xs (nx,), ys (ny,) and which cells are free ball-centre positions (nx, ny).
 
     margin: keep the ball this much (m) further from everything, i.e. every gap has to be
@@ -98,7 +101,9 @@ def free_space(maze: Maze, cell: float = DEFAULT_CELL, margin: float = 0.0) -> t
     if maze.walls:
         _mark_near_segments(blocked, xs, ys, maze.wall_a, maze.wall_b, maze.wall_thickness / 2 + r, strict=True)
     if maze.holes:
-        _mark_near_segments(blocked, xs, ys, maze.hole_centres, maze.hole_centres, maze.hole_radii + margin / 2, strict=True)
+        _mark_near_segments(
+            blocked, xs, ys, maze.hole_centres, maze.hole_centres, maze.hole_radii + margin / 2, strict=True
+        )
     return xs, ys, ~blocked
 
 
@@ -122,7 +127,9 @@ def _segment_distance(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray
     """Distance between segments a-b and c-d (0 if they cross)."""
     if segments_intersect(a[None, None], b[None, None], c[None], d[None]).any():
         return 0.0
-    return float(min(point_segment_distance(p, q0, q1)[0, 0] for p, q0, q1 in ((a, c, d), (b, c, d), (c, a, b), (d, a, b))))
+    return float(
+        min(point_segment_distance(p, q0, q1)[0, 0] for p, q0, q1 in ((a, c, d), (b, c, d), (c, a, b), (d, a, b)))
+    )
 
 
 def _shape(maze: Maze, label: str, near: tuple[float, float]) -> tuple[np.ndarray, np.ndarray, float]:
@@ -132,8 +139,12 @@ def _shape(maze: Maze, label: str, near: tuple[float, float]) -> tuple[np.ndarra
     width, height = maze.field_size
     if label == "frame":
         x, y = near
-        sides = {x: ((0, 0), (0, height)), width - x: ((width, 0), (width, height)),
-                 y: ((0, 0), (width, 0)), height - y: ((0, height), (width, height))}
+        sides = {
+            x: ((0, 0), (0, height)),
+            width - x: ((width, 0), (width, height)),
+            y: ((0, 0), (width, 0)),
+            height - y: ((0, height), (width, height)),
+        }
         a, b = sides[min(sides)]
         return np.array(a, float), np.array(b, float), r
     kind, index = label.rstrip("]").split("[")
@@ -199,8 +210,9 @@ def passage_blockages(
         inside = np.nonzero((arcs >= a) & (arcs <= b))[0]
         # The stretch of path as a polyline: its ends and the path's corners between them.
         knots = np.concatenate([[a], vertex_arcs[(vertex_arcs > a) & (vertex_arcs < b)], [b]])
-        jumps += _window_jumps(free, xs, ys, cell, _points_along(path, knots), arcs[inside],
-                               _points_along(path, arcs[inside]), corridor)
+        jumps += _window_jumps(
+            free, xs, ys, cell, _points_along(path, knots), arcs[inside], _points_along(path, arcs[inside]), corridor
+        )
     # Overlapping windows see the same blockage: one blockage per cluster of jumps.
     blockages: list[Blockage] = []
     cluster: list[float] = []
@@ -222,17 +234,25 @@ def _near_polyline(cx: np.ndarray, cy: np.ndarray, knots: np.ndarray, reach: flo
     return near
 
 
-def _window_jumps(free: np.ndarray, xs: np.ndarray, ys: np.ndarray, cell: float, knots: np.ndarray,
-                  arcs: np.ndarray, samples: np.ndarray, corridor: float) -> list[float]:
+def _window_jumps(
+    free: np.ndarray,
+    xs: np.ndarray,
+    ys: np.ndarray,
+    cell: float,
+    knots: np.ndarray,
+    arcs: np.ndarray,
+    samples: np.ndarray,
+    corridor: float,
+) -> list[float]:
     """Blockages (as arc lengths) on one stretch of path: within `corridor` of the stretch,
     each path point is in the free region nearest to it; going as far as the start's region
     reaches along the stretch and jumping on from there, every jump is a blockage."""
     lo = np.searchsorted(xs, knots[:, 0].min() - corridor), np.searchsorted(ys, knots[:, 1].min() - corridor)
     hi = np.searchsorted(xs, knots[:, 0].max() + corridor), np.searchsorted(ys, knots[:, 1].max() + corridor)
-    cx, cy = xs[lo[0]:hi[0]], ys[lo[1]:hi[1]]
+    cx, cy = xs[lo[0] : hi[0]], ys[lo[1] : hi[1]]
     if len(cx) == 0 or len(cy) == 0:
         return [float(np.median(arcs))]
-    allowed = free[lo[0]:hi[0], lo[1]:hi[1]] & _near_polyline(cx, cy, knots, corridor)
+    allowed = free[lo[0] : hi[0], lo[1] : hi[1]] & _near_polyline(cx, cy, knots, corridor)
     labels, count = ndimage.label(allowed)  # 4-connected: never squeezing between diagonal cells
     if count == 0:
         return [float(np.median(arcs))]
@@ -272,5 +292,6 @@ def _blockage(maze: Maze, arc: float, tight: float) -> Blockage:
         if gap is not None and gap < tight:
             pinches.append(Pinch(between=(u, v), room=round(gap, 5)))
     pinches.sort(key=lambda p: -p.room)  # the one closest to letting the ball by (the one to widen) first
-    return Blockage(arc=round(arc, 4), at=(round(float(at[0]), 4), round(float(at[1]), 4)),
-                    obstacles=obstacles, pinches=pinches)
+    return Blockage(
+        arc=round(arc, 4), at=(round(float(at[0]), 4), round(float(at[1]), 4)), obstacles=obstacles, pinches=pinches
+    )

@@ -22,10 +22,22 @@ def draw_compare_figure(cfg: CompareConfig, summary: dict, out: Path) -> Path:
         label = f"DIRECT: observed {cfg.observed_games} games" if name == "direct-observed" else name.upper()
         (line,) = ax.plot(games, rm, label=f"{label} ({s['trials']} trials)", linewidth=1.2)
         # Error bars spread evenly on the log axis, not crowded at the right.
-        marks = np.unique(np.geomspace(1, s["games"], max(2, int(np.log10(s["games"]) * ERROR_BARS_PER_DECADE) + 1))
-                          .astype(int)) - 1
-        ax.errorbar(games[marks], rm[marks], yerr=std[marks], fmt="none", ecolor=line.get_color(), alpha=0.6,
-                    capsize=2, linewidth=0.8)
+        marks = (
+            np.unique(
+                np.geomspace(1, s["games"], max(2, int(np.log10(s["games"]) * ERROR_BARS_PER_DECADE) + 1)).astype(int)
+            )
+            - 1
+        )
+        ax.errorbar(
+            games[marks],
+            rm[marks],
+            yerr=std[marks],
+            fmt="none",
+            ecolor=line.get_color(),
+            alpha=0.6,
+            capsize=2,
+            linewidth=0.8,
+        )
     ax.axhline(teacher_mean_time(cfg), color="#444444", linestyle="--", linewidth=1, label="teacher's mean")
     ax.set_xscale("log")
     ax.set_xlabel("games played")

@@ -49,12 +49,20 @@ def draw_contacts(ax, maze: Maze, seg: Segmentation) -> None:
     p = seg.position * 100
     for k, c in enumerate(seg.contacts):
         e = min(c.end + 1, seg.steps) if c.end < seg.steps and c.end - c.start < 2 else c.end
-        q = p[c.start:e]
+        q = p[c.start : e]
         if len(q) == 1:
             ax.plot(q[:, 0], q[:, 1], "o", color=CONTACT, markersize=4, zorder=5)
         else:
-            ax.plot(q[:, 0], q[:, 1], color=CONTACT, linewidth=4.5, solid_capstyle="round", alpha=0.85, zorder=5,
-                    label="wall contact" if k == 0 else None)
+            ax.plot(
+                q[:, 0],
+                q[:, 1],
+                color=CONTACT,
+                linewidth=4.5,
+                solid_capstyle="round",
+                alpha=0.85,
+                zorder=5,
+                label="wall contact" if k == 0 else None,
+            )
     ax.set_title(f"wall contact ({len(seg.contacts)} contacts)")
     if seg.contacts:
         handles, labels = ax.get_legend_handles_labels()
@@ -69,7 +77,7 @@ def draw_primitives(ax, maze: Maze, seg: Segmentation, legend: bool = True) -> N
 
     def stretch(a: int, b: int) -> np.ndarray:
         # Join each piece to the next one's first point, except across a move.
-        return p[a:b + 1 if b < seg.steps and b not in moved else b]
+        return p[a : b + 1 if b < seg.steps and b not in moved else b]
 
     for a, b in seg.gaps:
         q = stretch(a, b)
@@ -82,23 +90,44 @@ def draw_primitives(ax, maze: Maze, seg: Segmentation, legend: bool = True) -> N
     for inst in seg.instances:
         kind = PrimitiveType(inst.kind)
         x, y = p[inst.start]
-        ax.plot([x], [y], SYMBOLS[kind], markersize=8 if kind is not PrimitiveType.ROLL_FROM_WALL else 10,
-                markerfacecolor="none" if SYMBOLS[kind] in "osD" else COLOURS[kind], markeredgecolor=COLOURS[kind],
-                markeredgewidth=1.6, zorder=6, label=kind.title if kind not in seen else None)
+        ax.plot(
+            [x],
+            [y],
+            SYMBOLS[kind],
+            markersize=8 if kind is not PrimitiveType.ROLL_FROM_WALL else 10,
+            markerfacecolor="none" if SYMBOLS[kind] in "osD" else COLOURS[kind],
+            markeredgecolor=COLOURS[kind],
+            markeredgewidth=1.6,
+            zorder=6,
+            label=kind.title if kind not in seen else None,
+        )
         seen.add(kind)
     ax.set_title(f"primitives ({len(seg.instances)} instances, {seg.coverage:.0%} of the game covered)")
     if legend:
         handles, labels = ax.get_legend_handles_labels()
-        order = [PrimitiveType.ROLL_TO_CORNER.title, PrimitiveType.ROLL_OFF_WALL.title, PrimitiveType.GUIDE.title,
-                 PrimitiveType.ROLL_FROM_WALL.title, PrimitiveType.CORNER.title]
+        order = [
+            PrimitiveType.ROLL_TO_CORNER.title,
+            PrimitiveType.ROLL_OFF_WALL.title,
+            PrimitiveType.GUIDE.title,
+            PrimitiveType.ROLL_FROM_WALL.title,
+            PrimitiveType.CORNER.title,
+        ]
         pairs = sorted(((lab, h) for lab, h in zip(labels, handles) if lab in order), key=lambda lh: order.index(lh[0]))
         if seg.gaps:
             pairs.append(("gap", plt.Line2D([], [], color=GAP, linewidth=1.0)))
-        ax.legend([h for _, h in pairs], [lab for lab, _ in pairs], loc="upper left", bbox_to_anchor=(1.02, 1.0),
-                  fontsize=9, framealpha=0.95, title="start of each primitive", title_fontsize=9)
+        ax.legend(
+            [h for _, h in pairs],
+            [lab for lab, _ in pairs],
+            loc="upper left",
+            bbox_to_anchor=(1.02, 1.0),
+            fontsize=9,
+            framealpha=0.95,
+            title="start of each primitive",
+            title_fontsize=9,
+        )
 
 
-def figure3(maze: Maze, seg: Segmentation, title: str = "") -> "plt.Figure":
+def figure3(maze: Maze, seg: Segmentation, title: str = "") -> plt.Figure:
     fig = plt.figure(figsize=(13, 11), dpi=110)
     grid = fig.add_gridspec(2, 2, height_ratios=[1, 1.25])
     draw_raw(fig.add_subplot(grid[0, 0]), maze, seg)
@@ -115,4 +144,4 @@ def save_figure3(maze: Maze, seg: Segmentation, out: str | Path, title: str = ""
     return save_figure(figure3(maze, seg, title), out)
 
 
-__all__ = ["figure3", "save_figure3", "draw_raw", "draw_contacts", "draw_primitives", "COLOURS"]
+__all__ = ["COLOURS", "draw_contacts", "draw_primitives", "draw_raw", "figure3", "save_figure3"]

@@ -32,19 +32,39 @@ def draw_game_png(game: GameFile, maze: Maze, out: str | Path) -> Path:
     lc.set_array(t[1:][seg_ok])
     ax.add_collection(lc)
     fig.colorbar(lc, ax=ax, fraction=0.04, pad=0.02, label="time of play (s)")
-    for ev, marker, color, label in ((Event.HOLE, "X", "#d62728", "hole fall"), (Event.RESET, "s", "#ff7f0e", "no-progress reset")):
+    for ev, marker, color, label in (
+        (Event.HOLE, "X", "#d62728", "hole fall"),
+        (Event.RESET, "s", "#ff7f0e", "no-progress reset"),
+    ):
         steps = game.steps_with(ev)
         if len(steps):
             p = game.position[steps] * 100
-            ax.scatter(p[:, 0], p[:, 1], marker=marker, s=70, color=color, edgecolor="black", linewidth=0.6,
-                       zorder=6, label=f"{label} ({len(steps)})")
+            ax.scatter(
+                p[:, 0],
+                p[:, 1],
+                marker=marker,
+                s=70,
+                color=color,
+                edgecolor="black",
+                linewidth=0.6,
+                zorder=6,
+                label=f"{label} ({len(steps)})",
+            )
             nxt = game.position[np.minimum(steps + 1, game.steps - 1)] * 100
             for a, b in zip(p, nxt):
-                ax.annotate("", xy=b, xytext=a, zorder=5,
-                            arrowprops={"arrowstyle": "->", "color": color, "linestyle": "--", "linewidth": 1})
+                ax.annotate(
+                    "",
+                    xy=b,
+                    xytext=a,
+                    zorder=5,
+                    arrowprops={"arrowstyle": "->", "color": color, "linestyle": "--", "linewidth": 1},
+                )
     r = game.meta.result
     status = "completed" if r.completed else "gave up"
-    ax.set_title(f"{game.id or 'game'}: {game.meta.player} on {maze.name}, {status} in {r.time:.1f} s "
-                 f"({r.hole_falls} falls, {r.resets} resets)", fontsize=9)
+    ax.set_title(
+        f"{game.id or 'game'}: {game.meta.player} on {maze.name}, {status} in {r.time:.1f} s "
+        f"({r.hole_falls} falls, {r.resets} resets)",
+        fontsize=9,
+    )
     ax.legend(loc="upper right", fontsize=7, framealpha=0.9)
     return save_figure(fig, out)

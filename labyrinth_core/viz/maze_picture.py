@@ -7,13 +7,13 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
-from matplotlib.patches import Circle  # noqa: E402
+import matplotlib.pyplot as plt
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.patches import Circle
 
-from ..demos.atomic import atomic_output  # noqa: E402
-from ..sim.maze import Maze  # noqa: E402
+from ..demos.atomic import atomic_output
+from ..sim.maze import Maze
 
 WOOD = "#e8cf9f"
 WALL = "#6b4a2b"
@@ -27,16 +27,36 @@ def draw_maze(ax: Axes, maze: Maze, path: bool = True) -> None:
         _draw_wall(ax, wall.a, wall.b, wall.thickness)
     for k, hole in enumerate(maze.holes):
         ax.add_patch(Circle((hole.centre[0] * 100, hole.centre[1] * 100), hole.radius * 100, color="#1a1a1a", zorder=1))
-        ax.text(hole.centre[0] * 100, hole.centre[1] * 100, str(k), color="white", fontsize=5, ha="center",
-                va="center", zorder=1)
+        ax.text(
+            hole.centre[0] * 100,
+            hole.centre[1] * 100,
+            str(k),
+            color="white",
+            fontsize=5,
+            ha="center",
+            va="center",
+            zorder=1,
+        )
     if path:
         pts = maze.path_points * 100
         ax.plot(pts[:, 0], pts[:, 1], color="#2f6fb5", linewidth=1.2, linestyle="--", zorder=1.5, label="marked path")
-    ax.add_patch(Circle((maze.start[0] * 100, maze.start[1] * 100), maze.ball_radius * 100, color="#2e9e44",
-                        zorder=3, label="start"))
+    ax.add_patch(
+        Circle(
+            (maze.start[0] * 100, maze.start[1] * 100), maze.ball_radius * 100, color="#2e9e44", zorder=3, label="start"
+        )
+    )
     g = maze.goal
-    ax.add_patch(Circle((g.centre[0] * 100, g.centre[1] * 100), g.radius * 100, fill=False, color="#d4a017",
-                        linewidth=2, zorder=3, label="goal"))
+    ax.add_patch(
+        Circle(
+            (g.centre[0] * 100, g.centre[1] * 100),
+            g.radius * 100,
+            fill=False,
+            color="#d4a017",
+            linewidth=2,
+            zorder=3,
+            label="goal",
+        )
+    )
     ax.set_xlim(-1, w * 100 + 1)
     ax.set_ylim(-1, h * 100 + 1)
     ax.set_aspect("equal")

@@ -34,8 +34,11 @@ def draw_bars(summary: dict, out: Path) -> Path:
     ax.set_xlabel("observed games")
     ax.set_ylabel("game time with penalties (s)")
     c = summary["config"]
-    ax.set_title(f"{summary['maze']}: {c['trials']} trials x {c['games']} games per bar\n"
-                 f"error bars: std over the {c['trials']} trial means", fontsize=9)
+    ax.set_title(
+        f"{summary['maze']}: {c['trials']} trials x {c['games']} games per bar\n"
+        f"error bars: std over the {c['trials']} trial means",
+        fontsize=9,
+    )
     ax.legend(fontsize=8)
     return save_figure(fig, out)
 
@@ -49,8 +52,9 @@ def draw_track(ax: plt.Axes, game: GameFile, color: str, alpha: float) -> None:
             ax.plot(pos[part, 0], pos[part, 1], color=color, linewidth=0.8, alpha=alpha, zorder=4)
     holes = np.flatnonzero(ev & int(Event.HOLE))
     if len(holes):
-        ax.scatter(pos[holes, 0], pos[holes, 1], s=60, facecolors="none", edgecolors="#e02020", linewidths=1.5,
-                   zorder=6)
+        ax.scatter(
+            pos[holes, 0], pos[holes, 1], s=60, facecolors="none", edgecolors="#e02020", linewidths=1.5, zorder=6
+        )
 
 
 def draw_games(cfg: ObserveConfig, record: dict, figure_dir: Path, out: Path) -> Path:
@@ -69,6 +73,8 @@ def draw_games(cfg: ObserveConfig, record: dict, figure_dir: Path, out: Path) ->
     done = sum(g["completed"] for g in games)
     falls = sum(g["hole_falls"] for g in games)
     fall_text = "1 hole fall" if falls == 1 else f"{falls} hole falls"
-    bottom.set_title(f"the agent's {len(games)} games after observing them: {done} reached the goal, "
-                     f"{fall_text} (red circles)", fontsize=9)
+    bottom.set_title(
+        f"the agent's {len(games)} games after observing them: {done} reached the goal, {fall_text} (red circles)",
+        fontsize=9,
+    )
     return save_figure(fig, out)

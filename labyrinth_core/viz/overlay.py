@@ -35,31 +35,35 @@ def overlay_data(seg: Segmentation) -> dict[str, Any]:
     pieces = [(a, b) for a, b in zip([0, *cuts], [*cuts, seg.steps]) if b > a]
     contacts = []
     for c in seg.contacts:
-        contacts.append({
-            "wall": c.wall,
-            "start": c.start,
-            "end": c.end,
-            "impact": c.impact,
-            "exit": c.exit,
-            "points": _pts(pos[c.start:max(c.end, c.start + 1)]),
-        })
+        contacts.append(
+            {
+                "wall": c.wall,
+                "start": c.start,
+                "end": c.end,
+                "impact": c.impact,
+                "exit": c.exit,
+                "points": _pts(pos[c.start : max(c.end, c.start + 1)]),
+            }
+        )
     prims = []
     for inst in seg.instances:
         kind = PrimitiveType(inst.kind)
-        prims.append({
-            "kind": kind.value,
-            "title": kind.title,
-            "symbol": SYMBOLS[kind],
-            "symbol_name": SYMBOL_NAMES[SYMBOLS[kind]],
-            "colour": COLOURS[kind],
-            "start": inst.start,
-            "end": inst.end,
-            "start_time": round(inst.start * seg.dt, 4),
-            "end_time": round(inst.end * seg.dt, 4),
-            "position": _pts(inst.state[:2]),
-            "subgoal": _pts(inst.subgoal[:2]),
-            "walls": list(inst.walls),
-        })
+        prims.append(
+            {
+                "kind": kind.value,
+                "title": kind.title,
+                "symbol": SYMBOLS[kind],
+                "symbol_name": SYMBOL_NAMES[SYMBOLS[kind]],
+                "colour": COLOURS[kind],
+                "start": inst.start,
+                "end": inst.end,
+                "start_time": round(inst.start * seg.dt, 4),
+                "end_time": round(inst.end * seg.dt, 4),
+                "position": _pts(inst.state[:2]),
+                "subgoal": _pts(inst.subgoal[:2]),
+                "walls": list(inst.walls),
+            }
+        )
     return {
         "steps": seg.steps,
         "dt": seg.dt,
@@ -68,8 +72,15 @@ def overlay_data(seg: Segmentation) -> dict[str, Any]:
         "contacts": contacts,
         "primitives": prims,
         "gaps": [list(g) for g in seg.gaps],
-        "legend": {k.value: {"title": k.title, "symbol": SYMBOLS[k], "symbol_name": SYMBOL_NAMES[SYMBOLS[k]],
-                             "colour": COLOURS[k]} for k in PrimitiveType},
+        "legend": {
+            k.value: {
+                "title": k.title,
+                "symbol": SYMBOLS[k],
+                "symbol_name": SYMBOL_NAMES[SYMBOLS[k]],
+                "colour": COLOURS[k],
+            }
+            for k in PrimitiveType
+        },
     }
 
 

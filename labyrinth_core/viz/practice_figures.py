@@ -33,8 +33,15 @@ def _grouped_bars(ax: plt.Axes, groups: list[str], rows: list[dict], parts: list
     for i, part in enumerate(parts):
         mean = [r[part]["mean_time"] for r in rows]
         std = [r[part]["std_time"] for r in rows]
-        ax.bar(x + (i - (len(parts) - 1) / 2) * width, mean, width, yerr=std, capsize=3, color=COLORS[part],
-               label=LABELS[part])
+        ax.bar(
+            x + (i - (len(parts) - 1) / 2) * width,
+            mean,
+            width,
+            yerr=std,
+            capsize=3,
+            color=COLORS[part],
+            label=LABELS[part],
+        )
     ax.set_xticks(x, groups)
 
 
@@ -48,8 +55,11 @@ def draw_bars(summary: dict, out: Path) -> Path:
     ax.set_xlabel("observed games")
     ax.set_ylabel("game time with penalties (s)")
     c = summary["config"]
-    ax.set_title(f"{summary['maze']}: {c['trials']} trials x {c['test_games']} test games per bar, "
-                 f"{c['practice_games']} practice games\n" + ERROR_BARS.format(n=c["trials"]), fontsize=9)
+    ax.set_title(
+        f"{summary['maze']}: {c['trials']} trials x {c['test_games']} test games per bar, "
+        f"{c['practice_games']} practice games\n" + ERROR_BARS.format(n=c["trials"]),
+        fontsize=9,
+    )
     ax.legend(fontsize=8)
     return save_figure(fig, out)
 
@@ -67,8 +77,11 @@ def draw_curve(summary: dict, out: Path) -> Path:
     ax.axhline(summary["teacher_mean_time"], color="#c0392b", linestyle="--", label="teacher (database mean)")
     ax.set_xlabel("practice games played")
     ax.set_ylabel("game time with penalties (s)")
-    ax.set_title(f"{summary['maze']}: learning curve after observing {k} games "
-                 f"(mean and std over {summary['config']['trials']} trials)", fontsize=9)
+    ax.set_title(
+        f"{summary['maze']}: learning curve after observing {k} games "
+        f"(mean and std over {summary['config']['trials']} trials)",
+        fontsize=9,
+    )
     ax.legend(fontsize=8)
     return save_figure(fig, out)
 
@@ -83,9 +96,11 @@ def draw_games(cfg: PracticeConfig, figure: dict, folder: Path, out: Path) -> Pa
         draw_track(ax, load_game(figure_game(folder, j)), colors[j % 10], 0.7)
     done = sum(g["completed"] for g in games)
     falls = sum(g["hole_falls"] for g in games)
-    ax.set_title(f"{len(games)} games after {figure['after_practice_games']} practice games ({figure['learner']}) "
-                 f"from {figure['demos']} observed games: {done} reached the goal, {falls} hole falls (red circles)",
-                 fontsize=9)
+    ax.set_title(
+        f"{len(games)} games after {figure['after_practice_games']} practice games ({figure['learner']}) "
+        f"from {figure['demos']} observed games: {done} reached the goal, {falls} hole falls (red circles)",
+        fontsize=9,
+    )
     return save_figure(fig, out)
 
 
@@ -103,6 +118,9 @@ def draw_weights_figure(summary: dict, out: Path) -> Path:
         ax.set_ylabel("game time with penalties (s)")
     axes[0][0].legend(fontsize=8)
     c = summary["config"]
-    fig.suptitle(f"{summary['maze']}: {c['demos']} observed games, {c['trials']} trials, {c['practice_games']} practice "
-                 f"games; " + ERROR_BARS.format(n=c["trials"]), fontsize=9)
+    fig.suptitle(
+        f"{summary['maze']}: {c['demos']} observed games, {c['trials']} trials, {c['practice_games']} practice "
+        f"games; " + ERROR_BARS.format(n=c["trials"]),
+        fontsize=9,
+    )
     return save_figure(fig, out / "weights.png")

@@ -88,7 +88,9 @@ def replay_html(game: GameFile, maze: Maze, fps: float = 30.0) -> tuple[str, int
         server.initial_camera.position = position
         server.initial_camera.look_at = look_at
         board = build_board_scene(scene, maze)
-        hud = scene.add_label("/hud", _hud(game, None), position=(-maze.field_size[0] / 2, maze.field_size[1] / 2 + 0.02, 0.03))
+        hud = scene.add_label(
+            "/hud", _hud(game, None), position=(-maze.field_size[0] / 2, maze.field_size[1] / 2 + 0.02, 0.03)
+        )
         start = game.meta.start
         set_board_pose(board, start.tilt, start.position)
         ser = server.get_scene_serializer()
@@ -108,7 +110,9 @@ def replay_html(game: GameFile, maze: Maze, fps: float = 30.0) -> tuple[str, int
                 kind = "fall" if ev[k] & int(Event.HOLE) else "reset"
                 add_marker(scene, board, f"marks/{kind}-{k}", xy, HOLE_MARK if kind == "fall" else RESET_MARK)
             if trail and (prev_t - trail_start >= TRAIL_SECONDS or k == frames[-1]):
-                scene.add_line_segments(f"{board.prefix}/trail/{n_trail}", np.stack(trail), colors=TRAIL, thickness=0.0016)
+                scene.add_line_segments(
+                    f"{board.prefix}/trail/{n_trail}", np.stack(trail), colors=TRAIL, thickness=0.0016
+                )
                 n_trail, trail, trail_start = n_trail + 1, [], prev_t
             text = _hud(game, int(k))
             if text != last_hud:

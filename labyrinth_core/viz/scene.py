@@ -169,7 +169,9 @@ def disc_mesh(centres: np.ndarray, radii: np.ndarray, z: float, sides: int = 28)
     return np.array(verts, dtype=np.float32), np.array(faces, dtype=np.uint32)
 
 
-def ring_mesh(centre: Sequence[float], outer: float, inner: float, z: float, sides: int = 40) -> tuple[np.ndarray, np.ndarray]:
+def ring_mesh(
+    centre: Sequence[float], outer: float, inner: float, z: float, sides: int = 40
+) -> tuple[np.ndarray, np.ndarray]:
     """A flat annulus facing +z."""
     ang = np.linspace(0.0, 2 * np.pi, sides, endpoint=False)
     ring = np.column_stack([np.cos(ang), np.sin(ang)])

@@ -71,8 +71,12 @@ def folders(tmp_path: Path) -> dict[str, Path]:
     mazes = tmp_path / "mazes"
     mazes.mkdir()
     (mazes / "open.json").write_text(json.dumps(open_maze_json()))
-    return {"demos": tmp_path / "demos", "replays": tmp_path / "replays", "mazes": mazes,
-            "sessions": tmp_path / "sessions.sqlite"}
+    return {
+        "demos": tmp_path / "demos",
+        "replays": tmp_path / "replays",
+        "mazes": mazes,
+        "sessions": tmp_path / "sessions.sqlite",
+    }
 
 
 @pytest.fixture
@@ -85,8 +89,12 @@ def make_app(folders: dict[str, Path]) -> Iterator[Any]:
     apps: list[LabyrinthApp] = []
 
     def make(maze: str = "brio-medium", **kw: Any) -> LabyrinthApp:
-        folders_kw = {"demos_dir": folders["demos"], "replays_dir": folders["replays"], "mazes_dir": folders["mazes"],
-                      "sessions_db": folders["sessions"]}
+        folders_kw = {
+            "demos_dir": folders["demos"],
+            "replays_dir": folders["replays"],
+            "mazes_dir": folders["mazes"],
+            "sessions_db": folders["sessions"],
+        }
         options = {**folders_kw, **kw}
         app = LabyrinthApp(AppConfig(port=0, maze=maze, **options))
         apps.append(app)

@@ -24,11 +24,17 @@ class Sessions(NamedTuple):
 def played_sessions(db: Path, queued: bool = True) -> Sessions:
     """Two finished sessions on MAZE and (`queued`) two that never ran: one on MAZE, one on brio-medium."""
     with SessionStore(db) as store:
-        primitive = new_session(store, SessionConfig(maze=MAZE, learner="primitives", demos=2, games=2,
-                                                     checkpoint_every=1, max_game_seconds=120.0))
+        primitive = new_session(
+            store,
+            SessionConfig(
+                maze=MAZE, learner="primitives", demos=2, games=2, checkpoint_every=1, max_game_seconds=120.0
+            ),
+        )
         run_session(store, primitive)
-        direct = new_session(store, SessionConfig(maze=MAZE, learner="direct", demos=2, games=2, checkpoint_every=1,
-                                                  max_game_seconds=20.0))
+        direct = new_session(
+            store,
+            SessionConfig(maze=MAZE, learner="direct", demos=2, games=2, checkpoint_every=1, max_game_seconds=20.0),
+        )
         run_session(store, direct)
         waiting = elsewhere = None
         if queued:

@@ -104,9 +104,14 @@ def test_drag_tilts_the_board_and_the_ball_moves(ctx, make_app, pages, screensho
 
     framings = tab.view.framings
     page.set_viewport_size({"width": SMALL[0], "height": SMALL[1]})
-    wait_for(lambda: tab.view.framings > framings and np.allclose(tab.view.canvas_css_size or (0, 0), SMALL, atol=2), 5,
-             "the smaller window")
-    wait_for(lambda: np.allclose(tab.client.camera.look_at, tab.view.pose.look_at, atol=1e-4), 5, "the board framed in it")
+    wait_for(
+        lambda: tab.view.framings > framings and np.allclose(tab.view.canvas_css_size or (0, 0), SMALL, atol=2),
+        5,
+        "the smaller window",
+    )
+    wait_for(
+        lambda: np.allclose(tab.client.camera.look_at, tab.view.pose.look_at, atol=1e-4), 5, "the board framed in it"
+    )
     result = measure(page, tab, trials=3)
     with capsys.disabled():
         print(f"\n{result.summary()} ({SMALL[0]}x{SMALL[1]} headless chromium, software WebGL)")
@@ -209,7 +214,9 @@ def test_two_tabs_record_at_once(ctx, make_app, pages, folders):
     # both games start (the marbles rest against the left wall), then each tab plays its own to the goal
     for page, tab in ((page_a, tab_a), (page_b, tab_b)):
         push(page, tab, at=(0.14, 0.16), by=(-0.01, 0.0))
-    wait_for(lambda: tab_a.play.session.phase is Phase.RUNNING and tab_b.play.session.phase is Phase.RUNNING, 5, "both games")
+    wait_for(
+        lambda: tab_a.play.session.phase is Phase.RUNNING and tab_b.play.session.phase is Phase.RUNNING, 5, "both games"
+    )
     push(page_a, tab_a, at=(0.14, 0.16), by=(0.06, 0.0))
     wait_for(lambda: tab_a.play.session.phase is Phase.FINISHED, 8, "the goal in tab A")
     assert tab_b.play.session.phase is Phase.RUNNING and tab_b.play.session.snapshot().position[0] < 0.1
@@ -226,7 +233,11 @@ def test_two_tabs_record_at_once(ctx, make_app, pages, folders):
     text_input(page_b, "Player name").fill("Ben")
     time.sleep(0.3)
     page_b.get_by_role("button", name="Save demonstration").click()
-    files = wait_for(lambda: sorted(folders["demos"].rglob("*.npz")) if len(list(folders["demos"].rglob("*.npz"))) == 2 else None, 5, "two files")
+    files = wait_for(
+        lambda: sorted(folders["demos"].rglob("*.npz")) if len(list(folders["demos"].rglob("*.npz"))) == 2 else None,
+        5,
+        "two files",
+    )
     players = sorted(load_game(f).meta.player for f in files)
     assert players == ["human:Ann", "human:Ben"]
     page_a.get_by_role("tab", name="Demonstrations").click()

@@ -79,7 +79,9 @@ def test_a_tilted_board_stays_inside_the_box_that_is_framed(server):
     w, h = maze.field_size
     t = maze.frame_walls()[0].thickness
     top = max(0.012, 2 * maze.ball_radius)
-    flat = np.array([(sx * (w / 2 + t), sy * (h / 2 + t), z) for sx in (-1, 1) for sy in (-1, 1) for z in (-0.008, top)])
+    flat = np.array(
+        [(sx * (w / 2 + t), sy * (h / 2 + t), z) for sx in (-1, 1) for sy in (-1, 1) for z in (-0.008, top)]
+    )
     rng = np.random.default_rng(0)
     for tilt in [(0.14, 0.14), (-0.14, 0.14), (0.14, -0.14), (-0.14, -0.14), *rng.uniform(-0.14, 0.14, (50, 2))]:
         turned = flat @ tf.SO3(tilt_wxyz(tilt)).as_matrix().T

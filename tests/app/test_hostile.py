@@ -151,8 +151,11 @@ def test_a_maze_that_cannot_be_built_leaves_the_tab_on_its_maze(page_of, make_ap
     push(page, tab, at=(0.17, 0.115), by=(0.02, 0.0))
     wait_for(lambda: tab.play.session.phase is Phase.RUNNING, 5, "a game on brio-medium")
     game = tab.play.session.game
-    for label, words in (("walls.json", "walls"), ("no-game.json", "MemoryError"),
-                         ("no-scene.json", "the scene could not be made")):
+    for label, words in (
+        ("walls.json", "walls"),
+        ("no-game.json", "MemoryError"),
+        ("no-scene.json", "the scene could not be made"),
+    ):
         pick_maze(page, str(folders["mazes"] / label))
         wait_for(lambda: "Maze not loaded" in text_of(page) and words in text_of(page), 5, f"the message for {label}")
         menu = page.get_by_role("combobox", name="Maze")
@@ -162,8 +165,11 @@ def test_a_maze_that_cannot_be_built_leaves_the_tab_on_its_maze(page_of, make_ap
     push(page, tab, at=(0.17, 0.115), by=(-0.02, 0.0))
     assert tab.play.session.phase is Phase.RUNNING  # the game went on
     pick_maze(page, str(folders["mazes"] / "open.json"))
-    wait_for(lambda: tab.play.session.maze.name == "test-open" and tab.view.board.maze.name == "test-open", 5,
-             "a good maze after the bad ones")
+    wait_for(
+        lambda: tab.play.session.maze.name == "test-open" and tab.view.board.maze.name == "test-open",
+        5,
+        "a good maze after the bad ones",
+    )
     wait_for(lambda: "Maze not loaded" not in text_of(page), 5, "the message to go")
 
 

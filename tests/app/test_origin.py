@@ -16,14 +16,20 @@ import pytest
 from labyrinth_core.errors import LabyrinthError
 
 
-def request(port: int, host: str | None, origin: str | None = None, websocket: bool = True,
-            extra: tuple[str, ...] = ()) -> tuple[int, bytes]:
+def request(
+    port: int, host: str | None, origin: str | None = None, websocket: bool = True, extra: tuple[str, ...] = ()
+) -> tuple[int, bytes]:
     """Send one raw HTTP request to 127.0.0.1:`port`; the status code and the head of the answer."""
     lines = ["GET / HTTP/1.1", *([f"Host: {host}"] if host is not None else []), *extra]
     if websocket:
         key = base64.b64encode(os.urandom(16)).decode()
-        lines += ["Upgrade: websocket", "Connection: Upgrade", f"Sec-WebSocket-Key: {key}",
-                  "Sec-WebSocket-Version: 13", "Sec-WebSocket-Protocol: viser-v1.1.1"]
+        lines += [
+            "Upgrade: websocket",
+            "Connection: Upgrade",
+            f"Sec-WebSocket-Key: {key}",
+            "Sec-WebSocket-Version: 13",
+            "Sec-WebSocket-Protocol: viser-v1.1.1",
+        ]
     if origin is not None:
         lines.append(f"Origin: {origin}")
     with socket.create_connection(("127.0.0.1", port), timeout=10) as sock:

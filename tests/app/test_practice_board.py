@@ -23,9 +23,13 @@ from tests.app.practised_sessions import MAZE, played_sessions
 
 def trajectory(n: int = 61, dt: float = 1 / 60) -> dict[str, np.ndarray]:
     t = np.arange(n) * dt + 5.0  # a game's clock need not start at 0
-    return {"t": t.astype(np.float32), "x": np.linspace(0.01, 0.07, n, dtype=np.float32),
-            "y": np.full(n, 0.1, np.float32), "tilt_x": np.linspace(0, 0.1, n, dtype=np.float32),
-            "tilt_y": np.zeros(n, np.float32)}
+    return {
+        "t": t.astype(np.float32),
+        "x": np.linspace(0.01, 0.07, n, dtype=np.float32),
+        "y": np.full(n, 0.1, np.float32),
+        "tilt_x": np.linspace(0, 0.1, n, dtype=np.float32),
+        "tilt_y": np.zeros(n, np.float32),
+    }
 
 
 # --- the replay loop and the colours -------------------------------------------------------------
@@ -44,14 +48,25 @@ def test_the_game_loops_at_1x_and_holds_its_end_before_starting_again():
     assert loop.index(t0 + 3 * loop.period + 0.25 + 1e-6) == 15
 
 
-@pytest.mark.parametrize(("change", "message"), [
-    ({"tilt_y": None}, "the stored game has no tilt_y"),
-    ({"x": np.zeros(3, np.float32)}, "empty or of different lengths"),
-    ({"t": np.zeros(0, np.float32), "x": np.zeros(0), "y": np.zeros(0), "tilt_x": np.zeros(0), "tilt_y": np.zeros(0)},
-     "empty"),
-    ({"y": np.full(61, np.nan, np.float32)}, "not finite"),
-    ({"t": np.arange(61, 0, -1).astype(np.float32)}, "times go backwards"),
-])
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"tilt_y": None}, "the stored game has no tilt_y"),
+        ({"x": np.zeros(3, np.float32)}, "empty or of different lengths"),
+        (
+            {
+                "t": np.zeros(0, np.float32),
+                "x": np.zeros(0),
+                "y": np.zeros(0),
+                "tilt_x": np.zeros(0),
+                "tilt_y": np.zeros(0),
+            },
+            "empty",
+        ),
+        ({"y": np.full(61, np.nan, np.float32)}, "not finite"),
+        ({"t": np.arange(61, 0, -1).astype(np.float32)}, "times go backwards"),
+    ],
+)
 def test_a_stored_game_that_cannot_be_replayed_is_refused_in_one_line(change, message):
     arrays = {**trajectory(), **change}
     arrays = {k: v for k, v in arrays.items() if v is not None}
@@ -128,7 +143,9 @@ def test_a_session_without_a_finished_game_or_on_another_maze_is_not_shown(serve
     other = StandInTab(server, hub, maze_name="brio-medium")
     board = PracticeBoard(other)
     assert not board.show(sessions.primitive)
-    assert board.message.startswith(f"session {sessions.primitive} practised on the maze {MAZE}; the board shows brio-medium")
+    assert board.message.startswith(
+        f"session {sessions.primitive} practised on the maze {MAZE}; the board shows brio-medium"
+    )
 
 
 def test_the_last_game_is_replayed_with_the_experiences_coloured_by_practice(server, hub, sessions):

@@ -41,7 +41,11 @@ pytestmark = [
 ]
 MAZE = "spiral"
 LONG_SESSION = 500  # games: a session that runs until the test stops it
-RESTART_GAMES = 100  # games: more than an idle machine plays while a server stops (direct games can take well under 0.1 s)
+RESTART_GAMES = (
+    100  # games: more than an idle machine plays while a server stops (direct games can take well under 0.1 s)
+)
+
+
 @pytest.fixture
 def demos(tmp_path) -> Path:
     root = tmp_path / "spiral-demos"
@@ -120,8 +124,10 @@ def pacing(tab: Any, seconds: float) -> tuple[np.ndarray, float]:
 
 
 def pacing_text(frames: np.ndarray, steps_per_s: float) -> str:
-    return (f"frame interval median {np.median(frames):.1f} ms, 95th percentile {np.percentile(frames, 95):.1f} ms, "
-            f"max {frames.max():.1f} ms ({len(frames)} frames); the game steps {steps_per_s:.1f} times a second")
+    return (
+        f"frame interval median {np.median(frames):.1f} ms, 95th percentile {np.percentile(frames, 95):.1f} ms, "
+        f"max {frames.max():.1f} ms ({len(frames)} frames); the game steps {steps_per_s:.1f} times a second"
+    )
 
 
 def roll(page: Any, tab: Any, tilt_degrees: float) -> None:
@@ -151,13 +157,16 @@ def test_a_session_grows_its_curve_outlives_its_tab_and_leaves_play_smooth(ctx, 
     busy = pacing(play_tab, 2.5)
     assert tab.sessions.row(sid).state == "running"  # it ran all along
     wait_for(lambda: curve_points(tab) >= 1, 20, "the curve's first point")
-    wait_for(lambda: f"of {LONG_SESSION}" in text_of(starter) and "running: game" in text_of(starter),
-             5, "the status line")
+    wait_for(
+        lambda: f"of {LONG_SESSION}" in text_of(starter) and "running: game" in text_of(starter), 5, "the status line"
+    )
     time.sleep(0.5)
     assert np.abs(plot_picture(starter) - empty).sum(axis=2).astype(bool).sum() > 50  # the point is drawn
     with capsys.disabled():
-        print(f"\nPlay's 60 Hz loop, {SMALL[0]}x{SMALL[1]} headless chromium, {os.cpu_count()} cores:"
-              f"\n  no session running: {pacing_text(*idle)}\n  a session running:  {pacing_text(*busy)}")
+        print(
+            f"\nPlay's 60 Hz loop, {SMALL[0]}x{SMALL[1]} headless chromium, {os.cpu_count()} cores:"
+            f"\n  no session running: {pacing_text(*idle)}\n  a session running:  {pacing_text(*busy)}"
+        )
     for frames, steps_per_s in (idle, busy):
         assert np.median(frames) < 25 and steps_per_s > 40  # loose: a loaded machine must not fail it
     # the starting tab closes: the session is the server's and goes on
@@ -206,8 +215,9 @@ def test_compare_the_agent_against_the_baseline(ctx, pages, make_app, demos, scr
     agent = start_session(page, tab, "primitives", games=4, seed=3)
     wait_for(lambda: tab.sessions.row(agent).state == "done", 40, "the agent's session")
     page.get_by_role("button", name="Against the baseline").click()
-    base = wait_for(lambda: tab.practice.selected if tab.practice.selected != agent else None, 10,
-                    "the baseline session")
+    base = wait_for(
+        lambda: tab.practice.selected if tab.practice.selected != agent else None, 10, "the baseline session"
+    )
     a, b = tab.sessions.row(agent), tab.sessions.row(base)
     assert b.config.learner == "direct" and b.demo_ids == a.demo_ids and b.config.seed == 3
     page.get_by_text("Compare", exact=True).click()

@@ -32,8 +32,15 @@ def game(i: int, t: float, falls: int = 0) -> GameRow:
 
 
 def row(state: str, games_done: int = 0, games: int = 300, **kw: Any) -> SessionRow:
-    return SessionRow(id=3, created="2026-01-01T00:00:00Z", config=session_config(maze=MAZE, games=games),
-                      state=state, demo_ids=["a"], games_done=games_done, **kw)
+    return SessionRow(
+        id=3,
+        created="2026-01-01T00:00:00Z",
+        config=session_config(maze=MAZE, games=games),
+        state=state,
+        demo_ids=["a"],
+        games_done=games_done,
+        **kw,
+    )
 
 
 # --- the curve ---------------------------------------------------------------------------------
@@ -68,23 +75,42 @@ def test_the_overlay_puts_sessions_of_different_lengths_on_one_axis():
 # --- the text ------------------------------------------------------------------------------------
 def test_status_lines_say_where_a_session_stands():
     assert status_text(row("running", 11), None, 1) == "running: game 12 of 300"
-    assert status_text(row("running", 11, request="pause"), None, 1) == "running: game 12 of 300 (pausing after this game)"
+    assert (
+        status_text(row("running", 11, request="pause"), None, 1) == "running: game 12 of 300 (pausing after this game)"
+    )
     assert status_text(row("queued"), 2, 1) == "queued: 2nd in line (1 session runs at a time)"
     assert status_text(row("queued"), 1, 3) == "queued: 1st in line (3 sessions run at a time)"
     assert status_text(row("paused", 12, reason="interrupted: the server stopped"), None, 1) == (
-        "paused after 12 of 300 games (interrupted: the server stopped)")
+        "paused after 12 of 300 games (interrupted: the server stopped)"
+    )
     assert status_text(row("failed", 7, reason="RuntimeError: boom"), None, 1).startswith(
-        "failed: RuntimeError: boom (7 of 300 games kept")
+        "failed: RuntimeError: boom (7 of 300 games kept"
+    )
     assert status_text(row("done", 4, reason="stopped"), None, 1) == "stopped after 4 of 300 games"
     assert status_text(row("done", 300), None, 1) == "done: 300 of 300 games"
     assert [ordinal(n) for n in (1, 2, 3, 4, 11, 12, 13, 21, 22, 101)] == [
-        "1st", "2nd", "3rd", "4th", "11th", "12th", "13th", "21st", "22nd", "101st"]
+        "1st",
+        "2nd",
+        "3rd",
+        "4th",
+        "11th",
+        "12th",
+        "13th",
+        "21st",
+        "22nd",
+        "101st",
+    ]
 
 
 def test_the_session_list_shows_file_text_literally():
-    hostile = SessionRow(id=5, created="2026-01-01T00:00:00Z", state="failed", demo_ids=["a"],
-                         config=session_config(maze="/tmp/<img src=x onerror=alert(1)>.json"),
-                         reason="<script>alert(1)</script>")
+    hostile = SessionRow(
+        id=5,
+        created="2026-01-01T00:00:00Z",
+        state="failed",
+        demo_ids=["a"],
+        config=session_config(maze="/tmp/<img src=x onerror=alert(1)>.json"),
+        reason="<script>alert(1)</script>",
+    )
     text = session_list([hostile])
     assert "<img" not in text and "<script" not in text and "&lt;img" in text
     assert session_label(hostile).startswith("#5 · primitives · tables · <img")  # menus show plain text

@@ -53,7 +53,7 @@ def test_symbols_are_distinct_shapes_centred_on_their_point():
         assert len(two) == 2 * len(segs)  # one symbol per point
     kinds = list(shapes)
     for i, a in enumerate(kinds):
-        for b in kinds[i + 1:]:
+        for b in kinds[i + 1 :]:
             same = shapes[a].shape == shapes[b].shape and np.allclose(np.sort(shapes[a], 0), np.sort(shapes[b], 0))
             assert not same, f"{a} and {b} are drawn alike"
     assert hex_rgb("#d62728") == (214, 39, 40)
@@ -197,6 +197,7 @@ def test_segmentation_view_in_the_browser(maze, folders, make_app, screenshots):
         # another game: the overlay follows the menu
         menu.click()
         page.get_by_role("option", name=re.compile(f"^{GAMES[1]} ")).click()
+
         def segmented_id() -> str | None:
             segmented = tab.segmentation.segmented
             return segmented[0] if segmented is not None else None

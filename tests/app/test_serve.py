@@ -14,8 +14,19 @@ import pytest
 
 def start(tmp_path, *args: str) -> subprocess.Popen:
     return subprocess.Popen(
-        [sys.executable, "-m", "labyrinth_core.cli", "serve", "--port", "0", "--demos-dir", str(tmp_path / "demos"),
-         "--sessions-db", str(tmp_path / "sessions.sqlite"), *args],
+        [
+            sys.executable,
+            "-m",
+            "labyrinth_core.cli",
+            "serve",
+            "--port",
+            "0",
+            "--demos-dir",
+            str(tmp_path / "demos"),
+            "--sessions-db",
+            str(tmp_path / "sessions.sqlite"),
+            *args,
+        ],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

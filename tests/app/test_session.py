@@ -223,7 +223,7 @@ def test_playback_follows_the_recording(maze, tmp_path):
     assert fr.step == -1 and fr.position == tuple(maze.start)
     pb.play()
     pb.advance(0.5)
-    k = int(round(0.5 * 60)) - 1
+    k = round(0.5 * 60) - 1
     assert pb.frame().step == k and pb.frame().position == tuple(game.position[k])
     fall = int(game.steps_with(1)[0])
     pb.seek(float(game.time[fall]))

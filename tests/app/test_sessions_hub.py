@@ -96,8 +96,9 @@ def test_the_hub_runs_sessions_refuses_a_second_server_and_pauses_on_stop(tmp_pa
         # the direct learner's games take seconds: it is still going when the server stops
         long = hub.service.submit(session_config(maze=SMALL_MAZE, learner="direct", demos=2, games=50))
         short = hub.service.submit(session_config(maze=SMALL_MAZE, demos=2, games=3))
-        wait_for(lambda: hub.row(short) is not None and hub.row(long).state == "running", 30,
-                 "the first session to run")  # (a poll between the two submissions knows only the first)
+        wait_for(
+            lambda: hub.row(short) is not None and hub.row(long).state == "running", 30, "the first session to run"
+        )  # (a poll between the two submissions knows only the first)
         assert hub.row(short).state == "queued" and hub.service.queue_position(short) == 1  # one runs at a time
         assert any(long in ids for ids in heard)
         wait_for(lambda: hub.row(long).games_done >= 1, 40, "a game of the long session")

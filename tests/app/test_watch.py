@@ -170,7 +170,8 @@ def test_agent_marks_follow_the_primitive(agent, maze, server):
     assert marks.label.text == f"{fr.kind.title} #1"
     np.testing.assert_allclose(marks.used.points[:, :2], np.reshape(fr.memory_points, (-1, 2)), atol=1e-6)
     assert tuple(np.asarray(marks.subgoal.colors).reshape(-1, 3)[0]) == tuple(
-        int(COLOURS[fr.kind][i:i + 2], 16) for i in (1, 3, 5))
+        int(COLOURS[fr.kind][i : i + 2], 16) for i in (1, 3, 5)
+    )
     marks.remove()
     assert not any(n.startswith(f"{board.prefix}/agent") for n in registry)
 

@@ -51,8 +51,11 @@ def test_only_the_sessions_on_the_tabs_maze_are_offered(store, sessions, maze):
     gone = rows[0].model_copy(update={"config": rows[0].config.model_copy(update={"maze": "/no/such/maze.json"})})
     assert sessions_on([gone], MAZE, maze) == []  # a maze file that is gone: not offered
     labels = [session_label(r) for r in on]
-    assert labels == [f"session {sessions.primitive} · primitives (tables) · done",
-                      f"session {sessions.direct} · direct · done", f"session {sessions.waiting} · primitives (tables) · queued"]
+    assert labels == [
+        f"session {sessions.primitive} · primitives (tables) · done",
+        f"session {sessions.direct} · direct · done",
+        f"session {sessions.waiting} · primitives (tables) · queued",
+    ]
 
 
 def test_a_primitive_sessions_player_is_its_agent_at_the_newest_checkpoint(store, sessions, maze):
@@ -62,12 +65,16 @@ def test_a_primitive_sessions_player_is_its_agent_at_the_newest_checkpoint(store
     assert practised.player.practice.learning is False and practised.player.practice.updates > 0
     run = WatchRun.play_practised(maze, practised, seed=1, speed=4.0)
     assert type(run.agent_run).__name__ == "AgentRun" and len(run.agent_run.memory_positions()) == len(
-        practised.player.memory)
+        practised.player.memory
+    )
     run.advance(120)
     fr = run.frame()
     assert fr.primitive >= 1 and fr.kind is not None  # the primitives show as for an observed agent
     text = watch_text(run, fr)
-    assert f"practised in session {sessions.primitive}, primitives (tables): 2 practice games at its newest checkpoint" in text
+    assert (
+        f"practised in session {sessions.primitive}, primitives (tables): 2 practice games at its newest checkpoint"
+        in text
+    )
     row = store.get(sessions.primitive)
     assert f"observed 2 demonstrations ({row.demo_ids[0]}, {row.demo_ids[1]})" in text
     # before any checkpoint a session's player is the agent it starts from
@@ -93,7 +100,8 @@ def test_a_direct_sessions_player_plays_greedily_without_primitives(store, sessi
     for _ in range(300):
         game.step(*policy.act(game.observation()))
     assert fr.position == pytest.approx(tuple(game.sim.state.position)) and fr.tilt == pytest.approx(
-        tuple(game.sim.state.tilt))
+        tuple(game.sim.state.tilt)
+    )
     text = watch_text(run, fr)
     assert text.startswith("**Playing greedily**")
     assert f"practised in session {sessions.direct}, direct: 2 practice games at its newest checkpoint" in text
@@ -101,7 +109,9 @@ def test_a_direct_sessions_player_plays_greedily_without_primitives(store, sessi
 
 
 def test_a_session_on_another_maze_or_gone_is_refused_in_one_line(store, sessions, maze):
-    with pytest.raises(LabyrinthError, match=f"session {sessions.elsewhere} practised on the maze brio-medium, not this"):
+    with pytest.raises(
+        LabyrinthError, match=f"session {sessions.elsewhere} practised on the maze brio-medium, not this"
+    ):
         load_practised(store, sessions.elsewhere, maze)
     with pytest.raises(LabyrinthError, match="no session 999"):
         load_practised(store, 999, maze)
@@ -186,8 +196,11 @@ def test_watch_practised_agents_in_the_browser(ctx, make_app, pages, folders, se
 
     wait_for(moved, 10, "the agent to move the ball")
     wait_for(lambda: run.frame().primitive >= 2, 10, "the agent's primitives")
-    wait_for(lambda: f"practised in session {sessions.primitive}, primitives (tables): 2 practice games" in text_of(page),
-             5, "the status")
+    wait_for(
+        lambda: f"practised in session {sessions.primitive}, primitives (tables): 2 practice games" in text_of(page),
+        5,
+        "the status",
+    )
     assert tab.watch.marks.subgoal.visible and not tab.view.path.visible
     close_notices(page)
     time.sleep(0.5)
@@ -196,7 +209,9 @@ def test_watch_practised_agents_in_the_browser(ctx, make_app, pages, folders, se
     pick_agent(page, session_label(rows[sessions.direct]))
     wait_for(lambda: tab.watch.panel.session() == sessions.direct, 5, "the pick")
     page.get_by_role("button", name="Watch again", exact=True).click()
-    run2 = wait_for(lambda: tab.watch.run if tab.watch.run is not run and tab.watch.run else None, 20, "the direct player")
+    run2 = wait_for(
+        lambda: tab.watch.run if tab.watch.run is not run and tab.watch.run else None, 20, "the direct player"
+    )
     assert run2.practised.row.id == sessions.direct and tab.watch.marks is None and tab.view.path.visible
     s0 = run2.frame().step
     wait_for(lambda: run2.frame().step > s0 + 120, 10, "the direct player's game to run")

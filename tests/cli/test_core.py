@@ -58,9 +58,18 @@ def test_play_json_and_game_file(capsys, tmp_path):
     code, out, _ = run(capsys, *argv, "--out", str(out_file))
     result = json.loads(out)
     assert code == 0
-    assert {"maze", "policy", "seed", "completed", "time", "play_time", "penalties", "hole_falls", "resets", "steps"} <= set(
-        result
-    )
+    assert {
+        "maze",
+        "policy",
+        "seed",
+        "completed",
+        "time",
+        "play_time",
+        "penalties",
+        "hole_falls",
+        "resets",
+        "steps",
+    } <= set(result)
     assert result["maze"] == "brio-easy" and result["seed"] == 3 and result["time"] >= 8.0 - 1e-9
     assert result["penalties"] == result["hole_falls"] + result["resets"]
     game = load_game(out_file, load_maze("brio-easy"))
@@ -88,11 +97,23 @@ def test_bench_sim_json_contract(capsys):
 
 
 def test_bench_lwpr_prints_the_cross_figures(capsys, monkeypatch):
-    import labyrinth_core.experiments.bench_lwpr as bench_lwpr
+    from labyrinth_core.experiments import bench_lwpr
 
-    figures = {"seed": 4, "cross_test_mse": 0.00291, "cross_rfs": 57, "train_s": 9.0, "updates_per_s": 2000.0,
-               "update_us": 500.0, "predict_us": 13.0, "dot_us": 0.7, "predict_per_dot": 18.6, "update_per_dot": 714.0,
-               "small6d_rfs": 8, "small6d_predict_us": 12.0, "small6d_predict_per_dot": 17.0}
+    figures = {
+        "seed": 4,
+        "cross_test_mse": 0.00291,
+        "cross_rfs": 57,
+        "train_s": 9.0,
+        "updates_per_s": 2000.0,
+        "update_us": 500.0,
+        "predict_us": 13.0,
+        "dot_us": 0.7,
+        "predict_per_dot": 18.6,
+        "update_per_dot": 714.0,
+        "small6d_rfs": 8,
+        "small6d_predict_us": 12.0,
+        "small6d_predict_per_dot": 17.0,
+    }
     seeds = []
     monkeypatch.setattr(bench_lwpr, "bench_lwpr", lambda seed: seeds.append(seed) or dict(figures, seed=seed))
     code, out, _ = run(capsys, "bench", "lwpr", "--seed", "4", "--json")
@@ -110,8 +131,19 @@ def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.Argument
 
 def test_one_parser_tree_lists_every_command_in_a_fixed_order():
     commands = _subcommands(build_parser())
-    assert list(commands) == ["mazes", "play", "bench", "demos", "teacher", "segment", "segment-stats", "check-maze",
-                              "experiment", "practice", "serve"]
+    assert list(commands) == [
+        "mazes",
+        "play",
+        "bench",
+        "demos",
+        "teacher",
+        "segment",
+        "segment-stats",
+        "check-maze",
+        "experiment",
+        "practice",
+        "serve",
+    ]
     assert list(_subcommands(commands["bench"])) == ["sim", "agent", "lwpr", "qlearn"]
     assert list(_subcommands(commands["experiment"])) == ["observe", "practice", "weights", "compare"]
     assert list(_subcommands(commands["demos"])) == ["list", "show", "validate", "stats", "delete", "replay"]
@@ -159,5 +191,7 @@ def test_the_installed_command_reports_mistakes_without_a_traceback():
     )
     assert out.returncode == 2 and out.stdout == ""
     assert out.stderr.strip().splitlines() == [out.stderr.strip()] and "missing.json" in out.stderr
-    out = subprocess.run([sys.executable, "-m", "labyrinth_core.cli", "play", "--seed", "x"], capture_output=True, text=True)
+    out = subprocess.run(
+        [sys.executable, "-m", "labyrinth_core.cli", "play", "--seed", "x"], capture_output=True, text=True
+    )
     assert out.returncode == 2 and "Traceback" not in out.stderr and "--seed" in out.stderr

@@ -72,11 +72,24 @@ def test_list_text_and_json(capsys, demos):
     assert code == 0 and err == ""
     assert [line.split()[0] for line in out.splitlines()[1:-1]] == ["easy", "goal", "r1", "r2"]
     assert out.splitlines()[-1] == "4 games"
-    code, out, _ = run(capsys, "demos", "list", "--demos-dir", d, "--maze", "brio-medium", "--player", "teacher", "--json")
+    code, out, _ = run(
+        capsys, "demos", "list", "--demos-dir", d, "--maze", "brio-medium", "--player", "teacher", "--json"
+    )
     rows = json.loads(out)
     assert code == 0 and [r["id"] for r in rows] == ["r1", "r2"]
-    assert set(rows[0]) >= {"id", "maze", "player", "completed", "time", "play_time", "hole_falls", "resets", "steps",
-                            "created", "path"}
+    assert set(rows[0]) >= {
+        "id",
+        "maze",
+        "player",
+        "completed",
+        "time",
+        "play_time",
+        "hole_falls",
+        "resets",
+        "steps",
+        "created",
+        "path",
+    }
     r1 = demos.load("r1").meta.result
     assert rows[0]["hole_falls"] == r1.hole_falls and rows[0]["time"] == r1.time and rows[0]["maze"] == "brio-medium"
     code, out, _ = run(capsys, "demos", "list", "--demos-dir", d, "--player", "agent")
@@ -99,7 +112,10 @@ def test_show_text_json_and_png(capsys, demos, tmp_path):
     code, out, _ = run(capsys, "demos", "show", "goal", "--demos-dir", d, "--json")
     data = json.loads(out)
     assert code == 0 and data["id"] == "goal" and data["result"]["completed"] is True
-    assert GameMeta.model_validate({k: v for k, v in data.items() if k not in ("id", "path", "steps")}) == demos.load("goal").meta
+    assert (
+        GameMeta.model_validate({k: v for k, v in data.items() if k not in ("id", "path", "steps")})
+        == demos.load("goal").meta
+    )
     png = tmp_path / "pics" / "r1.png"
     code, out, _ = run(capsys, "demos", "show", "r1", "--demos-dir", d, "--png", str(png))
     assert code == 0 and f"wrote {png}" in out
@@ -146,8 +162,18 @@ def test_stats_json_contract(capsys, demos):
     assert s["resets"] == sum(r.resets for r in results)
     assert (s["time_min"], s["time_median"], s["time_max"]) == (min(times), statistics.median(times), max(times))
     assert s["distinct_games"] == 3
-    code, out, _ = run(capsys, "demos", "stats", "--maze", "brio-medium", "--demos-dir", str(demos.root),
-                       "--player", "teacher:2", "--json")
+    code, out, _ = run(
+        capsys,
+        "demos",
+        "stats",
+        "--maze",
+        "brio-medium",
+        "--demos-dir",
+        str(demos.root),
+        "--player",
+        "teacher:2",
+        "--json",
+    )
     assert json.loads(out)["games"] == 1
     code, out, _ = run(capsys, "demos", "stats", "--maze", "brio-medium", "--demos-dir", str(demos.root))
     assert code == 0 and "3 games" in out and "1 completed" in out and "median" in out
@@ -183,18 +209,24 @@ def test_user_mistakes_exit_2_with_one_line(capsys, demos, tmp_path):
         (("demos", "show", "nope", "--demos-dir", d), "no demonstration 'nope'"),
         (("demos", "show", "../etc", "--demos-dir", d), "no such game file"),
         (("demos", "show", "bad id!", "--demos-dir", d), "bad demonstration id"),
-        (("demos", "show", "r1", "--demos-dir", d, "--maze", "brio-easy"), "no demonstration 'r1' for maze 'brio-easy'"),
+        (
+            ("demos", "show", "r1", "--demos-dir", d, "--maze", "brio-easy"),
+            "no demonstration 'r1' for maze 'brio-easy'",
+        ),
         (("demos", "show", str(demos.path_of("r1")), "--maze", "brio-easy"), "not on 'brio-easy'"),
         (("demos", "show", "r1", "--demos-dir", d, "--maze", "no-such-maze"), "no maze 'no-such-maze'"),
         (("demos", "list", "--demos-dir", d, "--maze", "../up"), "cannot be a store folder"),
         (("demos", "list", "--demos-dir", str(demos.path_of("r1"))), "is a file, not a folder"),
         (("demos", "stats", "--demos-dir", d, "--maze", "brio-hard"), "no usable games for maze 'brio-hard'"),
         (("demos", "delete", "nope", "--demos-dir", d, "--yes"), "no demonstration 'nope'"),
-        (("demos", "replay", "r1", "--demos-dir", d, "--html", str(tmp_path / "x.html"), "--fps", "0"), "--fps must be"),
+        (
+            ("demos", "replay", "r1", "--demos-dir", d, "--html", str(tmp_path / "x.html"), "--fps", "0"),
+            "--fps must be",
+        ),
         (("demos", "replay", "r1", "--demos-dir", d, "--html", str(tmp_path)), "is a folder"),
     ]
     for argv, text in cases:
-        code, out, err = run(capsys, *argv)
+        code, _out, err = run(capsys, *argv)
         one_line_error(code, err, text)
     junk = tmp_path / "junk.npz"
     junk.write_bytes(b"junk")
@@ -206,10 +238,14 @@ def test_user_mistakes_exit_2_with_one_line(capsys, demos, tmp_path):
 def test_an_id_stored_for_two_mazes_asks_for_the_maze_flag(capsys, demos, games):
     demos.save(games["r2"], GameMeta.for_game(games["r2"], "teacher:2", created=CREATED), "easy")  # also brio-easy's
     d = str(demos.root)
-    for argv in (("demos", "show", "easy", "--demos-dir", d), ("demos", "delete", "easy", "--demos-dir", d, "--yes"),
-                 ("segment", "easy", "--demos-dir", d)):
+    for argv in (
+        ("demos", "show", "easy", "--demos-dir", d),
+        ("demos", "delete", "easy", "--demos-dir", d, "--yes"),
+        ("segment", "easy", "--demos-dir", d),
+    ):
         code, _, err = run(capsys, *argv)
-        one_line_error(code, err, "demonstration 'easy' exists for several mazes (brio-easy, brio-medium): "
-                                  "say which with --maze")
+        one_line_error(
+            code, err, "demonstration 'easy' exists for several mazes (brio-easy, brio-medium): say which with --maze"
+        )
     code, out, _ = run(capsys, "demos", "show", "easy", "--demos-dir", d, "--maze", "brio-easy")
     assert code == 0 and "played by human:ann" in out

@@ -34,8 +34,14 @@ def test_mazes_show_reports_an_unwritable_png_in_one_line(capsys, tmp_path):
 
 
 def _serve_args(tmp_path, **overrides) -> argparse.Namespace:
-    args = {"host": "127.0.0.1", "port": 0, "maze": "brio-easy", "demos_dir": tmp_path / "demos",
-            "mazes_dir": None, "replays_dir": None}
+    args = {
+        "host": "127.0.0.1",
+        "port": 0,
+        "maze": "brio-easy",
+        "demos_dir": tmp_path / "demos",
+        "mazes_dir": None,
+        "replays_dir": None,
+    }
     return argparse.Namespace(**{**args, **overrides})
 
 

@@ -20,8 +20,13 @@ def test_observe_options_are_checked(tmp_path: Path, capsys: pytest.CaptureFixtu
         with pytest.raises(LabyrinthError):
             demo_counts(bad)
     out = str(tmp_path / "o")
-    for extra in (["--learner", '{"metric": {"velocity": -1}}'], ["--learner", "[1"], ["--neighbours", "9"],
-                  ["--trials", "0"], ["--demos", "60"]):
+    for extra in (
+        ["--learner", '{"metric": {"velocity": -1}}'],
+        ["--learner", "[1"],
+        ["--neighbours", "9"],
+        ["--trials", "0"],
+        ["--demos", "60"],
+    ):
         assert main(["experiment", "observe", "--out", out, "--no-progress", *extra]) == 2
         err = capsys.readouterr().err
         assert err.startswith("labyrinth: error:") and err.count("\n") == 1
@@ -30,12 +35,30 @@ def test_observe_options_are_checked(tmp_path: Path, capsys: pytest.CaptureFixtu
     a_file = tmp_path / "a-file"
     a_file.write_text("x")
     for where, text in ((a_file, "exists and is not a folder"), (a_file / "sub", "cannot create --out")):
-        assert main(["experiment", "observe", "--out", str(where), "--no-progress", "--demos", "1", "--trials", "1",
-                     "--games", "1"]) == 2
+        assert (
+            main(
+                [
+                    "experiment",
+                    "observe",
+                    "--out",
+                    str(where),
+                    "--no-progress",
+                    "--demos",
+                    "1",
+                    "--trials",
+                    "1",
+                    "--games",
+                    "1",
+                ]
+            )
+            == 2
+        )
         err = capsys.readouterr().err
         assert err.startswith("labyrinth: error:") and err.count("\n") == 1 and text in err, err
-    for argv in (["experiment", "observe", "--out", out, "--no-progress", "--seed", "-1"],
-                 ["bench", "agent", "--seed", "-1"]):
+    for argv in (
+        ["experiment", "observe", "--out", out, "--no-progress", "--seed", "-1"],
+        ["bench", "agent", "--seed", "-1"],
+    ):
         assert main(argv) == 2
         err = capsys.readouterr().err
         assert err.startswith("labyrinth: error:") and err.count("\n") == 1 and "--seed must be 0 or more" in err, err
@@ -45,8 +68,28 @@ def test_observe_options_are_checked(tmp_path: Path, capsys: pytest.CaptureFixtu
 
 
 def _observe(capsys: pytest.CaptureFixture, db: Path, out: Path, *extra: str) -> tuple[int, str]:
-    code = main(["experiment", "observe", "--demos", "1", "--trials", "2", "--games", "1", "--max-seconds", "3",
-                 "--jobs", "1", "--no-progress", "--demos-dir", str(db), "--out", str(out), *extra])
+    code = main(
+        [
+            "experiment",
+            "observe",
+            "--demos",
+            "1",
+            "--trials",
+            "2",
+            "--games",
+            "1",
+            "--max-seconds",
+            "3",
+            "--jobs",
+            "1",
+            "--no-progress",
+            "--demos-dir",
+            str(db),
+            "--out",
+            str(out),
+            *extra,
+        ]
+    )
     return code, capsys.readouterr().err
 
 
@@ -64,7 +107,9 @@ def test_observe_resumes_only_on_the_same_demonstrations(tmp_path: Path, capsys:
     shutil.copy(db / "brio-medium" / "teacher-0-000.npz", db / "brio-medium" / "copy-0.npz")
     code, err = _observe(capsys, db, out)
     assert code == 2 and err.count("\n") == 1 and err.startswith(f"labyrinth: error: {out} holds trials made on"), err
-    assert "1 added (brio-medium/copy-0)" in err and err.rstrip().endswith("use another --out, or --fresh to discard its trials")
+    assert "1 added (brio-medium/copy-0)" in err and err.rstrip().endswith(
+        "use another --out, or --fresh to discard its trials"
+    )
     assert _observe(capsys, db, out, "--restart") == (0, "")  # --restart is --fresh
     assert json.loads((out / "summary.json").read_text())["database_games"] == 3
 
@@ -80,7 +125,9 @@ def test_observe_refuses_a_cap_that_never_ends_a_game(capsys: pytest.CaptureFixt
     for cap in ("inf", "nan", "0"):
         assert main(["experiment", "observe", "--out", str(tmp_path / "o"), "--max-seconds", cap]) == 2
         err = capsys.readouterr().err
-        assert err.startswith("labyrinth: error: --max-seconds must be a positive finite number") and err.count("\n") == 1
+        assert (
+            err.startswith("labyrinth: error: --max-seconds must be a positive finite number") and err.count("\n") == 1
+        )
 
 
 def test_learner_json_that_nests_too_deeply_is_one_line(capsys: pytest.CaptureFixture, tmp_path: Path) -> None:
@@ -105,12 +152,38 @@ def test_observe_keeps_failure_avoidance_only_when_asked(tmp_path: Path, capsys:
 
 def test_compare_takes_the_direct_learners_settings_as_json(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     out = tmp_path / "c"
-    for bad, text in (('{"max_speed": -1}', "--direct: max_speed:"), ("[1]", "--direct must be a JSON object"),
-                      ('{"holes": 1}', "--direct: holes: Extra inputs"), ("{", "--direct is not valid JSON")):
+    for bad, text in (
+        ('{"max_speed": -1}', "--direct: max_speed:"),
+        ("[1]", "--direct must be a JSON object"),
+        ('{"holes": 1}', "--direct: holes: Extra inputs"),
+        ("{", "--direct is not valid JSON"),
+    ):
         assert main(["experiment", "compare", "--learners", "direct", "--out", str(out), "--direct", bad]) == 2
         err = capsys.readouterr().err
         assert err.startswith("labyrinth: error:") and err.count("\n") == 1 and text in err, err
-    assert main(["experiment", "compare", "--learners", "direct", "--trials", "1", "--games", "1", "--max-seconds", "2",
-                 "--no-progress", "--jobs", "1", "--out", str(out), "--direct", '{"hole_ends_lookahead": false}']) == 0
+    assert (
+        main(
+            [
+                "experiment",
+                "compare",
+                "--learners",
+                "direct",
+                "--trials",
+                "1",
+                "--games",
+                "1",
+                "--max-seconds",
+                "2",
+                "--no-progress",
+                "--jobs",
+                "1",
+                "--out",
+                str(out),
+                "--direct",
+                '{"hole_ends_lookahead": false}',
+            ]
+        )
+        == 0
+    )
     config = json.loads((out / "config.json").read_text())
     assert config["config"]["direct"]["hole_ends_lookahead"] is False

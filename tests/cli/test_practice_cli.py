@@ -16,8 +16,7 @@ from labyrinth_core.cli.main import main
 from labyrinth_core.experiments.executors import LocalExecutor
 from tests.cli.test_core import one_line_error
 
-TINY = ["--trials", "1", "--practice-games", "2", "--test-games", "1", "--q", "tables", "--jobs", "1",
-        "--no-progress"]
+TINY = ["--trials", "1", "--practice-games", "2", "--test-games", "1", "--q", "tables", "--jobs", "1", "--no-progress"]
 
 
 class CountingExecutor(LocalExecutor):
@@ -43,8 +42,9 @@ def _practice(out: Path, *extra: str) -> list[str]:
     return ["experiment", "practice", "--demos", "1", *TINY, "--out", str(out), *extra]
 
 
-def test_practice_writes_its_results_and_resumes(tmp_path: Path, capsys: pytest.CaptureFixture,
-                                                 executor: CountingExecutor) -> None:
+def test_practice_writes_its_results_and_resumes(
+    tmp_path: Path, capsys: pytest.CaptureFixture, executor: CountingExecutor
+) -> None:
     out = tmp_path / "practice"
     assert main(_practice(out)) == 0
     text, err = capsys.readouterr()
@@ -64,7 +64,8 @@ def test_practice_writes_its_results_and_resumes(tmp_path: Path, capsys: pytest.
     assert executor.units == 2 and {p.name: p.stat().st_mtime_ns for p in (out / "trials").glob("*.json")} == stamps
     line = one_line_error(capsys, *_practice(out, "--reward", "direct"))
     assert line.startswith(f"labyrinth: error: {out} holds an experiment with other settings") and line.endswith(
-        "use another --out, or --fresh to discard its trials")
+        "use another --out, or --fresh to discard its trials"
+    )
     line = one_line_error(capsys, *_practice(out, "--practice", '{"beta": 10000}'))  # other practice settings too
     assert "holds an experiment with other settings" in line
     assert main(_practice(tmp_path / "beta", "--practice", '{"beta": 10000}', "--scale", "v1", "--json")) == 0
@@ -76,8 +77,21 @@ def test_weights_writes_figure_6_and_reads_the_options_as_practice_does(
     tmp_path: Path, capsys: pytest.CaptureFixture, executor: CountingExecutor
 ) -> None:
     out = tmp_path / "weights"
-    argv = ["experiment", "weights", "--demos", "1", *TINY, "--position", "100,10", "--velocity", "10", "--tilt", "1",
-            "--out", str(out)]
+    argv = [
+        "experiment",
+        "weights",
+        "--demos",
+        "1",
+        *TINY,
+        "--position",
+        "100,10",
+        "--velocity",
+        "10",
+        "--tilt",
+        "1",
+        "--out",
+        str(out),
+    ]
     assert main([*argv, "--json"]) == 0
     text, err = capsys.readouterr()
     summary = json.loads(text)  # stdout is the JSON alone: the progress lines went to stderr
@@ -94,39 +108,52 @@ def test_weights_writes_figure_6_and_reads_the_options_as_practice_does(
     assert "position     10  observe" in text and "each setting's results in p100-v10-t1, p10-v10-t1" in text
 
 
-@pytest.mark.parametrize("command, extra, words", [
-    ("practice", ["--q", "forest"], "--q takes tables, lwpr or both (got 'forest')"),
-    ("weights", ["--scale", "v3"], "--scale takes v1 or v2 (got 'v3')"),
-    ("practice", ["--reward", "fast"], "--reward takes paper or direct (got 'fast')"),
-    ("weights", ["--velocity", "1,-5"], "--velocity: a distance weight must be a finite number, 0 or more (got -5)"),
-    ("weights", ["--tilt", "1,x"], "--tilt takes comma-separated weights"),
-    ("weights", ["--position", "nan"], "--position: a distance weight must be a finite number"),
-    ("practice", ["--demos", "0"], "--demos must be at least 1"),
-    ("weights", ["--demos", "0"], "--demos must be at least 1, got 0"),
-    ("practice", ["--demos", "1,60"], "--demos goes up to 60 but the database has "),
-    ("weights", ["--demos", "60"], "--demos goes up to 60 but the database has "),
-    ("practice", ["--practice-games", "0"], "--practice-games must be at least 1, got 0"),
-    ("weights", ["--test-games", "0"], "--test-games must be at least 1, got 0"),
-    ("practice", ["--max-seconds", "inf"], "--max-seconds must be a positive finite number"),
-    ("weights", ["--learner", '{"metric": {"tilt": -1}}'], "--learner: metric.tilt:"),
-    ("practice", ["--ray-address", "127.0.0.1:1"], "--ray-address needs --executor ray"),
-    ("practice", ["--practice", '{"scale": "v1"}'], "--practice: set scale with --scale, not in --practice"),
-    ("weights", ["--practice", '{"reward": {"kind": "direct"}}'], "set reward with --reward"),
-    ("practice", ["--practice", '{"edges": {"velocity": [1, 0, 2, 3]}}'],
-     "--practice: edges: cell edges for velocity must increase strictly"),
-    ("weights", ["--practice", '{"beta": -1}'], "--practice: beta: Input should be greater than 0"),
-    ("practice", ["--practice", "[1]"], "--practice must be a JSON object"),
-])
-def test_each_mistake_is_one_line_naming_its_flag(tmp_path: Path, capsys: pytest.CaptureFixture, command: str,
-                                                  extra: list[str], words: str) -> None:
+@pytest.mark.parametrize(
+    "command, extra, words",
+    [
+        ("practice", ["--q", "forest"], "--q takes tables, lwpr or both (got 'forest')"),
+        ("weights", ["--scale", "v3"], "--scale takes v1 or v2 (got 'v3')"),
+        ("practice", ["--reward", "fast"], "--reward takes paper or direct (got 'fast')"),
+        (
+            "weights",
+            ["--velocity", "1,-5"],
+            "--velocity: a distance weight must be a finite number, 0 or more (got -5)",
+        ),
+        ("weights", ["--tilt", "1,x"], "--tilt takes comma-separated weights"),
+        ("weights", ["--position", "nan"], "--position: a distance weight must be a finite number"),
+        ("practice", ["--demos", "0"], "--demos must be at least 1"),
+        ("weights", ["--demos", "0"], "--demos must be at least 1, got 0"),
+        ("practice", ["--demos", "1,60"], "--demos goes up to 60 but the database has "),
+        ("weights", ["--demos", "60"], "--demos goes up to 60 but the database has "),
+        ("practice", ["--practice-games", "0"], "--practice-games must be at least 1, got 0"),
+        ("weights", ["--test-games", "0"], "--test-games must be at least 1, got 0"),
+        ("practice", ["--max-seconds", "inf"], "--max-seconds must be a positive finite number"),
+        ("weights", ["--learner", '{"metric": {"tilt": -1}}'], "--learner: metric.tilt:"),
+        ("practice", ["--ray-address", "127.0.0.1:1"], "--ray-address needs --executor ray"),
+        ("practice", ["--practice", '{"scale": "v1"}'], "--practice: set scale with --scale, not in --practice"),
+        ("weights", ["--practice", '{"reward": {"kind": "direct"}}'], "set reward with --reward"),
+        (
+            "practice",
+            ["--practice", '{"edges": {"velocity": [1, 0, 2, 3]}}'],
+            "--practice: edges: cell edges for velocity must increase strictly",
+        ),
+        ("weights", ["--practice", '{"beta": -1}'], "--practice: beta: Input should be greater than 0"),
+        ("practice", ["--practice", "[1]"], "--practice must be a JSON object"),
+    ],
+)
+def test_each_mistake_is_one_line_naming_its_flag(
+    tmp_path: Path, capsys: pytest.CaptureFixture, command: str, extra: list[str], words: str
+) -> None:
     line = one_line_error(capsys, "experiment", command, "--out", str(tmp_path / "out"), "--no-progress", *extra)
     assert words in line, line
     assert not (tmp_path / "out" / "trials").exists()  # refused before any work
 
 
 def test_both_commands_explain_themselves(capsys: pytest.CaptureFixture) -> None:
-    for command, flags in (("practice", ["--practice-games", "--q tables|lwpr|both", "--figure-demos", "--fresh"]),
-                           ("weights", ["--position W,W,...", "--velocity", "--tilt", "(default: 1,10,100,1000)"])):
+    for command, flags in (
+        ("practice", ["--practice-games", "--q tables|lwpr|both", "--figure-demos", "--fresh"]),
+        ("weights", ["--position W,W,...", "--velocity", "--tilt", "(default: 1,10,100,1000)"]),
+    ):
         with pytest.raises(SystemExit) as exit_:
             main(["experiment", command, "--help"])
         text = " ".join(capsys.readouterr().out.split())  # whatever the terminal's width

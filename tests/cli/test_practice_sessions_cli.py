@@ -39,8 +39,13 @@ def _row(db: Path, sid: int) -> SessionRow:
 def _spawn(db: Path, *argv: str) -> subprocess.Popen:
     """`labyrinth practice ...` in its own process (its own terminal-less stdin: Ctrl-C comes as SIGINT)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.Popen([sys.executable, "-m", "labyrinth_core.cli", *_practice(db, *argv)], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "labyrinth_core.cli", *_practice(db, *argv)],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def _until_games(db: Path, sid: int, n: int, child: subprocess.Popen) -> None:
@@ -104,8 +109,9 @@ def test_start_list_show_export_end_to_end(tmp_path: Path, capsys: pytest.Captur
     assert "--csv" in one_line_error(capsys, *_practice(db, "export", "1", "--csv", str(tmp_path)))
 
 
-def test_detach_queues_stop_ends_and_what_cannot_be_done_is_refused(tmp_path: Path,
-                                                                     capsys: pytest.CaptureFixture) -> None:
+def test_detach_queues_stop_ends_and_what_cannot_be_done_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
     db = tmp_path / "s.sqlite"
     ids = "teacher-0-000,teacher-0-001"
     assert main(_practice(db, "start", *TINY[:2], "--demos", ids, "--games", "2", "--detach")) == 0
@@ -129,20 +135,40 @@ def test_detach_queues_stop_ends_and_what_cannot_be_done_is_refused(tmp_path: Pa
 
 
 def test_a_maze_file_and_demonstrations_folder_are_kept_as_absolute_paths(
-        tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch) -> None:
+    tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch
+) -> None:
     # a server started in another folder must find them when it runs or resumes the session
     (tmp_path / "my-maze.json").write_text((ROOT / "labyrinth_core/sim/mazes/brio-easy.json").read_text())
     (tmp_path / "demos").symlink_to(ROOT / "demos")
     monkeypatch.chdir(tmp_path)
-    assert main(["practice", "start", "--maze", "my-maze.json", "--demos-dir", "demos", "--demos", "1",
-                 "--games", "1", "--detach", "--sessions-db", "s.sqlite"]) == 0
+    assert (
+        main(
+            [
+                "practice",
+                "start",
+                "--maze",
+                "my-maze.json",
+                "--demos-dir",
+                "demos",
+                "--demos",
+                "1",
+                "--games",
+                "1",
+                "--detach",
+                "--sessions-db",
+                "s.sqlite",
+            ]
+        )
+        == 0
+    )
     capsys.readouterr()
     config = _row(tmp_path / "s.sqlite", 1).config
     assert config.maze == str(tmp_path / "my-maze.json") and config.demos_dir == str((tmp_path / "demos").resolve())
 
 
 def test_a_session_that_fails_in_the_foreground_is_one_line_saying_how_to_resume(
-        tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch) -> None:
+    tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch
+) -> None:
     from labyrinth_core.sessions import runner
 
     def broken(config, demo_ids):
@@ -153,23 +179,29 @@ def test_a_session_that_fails_in_the_foreground_is_one_line_saying_how_to_resume
     assert main(_practice(db, "start", *TINY, "--games", "2")) == 2
     out, err = capsys.readouterr()
     assert out.startswith("session 1: primitives") and out.count("\n") == 1  # what it was, then the error
-    assert err == ("labyrinth: error: session 1 failed (RuntimeError: the learner broke on two lines); its finished "
-                    f"games are kept: labyrinth practice resume 1 --sessions-db {db}\n")
+    assert err == (
+        "labyrinth: error: session 1 failed (RuntimeError: the learner broke on two lines); its finished "
+        f"games are kept: labyrinth practice resume 1 --sessions-db {db}\n"
+    )
     row = _row(db, 1)
     assert row.state == "failed" and row.reason == "RuntimeError: the learner broke on two lines"
 
 
-@pytest.mark.parametrize("argv,message", [
-    (["--demos", "0"], "no demonstrations"),
-    (["--demos", "a,,b"], "--demos must be a number k or demonstration ids"),
-    (["--demos", "no-such-game"], "no completed demonstration 'no-such-game'"),
-    (["--demos", "60"], "asked for 60 demonstrations"),
-    (["--learner", "direct", "--q", "lwpr"], "q must be tables"),
-    (["--maze", "no-such-maze"], "the maze does not load"),
-    (["--games", "0"], "games"),
-])
-def test_each_mistake_is_one_line_and_queues_nothing(tmp_path: Path, capsys: pytest.CaptureFixture,
-                                                      argv: list[str], message: str) -> None:
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["--demos", "0"], "no demonstrations"),
+        (["--demos", "a,,b"], "--demos must be a number k or demonstration ids"),
+        (["--demos", "no-such-game"], "no completed demonstration 'no-such-game'"),
+        (["--demos", "60"], "asked for 60 demonstrations"),
+        (["--learner", "direct", "--q", "lwpr"], "q must be tables"),
+        (["--maze", "no-such-maze"], "the maze does not load"),
+        (["--games", "0"], "games"),
+    ],
+)
+def test_each_mistake_is_one_line_and_queues_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture, argv: list[str], message: str
+) -> None:
     db = tmp_path / "s.sqlite"
     base = ["--maze", "brio-easy", "--demos", "1", "--games", "2"]
     assert message in one_line_error(capsys, *_practice(db, "start", *base, *argv))
@@ -219,8 +251,9 @@ def test_every_subcommand_explains_itself_and_its_database(capsys: pytest.Captur
     assert commands.index("experiment") + 1 == commands.index("practice") < commands.index("serve")
 
 
-def test_ctrl_c_pauses_after_the_game_and_resume_goes_on_to_the_end(tmp_path: Path,
-                                                                   capsys: pytest.CaptureFixture) -> None:
+def test_ctrl_c_pauses_after_the_game_and_resume_goes_on_to_the_end(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
     db = tmp_path / "s.sqlite"
     games = 14
     child = _spawn(db, "start", *TINY, "--games", str(games))
@@ -231,8 +264,10 @@ def test_ctrl_c_pauses_after_the_game_and_resume_goes_on_to_the_end(tmp_path: Pa
     row = _row(db, 1)
     assert row.state == "paused" and row.reason is None and 2 <= row.games_done < games
     assert "pausing after the game in progress" in err
-    assert out.splitlines()[-1] == (f"session 1 paused after {row.games_done} of {games} games; go on with: "
-                                    f"labyrinth practice resume 1 --sessions-db {db}")
+    assert out.splitlines()[-1] == (
+        f"session 1 paused after {row.games_done} of {games} games; go on with: "
+        f"labyrinth practice resume 1 --sessions-db {db}"
+    )
     with SessionStore(db) as store:
         assert store.checkpoint(1).games == row.games_done  # checkpointed at the pause
 
@@ -242,13 +277,13 @@ def test_ctrl_c_pauses_after_the_game_and_resume_goes_on_to_the_end(tmp_path: Pa
 
 
 def test_a_second_ctrl_c_stops_mid_game_and_resume_replays_from_the_checkpoint(
-        tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
     db = tmp_path / "s.sqlite"
     # the direct learner's uncapped games take a few tenths of a second on brio-easy: both Ctrl-Cs, sent
     # as soon as the first game's checkpoint is in, land inside the second game (seed 3: the longest
     # second game of seeds 0-8, 447 s of game time, ≈ 27,000 steps)
-    child = _spawn(db, "start", *TINY, "--learner", "direct", "--games", "2", "--checkpoint-every", "1",
-                   "--seed", "3")
+    child = _spawn(db, "start", *TINY, "--learner", "direct", "--games", "2", "--checkpoint-every", "1", "--seed", "3")
     _until_games(db, 1, 1, child)
     deadline = time.monotonic() + TIMEOUT
     while True:  # past the first game's checkpoint, into the second game
@@ -265,8 +300,9 @@ def test_a_second_ctrl_c_stops_mid_game_and_resume_replays_from_the_checkpoint(
     _paused_after_one_game_then_resumed(child, db, capsys, "interrupted (Ctrl-C)")
 
 
-def _paused_after_one_game_then_resumed(child: subprocess.Popen, db: Path, capsys: pytest.CaptureFixture,
-                                        reason: str) -> None:
+def _paused_after_one_game_then_resumed(
+    child: subprocess.Popen, db: Path, capsys: pytest.CaptureFixture, reason: str
+) -> None:
     """The stopped session is paused after its first game with `reason`, said without a traceback, and
     `resume` plays it to the end."""
     out, err = child.communicate(timeout=TIMEOUT)
@@ -282,15 +318,15 @@ def _paused_after_one_game_then_resumed(child: subprocess.Popen, db: Path, capsy
 def test_sigterm_pauses_a_foreground_session_and_says_so(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     db = tmp_path / "s.sqlite"
     # as the second Ctrl-C above: seed 3's long second game is where the signal lands
-    child = _spawn(db, "start", *TINY, "--learner", "direct", "--games", "2", "--checkpoint-every", "1",
-                   "--seed", "3")
+    child = _spawn(db, "start", *TINY, "--learner", "direct", "--games", "2", "--checkpoint-every", "1", "--seed", "3")
     _until_games(db, 1, 1, child)
     child.send_signal(signal.SIGTERM)
     _paused_after_one_game_then_resumed(child, db, capsys, "terminated (SIGTERM)")
 
 
-def test_a_killed_foreground_session_is_failed_by_list_and_resumed(tmp_path: Path,
-                                                                   capsys: pytest.CaptureFixture) -> None:
+def test_a_killed_foreground_session_is_failed_by_list_and_resumed(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
     db = tmp_path / "s.sqlite"
     games = 14
     child = _spawn(db, "start", *TINY, "--games", str(games))

@@ -45,8 +45,10 @@ def demos(tmp_path_factory):
     store.save(guide, meta, "free")
     off, meta = scripted((0.10, ON_WALL), [(20, (0.0, -0.02)), (25, (0.0, 0.04))], lambda n: [(0, n, "off_wall")])
     store.save(off, meta, "off")
-    tour, meta = scripted((0.10, 0.11), [(30, (0.0, -0.04)), (40, (0.04, -0.02)), (70, (0.04, -0.04)),
-                                         (50, (0.006, -0.006)), (40, (-0.01, 0.05))])
+    tour, meta = scripted(
+        (0.10, 0.11),
+        [(30, (0.0, -0.04)), (40, (0.04, -0.02)), (70, (0.04, -0.04)), (50, (0.006, -0.006)), (40, (-0.01, 0.05))],
+    )
     store.save(tour, meta, "tour")
     return root, maze_file, store
 
@@ -64,12 +66,20 @@ def one_line_error(code: int, err: str, text: str) -> None:
 def test_segment_json_and_figure(demos, capsys, tmp_path):
     root, maze_file, _ = demos
     png = tmp_path / "fig" / "tour.png"
-    code, out, _ = run(capsys, "segment", "tour", "--demos-dir", root / "demos", "--maze", maze_file, "--json",
-                       "--png", png)
+    code, out, _ = run(
+        capsys, "segment", "tour", "--demos-dir", root / "demos", "--maze", maze_file, "--json", "--png", png
+    )
     assert code == 0
     data = json.loads(out)
-    assert [i["kind"] for i in data["instances"]] == ["guide", "roll_off_wall", "guide", "roll_to_corner", "corner",
-                                                      "roll_from_wall", "guide"]
+    assert [i["kind"] for i in data["instances"]] == [
+        "guide",
+        "roll_off_wall",
+        "guide",
+        "roll_to_corner",
+        "corner",
+        "roll_from_wall",
+        "guide",
+    ]
     assert data["coverage"] == 1.0 and set(data["instances_per_type"]) == {k.value for k in KINDS}
     assert all(len(i["state"]) == 6 and len(i["subgoal"]) == 6 for i in data["instances"])
     assert data["contacts"] and all(c["end"] > c["start"] for c in data["contacts"])
@@ -100,8 +110,19 @@ def test_segment_stats_contract_and_agreement(demos, capsys):
     assert 0 < rfw < off.steps
     assert data["agreement"] == pytest.approx((free.steps + rfw) / (free.steps + off.steps), abs=1e-4)
     assert 0 <= data["coverage"] <= 1 and data["ms_per_game"] > 0
-    code, out, _ = run(capsys, "segment-stats", "--maze", maze_file, "--demos-dir", root / "demos", "--json",
-                       "--noise-mm", "0.5", "--seed", "3")
+    code, out, _ = run(
+        capsys,
+        "segment-stats",
+        "--maze",
+        maze_file,
+        "--demos-dir",
+        root / "demos",
+        "--json",
+        "--noise-mm",
+        "0.5",
+        "--seed",
+        "3",
+    )
     noisy = json.loads(out)
     assert code == 0 and noisy["noise_mm"] == 0.5 and abs(noisy["coverage"] - data["coverage"]) < 0.1
 
@@ -110,10 +131,13 @@ def test_user_mistakes_are_one_line(demos, capsys, tmp_path):
     root, maze_file, _ = demos
     code, _, err = run(capsys, "segment", "nosuch", "--demos-dir", root / "demos")
     one_line_error(code, err, "no demonstration 'nosuch'")
-    code, _, err = run(capsys, "segment", "tour", "--demos-dir", root / "demos", "--maze", maze_file, "--noise-mm", "-1")
+    code, _, err = run(
+        capsys, "segment", "tour", "--demos-dir", root / "demos", "--maze", maze_file, "--noise-mm", "-1"
+    )
     one_line_error(code, err, "--noise-mm")
-    code, _, err = run(capsys, "segment", "tour", "--demos-dir", root / "demos", "--maze", maze_file, "--noise-mm", "1",
-                       "--seed", "-1")
+    code, _, err = run(
+        capsys, "segment", "tour", "--demos-dir", root / "demos", "--maze", maze_file, "--noise-mm", "1", "--seed", "-1"
+    )
     one_line_error(code, err, "--seed must be 0 or more")
     code, _, err = run(capsys, "segment-stats", "--maze", maze_file, "--demos-dir", root / "demos", "--seed", "-1")
     one_line_error(code, err, "--seed must be 0 or more")
@@ -126,12 +150,34 @@ def test_user_mistakes_are_one_line(demos, capsys, tmp_path):
 
 
 def test_reference_kinds_translate_label_runs():
-    labels = np.array(["guide"] * 3 + ["wall_roll"] * 2 + ["into_corner"] * 2 + ["off_wall"] + ["wall_roll"] * 2
-                      + ["off_wall_end"] + ["wall_roll"] * 2 + ["guide"] + ["wall_roll"], dtype=object)
+    labels = np.array(
+        ["guide"] * 3
+        + ["wall_roll"] * 2
+        + ["into_corner"] * 2
+        + ["off_wall"]
+        + ["wall_roll"] * 2
+        + ["off_wall_end"]
+        + ["wall_roll"] * 2
+        + ["guide"]
+        + ["wall_roll"],
+        dtype=object,
+    )
     names = [KINDS[i].value for i in reference_kinds(labels)]
-    assert names == (["guide"] * 3 + ["roll_to_corner"] * 2 + ["corner"] * 2 + ["roll_from_wall"]
-                     + ["roll_off_wall"] * 3 + ["roll_from_wall"] * 2 + ["guide"] + ["roll_to_corner"])
-    assert list(reference_kinds(np.array(["", "guide", "mystery"], dtype=object))) == [-1, KINDS.index(PrimitiveType.GUIDE), -1]
+    assert names == (
+        ["guide"] * 3
+        + ["roll_to_corner"] * 2
+        + ["corner"] * 2
+        + ["roll_from_wall"]
+        + ["roll_off_wall"] * 3
+        + ["roll_from_wall"] * 2
+        + ["guide"]
+        + ["roll_to_corner"]
+    )
+    assert list(reference_kinds(np.array(["", "guide", "mystery"], dtype=object))) == [
+        -1,
+        KINDS.index(PrimitiveType.GUIDE),
+        -1,
+    ]
 
 
 def test_overlay_data_for_the_3d_view(demos):

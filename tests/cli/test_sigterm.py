@@ -39,10 +39,32 @@ def _gone(pid: int) -> bool:
 
 def test_sigterm_stops_an_experiment_and_its_workers_and_the_same_command_resumes(tmp_path: Path) -> None:
     out = tmp_path / "observe"
-    args = ["experiment", "observe", "--maze", "brio-medium", "--demos", "1", "--trials", "10", "--games", "2",
-            "--seed", "4", "--jobs", "2", "--no-progress", "--out", str(out)]
-    child = subprocess.Popen([sys.executable, "-m", "labyrinth_core.cli", *args], stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    args = [
+        "experiment",
+        "observe",
+        "--maze",
+        "brio-medium",
+        "--demos",
+        "1",
+        "--trials",
+        "10",
+        "--games",
+        "2",
+        "--seed",
+        "4",
+        "--jobs",
+        "2",
+        "--no-progress",
+        "--out",
+        str(out),
+    ]
+    child = subprocess.Popen(
+        [sys.executable, "-m", "labyrinth_core.cli", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
     deadline = time.monotonic() + TIMEOUT
     while not list((out / "trials").glob("*.json")):  # a trial finished: the workers are at work
         assert child.poll() is None, child.communicate()

@@ -25,9 +25,8 @@ def test_no_overwrite_keeps_the_existing_file(tmp_path):
 def test_a_failure_mid_write_leaves_nothing_and_keeps_the_old_file(tmp_path):
     target = tmp_path / "f.txt"
     atomic_write_text(target, "old")
-    with pytest.raises(RuntimeError):
-        with atomic_output(target) as fh:
-            fh.write(b"half a fi")
-            raise RuntimeError("crash")
+    with pytest.raises(RuntimeError), atomic_output(target) as fh:
+        fh.write(b"half a fi")
+        raise RuntimeError("crash")
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["f.txt"]

@@ -108,8 +108,9 @@ def test_the_teacher_plays_from_observations_alone():
     obs = game.reset()
     commands = []
     while not game.done:
-        bare = SimpleNamespace(position=tuple(obs.position), velocity=tuple(obs.velocity),
-                               tilt=tuple(obs.tilt), time=float(obs.time))
+        bare = SimpleNamespace(
+            position=tuple(obs.position), velocity=tuple(obs.velocity), tilt=tuple(obs.tilt), time=float(obs.time)
+        )
         cmd = teacher.act(bare)
         commands.append(cmd)
         game.step(*cmd)

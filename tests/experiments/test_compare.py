@@ -16,8 +16,13 @@ from labyrinth_core.experiments.trials import ExperimentError
 from labyrinth_core.learning.direct.config import DirectQConfig
 from labyrinth_core.viz.compare_figures import draw_compare_figure
 
-TINY = CompareConfig(learners=["direct", "direct-observed"], trials=2, games={"direct": 3, "direct-observed": 2},
-                     lockstep=1, max_game_seconds=8.0)
+TINY = CompareConfig(
+    learners=["direct", "direct-observed"],
+    trials=2,
+    games={"direct": 3, "direct-observed": 2},
+    lockstep=1,
+    max_game_seconds=8.0,
+)
 
 
 @pytest.fixture(scope="module")
@@ -30,8 +35,18 @@ def test_a_short_run_writes_the_curves_the_summary_and_the_figure(tiny_run: tupl
     out, summary = tiny_run
     assert set(summary) == {"learners", "wall_seconds", "steps_per_s"}
     d = summary["learners"]["direct"]
-    assert set(d) == {"games", "trials", "mean_time", "std_time", "running_mean", "block_means", "capped_games",
-                      "falls_per_game", "resets_per_game", "policy"}
+    assert set(d) == {
+        "games",
+        "trials",
+        "mean_time",
+        "std_time",
+        "running_mean",
+        "block_means",
+        "capped_games",
+        "falls_per_game",
+        "resets_per_game",
+        "policy",
+    }
     assert d["block_means"] == [{"games": [1, 3], "mean_time": pytest.approx(np.mean(d["mean_time"]))}]
     # falls and resets per game over the same spans, from the trials' records
     groups = [json.loads(p.read_text()) for p in sorted((out / "trials").glob("direct-t*.json"))]
@@ -63,8 +78,9 @@ def test_the_run_resumes_from_its_records_and_refuses_other_settings(tiny_run: t
     with pytest.raises(ExperimentError, match="other settings"):
         run_compare(TINY.model_copy(update={"seed": 1}), out, jobs=1, progress=False)
     with pytest.raises(ExperimentError, match="other settings"):  # the direct learner's own settings count too
-        run_compare(TINY.model_copy(update={"direct": DirectQConfig(hole_ends_lookahead=False)}), out, jobs=1,
-                    progress=False)
+        run_compare(
+            TINY.model_copy(update={"direct": DirectQConfig(hole_ends_lookahead=False)}), out, jobs=1, progress=False
+        )
 
 
 def test_a_folder_made_before_a_direct_setting_was_added_still_resumes() -> None:
@@ -93,14 +109,20 @@ def test_the_primitive_learners_curves_are_the_practice_experiments_own(tmp_path
     from labyrinth_core.experiments.compare import _practice_config
     from labyrinth_core.experiments.practice import run_practice
 
-    cfg = CompareConfig(learners=["primitives", "primitives2"], trials=2, games={"primitives": 3, "primitives2": 3},
-                        observed_games=2, max_game_seconds=20.0)
+    cfg = CompareConfig(
+        learners=["primitives", "primitives2"],
+        trials=2,
+        games={"primitives": 3, "primitives2": 3},
+        observed_games=2,
+        max_game_seconds=20.0,
+    )
     summary = run_compare(cfg, tmp_path / "cmp", jobs=1, progress=False)
     for name in cfg.learners:
         s = summary["learners"][name]
         assert s["games"] == 3 and s["trials"] == 2 and len(s["mean_time"]) == 3
-        practice = run_practice(_practice_config(cfg, name), tmp_path / name, jobs=1, progress=False,
-                                log=lambda _: None)
+        practice = run_practice(
+            _practice_config(cfg, name), tmp_path / name, jobs=1, progress=False, log=lambda _: None
+        )
         assert s["mean_time"] == pytest.approx(practice["by_demos"]["2"]["tables"]["curve"], abs=1e-3)  # rounded there
     # the two rewards are different learners: their curves are not the same numbers
     assert _practice_config(cfg, "primitives").practice.reward.kind == "paper"
@@ -110,8 +132,14 @@ def test_the_primitive_learners_curves_are_the_practice_experiments_own(tmp_path
 def test_a_primitive_learners_groups_made_with_other_learner_settings_are_run_again(tmp_path: Path) -> None:
     # The observation and practice learners' settings are not CompareConfig's (their defaults live in the code):
     # each group keeps its practice experiment's fingerprint, and a resume runs the groups whose differs again.
-    cfg = CompareConfig(learners=["direct", "primitives"], trials=2, games={"direct": 2, "primitives": 2},
-                        lockstep=1, observed_games=2, max_game_seconds=20.0)
+    cfg = CompareConfig(
+        learners=["direct", "primitives"],
+        trials=2,
+        games={"direct": 2, "primitives": 2},
+        lockstep=1,
+        observed_games=2,
+        max_game_seconds=20.0,
+    )
     out = tmp_path / "cmp"
     first = run_compare(cfg, out, jobs=1, progress=False, log=lambda _: None)
     files = {p.name: p for p in (out / "trials").glob("*.json")}
@@ -125,11 +153,16 @@ def test_a_primitive_learners_groups_made_with_other_learner_settings_are_run_ag
     stamps = {name: p.stat().st_mtime_ns for name, p in files.items()}
     logs: list[str] = []
     again = run_compare(cfg, out, jobs=1, progress=False, log=logs.append)
-    assert "primitives: 2 of its groups were made with other learner settings (or before they were kept): " \
+    assert (
+        "primitives: 2 of its groups were made with other learner settings (or before they were kept): "
         "running them again" in logs
+    )
     assert {name: p.stat().st_mtime_ns == stamps[name] for name, p in files.items()} == {
-        "direct-t0-0.json": True, "direct-t1-1.json": True, "primitives-t0-0.json": False,
-        "primitives-t1-1.json": False}  # the direct learner's groups kept
+        "direct-t0-0.json": True,
+        "direct-t1-1.json": True,
+        "primitives-t0-0.json": False,
+        "primitives-t1-1.json": False,
+    }  # the direct learner's groups kept
     assert again["learners"] == first["learners"]  # the same learner: the same curves
 
 
@@ -137,10 +170,18 @@ def test_the_mean_over_spans_of_games_stops_where_the_curve_does() -> None:
     from labyrinth_core.experiments.compare import block_means, format_summary
 
     curve = np.arange(1.0, 151.0)  # game g took g seconds
-    assert block_means(curve) == [{"games": [1, 10], "mean_time": 5.5}, {"games": [11, 100], "mean_time": 55.5},
-                                  {"games": [101, 150], "mean_time": 125.5}]
-    one = {"games": 150, "trials": 1, "running_mean": curve.tolist(), "capped_games": 0,
-           "block_means": block_means(curve)}
+    assert block_means(curve) == [
+        {"games": [1, 10], "mean_time": 5.5},
+        {"games": [11, 100], "mean_time": 55.5},
+        {"games": [101, 150], "mean_time": 125.5},
+    ]
+    one = {
+        "games": 150,
+        "trials": 1,
+        "running_mean": curve.tolist(),
+        "capped_games": 0,
+        "block_means": block_means(curve),
+    }
     text = format_summary({"learners": {"direct": one}, "wall_seconds": 1.0, "steps_per_s": 1.0}, 100.0)
     assert "1-10" in text and "101-150" in text and "125.5" in text
 
@@ -155,8 +196,15 @@ def test_a_summary_of_records_made_before_falls_were_kept_leaves_them_out() -> N
     from labyrinth_core.experiments.compare import summarise
 
     cfg = CompareConfig(learners=["direct"], trials=2, games={"direct": 2})
-    new = {"learner": "direct", "trials": [0], "time": [[30.0, 20.0]], "completed": [[True, True]],
-           "falls": [[2, 0]], "resets": [[0, 1]], "steps": 0}
+    new = {
+        "learner": "direct",
+        "trials": [0],
+        "time": [[30.0, 20.0]],
+        "completed": [[True, True]],
+        "falls": [[2, 0]],
+        "resets": [[0, 1]],
+        "steps": 0,
+    }
     old = {"learner": "direct", "trials": [1], "time": [[40.0, 10.0]], "completed": [[True, True]], "steps": 0}
     both = summarise(cfg, [new, dict(new, trials=[1], falls=[[0, 0]])], 1.0, 0)["learners"]["direct"]
     assert both["falls_per_game"] == [{"games": [1, 2], "falls_per_game": 0.5}]

@@ -14,8 +14,7 @@ from labyrinth_core.cli.main import main
 
 
 def _compare(out: Path, *extra: str) -> list[str]:
-    return ["experiment", "compare", "--out", str(out), "--no-progress", "--trials", "1", "--max-seconds", "5",
-            *extra]
+    return ["experiment", "compare", "--out", str(out), "--no-progress", "--trials", "1", "--max-seconds", "5", *extra]
 
 
 def test_bad_input_is_one_line_and_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:

@@ -45,8 +45,9 @@ def test_a_ray_address_that_does_not_answer_fails_in_seconds() -> None:
 
 def test_ray_gives_the_same_results_as_local_processes(tmp_path: Path) -> None:
     pytest.importorskip("ray", reason="ray is not installed (pip install 'labyrinth[cluster]')")
-    cfg = CompareConfig(learners=["direct-observed"], trials=2, games={"direct-observed": 2}, lockstep=1,
-                        max_game_seconds=6.0)
+    cfg = CompareConfig(
+        learners=["direct-observed"], trials=2, games={"direct-observed": 2}, lockstep=1, max_game_seconds=6.0
+    )
     local = run_compare(cfg, tmp_path / "local", jobs=2, progress=False, executor=LocalExecutor(2))
     on_ray = run_compare(cfg, tmp_path / "ray", jobs=2, progress=False, executor=RayExecutor(num_cpus=2))
     assert on_ray["learners"] == local["learners"]

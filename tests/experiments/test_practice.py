@@ -15,8 +15,16 @@ from labyrinth_core.experiments.weights import WeightsConfig, format_weights_sum
 from labyrinth_core.learning.build import LearningError
 from labyrinth_core.viz.practice_figures import draw_practice_figures, draw_weights_figure
 
-TINY = dict(maze="brio-medium", demos=[1], trials=1, practice_games=3, test_games=2, figure_demos=1, figure_after=1,
-            figure_games=2)
+TINY = {
+    "maze": "brio-medium",
+    "demos": [1],
+    "trials": 1,
+    "practice_games": 3,
+    "test_games": 2,
+    "figure_demos": 1,
+    "figure_after": 1,
+    "figure_games": 2,
+}
 
 
 def test_practice_experiment_writes_figure_5_and_the_curve_and_resumes(tmp_path: Path) -> None:
@@ -74,8 +82,12 @@ def test_the_cost_of_practice_is_per_learner_against_the_observation_agents_game
     def rates(clock: str) -> dict[str, float]:
         test_key, game_key = ("test_cpu_s", "cpu_s") if clock == "cpu" else ("test_wall_s", "wall_s")
         observe = units["observe"][test_key] / sum(g["play_time"] for g in units["observe"]["games"])
-        return {part: sum(g[game_key] for g in units[part]["practice"])
-                / sum(g["play_time"] for g in units[part]["practice"]) / observe for part in ("tables", "lwpr")}
+        return {
+            part: sum(g[game_key] for g in units[part]["practice"])
+            / sum(g["play_time"] for g in units[part]["practice"])
+            / observe
+            for part in ("tables", "lwpr")
+        }
 
     for part, ratio in rates("cpu").items():
         assert speed["practice_cost_ratio_by_learner"][part] == pytest.approx(ratio, abs=1e-3)
@@ -103,13 +115,22 @@ def test_practice_options_that_make_no_sense_are_refused(tmp_path: Path) -> None
     with pytest.raises(ValidationError):
         PracticeConfig(**{**TINY, "practice_games": 0})
     with pytest.raises(LearningError, match="no completed demonstrations"):
-        run_practice(PracticeConfig(**{**TINY, "demos_dir": str(tmp_path / "empty")}), tmp_path / "out", jobs=1,
-                     progress=False)
+        run_practice(
+            PracticeConfig(**{**TINY, "demos_dir": str(tmp_path / "empty")}), tmp_path / "out", jobs=1, progress=False
+        )
 
 
 def test_weights_experiment_runs_each_distinct_setting_once(tmp_path: Path) -> None:
-    cfg = WeightsConfig(demos=1, trials=1, practice_games=2, test_games=1, q=["tables"], position=[100.0, 10.0],
-                        velocity=[10.0], tilt=[1.0])
+    cfg = WeightsConfig(
+        demos=1,
+        trials=1,
+        practice_games=2,
+        test_games=1,
+        q=["tables"],
+        position=[100.0, 10.0],
+        velocity=[10.0],
+        tilt=[1.0],
+    )
     summary = run_weights(cfg, tmp_path, jobs=1, progress=False, log=lambda s: None, draw=draw_weights_figure)
     assert sorted(summary["settings"]) == ["p10-v10-t1", "p100-v10-t1"]  # the defaults once for all three panels
     assert set(summary["by_weight"]["position"]) == {"100", "10"}

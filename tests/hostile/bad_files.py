@@ -27,8 +27,9 @@ def npy_bytes(array: np.ndarray) -> bytes:
     return buf.getvalue()
 
 
-def write_game(path: Path, arrays: dict[str, np.ndarray], meta: dict | str | bytes,
-               extra: list[tuple[str, bytes]] = ()) -> Path:
+def write_game(
+    path: Path, arrays: dict[str, np.ndarray], meta: dict | str | bytes, extra: list[tuple[str, bytes]] = ()
+) -> Path:
     """A game file as a zip of .npy members, written without save_game's checks; `extra`
     members are appended as given (a second member of the same name makes the zip ambiguous)."""
     blob = meta if isinstance(meta, bytes) else (meta if isinstance(meta, str) else json.dumps(meta)).encode()

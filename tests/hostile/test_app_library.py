@@ -40,7 +40,7 @@ def test_the_good_games_are_listed_and_the_bad_files_named(library, maze):
     text = skipped_text(skipped)
     assert text.startswith("**Skipped 4 unreadable files**")
     assert "fifo.npz" in text and "FIFO" in text and "zero.npz" in text and "character device" in text
-    assert "<img" not in text and "&lt;img src=x onerror=\"document.title=1\"&gt;.npz" in text
+    assert "<img" not in text and '&lt;img src=x onerror="document.title=1"&gt;.npz' in text
 
 
 def test_the_skipped_list_is_cut_after_five(library, maze, arrays):

@@ -51,8 +51,24 @@ def test_no_output_flag_writes_into_the_database(capsys, db, tmp_path):
         ("--html", ["demos", "replay", GAME, "--demos-dir", d, "--html", str(db / "replay.html")]),
         ("--png", ["demos", "show", GAME, "--demos-dir", d, "--png", str(db / "brio-medium" / "show.png")]),
         ("--png", ["segment", GAME, "--demos-dir", d, "--png", str(db / "figure3.png")]),
-        ("--out", ["experiment", "observe", "--demos-dir", d, "--out", str(db / "results"), "--no-progress",
-                   "--demos", "1", "--trials", "1", "--games", "1"]),
+        (
+            "--out",
+            [
+                "experiment",
+                "observe",
+                "--demos-dir",
+                d,
+                "--out",
+                str(db / "results"),
+                "--no-progress",
+                "--demos",
+                "1",
+                "--trials",
+                "1",
+                "--games",
+                "1",
+            ],
+        ),
     ]
     for flag, argv in cases:
         line = one_line_error(capsys, *argv)
@@ -106,4 +122,5 @@ def test_print_json_writes_standard_json_only(capsys):
     text = capsys.readouterr().out
     data = json.loads(text, parse_constant=lambda name: pytest.fail(f"non-standard JSON {name}"))
     assert data == {"time": None, "max": None, "n": 3, "path": "a/b"} and not any(
-        isinstance(v, float) and not math.isfinite(v) for v in data.values())
+        isinstance(v, float) and not math.isfinite(v) for v in data.values()
+    )

@@ -75,16 +75,36 @@ def test_demos_validate_lists_each_bad_file_and_fails(capsys, hostile_db):
 
 
 def test_segment_stats_skips_and_says_so(capsys, hostile_db):
-    code, out, err = run(capsys, hostile_db, "segment-stats", "--maze", "brio-medium", "--demos-dir", str(hostile_db),
-                         "--json")
+    code, out, err = run(
+        capsys, hostile_db, "segment-stats", "--maze", "brio-medium", "--demos-dir", str(hostile_db), "--json"
+    )
     assert code == 0 and json.loads(out)["games"] == len(GOOD)
     skip_line(err)
 
 
 def test_observe_skips_and_records_the_skipped_files(capsys, hostile_db, tmp_path):
-    code, out, err = run(capsys, hostile_db, "experiment", "observe", "--demos", "1", "--trials", "1", "--games", "1",
-                         "--max-seconds", "3", "--jobs", "1", "--no-progress", "--demos-dir", str(hostile_db),
-                         "--out", str(tmp_path / "results"), "--json")
+    code, out, err = run(
+        capsys,
+        hostile_db,
+        "experiment",
+        "observe",
+        "--demos",
+        "1",
+        "--trials",
+        "1",
+        "--games",
+        "1",
+        "--max-seconds",
+        "3",
+        "--jobs",
+        "1",
+        "--no-progress",
+        "--demos-dir",
+        str(hostile_db),
+        "--out",
+        str(tmp_path / "results"),
+        "--json",
+    )
     assert code == 0
     skip_line(err)
     summary = json.loads((tmp_path / "results" / "summary.json").read_text())
@@ -98,7 +118,22 @@ def test_the_agent_policy_and_bench_agent_skip_and_say_so(capsys, hostile_db):
     code, out, err = run(capsys, hostile_db, "play", "--policy", f"agent:k=1,dir={hostile_db}", "--max-seconds", "2")
     assert code == 0 and ("gave up" in out or "reached the goal" in out)
     skip_line(err)
-    code, out, err = run(capsys, hostile_db, "bench", "agent", "--demos", "1", "--games", "1", "--memory", "50",
-                         "--warm-games", "1", "--demos-dir", str(hostile_db), "--json")
+    code, out, err = run(
+        capsys,
+        hostile_db,
+        "bench",
+        "agent",
+        "--demos",
+        "1",
+        "--games",
+        "1",
+        "--memory",
+        "50",
+        "--warm-games",
+        "1",
+        "--demos-dir",
+        str(hostile_db),
+        "--json",
+    )
     assert code == 0 and sorted(Path(b["path"]).name for b in json.loads(out)["skipped_files"]) == sorted(BAD)
     skip_line(err)

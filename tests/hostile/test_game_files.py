@@ -39,7 +39,9 @@ def refused(path: Path, *words: str) -> str:
 
 # -- finding 3: any failure is a GameFileError ------------------------------------------------
 def test_deeply_nested_metadata(tmp_path, arrays):
-    refused(write_game(tmp_path / "deep.npz", arrays, DEEP_JSON), "'meta' record is not valid JSON", "nested too deeply")
+    refused(
+        write_game(tmp_path / "deep.npz", arrays, DEEP_JSON), "'meta' record is not valid JSON", "nested too deeply"
+    )
 
 
 def test_a_5001_digit_number_in_the_metadata(tmp_path, arrays, meta_dict):
@@ -54,7 +56,9 @@ def test_random_bytes_and_an_npy_header_that_lies(tmp_path, arrays, meta_dict):
     # A well-formed header whose shape claims far more data than the member holds.
     lying = npy_bytes(arrays["time"]).replace(f"'shape': ({len(arrays['time'])},)".encode(), b"'shape': (99999999999,)")
     rest = {k: v for k, v in arrays.items() if k != "time"}
-    refused(write_game(tmp_path / "lying.npz", rest, meta_dict, extra=[("time.npy", lying)]), "not a readable game file")
+    refused(
+        write_game(tmp_path / "lying.npz", rest, meta_dict, extra=[("time.npy", lying)]), "not a readable game file"
+    )
 
 
 # -- finding 4: only regular files, and only so much of them -----------------------------------
@@ -86,8 +90,14 @@ def test_a_link_to_dev_zero_reads_nothing(tmp_path):
         "    print(exc)\n"
     )
     root = Path(__file__).resolve().parents[2]
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
-                         cwd=root, env={**os.environ, "PYTHONPATH": str(root)})
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=root,
+        env={**os.environ, "PYTHONPATH": str(root)},
+    )
     assert out.returncode == 0, out.stderr[-2000:]
     assert "is a character device, not a game file" in one_line(out.stdout.strip())
 
@@ -118,8 +128,12 @@ def test_a_clock_that_is_not_play_time_plus_penalties(tmp_path, arrays, meta_dic
 
 def test_penalties_must_match_the_events(tmp_path, arrays, meta_dict):
     r = meta_dict["result"]
-    fake = with_result(meta_dict, hole_falls=r["hole_falls"] + 1, penalties=r["penalties"] + 1,
-                       time=r["time"] + meta_dict["rules"]["penalty_seconds"])
+    fake = with_result(
+        meta_dict,
+        hole_falls=r["hole_falls"] + 1,
+        penalties=r["penalties"] + 1,
+        time=r["time"] + meta_dict["rules"]["penalty_seconds"],
+    )
     refused(write_game(tmp_path / "falls.npz", arrays, fake), "hole falls, events show")
 
 
@@ -167,18 +181,23 @@ def test_duplicate_zip_members_are_refused(tmp_path, arrays, meta_dict):
     refused(path, "holds member 'position.npy' more than once")
 
 
-@pytest.mark.parametrize("player", [
-    'policy:<iframe srcdoc="<script>alert(1)</script>">',
-    "policy:random\n",
-    "teacher:\u0661\u0662",  # Arabic-Indic digits: \\d would take them
-    "policy:Random:1",
-])
+@pytest.mark.parametrize(
+    "player",
+    [
+        'policy:<iframe srcdoc="<script>alert(1)</script>">',
+        "policy:random\n",
+        "teacher:\u0661\u0662",  # Arabic-Indic digits: \\d would take them
+        "policy:Random:1",
+    ],
+)
 def test_players_the_software_never_writes(tmp_path, arrays, meta_dict, player):
     meta_dict["player"] = player
     refused(write_game(tmp_path / "who.npz", arrays, meta_dict), "bad metadata at player")
 
 
-@pytest.mark.parametrize("player", ["policy:random:3", "policy:constant:0.01,-0.02:0", "policy:agent:k=5,seed=0,dir=/tmp/d b:1"])
+@pytest.mark.parametrize(
+    "player", ["policy:random:3", "policy:constant:0.01,-0.02:0", "policy:agent:k=5,seed=0,dir=/tmp/d b:1"]
+)
 def test_players_the_software_writes(tmp_path, game, player):
     from labyrinth_core.demos.gamefile import GameMeta
 

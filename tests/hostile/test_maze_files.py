@@ -79,14 +79,17 @@ def test_a_maze_file_over_the_limit(tmp_path):
 
 
 # -- finding 5 ------------------------------------------------------------------------------------
-@pytest.mark.parametrize("mutate, field", [
-    (lambda d: d.update(field_size=[1e300, 0.2]), "field_size.0"),
-    (lambda d: d.update(field_size=[0.3, 2.5]), "field_size.1"),
-    (lambda d: d.update(ball_radius=1.0), "ball_radius"),
-    (lambda d: d["holes"][0].update(radius=1.0), "holes.0.radius"),
-    (lambda d: d["walls"][0].update(thickness=3.0), "walls.0.thickness"),
-    (lambda d: d["goal"].update(radius=50.0), "goal.radius"),
-])
+@pytest.mark.parametrize(
+    "mutate, field",
+    [
+        (lambda d: d.update(field_size=[1e300, 0.2]), "field_size.0"),
+        (lambda d: d.update(field_size=[0.3, 2.5]), "field_size.1"),
+        (lambda d: d.update(ball_radius=1.0), "ball_radius"),
+        (lambda d: d["holes"][0].update(radius=1.0), "holes.0.radius"),
+        (lambda d: d["walls"][0].update(thickness=3.0), "walls.0.thickness"),
+        (lambda d: d["goal"].update(radius=50.0), "goal.radius"),
+    ],
+)
 def test_sizes_far_outside_a_board(mutate, field):
     data = base()
     mutate(data)
@@ -95,15 +98,21 @@ def test_sizes_far_outside_a_board(mutate, field):
 
 def _tiny_walls(n: int) -> list[dict]:
     """n short walls along the field's top edge."""
-    return [{"a": [0.01 + 0.25 * k / n, 0.231], "b": [0.01 + 0.25 * k / n, 0.229], "thickness": 0.0001} for k in range(n)]
+    return [
+        {"a": [0.01 + 0.25 * k / n, 0.231], "b": [0.01 + 0.25 * k / n, 0.229], "thickness": 0.0001} for k in range(n)
+    ]
 
 
 def test_too_many_walls_holes_or_path_points():
-    refused(json.dumps(base() | {"walls": _tiny_walls(MAX_WALLS + 1)}), f"walls: List should have at most {MAX_WALLS} items")
+    refused(
+        json.dumps(base() | {"walls": _tiny_walls(MAX_WALLS + 1)}), f"walls: List should have at most {MAX_WALLS} items"
+    )
     holes = [{"centre": [0.01 + 0.25 * k / (MAX_HOLES + 1), 0.23], "radius": 0.0001} for k in range(MAX_HOLES + 1)]
     refused(json.dumps(base() | {"holes": holes}), f"holes: List should have at most {MAX_HOLES} items")
     path = [[0.03 + 0.24 * k / MAX_PATH_POINTS, 0.2] for k in range(MAX_PATH_POINTS + 1)]
-    refused(json.dumps(base() | {"path": path, "start": path[0]}), f"path: List should have at most {MAX_PATH_POINTS} items")
+    refused(
+        json.dumps(base() | {"path": path, "start": path[0]}), f"path: List should have at most {MAX_PATH_POINTS} items"
+    )
 
 
 def test_a_large_field_with_a_long_path_is_too_much_to_simulate():

@@ -78,7 +78,9 @@ def test_an_unlistable_folder_is_reported_not_raised(tmp_path, game, meta, monke
     monkeypatch.setattr(os, "scandir", scandir)
     listing = store.scan()
     assert [e.id for e in listing.entries] == ["ok"]
-    assert [(b.path, b.reason) for b in listing.skipped] == [(locked, f"{locked}: cannot list the folder: Permission denied")]
+    assert [(b.path, b.reason) for b in listing.skipped] == [
+        (locked, f"{locked}: cannot list the folder: Permission denied")
+    ]
 
 
 def test_ids_with_a_trailing_newline_are_refused(store):

@@ -27,8 +27,21 @@ def folder(out: Path, inputs=INPUTS, fresh: bool = False) -> TrialFolder:
     return TrialFolder(out, "settings-1", {"n": 1}, fresh, inputs=inputs, record=Record)
 
 
-@pytest.mark.parametrize("damage", ["empty object", "truncated", "list", "wrong field", "nan", "deep", "fifo",
-                                    "folder", "link to /dev/zero", "binary"])
+@pytest.mark.parametrize(
+    "damage",
+    [
+        "empty object",
+        "truncated",
+        "list",
+        "wrong field",
+        "nan",
+        "deep",
+        "fifo",
+        "folder",
+        "link to /dev/zero",
+        "binary",
+    ],
+)
 def test_a_damaged_trial_file_counts_as_not_finished_and_is_written_again(tmp_path, damage):
     out = tmp_path / "exp"
     f = folder(out)
@@ -42,9 +55,17 @@ def test_a_damaged_trial_file_counts_as_not_finished_and_is_written_again(tmp_pa
     elif damage == "link to /dev/zero":
         path.symlink_to("/dev/zero")
     else:
-        path.write_bytes({"empty object": b"{}", "truncated": b'{"trial": 0, "ti', "list": b"[1, 2]",
-                          "wrong field": b'{"trial": "0", "time": 1.5}', "nan": b'{"trial": 0, "time": NaN}',
-                          "deep": DEEP_JSON.encode(), "binary": b"\x89PNG\x00\xff"}[damage])
+        path.write_bytes(
+            {
+                "empty object": b"{}",
+                "truncated": b'{"trial": 0, "ti',
+                "list": b"[1, 2]",
+                "wrong field": b'{"trial": "0", "time": 1.5}',
+                "nan": b'{"trial": 0, "time": NaN}',
+                "deep": DEEP_JSON.encode(),
+                "binary": b"\x89PNG\x00\xff",
+            }[damage]
+        )
     again = returns_within(30, lambda: folder(out), fifos=(path,) if damage == "fifo" else ())
     assert returns_within(30, lambda: again.load("t0"), fifos=(path,) if damage == "fifo" else ()) is None
     if damage == "folder":  # not the folder's to remove: saving says so in one line

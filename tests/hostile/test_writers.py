@@ -77,27 +77,47 @@ def test_regular_files_are_still_replaced(tmp_path):
 # -- finding 7: standard JSON only ---------------------------------------------------------------
 def test_dumps_json_writes_only_standard_json():
     data = {
-        "nan": float("nan"), "inf": float("inf"), "neg": -math.inf, "ok": 1.5,
-        "np": np.float64("nan"), "arr": np.array([1.0, np.inf]), "int": np.int64(3), "path": Path("/x"),
-        "nested": [{"t": (float("nan"), 2)}], 4: "key as json writes it",
+        "nan": float("nan"),
+        "inf": float("inf"),
+        "neg": -math.inf,
+        "ok": 1.5,
+        "np": np.float64("nan"),
+        "arr": np.array([1.0, np.inf]),
+        "int": np.int64(3),
+        "path": Path("/x"),
+        "nested": [{"t": (float("nan"), 2)}],
+        4: "key as json writes it",
     }
     text = dumps_json(data, sort_keys=False)
     assert _strict_loads(text) == {
-        "nan": None, "inf": None, "neg": None, "ok": 1.5, "np": None, "arr": [1.0, None], "int": 3,
-        "path": "/x", "nested": [{"t": [None, 2]}], "4": "key as json writes it",
+        "nan": None,
+        "inf": None,
+        "neg": None,
+        "ok": 1.5,
+        "np": None,
+        "arr": [1.0, None],
+        "int": 3,
+        "path": "/x",
+        "nested": [{"t": [None, 2]}],
+        "4": "key as json writes it",
     }
     assert dumps_json({"a": object()}, default=lambda o: "obj") == '{"a": "obj"}'
     with pytest.raises(TypeError):
         dumps_json({"a": object()})
-    assert dumps_json({"b": 1, "a": [1, 2]}, indent=1, sort_keys=True) == json.dumps({"b": 1, "a": [1, 2]}, indent=1, sort_keys=True)
+    assert dumps_json({"b": 1, "a": [1, 2]}, indent=1, sort_keys=True) == json.dumps(
+        {"b": 1, "a": [1, 2]}, indent=1, sort_keys=True
+    )
 
 
-@pytest.mark.parametrize("text, reason", [
-    (DEEP_JSON, "nested too deeply"),
-    ("[" + LONG_NUMBER + "]", "a number is too long"),
-    ('{"a": }', "Expecting value at line 1 column 7"),
-    (b"\xff\xfe", "not UTF-8 text"),
-])
+@pytest.mark.parametrize(
+    "text, reason",
+    [
+        (DEEP_JSON, "nested too deeply"),
+        ("[" + LONG_NUMBER + "]", "a number is too long"),
+        ('{"a": }', "Expecting value at line 1 column 7"),
+        (b"\xff\xfe", "not UTF-8 text"),
+    ],
+)
 def test_parse_json_fails_with_one_line(text, reason):
     with pytest.raises(ValueError) as info:
         parse_json(text)

@@ -42,8 +42,9 @@ def test_agent_from_shipped_demos_completes_the_default_maze(shipped_demos: list
 
 def test_the_learner_never_reads_the_teachers_intent_labels(shipped_demos: list[GameFile]) -> None:
     assert any(g.meta.intent for g in shipped_demos)
-    blind = [GameFile(meta=g.meta.model_copy(update={"intent": None}), arrays=g.arrays, path=g.path)
-             for g in shipped_demos]
+    blind = [
+        GameFile(meta=g.meta.model_copy(update={"intent": None}), arrays=g.arrays, path=g.path) for g in shipped_demos
+    ]
     a = observed_instances(shipped_demos[:2], MEDIUM)
     b = observed_instances(blind[:2], MEDIUM)
     assert [(p.kind, p.start, p.end) for p in a] == [(p.kind, p.start, p.end) for p in b]
@@ -99,8 +100,16 @@ def test_agent_policy_spec() -> None:
     game = Game(MEDIUM, record=False)
     run_game(MEDIUM, agent, seed=0, game=game)
     assert game.steps > 0
-    for bad in ("agent:k=x", "agent:k=2,demos=a", "agent:colour=red", "agent:k=0", "agent:maze=nowhere",
-                "agent:demos=no-such-game", "agent:k=51", "agent:seed=-1"):
+    for bad in (
+        "agent:k=x",
+        "agent:k=2,demos=a",
+        "agent:colour=red",
+        "agent:k=0",
+        "agent:maze=nowhere",
+        "agent:demos=no-such-game",
+        "agent:k=51",
+        "agent:seed=-1",
+    ):
         with pytest.raises(LabyrinthError):
             make_policy(bad)
     easy = load_maze("brio-easy")
@@ -110,8 +119,24 @@ def test_agent_policy_spec() -> None:
 
 def test_observe_experiment_cli_writes_summary_and_resumes(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     out = tmp_path / "obs"
-    args = ["experiment", "observe", "--demos", "1..2", "--trials", "2", "--games", "1", "--seed", "3",
-            "--out", str(out), "--no-progress", "--json", "--max-seconds", "60"]
+    args = [
+        "experiment",
+        "observe",
+        "--demos",
+        "1..2",
+        "--trials",
+        "2",
+        "--games",
+        "1",
+        "--seed",
+        "3",
+        "--out",
+        str(out),
+        "--no-progress",
+        "--json",
+        "--max-seconds",
+        "60",
+    ]
     assert main(args) == 0
     summary = json.loads(capsys.readouterr().out)
     assert set(summary["by_demos"]) == {"1", "2"}
@@ -133,8 +158,9 @@ def test_observe_experiment_cli_writes_summary_and_resumes(tmp_path: Path, capsy
     assert main(grown) == 0
     assert json.loads(capsys.readouterr().out)["config"]["trials"] == 3
     assert len(list((out / "trials").glob("*.json"))) == 6
-    assert {n: t for n, t in stamps.items()} == {p.name: p.stat().st_mtime_ns for p in (out / "trials").glob("*.json")
-                                                if p.name in stamps}
+    assert {n: t for n, t in stamps.items()} == {
+        p.name: p.stat().st_mtime_ns for p in (out / "trials").glob("*.json") if p.name in stamps
+    }
     # so do more numbers of demonstrations: k = 1 and 2 kept, k = 3 played, the summary of all three
     stamps = {p.name: p.stat().st_mtime_ns for p in (out / "trials").glob("*.json")}
     assert main([*grown[:2], "--demos", "1..3", *grown[4:]]) == 0
@@ -158,9 +184,18 @@ def test_bench_agent_reports_the_contract_keys() -> None:
     assert all(0 < v < 60 for v in f["decisions_per_game_s"].values())  # at most one a 60 Hz step
     for part in ("tables", "lwpr"):  # the updates were timed, and taking them out leaves less than the whole
         assert f["practice_update_us"][part] > 0
-        assert 0 < f["practice_cost_ratio_without_update"][part] < f[f"practice_cost_ratio{'' if part == 'tables' else '_lwpr'}"]
-    assert set(f["targets"]) == {"selection_us", "action_us", "realtime_factor", "practice_cost_ratio",
-                                 "practice_cost_ratio_lwpr"}
+        assert (
+            0
+            < f["practice_cost_ratio_without_update"][part]
+            < f[f"practice_cost_ratio{'' if part == 'tables' else '_lwpr'}"]
+        )
+    assert set(f["targets"]) == {
+        "selection_us",
+        "action_us",
+        "realtime_factor",
+        "practice_cost_ratio",
+        "practice_cost_ratio_lwpr",
+    }
 
 
 def test_live_agent_run_for_the_app() -> None:
@@ -231,8 +266,12 @@ def test_the_agent_runs_on_the_games_physics(shipped_demos: list[GameFile]) -> N
 
 def _starting_at_rest(instances: list[PrimitiveInstance], steps: int = 10) -> int:
     """Instances of the moving primitives whose ball stays at rest for their first `steps` steps."""
-    moving = {PrimitiveType.ROLL_TO_CORNER, PrimitiveType.ROLL_FROM_WALL, PrimitiveType.ROLL_OFF_WALL,
-              PrimitiveType.GUIDE}
+    moving = {
+        PrimitiveType.ROLL_TO_CORNER,
+        PrimitiveType.ROLL_FROM_WALL,
+        PrimitiveType.ROLL_OFF_WALL,
+        PrimitiveType.GUIDE,
+    }
     n = 0
     for p in instances:
         st = np.asarray(p.states, dtype=float).reshape(-1, 6)

@@ -131,7 +131,8 @@ def test_pre_training_one_transition_converges_as_the_closed_form() -> None:
 
 
 def test_a_fall_that_does_not_end_the_look_ahead_looks_ahead_from_where_the_ball_is_put_back(
-        demo_transitions: tuple[Transitions, GameFile], maze: Maze) -> None:
+    demo_transitions: tuple[Transitions, GameFile], maze: Maze
+) -> None:
     _, clean = demo_transitions
     # The teacher never falls: say it fell at step 300, as the recorder would have.
     events = clean.events.copy()
@@ -158,8 +159,9 @@ def test_the_lockstep_keys_read_in_place_equal_the_cells_keys_plus_offsets(maze:
     cells = StateCells(maze, CFG, 0.14)
     rng = np.random.default_rng(2)
     n = 500
-    states = np.concatenate([rng.uniform(-0.05, 0.35, (2, n)), rng.uniform(-1.5, 1.5, (2, n)),
-                             rng.integers(-15, 16, (2, n)) * 0.01])  # tilts on the lattice's edges, and beyond
+    states = np.concatenate(
+        [rng.uniform(-0.05, 0.35, (2, n)), rng.uniform(-1.5, 1.5, (2, n)), rng.integers(-15, 16, (2, n)) * 0.01]
+    )  # tilts on the lattice's edges, and beyond
     states[:, :50] = np.round(states[:, :50], 2)  # positions and speeds on cell edges too
     offsets = np.arange(n, dtype=np.int64) * cells.n_cells
     keys_of = CellKeys(cells, offsets)

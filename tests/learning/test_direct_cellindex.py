@@ -42,7 +42,15 @@ def test_keys_of_one_home_slot_probe_on_and_wrap_around(monkeypatch: pytest.Monk
     last = [k for k, h in homes.items() if h == 15][:5]
     assert len(last) == 5
     assert index.add(last).tolist() == [1, 2, 3, 4, 5] and len(index.slots) == 16
-    assert index.rows_of(np.array(last + [k for k, h in homes.items() if h == 15][5:7])).tolist() == [1, 2, 3, 4, 5, 0, 0]
+    assert index.rows_of(np.array(last + [k for k, h in homes.items() if h == 15][5:7])).tolist() == [
+        1,
+        2,
+        3,
+        4,
+        5,
+        0,
+        0,
+    ]
     assert np.count_nonzero(index.slots[:4]) == 4  # the wrapped ones
 
 

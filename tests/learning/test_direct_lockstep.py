@@ -122,7 +122,6 @@ def test_a_fall_changes_the_update_only_where_the_look_ahead_goes_on(maze: Maze)
     assert cells(ends) != cells(goes_on)
 
 
-
 def test_a_reset_scores_nothing_special_unless_the_config_says_so(maze: Maze) -> None:
     """The paper's reward has no term for a reset (the ball moved on after 15 s without progress):
     that step is an ordinary one. `reset_reward` scores it (with γ = 0 the target is the reward

@@ -33,7 +33,9 @@ CFG = DirectQConfig()
 
 def _table_hash(table: QTable) -> str:
     keys, q = table.export()
-    return hashlib.sha256(keys.astype(np.int64).tobytes() + np.ascontiguousarray(q, dtype=np.float64).tobytes()).hexdigest()
+    return hashlib.sha256(
+        keys.astype(np.int64).tobytes() + np.ascontiguousarray(q, dtype=np.float64).tobytes()
+    ).hexdigest()
 
 
 def test_four_learners_three_games_on_brio_easy_are_bit_identical_to_the_pinned_run() -> None:

@@ -145,15 +145,18 @@ def test_predict_many_agrees_with_predict() -> None:
     np.testing.assert_allclose(model.predict_many(grid), rows, rtol=1e-12, atol=1e-15)
 
 
-@pytest.mark.parametrize(("x", "y", "message"), [
-    ([np.nan, 0.0], 1.0, "finite"),
-    ([np.inf, 0.0], 1.0, "finite"),
-    ([0.0, 0.0], np.nan, "finite"),
-    ([0.0, 0.0], -np.inf, "finite"),
-    ([0.0, 0.0, 0.0], 1.0, "shape"),
-    ([[0.0, 0.0]], 1.0, "shape"),
-    ([0.0, 0.0], [1.0, 2.0], "target"),
-])
+@pytest.mark.parametrize(
+    ("x", "y", "message"),
+    [
+        ([np.nan, 0.0], 1.0, "finite"),
+        ([np.inf, 0.0], 1.0, "finite"),
+        ([0.0, 0.0], np.nan, "finite"),
+        ([0.0, 0.0], -np.inf, "finite"),
+        ([0.0, 0.0, 0.0], 1.0, "shape"),
+        ([[0.0, 0.0]], 1.0, "shape"),
+        ([0.0, 0.0], [1.0, 2.0], "target"),
+    ],
+)
 def test_bad_input_is_a_clear_error_and_leaves_the_model_unchanged(x: list, y: object, message: str) -> None:
     model = train_cross(seed=7, passes=1, samples=200)
     before = model.to_dict()
@@ -165,16 +168,19 @@ def test_bad_input_is_a_clear_error_and_leaves_the_model_unchanged(x: list, y: o
             model.predict(x)
 
 
-@pytest.mark.parametrize("settings", [
-    {"w_gen": 0.5, "w_prune": 0.4},
-    {"init_D": -1.0},
-    {"init_D": (1.0, 0.0)},
-    {"init_alpha": 0.0},
-    {"init_lambda": 0.9999, "final_lambda": 0.999},
-    {"norm_in": float("nan")},
-    {"kernel": "triangle"},
-    {"unknown": 1},
-])
+@pytest.mark.parametrize(
+    "settings",
+    [
+        {"w_gen": 0.5, "w_prune": 0.4},
+        {"init_D": -1.0},
+        {"init_D": (1.0, 0.0)},
+        {"init_alpha": 0.0},
+        {"init_lambda": 0.9999, "final_lambda": 0.999},
+        {"norm_in": float("nan")},
+        {"kernel": "triangle"},
+        {"unknown": 1},
+    ],
+)
 def test_a_config_that_makes_no_sense_is_refused(settings: dict) -> None:
     with pytest.raises(ValidationError):
         LWPRConfig(**settings)

@@ -16,8 +16,9 @@ from labyrinth_core.learning.lwpr_fields import fold_predictors
 CONFIG = LWPRConfig(init_D=8.0, init_alpha=50.0, w_gen=0.2, trust_after=3.0, norm_out=100.0, default=100.0)
 
 
-def _twins(models: int, steps: int, seed: int, config: LWPRConfig = CONFIG,
-           validate: bool = True) -> tuple[list[LWPR], list[LWPR]]:
+def _twins(
+    models: int, steps: int, seed: int, config: LWPRConfig = CONFIG, validate: bool = True
+) -> tuple[list[LWPR], list[LWPR]]:
     """The same models twice, taught the same samples: one model at a time, and all at once."""
     rng = np.random.default_rng(seed)
     alone = [LWPR(6, 1, config) for _ in range(models)]

@@ -37,10 +37,17 @@ def _practise(demos: list[GameFile], lwpr: LwprQConfig, games: int) -> dict:
     learned = learner.q.learned()
     # Q of every learned experience at each decision of the last game (where the models are trained)
     q = np.array([learner.q_values(rec.start_state, learned) for rec in agent.log.records])
-    return {"results": results, "updates": learner.updates, "fields": sum(m.n_rfs for m in learner.q.models.values()),
-            "models": len(learner.q.models), "used_sum": sum(used), "used_weighted": float(np.dot(used, weights)),
-            "q_not_c": int(np.sum(q != learner.config.c)), "q_sum": float(q.sum()),
-            "q_far": float(np.abs(q - learner.config.c).max())}
+    return {
+        "results": results,
+        "updates": learner.updates,
+        "fields": sum(m.n_rfs for m in learner.q.models.values()),
+        "models": len(learner.q.models),
+        "used_sum": sum(used),
+        "used_weighted": float(np.dot(used, weights)),
+        "q_not_c": int(np.sum(q != learner.config.c)),
+        "q_sum": float(q.sum()),
+        "q_far": float(np.abs(q - learner.config.c).max()),
+    }
 
 
 # Printed by `_practise` on commit f54a891 (before the batching), the shipped first two demonstrations;
@@ -48,17 +55,50 @@ def _practise(demos: list[GameFile], lwpr: LwprQConfig, games: int) -> dict:
 # bit-identical to f54a891's on the old defaults); "trusted_early" again when a model's Q was held
 # within the values it was trained toward (its early-trusted fields extrapolated beyond them).
 CASES: dict[str, tuple[LwprQConfig, int, dict]] = {
-    "default": (LwprQConfig(), 6, {
-        "results": [(30.2, 1212, True, 1, 0), (30.05, 1203, True, 1, 0), (20.316667, 1219, True, 0, 0),
-                    (29.916667, 1195, True, 1, 0), (30.083333, 1205, True, 1, 0), (20.383333, 1223, True, 0, 0)],
-        "updates": 515, "fields": 388, "models": 160, "used_sum": 142290, "used_weighted": 33360.117674830035,
-        "q_not_c": 113, "q_sum": 271736459.8328215, "q_far": 4132.310082324626}),
+    "default": (
+        LwprQConfig(),
+        6,
+        {
+            "results": [
+                (30.2, 1212, True, 1, 0),
+                (30.05, 1203, True, 1, 0),
+                (20.316667, 1219, True, 0, 0),
+                (29.916667, 1195, True, 1, 0),
+                (30.083333, 1205, True, 1, 0),
+                (20.383333, 1223, True, 0, 0),
+            ],
+            "updates": 515,
+            "fields": 388,
+            "models": 160,
+            "used_sum": 142290,
+            "used_weighted": 33360.117674830035,
+            "q_not_c": 113,
+            "q_sum": 271736459.8328215,
+            "q_far": 4132.310082324626,
+        },
+    ),
     # fields trusted after 2 updates: the models predict from the second game on, and change the games
-    "trusted_early": (LwprQConfig(trust_after=2.0), 4, {
-        "results": [(30.2, 1212, True, 1, 0), (30.566667, 1234, True, 1, 0), (41.333333, 1280, True, 2, 0),
-                    (20.483333, 1229, True, 0, 0)],
-        "updates": 343, "fields": 416, "models": 162, "used_sum": 94929, "used_weighted": 22067.784509328143,
-        "q_not_c": 195, "q_sum": 278052475.0377699, "q_far": 5433.327853157756}),}
+    "trusted_early": (
+        LwprQConfig(trust_after=2.0),
+        4,
+        {
+            "results": [
+                (30.2, 1212, True, 1, 0),
+                (30.566667, 1234, True, 1, 0),
+                (41.333333, 1280, True, 2, 0),
+                (20.483333, 1229, True, 0, 0),
+            ],
+            "updates": 343,
+            "fields": 416,
+            "models": 162,
+            "used_sum": 94929,
+            "used_weighted": 22067.784509328143,
+            "q_not_c": 195,
+            "q_sum": 278052475.0377699,
+            "q_far": 5433.327853157756,
+        },
+    ),
+}
 
 
 @pytest.mark.parametrize("name", ["default", "trusted_early"])

@@ -10,7 +10,13 @@ from labyrinth_core.learning.config import ActionConfig, MetricConfig
 from labyrinth_core.learning.frames import frame_matrix, to_board, to_canonical
 from labyrinth_core.learning.memory import PrimitiveMemory
 from labyrinth_core.learning.selection import select_primitive
-from labyrinth_core.learning.subgoal import decide, kernel_regression, kernel_weights, nearest_of_each_kind, nearest_of_kind
+from labyrinth_core.learning.subgoal import (
+    decide,
+    kernel_regression,
+    kernel_weights,
+    nearest_of_each_kind,
+    nearest_of_kind,
+)
 from labyrinth_core.segmentation.primitives import PrimitiveInstance, PrimitiveType
 
 KINDS = list(PrimitiveType)
@@ -85,7 +91,7 @@ def test_subgoal_uses_the_n_nearest_of_the_selected_type() -> None:
             same = [i for i in range(len(insts)) if insts[i].kind == dec.kind]
             expect = sorted(same, key=lambda i: d[i])[:n]
             assert dec.used.tolist() == expect
-            k = np.exp(-d[expect] ** 2 / 2.0)
+            k = np.exp(-(d[expect] ** 2) / 2.0)
             assert np.allclose(dec.subgoal, (k[:, None] * mem.subgoals[expect]).sum(0) / k.sum())
             assert np.allclose(nearest_of_kind(mem, mem.distances(q), dec.kind, n), expect)
 
@@ -166,8 +172,16 @@ def transform_instance(inst: PrimitiveInstance, m: np.ndarray, origin: np.ndarra
         return out
 
     return PrimitiveInstance(
-        inst.kind, inst.start, inst.end, st(inst.state), st(inst.subgoal), st(inst.states),
-        to_canonical(m, inst.commands), inst.walls, tuple(tuple(m @ np.array(n)) for n in inst.normals), inst.game_id,
+        inst.kind,
+        inst.start,
+        inst.end,
+        st(inst.state),
+        st(inst.subgoal),
+        st(inst.states),
+        to_canonical(m, inst.commands),
+        inst.walls,
+        tuple(tuple(m @ np.array(n)) for n in inst.normals),
+        inst.game_id,
     )
 
 
@@ -187,8 +201,9 @@ def wall_roll(rng: np.random.Generator, i: int) -> PrimitiveInstance:
     # the law the regressor must find: push along by the distance left, brake by speed, lean into the wall
     cmds[1:, 0] = 0.3 * (goal[0] - states[:-1, 0]) - 0.1 * states[:-1, 2] + 0.2 * goal[2]
     cmds[1:, 1] = -0.03 + 0.5 * states[:-1, 5]
-    return PrimitiveInstance(PrimitiveType.ROLL_OFF_WALL, 0, n, states[0], goal, states, cmds,
-                             normals=((0.0, 1.0),), game_id=f"g{i}")
+    return PrimitiveInstance(
+        PrimitiveType.ROLL_OFF_WALL, 0, n, states[0], goal, states, cmds, normals=((0.0, 1.0),), game_id=f"g{i}"
+    )
 
 
 def test_frames_are_orthogonal_and_put_the_wall_below() -> None:
@@ -233,8 +248,12 @@ def test_action_generation_is_the_same_on_a_mirrored_wall() -> None:
     r0 = instance_frame(probe)
     k = 10
     ref = gen.command(probe.kind, r0, probe.states[k], probe.subgoal)
-    truth = np.array([0.3 * (probe.subgoal[0] - probe.states[k, 0]) - 0.1 * probe.states[k, 2] + 0.2 * probe.subgoal[2],
-                      -0.03 + 0.5 * probe.states[k, 5]])
+    truth = np.array(
+        [
+            0.3 * (probe.subgoal[0] - probe.states[k, 0]) - 0.1 * probe.states[k, 2] + 0.2 * probe.subgoal[2],
+            -0.03 + 0.5 * probe.states[k, 5],
+        ]
+    )
     assert np.allclose(ref, truth, atol=3e-3)
     for m in SYMMETRIES[1:]:
         other = transform_instance(probe, m, np.array([0.15, 0.12]))
@@ -274,8 +293,12 @@ def test_vector_scaling_keeps_a_component_that_never_varied_from_dominating() ->
 def test_the_default_scales_inputs_as_vectors_in_a_walls_frame_and_per_component_in_a_guides() -> None:
     rng = np.random.default_rng(5)
     wall = [wall_roll(rng, i) for i in range(10)]
-    guide = [PrimitiveInstance(PrimitiveType.GUIDE, w.start, w.end, w.state, w.subgoal, w.states, w.commands,
-                               normals=(), game_id=w.game_id) for w in wall]
+    guide = [
+        PrimitiveInstance(
+            PrimitiveType.GUIDE, w.start, w.end, w.state, w.subgoal, w.states, w.commands, normals=(), game_id=w.game_id
+        )
+        for w in wall
+    ]
     gen = ActionGenerator(wall + guide)
     for kind, shared in ((PrimitiveType.ROLL_OFF_WALL, True), (PrimitiveType.GUIDE, False)):
         scale = gen.models[kind].inv_std.reshape(-1, 2)[[0, 1, 3]]  # offset, velocity, goal velocity

@@ -38,19 +38,32 @@ def _instance(state: tuple[float, ...], subgoal_x: float) -> PrimitiveInstance:
 
 def _tiny(config: PracticeLearnerConfig | None = None, kind: str = "paper") -> PracticeLearner:
     """Three experiences along the corridor's path; the memory spans 0.04 m in x and y."""
-    memory = PrimitiveMemory([_instance((0.05, 0.10, 0.0, 0.0, 0.0, 0.0), 0.08),
-                              _instance((0.07, 0.12, 0.1, 0.0, 0.01, 0.0), 0.10),
-                              _instance((0.09, 0.08, 0.2, 0.1, 0.02, 0.01), 0.12)])
+    memory = PrimitiveMemory(
+        [
+            _instance((0.05, 0.10, 0.0, 0.0, 0.0, 0.0), 0.08),
+            _instance((0.07, 0.12, 0.1, 0.0, 0.01, 0.0), 0.10),
+            _instance((0.09, 0.08, 0.2, 0.1, 0.02, 0.01), 0.12),
+        ]
+    )
     reward = RewardModel(CORRIDOR, PathProgress(CORRIDOR), RewardConfig(kind=kind), DT)
     return PracticeLearner(memory, reward, config or PracticeLearnerConfig(alpha=0.5, gamma=0.8, c=50_000.0))
 
 
 def _record(state: tuple[float, ...], used: list[int], weights: list[float]) -> PrimitiveRecord:
-    return PrimitiveRecord(PrimitiveType.GUIDE, 0, np.array(state, dtype=float), np.zeros(6), used[0],
-                           np.array(used), np.array(weights), np.eye(2))
+    return PrimitiveRecord(
+        PrimitiveType.GUIDE,
+        0,
+        np.array(state, dtype=float),
+        np.zeros(6),
+        used[0],
+        np.array(used),
+        np.array(weights),
+        np.eye(2),
+    )
 
 
 # --- tables -------------------------------------------------------------------------------------
+
 
 def test_tables_create_a_cell_on_its_first_update_and_start_it_from_c() -> None:
     table = TableQ(1000.0, CellEdges())
@@ -100,6 +113,7 @@ def test_table_cells_are_smaller_near_the_centre_and_cover_every_offset() -> Non
 
 # --- scaling ------------------------------------------------------------------------------------
 
+
 def test_version_1_scales_by_c_over_q_with_a_floor() -> None:
     cfg = PracticeLearnerConfig(scale="v1", c=50_000.0, v1_floor=0.01)
     s = distance_scale(np.array([50_000.0, 100_000.0, 25_000.0, 0.0, -3e5]), cfg)
@@ -114,6 +128,7 @@ def test_version_2_scales_by_exp_c_minus_q_over_beta() -> None:
 
 
 # --- the reward ---------------------------------------------------------------------------------
+
 
 def _score(kind: str, start: tuple, last: tuple, steps: int = 50, model: RewardModel | None = None, **how):
     model = model or RewardModel(CORRIDOR, PathProgress(CORRIDOR), RewardConfig(kind=kind), DT)
@@ -165,8 +180,9 @@ def test_a_primitive_that_never_left_its_corner_did_not_roll_into_it() -> None:
     arrived = _score("paper", (0.02, 0.02, *STILL), corner, model=model)
     assert arrived.terms["corner"] == 30_000.0 and arrived.restart
     stalled = _score("paper", corner, corner, steps=200, model=model, timed_out=True)  # at rest there, 4 s
-    assert stalled.terms == pytest.approx({"progress": 0.0, "time": -40.0, "no_progress": -50_000.0,
-                                           "timeout": -20_000.0})
+    assert stalled.terms == pytest.approx(
+        {"progress": 0.0, "time": -40.0, "no_progress": -50_000.0, "timeout": -20_000.0}
+    )
     assert not stalled.restart  # its look-ahead goes on: a stall repeated is penalised as often as it is chosen
     fresh = RewardModel(CORRIDOR, PathProgress(CORRIDOR), RewardConfig(), DT)
     assert "corner" not in _score("paper", corner, corner, model=fresh).terms  # never rewarded, even the first time
@@ -189,6 +205,7 @@ def test_direct_reward_is_ten_per_cm_minus_one_per_step() -> None:
 
 # --- Eq. 5 and 6 by hand --------------------------------------------------------------------------
 
+
 def test_q_update_follows_equations_5_and_6_to_the_digit() -> None:
     learner = _tiny()
     q_t = (0.05, 0.1, 0.0, 0.0, 0.0, 0.0)
@@ -207,8 +224,9 @@ def test_q_update_follows_equations_5_and_6_to_the_digit() -> None:
     assert learner.q_values(nxt.start_state, np.array([2]))[0] == pytest.approx(42_994.1, abs=1e-9)
     # A hole: Q_hat = 0, r = progress - time - 50,000 (and -50,000 for no progress if none was made).
     hx, hy = CORRIDOR_HOLE
-    fell = learner.primitive_ended(again, Outcome(again.start_state, (hx, hy - 0.007, 0.0, 0.2, 0.0, 0.0), 50,
-                                                  moved=True), nxt)
+    fell = learner.primitive_ended(
+        again, Outcome(again.start_state, (hx, hy - 0.007, 0.0, 0.2, 0.0, 0.0), 50, moved=True), nxt
+    )
     r = fell.reward
     assert "hole" in fell.terms and fell.restart
     assert learner.q_values(again.start_state, np.array([0]))[0] == pytest.approx(44_996.5 + 0.5 * (r - 44_996.5))
@@ -258,13 +276,22 @@ def test_a_q_value_that_is_no_longer_a_number_is_a_clear_error() -> None:
 
 
 def test_learner_settings_that_make_no_sense_are_refused() -> None:
-    for bad in ({"alpha": 0.0}, {"alpha": 1.5}, {"gamma": -0.1}, {"c": 0}, {"beta": -1}, {"q": "forest"},
-                {"scale": "v3"}, {"v1_floor": 1.0}):
+    for bad in (
+        {"alpha": 0.0},
+        {"alpha": 1.5},
+        {"gamma": -0.1},
+        {"c": 0},
+        {"beta": -1},
+        {"q": "forest"},
+        {"scale": "v3"},
+        {"v1_floor": 1.0},
+    ):
         with pytest.raises(ValidationError):
             PracticeLearnerConfig(**bad)
 
 
 # --- with a real agent -----------------------------------------------------------------------------
+
 
 def test_checkpoint_round_trip_is_exact(tmp_path: Path, shipped_demos: list[GameFile]) -> None:
     config = LearnerConfig(failure_scale=None)

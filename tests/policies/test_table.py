@@ -21,8 +21,10 @@ def test_every_entry_names_a_factory_and_its_syntax(name):
 
 
 def test_listing_the_policies_imports_no_learner():
-    code = ("import sys; from labyrinth_core.policies import policy_help; policy_help(); "
-            "print('labyrinth_core.learning' in sys.modules)")
+    code = (
+        "import sys; from labyrinth_core.policies import policy_help; policy_help(); "
+        "print('labyrinth_core.learning' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 

@@ -116,7 +116,7 @@ def test_roll_off_wall(manoeuvres, noise):
     last = max(k for k, t in enumerate(truth) if t)
     assert arrays["position"][last, 0] > 0.138  # it left the wall at its right end (x = 0.14)
     gap = true_gap(arrays)
-    clear = last + 1 + int(np.flatnonzero(gap[last + 1:] >= CFG.clear_gap)[0])
+    clear = last + 1 + int(np.flatnonzero(gap[last + 1 :] >= CFG.clear_gap)[0])
     seen = observed(arrays, noise)
     seg = segment_game(seen, BOX)
     assert kinds(seg)[0] is P.ROLL_OFF_WALL and set(kinds(seg)[1:]) <= {P.GUIDE}
@@ -131,7 +131,7 @@ def test_roll_from_wall(manoeuvres, noise):
     arrays, truth = manoeuvres["roll_from_wall"]
     last = max(k for k, t in enumerate(truth) if t)
     assert 0.07 < arrays["position"][last, 0] < 0.13  # it left the wall's side, far from its ends
-    clear = last + 1 + int(np.flatnonzero(true_gap(arrays)[last + 1:] >= CFG.clear_gap)[0])
+    clear = last + 1 + int(np.flatnonzero(true_gap(arrays)[last + 1 :] >= CFG.clear_gap)[0])
     seen = observed(arrays, noise)
     seg = segment_game(seen, BOX)
     assert kinds(seg)[0] is P.ROLL_FROM_WALL and set(kinds(seg)[1:]) <= {P.GUIDE}
@@ -191,12 +191,12 @@ def test_instances_carry_what_the_learner_needs(manoeuvres):
         n = inst.end - inst.start
         assert inst.states.shape == (n, 6) and inst.commands.shape == (n, 2) and inst.game_id == "g1"
         np.testing.assert_array_equal(inst.state, inst.states[0])
-        np.testing.assert_array_equal(inst.commands, arrays["command"][inst.start:inst.end])
+        np.testing.assert_array_equal(inst.commands, arrays["command"][inst.start : inst.end])
         assert len(inst.walls) == len(inst.normals)
     # Instances and gaps tile the game without overlapping.
     cover = np.zeros(seg.steps, int)
     for inst in seg.instances:
-        cover[inst.start:inst.end] += 1
+        cover[inst.start : inst.end] += 1
     for a, b in seg.gaps:
         cover[a:b] += 1
     assert (cover == 1).all()
@@ -229,8 +229,12 @@ def test_noise_model_and_its_estimate():
     noisy = observe_with_noise(arrays, NOISE, 3)
     err = noisy["position"] - arrays["position"]
     assert abs(err.std() - NOISE) < 0.1 * NOISE
-    np.testing.assert_allclose(noisy["velocity"], finite_difference_velocity(noisy["position"], 1 / 60, arrays["events"]),
-                               rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(
+        noisy["velocity"],
+        finite_difference_velocity(noisy["position"], 1 / 60, arrays["events"]),
+        rtol=1e-9,
+        atol=1e-12,
+    )
     for key in ("time", "command", "tilt", "events"):
         np.testing.assert_array_equal(noisy[key], arrays[key])
     assert abs(estimate_noise(noisy["position"], noisy["events"]) - NOISE) < 0.15 * NOISE
@@ -290,8 +294,10 @@ def test_detected_contacts_match_the_simulator(random_games, noise):
 def test_all_five_types_in_one_scripted_tour():
     # Down onto the wall, along it and off its end, to the right frame and down it into the
     # bottom-right corner, the board almost level there, then out of the corner and away.
-    arrays, _ = play((0.10, 0.11), [(30, (0.0, -0.04)), (40, (0.04, -0.02)), (70, (0.04, -0.04)),
-                                    (50, (0.006, -0.006)), (40, (-0.01, 0.05))])
+    arrays, _ = play(
+        (0.10, 0.11),
+        [(30, (0.0, -0.04)), (40, (0.04, -0.02)), (70, (0.04, -0.04)), (50, (0.006, -0.006)), (40, (-0.01, 0.05))],
+    )
     assert not arrays["events"].any()
     seg = segment_game(arrays, BOX)
     assert kinds(seg) == [P.GUIDE, P.ROLL_OFF_WALL, P.GUIDE, P.ROLL_TO_CORNER, P.CORNER, P.ROLL_FROM_WALL, P.GUIDE]

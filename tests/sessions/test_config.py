@@ -40,14 +40,23 @@ def test_direct_learners_refuse_lwpr(learner):
     assert not SessionConfig(learner=learner).is_primitive
 
 
-@pytest.mark.parametrize("learner,q,kind", [
-    ("primitives", "tables", "paper"), ("primitives", "lwpr", "paper"),
-    ("primitives2", "tables", "direct"), ("primitives2", "lwpr", "direct"), ("direct", "tables", "paper"),
-])
+@pytest.mark.parametrize(
+    "learner,q,kind",
+    [
+        ("primitives", "tables", "paper"),
+        ("primitives", "lwpr", "paper"),
+        ("primitives2", "tables", "direct"),
+        ("primitives2", "lwpr", "direct"),
+        ("direct", "tables", "paper"),
+    ],
+)
 def test_practice_follows_q_and_learner(learner, q, kind):
     # A practice config that says otherwise is overruled: the session's own fields are the truth.
-    given = PracticeLearnerConfig(q="lwpr" if q == "tables" else "tables", beta=1234.0,
-                                  reward=RewardConfig(kind="direct" if kind == "paper" else "paper"))
+    given = PracticeLearnerConfig(
+        q="lwpr" if q == "tables" else "tables",
+        beta=1234.0,
+        reward=RewardConfig(kind="direct" if kind == "paper" else "paper"),
+    )
     cfg = SessionConfig(learner=learner, q=q, practice=given)
     assert (cfg.practice.q, cfg.practice.reward.kind, cfg.practice.beta) == (q, kind, 1234.0)
 
@@ -57,31 +66,47 @@ def test_practice_as_a_dict_is_normalised_too():
     assert (cfg.practice.q, cfg.practice.alpha, cfg.practice.reward.no_progress_cm) == ("lwpr", 0.25, 1.0)
 
 
-@pytest.mark.parametrize("cfg", [
-    SessionConfig(),
-    SessionConfig(maze="/tmp/my maze.json", learner="primitives2", q="lwpr", demos=2, games=7, seed=3,
-                  demos_dir="d", player="teacher", checkpoint_every=2, max_game_seconds=60.5,
-                  observation=LearnerConfig(failure_scale=4.0, command_noise=0.0)),
-    SessionConfig(learner="direct-observed", demo_ids=["x-1", "ü-2"]),
-])
+@pytest.mark.parametrize(
+    "cfg",
+    [
+        SessionConfig(),
+        SessionConfig(
+            maze="/tmp/my maze.json",
+            learner="primitives2",
+            q="lwpr",
+            demos=2,
+            games=7,
+            seed=3,
+            demos_dir="d",
+            player="teacher",
+            checkpoint_every=2,
+            max_game_seconds=60.5,
+            observation=LearnerConfig(failure_scale=4.0, command_noise=0.0),
+        ),
+        SessionConfig(learner="direct-observed", demo_ids=["x-1", "ü-2"]),
+    ],
+)
 def test_json_round_trip_is_exact(cfg):
     back = SessionConfig.model_validate_json(cfg.model_dump_json())
     assert back == cfg
     assert back.model_dump_json() == cfg.model_dump_json()
 
 
-@pytest.mark.parametrize("fields,match", [
-    ({"learner": "sarsa"}, "learner"),
-    ({"q": "nets"}, "q"),
-    ({"games": 0}, "games"),
-    ({"seed": -1}, "seed"),
-    ({"max_game_seconds": float("nan")}, "max_game_seconds"),
-    ({"colour": "red"}, "colour"),
-    ({"practice": {"alpha": 5}}, "practice.alpha"),
-    ({"maze": ""}, "maze"),
-    ({"demo_ids": ["a", "b", "a"]}, "demo_ids: demonstration 'a' is listed twice"),
-    ({"demo_ids": ["a", ""]}, "demo_ids: a demonstration id is empty"),
-])
+@pytest.mark.parametrize(
+    "fields,match",
+    [
+        ({"learner": "sarsa"}, "learner"),
+        ({"q": "nets"}, "q"),
+        ({"games": 0}, "games"),
+        ({"seed": -1}, "seed"),
+        ({"max_game_seconds": float("nan")}, "max_game_seconds"),
+        ({"colour": "red"}, "colour"),
+        ({"practice": {"alpha": 5}}, "practice.alpha"),
+        ({"maze": ""}, "maze"),
+        ({"demo_ids": ["a", "b", "a"]}, "demo_ids: demonstration 'a' is listed twice"),
+        ({"demo_ids": ["a", ""]}, "demo_ids: a demonstration id is empty"),
+    ],
+)
 def test_bad_fields_are_refused_in_one_line(fields, match):
     with pytest.raises(SessionConfigError, match=match) as info:
         session_config(**fields)

@@ -50,8 +50,9 @@ def learner_of(cfg: SessionConfig, demo_ids: list[str], worlds: dict[float, Sess
 def config(learner: str, games: int = 4, **kw) -> SessionConfig:
     # Direct games are capped short: the untrained learner wanders for minutes of game time.
     cap = 600.0 if learner.startswith("primitives") else 20.0
-    return SessionConfig(**{"maze": MAZE, "learner": learner, "demos": 3, "games": games, "max_game_seconds": cap,
-                            **kw})
+    return SessionConfig(
+        **{"maze": MAZE, "learner": learner, "demos": 3, "games": games, "max_game_seconds": cap, **kw}
+    )
 
 
 def without_wall(rows) -> list[dict]:
@@ -59,8 +60,9 @@ def without_wall(rows) -> list[dict]:
 
 
 @pytest.mark.parametrize(("learner", "q"), [*((n, "tables") for n in LEARNERS), ("primitives", "lwpr")])
-def test_a_loaded_learner_plays_on_as_one_that_never_stopped(learner: str, q: str, demo_ids: list[str],
-                                                              worlds: dict) -> None:
+def test_a_loaded_learner_plays_on_as_one_that_never_stopped(
+    learner: str, q: str, demo_ids: list[str], worlds: dict
+) -> None:
     cfg = config(learner, q=q)
     straight = learner_of(cfg, demo_ids, worlds)
     rows = [straight.play(g)[0] for g in range(4)]
@@ -103,23 +105,44 @@ def test_a_primitive_session_plays_trial_0_of_experiment_practice(tmp_path: Path
     from labyrinth_core.experiments.practice import PracticeConfig, PracticeTrial, run_part
 
     cfg = config("primitives", games=3, demos=2, seed=5)
-    pcfg = PracticeConfig(maze=MAZE, demos=[2], trials=1, practice_games=3, test_games=1, q=["tables"], seed=5,
-                          max_game_seconds=cfg.max_game_seconds)
+    pcfg = PracticeConfig(
+        maze=MAZE,
+        demos=[2],
+        trials=1,
+        practice_games=3,
+        test_games=1,
+        q=["tables"],
+        seed=5,
+        max_game_seconds=cfg.max_game_seconds,
+    )
     rec = run_part(pcfg, PracticeTrial(2, 0, "tables", tmp_path, False))
     assert pick_demo_ids(cfg, load_maze(MAZE)) == rec["demo_ids"]
     learner = learner_of(cfg, rec["demo_ids"], worlds)
     rows = [learner.play(g)[0] for g in range(3)]
     assert [(r.time, r.hole_falls, r.resets) for r in rows] == [
-        (g["time"], g["hole_falls"], g["resets"]) for g in rec["practice"]]
+        (g["time"], g["hole_falls"], g["resets"]) for g in rec["practice"]
+    ]
 
 
 def test_a_direct_session_plays_trial_0_of_experiment_compare(tmp_path: Path, worlds: dict) -> None:
     from labyrinth_core.experiments.compare import CompareConfig, run_compare
 
     cfg = config("direct", games=3, seed=2)
-    summary = run_compare(CompareConfig(maze=MAZE, learners=["direct"], trials=1, games={"direct": 3}, lockstep=1,
-                                        seed=2, max_game_seconds=cfg.max_game_seconds),
-                          tmp_path, jobs=1, progress=False, log=lambda m: None)
+    summary = run_compare(
+        CompareConfig(
+            maze=MAZE,
+            learners=["direct"],
+            trials=1,
+            games={"direct": 3},
+            lockstep=1,
+            seed=2,
+            max_game_seconds=cfg.max_game_seconds,
+        ),
+        tmp_path,
+        jobs=1,
+        progress=False,
+        log=lambda m: None,
+    )
     learner = learner_of(cfg, [], worlds)
     assert [learner.play(g)[0].time for g in range(3)] == summary["learners"]["direct"]["mean_time"]
 
@@ -131,8 +154,9 @@ def test_the_direct_learner_refuses_a_game_out_of_turn(demo_ids: list[str], worl
 
 
 def test_direct_observed_starts_from_the_demonstrations(demo_ids: list[str], worlds: dict) -> None:
-    plain, observed = (DirectSessionLearner(config(n), demo_ids, world_of(config(n), worlds))
-                       for n in ("direct", "direct-observed"))
+    plain, observed = (
+        DirectSessionLearner(config(n), demo_ids, world_of(config(n), worlds)) for n in ("direct", "direct-observed")
+    )
     assert len(plain.state()[0]["keys"]) == 0
     assert len(observed.state()[0]["keys"]) > 100  # cells the demonstrations visited
 

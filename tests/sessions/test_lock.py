@@ -16,8 +16,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def refusal(pid: int, db: Path) -> str:
-    return (f"^another labyrinth server \\(pid {pid}\\) uses {db}: stop it, "
-            "or give --sessions-db another file$")
+    return f"^another labyrinth server \\(pid {pid}\\) uses {db}: stop it, or give --sessions-db another file$"
 
 
 def test_the_lock_file_sits_beside_the_database(tmp_path):
@@ -60,8 +59,10 @@ def test_the_lock_is_not_inherited_by_a_worker(tmp_path):
 
 def test_a_killed_server_frees_the_database(tmp_path):
     db = tmp_path / "s.sqlite"
-    code = ("import sys, time; from labyrinth_core.sessions.lock import ServerLock; "
-            f"ServerLock({str(db)!r}).acquire(); print('held', flush=True); time.sleep(60)")
+    code = (
+        "import sys, time; from labyrinth_core.sessions.lock import ServerLock; "
+        f"ServerLock({str(db)!r}).acquire(); print('held', flush=True); time.sleep(60)"
+    )
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, env=env)
     try:

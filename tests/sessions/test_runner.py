@@ -31,8 +31,17 @@ def store(tmp_path: Path):
 
 def config(learner: str = "primitives", games: int = 4, **kw) -> SessionConfig:
     cap = 600.0 if learner.startswith("primitives") else 20.0  # direct games capped short: they wander
-    return SessionConfig(**{"maze": MAZE, "learner": learner, "demos": 2, "games": games, "checkpoint_every": 2,
-                            "max_game_seconds": cap, **kw})
+    return SessionConfig(
+        **{
+            "maze": MAZE,
+            "learner": learner,
+            "demos": 2,
+            "games": games,
+            "checkpoint_every": 2,
+            "max_game_seconds": cap,
+            **kw,
+        }
+    )
 
 
 def results(store: SessionStore, sid: int) -> list[dict]:
@@ -57,6 +66,7 @@ class Failing:
 
 # --- queueing ------------------------------------------------------------------------------------
 
+
 def test_new_session_picks_seeded_demonstrations_and_the_teacher_mean(store: SessionStore) -> None:
     a, b, c = (new_session(store, config(seed=s)) for s in (3, 3, 4))
     ra, rb, rc = (store.get(i) for i in (a, b, c))
@@ -69,11 +79,14 @@ def test_new_session_picks_seeded_demonstrations_and_the_teacher_mean(store: Ses
     assert given.demo_ids == [e.id for e in ids]
 
 
-@pytest.mark.parametrize(("change", "message"), [
-    ({"demos": None, "demo_ids": ["teacher-0-000", "nobody-9"]}, "no completed demonstration 'nobody-9'"),
-    ({"demos": 51}, "asked for 51 demonstrations but .* has 50"),
-    ({"maze": "no/such/maze.json"}, "the maze does not load: no maze 'no/such/maze.json'"),
-])
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"demos": None, "demo_ids": ["teacher-0-000", "nobody-9"]}, "no completed demonstration 'nobody-9'"),
+        ({"demos": 51}, "asked for 51 demonstrations but .* has 50"),
+        ({"maze": "no/such/maze.json"}, "the maze does not load: no maze 'no/such/maze.json'"),
+    ],
+)
 def test_new_session_refuses_in_one_line_and_creates_nothing(store: SessionStore, change: dict, message: str) -> None:
     with pytest.raises(SessionConfigError, match=message) as err:
         new_session(store, config(**change))
@@ -89,6 +102,7 @@ def test_new_session_refuses_a_maze_without_demonstrations(store: SessionStore, 
 
 # --- running -------------------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("learner", ["primitives", "primitives2", "direct", "direct-observed"])
 def test_each_learner_plays_its_games_and_checkpoints(store: SessionStore, learner: str) -> None:
     sid = new_session(store, config(learner, games=3))
@@ -102,8 +116,9 @@ def test_each_learner_plays_its_games_and_checkpoints(store: SessionStore, learn
 
 
 @pytest.mark.parametrize("learner", ["primitives", "direct"])
-def test_a_session_resumed_after_a_failure_ends_as_an_uninterrupted_one(store: SessionStore, learner: str,
-                                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_session_resumed_after_a_failure_ends_as_an_uninterrupted_one(
+    store: SessionStore, learner: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
     straight = new_session(store, config(learner, games=6))
     run_session(store, straight)
     broken = new_session(store, config(learner, games=6))
@@ -136,9 +151,9 @@ def test_paused_then_resumed_equals_uninterrupted(store: SessionStore) -> None:
 
 
 @pytest.mark.parametrize(("what", "state", "reason"), [("pause", "paused", None), ("stop", "done", "stopped")])
-def test_a_request_made_during_a_game_is_obeyed_after_it(store: SessionStore, tmp_path: Path, what: str,
-                                                         state: str, reason: str | None,
-                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_request_made_during_a_game_is_obeyed_after_it(
+    store: SessionStore, tmp_path: Path, what: str, state: str, reason: str | None, monkeypatch: pytest.MonkeyPatch
+) -> None:
     sid = new_session(store, config(games=4))
     other = SessionStore(store.path)  # another process's view, e.g. the server's
     real = runner.make_learner
@@ -156,11 +171,12 @@ def test_a_request_made_during_a_game_is_obeyed_after_it(store: SessionStore, tm
     other.close()
 
 
-@pytest.mark.parametrize(("interruption", "reason"), [(KeyboardInterrupt, "interrupted (Ctrl-C)"),
-                                                    (Terminated, "terminated (SIGTERM)")])
+@pytest.mark.parametrize(
+    ("interruption", "reason"), [(KeyboardInterrupt, "interrupted (Ctrl-C)"), (Terminated, "terminated (SIGTERM)")]
+)
 def test_ctrl_c_or_sigterm_pauses_the_session_and_says_which(
-        store: SessionStore, monkeypatch: pytest.MonkeyPatch, interruption: type[KeyboardInterrupt],
-        reason: str) -> None:
+    store: SessionStore, monkeypatch: pytest.MonkeyPatch, interruption: type[KeyboardInterrupt], reason: str
+) -> None:
     sid = new_session(store, config(games=4))
     real = runner.make_learner
 
@@ -196,6 +212,7 @@ def test_the_worker_job_runs_a_session_by_database_path(store: SessionStore) -> 
 
 # --- the practised player ------------------------------------------------------------------------
 
+
 def test_the_practised_agent_plays_a_game(store: SessionStore) -> None:
     sid = new_session(store, config(games=2))
     run_session(store, sid)
@@ -219,8 +236,9 @@ def test_the_practised_direct_learner_is_its_greedy_table(store: SessionStore) -
     assert experience_scales(store, sid) is None
 
 
-def test_a_runner_that_lost_its_session_stops_without_touching_it(store: SessionStore,
-                                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_runner_that_lost_its_session_stops_without_touching_it(
+    store: SessionStore, monkeypatch: pytest.MonkeyPatch
+) -> None:
     sid = new_session(store, config(games=4, checkpoint_every=3))
     other = SessionStore(store.path)
     real = runner.make_learner

@@ -33,8 +33,9 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def game(i: int, t: float = 30.0, **kw) -> GameRow:
-    return GameRow(**{"game": i, "time": t, "completed": True, "hole_falls": 1, "resets": 0, "primitives": 9,
-                      "wall_s": 0.5, **kw})
+    return GameRow(
+        **{"game": i, "time": t, "completed": True, "hole_falls": 1, "resets": 0, "primitives": 9, "wall_s": 0.5, **kw}
+    )
 
 
 @pytest.fixture
@@ -86,10 +87,19 @@ def test_sessions_survive_a_reopen_and_list_by_id(db):
 
 
 def test_unknown_session_is_named(store, db):
-    for call in (lambda: store.get(7), lambda: store.games(7), lambda: store.checkpoint(7),
-                 lambda: store.last_game(7), lambda: store.requested(7), lambda: store.record_game(7, game(0)),
-                 lambda: store.save_checkpoint(7, 0, {}, {}), lambda: store.claim(7, "h:1"),
-                 lambda: store.set_state(7, "paused"), lambda: store.request(7, "stop"), lambda: store.requeue(7)):
+    for call in (
+        lambda: store.get(7),
+        lambda: store.games(7),
+        lambda: store.checkpoint(7),
+        lambda: store.last_game(7),
+        lambda: store.requested(7),
+        lambda: store.record_game(7, game(0)),
+        lambda: store.save_checkpoint(7, 0, {}, {}),
+        lambda: store.claim(7, "h:1"),
+        lambda: store.set_state(7, "paused"),
+        lambda: store.request(7, "stop"),
+        lambda: store.requeue(7),
+    ):
         with pytest.raises(SessionDatabaseError, match=f"^no session 7 in {db}$"):
             call()
 
@@ -138,13 +148,21 @@ def test_last_game_is_the_newest_trajectory(store):
 
 
 ARRAYS = {
-    "f16": np.array([1.5, -2], np.float16), "f32": np.random.default_rng(0).random((3, 4), np.float32),
-    "f64be": np.arange(6, dtype=">f8").reshape(2, 3), "i8": np.array([-128, 127], np.int8),
-    "u64": np.array([2**64 - 1], np.uint64), "bool": np.array([[True], [False]]), "c128": np.array([1 + 2j]),
-    "scalar": np.array(3.25), "empty": np.zeros((0, 6), np.int32), "fortran": np.asfortranarray(np.eye(3)),
-    "text": np.array(["ab", "çd"]), "when": np.array(["2025-01-01"], "datetime64[D]"),
+    "f16": np.array([1.5, -2], np.float16),
+    "f32": np.random.default_rng(0).random((3, 4), np.float32),
+    "f64be": np.arange(6, dtype=">f8").reshape(2, 3),
+    "i8": np.array([-128, 127], np.int8),
+    "u64": np.array([2**64 - 1], np.uint64),
+    "bool": np.array([[True], [False]]),
+    "c128": np.array([1 + 2j]),
+    "scalar": np.array(3.25),
+    "empty": np.zeros((0, 6), np.int32),
+    "fortran": np.asfortranarray(np.eye(3)),
+    "text": np.array(["ab", "çd"]),
+    "when": np.array(["2025-01-01"], "datetime64[D]"),
     "record": np.array([(1, 2.5)], dtype=[("n", "<i4"), ("v", "<f8")]),
-    "file": np.ones(2), "allow_pickle": np.zeros(1),  # np.savez's own parameter names
+    "file": np.ones(2),
+    "allow_pickle": np.zeros(1),  # np.savez's own parameter names
 }
 
 
@@ -170,13 +188,16 @@ def test_only_the_newest_checkpoint_is_kept(store, db):
     assert sqlite3.connect(db).execute("SELECT COUNT(*) FROM checkpoints").fetchone()[0] == 1
 
 
-@pytest.mark.parametrize("arrays,meta,match", [
-    ({"o": np.array([{}], dtype=object)}, {}, "Python objects"),
-    ({"": np.zeros(1)}, {}, "non-empty strings"),
-    ({"a": np.zeros(1)}, {"x": float("nan")}, "plain JSON"),
-    ({"a": np.zeros(1)}, {"x": object()}, "plain JSON"),
-    ({"a": np.zeros(1)}, [1], "must be a dict"),
-])
+@pytest.mark.parametrize(
+    "arrays,meta,match",
+    [
+        ({"o": np.array([{}], dtype=object)}, {}, "Python objects"),
+        ({"": np.zeros(1)}, {}, "non-empty strings"),
+        ({"a": np.zeros(1)}, {"x": float("nan")}, "plain JSON"),
+        ({"a": np.zeros(1)}, {"x": object()}, "plain JSON"),
+        ({"a": np.zeros(1)}, [1], "must be a dict"),
+    ],
+)
 def test_a_checkpoint_that_cannot_be_stored_is_refused_and_the_old_one_kept(store, arrays, meta, match):
     sid = store.create(CONFIG, IDS, None)
     store.save_checkpoint(sid, 1, {"a": np.zeros(1)}, {"ok": True})
@@ -217,10 +238,13 @@ def test_a_deflated_blob_that_expands_past_the_limit_is_refused(db):
             store.checkpoint(sid)
 
 
-@pytest.mark.parametrize("blob,match", [
-    (b"not a zip", "its checkpoint does not load: not npz data"),
-    ("some text", "its checkpoint is not binary data"),
-])
+@pytest.mark.parametrize(
+    "blob,match",
+    [
+        (b"not a zip", "its checkpoint does not load: not npz data"),
+        ("some text", "its checkpoint is not binary data"),
+    ],
+)
 def test_a_damaged_checkpoint_is_named(store, db, blob, match):
     sid = store.create(CONFIG, IDS, None)
     store.save_checkpoint(sid, 1, {"a": np.zeros(1)}, {})
@@ -235,8 +259,11 @@ def test_a_bad_row_is_named_and_the_rest_listed(store, db, caplog):
     with sqlite3.connect(db) as raw:
         raw.execute("UPDATE sessions SET config = ? WHERE id = ?", ('{"learner": "sarsa"}', b))
         raw.execute("UPDATE sessions SET demo_ids = '[1, ' WHERE id = ?", (c,))
-    with pytest.raises(SessionDatabaseError, match=f"^session {b} in {db} is unreadable: its config does not load "
-                                                   r"\(learner: Input should be"):
+    with pytest.raises(
+        SessionDatabaseError,
+        match=f"^session {b} in {db} is unreadable: its config does not load "
+        r"\(learner: Input should be",
+    ):
         store.get(b)
     listing = store.scan()
     assert [r.id for r in listing.rows] == [a]
@@ -288,7 +315,8 @@ def test_an_oversized_config_is_not_read(db):
         sid = store.create(CONFIG, IDS, None)
     with SessionStore(db, max_text_chars=100) as tight:
         assert tight.scan().unreadable == [
-            UnreadableSession(sid, f"its config is {len(CONFIG.model_dump_json())} characters, over the limit of 100")]
+            UnreadableSession(sid, f"its config is {len(CONFIG.model_dump_json())} characters, over the limit of 100")
+        ]
 
 
 def test_a_bad_game_row_is_named(store, db):
@@ -328,7 +356,7 @@ def test_a_corrupt_page_is_an_error_not_an_empty_list(db):
         pages = raw.execute("PRAGMA page_count").fetchone()[0]
     data = bytearray(db.read_bytes())
     for p in range(1, pages):  # every page but the first (the header and schema)
-        data[p * page: (p + 1) * page] = b"\xa5" * page
+        data[p * page : (p + 1) * page] = b"\xa5" * page
     db.write_bytes(bytes(data))
     with pytest.raises(SessionDatabaseError, match=f"^{db}"):
         SessionStore(db).list()
@@ -490,8 +518,14 @@ def test_two_processes_claiming_the_same_sessions_never_both_win(db):
         for _ in range(n):
             store.create(CONFIG, IDS, None)
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    child = subprocess.Popen([sys.executable, "-c", CLAIMER, str(db), "proc:child", str(n)], stdin=subprocess.PIPE,
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    child = subprocess.Popen(
+        [sys.executable, "-c", CLAIMER, str(db), "proc:child", str(n)],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
     try:
         assert child.stdout.readline().strip() == "ready", child.stderr.read()
         with SessionStore(db) as mine:

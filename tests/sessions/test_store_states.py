@@ -56,8 +56,15 @@ def test_claim_clears_an_old_request(store):
 
 
 # -- set_state --------------------------------------------------------------------------------
-@pytest.mark.parametrize("state,reason", [("paused", None), ("done", None), ("done", "stopped"),
-                                          ("failed", "RuntimeError: the worker stopped unexpectedly (exit code -9)")])
+@pytest.mark.parametrize(
+    "state,reason",
+    [
+        ("paused", None),
+        ("done", None),
+        ("done", "stopped"),
+        ("failed", "RuntimeError: the worker stopped unexpectedly (exit code -9)"),
+    ],
+)
 def test_leaving_running_clears_owner_and_request(store, state, reason):
     sid = in_state(store, "running")
     store.request(sid, "pause")
@@ -98,8 +105,9 @@ def test_a_running_session_is_asked_and_keeps_running(store, what):
     assert store.requested(sid) == what
 
 
-@pytest.mark.parametrize("first,then,want", [("stop", "pause", "stop"), ("pause", "stop", "stop"),
-                                             ("pause", "pause", "pause")])
+@pytest.mark.parametrize(
+    "first,then,want", [("stop", "pause", "stop"), ("pause", "stop", "stop"), ("pause", "pause", "pause")]
+)
 def test_a_stop_is_never_weakened_into_a_pause(store, first, then, want):
     sid = in_state(store, "running")
     store.request(sid, first)
@@ -142,8 +150,9 @@ def test_an_unknown_request_is_refused(store):
 
 
 # -- requeue ----------------------------------------------------------------------------------
-@pytest.mark.parametrize("state,reason", [("paused", None), ("failed", "ValueError: boom"),
-                                          ("paused", "interrupted: the server stopped")])
+@pytest.mark.parametrize(
+    "state,reason", [("paused", None), ("failed", "ValueError: boom"), ("paused", "interrupted: the server stopped")]
+)
 def test_requeue_puts_a_paused_or_failed_session_back_in_the_queue(store, state, reason):
     sid = in_state(store, state, reason)
     assert look(store, store.requeue(sid).id) == ("queued", None, None, None)

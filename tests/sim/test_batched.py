@@ -53,7 +53,9 @@ def test_batched_equals_single_bit_for_bit(maze_name, balls_per_space):
         if t % 5 == 0 and len(fallen):
             falls += len(fallen)
             states = [
-                BoardState(position=maze.start, velocity=tuple(rng.normal(0, 0.05, 2)), tilt=tuple(rng.uniform(-0.1, 0.1, 2)))
+                BoardState(
+                    position=maze.start, velocity=tuple(rng.normal(0, 0.05, 2)), tilt=tuple(rng.uniform(-0.1, 0.1, 2))
+                )
                 for _ in fallen
             ]
             batched.reset(states, boards=fallen)

@@ -42,7 +42,11 @@ def test_each_board_plays_the_games_protocol(maze: Maze) -> None:
             seen.append(int(game.step(*commands[game.steps, b])))
         assert len(seen) == ended_at[b] + 1
         assert seen == (events[: len(seen), b] & (HOLE | RESET | GOAL)).tolist()
-        assert (batched.hole_falls[b], batched.resets[b], batched.steps[b]) == (game.hole_falls, game.resets, game.steps)
+        assert (batched.hole_falls[b], batched.resets[b], batched.steps[b]) == (
+            game.hole_falls,
+            game.resets,
+            game.steps,
+        )
         assert batched.clock()[b] == game.clock
     assert (events & HOLE).any() and (events & RESET).any()  # the walk exercised both failures
     assert int(Event.HOLE) == HOLE and int(Event.RESET) == RESET and int(Event.GOAL) == GOAL
@@ -70,8 +74,9 @@ def test_the_goal_is_found_wherever_in_it_the_ball_is(maze: Maze) -> None:
     rng = np.random.default_rng(5)
     (cx, cy), r = maze.goal.centre, maze.goal.radius
     angle, dist = rng.uniform(0, 2 * np.pi, n), r * rng.uniform(0.0, 1.6, n)
-    batched.sim.reset([BoardState(position=(cx + d * np.cos(a), cy + d * np.sin(a))) for a, d in zip(angle, dist)],
-                      list(range(n)))
+    batched.sim.reset(
+        [BoardState(position=(cx + d * np.cos(a), cy + d * np.sin(a))) for a, d in zip(angle, dist)], list(range(n))
+    )
     ev = batched.step(np.zeros((n, 2)))
     x, y = batched.sim.position.T
     inside = ((x - cx) ** 2 + (y - cy) ** 2 <= r**2) & (batched.sim.hole < 0)
@@ -89,7 +94,8 @@ def test_the_arc_lengths_are_path_progress_to_the_bit(name: str) -> None:
     xs, ys = rng.uniform(-0.02, w + 0.02, 5000), rng.uniform(-0.02, h + 0.02, 5000)
     xs[:100] = np.round(xs[:100], 3)  # on the grid's lines
     assert [arc_length(x, y, table.rows, table.geom) for x, y in zip(xs.tolist(), ys.tolist())] == [
-        progress.arc_length(x, y) for x, y in zip(xs.tolist(), ys.tolist())]
+        progress.arc_length(x, y) for x, y in zip(xs.tolist(), ys.tolist())
+    ]
 
 
 @pytest.mark.parametrize("name", ["brio-medium", "brio-hard", "slalom"])

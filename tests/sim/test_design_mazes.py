@@ -16,11 +16,15 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def test_the_generator_writes_the_shipped_files_byte_for_byte(tmp_path: Path) -> None:
-    subprocess.run([sys.executable, "-m", "tools.design_mazes", "--out", str(tmp_path)], cwd=REPO, check=True,
-                   capture_output=True)
+    subprocess.run(
+        [sys.executable, "-m", "tools.design_mazes", "--out", str(tmp_path)], cwd=REPO, check=True, capture_output=True
+    )
     written = sorted(p.name for p in tmp_path.iterdir())
-    assert written == sorted(f"{design().name}.json" for design in DESIGNS) == [
-        "hooks.json", "rooms.json", "slalom.json", "spiral.json", "switchback.json", "wedges.json"]
+    assert (
+        written
+        == sorted(f"{design().name}.json" for design in DESIGNS)
+        == ["hooks.json", "rooms.json", "slalom.json", "spiral.json", "switchback.json", "wedges.json"]
+    )
     for name in written:
         shipped = (resources.files("labyrinth_core.sim") / "mazes" / name).read_bytes()
         assert (tmp_path / name).read_bytes() == shipped, f"{name} differs from python -m tools.design_mazes"

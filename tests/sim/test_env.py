@@ -29,9 +29,9 @@ def test_passes_the_gymnasium_checker_without_a_warning():
 
 def test_registered_with_gymnasium():
     env = gym.make(ENV_ID, maze="brio-easy")
-    obs, info = env.reset(seed=0)
+    obs, _info = env.reset(seed=0)
     assert env.observation_space.contains(obs)
-    obs, reward, terminated, truncated, info = env.step(np.array([0.02, 0.0]))
+    obs, reward, terminated, truncated, _info = env.step(np.array([0.02, 0.0]))
     assert isinstance(reward, float) and not terminated and not truncated
     env.close()
 
@@ -72,7 +72,7 @@ def test_the_goal_terminates_with_reward_zero():
     env = LabyrinthEnv(corridor())
     env.reset(options={"start": {"position": (0.22, 0.1), "tilt": (0.05, 0.0)}})
     for _ in range(600):
-        obs, reward, terminated, truncated, info = env.step(np.array([0.05, 0.0]))
+        _obs, reward, terminated, truncated, info = env.step(np.array([0.05, 0.0]))
         if terminated or truncated:
             break
     assert terminated and not truncated and reward == 0.0
@@ -103,7 +103,7 @@ def test_same_actions_same_episode_and_seeded_np_random():
         obs, _ = env.reset(seed=7)
         out = [(obs.tobytes(), float(env.np_random.random()))]
         for a in actions:
-            obs, r, term, trunc, info = env.step(a)
+            obs, r, _term, _trunc, info = env.step(a)
             out.append((obs.tobytes(), r, info["events"]))
         return out
 

@@ -106,7 +106,12 @@ def test_recording_follows_the_documented_convention():
         game.step(*c)
     rec = game.recording.arrays()
     assert {k: v.shape for k, v in rec.items()} == {
-        "time": (30,), "command": (30, 2), "tilt": (30, 2), "position": (30, 2), "velocity": (30, 2), "events": (30,)
+        "time": (30,),
+        "command": (30, 2),
+        "tilt": (30, 2),
+        "position": (30, 2),
+        "velocity": (30, 2),
+        "events": (30,),
     }
     assert np.allclose(rec["time"], (np.arange(30) + 1) / 60)
     assert np.array_equal(rec["command"], np.array(cmds))

@@ -33,8 +33,11 @@ def test_the_three_forms_agree():
 
 
 def test_projection_is_clamped_to_the_ends_and_a_point_segment_projects_onto_itself():
-    t, closest = closest_on_segments(np.array([[-1.0, 0.0], [0.5, 1.0], [3.0, 0.0]]),
-                                     np.array([[0.0, 0.0], [0.2, 0.2]]), np.array([[1.0, 0.0], [0.2, 0.2]]))
+    t, closest = closest_on_segments(
+        np.array([[-1.0, 0.0], [0.5, 1.0], [3.0, 0.0]]),
+        np.array([[0.0, 0.0], [0.2, 0.2]]),
+        np.array([[1.0, 0.0], [0.2, 0.2]]),
+    )
     assert t[:, 0].tolist() == [0.0, 0.5, 1.0] and t[:, 1].tolist() == [0.0, 0.0, 0.0]
     assert closest[:, 0].tolist() == [[0.0, 0.0], [0.5, 0.0], [1.0, 0.0]]
     assert np.all(closest[:, 1] == [0.2, 0.2])

@@ -25,10 +25,17 @@ def corridor(gap: float, field_h: float = 0.1) -> Maze:
 
 
 def probe(walls: list[dict], holes: list[dict], field: tuple[float, float] = (0.27, 0.1), y: float = 0.05) -> Maze:
-    return Maze.model_validate({
-        "name": "probe", "field_size": list(field), "walls": walls, "holes": holes,
-        "path": [[0.02, y], [0.25, y]], "start": [0.02, y], "goal": {"centre": [0.25, y]},
-    })
+    return Maze.model_validate(
+        {
+            "name": "probe",
+            "field_size": list(field),
+            "walls": walls,
+            "holes": holes,
+            "path": [[0.02, y], [0.25, y]],
+            "start": [0.02, y],
+            "goal": {"centre": [0.25, y]},
+        }
+    )
 
 
 def hole_gap(room: float) -> Maze:
@@ -114,12 +121,16 @@ def test_a_short_cut_to_a_later_part_of_the_path_does_not_hide_a_blockage():
     # The path runs right along y 0.03, round the end of a wall along y 0.05 and back left to
     # the goal above the start. A wall across the lower corridor blocks it; the ball could
     # still reach the goal through the opening at the left end of the middle wall.
-    maze = Maze.model_validate({
-        "name": "u-turn", "field_size": [0.27, 0.1],
-        "walls": [{"a": [0.05, 0.05], "b": [0.22, 0.05]}, {"a": [0.13, 0.0], "b": [0.13, 0.05]}],
-        "path": [[0.02, 0.03], [0.25, 0.03], [0.25, 0.07], [0.02, 0.07]],
-        "start": [0.02, 0.03], "goal": {"centre": [0.02, 0.07]},
-    })
+    maze = Maze.model_validate(
+        {
+            "name": "u-turn",
+            "field_size": [0.27, 0.1],
+            "walls": [{"a": [0.05, 0.05], "b": [0.22, 0.05]}, {"a": [0.13, 0.0], "b": [0.13, 0.05]}],
+            "path": [[0.02, 0.03], [0.25, 0.03], [0.25, 0.07], [0.02, 0.07]],
+            "start": [0.02, 0.03],
+            "goal": {"centre": [0.02, 0.07]},
+        }
+    )
     found = passage_blockages(maze)
     assert len(found) == 1 and found[0].at == pytest.approx((0.13, 0.03), abs=0.002)
     assert "walls[1]" in found[0].obstacles
@@ -148,11 +159,14 @@ def test_check_maze_command(capsys, tmp_path):
     assert "1 blockage(s)" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("argv, text", [
-    (["check-maze", "no-such-maze"], "no maze 'no-such-maze'"),
-    (["check-maze", "--margin", "-1"], "--margin must be"),
-    (["check-maze", "--cell", "0"], "--cell must be"),
-])
+@pytest.mark.parametrize(
+    "argv, text",
+    [
+        (["check-maze", "no-such-maze"], "no maze 'no-such-maze'"),
+        (["check-maze", "--margin", "-1"], "--margin must be"),
+        (["check-maze", "--cell", "0"], "--cell must be"),
+    ],
+)
 def test_check_maze_user_mistakes(capsys, argv, text):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()

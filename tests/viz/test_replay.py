@@ -42,26 +42,45 @@ def test_replay_page_is_written_self_contained_with_the_scene(tmp_path, game, ma
     out = tmp_path / "sub" / "replay.html"
     info = write_replay_html(game, maze, out, fps=30)
     html = out.read_text(encoding="utf-8")
-    assert info.path == out and info.bytes == len(html.encode()) and [p.name for p in out.parent.iterdir()] == ["replay.html"]
+    assert (
+        info.path == out
+        and info.bytes == len(html.encode())
+        and [p.name for p in out.parent.iterdir()] == ["replay.html"]
+    )
     # Self-contained: no script, style or image is fetched from anywhere.
     assert not re.search(r'(src|href)="(https?:)?//', html)
     assert "<script" in html and "__VISER_EMBED_DATA__" in html
     scene = _scene(html)
     names = {msg.get("name") for _, msg in scene["messages"]}
-    for node in ("/board", "/board/maze", "/board/maze/walls", "/board/maze/holes", "/board/maze/path",
-                 "/board/maze/start", "/board/maze/goal", "/board/maze/ball", "/board/maze/base"):
+    for node in (
+        "/board",
+        "/board/maze",
+        "/board/maze/walls",
+        "/board/maze/holes",
+        "/board/maze/path",
+        "/board/maze/start",
+        "/board/maze/goal",
+        "/board/maze/ball",
+        "/board/maze/base",
+    ):
         assert node in names, node
     falls = game.steps_with(Event.HOLE)
     assert {f"/board/maze/marks/fall-{k}" for k in falls} <= names
     # The board tilts as recorded, frame by frame, over the game's duration.
-    tilts = [(t, msg["wxyz"]) for t, msg in scene["messages"]
-             if msg["type"] == "SetOrientationMessage" and msg["name"] == "/board"]
+    tilts = [
+        (t, msg["wxyz"])
+        for t, msg in scene["messages"]
+        if msg["type"] == "SetOrientationMessage" and msg["name"] == "/board"
+    ]
     assert 0.9 * info.frames < len(tilts) <= info.frames + 1  # one per frame; viser drops unchanged values
     assert tilts[-1][0] == pytest.approx(game.time[-1])
     assert np.allclose(tilts[-1][1], tilt_wxyz(game.tilt[-1]))
     assert scene["durationSeconds"] == pytest.approx(game.time[-1] + 1.0)
-    balls = [msg["position"] for _, msg in scene["messages"]
-             if msg["type"] == "SetPositionMessage" and msg["name"] == "/board/maze/ball"]
+    balls = [
+        msg["position"]
+        for _, msg in scene["messages"]
+        if msg["type"] == "SetPositionMessage" and msg["name"] == "/board/maze/ball"
+    ]
     assert np.allclose(balls[-1][:2], game.position[-1])
     assert 0.6 * info.frames < len(balls) <= info.frames + 2  # unchanged positions are not resent
     assert info.frames == pytest.approx(game.time[-1] * 30, rel=0.05)
@@ -105,8 +124,12 @@ def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def test_tilt_lowers_the_edge_the_ball_rolls_to():
-    for tilt, edge in (((0.1, 0.0), [1, 0, 0]), ((-0.1, 0.0), [-1, 0, 0]), ((0.0, 0.1), [0, 1, 0]),
-                       ((0.0, -0.1), [0, -1, 0])):
+    for tilt, edge in (
+        ((0.1, 0.0), [1, 0, 0]),
+        ((-0.1, 0.0), [-1, 0, 0]),
+        ((0.0, 0.1), [0, 1, 0]),
+        ((0.0, -0.1), [0, -1, 0]),
+    ):
         q = tilt_wxyz(tilt)
         assert np.linalg.norm(q) == pytest.approx(1.0)
         lowered = _rotate(q, np.array(edge, float))
@@ -127,8 +150,16 @@ def test_wall_mesh_faces_point_outwards(maze):
 
 
 CHROMIUM = "/usr/bin/chromium"
-BROWSER_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+BROWSER_FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 
 
 @pytest.mark.browser
@@ -142,8 +173,13 @@ def test_page_plays_offline_in_a_browser(tmp_path, game, maze):
 
     out = write_replay_html(game, maze, tmp_path / "replay.html").path
     with sync_playwright() as p:
-        ctx = p.chromium.launch_persistent_context(str(tmp_path / "profile"), executable_path=CHROMIUM, headless=True,
-                                                   args=BROWSER_FLAGS, viewport={"width": 800, "height": 600})
+        ctx = p.chromium.launch_persistent_context(
+            str(tmp_path / "profile"),
+            executable_path=CHROMIUM,
+            headless=True,
+            args=BROWSER_FLAGS,
+            viewport={"width": 800, "height": 600},
+        )
         try:
             page = ctx.new_page()
             requests: list[str] = []
@@ -151,8 +187,10 @@ def test_page_plays_offline_in_a_browser(tmp_path, game, maze):
             page.goto(out.as_uri())
             page.wait_for_selector("canvas", timeout=20_000)
             # The offline player's time box: the first number input of its bottom bar.
-            clock = "() => { const v = Array.from(document.querySelectorAll('input')).map(e => parseFloat(e.value))" \
-                    ".filter(x => !isNaN(x)); return v.length ? Math.max(...v) : -1; }"
+            clock = (
+                "() => { const v = Array.from(document.querySelectorAll('input')).map(e => parseFloat(e.value))"
+                ".filter(x => !isNaN(x)); return v.length ? Math.max(...v) : -1; }"
+            )
             page.wait_for_function(f"({clock})() >= 0", timeout=20_000)
             deadline = time.time() + 20
             first = page.evaluate(clock)

@@ -34,12 +34,14 @@ def cell_index(v: float, scale: float, shift: float, top: float) -> float:
 @numba.njit(cache=True, nogil=True)
 def cell_key(x: float, y: float, vx: float, vy: float, tx: float, ty: float, geom: np.ndarray) -> int:
     """The key of one state; `geom` is `StateCells.geom` (rows scale, shift, top, stride)."""
-    return (int(cell_index(x, geom[0, 0], geom[1, 0], geom[2, 0])) * int(geom[3, 0])
-            + int(cell_index(y, geom[0, 1], geom[1, 1], geom[2, 1])) * int(geom[3, 1])
-            + int(cell_index(vx, geom[0, 2], geom[1, 2], geom[2, 2])) * int(geom[3, 2])
-            + int(cell_index(vy, geom[0, 3], geom[1, 3], geom[2, 3])) * int(geom[3, 3])
-            + int(cell_index(tx, geom[0, 4], geom[1, 4], geom[2, 4])) * int(geom[3, 4])
-            + int(cell_index(ty, geom[0, 5], geom[1, 5], geom[2, 5])) * int(geom[3, 5]))
+    return (
+        int(cell_index(x, geom[0, 0], geom[1, 0], geom[2, 0])) * int(geom[3, 0])
+        + int(cell_index(y, geom[0, 1], geom[1, 1], geom[2, 1])) * int(geom[3, 1])
+        + int(cell_index(vx, geom[0, 2], geom[1, 2], geom[2, 2])) * int(geom[3, 2])
+        + int(cell_index(vy, geom[0, 3], geom[1, 3], geom[2, 3])) * int(geom[3, 3])
+        + int(cell_index(tx, geom[0, 4], geom[1, 4], geom[2, 4])) * int(geom[3, 4])
+        + int(cell_index(ty, geom[0, 5], geom[1, 5], geom[2, 5])) * int(geom[3, 5])
+    )
 
 
 @numba.njit(cache=True, nogil=True)
@@ -52,8 +54,9 @@ def _indices(states: np.ndarray, geom: np.ndarray, out: np.ndarray) -> None:
 @numba.njit(cache=True, nogil=True)
 def _keys(motion: np.ndarray, tilt: np.ndarray, geom: np.ndarray, offsets: np.ndarray, out: np.ndarray) -> None:
     for b in range(motion.shape[1]):
-        out[b] = cell_key(motion[0, b], motion[1, b], motion[2, b], motion[3, b], tilt[0, b], tilt[1, b],
-                          geom) + offsets[b]
+        out[b] = (
+            cell_key(motion[0, b], motion[1, b], motion[2, b], motion[3, b], tilt[0, b], tilt[1, b], geom) + offsets[b]
+        )
 
 
 class StateCells:
@@ -61,8 +64,14 @@ class StateCells:
 
     def __init__(self, maze: Maze, cfg: DirectQConfig, max_tilt: float) -> None:
         width, height = maze.field_size
-        widths = [cfg.position_cell, cfg.position_cell, cfg.velocity_cell, cfg.velocity_cell,
-                  cfg.tilt_cell, cfg.tilt_cell]
+        widths = [
+            cfg.position_cell,
+            cfg.position_cell,
+            cfg.velocity_cell,
+            cfg.velocity_cell,
+            cfg.tilt_cell,
+            cfg.tilt_cell,
+        ]
         lo = [0.0, 0.0, -cfg.max_speed, -cfg.max_speed, -max_tilt, -max_tilt]
         hi = [width, height, cfg.max_speed, cfg.max_speed, max_tilt, max_tilt]
         first = np.array([math.floor(a / w + EDGE_TOLERANCE) for a, w in zip(lo, widths)], dtype=np.int64)
@@ -74,8 +83,16 @@ class StateCells:
             strides[i] = strides[i + 1] * self.counts[i + 1]
         # Rows: 1 / width, the shift that makes the first cell 0, the last cell, the key's stride
         # (floats: exact, as every key is far below 2**53).
-        self.geom = np.ascontiguousarray(np.stack([1.0 / np.array(widths), EDGE_TOLERANCE - first.astype(float),
-                                                   (self.counts - 1).astype(float), strides.astype(float)]))
+        self.geom = np.ascontiguousarray(
+            np.stack(
+                [
+                    1.0 / np.array(widths),
+                    EDGE_TOLERANCE - first.astype(float),
+                    (self.counts - 1).astype(float),
+                    strides.astype(float),
+                ]
+            )
+        )
 
     def indices(self, states: np.ndarray) -> np.ndarray:
         """Cell index along each coordinate, (6, B) floats, counted from each coordinate's first cell."""

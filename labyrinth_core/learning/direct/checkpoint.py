@@ -40,15 +40,20 @@ def load_checkpoint(path: Path, fingerprint: str, runs: Sequence[LearnerRun], ta
     try:
         with np.load(path, allow_pickle=False) as z:
             if str(z["fingerprint"]) != fingerprint:
-                raise CheckpointError(f"the checkpoint {path} was made with other settings: use another folder, "
-                                      "or --fresh to discard it")
+                raise CheckpointError(
+                    f"the checkpoint {path} was made with other settings: use another folder, or --fresh to discard it"
+                )
             for b, run in enumerate(runs):
                 n = len(z[f"time{b}"])
                 # A checkpoint from before falls were recorded has none: its games' falls stay unknown.
                 falls = z[f"falls{b}"].tolist() if f"falls{b}" in z.files else [None] * n
                 resets = z[f"resets{b}"].tolist() if f"resets{b}" in z.files else [None] * n
-                run.played[:] = [GameRecord(*g) for g in zip(
-                    z[f"time{b}"].tolist(), z[f"completed{b}"].tolist(), z[f"steps{b}"].tolist(), falls, resets)]
+                run.played[:] = [
+                    GameRecord(*g)
+                    for g in zip(
+                        z[f"time{b}"].tolist(), z[f"completed{b}"].tolist(), z[f"steps{b}"].tolist(), falls, resets
+                    )
+                ]
             table.load(z["keys"], z["q"])
     except (OSError, KeyError, ValueError) as exc:
         raise CheckpointError(f"cannot read the checkpoint {path}: {exc}") from None

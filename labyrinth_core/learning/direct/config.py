@@ -21,11 +21,15 @@ class DirectQConfig(BaseModel):
     step_reward: float = Field(-1.0, description="every control step")
     hole_reward: float = Field(-1000.0, description="a fall into a hole")
     hole_ends_lookahead: bool = Field(
-        True, description="a fall is a terminal step of the Q update (True), or its look-ahead goes on from "
-        "where the ball is put back (False); the paper does not say which")
+        True,
+        description="a fall is a terminal step of the Q update (True), or its look-ahead goes on from "
+        "where the ball is put back (False); the paper does not say which",
+    )
     goal_reward: float = Field(0.0, description="reaching the goal (ends the game)")
     reset_reward: float | None = Field(
-        None, description="None: the paper's (the step at which the ball is moved on after 15 s without progress is "
+        None,
+        description="None: the paper's (the step at which the ball is moved on after 15 s without progress is "
         "an ordinary step); a number: that step's reward, and it ends the look-ahead where a hole does. Not the "
-        "paper's: to measure what the learner makes of resets that cost it nothing")
+        "paper's: to measure what the learner makes of resets that cost it nothing",
+    )
     observed_passes: int = Field(20, ge=0, description="passes over the observed games' transitions")

@@ -71,8 +71,25 @@ def _choose(q, rows, uniforms, next_uniform, playing, tilt, deltas, params, acti
 
 
 @numba.njit(cache=True, nogil=True)
-def _learn(q, slots, keys, count, rows, gkeys, actions, playing, events, arc_end, arc, arc_before,
-           motion, tilt, geom, offsets, params) -> int:
+def _learn(
+    q,
+    slots,
+    keys,
+    count,
+    rows,
+    gkeys,
+    actions,
+    playing,
+    events,
+    arc_end,
+    arc,
+    arc_before,
+    motion,
+    tilt,
+    geom,
+    offsets,
+    params,
+) -> int:
     """The Q update of every learner that played the step, creating the cells updated for the first
     time (in board order); each learner then stands in its new cell. Reward: cm along the path
     × 10 - 1 per step; the goal ends the look-ahead, and so does a hole if `params[8]` is set (else
@@ -80,7 +97,13 @@ def _learn(q, slots, keys, count, rows, gkeys, actions, playing, events, arc_end
     and ends the look-ahead where a hole does. `params`: cm reward per metre, step, hole and goal
     rewards, γ, α, (Qinit, τ), hole ends, reset scored, reset reward. The learners updated."""
     per_m, step_reward, hole_reward, goal_reward, gamma, alpha = (
-        params[0], params[1], params[2], params[3], params[4], params[5])
+        params[0],
+        params[1],
+        params[2],
+        params[3],
+        params[4],
+        params[5],
+    )
     scored_reset = params[9] != 0.0
     ends = GOAL | HOLE if params[8] != 0.0 else GOAL
     if scored_reset and params[8] != 0.0:
@@ -114,9 +137,15 @@ def _learn(q, slots, keys, count, rows, gkeys, actions, playing, events, arc_end
 
 
 def play_curves(
-    game: BatchedGame, cells: StateCells, table: QTable, cfg: DirectQConfig, runs: Sequence[LearnerRun],
-    on_game: Callable[[int, GameRecord], None] | None = None, pause: Callable[[], bool] | None = None,
-    stats: LockstepStats | None = None, max_batch_steps: int | None = None,
+    game: BatchedGame,
+    cells: StateCells,
+    table: QTable,
+    cfg: DirectQConfig,
+    runs: Sequence[LearnerRun],
+    on_game: Callable[[int, GameRecord], None] | None = None,
+    pause: Callable[[], bool] | None = None,
+    stats: LockstepStats | None = None,
+    max_batch_steps: int | None = None,
 ) -> LockstepStats:
     """Play every run's remaining games; learner b is board b and table learner b.
 
@@ -129,10 +158,21 @@ def play_curves(
         raise ValueError(f"{len(runs)} runs and {table.n_learners} table learners for {n} boards")
     stats = stats or LockstepStats()
     deltas = action_deltas(cfg.tilt_step)
-    params = np.array([cfg.reward_per_cm * 100.0,  # the path's arc length is in metres
-                       cfg.step_reward, cfg.hole_reward, cfg.goal_reward, cfg.gamma, cfg.alpha, cfg.q_init, cfg.tau,
-                       float(cfg.hole_ends_lookahead), float(cfg.reset_reward is not None),
-                       cfg.reset_reward or 0.0])
+    params = np.array(
+        [
+            cfg.reward_per_cm * 100.0,  # the path's arc length is in metres
+            cfg.step_reward,
+            cfg.hole_reward,
+            cfg.goal_reward,
+            cfg.gamma,
+            cfg.alpha,
+            cfg.q_init,
+            cfg.tau,
+            float(cfg.hole_ends_lookahead),
+            float(cfg.reset_reward is not None),
+            cfg.reset_reward or 0.0,
+        ]
+    )
     uniforms = np.zeros((n, UNIFORMS_PER_DRAW))
     uniforms_flat = uniforms.reshape(-1)  # a view: board b's uniform i is at b * UNIFORMS_PER_DRAW + i
     first_uniform = np.arange(n, dtype=np.intp) * UNIFORMS_PER_DRAW
@@ -181,8 +221,25 @@ def play_curves(
         # (table.q is not kept in a variable: reserve can then grow it in place)
         _choose(table.q, rows, uniforms_flat, next_uniform, playing, tilt, deltas, params, actions, commands, cum)
         events = game.step(commands)
-        stats.learn_steps += _learn(table.q, index.slots, index.keys, index.count, rows, gkeys, actions, playing, events,
-                                    game.arc_end, game.arc, arc_before, motion, tilt, geom, offsets, params)
+        stats.learn_steps += _learn(
+            table.q,
+            index.slots,
+            index.keys,
+            index.count,
+            rows,
+            gkeys,
+            actions,
+            playing,
+            events,
+            game.arc_end,
+            game.arc,
+            arc_before,
+            motion,
+            tilt,
+            geom,
+            offsets,
+            params,
+        )
         stats.batch_steps += 1
         if not game.eventful:  # games end only at an event (the goal, the clock cap)
             continue
@@ -191,8 +248,13 @@ def play_curves(
             clock = game.clock()
             ready = []
             for b in np.flatnonzero(ended).tolist():
-                rec = GameRecord(time=round(float(clock[b]), 9), completed=bool(events[b] & GOAL),
-                                 steps=int(game.steps[b]), falls=int(game.hole_falls[b]), resets=int(game.resets[b]))
+                rec = GameRecord(
+                    time=round(float(clock[b]), 9),
+                    completed=bool(events[b] & GOAL),
+                    steps=int(game.steps[b]),
+                    falls=int(game.hole_falls[b]),
+                    resets=int(game.resets[b]),
+                )
                 runs[b].played.append(rec)
                 rngs[b] = None
                 if on_game is not None:

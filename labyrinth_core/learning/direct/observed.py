@@ -18,9 +18,9 @@ from ...demos.gamefile import GameFile
 from ...sim.game import Event, GameRules, forward_point
 from ...sim.maze import Maze
 from ...sim.progress import PathProgress
+from .cellindex import find, insert
 from .cells import StateCells
 from .config import DirectQConfig
-from .cellindex import find, insert
 from .table import QTable, nearest_actions, row_max, td_target, update
 
 
@@ -36,7 +36,11 @@ class Transitions:
 
 
 def game_transitions(
-    game: GameFile, maze: Maze, cells: StateCells, cfg: DirectQConfig, progress: PathProgress,
+    game: GameFile,
+    maze: Maze,
+    cells: StateCells,
+    cfg: DirectQConfig,
+    progress: PathProgress,
     rules: GameRules | None = None,
 ) -> Transitions:
     rules = rules or GameRules()
@@ -100,11 +104,27 @@ def pretrain(table: QTable, learner: int, games: Sequence[Transitions], passes: 
     """Run the games' transitions through the Q update `passes` times, in order; the updates made."""
     if not games or passes == 0:
         return 0
-    cat = [np.concatenate([getattr(t, f) for t in games]) for f in ("keys", "actions", "rewards", "next_keys", "terminal")]
+    cat = [
+        np.concatenate([getattr(t, f) for t in games]) for f in ("keys", "actions", "rewards", "next_keys", "terminal")
+    ]
     tkeys, actions, rewards, next_keys, terminal = (
-        np.ascontiguousarray(a, dtype=d) for a, d in zip(cat, (np.int64, np.intp, np.float64, np.int64, np.bool_)))
+        np.ascontiguousarray(a, dtype=d) for a, d in zip(cat, (np.int64, np.intp, np.float64, np.int64, np.bool_))
+    )
     table.reserve(len(tkeys))  # cells are created in the first pass only
     index = table.index
-    _pretrain(table.q, index.slots, index.keys, index.count, learner * table.n_cells, tkeys, actions, rewards,
-              next_keys, terminal, passes, table.cfg.alpha, table.cfg.gamma)
+    _pretrain(
+        table.q,
+        index.slots,
+        index.keys,
+        index.count,
+        learner * table.n_cells,
+        tkeys,
+        actions,
+        rewards,
+        next_keys,
+        terminal,
+        passes,
+        table.cfg.alpha,
+        table.cfg.gamma,
+    )
     return passes * len(tkeys)

@@ -102,16 +102,25 @@ def _update_many(q: np.ndarray, rows: np.ndarray, actions: np.ndarray, targets: 
 def softmax_choice(q: np.ndarray, u: np.ndarray, q_init: float, tau: float) -> np.ndarray:
     """Actions (B,) drawn with P(a) ∝ exp((Q(a) - Qinit) / τ), one uniform in [0, 1) per row of q (B, 9)."""
     out = np.empty(len(q), dtype=np.intp)
-    _choose_many(np.ascontiguousarray(q, dtype=np.float64), np.ascontiguousarray(u, dtype=np.float64),
-                 float(q_init), float(tau), out)
+    _choose_many(
+        np.ascontiguousarray(q, dtype=np.float64),
+        np.ascontiguousarray(u, dtype=np.float64),
+        float(q_init),
+        float(tau),
+        out,
+    )
     return out
 
 
 def td_targets(reward: np.ndarray, lookahead: np.ndarray, terminal: np.ndarray) -> np.ndarray:
     """`td_target` of B steps."""
     out = np.empty(len(reward))
-    _targets_many(np.asarray(reward, dtype=np.float64), np.asarray(lookahead, dtype=np.float64),
-                  np.asarray(terminal, dtype=np.bool_), out)
+    _targets_many(
+        np.asarray(reward, dtype=np.float64),
+        np.asarray(lookahead, dtype=np.float64),
+        np.asarray(terminal, dtype=np.bool_),
+        out,
+    )
     return out
 
 
@@ -157,8 +166,13 @@ class QTable:
 
     def update(self, rows: np.ndarray, actions: np.ndarray, targets: np.ndarray) -> None:
         """Q(s, a) += α (target - Q(s, a)) on distinct created rows."""
-        _update_many(self.q, np.asarray(rows, dtype=np.intp), np.asarray(actions, dtype=np.intp),
-                     np.asarray(targets, dtype=np.float64), self.cfg.alpha)
+        _update_many(
+            self.q,
+            np.asarray(rows, dtype=np.intp),
+            np.asarray(actions, dtype=np.intp),
+            np.asarray(targets, dtype=np.float64),
+            self.cfg.alpha,
+        )
 
     # -- size ------------------------------------------------------------------------------
     @property
@@ -197,8 +211,13 @@ class QTable:
             counts += np.bincount(np.searchsorted(edges, q[moved] - q_init), minlength=len(edges) + 1)
             p_best = 1.0 / np.exp((q - q.max(axis=1, keepdims=True)) / tau).sum(axis=1)
             decided += int(np.count_nonzero(p_best >= 0.5))
-        return {"cells": self.cells, "actions_tried": tried, "q_minus_init_edges": list(Q_SPREAD_EDGES),
-                "q_minus_init_counts": counts.tolist(), "decided_cells": decided}
+        return {
+            "cells": self.cells,
+            "actions_tried": tried,
+            "q_minus_init_edges": list(Q_SPREAD_EDGES),
+            "q_minus_init_counts": counts.tolist(),
+            "decided_cells": decided,
+        }
 
     # -- the cells as plain arrays, for checkpoints (no pickle) ---------------------------
     def export(self, copy: bool = True) -> tuple[np.ndarray, np.ndarray]:

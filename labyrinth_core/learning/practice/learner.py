@@ -46,8 +46,13 @@ def make_q(config: PracticeLearnerConfig) -> QFunction:
 class PracticeLearner:
     """Learns from practice on one memory; `learning = False` freezes Q (test games)."""
 
-    def __init__(self, memory: PrimitiveMemory, reward: RewardModel, config: PracticeLearnerConfig | None = None,
-                 q: QFunction | None = None) -> None:
+    def __init__(
+        self,
+        memory: PrimitiveMemory,
+        reward: RewardModel,
+        config: PracticeLearnerConfig | None = None,
+        q: QFunction | None = None,
+    ) -> None:
         self.config = config or PracticeLearnerConfig()
         self.memory = memory
         # q - x_i in the memory's -1..1 units: 2 (q - x_i) / span (the offset lo cancels).
@@ -65,11 +70,14 @@ class PracticeLearner:
         self.updates = 0
 
     @classmethod
-    def attach(cls, agent: PrimitiveAgent, config: PracticeLearnerConfig | None = None,
-               q: QFunction | None = None) -> PracticeLearner:
+    def attach(
+        cls, agent: PrimitiveAgent, config: PracticeLearnerConfig | None = None, q: QFunction | None = None
+    ) -> PracticeLearner:
         """A learner on the agent's memory, seeing the agent's board; the agent consults it from now on."""
         config = config or PracticeLearnerConfig()
-        reward = RewardModel(agent.maze, agent.path, config.reward, agent.dt, agent.config.termination.contact_tolerance)
+        reward = RewardModel(
+            agent.maze, agent.path, config.reward, agent.dt, agent.config.termination.contact_tolerance
+        )
         learner = cls(agent.memory, reward, config, q)
         agent.practice = learner
         return learner
@@ -107,8 +115,7 @@ class PracticeLearner:
                 return q
         return None
 
-    def primitive_ended(self, record: PrimitiveRecord, outcome: Outcome,
-                        next_record: PrimitiveRecord | None) -> Scored:
+    def primitive_ended(self, record: PrimitiveRecord, outcome: Outcome, next_record: PrimitiveRecord | None) -> Scored:
         scored = self.reward.score(outcome)
         if self.learning and len(record.used):
             if scored.restart or next_record is None or not len(next_record.used):
@@ -121,12 +128,19 @@ class PracticeLearner:
                 q_hat = float(next_record.weights @ used_q)
             target = scored.reward + self.config.gamma * q_hat
             if not np.isfinite(target):  # a NaN or infinite Q at the next query: nothing sensible to learn
-                raise PracticeError(f"the target of update {self.updates + 1} is {target} (Q_hat {q_hat}): "
-                                    f"the {self.config.q} learner diverged")
+                raise PracticeError(
+                    f"the target of update {self.updates + 1} is {target} (Q_hat {q_hat}): "
+                    f"the {self.config.q} learner diverged"
+                )
             used = np.asarray(record.used, dtype=np.int64)
             q = self._decided_at(record.start_state)
-            self.q.update(self.relative(record.start_state, used), used, np.full(len(used), target),
-                          self.config.alpha, None if q is None else q[used])  # Eq. 5
+            self.q.update(
+                self.relative(record.start_state, used),
+                used,
+                np.full(len(used), target),
+                self.config.alpha,
+                None if q is None else q[used],
+            )  # Eq. 5
             for _, q in self._decided:
                 q[used] = np.nan
             self._learned[used] = True
@@ -139,8 +153,13 @@ class PracticeLearner:
         q_arrays, q_meta = self.q.state()
         arrays = {f"q.{k}": v for k, v in q_arrays.items()}
         arrays["memory_scale"] = self.memory.scale.copy()
-        meta = {"format": CHECKPOINT_FORMAT, "config": self.config.model_dump(mode="json"), "q": q_meta,
-                "updates": self.updates, "experiences": len(self.memory)}
+        meta = {
+            "format": CHECKPOINT_FORMAT,
+            "config": self.config.model_dump(mode="json"),
+            "q": q_meta,
+            "updates": self.updates,
+            "experiences": len(self.memory),
+        }
         return arrays, meta
 
     @classmethod
@@ -149,8 +168,10 @@ class PracticeLearner:
         if meta.get("format") != CHECKPOINT_FORMAT:
             raise PracticeError(f"checkpoint format {meta.get('format')!r} is not {CHECKPOINT_FORMAT}")
         if meta["experiences"] != len(agent.memory):
-            raise PracticeError(f"the checkpoint has {meta['experiences']} experiences, the agent's memory "
-                                f"{len(agent.memory)}: load it on an agent built from the same demonstrations")
+            raise PracticeError(
+                f"the checkpoint has {meta['experiences']} experiences, the agent's memory "
+                f"{len(agent.memory)}: load it on an agent built from the same demonstrations"
+            )
         config = PracticeLearnerConfig.model_validate(meta["config"])
         q_arrays = {k[2:]: v for k, v in arrays.items() if k.startswith("q.")}
         if config.q == "tables":

@@ -8,8 +8,9 @@ from ...sim.maze import Maze
 from ..agent import PrimitiveAgent
 
 
-def play_game(maze: Maze, agent: PrimitiveAgent, seed: int | None = None, rules: GameRules | None = None,
-              game: Game | None = None) -> Game:
+def play_game(
+    maze: Maze, agent: PrimitiveAgent, seed: int | None = None, rules: GameRules | None = None, game: Game | None = None
+) -> Game:
     game = run_game(maze, agent, seed=seed, rules=rules, game=game)
     agent.end_game(game.observation(), game.completed)
     return game

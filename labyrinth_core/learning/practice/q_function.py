@@ -17,8 +17,14 @@ class QFunction(Protocol):
         """Q of each candidate experience at its relative query (C where nothing was learned)."""
         ...
 
-    def update(self, relative: np.ndarray, candidates: np.ndarray, targets: np.ndarray, alpha: float,
-               current: np.ndarray | None = None) -> None:
+    def update(
+        self,
+        relative: np.ndarray,
+        candidates: np.ndarray,
+        targets: np.ndarray,
+        alpha: float,
+        current: np.ndarray | None = None,
+    ) -> None:
         """Q <- Q + alpha (target - Q) for each candidate at its relative query (Eq. 5). `current`, when given,
         is what `values` gives there now (NaN where the caller does not know it), so it need not be asked again."""
         ...

@@ -30,8 +30,14 @@ class LwprQ:
         self.config = config or LwprQConfig()
         cfg = self.config
         # Q is learned in units of C (norm_out), so the fields' numbers stay near 1.
-        self._model_config = LWPRConfig(init_D=cfg.init_d, init_alpha=cfg.init_alpha, w_gen=cfg.w_gen,
-                                        trust_after=cfg.trust_after, norm_out=self.c, default=self.c)
+        self._model_config = LWPRConfig(
+            init_D=cfg.init_d,
+            init_alpha=cfg.init_alpha,
+            w_gen=cfg.w_gen,
+            trust_after=cfg.trust_after,
+            norm_out=self.c,
+            default=self.c,
+        )
         self.models: dict[int, LWPR] = {}
         self._pool = PredictorPool(LWPR(6, 1, self._model_config))  # every model's folded fields, for `values`
         # per experience: the least and greatest value its model was trained toward, C included (C, C for an
@@ -52,11 +58,18 @@ class LwprQ:
     def values(self, relative: np.ndarray, candidates: np.ndarray) -> np.ndarray:
         # One compiled pass over every model asked (exactly LWPR.predict's numbers, held within the model's
         # bounds); an experience with no model predicts C, its bounds (C, C) hold it there.
-        return self._pool.predict_bounded(self.models, np.asarray(candidates, dtype=np.int64), relative, self._lo,
-                                          self._hi)
+        return self._pool.predict_bounded(
+            self.models, np.asarray(candidates, dtype=np.int64), relative, self._lo, self._hi
+        )
 
-    def update(self, relative: np.ndarray, candidates: np.ndarray, targets: np.ndarray, alpha: float,
-               current: np.ndarray | None = None) -> None:
+    def update(
+        self,
+        relative: np.ndarray,
+        candidates: np.ndarray,
+        targets: np.ndarray,
+        alpha: float,
+        current: np.ndarray | None = None,
+    ) -> None:
         ids = np.asarray(candidates, dtype=np.int64)
         if current is None:
             current = self.values(relative, ids)
@@ -91,9 +104,15 @@ class LwprQ:
     def state(self) -> tuple[dict[str, np.ndarray], dict]:
         order = sorted(self.models)
         bounds = np.stack([self._lo[order], self._hi[order]], axis=1) if order else np.zeros((0, 2))
-        return ({"experiences": np.array(order, dtype=np.int64), "bounds": bounds},
-                {"kind": "lwpr", "c": self.c, "config": self.config.model_dump(mode="json"),
-                 "models": [self.models[i].to_dict() for i in order]})
+        return (
+            {"experiences": np.array(order, dtype=np.int64), "bounds": bounds},
+            {
+                "kind": "lwpr",
+                "c": self.c,
+                "config": self.config.model_dump(mode="json"),
+                "models": [self.models[i].to_dict() for i in order],
+            },
+        )
 
     @classmethod
     def load(cls, arrays: dict[str, np.ndarray], meta: dict) -> LwprQ:

@@ -45,8 +45,14 @@ class TableQ:
             out[found] = self.q[pos[found]]
         return out
 
-    def update(self, relative: np.ndarray, candidates: np.ndarray, targets: np.ndarray, alpha: float,
-               current: np.ndarray | None = None) -> None:
+    def update(
+        self,
+        relative: np.ndarray,
+        candidates: np.ndarray,
+        targets: np.ndarray,
+        alpha: float,
+        current: np.ndarray | None = None,
+    ) -> None:
         # `current` is not needed: the cells' positions are looked up anyway, and the values come with them
         keys = np.asarray(candidates, dtype=np.int64) * CELLS + self.cells(relative)
         targets = np.asarray(targets, dtype=float)
@@ -82,8 +88,10 @@ class TableQ:
         return int(hi - lo)
 
     def state(self) -> tuple[dict[str, np.ndarray], dict]:
-        return ({"keys": self.keys.copy(), "q": self.q.copy()},
-                {"kind": "tables", "c": self.c, "edges": self.edges.model_dump(mode="json")})
+        return (
+            {"keys": self.keys.copy(), "q": self.q.copy()},
+            {"kind": "tables", "c": self.c, "edges": self.edges.model_dump(mode="json")},
+        )
 
     @classmethod
     def load(cls, arrays: dict[str, np.ndarray], meta: dict) -> TableQ:

@@ -24,8 +24,14 @@ from ...sim.progress import PathProgress
 from ..contact import WallProximity
 from .config import RewardConfig
 
-PAPER = {"time_per_s": -10.0, "no_progress": -50_000.0, "timeout": -20_000.0, "corner": 30_000.0,
-         "hole": -50_000.0, "goal": 10_000.0}
+PAPER = {
+    "time_per_s": -10.0,
+    "no_progress": -50_000.0,
+    "timeout": -20_000.0,
+    "corner": 30_000.0,
+    "hole": -50_000.0,
+    "goal": 10_000.0,
+}
 DIRECT = {"per_cm": 10.0, "per_step": -1.0, "hole": -1_000.0, "goal": 0.0}
 _PARALLEL = 0.9  # |n1 . n2| above this: two walls face the same way (a wall split in two, not a corner)
 
@@ -83,7 +89,7 @@ class RewardModel:
             return None
         touching = [(k, nx, ny) for k, nx, ny, gap in self._walls.contacts(x, y) if gap <= self.contact_tolerance]
         for i, (_, ax, ay) in enumerate(touching):
-            for _, bx, by in touching[i + 1:]:
+            for _, bx, by in touching[i + 1 :]:
                 if abs(ax * bx + ay * by) < _PARALLEL:
                     return frozenset(k for k, _, _ in touching)
         return None
