@@ -16,8 +16,10 @@
   the goal region, `truncated` when the game clock (penalties included) reaches the cap.
 
 With the optional extra `gym` (gymnasium) installed, `LabyrinthEnv` is a real
-`gymnasium.Env` with `gymnasium.spaces.Box` spaces, registered as "labyrinth/Labyrinth-v0";
-without it the same class stands alone with small Box stand-ins of the same interface.
+`gymnasium.Env` with `gymnasium.spaces.Box` spaces, registered as "labyrinth/Labyrinth-v0"
+(with `vector_env.LabyrinthVectorEnv` as its natively vectorised form, which
+`gymnasium.make_vec(ENV_ID, num_envs=N)` returns); without it the same class stands alone
+with small Box stand-ins of the same interface.
 """
 
 from __future__ import annotations
@@ -81,6 +83,15 @@ def _box(low: np.ndarray, high: np.ndarray) -> Any:
     return Box(low, high)
 
 
+def env_spaces(maze: Maze, cfg: PhysicsConfig) -> tuple[Any, Any]:
+    """The observation and action spaces of one board of this maze (Box, or gymnasium's Box)."""
+    width, height = maze.field_size
+    m = cfg.max_tilt
+    v = VELOCITY_BOUND
+    observation = _box(np.array([0.0, 0.0, -v, -v, -m, -m]), np.array([width, height, v, v, m, m]))
+    return observation, _box(np.array([-m, -m]), np.array([m, m]))
+
+
 def step_reward(events: Event, travelled_m: float) -> float:
     """The direct Q-learner's reward for one control step (paper, section 4)."""
     if events & Event.HOLE:
@@ -107,12 +118,7 @@ class LabyrinthEnv(_Base):
     ) -> None:
         self.maze = load_maze(maze) if isinstance(maze, str) else maze
         self.game = Game(self.maze, rules, physics, record=False)
-        cfg = self.game.sim.config
-        width, height = self.maze.field_size
-        m = cfg.max_tilt
-        v = VELOCITY_BOUND
-        self.observation_space = _box(np.array([0.0, 0.0, -v, -v, -m, -m]), np.array([width, height, v, v, m, m]))
-        self.action_space = _box(np.array([-m, -m]), np.array([m, m]))
+        self.observation_space, self.action_space = env_spaces(self.maze, self.game.sim.config)
         self._s = self.game.last_arc_length  # progress where the ball is now
         self._np_random_fallback: np.random.Generator | None = None
 
@@ -228,7 +234,11 @@ if _gym is None:  # pragma: no cover - without gymnasium, a seeded generator lik
 def register() -> None:
     """Register ENV_ID with gymnasium (done on import when gymnasium is installed)."""
     if _gym is not None and ENV_ID not in _gym.registry:
-        _gym.register(id=ENV_ID, entry_point="labyrinth_core.sim.env:LabyrinthEnv")
+        _gym.register(
+            id=ENV_ID,
+            entry_point="labyrinth_core.sim.env:LabyrinthEnv",
+            vector_entry_point="labyrinth_core.sim.vector_env:LabyrinthVectorEnv",
+        )
 
 
 register()
