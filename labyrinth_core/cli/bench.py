@@ -1,7 +1,7 @@
-"""`labyrinth bench sim|agent|lwpr|qlearn`: throughput benchmarks that print the figures the project quotes.
+"""`labyrinth bench sim|agent|lwpr|qlearn|gym`: throughput benchmarks that print the figures the project quotes.
 
 The measuring is the library's (experiments.bench_sim, experiments.bench_agent, experiments.bench_lwpr,
-experiments.bench_qlearn); this module
+experiments.bench_qlearn, experiments.bench_gym); this module
 declares the commands, checks their options and prints the figures.
 """
 
@@ -69,6 +69,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     add_json(lwpr, "print the figures as one JSON object")
     lwpr.set_defaults(func=run_lwpr)
     _add_qlearn(bsub)
+    _add_gym(bsub)
 
 
 # -- bench sim -----------------------------------------------------------------------------
@@ -287,4 +288,54 @@ def run_qlearn(args: argparse.Namespace) -> int:
     print(f"  simulator alone:   {f['sim_steps_per_s']:>10,} board-steps/s   ratio {f['ratio']:.2f}")
     print(f"  table: {f['table_cells']:,} cells, {f['bytes_per_cell']:.0f} bytes per cell")
     print("  time: " + ", ".join(f"{k.replace('_', ' ')} {v:.0%}" for k, v in f["time_shares"].items()))
+    return 0
+
+
+# -- bench gym -----------------------------------------------------------------------------
+GYM_HELP = "the native Gymnasium vector env beside gymnasium's SyncVectorEnv of single envs, in steps per second"
+GYM_DESCRIPTION = (
+    "Step gymnasium.make_vec('labyrinth/Labyrinth-v0', num_envs=N) twice in one run: natively vectorised "
+    "(vectorization_mode='vector_entry_point', the batched simulator) and as gymnasium's SyncVectorEnv of N "
+    "single envs (vectorization_mode='sync'), reset with the same seed and driven by the same uniformly random "
+    "actions from a seeded generator. Prints the sub-environment steps per second of each, the best of --rounds "
+    "rounds taken in turn (this process's CPU time unless --wall-clock), and their ratio (target >= 3). Needs "
+    "the extra `gym` (gymnasium). Takes a few seconds."
+)
+
+
+def _add_gym(bsub: argparse._SubParsersAction) -> None:
+    p = bsub.add_parser("gym", help=GYM_HELP, description=GYM_DESCRIPTION)
+    add_maze(p, f"{MAZE_HELP} (default: %(default)s)")
+    p.add_argument("--envs", type=int, default=32, help="sub-environments N of each vector env (default: %(default)s)")
+    p.add_argument("--steps", type=int, default=300, help="vector steps per timed round (default: %(default)s)")
+    p.add_argument("--rounds", type=int, default=7, help="timed rounds; the best counts (default: %(default)s)")
+    add_seed(p, "seed of the resets and of the random actions (default: %(default)s)")
+    p.add_argument(
+        "--wall-clock",
+        action="store_true",
+        help="time by the wall clock instead of this process's CPU time (default: CPU time)",
+    )
+    add_json(p, "print the figures as one JSON object")
+    p.set_defaults(func=run_gym)
+
+
+def run_gym(args: argparse.Namespace) -> int:
+    from ..experiments.bench_gym import bench_gym  # lazy: imports gymnasium, which is optional
+    from ..sim.maze import load_maze
+
+    require_at_least_one(args, "envs", "steps", "rounds")
+    f = bench_gym(
+        load_maze(args.maze), args.envs, args.steps, args.rounds, args.seed, "wall" if args.wall_clock else "process"
+    )
+    if args.json:
+        print_json(f)
+        return 0
+    print(
+        f"{f['maze']}: N = {f['num_envs']} sub-environments, best of {f['rounds']} rounds of {f['steps_per_round']} "
+        f"steps ({f['clock']} time), random actions (seed {f['seed']})"
+    )
+    print(f"  native (vector_entry_point): {f['native_steps_per_s']:>10,} steps/s")
+    print(f"  sync (SyncVectorEnv):        {f['sync_steps_per_s']:>10,} steps/s")
+    same = "the same" if f["same_observations"] else "DIFFERENT"
+    print(f"  ratio {f['ratio']:.2f}x (target >= {f['target_ratio']:g}); last observations {same}")
     return 0
