@@ -25,8 +25,10 @@ protocol are `Game`'s arithmetic, and rewards, clocks and progress are computed 
 - Infos: the keys of `LabyrinthEnv`'s info as arrays (N,), each with its `_key` mask, and "result"
   (a dict of arrays with masks) for the sub-environments whose game ended in this step, as
   SyncVectorEnv gathers them.
-- `reset(options=...)`: no options (a start state per board is the single env's only one, and the
-  batched game starts every game at the maze start).
+- `reset(options={"reset_mask": mask})` resets only the sub-environments where the boolean array
+  `mask` (N,) is True (the others play on; the infos have only the reset ones), as SyncVectorEnv
+  does. No other option: the single env's "start" is not offered (the batched game starts every
+  game at the maze start).
 
 gymnasium is the optional extra `gym`: without it the class stands alone, with `env.Box` spaces
 and the same methods.
@@ -115,7 +117,8 @@ class LabyrinthVectorEnv(_Base):
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Start a new game on every board; seed sub-env i's np_random with seed + i (or seed[i])."""
+        """Start a new game on every board (or on those of options["reset_mask"]); seed sub-env i's
+        np_random with seed + i (or seed[i])."""
         n = self.num_envs
         if seed is None:
             seeds: list[int | None] = [None] * n
@@ -125,16 +128,24 @@ class LabyrinthVectorEnv(_Base):
             seeds = list(seed)
             if len(seeds) != n:
                 raise ValueError(f"a list of seeds needs one per sub-environment ({n}), got {len(seeds)}")
+        options = dict(options or {})
+        mask = options.pop("reset_mask", None)
         if options:
-            raise ValueError(f"the vector env takes no reset options, got {sorted(options)}")
-        for i, s in enumerate(seeds):
-            if s is not None:
-                self._rngs[i], self._seeds[i] = _new_rng(s)
-        self.game.start(self._all)
-        self._s[:] = self.game.arc
-        self._autoreset[:] = False
+            raise ValueError(f"the vector env takes no reset options but reset_mask, got {sorted(options)}")
+        if mask is None:
+            boards = self._all
+        else:
+            mask = self._checked_mask(mask)
+            boards = np.flatnonzero(mask).tolist()
+        for i in boards:
+            if seeds[i] is not None:
+                self._rngs[i], self._seeds[i] = _new_rng(seeds[i])
+        game = self.game
+        game.start(boards)
+        self._s[boards] = game.arc[boards]
+        self._autoreset[boards] = False
         self._started = True
-        return self._obs(), self._infos(np.zeros(n, dtype=np.int64))
+        return self._obs(), self._infos(np.zeros(n, dtype=np.int64), mask)
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """One control step of every board: (obs (N, 6), rewards, terminated, truncated, infos)."""
@@ -199,8 +210,20 @@ class LabyrinthVectorEnv(_Base):
         sim = self.game.sim
         return np.concatenate((sim.motion_rows, sim.tilt_rows)).T.copy()
 
-    def _infos(self, events: np.ndarray) -> dict[str, Any]:
-        """LabyrinthEnv's info keys as arrays with their masks (every board has every key)."""
+    def _checked_mask(self, mask: Any) -> np.ndarray:
+        """options["reset_mask"], checked as SyncVectorEnv checks it."""
+        n = self.num_envs
+        if not self._started:
+            raise _ResetNeeded("reset every sub-environment (without reset_mask) before a partial reset")
+        if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_ or mask.shape != (n,):
+            raise ValueError(f'options["reset_mask"] must be a numpy bool array of shape ({n},)')
+        if not mask.any():
+            raise ValueError('options["reset_mask"] must be True for at least one sub-environment')
+        return mask
+
+    def _infos(self, events: np.ndarray, mask: np.ndarray | None = None) -> dict[str, Any]:
+        """LabyrinthEnv's info keys as arrays with their masks: every board has every key, or (after a
+        partial reset) only the boards in `mask`, the others' values 0 as SyncVectorEnv leaves them."""
         game = self.game
         time = game.steps * game.dt
         values = {
@@ -214,8 +237,12 @@ class LabyrinthVectorEnv(_Base):
         }
         infos: dict[str, Any] = {}
         for key, value in values.items():
-            infos[key] = value
-            infos[f"_{key}"] = np.ones(self.num_envs, dtype=np.bool_)
+            if mask is None:
+                infos[key] = value
+                infos[f"_{key}"] = np.ones(self.num_envs, dtype=np.bool_)
+            else:
+                infos[key] = np.where(mask, value, np.zeros_like(value))
+                infos[f"_{key}"] = mask.copy()
         return infos
 
     def _add_results(self, infos: dict[str, Any], boards: list[int]) -> None:

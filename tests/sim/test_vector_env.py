@@ -87,6 +87,30 @@ def test_equals_sync_vector_env_on_a_shipped_maze():
     assert counts["truncated"] >= 3 * n and counts["holes"] >= 1
 
 
+def test_a_partial_reset_as_sync_vector_env():
+    n = 3
+    native, sync = LabyrinthVectorEnv(n, maze=corridor()), _sync(n, maze=corridor())
+    actions = np.clip(np.random.default_rng(1).normal(0.03, 0.05, (120, n, 2)), -0.14, 0.14)
+    for envs in (native, sync):
+        envs.reset(seed=0)
+        for a in actions[:60]:
+            envs.step(a)
+    mask = np.array([True, False, True])
+    (obs, info), (obs_s, info_s) = (e.reset(seed=[5, 6, 7], options={"reset_mask": mask}) for e in (native, sync))
+    assert np.array_equal(obs, obs_s) and native.np_random_seed == sync.np_random_seed == (5, 1, 7)
+    _assert_infos_equal(info, info_s, "partial reset")
+    assert info["_time"].tolist() == [True, False, True] and obs[0].tolist() == [0.03, 0.1, 0.0, 0.0, 0.0, 0.0]
+    assert obs[1, 0] > 0.04  # the middle board plays on
+    for t, a in enumerate(actions[60:]):
+        mine, theirs = native.step(a), sync.step(a)
+        for x, y in zip(mine[:4], theirs[:4]):
+            assert np.array_equal(x, y), f"step {t}"
+        _assert_infos_equal(mine[4], theirs[4], f"step {t}")
+    for bad in (np.array([1, 0, 1]), np.array([True, False]), np.zeros(3, dtype=bool)):
+        with pytest.raises(ValueError, match="reset_mask"):
+            native.reset(options={"reset_mask": bad})
+
+
 def test_make_vec_returns_it_with_batched_and_single_spaces():
     envs = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="vector_entry_point", maze="brio-easy")
     assert isinstance(envs, LabyrinthVectorEnv) and isinstance(envs, gym.vector.VectorEnv) and envs.num_envs == 3
@@ -131,6 +155,8 @@ def test_user_mistakes_are_refused():
         envs.step(np.array([[0.0, 0.0], [np.nan, 0.0]]))
     with pytest.raises(ValueError, match="reset options"):
         envs.reset(options={"start": {"position": (0.1, 0.1)}})
+    with pytest.raises(gym.error.ResetNeeded):
+        LabyrinthVectorEnv(2, maze=corridor()).reset(options={"reset_mask": np.array([True, False])})
 
 
 _WITHOUT_GYM = """
