@@ -307,7 +307,9 @@ def _add_gym(bsub: argparse._SubParsersAction) -> None:
     p = bsub.add_parser("gym", help=GYM_HELP, description=GYM_DESCRIPTION)
     add_maze(p, f"{MAZE_HELP} (default: %(default)s)")
     p.add_argument("--envs", type=int, default=32, help="sub-environments N of each vector env (default: %(default)s)")
-    p.add_argument("--steps", type=int, default=300, help="vector steps per timed round (default: %(default)s)")
+    p.add_argument(
+        "--round-steps", type=int, default=300, help="vector steps in one timed round (default: %(default)s)"
+    )
     p.add_argument("--rounds", type=int, default=7, help="timed rounds; the best counts (default: %(default)s)")
     add_seed(p, "seed of the resets and of the random actions (default: %(default)s)")
     p.add_argument(
@@ -320,12 +322,11 @@ def _add_gym(bsub: argparse._SubParsersAction) -> None:
 
 
 def run_gym(args: argparse.Namespace) -> int:
-    from ..experiments.bench_gym import bench_gym  # lazy: imports gymnasium, which is optional
-    from ..sim.maze import load_maze
+    from ..experiments.bench_gym import bench_gym  # lazy: it imports gymnasium, optional and slow to import
 
-    require_at_least_one(args, "envs", "steps", "rounds")
+    require_at_least_one(args, "envs", "round_steps", "rounds")
     f = bench_gym(
-        load_maze(args.maze), args.envs, args.steps, args.rounds, args.seed, "wall" if args.wall_clock else "process"
+        args.maze, args.envs, args.round_steps, args.rounds, args.seed, "wall" if args.wall_clock else "process"
     )
     if args.json:
         print_json(f)

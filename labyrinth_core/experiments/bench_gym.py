@@ -22,7 +22,7 @@ import numpy as np
 
 from ..errors import LabyrinthError
 from ..sim.env import ENV_ID  # registers it with gymnasium, when that is installed
-from ..sim.maze import Maze
+from ..sim.maze import Maze, load_maze
 from .bench_sim import CLOCKS
 
 TARGET_RATIO = 3.0
@@ -47,7 +47,7 @@ def _timed_steps(envs: Any, actions: np.ndarray, clock: Callable[[], float]) -> 
 
 
 def bench_gym(
-    maze: Maze,
+    maze: Maze | str,
     num_envs: int = 32,
     steps: int = 300,
     rounds: int = 7,
@@ -56,6 +56,7 @@ def bench_gym(
 ) -> dict[str, Any]:
     """Sub-environment steps per second of both vector envs and their ratio; the flat figures `bench gym --json` prints."""
     gym = _gymnasium()
+    maze = load_maze(maze) if isinstance(maze, str) else maze  # a name or a file: MazeError, once, for both
     timer = CLOCKS[clock]
     envs = {mode: gym.make_vec(ENV_ID, num_envs=num_envs, vectorization_mode=mode, maze=maze) for mode in MODES}
     space = envs["sync"].single_action_space

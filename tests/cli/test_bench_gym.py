@@ -10,12 +10,12 @@ import pytest
 
 from labyrinth_core.cli.main import main
 from labyrinth_core.experiments import bench_gym
-from labyrinth_core.sim.maze import load_maze
 from labyrinth_core.sim.vector_env import LabyrinthVectorEnv
+from tests.helpers import corridor
 
 pytest.importorskip("gymnasium", reason="gymnasium is not installed (pip install 'labyrinth[gym]')")
 
-TINY = ("--maze", "brio-easy", "--envs", "2", "--steps", "5", "--rounds", "2", "--seed", "3")
+TINY = ("--maze", "brio-easy", "--envs", "2", "--round-steps", "5", "--rounds", "2", "--seed", "3")
 
 
 def test_json_contract_at_a_tiny_size(capsys):
@@ -46,11 +46,22 @@ def test_it_times_the_native_env_and_the_sync_one(monkeypatch):
     seen = []
     real = bench_gym._timed_steps
     monkeypatch.setattr(bench_gym, "_timed_steps", lambda envs, *a: seen.append(type(envs).__name__) or real(envs, *a))
-    bench_gym.bench_gym(load_maze("brio-easy"), num_envs=2, steps=3, rounds=2)
+    bench_gym.bench_gym("brio-easy", num_envs=2, steps=3, rounds=2)
     assert seen == [LabyrinthVectorEnv.__name__, "SyncVectorEnv"] * 3  # warm-up, then each round in turn
 
 
-@pytest.mark.parametrize("flag", ["--envs", "--steps", "--rounds"])
+def test_a_maze_file_or_a_one_line_error(capsys, tmp_path):
+    path = tmp_path / "corridor.json"
+    path.write_text(corridor().model_dump_json())
+    tiny = ("--envs", "2", "--round-steps", "3", "--rounds", "1")
+    assert main(["bench", "gym", "--json", "--maze", str(path), *tiny]) == 0
+    assert json.loads(capsys.readouterr().out)["maze"] == "corridor"
+    assert main(["bench", "gym", "--maze", "no-such-maze", *tiny]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and len(err.strip().splitlines()) == 1 and "no maze 'no-such-maze'" in err
+
+
+@pytest.mark.parametrize("flag", ["--envs", "--round-steps", "--rounds"])
 def test_counts_below_one_are_one_line_errors(capsys, flag):
     assert main(["bench", "gym", flag, "0"]) == 2
     _, err = capsys.readouterr()
@@ -61,7 +72,7 @@ _WITHOUT_GYM = """
 import sys
 sys.modules["gymnasium"] = None  # as if the optional extra were not installed
 from labyrinth_core.cli.main import main
-sys.exit(main(["bench", "gym", "--envs", "2", "--steps", "2", "--rounds", "1"]))
+sys.exit(main(["bench", "gym", "--envs", "2", "--round-steps", "2", "--rounds", "1"]))
 """
 
 
