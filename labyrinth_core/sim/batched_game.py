@@ -197,6 +197,14 @@ class BatchedGame:
         self._best_next[b] = self._start_arc + self.rules.progress_step
         self.n_playing = int(np.count_nonzero(self.playing))
 
+    def stop(self, boards: list[int]) -> None:
+        """End these boards' games where they are (no event, no result): they wait, held still, for `start`."""
+        if not boards:
+            return
+        self.playing = self.playing.copy()  # a new array, as when a game ends
+        self.playing[np.asarray(boards, dtype=np.intp)] = False
+        self.n_playing = int(np.count_nonzero(self.playing))
+
     def _cap_step(self, penalties: int) -> int:
         """The first step count at which the clock with these penalties reaches the cap (as `Game.given_up`)."""
         r = self.rules

@@ -7,7 +7,7 @@
     obs, rewards, terminated, truncated, info = envs.step(envs.action_space.sample())
 
 or `LabyrinthVectorEnv(32, maze="brio-hard", rules=GameRules(max_game_seconds=60))` directly (the
-keyword arguments of `LabyrinthEnv`; `make_vec` passes its own on).
+keyword arguments of `LabyrinthEnv`, and `max_episode_steps`; `make_vec` passes its own on).
 
 Each sub-environment is one `LabyrinthEnv` (same spaces, reward, events and info keys), and the
 whole is what `gymnasium.vector.SyncVectorEnv` over N of them returns, observation for observation
@@ -25,6 +25,9 @@ protocol are `Game`'s arithmetic, and rewards, clocks and progress are computed 
 - Infos: the keys of `LabyrinthEnv`'s info as arrays (N,), each with its `_key` mask, and "result"
   (a dict of arrays with masks) for the sub-environments whose game ended in this step, as
   SyncVectorEnv gathers them.
+- `max_episode_steps` (which `make_vec` passes on, as it does to gymnasium's `TimeLimit` of each
+  single env in the sync mode): a sub-environment is also truncated at that many steps of its
+  episode, its game left unfinished (no "result" info).
 - `reset(options={"reset_mask": mask})` resets only the sub-environments where the boolean array
   `mask` (N,) is True (the others play on; the infos have only the reset ones), as SyncVectorEnv
   does. No other option: the single env's "start" is not offered (the batched game starts every
@@ -87,9 +90,17 @@ class LabyrinthVectorEnv(_Base):
         maze: Maze | str = DEFAULT_MAZE,
         rules: GameRules | None = None,
         physics: PhysicsConfig | None = None,
+        max_episode_steps: int | None = None,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a whole number of at least 1, got {num_envs!r}")
+        if max_episode_steps is not None and (
+            isinstance(max_episode_steps, bool)
+            or not isinstance(max_episode_steps, (int, np.integer))
+            or max_episode_steps < 1
+        ):
+            raise ValueError(f"max_episode_steps must be a whole number of at least 1, got {max_episode_steps!r}")
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         self.num_envs = n = int(num_envs)
         self.maze = load_maze(maze) if isinstance(maze, str) else maze
         self.game = game = BatchedGame(self.maze, n, rules, physics)
@@ -158,6 +169,9 @@ class LabyrinthVectorEnv(_Base):
         if not np.isfinite(a).all():
             raise ValueError("actions must be finite")
         game = self.game
+        restart = np.flatnonzero(self._autoreset).tolist()
+        if self.max_episode_steps is not None:
+            game.stop(restart)  # a board cut off by max_episode_steps was still playing: it waits as the others
         events = game.step(a)  # boards waiting for their autoreset hold their tilt, without events
         # LabyrinthEnv.step's reward, board by board: step_reward(events, arc length travelled).
         rewards = (game.arc_end - self._s) * 100.0 * REWARD_PER_CM + REWARD_PER_STEP
@@ -170,10 +184,13 @@ class LabyrinthVectorEnv(_Base):
             terminated = (events & GOAL) != 0
             truncated = ((events & CAPPED) != 0) & ~terminated
             ended = np.flatnonzero(terminated | truncated).tolist()
+        if self.max_episode_steps is not None:  # as gymnasium's TimeLimit: truncated, whatever else happened
+            cut = game.steps >= self.max_episode_steps
+            cut[restart] = False
+            truncated = truncated | cut
         # After a hole or a reset the ball was moved forward: progress counts from there (game.arc).
         self._s[:] = game.arc
         events = events & (HOLE | RESET | GOAL)
-        restart = np.flatnonzero(self._autoreset).tolist()
         if restart:  # NEXT_STEP: the boards that ended last step begin a new game instead
             game.start(restart)
             self._s[restart] = game.arc[restart]

@@ -65,6 +65,22 @@ def test_a_waiting_board_holds_still_and_has_no_events(maze: Maze) -> None:
     assert batched.steps.tolist() == [60, 30]
 
 
+def test_a_stopped_board_waits_where_it_is(maze: Maze) -> None:
+    batched = BatchedGame(maze, 2)
+    batched.start([0, 1])
+    for _ in range(20):
+        batched.step(np.full((2, 2), 0.05))
+    playing = batched.playing
+    batched.stop([0])
+    assert batched.playing is not playing and batched.playing.tolist() == [False, True] and batched.n_playing == 1
+    tilt = batched.tilt[0].copy()
+    for _ in range(30):
+        assert batched.step(np.full((2, 2), -0.1))[0] == 0
+    assert batched.steps.tolist() == [20, 50] and batched.tilt[0].tolist() == tilt.tolist()
+    batched.start([0])
+    assert batched.playing.all() and batched.steps[0] == 0
+
+
 def test_the_goal_is_found_wherever_in_it_the_ball_is(maze: Maze) -> None:
     # The exact goal test runs only when a ball is in a cell flagged as near the goal: balls
     # scattered in and around the goal region must get GOAL exactly where they are inside it.

@@ -31,11 +31,12 @@ def _assert_infos_equal(native: dict[str, Any], sync: dict[str, Any], where: str
             assert mine.dtype == value.dtype and np.array_equal(mine, value), f"{where} info[{key!r}]"
 
 
-def _drive(n: int, steps: int, actions: Any, **kwargs: Any) -> dict[str, int]:
-    """Step the native env and SyncVectorEnv of single envs with the same seed and actions; every array
-    bit-equal at every step. Returns how many terminations, truncations, holes and resets were crossed."""
-    native = LabyrinthVectorEnv(n, **kwargs)
-    sync = _sync(n, **kwargs)
+def _drive(n: int, steps: int, actions: Any, native: Any = None, sync: Any = None, **kwargs: Any) -> dict[str, int]:
+    """Step the native env and SyncVectorEnv of single envs (by default made with `kwargs`) with the same
+    seed and actions; every array bit-equal at every step. Returns how many terminations, truncations,
+    holes, resets and autoresets were crossed."""
+    native = native or LabyrinthVectorEnv(n, **kwargs)
+    sync = sync or _sync(n, **kwargs)
     obs, info = native.reset(seed=11)
     obs_s, info_s = sync.reset(seed=11)
     assert np.array_equal(obs, obs_s)
@@ -85,6 +86,22 @@ def test_equals_sync_vector_env_on_a_shipped_maze():
     actions = np.clip(np.cumsum(np.random.default_rng(5).normal(0.0, 0.01, (600, n, 2)), axis=0), -0.14, 0.14)
     counts = _drive(n, len(actions), actions.__getitem__, maze="brio-hard", rules=GameRules(max_game_seconds=3.0))
     assert counts["truncated"] >= 3 * n and counts["holes"] >= 1
+
+
+def test_max_episode_steps_as_make_vec_sync_with_time_limits():
+    n, limit = 4, 100
+    kwargs = {"maze": corridor(), "rules": GameRules(no_progress_seconds=0.5), "max_episode_steps": limit}
+    native = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+    sync = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="sync", **kwargs)
+    assert native.max_episode_steps == limit
+    bias = np.stack([np.linspace(0.0, 0.12, n), np.zeros(n)], axis=1)
+    actions = np.clip(np.random.default_rng(3).normal(0.0, 0.04, (800, n, 2)) + bias, -0.14, 0.14)
+    counts = _drive(n, len(actions), actions.__getitem__, native, sync)
+    # games cut off at the limit and games that reached the goal before it
+    # (the game cap, 180 s, is far: every truncation is the limit's, its game unfinished)
+    assert counts["truncated"] >= 8 and counts["terminated"] >= 8 and counts["resets"] >= 5
+    with pytest.raises(ValueError, match="max_episode_steps"):
+        LabyrinthVectorEnv(2, maze=corridor(), max_episode_steps=0)
 
 
 def test_a_partial_reset_as_sync_vector_env():
