@@ -83,6 +83,7 @@ class LabyrinthVectorEnv(_Base):
         "autoreset_mode": _AutoresetMode.NEXT_STEP if _AutoresetMode is not None else "NextStep",
     }
     render_mode = None
+    closed = False
 
     def __init__(
         self,
@@ -288,3 +289,12 @@ class LabyrinthVectorEnv(_Base):
             result_info[f"_{key}"] = mask.copy()
         infos["result"] = result_info
         infos["_result"] = mask
+
+
+if _VectorEnv is None:  # pragma: no cover - without gymnasium, VectorEnv's close (and its `closed` flag)
+
+    def _close(self: LabyrinthVectorEnv, **kwargs: Any) -> None:
+        self.close_extras(**kwargs)
+        self.closed = True
+
+    LabyrinthVectorEnv.close = _close  # type: ignore[attr-defined]

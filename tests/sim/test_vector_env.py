@@ -188,6 +188,8 @@ obs, info = envs.reset(seed=1)
 assert envs.np_random_seed == (1, 2) and envs.observation_space.contains(obs)
 obs, reward, terminated, truncated, info = envs.step(envs.action_space.sample(envs.np_random[0]))
 assert envs.observation_space.contains(obs) and reward.shape == (2,)
+envs.close()
+assert envs.closed
 print("ok", type(envs).__mro__[1].__name__)
 """
 
