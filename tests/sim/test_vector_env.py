@@ -198,3 +198,22 @@ def test_works_without_gymnasium():
     out = subprocess.run([sys.executable, "-c", _WITHOUT_GYM], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["ok", "object"]
+
+
+def test_gymnasium_vector_wrappers_see_the_same_episodes():
+    kwargs = {"maze": corridor(), "rules": GameRules(no_progress_seconds=0.5, max_game_seconds=5.0)}
+    episodes = []
+    for mode in ("vector_entry_point", "sync"):
+        envs = gym.wrappers.vector.RecordEpisodeStatistics(
+            gym.make_vec(ENV_ID, num_envs=3, vectorization_mode=mode, **kwargs)
+        )
+        envs.reset(seed=0)
+        rng = np.random.default_rng(0)
+        seen = []
+        for t in range(400):
+            *_, info = envs.step(np.clip(rng.normal(0.05, 0.05, (3, 2)), -0.14, 0.14))
+            if "episode" in info:
+                done = info["_episode"]
+                seen.append((t, info["episode"]["r"][done].tolist(), info["episode"]["l"][done].tolist()))
+        episodes.append(seen)
+    assert len(episodes[0]) >= 5 and episodes[0] == episodes[1]
