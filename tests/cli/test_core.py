@@ -144,7 +144,7 @@ def test_one_parser_tree_lists_every_command_in_a_fixed_order():
         "practice",
         "serve",
     ]
-    assert list(_subcommands(commands["bench"])) == ["sim", "agent", "lwpr", "qlearn"]
+    assert list(_subcommands(commands["bench"])) == ["sim", "agent", "lwpr", "qlearn", "gym"]
     assert list(_subcommands(commands["experiment"])) == ["observe", "practice", "weights", "compare"]
     assert list(_subcommands(commands["demos"])) == ["list", "show", "validate", "stats", "delete", "replay"]
     # Every parser built is the same tree: nothing is registered on the side.
