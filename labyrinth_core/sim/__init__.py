@@ -1,6 +1,7 @@
 """The simulated Labyrinth: mazes as data (`maze`), 2-D geometry, the pymunk board (`physics`,
 `batched` for many boards in lockstep), progress along the marked path, the paper's game
-protocol (`game`), the passability check (`maze_check`) and a Gymnasium environment (`env`).
+protocol (`game`, and `batched_game` for many games in lockstep), the passability check (`maze_check`),
+and Gymnasium environments: one game (`env`) and many on the batched game (`vector_env`).
 
 Everything above this layer sees the board only through these modules.
 """
