@@ -63,7 +63,6 @@ except ImportError:  # pragma: no cover - exercised only without the extra
     _batch_space = None
 
 _Base: Any = _VectorEnv if _VectorEnv is not None else object
-_INFO_INT = ("events", "hole_falls", "resets")
 _RESULT_KEYS = tuple(GameResult.model_fields)
 
 
