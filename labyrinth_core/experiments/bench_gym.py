@@ -2,7 +2,8 @@
 
 Both come from `gymnasium.make_vec("labyrinth/Labyrinth-v0", num_envs=N, ...)`, one with
 `vectorization_mode="vector_entry_point"` (`sim.vector_env.LabyrinthVectorEnv` on the batched
-game), the other with `"sync"` (N `LabyrinthEnv`s stepped one after another). They are reset with
+game), the other with `"sync"` (N `LabyrinthEnv`s stepped one after another, each in the checker
+and order wrappers `gymnasium.make` puts around it: the sync env as a user gets it). They are reset with
 the same seed and stepped with the same uniformly random actions from one seeded generator, so
 they play the very same games (the native env equals the sync one to the bit; the figures say
 whether the last observations agreed) and do the same work, autoresets included.
@@ -49,7 +50,7 @@ def _timed_steps(envs: Any, actions: np.ndarray, clock: Callable[[], float]) -> 
 def bench_gym(
     maze: Maze | str,
     num_envs: int = 32,
-    steps: int = 300,
+    round_steps: int = 300,
     rounds: int = 7,
     seed: int = 0,
     clock: str = "process",
@@ -63,7 +64,7 @@ def bench_gym(
     rng = np.random.default_rng(seed)
 
     def actions() -> np.ndarray:
-        return rng.uniform(space.low, space.high, (steps, num_envs, 2))
+        return rng.uniform(space.low, space.high, (round_steps, num_envs, 2))
 
     for e in envs.values():
         e.reset(seed=seed)
@@ -74,7 +75,7 @@ def bench_gym(
     for _ in range(rounds):
         batch = actions()
         for mode, e in envs.items():
-            best[mode] = max(best[mode], steps * num_envs / max(_timed_steps(e, batch, timer), 1e-9))
+            best[mode] = max(best[mode], round_steps * num_envs / max(_timed_steps(e, batch, timer), 1e-9))
     # One more step, with every sub-env's last observation compared: both played the same games.
     a = actions()[0]
     native_obs, sync_obs = (envs[mode].step(a)[0] for mode in MODES)
@@ -85,7 +86,7 @@ def bench_gym(
     return {
         "maze": maze.name,
         "num_envs": num_envs,
-        "steps_per_round": steps,
+        "steps_per_round": round_steps,
         "rounds": rounds,
         "seed": seed,
         "clock": clock,

@@ -46,7 +46,7 @@ def test_it_times_the_native_env_and_the_sync_one(monkeypatch):
     seen = []
     real = bench_gym._timed_steps
     monkeypatch.setattr(bench_gym, "_timed_steps", lambda envs, *a: seen.append(type(envs).__name__) or real(envs, *a))
-    bench_gym.bench_gym("brio-easy", num_envs=2, steps=3, rounds=2)
+    bench_gym.bench_gym("brio-easy", num_envs=2, round_steps=3, rounds=2)
     assert seen == [LabyrinthVectorEnv.__name__, "SyncVectorEnv"] * 3  # warm-up, then each round in turn
 
 
