@@ -13,9 +13,11 @@ inherit a lock held at the moment of the fork and hang.
 
 from __future__ import annotations
 
+import logging
 import multiprocessing as mp
 import signal
 import socket
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import AbstractContextManager, contextmanager
 from multiprocessing.connection import Connection
@@ -28,6 +30,12 @@ Spec = TypeVar("Spec")
 Record = TypeVar("Record")
 
 CONNECT_TIMEOUT_S = 3.0  # a cluster's port answers at once; Ray itself would retry for ~2 minutes
+RAY_INIT_TIMEOUT_S = 20.0  # ray.init at a live head returns in ~2 s; a listener that is not Ray never does
+# The HTTP/2 client preface and an empty SETTINGS frame: a Ray head's GCS is a gRPC (HTTP/2) server, which
+# answers with a SETTINGS frame of its own before any authentication; an HTTP server, a database or a
+# listener that never speaks does not.
+_HTTP2_PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + b"\x00\x00\x00\x04\x00\x00\x00\x00\x00"
+_HTTP2_SETTINGS = 0x04
 
 
 class Executor(Protocol):
@@ -175,16 +183,39 @@ def _split_address(address: str) -> tuple[str, int]:
 
 
 def check_ray_address(address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
-    """Fail in seconds, with a clear message, if nothing accepts connections at the address."""
+    """Fail in seconds, with a clear message, if nothing accepts connections at the address, or if what
+    answers does not speak HTTP/2 as a Ray head's GCS does (Ray itself would retry or wait for minutes)."""
     host, port = _split_address(address)
     try:
-        with socket.create_connection((host, port), timeout=timeout):
-            pass
+        conn = socket.create_connection((host, port), timeout=timeout)
     except OSError as exc:
         raise ExperimentError(
             f"--ray-address {address} does not answer ({exc.strerror or exc}): start the "
             "cluster's head with `ray start --head`, or give its address"
         ) from None
+    with conn:
+        try:
+            conn.settimeout(timeout)
+            conn.sendall(_HTTP2_PREFACE)
+            header = _read_upto(conn, 9)  # a frame header: length (3), type (1), flags (1), stream (4)
+        except OSError:  # it accepted and then stayed silent, or reset the connection
+            header = b""
+    if len(header) < 9 or header[3] != _HTTP2_SETTINGS:
+        raise ExperimentError(
+            f"--ray-address {address} answers, but not as a Ray cluster's head (its GCS port, 6379 unless "
+            "`ray start --head --port` chose another)"
+        )
+
+
+def _read_upto(conn: socket.socket, n: int) -> bytes:
+    """Up to n bytes, fewer if the peer closes; socket.timeout (TimeoutError) if it stays silent."""
+    data = b""
+    while len(data) < n:
+        chunk = conn.recv(n - len(data))
+        if not chunk:
+            break
+        data += chunk
+    return data
 
 
 def _call(work: Callable[[Spec], Record], spec: Spec) -> Record:
@@ -197,6 +228,39 @@ def _import_ray() -> Any:
     except ImportError:
         raise ExperimentError("--executor ray needs Ray: pip install 'labyrinth[cluster]'") from None
     return ray
+
+
+class _NoSigtermWarning(logging.Filter):
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "SIGTERM handler is not set" not in record.getMessage()
+
+
+def _init_ray_within(ray: Any, timeout: float, address: str, **kwargs: Any) -> None:
+    """`ray.init(address, **kwargs)` for a running cluster, as one ExperimentError line if it raises or has not returned within `timeout`
+    seconds (a listener that is not Ray can hold it for minutes; the thread left waiting is a daemon)."""
+    outcome: list[BaseException | None] = []
+
+    def connect() -> None:
+        try:
+            ray.init(address=address, **kwargs)
+            outcome.append(None)
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller's thread below
+            outcome.append(exc)
+
+    # Off the main thread Ray sets no SIGTERM handler of its own (the command line's stays: finished work is
+    # kept) and warns that it did not; that warning says nothing to our user.
+    logging.getLogger("ray._private.worker").addFilter(_NoSigtermWarning())
+    thread = threading.Thread(target=connect, name="ray-init", daemon=True)
+    thread.start()
+    thread.join(timeout)
+    where = f"the Ray cluster at {address}"
+    if not outcome:
+        raise ExperimentError(f"could not connect to {where} within {timeout:g} s")
+    error = outcome[0]
+    if isinstance(error, KeyboardInterrupt):
+        raise error
+    if error is not None:
+        raise ExperimentError(f"could not connect to {where}: {type(error).__name__}: {one_line(error)}") from None
 
 
 def _ignoring_sigint(work: Callable[[Spec], Record], spec: Spec) -> Record:
@@ -274,12 +338,12 @@ class RayExecutor:
         """Connect (or start a local cluster) unless this process already has; True if this call did."""
         if ray.is_initialized():
             return False
-        ray.init(
-            address=self.address,
-            num_cpus=None if self.address else self.num_cpus,
-            include_dashboard=False,
-            log_to_driver=False,
-        )
+        if self.address is None:
+            # A local cluster starts on this thread: Ray ties the processes it spawns to the spawning thread's
+            # life (PR_SET_PDEATHSIG), so a helper thread's exit would kill the cluster it just started.
+            ray.init(num_cpus=self.num_cpus, include_dashboard=False, log_to_driver=False)
+        else:
+            _init_ray_within(ray, RAY_INIT_TIMEOUT_S, self.address, include_dashboard=False, log_to_driver=False)
         return True
 
     def start(self, work: Callable[[Spec], Record], spec: Spec) -> RayJob:
