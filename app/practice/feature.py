@@ -81,15 +81,24 @@ class PracticeFeature:
             self.panel.show_selected(row, self._status(row))
             if row is not None and self.curve is not None and self.curve.sid == row.id:
                 self.curve.teacher_mean = row.teacher_mean
-                if self.curve.append(self.hub.games(row.id, since=self.curve.games)):
+                if self._grow(self.curve):
                     self.panel.show_curve(self.curve.data())
             grown = False
-            for sid, curve in self._compared.items():
-                grown |= bool(curve.append(self.hub.games(sid, since=curve.games)))
+            for curve in self._compared.values():
+                grown |= self._grow(curve)
             if grown:
                 self._show_overlay(rows)
             if row is not None:
                 self._follow_on_board(row)
+
+    def _grow(self, curve: SessionCurve) -> bool:
+        """Add the session's games not yet on `curve`; True if any were. A game row that does not load (a
+        damaged database) is named in the page and the curve stays as it was."""
+        try:
+            return curve.append(self.hub.games(curve.sid, since=curve.games)) > 0
+        except (LabyrinthError, ValueError) as exc:
+            self.panel.show_message(str(exc))
+            return False
 
     def _status(self, row: SessionRow | None) -> str:
         if self.hub.error is not None:
@@ -166,10 +175,11 @@ class PracticeFeature:
                 return
             self.selected = sid
             self.curve = SessionCurve(sid, row.teacher_mean)
-            self.curve.append(self.hub.games(sid))
-            self.panel.show_curve(self.curve.data())
             self.panel.show_sessions(self.hub.rows(), sid, self.hub.unreadable)
             self.panel.show_selected(row, self._status(row))
+            self.panel.show_message(None)
+            self._grow(self.curve)
+            self.panel.show_curve(self.curve.data())
             if on_board:
                 self._show_on_board(row)
             else:
@@ -182,7 +192,7 @@ class PracticeFeature:
                 if sid not in kept:
                     row = self.hub.row(sid)
                     kept[sid] = SessionCurve(sid, row.teacher_mean if row else None)
-                    kept[sid].append(self.hub.games(sid))
+                    self._grow(kept[sid])
             self._compared = kept
             self._show_overlay(self.hub.rows())
 

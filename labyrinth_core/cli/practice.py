@@ -25,6 +25,7 @@ from tqdm import tqdm
 from ..demos.atomic import atomic_write_text
 from ..errors import LabyrinthError, interruption_reason, one_line
 from ..sessions.config import LEARNERS, SessionConfig, session_config
+from ..sessions.errors import SessionDatabaseError
 from ..sessions.runner import new_session, run_session
 from ..sessions.service import gone_owner, mark_orphans
 from ..sessions.store import GameRow, SessionRow, SessionStore, default_sessions_db
@@ -371,6 +372,11 @@ def run_stop(args: argparse.Namespace) -> None:
 
 
 def _summary(store: SessionStore, row: SessionRow) -> dict[str, Any]:
+    """The list's line of a session; SessionDatabaseError if one of its recent game rows does not load."""
+    return {**_summary_of_row(row), "recent_mean": _recent_mean(store, row)}
+
+
+def _summary_of_row(row: SessionRow) -> dict[str, Any]:
     return {
         "id": row.id,
         "state": row.state,
@@ -380,7 +386,7 @@ def _summary(store: SessionStore, row: SessionRow) -> dict[str, Any]:
         "q": row.config.q,
         "games_done": row.games_done,
         "games": row.config.games,
-        "recent_mean": _recent_mean(store, row),
+        "recent_mean": None,
         "created": row.created,
     }
 
@@ -389,8 +395,14 @@ def run_list(args: argparse.Namespace) -> None:
     with closing(SessionStore(_db(args))) as store:
         mark_orphans(store)
         listing = store.scan()  # the rows that load, and each one that does not with why
-        rows = [_summary(store, row) for row in listing.rows]
-    for bad in listing.unreadable:
+        rows, damaged = [], []
+        for row in listing.rows:
+            try:
+                rows.append(_summary(store, row))
+            except SessionDatabaseError as exc:  # a game row that does not load: listed without its mean
+                damaged.append(str(exc))
+                rows.append({**_summary_of_row(row), "recent_mean": None})
+    for bad in [*map(str, listing.unreadable), *damaged]:
         print(f"labyrinth: {bad}", file=sys.stderr)
     if args.json:
         print_json(rows)

@@ -25,6 +25,7 @@ SessionState = Literal["queued", "running", "paused", "done", "failed"]
 
 LEARNERS: tuple[str, ...] = ("primitives", "primitives2", "direct", "direct-observed")
 PRIMITIVE_LEARNERS: tuple[str, ...] = ("primitives", "primitives2")
+MAX_SESSION_GAMES = 100_000  # five times Figure 7's direct learner: more is a typo, not an experiment
 SESSION_STATES: tuple[str, ...] = ("queued", "running", "paused", "done", "failed")
 
 
@@ -46,7 +47,7 @@ class SessionConfig(BaseModel):
     q: QName = Field("tables", description="the primitive learners' Q representation (direct learners: tables)")
     demos: int | None = Field(5, ge=1, description="k demonstrations picked at random (seeded by `seed`)")
     demo_ids: list[str] | None = Field(None, description="exactly these demonstrations")
-    games: int = Field(300, ge=1, description="practice games to play")
+    games: int = Field(300, ge=1, le=MAX_SESSION_GAMES, description="practice games to play")
     seed: int = Field(0, ge=0)
     demos_dir: str | None = None
     player: str | None = Field(None, description="use only this player's demonstrations (e.g. 'teacher')")

@@ -102,11 +102,42 @@ def _claim(store: SessionStore, sid: int, owner: str) -> SessionRow:
     return row
 
 
-def _load_newest(store: SessionStore, sid: int, learner: SessionLearner) -> int:
-    """Load the newest checkpoint into `learner`; the games it had finished (0 without one)."""
-    ck = store.checkpoint(sid)
+# The settings a checkpoint's learner state depends on: the state is refused for a session whose row now says
+# otherwise (a tampered or hand-edited database). Games and checkpoint_every only say how long to go on.
+_MADE_FOR = ("maze", "learner", "q", "seed", "demos_dir", "player", "observation", "practice", "direct")
+
+
+def made_for(row: SessionRow) -> dict:
+    """What a checkpoint of this session is made for, as plain JSON: its learner's settings and demonstrations."""
+    return {**row.config.model_dump(mode="json", include=set(_MADE_FOR)), "demo_ids": list(row.demo_ids)}
+
+
+def _checkpoint(store: SessionStore, row: SessionRow, games: int, learner: SessionLearner) -> None:
+    arrays, meta = learner.state()
+    store.save_checkpoint(row.id, games, arrays, {**meta, "made_for": made_for(row)})
+
+
+def _load_newest(store: SessionStore, row: SessionRow, learner: SessionLearner) -> int:
+    """Load the newest checkpoint into `learner`; the games it had finished (0 without one). A checkpoint
+    made for other settings, or claiming more games than the session asks or has recorded, is refused."""
+    ck = store.checkpoint(row.id)
     if ck is None:
         return 0
+    where = f"session {row.id}'s checkpoint"
+    if ck.games > min(row.config.games, row.games_done):
+        raise SessionDatabaseError(
+            f"{where} claims {ck.games} games, but the session asks for {row.config.games} and has recorded "
+            f"{row.games_done}: start a new session with these settings"
+        )
+    saved_for = ck.meta.get("made_for")  # absent in checkpoints written before it was recorded
+    if isinstance(saved_for, dict):
+        now = made_for(row)
+        changed = [key for key in now if key in saved_for and saved_for[key] != now[key]]
+        if changed:
+            raise SessionDatabaseError(
+                f"{where} was made for other settings than the session's ({', '.join(changed)} changed): "
+                "start a new session with these settings"
+            )
     learner.load(ck.arrays, ck.meta)
     return ck.games
 
@@ -142,7 +173,7 @@ def run_session(
     config = row.config
     try:
         learner = make_learner(config, row.demo_ids)
-        game = saved = _load_newest(store, sid, learner)
+        game = saved = _load_newest(store, row, learner)
         asked = None
         while game < config.games:
             asked = _between_games(store, sid, owner, should_pause)
@@ -154,10 +185,10 @@ def run_session(
             if on_game is not None:
                 on_game(played)
             if game % config.checkpoint_every == 0 or game == config.games:
-                store.save_checkpoint(sid, game, *learner.state())
+                _checkpoint(store, row, game, learner)
                 saved = game
         if game > saved and asked != "lost":
-            store.save_checkpoint(sid, game, *learner.state())
+            _checkpoint(store, row, game, learner)
     except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM through the command line
         store.set_state(sid, "paused", interruption_reason(exc), if_owner=owner)
         raise
@@ -188,7 +219,7 @@ def practised_agent(store: SessionStore, sid: int) -> PrimitiveAgent | Policy:
     """The session's player at its newest checkpoint (before any: as it starts), learning frozen."""
     row = store.get(sid)
     learner = make_learner(row.config, row.demo_ids)
-    _load_newest(store, sid, learner)
+    _load_newest(store, row, learner)
     return learner.practised()
 
 
@@ -200,5 +231,5 @@ def experience_scales(store: SessionStore, sid: int) -> tuple[np.ndarray, np.nda
     if not row.config.is_primitive:
         return None
     learner = PrimitiveSessionLearner(row.config, row.demo_ids)
-    _load_newest(store, sid, learner)
+    _load_newest(store, row, learner)
     return learner.experience_scales()

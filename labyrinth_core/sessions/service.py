@@ -42,6 +42,8 @@ log = logging.getLogger(__name__)
 
 STOPPED_REASON = "interrupted: the server stopped"
 ENDED_REASON = "the worker ended without finishing the session"
+DEFAULT_MAX_QUEUED = 8  # a page can click Start as fast as it likes: the queue, not the clicks, sets the work
+OVERFLOW_REASON = "paused: the queue was over its limit of {limit} sessions when the server started; Resume queues it"
 Work = Callable[[tuple[str, int]], str]
 
 
@@ -93,8 +95,12 @@ def mark_orphans(store: SessionStore, skip: set[int] | frozenset[int] = frozense
     return rows
 
 
+class QueueFullError(LabyrinthError):
+    """A session was not queued: the queue is at its limit, or an identical session is already waiting."""
+
+
 class PracticeService:
-    """Runs the database's queued sessions in worker jobs. Thread-safe: its methods may be called from
+    """Runs the database's queued sessions in worker jobs (at most `max_queued` waiting at once). Thread-safe: its methods may be called from
     any thread (each call opens its own store; the service's thread has its own)."""
 
     def __init__(
@@ -105,9 +111,13 @@ class PracticeService:
         ray_address: str | None = None,
         poll_seconds: float = 0.5,
         work: Work | None = None,
+        max_queued: int = DEFAULT_MAX_QUEUED,
     ) -> None:
         if max_running is not None and max_running < 1:
             raise LabyrinthError(f"at most how many sessions run at once must be at least 1, got {max_running}")
+        if max_queued < 1:
+            raise LabyrinthError(f"at most how many sessions wait in the queue must be at least 1, got {max_queued}")
+        self.max_queued = max_queued
         self.db_path = Path(db_path)
         self.max_running = max_running or default_max_running()
         self.poll_seconds = poll_seconds
@@ -131,7 +141,7 @@ class PracticeService:
         lock.acquire()
         try:
             with self._store() as store:
-                mark_orphans(store)
+                self._trim_queue(mark_orphans(store), store)
         except BaseException:
             lock.release()
             raise
@@ -184,8 +194,14 @@ class PracticeService:
     # -- requests -------------------------------------------------------------------------
     def submit(self, config: SessionConfig) -> int:
         """Queue a new session (its maze and demonstrations checked first: a LabyrinthError and nothing
-        queued if they do not fit); the service starts it when a slot is free."""
-        with self._store() as store:
+        queued if they do not fit); the service starts it when a slot is free. QueueFullError, and nothing
+        queued, if `max_queued` sessions already wait or an identical session is queued or running."""
+        with self._lock, self._store() as store:
+            rows = store.scan().rows
+            twin = next((r for r in rows if r.state in ("queued", "running") and r.config == config), None)
+            if twin is not None:
+                raise QueueFullError(f"session {twin.id} with the same settings is already {twin.state}")
+            self._check_room(rows)
             sid = new_session(store, config)
         self._wake.set()
         return sid
@@ -200,10 +216,27 @@ class PracticeService:
 
     def resume(self, sid: int) -> SessionRow:
         """Queue a paused or failed session again; it goes on from its newest checkpoint."""
-        with self._store() as store:
+        with self._lock, self._store() as store:
+            if store.get(sid).state != "queued":
+                self._check_room(store.scan().rows)
             row = store.requeue(sid)
         self._wake.set()
         return row
+
+    def _check_room(self, rows: list[SessionRow]) -> None:
+        waiting = sum(r.state == "queued" for r in rows)
+        if waiting >= self.max_queued:
+            raise QueueFullError(
+                f"the queue is full: {waiting} sessions are waiting (at most {self.max_queued}); "
+                "pause or stop one, or wait until one starts"
+            )
+
+    def _trim_queue(self, rows: list[SessionRow], store: SessionStore) -> None:
+        """Pause the newest queued sessions beyond `max_queued` (a database filled before the limit, or by
+        another server with a larger one): a restart runs no more than the limit; Resume brings them back."""
+        queued = [r.id for r in rows if r.state == "queued"]
+        for sid in queued[self.max_queued :]:
+            store.set_state(sid, "paused", OVERFLOW_REASON.format(limit=self.max_queued))
 
     def _request(self, sid: int, what: Literal["pause", "stop"]) -> SessionRow:
         with self._lock, self._store() as store:

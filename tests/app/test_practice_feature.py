@@ -309,3 +309,36 @@ def test_compare_overlays_and_the_baseline_reuses_maze_demonstrations_and_seed(s
     # a page opened later opens the newest session, without taking the board
     late, late_tab = make_feature(server, hub, demos)
     assert late.selected == base and len(late.panel.curve.data[0]) == 3 and late_tab.practice_board.shown == []
+
+
+def test_a_damaged_game_row_is_named_in_the_page_and_the_other_sessions_still_show(server, hub, demos):
+    import sqlite3
+
+    feature, _ = make_feature(server, hub, demos)
+    panel = feature.panel
+    panel.picker.k.value = 2
+    feature.start(panel.choice())
+    panel.seed.value = 1
+    feature.start(panel.choice())
+    first, second = sorted(r.id for r in hub.rows())
+    store = SessionStore(hub.db_path)
+    store.record_game(second, game(0, 30.0))
+    with sqlite3.connect(hub.db_path) as db:  # a hand-edited row: its time is text
+        db.execute("UPDATE games SET time = 'NaN' WHERE session = ?", (second,))
+    hub.poll()
+    feature.select(second)  # no traceback: the page names the bad row, the status is the session's own
+    assert f"session {second} in " in panel.message.content and "is unreadable: game 0: time" in panel.message.content
+    assert panel.status.content.startswith("**queued") and len(panel.curve.data[0]) == 0
+    feature.select(first)
+    assert not panel.message.visible
+    feature.update(10.0)  # the next redraw reads the bad session's list again, and keeps going
+    assert {r.id for r in hub.rows()} == {first, second}
+
+
+def test_the_same_settings_twice_are_refused_in_the_page(server, hub, demos):
+    feature, _ = make_feature(server, hub, demos)
+    feature.panel.picker.k.value = 2
+    feature.start(feature.panel.choice())
+    feature.start(feature.panel.choice())  # a second quick click on Start
+    assert "with the same settings is already queued" in feature.panel.message.content
+    assert len(hub.rows()) == 1

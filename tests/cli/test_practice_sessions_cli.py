@@ -238,6 +238,30 @@ def test_list_names_an_unreadable_session_and_lists_the_rest(tmp_path: Path, cap
     assert "session 1 in" in one_line_error(capsys, *_practice(db, "show", "1"))
 
 
+@pytest.mark.parametrize(
+    "damage",
+    ["time = 'NaN'", "time = 9e999", "hole_falls = -1"],
+    ids=["NaN text", "infinite time", "negative falls"],
+)
+def test_a_damaged_game_row_is_named_and_every_session_still_listed(
+    tmp_path: Path, capsys: pytest.CaptureFixture, damage: str
+) -> None:
+    db = tmp_path / "s.sqlite"
+    for _ in range(2):
+        assert main(_practice(db, "start", *TINY, "--games", "1")) == 0
+    with sqlite3.connect(db) as raw:
+        raw.execute(f"UPDATE games SET {damage} WHERE session = 1")
+    capsys.readouterr()
+    assert main(_practice(db, "list", "--json")) == 0
+    out, err = capsys.readouterr()
+    listed = json.loads(out)
+    assert [r["id"] for r in listed] == [1, 2] and listed[0]["recent_mean"] is None
+    assert listed[1]["recent_mean"] is not None
+    assert err.startswith("labyrinth: session 1 in ") and "is unreadable: game 0: " in err and err.count("\n") == 1
+    assert main(_practice(db, "list")) == 0  # the table too
+    assert capsys.readouterr().out.count("done") == 2
+
+
 def test_every_subcommand_explains_itself_and_its_database(capsys: pytest.CaptureFixture) -> None:
     for command in ("start", "list", "show", "resume", "stop", "export"):
         with pytest.raises(SystemExit) as exit_:

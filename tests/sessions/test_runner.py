@@ -254,3 +254,36 @@ def test_a_runner_that_lost_its_session_stops_without_touching_it(
     assert (row.state, row.reason, row.games_done) == ("failed", "the worker stopped unexpectedly", 2)
     assert store.checkpoint(sid) is None  # no closing checkpoint of a session that is no longer ours
     other.close()
+
+
+# --- checkpoints that do not fit their session (a hand-edited or tampered database) ---------------------
+
+
+def _tamper(store: SessionStore, sql: str, *args) -> None:
+    import sqlite3
+
+    with sqlite3.connect(store.path) as db:
+        db.execute(sql, args)
+
+
+def test_a_checkpoint_made_for_other_settings_is_refused(store: SessionStore) -> None:
+    sid = new_session(store, config("direct", games=4))
+    run_session(store, sid, should_pause=lambda: store.get(sid).games_done >= 2)
+    assert store.checkpoint(sid).meta["made_for"]["maze"] == MAZE
+    text = store.get(sid).config.model_copy(update={"maze": "brio-medium"}).model_dump_json()
+    _tamper(store, "UPDATE sessions SET config = ? WHERE id = ?", text, sid)
+    with pytest.raises(SessionDatabaseError, match=r"made for other settings than the session's \(maze changed\)"):
+        practised_agent(store, sid)
+    with pytest.raises(SessionDatabaseError, match="maze changed"):
+        run_session(store, sid)
+    row = store.get(sid)
+    assert row.state == "failed" and "maze changed" in row.reason and row.games_done == 2  # nothing lost
+
+
+def test_a_checkpoint_claiming_more_games_than_asked_or_recorded_is_refused(store: SessionStore) -> None:
+    sid = new_session(store, config("direct", games=4))
+    run_session(store, sid, should_pause=lambda: store.get(sid).games_done >= 2)
+    _tamper(store, "UPDATE checkpoints SET games = 99 WHERE session = ?", sid)
+    with pytest.raises(SessionDatabaseError, match="claims 99 games, but the session asks for 4 and has recorded 2"):
+        run_session(store, sid)
+    assert store.get(sid).state == "failed"  # not done: its games are not all played

@@ -19,8 +19,14 @@ import pytest
 from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.sessions.config import session_config
 from labyrinth_core.sessions.errors import SessionDatabaseError
-from labyrinth_core.sessions.runner import run_session
-from labyrinth_core.sessions.service import STOPPED_REASON, PracticeService, default_max_running, mark_orphans
+from labyrinth_core.sessions.runner import new_session, run_session
+from labyrinth_core.sessions.service import (
+    STOPPED_REASON,
+    PracticeService,
+    QueueFullError,
+    default_max_running,
+    mark_orphans,
+)
 from labyrinth_core.sessions.store import SessionRow, SessionStore
 
 TIMEOUT = 90.0  # generous: the machine is shared; a healthy run takes seconds
@@ -197,3 +203,30 @@ def test_a_session_whose_owner_is_gone_is_failed_when_the_service_starts_or_list
         assert store.claim(later, f"{socket.gethostname()}:{pid}")
         rows = {r.id: r for r in mark_orphans(store)}  # what `practice list` and service.sessions() call
     assert rows[later].state == "failed" and rows[later].reason == f"interrupted: process {pid} is gone"
+
+
+def test_the_queue_holds_at_most_its_limit_and_never_the_same_session_twice(db: Path, services) -> None:
+    service = services(max_running=1, max_queued=3)
+    ids = [service.submit(_config(2, seed=s)) for s in range(3)]
+    with pytest.raises(QueueFullError, match=r"the queue is full: 3 sessions are waiting \(at most 3\)"):
+        service.submit(_config(2, seed=3))
+    service.pause(ids[0])
+    with pytest.raises(QueueFullError, match=f"session {ids[1]} with the same settings is already queued"):
+        service.submit(_config(2, seed=1))
+    fourth = service.submit(_config(2, seed=3))  # the pause made room
+    with pytest.raises(QueueFullError, match="the queue is full"):
+        service.resume(ids[0])
+    assert [r.state for r in service.sessions()] == ["paused", "queued", "queued", "queued"]
+    assert service.resume(ids[1]).state == "queued"  # already queued: resuming it takes no room
+    assert fourth == ids[-1] + 1
+
+
+def test_a_restart_runs_no_more_queued_sessions_than_the_limit(db: Path, services) -> None:
+    with SessionStore(db) as store:  # a database filled before the limit (or by a server with a larger one)
+        ids = [new_session(store, _config(2, seed=s)) for s in range(5)]
+    service = services(max_running=1, max_queued=2, work=_broken_worker)
+    service.start()
+    rows = {r.id: r for r in service.sessions()}
+    assert [rows[i].state for i in ids[2:]] == ["paused"] * 3
+    assert all("over its limit of 2 sessions" in rows[i].reason for i in ids[2:])
+    assert {rows[i].state for i in ids[:2]} <= {"queued", "running", "failed"}
