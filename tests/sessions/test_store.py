@@ -11,6 +11,7 @@ import subprocess
 import sys
 import threading
 import time
+import zipfile
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -236,6 +237,58 @@ def test_a_deflated_blob_that_expands_past_the_limit_is_refused(db):
             raw.execute("UPDATE checkpoints SET arrays = ?", (bomb.getvalue(),))
         with pytest.raises(SessionDatabaseError, match="hold 8388736 bytes, over the 1 MiB limit"):
             store.checkpoint(sid)
+
+
+def test_a_deflated_blob_within_the_limit_that_inflates_is_refused(db):
+    with SessionStore(db) as store:  # the 1 GiB limit: 8 MiB is under it, but no stored checkpoint inflates
+        sid = store.create(CONFIG, IDS, None)
+        store.save_checkpoint(sid, 1, {"a": np.zeros(1)}, {})
+        bomb = io.BytesIO()
+        np.savez_compressed(bomb, a=np.zeros(1 << 20))
+        with sqlite3.connect(db) as raw:
+            raw.execute("UPDATE checkpoints SET arrays = ?", (bomb.getvalue(),))
+        with pytest.raises(SessionDatabaseError, match=r"would inflate [\d,]+ bytes to 8,388,736: not stored as"):
+            store.checkpoint(sid)
+
+
+def _npz_with_header(header: bytes) -> bytes:
+    """A stored npz whose one member is an npy header and no data."""
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_STORED) as zf:
+        zf.writestr("q.npy", header)
+    return buf.getvalue()
+
+
+def _npy_header(text: str) -> bytes:
+    body = text.encode("latin1")
+    body += b" " * (-(10 + len(body) + 1) % 64) + b"\n"
+    return b"\x93NUMPY\x01\x00" + len(body).to_bytes(2, "little") + body
+
+
+@pytest.mark.parametrize(
+    "header,match",
+    [
+        (
+            _npy_header("{'descr': '<f8', 'fortran_order': False, 'shape': (3000000, 3000000), }"),
+            r"q\.npy: its header claims shape \(3000000, 3000000\) of float64 \(72,000,000,000,000 bytes\), but it holds 0",
+        ),
+        (_npy_header("{'descr': '|O', 'fortran_order': False, 'shape': (1,), }"), "holds Python objects"),
+        (b"\x93NUMPY\x09\x00", "q.npy: not an npy header"),
+        (b"PK not numpy at all", "q.npy: not an npy header"),
+    ],
+    ids=["a 64 TiB shape", "objects", "an unknown version", "no magic"],
+)
+def test_a_checkpoint_whose_npy_header_lies_is_named_not_allocated(store, db, header, match):
+    sid = store.create(CONFIG, IDS, None)
+    store.save_checkpoint(sid, 1, {"a": np.zeros(1)}, {})
+    with sqlite3.connect(db) as raw:
+        raw.execute("UPDATE checkpoints SET arrays = ?", (_npz_with_header(header),))
+    with pytest.raises(
+        SessionDatabaseError, match=f"^session {sid} in {db} is unreadable: its checkpoint does not load: "
+    ):
+        store.checkpoint(sid)
+    with pytest.raises(SessionDatabaseError, match=match):
+        store.checkpoint(sid)
 
 
 @pytest.mark.parametrize(
