@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from app import origin
+from app.quiet_logs import quiet_failed_handshakes
 from app.board.view import app_camera
 from app.config import AppConfig
 from app.mazes import MazeCatalog
@@ -54,6 +55,7 @@ class LabyrinthApp:
         import viser
 
         origin.install()  # before the server starts: only the app's own page may use it
+        quiet_failed_handshakes()
         try:
             with contextlib.redirect_stdout(io.StringIO()):  # viser prints a banner; we print our own line
                 self.server = viser.ViserServer(host=config.host, port=config.port, label="Labyrinth", verbose=False)
