@@ -14,10 +14,10 @@ from pathlib import Path
 from typing import Any
 
 from app import origin
-from app.quiet_logs import quiet_failed_handshakes
 from app.board.view import app_camera
 from app.config import AppConfig
 from app.mazes import MazeCatalog
+from app.quiet_logs import quiet_failed_handshakes
 from app.recording import DemoLibrary
 from app.sessions import SessionHub
 from app.tab import Tab
