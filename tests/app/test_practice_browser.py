@@ -246,3 +246,16 @@ def test_compare_the_agent_against_the_baseline(ctx, pages, make_app, demos, scr
     page.mouse.move(1050, 35)
     time.sleep(1.0)
     save_screenshot(page, screenshots / "practice.png")
+
+
+def test_quick_start_clicks_queue_one_session_and_say_why(ctx, pages, make_app, demos):
+    """Twenty quick clicks on Start with the same settings: one session, and the page says why no more."""
+    app = make_app(maze=MAZE, demos_dir=demos)
+    page, tab = open_page(ctx, pages, app, SMALL)
+    sid = start_session(page, tab, "direct", games=LONG_SESSION)
+    start = page.get_by_role("button", name="Start", exact=True)
+    for _ in range(20):
+        start.click()
+    wait_for(lambda: "with the same settings is already" in text_of(page), 20, "the page to say why")
+    assert [r.id for r in SessionStore(app.sessions.db_path).list()] == [sid]
+    app.sessions.service.stop_session(sid)
