@@ -20,8 +20,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..learning.lwpr import LWPR
-from ..learning.lwpr_config import LWPRConfig
+from ..learning.lwpr import LWPR, LWPRConfig
 
 CROSS_PASSES = 20
 CROSS_SAMPLES = 1000

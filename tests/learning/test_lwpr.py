@@ -9,8 +9,7 @@ import pytest
 from pydantic import ValidationError
 
 from labyrinth_core.experiments.bench_lwpr import cross_config, cross_test_mse, train_cross
-from labyrinth_core.learning.lwpr import LWPR, LWPRDivergedError
-from labyrinth_core.learning.lwpr_config import LWPRConfig
+from labyrinth_core.learning.lwpr import LWPR, LWPRConfig, LWPRDivergedError
 
 
 def sine_model(samples: int = 1500, **settings: object) -> LWPR:

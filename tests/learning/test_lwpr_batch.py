@@ -1,4 +1,4 @@
-"""Many LWPR models at once (learning/lwpr_batch.py): the same numbers as one model at a time."""
+"""Many LWPR models at once (learning/lwpr/batch.py): the same numbers as one model at a time."""
 
 from __future__ import annotations
 
@@ -7,10 +7,9 @@ import json
 import numpy as np
 import pytest
 
-from labyrinth_core.learning.lwpr import LWPR
-from labyrinth_core.learning.lwpr_batch import ModelDivergedError, predict_models, update_models
-from labyrinth_core.learning.lwpr_config import LWPRConfig
-from labyrinth_core.learning.lwpr_fields import fold_predictors
+from labyrinth_core.learning.lwpr import LWPR, LWPRConfig
+from labyrinth_core.learning.lwpr.batch import ModelDivergedError, predict_models, update_models
+from labyrinth_core.learning.lwpr.fields import fold_predictors
 
 # small fields and early trust, so a few dozen samples make models with several trusted fields
 CONFIG = LWPRConfig(init_D=8.0, init_alpha=50.0, w_gen=0.2, trust_after=3.0, norm_out=100.0, default=100.0)

@@ -1,4 +1,4 @@
-"""The predictor pool (learning/lwpr_pool.py): many models' folded fields in one matrix, refolded after
+"""The predictor pool (learning/lwpr/pool.py): many models' folded fields in one matrix, refolded after
 each change, predicting exactly as `LWPR.predict`."""
 
 from __future__ import annotations
@@ -6,10 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from labyrinth_core.learning.lwpr import LWPR
-from labyrinth_core.learning.lwpr_batch import update_models
-from labyrinth_core.learning.lwpr_config import LWPRConfig
-from labyrinth_core.learning.lwpr_pool import PredictorPool
+from labyrinth_core.learning.lwpr import LWPR, LWPRConfig
+from labyrinth_core.learning.lwpr.batch import update_models
+from labyrinth_core.learning.lwpr.pool import PredictorPool
 
 CONFIG = LWPRConfig(init_D=8.0, init_alpha=50.0, w_gen=0.2, trust_after=3.0, norm_out=100.0, default=100.0)
 

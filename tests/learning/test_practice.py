@@ -338,7 +338,7 @@ def test_a_short_practice_run_improves_on_its_own_observation_run() -> None:
 
 
 def test_lwpr_q_starts_from_c_learns_toward_its_targets_and_round_trips() -> None:
-    pytest.importorskip("labyrinth_core.learning.lwpr")  # learning/lwpr.py comes from the lwpr branch
+    pytest.importorskip("labyrinth_core.learning.lwpr")  # learning/lwpr/ comes from the lwpr branch
     import json
 
     from labyrinth_core.learning.practice.q_lwpr import LwprQ

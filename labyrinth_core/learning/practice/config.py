@@ -52,7 +52,7 @@ class RewardConfig(BaseModel):
 
 
 class LwprQConfig(BaseModel):
-    """The LWPR model of each experience's Q over the relative query (see learning/lwpr.py)."""
+    """The LWPR model of each experience's Q over the relative query (see learning/lwpr/)."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 

@@ -17,10 +17,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..lwpr import LWPR
-from ..lwpr_batch import ModelDivergedError, update_models
-from ..lwpr_config import LWPRConfig
-from ..lwpr_pool import PredictorPool
+from ..lwpr import LWPR, LWPRConfig
+from ..lwpr.batch import ModelDivergedError, update_models
+from ..lwpr.pool import PredictorPool
 from .config import LwprQConfig
 
 

@@ -1,11 +1,11 @@
 """The predictors of many one-output LWPR models of one config, kept folded in one matrix.
 
 Learning from practice asks a few dozen of its models for Q at every decision and changes four.
-`lwpr_batch.predict_models` gathers the asked models' folded fields into a new matrix on every call;
-here each model's folded fields (its `Predictor` matrix, lwpr_predict.fold_fields_into: the rows
-lwpr_fields.fold_predictors makes) keep a slot of rows in one matrix, refolded only after the model
+`batch.predict_models` gathers the asked models' folded fields into a new matrix on every call;
+here each model's folded fields (its `Predictor` matrix, predict.fold_fields_into: the rows
+fields.fold_predictors makes) keep a slot of rows in one matrix, refolded only after the model
 changed, and a prediction is one call of the compiled loop `LWPR.predict` runs
-(lwpr_predict.predict_rows) on slots picked by index: the same matrix rows and the same loop, so
+(predict.predict_rows) on slots picked by index: the same matrix rows and the same loop, so
 the same numbers, bit for bit.
 
 A model is named by a key (a non-negative integer: learning from practice uses the experience's
@@ -19,9 +19,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .lwpr import LWPR
-from .lwpr_fields import _layout
-from .lwpr_predict import FOLD_NAMES, fold_fields_into, predict_keys_bounded, predict_rows
+from .fields import _layout
+from .model import LWPR
+from .predict import FOLD_NAMES, fold_fields_into, predict_keys_bounded, predict_rows
 
 
 class PredictorPool:

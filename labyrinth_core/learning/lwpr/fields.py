@@ -1,7 +1,7 @@
 """The receptive fields of one LWPR output, stored as stacked arrays (one row per field).
 
 Rows make the hot paths vectorised: the prediction is a few numpy operations over all rows,
-whatever the number of fields; an update (lwpr_update) gathers the rows into one block, the
+whatever the number of fields; an update (update) gathers the rows into one block, the
 compiled kernels update the rows the sample reaches and write the block back. Notation follows
 Vijayakumar, D'Souza & Schaal (2005), in normalised units:
 
@@ -14,7 +14,7 @@ Vijayakumar, D'Souza & Schaal (2005), in normalised units:
 - `slope`: the field's linear map (x - mean_x) -> prediction, derived from U, P, beta on demand.
 
 Predictions use a `Predictor`: the trusted fields only, folded into one matrix, rebuilt after any
-change, and evaluated by a compiled loop (lwpr_predict).
+change, and evaluated by a compiled loop (predict).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import functools
 
 import numpy as np
 
-from .lwpr_predict import fold_slopes, predictor_block
+from .predict import fold_slopes, predictor_block
 
 # The named arrays, by the shape of one field's entry (a field has at most n_in projections):
 # (n_in,), (n_in, n_in), (projections, n_in), (projections,), and scalars; then the integer/boolean ones.
@@ -38,11 +38,11 @@ FLOATS = VECTORS + MATRICES + PROJECTION_VECTORS + PROJECTION_SCALARS + SCALARS 
 
 
 class Predictor:
-    """The trusted fields folded into one matrix (made by `lwpr_predict.predictor_block`): with
+    """The trusted fields folded into one matrix (made by `predict.predictor_block`): with
     features z = [x^2 (or vec(x x^T) for full metrics), x, 1], each field's -q/2 = -(x - c)^T D (x - c)/2
     and its local prediction beta0 + slope.(x - mean_x) are both linear in z, so the matrix holds
     each field's coefficients of the one (its first `fields` rows) and of the other (the rest).
-    `lwpr_predict.predict_rows` evaluates it at one input per model; `evaluate_many` at many inputs.
+    `predict.predict_rows` evaluates it at one input per model; `evaluate_many` at many inputs.
     """
 
     def __init__(self, matrix: np.ndarray, n_in: int, diag_only: bool) -> None:
@@ -223,7 +223,7 @@ class ReceptiveFields:
         return BlockViews(block, self._columns)
 
     def changed(self, rows: list[int]) -> None:
-        """These rows were updated (lwpr_update.commit wrote them): their slopes and the predictor are stale."""
+        """These rows were updated (update.commit wrote them): their slopes and the predictor are stale."""
         self.stale.update(rows)
         self._predictor = None
 

@@ -3,7 +3,7 @@ for the fields of one or many models at once: the one path of `LWPR.update` and 
 
 The distances of every field of every output learning a sample are computed in place; numpy's exp gives
 the activations; the rows the sample reaches are copied into one block, which the compiled kernels
-(lwpr_kernel) update in place, the metric's step of the rows that take one after numpy's power (so those
+(kernel) update in place, the metric's step of the rows that take one after numpy's power (so those
 numbers are numpy's); the block is written back only when every number in it is still finite. Each
 row's numbers depend on its own field and sample only, so a model learning alone and the same model
 learning among others end with the same numbers by construction.
@@ -17,17 +17,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import lwpr_kernel as kernel
-from .lwpr_config import LWPRConfig
-from .lwpr_fields import ReceptiveFields, _layout
+from . import kernel
+from .config import LWPRConfig
+from .fields import ReceptiveFields, _layout
 
 
 @dataclass(frozen=True)
 class Settings:
     init_lambda: float
     init_S2: float
-    params: np.ndarray  # the config's numbers as the kernels take them (lwpr_kernel's MIN_W, GAUSSIAN, ...)
-    columns: np.ndarray  # where the kernels' named arrays start in a state row (lwpr_kernel.NAMES)
+    params: np.ndarray  # the config's numbers as the kernels take them (kernel's MIN_W, GAUSSIAN, ...)
+    columns: np.ndarray  # where the kernels' named arrays start in a state row (kernel.NAMES)
 
     @classmethod
     def of(cls, config: LWPRConfig, n_in: int, min_activation: float) -> Settings:

@@ -3,10 +3,10 @@
 Learning from practice keeps one small model per stored experience and, at every decision, asks a
 dozen of them for Q and updates the four it used: one model at a time, numpy's per-call overhead
 is nearly all of the cost. Here the receptive fields of all the models are gathered into one
-block and go through the same compiled row-by-row update as `LWPR.update` (lwpr_update.learn_fields):
+block and go through the same compiled row-by-row update as `LWPR.update` (update.learn_fields):
 `update_models` gives exactly the numbers of updating the models one after the other.
 `predict_models` lays the models' folded fields end to end and runs the compiled loop `LWPR.predict`
-runs for one model (lwpr_predict.predict_rows): its predictions are `LWPR.predict`'s, bit for bit.
+runs for one model (predict.predict_rows): its predictions are `LWPR.predict`'s, bit for bit.
 
 The models must be distinct, have one output and share one config (as a Q function's models do).
 """
@@ -17,10 +17,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .lwpr import LWPR, LWPRDivergedError
-from .lwpr_fields import fold_predictors
-from .lwpr_predict import predict_rows
-from .lwpr_update import FieldsDiverged
+from .fields import fold_predictors
+from .model import LWPR, LWPRDivergedError
+from .predict import predict_rows
+from .update import FieldsDiverged
 
 
 class ModelDivergedError(LWPRDivergedError):
@@ -33,7 +33,7 @@ class ModelDivergedError(LWPRDivergedError):
 
 def _check(models: Sequence[LWPR], X: np.ndarray, what: str) -> np.ndarray:
     first = models[0]
-    settings = first._settings  # one object per (config, n_in) while lwpr._bound keeps it: the quick test
+    settings = first._settings  # one object per (config, n_in) while model._bound keeps it: the quick test
     if any(m._settings is not settings or m.n_out != 1 for m in models) and any(
         m.n_out != 1 or m.n_in != first.n_in or (m.config is not first.config and m.config != first.config)
         for m in models
@@ -84,7 +84,7 @@ def predict_models(models: Sequence[LWPR], X: np.ndarray) -> np.ndarray:
     """models[j]'s prediction at X[j] for every j (shape (len(models),)): exactly `LWPR.predict`'s numbers.
 
     The folded fields of every model that has trusted ones are laid end to end in one matrix and
-    go through `lwpr_predict.predict_rows`, the loop `LWPR.predict` runs for its one model."""
+    go through `predict.predict_rows`, the loop `LWPR.predict` runs for its one model."""
     if not models:
         return np.zeros(0)
     first = models[0]

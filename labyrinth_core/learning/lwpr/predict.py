@@ -5,7 +5,7 @@ Learning from practice asks a few dozen small models for Q at every decision; in
 (or each group of models with the same number of fields) was a dozen array calls, and their
 overhead was most of the cost of a decision. Here every prediction, of one model or of many, goes
 through the same loop over the fields' `Predictor` rows, so `LWPR.predict` and
-`lwpr_batch.predict_models` give the same numbers by construction (no fastmath: IEEE double, in a
+`batch.predict_models` give the same numbers by construction (no fastmath: IEEE double, in a
 fixed order). They differ from the numpy products of `LWPR.predict_many` in the last bits (the
 order of the sums, and the C library's exp against numpy's SIMD one).
 """
@@ -244,7 +244,7 @@ def fold_fields_into(
     out: np.ndarray,
     start: int,
 ) -> int:
-    """The `Predictor` matrix of one output's trusted fields (rows of `state`, lwpr_fields' layout; `cols`
+    """The `Predictor` matrix of one output's trusted fields (rows of `state`, fields' layout; `cols`
     as FOLD_NAMES) into out[start:], straight from their PLS chains through the per-field helpers of
     `fold_slopes` and `predictor_block` (so the same numbers), without the cached slopes. Returns the number of
     trusted fields F (2 F rows written)."""

@@ -5,7 +5,7 @@ Learning from practice updates four small models per decision; written as numpy 
 rows, nearly all of an update's cost was the ~80 calls' overhead. Here a field's update is plain
 scalar arithmetic in the order the numpy version computed it (elementwise operations and sums over
 the projection axis taken in sequence, as numpy sums fewer than 8 numbers), so the numbers are the
-same. Two steps stay in numpy, between the kernels (lwpr_update.learn_fields): the activation
+same. Two steps stay in numpy, between the kernels (update.learn_fields): the activation
 w = exp(-q/2) and the 4th power of the error ratio (numpy's SIMD exp and pow and the C library's
 differ in the last bit for about one number in twenty). With meta learning, the learning rates'
 exp(b) is the C library's here (that option's numbers may differ from the numpy version's in the
@@ -16,7 +16,7 @@ U, residual regressions P, slopes beta, with forgetting); the distance metric D 
 gradient step on the leave-one-out (PRESS) cost plus its penalty, optionally with learned learning
 rates; a new projection if the last one still cut the error enough; then the forgetting factors
 anneal. Every number is in normalised units; `columns` says where each named array starts in a row
-(lwpr_fields._layout). error_model="numpy": a division by zero gives inf or NaN, as in numpy (the caller
+(fields._layout). error_model="numpy": a division by zero gives inf or NaN, as in numpy (the caller
 refuses an update that leaves a non-finite number), instead of raising.
 """
 
@@ -612,7 +612,7 @@ def finish_block(
 
 
 def _load() -> None:
-    """Run the kernels `lwpr_update` calls once on a one-field block: numba loads (or compiles) them now, at
+    """Run the kernels `update` calls once on a one-field block: numba loads (or compiles) them now, at
     import, not inside the first update (the first practice game's time); the kernels they call come with
     them. The argument types are the real calls' (numba compiles once per type: `params` and `columns` are
     read-only there; once per number of models learning together: those of practice, up to 4 experiences

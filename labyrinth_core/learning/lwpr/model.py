@@ -25,11 +25,11 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import LabyrinthError
-from .lwpr_config import LWPRConfig
-from .lwpr_fields import ReceptiveFields
-from .lwpr_predict import predict_rows
-from .lwpr_update import FieldsDiverged, Settings, commit, learn_fields
+from ...errors import LabyrinthError
+from .config import LWPRConfig
+from .fields import ReceptiveFields
+from .predict import predict_rows
+from .update import FieldsDiverged, Settings, commit, learn_fields
 
 FORMAT = "labyrinth-lwpr/1"
 UPDATE_MIN_ACTIVATION = 0.001  # fields activated at most this much are not updated (the reference's constant)
@@ -200,7 +200,7 @@ class LWPR:
         return self._predict(self._input(x))[0]
 
     def _predict(self, xn: np.ndarray) -> tuple[np.ndarray, float]:
-        """Through the loop `lwpr_batch.predict_models` takes too, so the two agree to the bit."""
+        """Through the loop `batch.predict_models` takes too, so the two agree to the bit."""
         out = np.empty(self.n_out)
         top = np.zeros(self.n_out)
         X = xn[None, :]
