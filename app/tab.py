@@ -21,6 +21,7 @@ from typing import Any
 
 from app.board.framing import CameraPose
 from app.board.view import BoardView
+from app.host import BoardHolder, GuiClock
 from app.mazes import MazeCatalog
 from app.play.feature import PlayFeature
 from app.play.session import PlaySession
@@ -36,24 +37,12 @@ from labyrinth_core.sim.maze import Maze
 
 log = logging.getLogger(__name__)
 FRAME_HZ = 60
-GUI_HZ = 10  # text and sliders: people cannot read faster, and each update is a message
 FRAMES_KEPT = 1200  # the start times of the last 20 s of frames, to measure the loop's pacing
 
 
-class GuiClock:
-    """When the panels are next redrawn: at GUI_HZ, or at once when something must be seen now."""
-
-    def __init__(self) -> None:
-        self._due = 0.0
-
-    def due(self, now: float, force: bool = False) -> bool:
-        if now >= self._due or force:
-            self._due = now + 1.0 / GUI_HZ
-            return True
-        return False
-
-
 class Tab:
+    """The tab of one viser client; its features see it as an `app.host.TabHost`."""
+
     def __init__(
         self,
         client: Any,
@@ -98,7 +87,7 @@ class Tab:
             self.watch = WatchFeature(self)
         with panels.add_tab("Practice"):
             self.practice = PracticeFeature(self)
-            self.practice_board = PracticeBoard(self)
+            self.practice_board = PracticeBoard(self, self.practice.panel.board_note.order)
         self.refresh_demos()
         self._unsubscribe = library.subscribe(self._demos_changed)
         self._thread = threading.Thread(target=self._run, name=f"tab-{client.client_id}", daemon=True)
@@ -167,7 +156,7 @@ class Tab:
             return self.practice_board
         return self.play
 
-    def take_board(self, feature: ReplayFeature | WatchFeature | PracticeBoard | PlayFeature) -> None:
+    def take_board(self, feature: BoardHolder) -> None:
         """`feature` shows its game on the board from now on: the others let go of it."""
         for other in (self.replay, self.watch, self.practice_board, self.play):
             if other is not feature:

@@ -9,22 +9,19 @@ from __future__ import annotations
 
 import logging
 import time
-from typing import TYPE_CHECKING
 
+from app.host import GuiClock, TabHost
 from app.notices import PLAYER_TITLES, tell
 from app.play.panel import PlayPanel
 from app.play.session import Phase, PlaySession, player_id
 from labyrinth_core.errors import LabyrinthError, one_line
 from labyrinth_core.sim.notices import describe_result
 
-if TYPE_CHECKING:
-    from app.tab import GuiClock, Tab
-
 log = logging.getLogger(__name__)
 
 
 class PlayFeature:
-    def __init__(self, tab: Tab, session: PlaySession, maze_choices: list[str], maze_label: str) -> None:
+    def __init__(self, tab: TabHost, session: PlaySession, maze_choices: list[str], maze_label: str) -> None:
         self.tab = tab
         self.session = session
         self._finished_shown = False

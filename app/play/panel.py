@@ -5,14 +5,25 @@ the Play feature; the feature pushes state back through the `show_*` methods."""
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 from app.gui import TwoWayInput, from_user
 from app.play.session import Phase, Snapshot
 from app.text import escape_markdown
 
-if TYPE_CHECKING:
-    from app.play.feature import PlayFeature
+
+class PlayControls(Protocol):
+    """What the Play panel's widgets call: the Play feature."""
+
+    def choose_maze(self, label: str) -> None: ...
+    def start(self) -> None: ...
+    def pause(self) -> None: ...
+    def reset(self) -> None: ...
+    def set_tilt(self, tx: float, ty: float) -> None: ...
+    def level(self) -> None: ...
+    def save(self, name: str) -> None: ...
+    def discard(self) -> None: ...
+
 
 HOW_TO_PLAY = """\
 **Grab the board and push it** towards where the marble should roll: the board tilts as
@@ -31,7 +42,7 @@ PHASE_LABELS = {
 
 
 class PlayPanel:
-    def __init__(self, gui: Any, play: PlayFeature, maze_choices: list[str], maze_label: str, max_tilt: float) -> None:
+    def __init__(self, gui: Any, play: PlayControls, maze_choices: list[str], maze_label: str, max_tilt: float) -> None:
         self.maze = gui.add_dropdown("Maze", tuple(maze_choices), initial_value=maze_label)
         self.maze.on_update(from_user(lambda e: play.choose_maze(self.maze.value)))
         self.maze_message = gui.add_markdown("", visible=False)

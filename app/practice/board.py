@@ -13,20 +13,18 @@ from __future__ import annotations
 
 import logging
 import threading
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from app.board.shapes import at_height
+from app.host import GuiClock, TabHost
 from app.practice.trajectory import GameLoop, scale_colours, scale_counts
 from app.text import escape_markdown
 from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.sessions.runner import experience_scales
 from labyrinth_core.sessions.store import SessionStore
 from labyrinth_core.sim.maze import load_maze
-
-if TYPE_CHECKING:
-    from app.tab import GuiClock, Tab
 
 log = logging.getLogger(__name__)
 Z_EXPERIENCES = 0.0012  # m above the field: over the holes and the path, under the ball
@@ -39,7 +37,8 @@ LEGEND = (
 
 
 class PracticeBoard:
-    def __init__(self, tab: Tab) -> None:
+    def __init__(self, tab: TabHost, note_order: float) -> None:
+        """`note_order`: the viser order of the Practice panel's note about the board, the legend's place."""
         self.tab = tab
         self.lock = threading.RLock()
         self.message: str | None = None  # why nothing is shown, for the panel
@@ -54,7 +53,7 @@ class PracticeBoard:
         self._workers: list[threading.Thread] = []
         # the legend line sits in the Practice panel just below the panel's note about the board
         # (viser orders widgets by a counter that grows by 1 a widget)
-        self.legend = tab.client.gui.add_markdown("", visible=False, order=tab.practice.panel.board_note.order + 0.5)
+        self.legend = tab.client.gui.add_markdown("", visible=False, order=note_order + 0.5)
 
     @property
     def active(self) -> bool:

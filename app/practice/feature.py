@@ -10,18 +10,18 @@ of that session replaces it there.
 from __future__ import annotations
 
 import threading
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
+from app.host import TabHost
+from app.play.feature import PlayFeature
 from app.play.session import Phase
+from app.practice.board import PracticeBoard
 from app.practice.curve import SessionCurve, overlay
 from app.practice.panel import PracticePanel, session_label, status_text
 from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.sessions.config import SessionConfig, session_config
 from labyrinth_core.sessions.store import SessionRow
-
-if TYPE_CHECKING:
-    from app.tab import Tab
 
 UPDATE_HZ = 4  # panel redraws a second at most: a curve that grows a point per game needs no more
 
@@ -34,8 +34,16 @@ def baseline_config(row: SessionRow) -> SessionConfig:
     return session_config(**fields, learner="direct", q="tables", demos=None, demo_ids=list(row.demo_ids))
 
 
+class PracticeTab(TabHost, Protocol):
+    """The tab as Practice uses it: also the board of sessions' games and the Play feature (to
+    tell whether anyone is playing before a session's game takes the board)."""
+
+    practice_board: PracticeBoard
+    play: PlayFeature
+
+
 class PracticeFeature:
-    def __init__(self, tab: Tab) -> None:
+    def __init__(self, tab: PracticeTab) -> None:
         self.tab = tab
         self.hub = tab.sessions
         self.lock = threading.RLock()

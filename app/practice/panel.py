@@ -11,7 +11,7 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, get_args
+from typing import Any, Protocol, get_args
 
 import numpy as np
 
@@ -23,8 +23,18 @@ from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.sessions.config import LearnerName, QName
 from labyrinth_core.sessions.store import SessionRow, UnreadableSession
 
-if TYPE_CHECKING:
-    from app.practice.feature import PracticeFeature
+
+class PracticeControls(Protocol):
+    """What the Practice panel's widgets call: the Practice feature."""
+
+    def start(self, fields: dict[str, Any]) -> None: ...
+    def select(self, sid: int, on_board: bool = True) -> None: ...
+    def compare(self, sids: list[int]) -> None: ...
+    def pause(self) -> None: ...
+    def resume(self) -> None: ...
+    def stop(self) -> None: ...
+    def against_baseline(self) -> None: ...
+
 
 INTRO = """\
 **Practice**: an agent improves by playing, the one that learned from observation
@@ -177,7 +187,7 @@ class LivePlot:
 
 
 class PracticePanel:
-    def __init__(self, gui: Any, feature: PracticeFeature) -> None:
+    def __init__(self, gui: Any, feature: PracticeControls) -> None:
         self.gui = gui
         self.feature = feature
         self._session_ids: dict[str, int] = {}  # menu label -> session id

@@ -4,9 +4,8 @@ feature takes it; the tab's loop moves its play head on the wall clock."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from app.demo_labels import player_name
+from app.host import GuiClock, TabHost
 from app.replay.panel import DemosPanel
 from app.replay.playback import Playback, ReplayFrame
 from app.text import escape_markdown
@@ -14,12 +13,9 @@ from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.viz.replay import write_replay_html
 
-if TYPE_CHECKING:
-    from app.tab import GuiClock, Tab
-
 
 class ReplayFeature:
-    def __init__(self, tab: Tab) -> None:
+    def __init__(self, tab: TabHost) -> None:
         self.tab = tab
         self.playback: Playback | None = None
         self._replay_id: str | None = None

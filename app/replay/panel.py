@@ -5,7 +5,7 @@ beside it and calls the Replay feature; the feature pushes state back through th
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 from app.demo_labels import outcome, played_at, player_name
 from app.gui import TwoWayInput, from_user, parse_speed, speed_label
@@ -13,8 +13,17 @@ from app.replay.playback import SPEEDS
 from app.text import escape_markdown
 from labyrinth_core.demos.store import BadFile, DemoEntry
 
-if TYPE_CHECKING:
-    from app.replay.feature import ReplayFeature
+
+class ReplayControls(Protocol):
+    """What the Demonstrations panel's widgets call: the Replay feature."""
+
+    def replay(self, game_id: str) -> None: ...
+    def export(self, game_id: str) -> None: ...
+    def delete(self, game_id: str) -> None: ...
+    def toggle(self) -> None: ...
+    def set_speed(self, speed: float) -> None: ...
+    def seek(self, t: float) -> None: ...
+    def stop(self) -> None: ...
 
 
 def demo_label(entry: DemoEntry) -> str:
@@ -58,7 +67,7 @@ def skipped_text(skipped: list[BadFile], most: int = 5) -> str:
 
 
 class DemosPanel:
-    def __init__(self, gui: Any, replay: ReplayFeature) -> None:
+    def __init__(self, gui: Any, replay: ReplayControls) -> None:
         self.gui = gui
         self.replay = replay
         self._demo_ids: dict[str, str] = {}  # dropdown label -> demonstration id

@@ -7,8 +7,8 @@ it is hidden or the maze changes; while it is shown, the marked path is hidden.
 from __future__ import annotations
 
 import threading
-from typing import TYPE_CHECKING
 
+from app.host import TabHost
 from app.segmentation.overlay import SegmentationOverlay
 from app.segmentation.panel import SegmentationPanel
 from app.segmentation.report import figure3_image, instances_table, legend_html, summary_text
@@ -17,14 +17,11 @@ from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.segmentation import Segmentation, segment_game
 from labyrinth_core.viz.overlay import overlay_data
 
-if TYPE_CHECKING:
-    from app.tab import Tab
-
 PATH_COVER = "segmentation"
 
 
 class SegmentationFeature:
-    def __init__(self, tab: Tab) -> None:
+    def __init__(self, tab: TabHost) -> None:
         self.tab = tab
         self.lock = threading.RLock()
         self.overlay: SegmentationOverlay | None = None

@@ -8,7 +8,7 @@ instances and, on request, the Figure-3 picture.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -18,8 +18,15 @@ from app.segmentation.overlay import LAYERS
 from app.text import escape_markdown
 from labyrinth_core.demos.store import DemoEntry
 
-if TYPE_CHECKING:
-    from app.segmentation.feature import SegmentationFeature
+
+class SegmentationControls(Protocol):
+    """What the Segmentation panel's widgets call: the Segmentation feature."""
+
+    def show(self, game_id: str) -> None: ...
+    def hide(self) -> None: ...
+    def set_layer(self, layer: str, visible: bool) -> None: ...
+    def figure(self, game_id: str) -> None: ...
+
 
 INTRO = """\
 The paper's Figure 3 for one demonstration, on the board: the **raw trajectory**, the
@@ -43,7 +50,7 @@ def demo_id_choices(entries: list[DemoEntry]) -> dict[str, str]:
 
 
 class SegmentationPanel:
-    def __init__(self, gui: Any, feature: SegmentationFeature) -> None:
+    def __init__(self, gui: Any, feature: SegmentationControls) -> None:
         self.feature = feature
         self._ids: dict[str, str] = {}
         self.shown: str | None = None  # the game id whose overlay is on the board

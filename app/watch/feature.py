@@ -13,8 +13,8 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
-from typing import TYPE_CHECKING
 
+from app.host import GuiClock, TabHost
 from app.notices import AGENT_TITLES, tell
 from app.text import escape_markdown
 from app.watch.marks import AgentMarks
@@ -25,14 +25,11 @@ from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.sim.maze import Maze
 
-if TYPE_CHECKING:
-    from app.tab import GuiClock, Tab
-
 PATH_COVER = "agent"
 
 
 class WatchFeature:
-    def __init__(self, tab: Tab) -> None:
+    def __init__(self, tab: TabHost) -> None:
         self.tab = tab
         self.lock = threading.RLock()
         self.builder = AgentBuilder(tab.library)

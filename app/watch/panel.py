@@ -8,7 +8,7 @@ shows the status the feature pushes.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 from app.gui import from_user, parse_speed, speed_label
 from app.text import escape_markdown
@@ -17,8 +17,15 @@ from app.watch.run import WATCH_SPEEDS, WatchChoice
 from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.sessions.store import SessionRow
 
-if TYPE_CHECKING:
-    from app.watch.feature import WatchFeature
+
+class WatchControls(Protocol):
+    """What the Watch panel's widgets call: the Watch feature."""
+
+    def watch(self, choice: WatchChoice) -> None: ...
+    def watch_session(self, sid: int, seed: int) -> None: ...
+    def set_speed(self, speed: float) -> None: ...
+    def stop(self) -> None: ...
+
 
 INTRO = """\
 The agent **learns from observation**: it segments the demonstrations into primitives, keeps
@@ -42,7 +49,7 @@ def checkbox_label(e: DemoEntry) -> str:
 
 
 class WatchPanel:
-    def __init__(self, gui: Any, watch: WatchFeature) -> None:
+    def __init__(self, gui: Any, watch: WatchControls) -> None:
         self.gui = gui
         self.feature = watch
         self._boxes: dict[str, Any] = {}  # demonstration id -> checkbox

@@ -31,8 +31,9 @@ from ..demos.atomic import atomic_write_text
 from ..learning.direct.config import DirectQConfig
 from ..settings_history import SettingsBefore, drop_before
 from ..strict_json import dumps_json
+from .errors import ExperimentError
 from .executors import Executor
-from .trials import ExperimentError, TrialFolder, run_trials, trial_seeds
+from .trials import TrialFolder, run_trials, trial_seeds
 
 if TYPE_CHECKING:
     from ..learning.direct.cells import StateCells

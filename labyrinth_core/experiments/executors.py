@@ -22,7 +22,7 @@ from multiprocessing.connection import Connection
 from typing import Any, Protocol, TypeVar
 
 from ..errors import one_line
-from .trials import ExperimentError
+from .errors import ExperimentError
 
 Spec = TypeVar("Spec")
 Record = TypeVar("Record")

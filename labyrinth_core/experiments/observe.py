@@ -30,8 +30,9 @@ from ..learning.config import LearnerConfig
 from ..sim.game import GameResult, GameRules
 from ..sim.physics import PhysicsConfig
 from ..strict_json import dumps_json
+from .errors import ExperimentError
 from .executors import Executor
-from .trials import ExperimentError, TrialFolder, run_trials, trial_seeds
+from .trials import TrialFolder, run_trials, trial_seeds
 
 SUMMARY_FORMAT = 1
 # The paper's games have no time cap: the experiments' cap is one no game should come near (the

@@ -39,9 +39,10 @@ from ..learning.practice.config import PracticeLearnerConfig, RewardConfig
 from ..sim.game import GameResult, GameRules
 from ..sim.physics import PhysicsConfig
 from ..strict_json import dumps_json
+from .errors import ExperimentError
 from .executors import Executor
 from .observe import UNCAPPED_GAME_SECONDS, GameRecord, open_experiment, play_test_games, trial_agent, worker_context
-from .trials import ExperimentError, run_trials, trial_seeds
+from .trials import run_trials, trial_seeds
 
 SUMMARY_FORMAT = 1
 Learner = Literal["tables", "lwpr"]

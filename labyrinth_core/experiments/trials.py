@@ -13,25 +13,19 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, TypeVar
+from typing import TypeVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from ..demos.atomic import atomic_write_text
-from ..errors import LabyrinthError
 from ..files import read_regular_file
 from ..strict_json import dumps_json, parse_json
-
-if TYPE_CHECKING:
-    from .executors import Executor
+from .errors import ExperimentError
+from .executors import Executor, LocalExecutor
 
 Spec = TypeVar("Spec")
 Record = TypeVar("Record")
-
-
-class ExperimentError(LabyrinthError):
-    pass
 
 
 def trial_seeds(seed: int, key: Sequence[int], games: int) -> tuple[np.random.Generator, list[int]]:
@@ -61,8 +55,6 @@ def run_trials(
     forked processes). On Ctrl-C or an error the workers are stopped; the records already passed on
     stay passed on."""
     from tqdm import tqdm
-
-    from .executors import LocalExecutor  # executors imports this module's ExperimentError
 
     bar = tqdm(total=len(specs), desc=desc, unit="trial", disable=not progress or not specs)
     try:

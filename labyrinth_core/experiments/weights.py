@@ -17,10 +17,10 @@ from ..demos.atomic import atomic_write_text
 from ..learning.config import LearnerConfig, MetricConfig
 from ..learning.practice.config import PracticeLearnerConfig
 from ..strict_json import dumps_json
+from .errors import ExperimentError
 from .executors import Executor
 from .observe import UNCAPPED_GAME_SECONDS
 from .practice import Learner, PracticeConfig, run_practice
-from .trials import ExperimentError
 
 DIMENSIONS = ("position", "velocity", "tilt")
 

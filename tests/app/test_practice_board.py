@@ -110,7 +110,7 @@ class StandInTab:
         self.sessions = hub
         self.maze = load_maze(maze_name)
         self.view = StandInView(server.scene, self.maze)
-        self.practice = SimpleNamespace(panel=SimpleNamespace(board_note=server.gui.add_markdown("")))
+        self.board_note = server.gui.add_markdown("")  # the Practice panel's note, which the legend follows
         self.closed = False
         self.taken: list[Any] = []
 
@@ -135,13 +135,13 @@ def nodes(server) -> set[str]:
 
 def test_a_session_without_a_finished_game_or_on_another_maze_is_not_shown(server, hub, sessions):
     tab = StandInTab(server, hub)
-    board = PracticeBoard(tab)
+    board = PracticeBoard(tab, tab.board_note.order)
     assert not board.show(sessions.waiting) and board.message == NO_GAME
     assert not board.show(sessions.elsewhere) and board.message == NO_GAME  # no game there either
     assert not board.show(999) and "no session 999" in board.message
     assert not board.active and tab.taken == [] and not board.frame(0.0, None)
     other = StandInTab(server, hub, maze_name="brio-medium")
-    board = PracticeBoard(other)
+    board = PracticeBoard(other, other.board_note.order)
     assert not board.show(sessions.primitive)
     assert board.message.startswith(
         f"session {sessions.primitive} practised on the maze {MAZE}; the board shows brio-medium"
@@ -150,7 +150,7 @@ def test_a_session_without_a_finished_game_or_on_another_maze_is_not_shown(serve
 
 def test_the_last_game_is_replayed_with_the_experiences_coloured_by_practice(server, hub, sessions):
     tab = StandInTab(server, hub)
-    board = PracticeBoard(tab)
+    board = PracticeBoard(tab, tab.board_note.order)
     with SessionStore(sessions.db) as store:
         game, arrays = store.last_game(sessions.primitive)
         positions, factors = experience_scales(store, sessions.primitive)
@@ -172,7 +172,7 @@ def test_the_last_game_is_replayed_with_the_experiences_coloured_by_practice(ser
     assert nearer + farther > 0  # two practice games moved some experiences
     assert board.legend.visible and f"({nearer} nearer, {same} unchanged, {farther} farther)" in board.legend.content
     assert f"session {sessions.primitive}'s game 2, its last finished, replayed at 1×" in board.legend.content
-    assert board.legend.order == pytest.approx(tab.practice.panel.board_note.order + 0.5)  # just below the note
+    assert board.legend.order == pytest.approx(tab.board_note.order + 0.5)  # just below the note
     # shown again (a newer game): the colours of the same checkpoint are not worked out again
     workers = list(board._workers)
     assert board.show(sessions.primitive) and board._workers == workers and board.points is not None
@@ -185,7 +185,7 @@ def test_the_last_game_is_replayed_with_the_experiences_coloured_by_practice(ser
 
 def test_a_direct_session_is_replayed_without_experiences(server, hub, sessions):
     tab = StandInTab(server, hub)
-    board = PracticeBoard(tab)
+    board = PracticeBoard(tab, tab.board_note.order)
     assert board.show(sessions.direct)
     assert board._workers == [] and board.points is None
     assert "keeps no experiences to colour" in board.legend.content
@@ -194,7 +194,7 @@ def test_a_direct_session_is_replayed_without_experiences(server, hub, sessions)
 
 def test_colours_that_arrive_after_the_board_was_let_go_are_dropped(server, hub, sessions):
     tab = StandInTab(server, hub)
-    board = PracticeBoard(tab)
+    board = PracticeBoard(tab, tab.board_note.order)
     started = threading.Event()
     real = board._work_out_scales
 

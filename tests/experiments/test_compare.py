@@ -12,7 +12,7 @@ import pytest
 from pydantic import ValidationError
 
 from labyrinth_core.experiments.compare import CompareConfig, first_reaching, run_compare, running_mean
-from labyrinth_core.experiments.trials import ExperimentError
+from labyrinth_core.experiments.errors import ExperimentError
 from labyrinth_core.learning.direct.config import DirectQConfig
 from labyrinth_core.viz.compare_figures import draw_compare_figure
 

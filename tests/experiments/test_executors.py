@@ -10,8 +10,9 @@ from pathlib import Path
 import pytest
 
 from labyrinth_core.experiments.compare import CompareConfig, run_compare
+from labyrinth_core.experiments.errors import ExperimentError
 from labyrinth_core.experiments.executors import LocalExecutor, RayExecutor, check_ray_address, make_executor
-from labyrinth_core.experiments.trials import ExperimentError, run_trials
+from labyrinth_core.experiments.trials import run_trials
 
 
 def _cube(spec: int) -> int:

@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 from pydantic import ValidationError
 
+from labyrinth_core.experiments.errors import ExperimentError
 from labyrinth_core.experiments.practice import PracticeConfig, figure_game, run_practice
-from labyrinth_core.experiments.trials import ExperimentError
 from labyrinth_core.experiments.weights import WeightsConfig, format_weights_summary, run_weights
 from labyrinth_core.learning.build import LearningError
 from labyrinth_core.viz.practice_figures import draw_practice_figures, draw_weights_figure

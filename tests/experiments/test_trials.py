@@ -7,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from labyrinth_core.experiments.trials import ExperimentError, TrialFolder, run_trials, trial_seeds
+from labyrinth_core.experiments.errors import ExperimentError
+from labyrinth_core.experiments.trials import TrialFolder, run_trials, trial_seeds
 
 
 def _square(spec: int) -> dict:

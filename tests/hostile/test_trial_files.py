@@ -9,7 +9,8 @@ from pathlib import Path
 import pytest
 from pydantic import BaseModel, ConfigDict
 
-from labyrinth_core.experiments.trials import ExperimentError, ResumeRefused, TrialFolder
+from labyrinth_core.experiments.errors import ExperimentError
+from labyrinth_core.experiments.trials import ResumeRefused, TrialFolder
 
 from .bad_files import DEEP_JSON, make_fifo, one_line, returns_within
 

@@ -107,7 +107,7 @@ def test_an_update_that_would_diverge_names_the_model_and_changes_none() -> None
 
 
 def test_a_diverging_q_model_is_a_practice_error_naming_its_experience() -> None:
-    from labyrinth_core.learning.practice.learner import PracticeError
+    from labyrinth_core.learning.practice.errors import PracticeError
     from labyrinth_core.learning.practice.q_lwpr import LwprQ
 
     q = LwprQ(100.0)

@@ -16,7 +16,8 @@ from labyrinth_core.learning.config import LearnerConfig
 from labyrinth_core.learning.memory import PrimitiveMemory
 from labyrinth_core.learning.practice.checkpoint import load_checkpoint, save_checkpoint
 from labyrinth_core.learning.practice.config import CellEdges, PracticeLearnerConfig, RewardConfig
-from labyrinth_core.learning.practice.learner import PracticeError, PracticeLearner
+from labyrinth_core.learning.practice.errors import PracticeError
+from labyrinth_core.learning.practice.learner import PracticeLearner
 from labyrinth_core.learning.practice.loop import play_game
 from labyrinth_core.learning.practice.q_tables import CELLS, TableQ
 from labyrinth_core.learning.practice.reward import Outcome, RewardModel

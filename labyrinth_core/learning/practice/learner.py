@@ -17,9 +17,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ...errors import LabyrinthError
 from ..memory import PrimitiveMemory
 from .config import PracticeLearnerConfig
+from .errors import PracticeError
 from .q_function import QFunction
 from .q_tables import TableQ
 from .reward import Outcome, RewardModel, Scored
@@ -29,10 +29,6 @@ CHECKPOINT_FORMAT = 1
 
 if TYPE_CHECKING:
     from ..agent import PrimitiveAgent, PrimitiveRecord
-
-
-class PracticeError(LabyrinthError):
-    """Practice that cannot go on (a Q value that is no longer a number, a missing representation)."""
 
 
 def make_q(config: PracticeLearnerConfig) -> QFunction:

@@ -21,6 +21,7 @@ from ..lwpr import LWPR, LWPRConfig
 from ..lwpr.batch import ModelDivergedError, update_models
 from ..lwpr.pool import PredictorPool
 from .config import LwprQConfig
+from .errors import PracticeError
 
 
 class LwprQ:
@@ -90,8 +91,6 @@ class LwprQ:
         try:  # all of them in one pass: the numbers of updating them one by one
             update_models(models, relative, trained_toward, validate=False)  # its own models, distinct experiences
         except ModelDivergedError as exc:
-            from .learner import PracticeError
-
             raise PracticeError(f"the LWPR model of experience {keys[exc.model]} diverged: {exc}") from None
         self._pool.refold(self.models, keys)  # now, while they are at hand: most are asked at the next decision
         self._lo[ids] = np.minimum(self._lo[ids], trained_toward)
