@@ -4,16 +4,13 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
 from ..segmentation.recognizers import SegmenterConfig
+from ..sim.strict import StrictModel
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-
-class MetricConfig(_Strict):
+class MetricConfig(StrictModel):
     """Weights of the memory's distance on each (scaled to -1..1) state dimension (the paper's Eq. 1)."""
 
     position: float = Field(100.0, ge=0, description="weight on marble x and y")
@@ -24,7 +21,7 @@ class MetricConfig(_Strict):
         return (self.position, self.position, self.velocity, self.velocity, self.tilt, self.tilt)
 
 
-class SubgoalConfig(_Strict):
+class SubgoalConfig(StrictModel):
     """Kernel regression over the N nearest experiences of the selected type (the paper's Eq. 2)."""
 
     neighbours: int = Field(4, ge=2, le=6, description="N: experiences averaged into a subgoal")
@@ -37,7 +34,7 @@ class SubgoalConfig(_Strict):
     )
 
 
-class ActionConfig(_Strict):
+class ActionConfig(StrictModel):
     """Locally weighted regression of commands on (state, subgoal) in the canonical frame."""
 
     centres: int = Field(48, ge=1, le=512, description="local linear models per primitive type")
@@ -79,7 +76,7 @@ class ActionConfig(_Strict):
     clip_inputs: bool = Field(True, description="clip each input to the range it had in the demonstrations")
 
 
-class TerminationConfig(_Strict):
+class TerminationConfig(StrictModel):
     """When a running primitive ends: subgoal reached, a critical event, or a timeout."""
 
     timeout: float = Field(4.0, gt=0, description="s: the paper ends every primitive after 4 s")
@@ -90,7 +87,7 @@ class TerminationConfig(_Strict):
     min_steps: int = Field(3, ge=1, description="control steps every primitive runs at least")
 
 
-class PiecesConfig(_Strict):
+class PiecesConfig(StrictModel):
     """Curved observed primitives are stored as chains of straight pieces (see pieces.py)."""
 
     split: bool = True
@@ -101,7 +98,7 @@ class PiecesConfig(_Strict):
     )
 
 
-class LearnerConfig(_Strict):
+class LearnerConfig(StrictModel):
     segmenter: SegmenterConfig = Field(
         default_factory=SegmenterConfig,
         description="how the demonstrations are cut into primitive instances (segmentation/recognizers.py)",

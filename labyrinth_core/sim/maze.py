@@ -14,12 +14,13 @@ from pathlib import Path
 from typing import Annotated
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, model_validator
 
 from ..errors import MazeError, one_line
 from ..files import read_regular_file
 from ..strict_json import dumps_json, parse_json
 from .geometry import point_segment_distance
+from .strict import StrictModel
 
 DEFAULT_MAZE = "brio-medium"
 MAZE_FORMAT_VERSION = 1
@@ -50,11 +51,7 @@ Point = tuple[float, float]
 FieldSide = Annotated[float, Field(gt=0, le=MAX_FIELD_SIDE)]
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-
-class Wall(_Strict):
+class Wall(StrictModel):
     """A straight wall: the segment a→b, swept by half its thickness on each side."""
 
     a: Point
@@ -62,19 +59,19 @@ class Wall(_Strict):
     thickness: float = Field(DEFAULT_WALL_THICKNESS, gt=0, le=MAX_WALL_THICKNESS)
 
 
-class Hole(_Strict):
+class Hole(StrictModel):
     centre: Point
     radius: float = Field(DEFAULT_HOLE_RADIUS, gt=0, le=MAX_HOLE_RADIUS)
 
 
-class GoalRegion(_Strict):
+class GoalRegion(StrictModel):
     """The ball has finished when its centre is within `radius` of `centre`."""
 
     centre: Point
     radius: float = Field(0.012, gt=0, le=MAX_GOAL_RADIUS)
 
 
-class Maze(_Strict):
+class Maze(StrictModel):
     format_version: int = MAZE_FORMAT_VERSION
     name: str = Field(min_length=1, max_length=100)
     description: str = ""
