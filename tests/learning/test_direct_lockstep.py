@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from labyrinth_core.learning.direct import lockstep
 from labyrinth_core.learning.direct.cells import StateCells
 from labyrinth_core.learning.direct.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from labyrinth_core.learning.direct.config import DirectQConfig
@@ -142,3 +143,16 @@ def test_a_reset_scores_nothing_special_unless_the_config_says_so(maze: Maze) ->
 
 def table_min(table: QTable) -> float:
     return float(table.export()[1].min())
+
+
+def test_the_kernels_read_each_setting_at_its_named_index() -> None:
+    """StepParams' fields and the index constants the kernels read them at agree, and `of` puts each
+    of the config's numbers in its field."""
+    assert [getattr(lockstep, f.upper()) for f in lockstep.StepParams._fields] == list(
+        range(len(lockstep.StepParams._fields))
+    )
+    cfg = CFG.model_copy(update={"reset_reward": -7.0, "hole_ends_lookahead": False})
+    params = lockstep.StepParams.of(cfg).array()
+    assert params[lockstep.PER_M] == cfg.reward_per_cm * 100.0 and params[lockstep.TAU] == cfg.tau
+    assert params[lockstep.HOLE_ENDS] == 0.0 and params[lockstep.RESET_SCORED] == 1.0
+    assert params[lockstep.RESET_REWARD] == -7.0 and params[lockstep.Q_INIT] == cfg.q_init

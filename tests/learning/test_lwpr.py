@@ -9,7 +9,8 @@ import pytest
 from pydantic import ValidationError
 
 from labyrinth_core.experiments.bench_lwpr import cross_config, cross_test_mse, train_cross
-from labyrinth_core.learning.lwpr import LWPR, LWPRConfig, LWPRDivergedError
+from labyrinth_core.learning.lwpr import LWPR, LWPRConfig, LWPRDivergedError, kernel
+from labyrinth_core.learning.lwpr.update import Settings
 
 
 def sine_model(samples: int = 1500, **settings: object) -> LWPR:
@@ -205,3 +206,13 @@ def test_an_update_that_would_diverge_raises_and_leaves_the_model_unchanged() ->
     assert np.array_equal(model.predict_many(grid), predictions)
     model.update([0.0], 0.0)  # and it still learns
     assert model.n_updates == 301
+
+
+def test_the_kernels_read_each_setting_at_its_named_index() -> None:
+    fields = kernel.KernelParams._fields
+    assert [getattr(kernel, f.upper()) for f in fields] == list(range(len(fields)))
+    config = LWPRConfig(penalty=1e-4, init_S2=3e-10, meta=True)
+    params = Settings.of(config, 4, 0.001).params
+    assert not params.flags.writeable  # the type the compiled kernels were loaded for
+    assert params[kernel.PENALTY] == 1e-4 / 4 and params[kernel.INIT_S2] == 3e-10 and params[kernel.META] == 1.0
+    assert params[kernel.MIN_W] == 0.001 and params[kernel.TRUST_AFTER] == 8.0  # 2 n_in by default

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -55,11 +56,63 @@ class LockstepStats:
     batch_steps: int = 0
 
 
+class StepParams(NamedTuple):
+    """The settings the two kernels read, by name; they take them as one flat array (`array()`),
+    read at the indices named below, in this order."""
+
+    per_m: float  # reward per metre along the path (the config's is per cm; the arc length is in metres)
+    step_reward: float
+    hole_reward: float
+    goal_reward: float
+    gamma: float
+    alpha: float
+    q_init: float  # the soft-max's Qinit and temperature
+    tau: float
+    hole_ends: bool  # a hole ends the look-ahead
+    reset_scored: bool  # a reset scores reset_reward and ends the look-ahead where a hole does
+    reset_reward: float
+
+    @classmethod
+    def of(cls, cfg: DirectQConfig) -> StepParams:
+        return cls(
+            per_m=cfg.reward_per_cm * 100.0,
+            step_reward=cfg.step_reward,
+            hole_reward=cfg.hole_reward,
+            goal_reward=cfg.goal_reward,
+            gamma=cfg.gamma,
+            alpha=cfg.alpha,
+            q_init=cfg.q_init,
+            tau=cfg.tau,
+            hole_ends=cfg.hole_ends_lookahead,
+            reset_scored=cfg.reset_reward is not None,
+            reset_reward=cfg.reset_reward or 0.0,
+        )
+
+    def array(self) -> np.ndarray:
+        return np.array(self, dtype=np.float64)
+
+
+# Where each of StepParams' settings is in the kernels' `params` array (tests check the order).
+(
+    PER_M,
+    STEP_REWARD,
+    HOLE_REWARD,
+    GOAL_REWARD,
+    GAMMA,
+    ALPHA,
+    Q_INIT,
+    TAU,
+    HOLE_ENDS,
+    RESET_SCORED,
+    RESET_REWARD,
+) = range(len(StepParams._fields))
+
+
 @numba.njit(cache=True, nogil=True)
 def _choose(q, rows, uniforms, next_uniform, playing, tilt, deltas, params, actions, commands, cum) -> None:
     """Every learner's soft-max action in its current cell (a playing learner uses up its uniform), and
     the command: the measured tilt plus the action's change."""
-    q_init, tau = params[6], params[7]
+    q_init, tau = params[Q_INIT], params[TAU]
     for b in range(len(rows)):
         u = uniforms[next_uniform[b]]
         if playing[b]:
@@ -92,21 +145,15 @@ def _learn(
 ) -> int:
     """The Q update of every learner that played the step, creating the cells updated for the first
     time (in board order); each learner then stands in its new cell. Reward: cm along the path
-    × 10 - 1 per step; the goal ends the look-ahead, and so does a hole if `params[8]` is set (else
-    it goes on from where the ball was put back). If `params[9]` is set a reset scores `params[10]`
-    and ends the look-ahead where a hole does. `params`: cm reward per metre, step, hole and goal
-    rewards, γ, α, (Qinit, τ), hole ends, reset scored, reset reward. The learners updated."""
-    per_m, step_reward, hole_reward, goal_reward, gamma, alpha = (
-        params[0],
-        params[1],
-        params[2],
-        params[3],
-        params[4],
-        params[5],
-    )
-    scored_reset = params[9] != 0.0
-    ends = GOAL | HOLE if params[8] != 0.0 else GOAL
-    if scored_reset and params[8] != 0.0:
+    × 10 - 1 per step; the goal ends the look-ahead, and so does a hole if HOLE_ENDS is set (else
+    it goes on from where the ball was put back). If RESET_SCORED is set a reset scores RESET_REWARD
+    and ends the look-ahead where a hole does. `params`: `StepParams.array()`. The learners updated."""
+    per_m, step_reward, hole_reward = params[PER_M], params[STEP_REWARD], params[HOLE_REWARD]
+    goal_reward, gamma, alpha = params[GOAL_REWARD], params[GAMMA], params[ALPHA]
+    scored_reset = params[RESET_SCORED] != 0.0
+    hole_ends = params[HOLE_ENDS] != 0.0
+    ends = GOAL | HOLE if hole_ends else GOAL
+    if scored_reset and hole_ends:
         ends |= RESET
     learned = 0
     for b in range(len(rows)):
@@ -121,7 +168,7 @@ def _learn(
             elif ev & GOAL:
                 reward = goal_reward
             elif scored_reset and ev & RESET:
-                reward = params[10]
+                reward = params[RESET_REWARD]
             target = td_target(reward, reward + gamma * row_max(q, nr), terminal)
             row = rows[b]
             if row == 0:
@@ -158,21 +205,7 @@ def play_curves(
         raise ValueError(f"{len(runs)} runs and {table.n_learners} table learners for {n} boards")
     stats = stats or LockstepStats()
     deltas = action_deltas(cfg.tilt_step)
-    params = np.array(
-        [
-            cfg.reward_per_cm * 100.0,  # the path's arc length is in metres
-            cfg.step_reward,
-            cfg.hole_reward,
-            cfg.goal_reward,
-            cfg.gamma,
-            cfg.alpha,
-            cfg.q_init,
-            cfg.tau,
-            float(cfg.hole_ends_lookahead),
-            float(cfg.reset_reward is not None),
-            cfg.reset_reward or 0.0,
-        ]
-    )
+    params = StepParams.of(cfg).array()
     uniforms = np.zeros((n, UNIFORMS_PER_DRAW))
     uniforms_flat = uniforms.reshape(-1)  # a view: board b's uniform i is at b * UNIFORMS_PER_DRAW + i
     first_uniform = np.arange(n, dtype=np.intp) * UNIFORMS_PER_DRAW

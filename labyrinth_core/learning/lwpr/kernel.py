@@ -23,6 +23,7 @@ refuses an update that leaves a non-finite number), instead of raising.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -183,7 +184,31 @@ def _sum_project(
                 xres[j + 1, k] = xres[j, k] - row[p + j * n + k] * acc
 
 
-# `params`: the settings as one array (a compiled call's cost grows with its argument count)
+class KernelParams(NamedTuple):
+    """The settings the kernels read, by name; they take them as one flat array (`array()`: a compiled
+    call's cost grows with its argument count), read at the indices named below, in this order."""
+
+    min_w: float  # rows activated at most this much are not updated
+    gaussian: bool  # the kernel: Gaussian, else bisquare
+    diag_only: bool  # a diagonal distance metric
+    penalty: float  # the metric's penalty, already divided by n_in
+    meta: bool  # learned learning rates
+    meta_rate: float
+    update_D: bool  # the metric learns at all
+    add_threshold: float  # a new projection when the last one cut the error below this ratio
+    init_lambda: float  # forgetting factors: initial, final, annealing rate
+    final_lambda: float
+    tau_lambda: float
+    init_S2: float  # a new projection's SSs2
+    trust_after: float  # (weighted) samples before a field predicts
+
+    def array(self) -> np.ndarray:
+        out = np.array(self, dtype=np.float64)
+        out.setflags(write=False)
+        return out
+
+
+# Where each of KernelParams' settings is in the kernels' `params` array (tests check the order).
 (
     MIN_W,
     GAUSSIAN,
@@ -198,7 +223,7 @@ def _sum_project(
     TAU_LAMBDA,
     INIT_S2,
     TRUST_AFTER,
-) = range(13)
+) = range(len(KernelParams._fields))
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -619,7 +644,7 @@ def _load() -> None:
     per update, are loaded here)."""
     n = 1
     width = int(np.max(_COLUMNS_1)) + 3
-    params = np.zeros(13)
+    params = np.zeros(len(KernelParams._fields))
     params.setflags(write=False)
     for k in range(1, 5):
         states = tuple(np.zeros((1, width)) for _ in range(k))

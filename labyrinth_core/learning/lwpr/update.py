@@ -26,35 +26,31 @@ from .fields import ReceptiveFields, _layout
 class Settings:
     init_lambda: float
     init_S2: float
-    params: np.ndarray  # the config's numbers as the kernels take them (kernel's MIN_W, GAUSSIAN, ...)
+    params: np.ndarray  # the config's numbers as the kernels take them (kernel.KernelParams.array())
     columns: np.ndarray  # where the kernels' named arrays start in a state row (kernel.NAMES)
 
     @classmethod
     def of(cls, config: LWPRConfig, n_in: int, min_activation: float) -> Settings:
         trust_after = config.trust_after if config.trust_after is not None else 2.0 * n_in
         # the penalty is divided by n_in, as the reference does
-        params = np.array(
-            [
-                min_activation,
-                config.kernel == "gaussian",
-                config.diag_only,
-                config.penalty / n_in,
-                config.meta,
-                config.meta_rate,
-                config.update_D,
-                config.add_threshold,
-                config.init_lambda,
-                config.final_lambda,
-                config.tau_lambda,
-                config.init_S2,
-                trust_after,
-            ],
-            dtype=np.float64,
-        )
+        params = kernel.KernelParams(
+            min_w=min_activation,
+            gaussian=config.kernel == "gaussian",
+            diag_only=config.diag_only,
+            penalty=config.penalty / n_in,
+            meta=config.meta,
+            meta_rate=config.meta_rate,
+            update_D=config.update_D,
+            add_threshold=config.add_threshold,
+            init_lambda=config.init_lambda,
+            final_lambda=config.final_lambda,
+            tau_lambda=config.tau_lambda,
+            init_S2=config.init_S2,
+            trust_after=trust_after,
+        ).array()
         layout = _layout(n_in)[0]
         columns = np.array([layout[name][0] for name in kernel.NAMES], dtype=np.int64)
-        for shared in (params, columns):
-            shared.setflags(write=False)
+        columns.setflags(write=False)
         return cls(config.init_lambda, config.init_S2, params, columns)
 
 
