@@ -4,21 +4,26 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable
-from typing import Any
+from typing import Generic, TypeVar
+
+import viser
+
+H = TypeVar("H")  # a GUI handle
+T = TypeVar("T")  # an input's value
 
 
-def from_user(fn: Callable[[Any], None]) -> Callable[[Any], None]:
+def from_user(fn: Callable[[viser.GuiEvent[H]], None]) -> Callable[[viser.GuiEvent[H]], None]:
     """Wrap an `on_update` callback so that values set from Python (which fire it too, with
     `event.client` None) do not echo back as the user's actions."""
 
-    def cb(event: Any) -> None:
+    def cb(event: viser.GuiEvent[H]) -> None:
         if event.client is not None:
             fn(event)
 
     return cb
 
 
-class TwoWayInput:
+class TwoWayInput(Generic[T]):
     """A GUI input that both shows the app's state (`show`, from the tab's loop) and takes the
     user's changes (`on_user`, with the value the user set).
 
@@ -28,7 +33,7 @@ class TwoWayInput:
     it holds a value the app did not put there: the user's change, waiting for its callback.
     """
 
-    def __init__(self, handle: Any, on_user: Callable[[Any], None]) -> None:
+    def __init__(self, handle: viser.GuiInputHandle[T], on_user: Callable[[T], None]) -> None:
         self.handle = handle
         self._on_user = on_user
         self._lock = threading.Lock()
@@ -36,10 +41,10 @@ class TwoWayInput:
         handle.on_update(from_user(self._changed))
 
     @property
-    def value(self) -> Any:
+    def value(self) -> T:
         return self.handle.value
 
-    def show(self, value: Any) -> None:
+    def show(self, value: T) -> None:
         with self._lock:
             if self.handle.value != self._shown:
                 return  # the user's change is on its way to `on_user`: do not overwrite it
@@ -54,7 +59,7 @@ class TwoWayInput:
             if not pending:
                 self._shown = self.handle.value
 
-    def _changed(self, event: Any) -> None:
+    def _changed(self, event: viser.GuiEvent[viser.GuiInputHandle[T]]) -> None:
         with self._lock:
             value = self.handle.value
             self._shown = value

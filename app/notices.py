@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+import viser
 
 from app.board.view import BoardView
 from labyrinth_core.sim.notices import Notice
@@ -19,7 +19,7 @@ AGENT_TITLES = {
 PENALTIES = ("hole", "reset")  # told briefly and marked where they happened
 
 
-def tell(client: Any, view: BoardView, notice: Notice, titles: dict[str, str]) -> None:
+def tell(client: viser.ClientHandle, view: BoardView, notice: Notice, titles: dict[str, str]) -> None:
     """Show `notice` in the tab, titled from `titles` (PLAYER_TITLES or AGENT_TITLES)."""
     if notice.where is not None and notice.kind in PENALTIES:
         view.mark(notice.kind, notice.where)

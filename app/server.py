@@ -11,7 +11,8 @@ import logging
 import signal
 import threading
 from pathlib import Path
-from typing import Any
+
+import viser
 
 from app import origin
 from app.board.view import app_camera
@@ -51,8 +52,6 @@ class LabyrinthApp:
             ray_address=config.ray_address,
         )
         self.sessions.start()
-        import viser
-
         origin.install()  # before the server starts: only the app's own page may use it
         try:
             with contextlib.redirect_stdout(io.StringIO()):  # viser prints a banner; we print our own line
@@ -82,7 +81,7 @@ class LabyrinthApp:
         shown = "127.0.0.1" if host in ("0.0.0.0", "") else f"[{host}]" if ":" in host else host
         return f"http://{shown}:{self.port}/"
 
-    def _connect(self, client: Any) -> None:
+    def _connect(self, client: viser.ClientHandle) -> None:
         maze = self.maze
         tab = Tab(
             client,
@@ -99,7 +98,7 @@ class LabyrinthApp:
         if client.client_id not in self.server.get_clients():  # the tab closed while it was being set up
             self._disconnect(client)
 
-    def _disconnect(self, client: Any) -> None:
+    def _disconnect(self, client: viser.ClientHandle) -> None:
         with self._lock:
             tab = self.tabs.pop(client.client_id, None)
         if tab is not None:

@@ -17,7 +17,8 @@ import threading
 import time
 from collections import deque
 from pathlib import Path
-from typing import Any
+
+import viser
 
 from app.board.framing import CameraPose
 from app.board.view import BoardView
@@ -45,7 +46,7 @@ class Tab:
 
     def __init__(
         self,
-        client: Any,
+        client: viser.ClientHandle,
         maze_label: str,
         maze: Maze,
         catalog: MazeCatalog,

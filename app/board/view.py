@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
+import viser
 
 from app.board.framing import CameraPose, CanvasScale, app_camera, board_corners, frame_board
 from app.board.tilt import DragTilt
@@ -32,7 +32,7 @@ MAX_MARKS = 60
 class BoardView:
     def __init__(
         self,
-        client: Any,
+        client: viser.ClientHandle,
         maze: Maze,
         max_tilt: float,
         command: Callable[[], tuple[float, float]],
@@ -49,7 +49,7 @@ class BoardView:
         self._on_tilt = on_tilt
         self._on_grab = on_grab
         self._lock = threading.Lock()
-        self._marks: list[Any] = []
+        self._marks: list[viser.MeshHandle] = []
         self._shown: tuple | None = None
         self._path_covers: set[str] = set()  # the overlays shown over the board, each hiding the marked path
         self._camera_lock = threading.Lock()
@@ -60,7 +60,9 @@ class BoardView:
         self.framings = 0  # how many times the camera was framed (lets a test wait for a resize's)
         self.drags_started = self.drags_ended = 0  # drags on the board (lets a test wait for the last one)
         self.board: BoardScene | None = None
-        self.path: Any = None  # the marked path (hidden under the Segmentation overlay, as in Figure 3)
+        self.path: viser.LineSegmentsHandle | None = (
+            None  # the marked path (hidden under the Segmentation overlay, as in Figure 3)
+        )
         self.build(maze)
         client.camera.on_update(self._camera_reported)
 
@@ -104,7 +106,7 @@ class BoardView:
             return None
         return self._canvas.css_size(width, height)[0] if width > 0 and height > 0 else None
 
-    def _camera_reported(self, camera: Any) -> None:
+    def _camera_reported(self, camera: viser.CameraHandle) -> None:
         """The browser sent its camera: if the window changed size, frame the board again."""
         width, height = camera.image_width, camera.image_height
         if width <= 0 or height <= 0:
@@ -121,7 +123,7 @@ class BoardView:
             self._css_size = size
             self._frame_camera()
 
-    def _went_back_to_initial_camera(self, camera: Any) -> bool:
+    def _went_back_to_initial_camera(self, camera: viser.CameraHandle) -> bool:
         """Whether the client's camera is the server's initial one while this tab framed another:
         the client put it there by itself (a person orbiting never lands on it exactly)."""
         initial, framed = self._initial_camera, self.pose
@@ -148,7 +150,7 @@ class BoardView:
         self.pose = pose
         self.framings += 1
 
-    async def _handle_drag(self, event: Any) -> None:
+    async def _handle_drag(self, event: viser.SceneNodeDragEvent[viser.FrameHandle]) -> None:
         # async: viser runs these in order on its event loop, so "start" always precedes "update".
         camera = event.client.camera.position
         if event.phase == "start":

@@ -5,7 +5,9 @@ the Play feature; the feature pushes state back through the `show_*` methods."""
 from __future__ import annotations
 
 import math
-from typing import Any, Protocol
+from typing import Protocol
+
+import viser
 
 from app.gui import TwoWayInput, from_user
 from app.play.session import Phase, Snapshot
@@ -42,7 +44,9 @@ PHASE_LABELS = {
 
 
 class PlayPanel:
-    def __init__(self, gui: Any, play: PlayControls, maze_choices: list[str], maze_label: str, max_tilt: float) -> None:
+    def __init__(
+        self, gui: viser.GuiApi, play: PlayControls, maze_choices: list[str], maze_label: str, max_tilt: float
+    ) -> None:
         self.maze = gui.add_dropdown("Maze", tuple(maze_choices), initial_value=maze_label)
         self.maze.on_update(from_user(lambda e: play.choose_maze(self.maze.value)))
         self.maze_message = gui.add_markdown("", visible=False)

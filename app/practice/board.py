@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import logging
 import threading
-from typing import Any
 
 import numpy as np
+import viser
 
 from app.board.shapes import at_height
 from app.host import GuiClock, TabHost
@@ -45,7 +45,7 @@ class PracticeBoard:
         self.sid: int | None = None  # the session whose game is shown
         self.game: int | None = None  # ... which game (0-based)
         self.loop: GameLoop | None = None
-        self.points: Any = None  # the coloured experiences (a point cloud under the board)
+        self.points: viser.PointCloudHandle | None = None  # the coloured experiences (a point cloud under the board)
         self.scales: tuple[np.ndarray, np.ndarray] | None = None  # (positions, factors) drawn
         self._scales_cache: dict[tuple[int, int], tuple[np.ndarray, np.ndarray] | None] = {}
         self._maze_hashes: dict[str, str] = {}  # a session's maze (name or file) -> its geometry hash

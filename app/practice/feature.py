@@ -10,6 +10,7 @@ of that session replaces it there.
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from typing import Any, Protocol
 
 from app.host import TabHost
@@ -203,7 +204,7 @@ class PracticeFeature:
     def stop(self) -> None:
         self._act(lambda sid: self.hub.service.stop_session(sid))
 
-    def _act(self, action: Any) -> None:
+    def _act(self, action: Callable[[int], object]) -> None:
         sid = self.selected
         if sid is None:
             self.panel.show_message("choose a session first")

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any, Protocol, get_args
 
 import numpy as np
+import viser
 
 from app.gui import TwoWayInput, from_user
 from app.practice.curve import CURVE_SCALES, curve_axes, curve_series, overlay_series
@@ -102,9 +103,9 @@ def status_text_short(row: SessionRow) -> str:
 class DemoPicker:
     """'k at random with a seed, or the ones ticked', as in the Watch panel."""
 
-    def __init__(self, gui: Any) -> None:
+    def __init__(self, gui: viser.GuiApi) -> None:
         self.gui = gui
-        self._boxes: dict[str, Any] = {}
+        self._boxes: dict[str, viser.GuiCheckboxHandle] = {}
         self._ticked: set[str] = set()
         self.mode = gui.add_dropdown("Learn from", (RANDOM, CHOSEN), initial_value=RANDOM)
         self.k = gui.add_number(
@@ -153,10 +154,12 @@ class LivePlot:
     was made with none (its scales stay empty), so the plot is made again, in its place, whenever
     it goes from no points to some, or its series change."""
 
-    def __init__(self, gui: Any, folder: Any, series: Sequence[dict[str, Any]], **options: Any) -> None:
+    def __init__(
+        self, gui: viser.GuiApi, folder: viser.GuiFolderHandle, series: Sequence[dict[str, Any]], **options: Any
+    ) -> None:
         self.gui, self.folder, self.options = gui, folder, options
         self.series = tuple(series)
-        self.handle: Any = None
+        self.handle: viser.GuiUplotHandle | None = None
         self._empty = True
         self.show(tuple(np.zeros(0) for _ in self.series))
 
@@ -187,11 +190,11 @@ class LivePlot:
 
 
 class PracticePanel:
-    def __init__(self, gui: Any, feature: PracticeControls) -> None:
+    def __init__(self, gui: viser.GuiApi, feature: PracticeControls) -> None:
         self.gui = gui
         self.feature = feature
         self._session_ids: dict[str, int] = {}  # menu label -> session id
-        self._compare_boxes: dict[int, Any] = {}
+        self._compare_boxes: dict[int, viser.GuiCheckboxHandle] = {}
         gui.add_markdown(INTRO)
         self.form = gui.add_folder("New session", expand_by_default=True)
         with self.form:

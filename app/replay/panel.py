@@ -5,7 +5,10 @@ beside it and calls the Replay feature; the feature pushes state back through th
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, Protocol
+from typing import Protocol
+
+import viser
+from viser._gui_handles import GuiModalHandle  # viser 1.1.1 exports no name for it
 
 from app.demo_labels import outcome, played_at, player_name
 from app.gui import TwoWayInput, from_user, parse_speed, speed_label
@@ -67,11 +70,11 @@ def skipped_text(skipped: list[BadFile], most: int = 5) -> str:
 
 
 class DemosPanel:
-    def __init__(self, gui: Any, replay: ReplayControls) -> None:
+    def __init__(self, gui: viser.GuiApi, replay: ReplayControls) -> None:
         self.gui = gui
         self.replay = replay
         self._demo_ids: dict[str, str] = {}  # dropdown label -> demonstration id
-        self._confirm: Any = None
+        self._confirm: GuiModalHandle | None = None
         self.demo_list = gui.add_markdown("")
         self.skipped = gui.add_markdown("", visible=False)
         self.demo_pick = gui.add_dropdown("Demonstration", ("",), visible=False)

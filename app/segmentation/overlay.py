@@ -13,6 +13,7 @@ import threading
 from typing import Any
 
 import numpy as np
+import viser
 
 from app.board.shapes import at_height, hex_rgb, polyline_segments, symbol_segments
 from labyrinth_core.segmentation.primitives import PrimitiveType
@@ -28,13 +29,15 @@ SYMBOL_LINE = 0.2  # stroke width of a symbol, as a fraction of its size
 class SegmentationOverlay:
     """The overlay of one segmented game in `scene` on `board`; `remove()` takes it all away."""
 
-    def __init__(self, scene: Any, board: BoardScene, data: dict[str, Any], name: str = "segmentation") -> None:
+    def __init__(
+        self, scene: viser.SceneApi, board: BoardScene, data: dict[str, Any], name: str = "segmentation"
+    ) -> None:
         self.data = data
         self.root_name = f"{board.prefix}/{name}"
         self._lock = threading.Lock()
         r = board.maze.ball_radius
         self.root = scene.add_frame(self.root_name, show_axes=False)
-        self.layers: dict[str, list[Any]] = {k: [] for k in LAYERS}
+        self.layers: dict[str, list[viser.SceneNodeHandle]] = {k: [] for k in LAYERS}
         segs = [polyline_segments(p, Z_TRAJECTORY) for p in data["trajectory"]]
         segs = [s for s in segs if len(s)]
         if segs:

@@ -8,9 +8,10 @@ instances and, on request, the Figure-3 picture.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, Protocol
+from typing import Protocol
 
 import numpy as np
+import viser
 
 from app.demo_labels import outcome, player_name
 from app.gui import from_user
@@ -50,7 +51,7 @@ def demo_id_choices(entries: list[DemoEntry]) -> dict[str, str]:
 
 
 class SegmentationPanel:
-    def __init__(self, gui: Any, feature: SegmentationControls) -> None:
+    def __init__(self, gui: viser.GuiApi, feature: SegmentationControls) -> None:
         self.feature = feature
         self._ids: dict[str, str] = {}
         self.shown: str | None = None  # the game id whose overlay is on the board

@@ -10,9 +10,9 @@ Everything is redrawn only when the agent begins a new primitive.
 from __future__ import annotations
 
 import threading
-from typing import Any
 
 import numpy as np
+import viser
 
 from app.board.shapes import at_height, hex_rgb, ring_segments
 from labyrinth_core.learning.live import AgentFrame
@@ -24,7 +24,13 @@ Z_MEMORY, Z_USED, Z_SUBGOAL = 0.0011, 0.0013, 0.0017
 
 
 class AgentMarks:
-    def __init__(self, host: Any, board: BoardScene, memory_positions: np.ndarray, name: str = "agent") -> None:
+    def __init__(
+        self,
+        host: viser.ClientHandle | viser.ViserServer,
+        board: BoardScene,
+        memory_positions: np.ndarray,
+        name: str = "agent",
+    ) -> None:
         """`host`: a viser client (or server): its `.scene` gets the marks, its `.atomic()` batches updates."""
         self.host = host
         scene = host.scene

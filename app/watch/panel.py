@@ -8,7 +8,9 @@ shows the status the feature pushes.
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from typing import Protocol
+
+import viser
 
 from app.gui import from_user, parse_speed, speed_label
 from app.text import escape_markdown
@@ -49,10 +51,10 @@ def checkbox_label(e: DemoEntry) -> str:
 
 
 class WatchPanel:
-    def __init__(self, gui: Any, watch: WatchControls) -> None:
+    def __init__(self, gui: viser.GuiApi, watch: WatchControls) -> None:
         self.gui = gui
         self.feature = watch
-        self._boxes: dict[str, Any] = {}  # demonstration id -> checkbox
+        self._boxes: dict[str, viser.GuiCheckboxHandle] = {}  # demonstration id -> checkbox
         self._ticked: set[str] = set()
         self._session_ids: dict[str, int] = {}  # agent menu label -> practice session id
         gui.add_markdown(INTRO)
