@@ -25,6 +25,8 @@ from collections.abc import Callable, Iterable
 from typing import Any
 from urllib.parse import urlsplit
 
+import websockets.asyncio.server as ws_server
+
 from labyrinth_core.errors import LabyrinthError
 
 log = logging.getLogger(__name__)
@@ -135,8 +137,6 @@ class OriginGuard:
 
 def install() -> None:
     """Guard every websockets server started from now on in this process (idempotent)."""
-    import websockets.asyncio.server as ws_server
-
     with _lock:
         if getattr(ws_server.serve, "labyrinth_guarded", False):
             return

@@ -86,7 +86,7 @@ _figure_lock = threading.Lock()  # matplotlib's pyplot keeps global state: one f
 
 def figure3_image(maze: Maze, seg: Segmentation, title: str = "", dpi: int = 60) -> np.ndarray:
     """The three-panel Figure 3 of `labyrinth segment --png`, as an (H, W, 3) uint8 picture."""
-    from labyrinth_core.viz.maze_picture import plt
+    from labyrinth_core.viz.maze_picture import plt  # lazy: matplotlib, only for the Figure 3 picture
 
     with _figure_lock:
         fig = figure3(maze, seg, title)

@@ -30,6 +30,7 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints, ValidationError, field_validator, model_validator
 
+from .. import __version__
 from ..errors import GameFileError, GameFileExistsError, one_line
 from ..files import read_regular_file
 from ..sim.game import Event, Game, GameResult, GameRules
@@ -145,8 +146,6 @@ class GameMeta(BaseModel):
     ) -> GameMeta:
         """Metadata for a finished `Game`. Pass `created` for reproducible files (default: now, UTC),
         and `start` if the game was reset to a state other than the maze's start."""
-        from .. import __version__
-
         return cls(
             maze=game.maze.name,
             maze_hash=game.maze.geometry_hash(),

@@ -9,13 +9,18 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..demos.store import DemoStore
 from ..learning.agent import PrimitiveAgent
+from ..learning.build import agent_from_instances, database_listing, observed_instances, pick_demos
 from ..learning.config import LearnerConfig
 from ..learning.memory import PrimitiveMemory
 from ..learning.practice.config import PracticeLearnerConfig
+from ..learning.practice.learner import PracticeLearner
+from ..learning.practice.loop import play_game
 from ..learning.subgoal import decide
 from ..segmentation.primitives import PrimitiveInstance
-from ..sim.maze import Maze
+from ..sim.game import Game
+from ..sim.maze import Maze, load_maze
 
 
 def memory_of_size(instances: list[PrimitiveInstance], size: int, rng: np.random.Generator) -> PrimitiveMemory:
@@ -57,8 +62,6 @@ def time_selection(memory: PrimitiveMemory, queries: np.ndarray, config: Learner
 
 def time_agent_game(maze: Maze, agent: PrimitiveAgent, seed: int) -> dict:
     """One headless game under the game protocol (recorded, like `labyrinth play`), timing every act()."""
-    from ..sim.game import Game
-
     game = Game(maze, progress=agent.path)  # the agent's path table: building another takes longer than a game
     obs = game.reset()
     agent.reset(seed)
@@ -91,9 +94,6 @@ def cpu_and_game_seconds(maze: Maze, agent: PrimitiveAgent, seed: int) -> tuple[
     """This process's CPU seconds, the game seconds and the agent's decisions (primitives begun) of one
     unrecorded headless game (as the experiments play them): CPU time, so other work on a shared
     machine moves it less."""
-    from ..learning.practice.loop import play_game
-    from ..sim.game import Game
-
     t0 = time.process_time()
     game = play_game(maze, agent, seed=seed, game=Game(maze, progress=agent.path, record=False))
     return time.process_time() - t0, game.play_time, len(agent.log.records)
@@ -138,10 +138,6 @@ def practice_cost_ratio(
     LWPR learner's cost grows with its receptive fields, so a ratio from fresh understates what
     the games of a 300-game practice run cost. `labyrinth bench agent --warm-games 0` against the
     default (100) shows by how much."""
-    from ..learning.practice.learner import PracticeLearner
-    from ..learning.practice.loop import play_game
-    from ..sim.game import Game
-
     learner = PracticeLearner.attach(agent, config)
     for i in range(warm_games):
         play_game(maze, agent, seed=seed + 10_000 + i, game=Game(maze, progress=agent.path, record=False))
@@ -184,10 +180,6 @@ def bench_agent(
     """The figures of `labyrinth bench agent`: selection_us, action_us, realtime_factor,
     practice_cost_ratio (local tables), practice_cost_ratio_lwpr (each after `warm_games` practice
     games), and context (skipped_files: the database's unreadable files, each {path, reason})."""
-    from ..demos.store import DemoStore
-    from ..learning.build import agent_from_instances, database_listing, observed_instances, pick_demos
-    from ..sim.maze import load_maze
-
     maze = load_maze(maze_name)
     store = DemoStore(demos_dir)
     usable, skipped = database_listing(store, maze)

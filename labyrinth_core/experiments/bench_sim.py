@@ -16,8 +16,14 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+from pymunk._chipmunk_cffi import lib
+from tqdm import tqdm
 
+from ..policies.basic import MAX_TILT, ConstantPolicy, RandomPolicy
+from ..sim.batched import BatchedBoardSim
+from ..sim.game import Game, GameRules, Observation
 from ..sim.maze import Maze
+from ..sim.physics import BoardSim
 
 # The figures time the CPU this process used (`time.process_time`): on a machine shared with
 # other work, wall time measures the other work too. `clock="wall"` switches to wall time.
@@ -28,10 +34,6 @@ class _SingleRun:
     """BoardSim driven through the Policy protocol by a constant policy; a fall restarts the ball."""
 
     def __init__(self, maze: Maze, command: tuple[float, float], timer: Callable[[], float]) -> None:
-        from ..policies.basic import ConstantPolicy
-        from ..sim.game import Observation
-        from ..sim.physics import BoardSim
-
         self.sim = BoardSim(maze)
         self.policy = ConstantPolicy(*command)
         self._obs = Observation
@@ -61,9 +63,6 @@ class _GameRun:
     """The whole game protocol (rules, recording) around the single board, as `run_game` plays it."""
 
     def __init__(self, maze: Maze, command: tuple[float, float], timer: Callable[[], float]) -> None:
-        from ..policies.basic import ConstantPolicy
-        from ..sim.game import Game, GameRules
-
         self.game = Game(maze, GameRules(max_game_seconds=1e9))  # never given up: the clock is not the point
         self.policy = ConstantPolicy(*command)
         self.steps = 0
@@ -97,9 +96,6 @@ class _BatchedRun:
     def __init__(
         self, maze: Maze, n_boards: int, seed: int, balls_per_space: int | None, timer: Callable[[], float]
     ) -> None:
-        from ..policies.basic import MAX_TILT, RandomPolicy
-        from ..sim.batched import BatchedBoardSim
-
         kw = {} if balls_per_space is None else {"balls_per_space": balls_per_space}
         self.sim = BatchedBoardSim(maze, n_boards, **kw)
         self.n = n_boards
@@ -135,8 +131,6 @@ def _best_of(repeats: int, fn: Callable[[], float]) -> float:
 
 def _chipmunk_share_single(run: _SingleRun, n: int = 500, repeats: int = 7) -> float:
     """µs per control step spent in cpSpaceStep, timed on the board's current state (best of repeats)."""
-    from pymunk._chipmunk_cffi import lib
-
     sim = run.sim
     state = sim.state
     sp, h, subs = sim._space_ptr, sim._h, sim.config.substeps
@@ -156,8 +150,6 @@ def _chipmunk_share_single(run: _SingleRun, n: int = 500, repeats: int = 7) -> f
 
 def _chipmunk_share_batched(run: _BatchedRun, n: int = 20, repeats: int = 7) -> float:
     """µs per control step spent in Chipmunk (forces in, substeps, states out), all spaces."""
-    from pymunk._chipmunk_cffi import lib
-
     sim = run.sim
     h, subs = sim._h, sim.config.substeps
     states = [sim.state(b) for b in range(sim.n)]
@@ -189,8 +181,6 @@ def measure_sim(
     clock: str = "process",
 ) -> dict:
     """Run the simulator benchmark; returns the flat figures `bench sim --json` prints."""
-    from tqdm import tqdm
-
     timer = CLOCKS[clock]
 
     runs: dict[str, _SingleRun | _GameRun | _BatchedRun] = {

@@ -26,19 +26,30 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from tqdm import tqdm
 
 from ..demos.atomic import atomic_write_text
+from ..demos.store import DemoStore
+from ..learning.build import database, pick_demos
+from ..learning.direct.cells import StateCells
+from ..learning.direct.checkpoint import load_checkpoint, save_checkpoint
 from ..learning.direct.config import DirectQConfig
+from ..learning.direct.lockstep import LearnerRun, LockstepStats, play_curves
+from ..learning.direct.observed import game_transitions, pretrain
+from ..learning.direct.table import QTable
 from ..settings_history import SettingsBefore, drop_before
+from ..sim.batched_game import BatchedGame
+from ..sim.game import GameRules
+from ..sim.maze import load_maze
+from ..sim.progress import PathProgress
 from ..strict_json import dumps_json
 from .errors import ExperimentError
 from .executors import Executor
+from .practice import PracticeConfig, PracticeTrial, run_part
 from .trials import TrialFolder, run_trials, trial_seeds
 
 if TYPE_CHECKING:
-    from ..learning.direct.cells import StateCells
     from ..learning.direct.observed import Transitions
-    from .practice import PracticeConfig
 
 PAPER_LEARNERS = ["direct", "direct-observed", "primitives", "primitives2"]
 
@@ -108,9 +119,6 @@ _WORKER: dict = {}
 
 def _worker_context(cfg: CompareConfig) -> dict:
     if _WORKER.get("key") != cfg.fingerprint():
-        from ..sim.maze import load_maze
-        from ..sim.progress import PathProgress
-
         maze = load_maze(cfg.maze)
         _WORKER.clear()
         _WORKER.update(key=cfg.fingerprint(), maze=maze, progress=PathProgress(maze))
@@ -118,10 +126,6 @@ def _worker_context(cfg: CompareConfig) -> dict:
 
 
 def _observed_transitions(cfg: CompareConfig, ctx: dict, trial: int, cells: StateCells) -> list[Transitions]:
-    from ..demos.store import DemoStore
-    from ..learning.build import database, pick_demos
-    from ..learning.direct.observed import game_transitions
-
     maze = ctx["maze"]
     store = DemoStore(cfg.demos_dir)
     entries = ctx.setdefault("entries", database(store, maze, cfg.player))
@@ -136,16 +140,6 @@ def _run_direct_group(
     cfg: CompareConfig, unit: CompareUnit, checkpoints: Path, progress: bool, checkpoint_seconds: float
 ) -> dict:
     """One lockstep group of direct Q-learners: every trial's game results."""
-    from tqdm import tqdm
-
-    from ..learning.direct.cells import StateCells
-    from ..learning.direct.checkpoint import load_checkpoint, save_checkpoint
-    from ..learning.direct.lockstep import LearnerRun, LockstepStats, play_curves
-    from ..learning.direct.observed import pretrain
-    from ..learning.direct.table import QTable
-    from ..sim.batched_game import BatchedGame
-    from ..sim.game import GameRules
-
     t0 = time.perf_counter()
     ctx = _worker_context(cfg)
     maze, learner = ctx["maze"], LEARNERS[unit.learner]
@@ -210,8 +204,6 @@ def _run_direct_group(
 def _practice_config(cfg: CompareConfig, learner: str) -> PracticeConfig:
     """The practice experiment that one trial of `primitives` (the paper's reward) or `primitives2`
     (the direct learner's reward) is: observe `observed_games` demonstrations, then practise."""
-    from .practice import PracticeConfig
-
     return PracticeConfig.from_options(
         q="tables",
         scale="v2",
@@ -235,8 +227,6 @@ def _run_primitives_group(
     """The trials of a primitive learner, one after another: each is the practice experiment's own
     unit (learning from observation, then `games` practice games with learning on), whose
     practice games make the curve. A unit resumes from its start (its trials are short)."""
-    from .practice import PracticeTrial, run_part
-
     t0 = time.perf_counter()
     pcfg = _practice_config(cfg, unit.learner)
     k = cfg.observed_games
@@ -517,9 +507,5 @@ def format_summary(summary: dict, teacher_mean: float | None = None) -> str:
 
 def teacher_mean_time(cfg: CompareConfig) -> float:
     """The mean game time of the demonstrations (the figure's line)."""
-    from ..demos.store import DemoStore
-    from ..learning.build import database
-    from ..sim.maze import load_maze
-
     entries = database(DemoStore(cfg.demos_dir), load_maze(cfg.maze), cfg.player)
     return float(np.mean([e.meta.result.time for e in entries]))

@@ -193,7 +193,7 @@ def _call(work: Callable[[Spec], Record], spec: Spec) -> Record:
 
 def _import_ray() -> Any:
     try:
-        import ray
+        import ray  # lazy: Ray is optional (the cluster extra) and slow to import
     except ImportError:
         raise ExperimentError("--executor ray needs Ray: pip install 'labyrinth[cluster]'") from None
     return ray

@@ -25,10 +25,16 @@ from typing import NamedTuple
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from ..demos.store import BadFile, DemoEntry, inputs_fingerprint
+from ..demos.gamefile import GameMeta, load_game, save_game
+from ..demos.store import BadFile, DemoEntry, DemoStore, inputs_fingerprint
+from ..errors import GameFileError
+from ..learning.build import agent_from_instances, database, database_listing, observed_instances, pick_demos
 from ..learning.config import LearnerConfig
-from ..sim.game import GameResult, GameRules
+from ..learning.practice.loop import play_game
+from ..sim.game import Game, GameResult, GameRules
+from ..sim.maze import load_maze
 from ..sim.physics import PhysicsConfig
+from ..sim.progress import PathProgress
 from ..strict_json import dumps_json
 from .errors import ExperimentError
 from .executors import Executor
@@ -110,11 +116,6 @@ def worker_context(cfg: ObserveConfig) -> dict:
     """The maze, demonstration database and path progress of `cfg` (any config with maze, demos_dir,
     player and fingerprint()), made once per worker process."""
     if _WORKER.get("key") != cfg.fingerprint():
-        from ..demos.store import DemoStore
-        from ..learning.build import database
-        from ..sim.maze import load_maze
-        from ..sim.progress import PathProgress
-
         maze = load_maze(cfg.maze)
         store = DemoStore(cfg.demos_dir)
         _WORKER.clear()
@@ -142,8 +143,6 @@ def trial_agent(
     ctx: dict, seed: int, k: int, trial: int, games: int, learner: LearnerConfig, name: str, physics: PhysicsConfig
 ) -> TrialAgent:
     """The agent of trial (k, trial): k demonstrations picked at random (seeded), and its test games' seeds."""
-    from ..learning.build import agent_from_instances, observed_instances, pick_demos
-
     maze, store = ctx["maze"], ctx["store"]
     rng, seeds = trial_seeds(seed, (k, trial), games)
     picked = pick_demos(ctx["entries"], k, rng)
@@ -166,9 +165,6 @@ def play_test_games(
     save_to: Callable[[int], Path] | None = None,
 ) -> list[dict]:
     """The agent's test games, one record each; `save_to(j)`: where to save game j (None: not recorded)."""
-    from ..learning.practice.loop import play_game
-    from ..sim.game import Game
-
     maze = ctx["maze"]
     games = []
     for j, s in enumerate(seeds):
@@ -178,8 +174,6 @@ def play_test_games(
         r = game.result()
         games.append({"game": j, "seed": s, **r.model_dump(), "primitives": len(agent.log.records)})
         if save_to is not None:
-            from ..demos.gamefile import GameMeta, save_game
-
             meta = GameMeta.for_game(game, player=agent.name, created="2000-01-01T00:00:00+00:00")
             save_game(save_to(j), game, meta)
     return games
@@ -229,10 +223,6 @@ def open_experiment(
     """The database of `cfg` (any experiment config with maze, demos, demos_dir, player and
     fingerprint()) checked against its demos and jobs, the files skipped, and its results folder,
     whose trial files must fit `record`."""
-    from ..demos.store import DemoStore
-    from ..learning.build import database_listing
-    from ..sim.maze import load_maze
-
     maze = load_maze(cfg.maze)
     entries, skipped = database_listing(DemoStore(cfg.demos_dir), maze, cfg.player)
     if max(cfg.demos) > len(entries):
@@ -313,9 +303,6 @@ def figure_game(figure_dir: Path, k: int, trial: int, game: int) -> Path:
 
 def figure_games_readable(figure_dir: Path, k: int, games: int) -> bool:
     """Whether every test game of the Figure-4 trial (trial 0 of k) is in the figure folder and loads."""
-    from ..demos.gamefile import load_game
-    from ..errors import GameFileError
-
     try:
         for j in range(games):
             load_game(figure_game(figure_dir, k, 0, j))

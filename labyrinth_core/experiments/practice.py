@@ -35,8 +35,11 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from ..demos.store import inputs_fingerprint
 from ..learning.config import LearnerConfig
+from ..learning.practice.checkpoint import save_checkpoint
 from ..learning.practice.config import PracticeLearnerConfig, RewardConfig
-from ..sim.game import GameResult, GameRules
+from ..learning.practice.learner import PracticeLearner
+from ..learning.practice.loop import play_game
+from ..sim.game import Game, GameResult, GameRules
 from ..sim.physics import PhysicsConfig
 from ..strict_json import dumps_json
 from .errors import ExperimentError
@@ -158,11 +161,6 @@ def _game_row(j: int, seed: int, game, wall: float, cpu: float) -> dict:
 
 def run_part(cfg: PracticeConfig, spec: PracticeTrial) -> dict:
     """One unit: the observation-only test games, or one learner's practice and test games."""
-    from ..learning.practice.checkpoint import save_checkpoint
-    from ..learning.practice.learner import PracticeLearner
-    from ..learning.practice.loop import play_game
-    from ..sim.game import Game
-
     ctx = worker_context(cfg)
     physics = PhysicsConfig()  # the games' and so the agent's
     k, t, part = spec.demos, spec.trial, spec.part

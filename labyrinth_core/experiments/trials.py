@@ -17,6 +17,7 @@ from typing import TypeVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError
+from tqdm import tqdm
 
 from ..demos.atomic import atomic_write_text
 from ..files import read_regular_file
@@ -54,8 +55,6 @@ def run_trials(
     `executor` (by default `LocalExecutor(jobs)`: with `jobs` > 1 and more than one spec, that many
     forked processes). On Ctrl-C or an error the workers are stopped; the records already passed on
     stay passed on."""
-    from tqdm import tqdm
-
     bar = tqdm(total=len(specs), desc=desc, unit="trial", disable=not progress or not specs)
     try:
         with (executor or LocalExecutor(jobs)).map_unordered(work, specs) as results:

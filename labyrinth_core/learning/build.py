@@ -11,6 +11,7 @@ import numpy as np
 from ..demos.gamefile import GameFile
 from ..demos.store import DemoEntry, DemoStore, Listing
 from ..errors import LabyrinthError
+from ..segmentation import segment_game
 from ..segmentation.primitives import PrimitiveInstance
 from ..segmentation.recognizers import SegmenterConfig
 from ..sim.maze import Maze
@@ -30,8 +31,6 @@ def observed_instances(
 ) -> list[PrimitiveInstance]:
     """Every primitive instance the segmenter finds in the games, except those that ended in a
     hole fall or a reset (their subgoal is where the player failed: nothing to imitate)."""
-    from ..segmentation import segment_game
-
     out: list[PrimitiveInstance] = []
     for game in games:
         found = segment_game(game, maze, segmenter, game_id=getattr(game, "id", "")).instances

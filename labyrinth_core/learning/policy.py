@@ -19,6 +19,7 @@ from ..demos.store import BadFile, DemoStore
 from ..errors import PolicyError
 from ..sim.maze import DEFAULT_MAZE, load_maze
 from ..sim.physics import PhysicsConfig
+from .build import agent_from_games, database_listing, pick_demos
 
 KEYS = ("k", "seed", "demos", "maze", "dir")
 
@@ -35,8 +36,6 @@ def parse_spec(args: str) -> dict[str, str]:
 
 def make_agent_policy(args: str):
     """`agent[:ARGS]`, as POLICIES names it."""
-    from .build import agent_from_games, database_listing, pick_demos
-
     spec = parse_spec(args)
     maze = load_maze(spec.get("maze", DEFAULT_MAZE))
     store = DemoStore(spec.get("dir"))

@@ -96,7 +96,7 @@ def smooth_track(position: np.ndarray, events: np.ndarray, dt: float, window: in
     """Smoothed positions and their velocities (local quadratic fits inside each run)."""
     if window <= 1:
         return position.copy(), finite_difference_velocity(position, dt, events)
-    from scipy.signal import savgol_filter  # here, not at the top: scipy.signal takes ~1.7 s to import
+    from scipy.signal import savgol_filter  # lazy: scipy.signal takes ~1.7 s to import
 
     pos = position.copy()
     vel = np.zeros_like(position)

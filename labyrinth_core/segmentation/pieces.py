@@ -8,7 +8,7 @@ resets) end every piece. The recognizers search this sequence.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
@@ -234,8 +234,6 @@ def _extend_corners(
 
 
 def _replace(p: Piece, **kw) -> Piece:
-    from dataclasses import replace
-
     return replace(p, **kw)
 
 

@@ -75,7 +75,7 @@ def _hud(game: GameFile, k: int | None) -> str:
 
 def replay_html(game: GameFile, maze: Maze, fps: float = 30.0) -> tuple[str, int]:
     """The page's HTML and the number of frames in it."""
-    import viser
+    import viser  # lazy: viser takes ~1 s to import, and the CLI imports this module (cli.serve) for its folder
 
     if game.meta.maze_hash != maze.geometry_hash():
         raise LabyrinthError(f"game {game.id or '(unsaved)'} was not played on maze {maze.name!r}")

@@ -34,7 +34,7 @@ if TYPE_CHECKING:
 def make_q(config: PracticeLearnerConfig) -> QFunction:
     if config.q == "tables":
         return TableQ(config.c, config.edges)
-    from .q_lwpr import LwprQ
+    from .q_lwpr import LwprQ  # lazy: LWPR's compiled kernels load at import (~1.5 s); tables never need them
 
     return LwprQ(config.c, config.lwpr)
 
@@ -173,7 +173,7 @@ class PracticeLearner:
         if config.q == "tables":
             q: QFunction = TableQ.load(q_arrays, meta["q"])
         else:
-            from .q_lwpr import LwprQ
+            from .q_lwpr import LwprQ  # lazy: LWPR's compiled kernels load at import (~1.5 s); tables never need them
 
             q = LwprQ.load(q_arrays, meta["q"])
         agent.memory.set_scale(arrays["memory_scale"])
