@@ -17,11 +17,14 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..sim.maze import Maze, Wall
+
+if TYPE_CHECKING:  # the scene is the caller's: this module itself never imports viser (~1 s)
+    import viser
 
 WALL_HEIGHT = 0.012  # m above the playing surface
 BASE_DEPTH = 0.008  # m of wood under it
@@ -39,9 +42,9 @@ class BoardScene:
     """Handles of one board in a scene. `root` tilts; `maze_frame` holds the board-frame children."""
 
     maze: Maze
-    root: Any  # viser FrameHandle
-    maze_frame: Any  # viser FrameHandle
-    ball: Any  # viser IcosphereHandle
+    root: viser.FrameHandle
+    maze_frame: viser.FrameHandle
+    ball: viser.IcosphereHandle
     prefix: str  # scene name of maze_frame; add your own board-frame nodes below it
 
 
@@ -66,7 +69,7 @@ def board_camera(maze: Maze) -> tuple[tuple[float, float, float], tuple[float, f
     return (0.0, -0.5 * size, 0.95 * size), (0.0, -0.03 * size, 0.0)
 
 
-def build_board_scene(scene: Any, maze: Maze, root: str = "/board", path: bool = True) -> BoardScene:
+def build_board_scene(scene: viser.SceneApi, maze: Maze, root: str = "/board", path: bool = True) -> BoardScene:
     """Add the board to a viser scene (`server.scene`, or a client's) and return its handles."""
     w, h = maze.field_size
     t = maze.frame_walls()[0].thickness
@@ -102,7 +105,9 @@ def build_board_scene(scene: Any, maze: Maze, root: str = "/board", path: bool =
     return BoardScene(maze=maze, root=root_frame, maze_frame=maze_frame, ball=ball, prefix=prefix)
 
 
-def add_marked_path(scene: Any, prefix: str, maze: Maze, visible: bool = True) -> Any | None:
+def add_marked_path(
+    scene: viser.SceneApi, prefix: str, maze: Maze, visible: bool = True
+) -> viser.LineSegmentsHandle | None:
     """The maze's marked path as line segments under the board frame `prefix`; None without a path."""
     if len(maze.path) < 2:
         return None
@@ -119,7 +124,9 @@ def set_board_pose(board: BoardScene, tilt: Sequence[float], ball: Sequence[floa
         board.ball.visible = visible
 
 
-def add_marker(scene: Any, board: BoardScene, name: str, position: Sequence[float], color: tuple[int, int, int]) -> Any:
+def add_marker(
+    scene: viser.SceneApi, board: BoardScene, name: str, position: Sequence[float], color: tuple[int, int, int]
+) -> viser.MeshHandle:
     """A small flat disc on the board at (x, y), e.g. where the ball fell into a hole."""
     verts, faces = disc_mesh(np.array([position[:2]]), np.array([board.maze.ball_radius * 0.7]), z=0.0009, sides=16)
     return scene.add_mesh_simple(f"{board.prefix}/{name}", verts, faces, color=color, cast_shadow=False)
