@@ -24,7 +24,7 @@ from multiprocessing.connection import Connection
 from typing import Any, Protocol, TypeVar
 
 from ..errors import one_line
-from .trials import ExperimentError
+from .errors import ExperimentError
 
 Spec = TypeVar("Spec")
 Record = TypeVar("Record")
@@ -224,7 +224,7 @@ def _call(work: Callable[[Spec], Record], spec: Spec) -> Record:
 
 def _import_ray() -> Any:
     try:
-        import ray
+        import ray  # lazy: Ray is optional (the cluster extra) and slow to import
     except ImportError:
         raise ExperimentError("--executor ray needs Ray: pip install 'labyrinth[cluster]'") from None
     return ray

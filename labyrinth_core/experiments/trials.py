@@ -13,25 +13,20 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, TypeVar
+from typing import TypeVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError
+from tqdm import tqdm
 
 from ..demos.atomic import atomic_write_text
-from ..errors import LabyrinthError
 from ..files import read_regular_file
 from ..strict_json import dumps_json, parse_json
-
-if TYPE_CHECKING:
-    from .executors import Executor
+from .errors import ExperimentError
+from .executors import Executor, LocalExecutor
 
 Spec = TypeVar("Spec")
 Record = TypeVar("Record")
-
-
-class ExperimentError(LabyrinthError):
-    pass
 
 
 def trial_seeds(seed: int, key: Sequence[int], games: int) -> tuple[np.random.Generator, list[int]]:
@@ -60,10 +55,6 @@ def run_trials(
     `executor` (by default `LocalExecutor(jobs)`: with `jobs` > 1 and more than one spec, that many
     forked processes). On Ctrl-C or an error the workers are stopped; the records already passed on
     stay passed on."""
-    from tqdm import tqdm
-
-    from .executors import LocalExecutor  # executors imports this module's ExperimentError
-
     bar = tqdm(total=len(specs), desc=desc, unit="trial", disable=not progress or not specs)
     try:
         with (executor or LocalExecutor(jobs)).map_unordered(work, specs) as results:

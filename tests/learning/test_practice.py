@@ -16,7 +16,8 @@ from labyrinth_core.learning.config import LearnerConfig
 from labyrinth_core.learning.memory import PrimitiveMemory
 from labyrinth_core.learning.practice.checkpoint import load_checkpoint, save_checkpoint
 from labyrinth_core.learning.practice.config import CellEdges, PracticeLearnerConfig, RewardConfig
-from labyrinth_core.learning.practice.learner import PracticeError, PracticeLearner
+from labyrinth_core.learning.practice.errors import PracticeError
+from labyrinth_core.learning.practice.learner import PracticeLearner
 from labyrinth_core.learning.practice.loop import play_game
 from labyrinth_core.learning.practice.q_tables import CELLS, TableQ
 from labyrinth_core.learning.practice.reward import Outcome, RewardModel
@@ -338,7 +339,7 @@ def test_a_short_practice_run_improves_on_its_own_observation_run() -> None:
 
 
 def test_lwpr_q_starts_from_c_learns_toward_its_targets_and_round_trips() -> None:
-    pytest.importorskip("labyrinth_core.learning.lwpr")  # learning/lwpr.py comes from the lwpr branch
+    pytest.importorskip("labyrinth_core.learning.lwpr")  # learning/lwpr/ comes from the lwpr branch
     import json
 
     from labyrinth_core.learning.practice.q_lwpr import LwprQ

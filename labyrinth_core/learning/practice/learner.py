@@ -17,9 +17,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ...errors import LabyrinthError
 from ..memory import PrimitiveMemory
 from .config import PracticeLearnerConfig
+from .errors import PracticeError
 from .q_function import QFunction
 from .q_tables import TableQ
 from .reward import Outcome, RewardModel, Scored
@@ -31,14 +31,10 @@ if TYPE_CHECKING:
     from ..agent import PrimitiveAgent, PrimitiveRecord
 
 
-class PracticeError(LabyrinthError):
-    """Practice that cannot go on (a Q value that is no longer a number, a missing representation)."""
-
-
 def make_q(config: PracticeLearnerConfig) -> QFunction:
     if config.q == "tables":
         return TableQ(config.c, config.edges)
-    from .q_lwpr import LwprQ
+    from .q_lwpr import LwprQ  # lazy: LWPR's compiled kernels load at import (~1.5 s); tables never need them
 
     return LwprQ(config.c, config.lwpr)
 
@@ -177,7 +173,7 @@ class PracticeLearner:
         if config.q == "tables":
             q: QFunction = TableQ.load(q_arrays, meta["q"])
         else:
-            from .q_lwpr import LwprQ
+            from .q_lwpr import LwprQ  # lazy: LWPR's compiled kernels load at import (~1.5 s); tables never need them
 
             q = LwprQ.load(q_arrays, meta["q"])
         agent.memory.set_scale(arrays["memory_scale"])

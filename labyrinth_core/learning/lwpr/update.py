@@ -3,7 +3,7 @@ for the fields of one or many models at once: the one path of `LWPR.update` and 
 
 The distances of every field of every output learning a sample are computed in place; numpy's exp gives
 the activations; the rows the sample reaches are copied into one block, which the compiled kernels
-(lwpr_kernel) update in place, the metric's step of the rows that take one after numpy's power (so those
+(kernel) update in place, the metric's step of the rows that take one after numpy's power (so those
 numbers are numpy's); the block is written back only when every number in it is still finite. Each
 row's numbers depend on its own field and sample only, so a model learning alone and the same model
 learning among others end with the same numbers by construction.
@@ -17,44 +17,40 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import lwpr_kernel as kernel
-from .lwpr_config import LWPRConfig
-from .lwpr_fields import ReceptiveFields, _layout
+from . import kernel
+from .config import LWPRConfig
+from .fields import ReceptiveFields, _layout
 
 
 @dataclass(frozen=True)
 class Settings:
     init_lambda: float
     init_S2: float
-    params: np.ndarray  # the config's numbers as the kernels take them (lwpr_kernel's MIN_W, GAUSSIAN, ...)
-    columns: np.ndarray  # where the kernels' named arrays start in a state row (lwpr_kernel.NAMES)
+    params: np.ndarray  # the config's numbers as the kernels take them (kernel.KernelParams.array())
+    columns: np.ndarray  # where the kernels' named arrays start in a state row (kernel.NAMES)
 
     @classmethod
     def of(cls, config: LWPRConfig, n_in: int, min_activation: float) -> Settings:
         trust_after = config.trust_after if config.trust_after is not None else 2.0 * n_in
         # the penalty is divided by n_in, as the reference does
-        params = np.array(
-            [
-                min_activation,
-                config.kernel == "gaussian",
-                config.diag_only,
-                config.penalty / n_in,
-                config.meta,
-                config.meta_rate,
-                config.update_D,
-                config.add_threshold,
-                config.init_lambda,
-                config.final_lambda,
-                config.tau_lambda,
-                config.init_S2,
-                trust_after,
-            ],
-            dtype=np.float64,
-        )
+        params = kernel.KernelParams(
+            min_w=min_activation,
+            gaussian=config.kernel == "gaussian",
+            diag_only=config.diag_only,
+            penalty=config.penalty / n_in,
+            meta=config.meta,
+            meta_rate=config.meta_rate,
+            update_D=config.update_D,
+            add_threshold=config.add_threshold,
+            init_lambda=config.init_lambda,
+            final_lambda=config.final_lambda,
+            tau_lambda=config.tau_lambda,
+            init_S2=config.init_S2,
+            trust_after=trust_after,
+        ).array()
         layout = _layout(n_in)[0]
         columns = np.array([layout[name][0] for name in kernel.NAMES], dtype=np.int64)
-        for shared in (params, columns):
-            shared.setflags(write=False)
+        columns.setflags(write=False)
         return cls(config.init_lambda, config.init_S2, params, columns)
 
 

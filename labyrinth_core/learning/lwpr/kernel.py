@@ -5,7 +5,7 @@ Learning from practice updates four small models per decision; written as numpy 
 rows, nearly all of an update's cost was the ~80 calls' overhead. Here a field's update is plain
 scalar arithmetic in the order the numpy version computed it (elementwise operations and sums over
 the projection axis taken in sequence, as numpy sums fewer than 8 numbers), so the numbers are the
-same. Two steps stay in numpy, between the kernels (lwpr_update.learn_fields): the activation
+same. Two steps stay in numpy, between the kernels (update.learn_fields): the activation
 w = exp(-q/2) and the 4th power of the error ratio (numpy's SIMD exp and pow and the C library's
 differ in the last bit for about one number in twenty). With meta learning, the learning rates'
 exp(b) is the C library's here (that option's numbers may differ from the numpy version's in the
@@ -16,13 +16,14 @@ U, residual regressions P, slopes beta, with forgetting); the distance metric D 
 gradient step on the leave-one-out (PRESS) cost plus its penalty, optionally with learned learning
 rates; a new projection if the last one still cut the error enough; then the forgetting factors
 anneal. Every number is in normalised units; `columns` says where each named array starts in a row
-(lwpr_fields._layout). error_model="numpy": a division by zero gives inf or NaN, as in numpy (the caller
+(fields._layout). error_model="numpy": a division by zero gives inf or NaN, as in numpy (the caller
 refuses an update that leaves a non-finite number), instead of raising.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -183,7 +184,31 @@ def _sum_project(
                 xres[j + 1, k] = xres[j, k] - row[p + j * n + k] * acc
 
 
-# `params`: the settings as one array (a compiled call's cost grows with its argument count)
+class KernelParams(NamedTuple):
+    """The settings the kernels read, by name; they take them as one flat array (`array()`: a compiled
+    call's cost grows with its argument count), read at the indices named below, in this order."""
+
+    min_w: float  # rows activated at most this much are not updated
+    gaussian: bool  # the kernel: Gaussian, else bisquare
+    diag_only: bool  # a diagonal distance metric
+    penalty: float  # the metric's penalty, already divided by n_in
+    meta: bool  # learned learning rates
+    meta_rate: float
+    update_D: bool  # the metric learns at all
+    add_threshold: float  # a new projection when the last one cut the error below this ratio
+    init_lambda: float  # forgetting factors: initial, final, annealing rate
+    final_lambda: float
+    tau_lambda: float
+    init_S2: float  # a new projection's SSs2
+    trust_after: float  # (weighted) samples before a field predicts
+
+    def array(self) -> np.ndarray:
+        out = np.array(self, dtype=np.float64)
+        out.setflags(write=False)
+        return out
+
+
+# Where each of KernelParams' settings is in the kernels' `params` array (tests check the order).
 (
     MIN_W,
     GAUSSIAN,
@@ -198,7 +223,7 @@ def _sum_project(
     TAU_LAMBDA,
     INIT_S2,
     TRUST_AFTER,
-) = range(13)
+) = range(len(KernelParams._fields))
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -612,14 +637,14 @@ def finish_block(
 
 
 def _load() -> None:
-    """Run the kernels `lwpr_update` calls once on a one-field block: numba loads (or compiles) them now, at
+    """Run the kernels `update` calls once on a one-field block: numba loads (or compiles) them now, at
     import, not inside the first update (the first practice game's time); the kernels they call come with
     them. The argument types are the real calls' (numba compiles once per type: `params` and `columns` are
     read-only there; once per number of models learning together: those of practice, up to 4 experiences
     per update, are loaded here)."""
     n = 1
     width = int(np.max(_COLUMNS_1)) + 3
-    params = np.zeros(13)
+    params = np.zeros(len(KernelParams._fields))
     params.setflags(write=False)
     for k in range(1, 5):
         states = tuple(np.zeros((1, width)) for _ in range(k))
