@@ -18,12 +18,13 @@ from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.learning.agent import PrimitiveAgent
 from labyrinth_core.learning.build import LearningError
 from labyrinth_core.learning.live import AgentFrame, AgentRun
+from labyrinth_core.learning.registry import PLAYABLE, REGISTRY
 from labyrinth_core.sessions.runner import practised_agent
 from labyrinth_core.sessions.store import SessionRow, SessionStore
 from labyrinth_core.sim.game import Policy
 from labyrinth_core.sim.maze import Maze, load_maze
 
-OBSERVATION = "learned from observation"
+OBSERVATION = REGISTRY[PLAYABLE["agent"]].label  # "learned from observation"
 
 
 def learner_text(row: SessionRow) -> str:

@@ -24,6 +24,7 @@ from tqdm import tqdm
 
 from ..demos.atomic import atomic_write_text
 from ..errors import LabyrinthError, interruption_reason, one_line
+from ..learning.registry import learners_help
 from ..sessions.config import LEARNERS, SessionConfig, session_config
 from ..sessions.runner import new_session, run_session
 from ..sessions.service import gone_owner, mark_orphans
@@ -102,9 +103,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "--learner",
         choices=LEARNERS,
         default="primitives",
-        help="primitives: the paper's practice (its reward); primitives2: the same with the direct "
-        "reward; direct: tabular Q-learning from scratch; direct-observed: the same, first trained "
-        "on the demonstrations (default: %(default)s)",
+        help=f"{learners_help()} (default: %(default)s)",
     )
     start.add_argument(
         "--q",

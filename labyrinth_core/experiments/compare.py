@@ -4,8 +4,9 @@ Each learner's trials learn in lockstep groups (`CompareConfig.lockstep` trials 
 simulator; each group is one unit of `trials.run_trials`, so groups spread over processes or a
 Ray cluster). A group saves a checkpoint (`learning.direct.checkpoint`) every
 `checkpoint_seconds` at game boundaries, and its finished record in `trials/`, so an
-interrupted run resumes to the same numbers. A learner is looked up in `LEARNERS`: its default
-number of games and how to run one group of its trials.
+interrupted run resumes to the same numbers. A learner is looked up in the learner registry
+(`learning.registry`: its seed key and default number of games), and its kind in `RUNNERS`: how
+to run one group of its trials.
 
 Outputs: `curves.csv` (per learner and game: mean and std over trials of the game time with
 penalties and its running average), `summary.json` and the
@@ -29,6 +30,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 from ..demos.atomic import atomic_write_text
 from ..learning.direct.config import DirectQConfig
+from ..learning.registry import PRACTICE_LEARNERS, REGISTRY, LearnerEntry
 from ..settings_history import SettingsBefore, drop_before
 from ..strict_json import dumps_json
 from .executors import Executor
@@ -157,7 +159,7 @@ def _run_direct_group(
     path = checkpoints / f"{unit_name(unit)}.npz"
     if path.exists():
         load_checkpoint(path, cfg.fingerprint(), runs, table)
-    elif unit.learner == "direct-observed":
+    elif learner.observed:
         for b, t in enumerate(unit.trials):
             pretrain(table, b, _observed_transitions(cfg, ctx, t, cells), cfg.direct.observed_passes)
     stats = LockstepStats()
@@ -214,7 +216,7 @@ def _practice_config(cfg: CompareConfig, learner: str) -> PracticeConfig:
     return PracticeConfig.from_options(
         q="tables",
         scale="v2",
-        reward="paper" if learner == "primitives" else "direct",
+        reward=LEARNERS[learner].reward,
         maze=cfg.maze,
         demos=[cfg.observed_games],
         trials=cfg.trials,
@@ -267,27 +269,32 @@ def _primitives_settings(cfg: CompareConfig, learner: str) -> str:
 
 
 @dataclass(frozen=True)
-class Learner:
-    key: int  # names the learner in its trials' seeds
-    default_games: int
+class GroupRunner:
+    """How compare runs the trials of one kind of learner (the registry's `kind`)."""
+
     run_group: Callable[[CompareConfig, CompareUnit, Path, bool, float], dict]
     lockstep: bool = True  # its trials learn together in groups of `CompareConfig.lockstep`; else one unit each
     # what its groups were made with beyond CompareConfig (the direct learners: nothing, `direct` is all theirs)
     settings: Callable[[CompareConfig, str], str | None] = lambda cfg, learner: None
 
 
-LEARNERS: dict[str, Learner] = {
-    "direct": Learner(0, 20_000, _run_direct_group),
-    "direct-observed": Learner(1, 20_000, _run_direct_group),
-    "primitives": Learner(2, 2_000, _run_primitives_group, lockstep=False, settings=_primitives_settings),
-    "primitives2": Learner(3, 2_000, _run_primitives_group, lockstep=False, settings=_primitives_settings),
+RUNNERS: dict[str, GroupRunner] = {
+    "direct": GroupRunner(_run_direct_group),
+    "primitive": GroupRunner(_run_primitives_group, lockstep=False, settings=_primitives_settings),
 }
+
+# the registry's learners that practise: the ones compare runs (each's seed key and default games are the registry's)
+LEARNERS: dict[str, LearnerEntry] = {n: REGISTRY[n] for n in PRACTICE_LEARNERS}
+
+
+def runner(learner: str) -> GroupRunner:
+    return RUNNERS[LEARNERS[learner].kind]
 
 
 def _run_unit(
     cfg: CompareConfig, checkpoints: Path, progress: bool, checkpoint_seconds: float, unit: CompareUnit
 ) -> dict:
-    return LEARNERS[unit.learner].run_group(cfg, unit, checkpoints, progress, checkpoint_seconds)
+    return runner(unit.learner).run_group(cfg, unit, checkpoints, progress, checkpoint_seconds)
 
 
 def unit_name(unit: CompareUnit) -> str:
@@ -325,14 +332,14 @@ def run_compare(
     units = [
         CompareUnit(n, tuple(range(lo, min(lo + size, cfg.trials))), 0)
         for n in cfg.learners
-        for size in [cfg.lockstep if LEARNERS[n].lockstep else 1]
+        for size in [cfg.lockstep if runner(n).lockstep else 1]
         for lo in range(0, cfg.trials, size)
     ]
     records: dict[str, dict] = {}
     todo = []
     # what each learner's groups are made with beyond the folder's settings: a group made otherwise (after the
     # learner changed) runs again instead of mixing the curves of two learners
-    settings = {name: LEARNERS[name].settings(cfg, name) for name in cfg.learners}
+    settings = {name: runner(name).settings(cfg, name) for name in cfg.learners}
     outdated: dict[str, int] = {}
     for u in units:
         rec = folder.load(unit_name(u))

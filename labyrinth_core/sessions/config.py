@@ -16,15 +16,16 @@ from ..errors import LabyrinthError
 from ..experiments.observe import UNCAPPED_GAME_SECONDS
 from ..learning.config import LearnerConfig
 from ..learning.direct.config import DirectQConfig
-from ..learning.practice.config import PracticeLearnerConfig, RewardConfig
+from ..learning.practice.config import PracticeLearnerConfig
+from ..learning.registry import PRACTICE_LEARNERS, Q_METHODS, REGISTRY, learners_help, practice_settings
 from ..sim.maze import DEFAULT_MAZE
 
-LearnerName = Literal["primitives", "primitives2", "direct", "direct-observed"]
-QName = Literal["tables", "lwpr"]
+# the registry's learners that practise, as a type (the app's menu lists its values)
+LearnerName = Literal[PRACTICE_LEARNERS]  # type: ignore[valid-type]
+QName = Literal[Q_METHODS]  # type: ignore[valid-type]
 SessionState = Literal["queued", "running", "paused", "done", "failed"]
 
-LEARNERS: tuple[str, ...] = ("primitives", "primitives2", "direct", "direct-observed")
-PRIMITIVE_LEARNERS: tuple[str, ...] = ("primitives", "primitives2")
+LEARNERS: tuple[str, ...] = PRACTICE_LEARNERS
 SESSION_STATES: tuple[str, ...] = ("queued", "running", "paused", "done", "failed")
 
 
@@ -38,11 +39,7 @@ class SessionConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
     maze: str = Field(DEFAULT_MAZE, min_length=1, description="a built-in maze name or a maze file path")
-    learner: LearnerName = Field(
-        "primitives",
-        description="primitives: the paper's reward; primitives2: the direct reward (PRIMITIVES2); "
-        "direct: tabular Q-learning; direct-observed: the same, first trained on the demonstrations",
-    )
+    learner: LearnerName = Field("primitives", description=learners_help())
     q: QName = Field("tables", description="the primitive learners' Q representation (direct learners: tables)")
     demos: int | None = Field(5, ge=1, description="k demonstrations picked at random (seeded by `seed`)")
     demo_ids: list[str] | None = Field(None, description="exactly these demonstrations")
@@ -74,10 +71,12 @@ class SessionConfig(BaseModel):
         if demos is None and ids is None:
             raise ValueError("no demonstrations: give demos (at least 1) or demo_ids")
         learner, q = data.get("learner", "primitives"), data.get("q", "tables")
-        if learner in ("direct", "direct-observed") and q != "tables":
+        entry = REGISTRY.get(learner) if learner in LEARNERS else None
+        if entry is not None and entry.kind == "direct" and q not in entry.q:
             raise ValueError(f"the {learner} learner is tabular: q must be tables (got {q!r})")
-        if learner in LEARNERS and q in ("tables", "lwpr"):
-            data["practice"] = _practice_for(data.get("practice"), q, "direct" if learner == "primitives2" else "paper")
+        if entry is not None and q in Q_METHODS:
+            # a direct learner's practice settings go unused: normalised as a primitive's, so stored configs stay as they were
+            data["practice"] = _practice_for(data.get("practice"), q, entry.reward or "paper")
         return data
 
     @field_validator("demo_ids")
@@ -95,20 +94,21 @@ class SessionConfig(BaseModel):
     @property
     def is_primitive(self) -> bool:
         """A primitive learner (observation + practice) rather than the direct Q-learning baseline."""
-        return self.learner in PRIMITIVE_LEARNERS
+        return REGISTRY[self.learner].is_primitive
 
 
 def _practice_for(given: Any, q: str, reward_kind: str) -> Any:
-    """`given` (None, a dict or a PracticeLearnerConfig) with q and reward.kind set; left alone if it
-    does not validate, for the field's own validation to report."""
-    if given is None:
-        given = PracticeLearnerConfig()
+    """`given` (None, a dict or a PracticeLearnerConfig) with q and reward.kind set (the registry's
+    `practice_settings`); left alone if it does not validate, for the field's own validation to report."""
     try:
-        base = given if isinstance(given, PracticeLearnerConfig) else PracticeLearnerConfig.model_validate(given)
+        base = (
+            given
+            if given is None or isinstance(given, PracticeLearnerConfig)
+            else PracticeLearnerConfig.model_validate(given)
+        )
     except ValidationError:
         return given
-    reward = RewardConfig.model_validate({**base.reward.model_dump(), "kind": reward_kind})
-    return PracticeLearnerConfig.model_validate({**base.model_dump(), "q": q, "reward": reward.model_dump()})
+    return practice_settings(base, q, reward_kind)
 
 
 def validation_message(err: ValidationError) -> str:

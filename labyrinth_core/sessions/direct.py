@@ -13,10 +13,10 @@ import time
 
 import numpy as np
 
-from ..experiments.compare import LEARNERS
 from ..learning.direct.cells import StateCells
 from ..learning.direct.lockstep import GameRecord, LearnerRun, play_curves
 from ..learning.direct.table import QTable, action_deltas
+from ..learning.registry import REGISTRY
 from ..sim.batched_game import BatchedGame
 from ..sim.game import Observation
 from .config import SessionConfig, SessionConfigError
@@ -56,13 +56,13 @@ class DirectSessionLearner:
         self.game = TracedGame(w.maze, 1, w.rules, w.physics, progress=w.progress)
         self.cells = StateCells(w.maze, config.direct, self.game.max_tilt)
         self.table = QTable(config.direct, 1, self.cells.n_cells)
-        self.run = LearnerRun(seed=(config.seed, LEARNERS[config.learner].key, 0), games=config.games)
+        self.run = LearnerRun(seed=(config.seed, REGISTRY[config.learner].key, 0), games=config.games)
         self._ready = False  # the table holds what it starts from (direct-observed: pretrained)
 
     def _prepare(self) -> None:
         if self._ready:
             return
-        if self.config.learner == "direct-observed":
+        if REGISTRY[self.config.learner].observed:
             from ..learning.direct.observed import game_transitions, pretrain
 
             w = self.world
