@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 
 from ..errors import LabyrinthError
+from ..experiments.config import UNCAPPED_GAME_SECONDS
 from . import experiment_practice
 from .experiment_options import (
     add_game_cap,
@@ -200,7 +201,7 @@ def _add_compare(esub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--max-seconds",
         type=float,
-        default=3600.0,
+        default=UNCAPPED_GAME_SECONDS,
         help="game clock cap, far above any game (default: %(default)s; summary.json counts capped games)",
     )
     p.add_argument("--checkpoint-minutes", type=float, default=5.0, help="between checkpoints (default: %(default)s)")

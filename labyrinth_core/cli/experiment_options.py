@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 from ..demos.store import BadFile
 from ..errors import LabyrinthError
+from ..experiments.config import UNCAPPED_GAME_SECONDS
 from .options import add_demos_dir, add_executor, add_json, file_on_the_path, print_json, print_skipped
 
 if TYPE_CHECKING:
@@ -144,8 +145,6 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
 
 def add_game_cap(p: argparse.ArgumentParser, games: str) -> None:
     """`--max-seconds`: the experiments' cap on a game's clock, one no game should reach (see `game_cap`)."""
-    from ..experiments.observe import UNCAPPED_GAME_SECONDS
-
     p.add_argument(
         "--max-seconds",
         type=float,

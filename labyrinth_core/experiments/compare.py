@@ -26,15 +26,16 @@ from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from ..demos.atomic import atomic_write_text
 from ..learning.direct.config import DirectQConfig
 from ..learning.registry import PRACTICE_LEARNERS, REGISTRY, LearnerEntry
 from ..settings_history import SettingsBefore, drop_before
 from ..strict_json import dumps_json
+from .config import ExperimentConfig, check_jobs
 from .executors import Executor
-from .trials import ExperimentError, TrialFolder, run_trials, trial_seeds
+from .trials import TrialFolder, run_trials, trial_seeds
 
 if TYPE_CHECKING:
     from ..learning.direct.cells import StateCells
@@ -44,21 +45,24 @@ if TYPE_CHECKING:
 PAPER_LEARNERS = ["direct", "direct-observed", "primitives", "primitives2"]
 
 
-class CompareConfig(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-    maze: str = "brio-medium"
-    learners: list[str] = Field(default_factory=lambda: list(PAPER_LEARNERS), min_length=1)
-    trials: int = Field(30, ge=1)
-    games: dict[str, int] = Field(default_factory=dict, description="games per learner (default: the learner's)")
-    seed: int = Field(0, ge=0)
-    lockstep: int = Field(30, ge=1, description="trials that learn together on one batched simulator")
-    max_game_seconds: float = Field(
-        3600.0, gt=0, description="a cap the paper's games do not have: high enough never to bind"
+class CompareConfig(ExperimentConfig):
+    dump_order = (
+        "maze",
+        "learners",
+        "trials",
+        "games",
+        "seed",
+        "lockstep",
+        "max_game_seconds",
+        "observed_games",
+        "demos_dir",
+        "player",
     )
+
+    learners: list[str] = Field(default_factory=lambda: list(PAPER_LEARNERS), min_length=1)
+    games: dict[str, int] = Field(default_factory=dict, description="games per learner (default: the learner's)")
+    lockstep: int = Field(30, ge=1, description="trials that learn together on one batched simulator")
     observed_games: int = Field(5, ge=1, description="demonstrations for direct-observed")
-    demos_dir: str | None = None
-    player: str | None = None
     running_window: int = Field(20, ge=1, description="games in the running average")
     direct: DirectQConfig = Field(default_factory=DirectQConfig)
 
@@ -319,8 +323,7 @@ def run_compare(
     log: Callable[[str], None] = print,
 ) -> dict:
     """Run (or resume) the comparison into `out`, then `draw` its figure; returns the summary."""
-    if jobs < 1:
-        raise ExperimentError(f"jobs must be at least 1, got {jobs}")
+    check_jobs(jobs)
     t0 = time.perf_counter()
     out = Path(out)
     folder = TrialFolder(out, cfg.fingerprint(), cfg.model_dump(mode="json"), fresh)

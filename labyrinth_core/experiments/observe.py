@@ -30,26 +30,18 @@ from ..learning.config import LearnerConfig
 from ..sim.game import GameResult, GameRules
 from ..sim.physics import PhysicsConfig
 from ..strict_json import dumps_json
+from .config import DemoCounts, ExperimentConfig, check_jobs
 from .executors import Executor
 from .trials import ExperimentError, TrialFolder, run_trials, trial_seeds
 
 SUMMARY_FORMAT = 1
-# The paper's games have no time cap: the experiments' cap is one no game should come near (the
-# summary counts the games that reached it all the same).
-UNCAPPED_GAME_SECONDS = 3600.0
 
 
-class ObserveConfig(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class ObserveConfig(ExperimentConfig):
+    dump_order = ("maze", "demos", "trials", "games", "seed", "player", "demos_dir", "max_game_seconds")
 
-    maze: str = "brio-medium"
-    demos: list[int] = Field(default_factory=lambda: [1, 2, 3, 4, 5], min_length=1)
-    trials: int = Field(30, ge=1)
+    demos: DemoCounts = Field(default_factory=lambda: [1, 2, 3, 4, 5])
     games: int = Field(10, ge=1, description="test games per trial")
-    seed: int = 0
-    player: str | None = Field(None, description="use only this player's demonstrations (e.g. 'teacher')")
-    demos_dir: str | None = None
-    max_game_seconds: float = Field(UNCAPPED_GAME_SECONDS, gt=0, description="cap on a game's clock (s)")
     figure_demos: int = Field(3, ge=1, description="k of the trial drawn in the Figure-4 picture")
     learner: LearnerConfig = Field(default_factory=LearnerConfig)
     failure_avoidance: bool = Field(
@@ -236,8 +228,7 @@ def open_experiment(
     entries, skipped = database_listing(DemoStore(cfg.demos_dir), maze, cfg.player)
     if max(cfg.demos) > len(entries):
         raise TooFewDemonstrations(max(cfg.demos), len(entries))
-    if jobs < 1:
-        raise ExperimentError(f"jobs must be at least 1, got {jobs}")
+    check_jobs(jobs)
     # Trials resume only on the same games: one added, removed or rewritten since refuses it.
     inputs = {f"{e.maze}/{e.id}": e.content_hash for e in entries}
     folder = TrialFolder(out, cfg.fingerprint(), cfg.model_dump(mode="json"), fresh, inputs=inputs, record=record)

@@ -39,8 +39,9 @@ from ..learning.practice.config import PracticeLearnerConfig, RewardConfig
 from ..sim.game import GameResult, GameRules
 from ..sim.physics import PhysicsConfig
 from ..strict_json import dumps_json
+from .config import DemoCounts, ExperimentConfig
 from .executors import Executor
-from .observe import UNCAPPED_GAME_SECONDS, GameRecord, open_experiment, play_test_games, trial_agent, worker_context
+from .observe import GameRecord, open_experiment, play_test_games, trial_agent, worker_context
 from .trials import ExperimentError, run_trials, trial_seeds
 
 SUMMARY_FORMAT = 1
@@ -49,12 +50,21 @@ PARTS: tuple[str, ...] = ("observe", "tables", "lwpr")
 _PRACTICE_KEY = 1  # trial_seeds key suffix of the practice games' seeds (the test games use (k, trial))
 
 
-class PracticeConfig(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class PracticeConfig(ExperimentConfig):
+    dump_order = (
+        "maze",
+        "demos",
+        "trials",
+        "practice_games",
+        "test_games",
+        "q",
+        "seed",
+        "player",
+        "demos_dir",
+        "max_game_seconds",
+    )
 
-    maze: str = "brio-medium"
-    demos: list[int] = Field(default_factory=lambda: [1, 2, 3, 4, 5], min_length=1)
-    trials: int = Field(30, ge=1)
+    demos: DemoCounts = Field(default_factory=lambda: [1, 2, 3, 4, 5])
     practice_games: int = Field(300, ge=1, description="practice games per trial and learner")
     test_games: int = Field(10, ge=1, description="test games per trial and part, learning frozen")
     q: list[Learner] = Field(
@@ -62,10 +72,6 @@ class PracticeConfig(BaseModel):
         min_length=1,
         description="the practised learners (the CLI's --q tables|lwpr|both)",
     )
-    seed: int = 0
-    player: str | None = Field(None, description="use only this player's demonstrations (e.g. 'teacher')")
-    demos_dir: str | None = None
-    max_game_seconds: float = Field(UNCAPPED_GAME_SECONDS, gt=0, description="cap on a game's clock (s)")
     figure_demos: int = Field(3, ge=1, description="k of the trial drawn in Figure 4's bottom panel")
     figure_after: int = Field(30, ge=0, description="practice games before Figure 4's test games")
     figure_games: int = Field(10, ge=1, description="test games in Figure 4's bottom panel")

@@ -11,33 +11,38 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
 from ..demos.atomic import atomic_write_text
 from ..learning.config import LearnerConfig, MetricConfig
 from ..learning.practice.config import PracticeLearnerConfig
 from ..strict_json import dumps_json
+from .config import ExperimentConfig
 from .executors import Executor
-from .observe import UNCAPPED_GAME_SECONDS
 from .practice import Learner, PracticeConfig, run_practice
 from .trials import ExperimentError
 
 DIMENSIONS = ("position", "velocity", "tilt")
 
 
-class WeightsConfig(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class WeightsConfig(ExperimentConfig):
+    dump_order = (
+        "maze",
+        "demos",
+        "trials",
+        "practice_games",
+        "test_games",
+        "q",
+        "seed",
+        "player",
+        "demos_dir",
+        "max_game_seconds",
+    )
 
-    maze: str = "brio-medium"
     demos: int = Field(5, ge=1, description="observed games per trial")
-    trials: int = Field(30, ge=1)
     practice_games: int = Field(300, ge=1)
     test_games: int = Field(10, ge=1)
     q: list[Learner] = Field(default_factory=lambda: ["tables", "lwpr"], min_length=1)
-    seed: int = 0
-    player: str | None = None
-    demos_dir: str | None = None
-    max_game_seconds: float = Field(UNCAPPED_GAME_SECONDS, gt=0, description="cap on a game's clock (s)")
     position: list[float] = Field(default_factory=lambda: [1.0, 10.0, 100.0, 1000.0], min_length=1)
     velocity: list[float] = Field(default_factory=lambda: [0.1, 1.0, 10.0, 100.0], min_length=1)
     tilt: list[float] = Field(default_factory=lambda: [0.1, 1.0, 10.0, 100.0], min_length=1)

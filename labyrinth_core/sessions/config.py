@@ -13,7 +13,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ..errors import LabyrinthError
-from ..experiments.observe import UNCAPPED_GAME_SECONDS
+from ..experiments.config import UNCAPPED_GAME_SECONDS
 from ..learning.config import LearnerConfig
 from ..learning.direct.config import DirectQConfig
 from ..learning.practice.config import PracticeLearnerConfig
