@@ -14,6 +14,7 @@ import time
 import numpy as np
 
 from ..learning.direct.cells import StateCells
+from ..learning.direct.checkpoint import load_state, state_arrays
 from ..learning.direct.lockstep import GameRecord, LearnerRun, play_curves
 from ..learning.direct.table import QTable, action_deltas
 from ..learning.registry import REGISTRY
@@ -101,36 +102,26 @@ class DirectSessionLearner:
 
     def state(self) -> tuple[dict[str, np.ndarray], dict]:
         self._prepare()
-        keys, q = self.table.export()
-        played = self.run.played
-        arrays = {
-            "keys": keys,
-            "q": q,
-            "time": np.array([g.time for g in played], dtype=np.float64),
-            "completed": np.array([g.completed for g in played], dtype=bool),
-            "steps": np.array([g.steps for g in played], dtype=np.int64),
-        }
+        arrays = state_arrays([self.run], self.table)  # the direct learner's one checkpoint format
         return arrays, {
             "format": STATE_FORMAT,
             "learner": self.config.learner,
-            "games": len(played),
+            "games": len(self.run.played),
             "n_cells": self.cells.n_cells,
         }
 
     def load(self, arrays: dict[str, np.ndarray], meta: dict) -> None:
         check_meta(meta, self.config.learner)
-        if meta.get("n_cells") != self.cells.n_cells or len(arrays["time"]) != meta.get("games"):
+        table, run = QTable(self.config.direct, 1, self.cells.n_cells), LearnerRun(self.run.seed, self.run.games)
+        if meta.get("n_cells") == self.cells.n_cells:
+            load_state(arrays, [run], table)  # old sessions' checkpoints (no falls, no resets) too
+        if meta.get("n_cells") != self.cells.n_cells or len(run.played) != meta.get("games"):
             raise SessionConfigError(
                 f"the checkpoint's table ({meta.get('n_cells')} cells, {meta.get('games')} "
                 f"games) does not fit this maze's ({self.cells.n_cells} cells)"
             )
-        table = QTable(self.config.direct, 1, self.cells.n_cells)
-        table.load(arrays["keys"], arrays["q"])
         self.table = table
-        self.run.played[:] = [
-            GameRecord(t, c, s)
-            for t, c, s in zip(arrays["time"].tolist(), arrays["completed"].tolist(), arrays["steps"].tolist())
-        ]
+        self.run.played[:] = run.played
         self._ready = True
 
     def practised(self) -> GreedyTablePolicy:

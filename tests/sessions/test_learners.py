@@ -208,3 +208,26 @@ def test_experience_scales_are_practice_at_each_experience_own_state(demo_ids: l
     q = learner.learner.q_values(learner.agent.memory.states[i], np.array([i]))
     assert scales[i] == pytest.approx(distance_scale(q, learner.learner.config)[0])
     np.testing.assert_array_equal(positions, learner.agent.memory.states[:, :2])
+
+
+@pytest.mark.parametrize("learner", ["direct", "direct-observed"])
+def test_a_direct_sessions_checkpoint_in_the_old_format_still_loads(
+    learner: str, demo_ids: list[str], worlds: dict
+) -> None:
+    """Before the direct learner had one checkpoint format, a session saved its one learner's games
+    as `time`, `completed`, `steps` (no index, no falls or resets): such a checkpoint plays on."""
+    cfg = config(learner)
+    straight = learner_of(cfg, demo_ids, worlds)
+    rows = [straight.play(g)[0] for g in range(3)]
+    first = learner_of(cfg, demo_ids, worlds)
+    first.play(0)
+    first.play(1)
+    arrays, meta = first.state()
+    assert {"time0", "falls0", "resets0"} <= arrays.keys()  # the one format keeps falls and resets
+    old = {"keys": arrays["keys"], "q": arrays["q"], **{n: arrays[f"{n}0"] for n in ("time", "completed", "steps")}}
+    resumed = learner_of(cfg, demo_ids, worlds)
+    resumed.load(old, meta)
+    assert [(g.time, g.falls) for g in resumed.run.played] == [(r.time, None) for r in rows[:2]]
+    assert without_wall([resumed.play(2)[0]]) == without_wall(rows[2:])
+    with pytest.raises(SessionConfigError, match="does not fit"):
+        learner_of(cfg, demo_ids, worlds).load(old, {**meta, "games": 5})
