@@ -21,8 +21,8 @@ from ..learning.registry import REGISTRY
 from ..sim.batched_game import BatchedGame
 from ..sim.game import Observation
 from .config import SessionConfig, SessionConfigError
-from .learners import STATE_FORMAT, SessionWorld, check_meta, session_world, trajectory
 from .store import GameRow
+from .world import STATE_FORMAT, SessionWorld, check_meta, session_world, trajectory
 
 STAY = 4  # the action that leaves the tilt as it is (see table.action_deltas)
 

@@ -16,22 +16,18 @@ never stopped; and a session plays the games of trial 0 of the experiment it is 
 from __future__ import annotations
 
 import time
-from typing import NamedTuple, Protocol
+from typing import Protocol
 
 import numpy as np
 
-from ..demos.store import DemoStore
 from ..experiments.practice import _PRACTICE_KEY as PRACTICE_SEED_KEY
 from ..experiments.trials import trial_seeds
 from ..learning.agent import PrimitiveAgent
-from ..sim.game import GameRules, Policy
-from ..sim.maze import Maze, load_maze
-from ..sim.physics import PhysicsConfig
-from ..sim.progress import PathProgress
-from .config import SessionConfig, SessionConfigError
+from ..sim.game import Policy
+from .config import SessionConfig
+from .direct import DirectSessionLearner
 from .store import GameRow
-
-STATE_FORMAT = 1  # of a checkpoint's meta
+from .world import STATE_FORMAT, SessionWorld, check_meta, session_world, trajectory
 
 
 class SessionLearner(Protocol):
@@ -52,54 +48,12 @@ class SessionLearner(Protocol):
         ...
 
 
-class SessionWorld(NamedTuple):
-    """What every learner of a session plays on: the maze, its path progress, the game rules."""
-
-    maze: Maze
-    progress: PathProgress
-    rules: GameRules
-    physics: PhysicsConfig
-    demos: DemoStore
-
-
-def session_world(config: SessionConfig) -> SessionWorld:
-    maze = load_maze(config.maze)
-    return SessionWorld(
-        maze,
-        PathProgress(maze),
-        GameRules(max_game_seconds=config.max_game_seconds),
-        PhysicsConfig(),
-        DemoStore(config.demos_dir),
-    )
-
-
 def game_seed(config: SessionConfig, game: int) -> int:
     """The seed of a primitive session's game `game`: from (seed, k demonstrations, game) alone, the
     seed of practice game `game` of trial 0 of `experiment practice` with k demonstrations (whose
     seeds are a prefix-stable stream: the first n are the same whatever the number of games)."""
     k = config.demos if config.demos is not None else len(config.demo_ids or ())
     return trial_seeds(config.seed, (k, 0, PRACTICE_SEED_KEY), game + 1)[1][game]
-
-
-def check_meta(meta: dict, learner: str) -> None:
-    if meta.get("format") != STATE_FORMAT or meta.get("learner") != learner:
-        raise SessionConfigError(
-            f"the checkpoint is of format {meta.get('format')!r} for learner "
-            f"{meta.get('learner')!r}; this session's {learner} learner reads format "
-            f"{STATE_FORMAT}"
-        )
-
-
-def trajectory(time_s: np.ndarray, position: np.ndarray, tilt: np.ndarray) -> dict[str, np.ndarray]:
-    """A game's path as the board replays it: float32 arrays t, x, y, tilt_x, tilt_y (one per step)."""
-    f = np.float32
-    return {
-        "t": np.asarray(time_s, dtype=f),
-        "x": np.asarray(position[:, 0], dtype=f),
-        "y": np.asarray(position[:, 1], dtype=f),
-        "tilt_x": np.asarray(tilt[:, 0], dtype=f),
-        "tilt_y": np.asarray(tilt[:, 1], dtype=f),
-    }
 
 
 class PrimitiveSessionLearner:
@@ -176,6 +130,4 @@ def make_learner(config: SessionConfig, demo_ids: list[str], world: SessionWorld
     """The session's learner, before its first game; `world`: the config's, if the caller has it."""
     if config.is_primitive:
         return PrimitiveSessionLearner(config, demo_ids, world)
-    from .direct import DirectSessionLearner
-
     return DirectSessionLearner(config, demo_ids, world)

@@ -12,14 +12,9 @@ from labyrinth_core.learning.agent import PrimitiveAgent
 from labyrinth_core.learning.practice.scaling import distance_scale
 from labyrinth_core.sessions.config import SessionConfig, SessionConfigError
 from labyrinth_core.sessions.direct import DirectSessionLearner, GreedyTablePolicy
-from labyrinth_core.sessions.learners import (
-    PrimitiveSessionLearner,
-    SessionWorld,
-    game_seed,
-    make_learner,
-    session_world,
-)
+from labyrinth_core.sessions.learners import PrimitiveSessionLearner, game_seed, make_learner
 from labyrinth_core.sessions.runner import pick_demo_ids
+from labyrinth_core.sessions.world import SessionWorld, session_world
 from labyrinth_core.sim.game import GameRules, Observation, Policy, run_game
 from labyrinth_core.sim.maze import load_maze
 
