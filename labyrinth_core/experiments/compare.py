@@ -4,8 +4,9 @@ Each learner's trials learn in lockstep groups (`CompareConfig.lockstep` trials 
 simulator; each group is one unit of `trials.run_trials`, so groups spread over processes or a
 Ray cluster). A group saves a checkpoint (`learning.direct.checkpoint`) every
 `checkpoint_seconds` at game boundaries, and its finished record in `trials/`, so an
-interrupted run resumes to the same numbers. A learner is looked up in `LEARNERS`: its default
-number of games and how to run one group of its trials.
+interrupted run resumes to the same numbers. A learner is looked up in the learner registry
+(`learning.registry`: its seed key and default number of games), and its kind in `RUNNERS`: how
+to run one group of its trials.
 
 Outputs: `curves.csv` (per learner and game: mean and std over trials of the game time with
 penalties and its running average), `summary.json` and the
@@ -25,7 +26,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
 from tqdm import tqdm
 
 from ..demos.atomic import atomic_write_text
@@ -37,13 +38,14 @@ from ..learning.direct.config import DirectQConfig
 from ..learning.direct.lockstep import LearnerRun, LockstepStats, play_curves
 from ..learning.direct.observed import game_transitions, pretrain
 from ..learning.direct.table import QTable
+from ..learning.registry import PRACTICE_LEARNERS, REGISTRY, LearnerEntry
 from ..settings_history import SettingsBefore, drop_before
 from ..sim.batched_game import BatchedGame
 from ..sim.game import GameRules
 from ..sim.maze import load_maze
 from ..sim.progress import PathProgress
 from ..strict_json import dumps_json
-from .errors import ExperimentError
+from .config import ExperimentConfig, check_jobs
 from .executors import Executor
 from .practice import PracticeConfig, PracticeTrial, run_part
 from .trials import TrialFolder, run_trials, trial_seeds
@@ -54,21 +56,24 @@ if TYPE_CHECKING:
 PAPER_LEARNERS = ["direct", "direct-observed", "primitives", "primitives2"]
 
 
-class CompareConfig(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-    maze: str = "brio-medium"
-    learners: list[str] = Field(default_factory=lambda: list(PAPER_LEARNERS), min_length=1)
-    trials: int = Field(30, ge=1)
-    games: dict[str, int] = Field(default_factory=dict, description="games per learner (default: the learner's)")
-    seed: int = Field(0, ge=0)
-    lockstep: int = Field(30, ge=1, description="trials that learn together on one batched simulator")
-    max_game_seconds: float = Field(
-        3600.0, gt=0, description="a cap the paper's games do not have: high enough never to bind"
+class CompareConfig(ExperimentConfig):
+    dump_order = (
+        "maze",
+        "learners",
+        "trials",
+        "games",
+        "seed",
+        "lockstep",
+        "max_game_seconds",
+        "observed_games",
+        "demos_dir",
+        "player",
     )
+
+    learners: list[str] = Field(default_factory=lambda: list(PAPER_LEARNERS), min_length=1)
+    games: dict[str, int] = Field(default_factory=dict, description="games per learner (default: the learner's)")
+    lockstep: int = Field(30, ge=1, description="trials that learn together on one batched simulator")
     observed_games: int = Field(5, ge=1, description="demonstrations for direct-observed")
-    demos_dir: str | None = None
-    player: str | None = None
     running_window: int = Field(20, ge=1, description="games in the running average")
     direct: DirectQConfig = Field(default_factory=DirectQConfig)
 
@@ -152,7 +157,7 @@ def _run_direct_group(
     path = checkpoints / f"{unit_name(unit)}.npz"
     if path.exists():
         load_checkpoint(path, cfg.fingerprint(), runs, table)
-    elif unit.learner == "direct-observed":
+    elif learner.observed:
         for b, t in enumerate(unit.trials):
             pretrain(table, b, _observed_transitions(cfg, ctx, t, cells), cfg.direct.observed_passes)
     stats = LockstepStats()
@@ -207,7 +212,7 @@ def _practice_config(cfg: CompareConfig, learner: str) -> PracticeConfig:
     return PracticeConfig.from_options(
         q="tables",
         scale="v2",
-        reward="paper" if learner == "primitives" else "direct",
+        reward=LEARNERS[learner].reward,
         maze=cfg.maze,
         demos=[cfg.observed_games],
         trials=cfg.trials,
@@ -258,27 +263,32 @@ def _primitives_settings(cfg: CompareConfig, learner: str) -> str:
 
 
 @dataclass(frozen=True)
-class Learner:
-    key: int  # names the learner in its trials' seeds
-    default_games: int
+class GroupRunner:
+    """How compare runs the trials of one kind of learner (the registry's `kind`)."""
+
     run_group: Callable[[CompareConfig, CompareUnit, Path, bool, float], dict]
     lockstep: bool = True  # its trials learn together in groups of `CompareConfig.lockstep`; else one unit each
     # what its groups were made with beyond CompareConfig (the direct learners: nothing, `direct` is all theirs)
     settings: Callable[[CompareConfig, str], str | None] = lambda cfg, learner: None
 
 
-LEARNERS: dict[str, Learner] = {
-    "direct": Learner(0, 20_000, _run_direct_group),
-    "direct-observed": Learner(1, 20_000, _run_direct_group),
-    "primitives": Learner(2, 2_000, _run_primitives_group, lockstep=False, settings=_primitives_settings),
-    "primitives2": Learner(3, 2_000, _run_primitives_group, lockstep=False, settings=_primitives_settings),
+RUNNERS: dict[str, GroupRunner] = {
+    "direct": GroupRunner(_run_direct_group),
+    "primitive": GroupRunner(_run_primitives_group, lockstep=False, settings=_primitives_settings),
 }
+
+# the registry's learners that practise: the ones compare runs (each's seed key and default games are the registry's)
+LEARNERS: dict[str, LearnerEntry] = {n: REGISTRY[n] for n in PRACTICE_LEARNERS}
+
+
+def runner(learner: str) -> GroupRunner:
+    return RUNNERS[LEARNERS[learner].kind]
 
 
 def _run_unit(
     cfg: CompareConfig, checkpoints: Path, progress: bool, checkpoint_seconds: float, unit: CompareUnit
 ) -> dict:
-    return LEARNERS[unit.learner].run_group(cfg, unit, checkpoints, progress, checkpoint_seconds)
+    return runner(unit.learner).run_group(cfg, unit, checkpoints, progress, checkpoint_seconds)
 
 
 def unit_name(unit: CompareUnit) -> str:
@@ -303,8 +313,7 @@ def run_compare(
     log: Callable[[str], None] = print,
 ) -> dict:
     """Run (or resume) the comparison into `out`, then `draw` its figure; returns the summary."""
-    if jobs < 1:
-        raise ExperimentError(f"jobs must be at least 1, got {jobs}")
+    check_jobs(jobs)
     t0 = time.perf_counter()
     out = Path(out)
     folder = TrialFolder(out, cfg.fingerprint(), cfg.model_dump(mode="json"), fresh)
@@ -316,14 +325,14 @@ def run_compare(
     units = [
         CompareUnit(n, tuple(range(lo, min(lo + size, cfg.trials))), 0)
         for n in cfg.learners
-        for size in [cfg.lockstep if LEARNERS[n].lockstep else 1]
+        for size in [cfg.lockstep if runner(n).lockstep else 1]
         for lo in range(0, cfg.trials, size)
     ]
     records: dict[str, dict] = {}
     todo = []
     # what each learner's groups are made with beyond the folder's settings: a group made otherwise (after the
     # learner changed) runs again instead of mixing the curves of two learners
-    settings = {name: LEARNERS[name].settings(cfg, name) for name in cfg.learners}
+    settings = {name: runner(name).settings(cfg, name) for name in cfg.learners}
     outdated: dict[str, int] = {}
     for u in units:
         rec = folder.load(unit_name(u))

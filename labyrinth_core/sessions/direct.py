@@ -13,15 +13,16 @@ import time
 
 import numpy as np
 
-from ..experiments.compare import LEARNERS
 from ..learning.direct.cells import StateCells
+from ..learning.direct.checkpoint import load_state, state_arrays
 from ..learning.direct.lockstep import GameRecord, LearnerRun, play_curves
 from ..learning.direct.table import QTable, action_deltas
+from ..learning.registry import REGISTRY
 from ..sim.batched_game import BatchedGame
 from ..sim.game import Observation
 from .config import SessionConfig, SessionConfigError
-from .learners import STATE_FORMAT, SessionWorld, check_meta, session_world, trajectory
 from .store import GameRow
+from .world import STATE_FORMAT, SessionWorld, check_meta, session_world, trajectory
 
 STAY = 4  # the action that leaves the tilt as it is (see table.action_deltas)
 
@@ -56,13 +57,13 @@ class DirectSessionLearner:
         self.game = TracedGame(w.maze, 1, w.rules, w.physics, progress=w.progress)
         self.cells = StateCells(w.maze, config.direct, self.game.max_tilt)
         self.table = QTable(config.direct, 1, self.cells.n_cells)
-        self.run = LearnerRun(seed=(config.seed, LEARNERS[config.learner].key, 0), games=config.games)
+        self.run = LearnerRun(seed=(config.seed, REGISTRY[config.learner].key, 0), games=config.games)
         self._ready = False  # the table holds what it starts from (direct-observed: pretrained)
 
     def _prepare(self) -> None:
         if self._ready:
             return
-        if self.config.learner == "direct-observed":
+        if REGISTRY[self.config.learner].observed:
             from ..learning.direct.observed import game_transitions, pretrain
 
             w = self.world
@@ -101,36 +102,26 @@ class DirectSessionLearner:
 
     def state(self) -> tuple[dict[str, np.ndarray], dict]:
         self._prepare()
-        keys, q = self.table.export()
-        played = self.run.played
-        arrays = {
-            "keys": keys,
-            "q": q,
-            "time": np.array([g.time for g in played], dtype=np.float64),
-            "completed": np.array([g.completed for g in played], dtype=bool),
-            "steps": np.array([g.steps for g in played], dtype=np.int64),
-        }
+        arrays = state_arrays([self.run], self.table)  # the direct learner's one checkpoint format
         return arrays, {
             "format": STATE_FORMAT,
             "learner": self.config.learner,
-            "games": len(played),
+            "games": len(self.run.played),
             "n_cells": self.cells.n_cells,
         }
 
     def load(self, arrays: dict[str, np.ndarray], meta: dict) -> None:
         check_meta(meta, self.config.learner)
-        if meta.get("n_cells") != self.cells.n_cells or len(arrays["time"]) != meta.get("games"):
+        table, run = QTable(self.config.direct, 1, self.cells.n_cells), LearnerRun(self.run.seed, self.run.games)
+        if meta.get("n_cells") == self.cells.n_cells:
+            load_state(arrays, [run], table)  # old sessions' checkpoints (no falls, no resets) too
+        if meta.get("n_cells") != self.cells.n_cells or len(run.played) != meta.get("games"):
             raise SessionConfigError(
                 f"the checkpoint's table ({meta.get('n_cells')} cells, {meta.get('games')} "
                 f"games) does not fit this maze's ({self.cells.n_cells} cells)"
             )
-        table = QTable(self.config.direct, 1, self.cells.n_cells)
-        table.load(arrays["keys"], arrays["q"])
         self.table = table
-        self.run.played[:] = [
-            GameRecord(t, c, s)
-            for t, c, s in zip(arrays["time"].tolist(), arrays["completed"].tolist(), arrays["steps"].tolist())
-        ]
+        self.run.played[:] = run.played
         self._ready = True
 
     def practised(self) -> GreedyTablePolicy:
