@@ -14,7 +14,6 @@ import sys
 from ..demos.store import BadFile
 from ..errors import LabyrinthError
 from .options import (
-    MAZE_HELP,
     add_demos_dir,
     add_json,
     add_maze,
@@ -84,7 +83,7 @@ def tilt_pair(text: str) -> tuple[float, float]:
 
 
 def _add_sim_options(p: argparse.ArgumentParser) -> None:
-    add_maze(p, f"{MAZE_HELP} (default: %(default)s)")
+    add_maze(p)
     p.add_argument(
         "--rounds", type=int, default=15, help="timed rounds per figure; the best counts (default: %(default)s)"
     )
@@ -153,7 +152,7 @@ def run_sim(args: argparse.Namespace) -> int:
 
 # -- bench agent ---------------------------------------------------------------------------
 def _add_agent_options(p: argparse.ArgumentParser) -> None:
-    add_maze(p, "built-in maze name or maze file (default: %(default)s)")
+    add_maze(p)
     p.add_argument(
         "--demos", type=int, default=5, help="demonstrations the timed agent learns from (default: %(default)s)"
     )
@@ -263,7 +262,7 @@ QLEARN_DESCRIPTION = (
 
 def _add_qlearn(bsub: argparse._SubParsersAction) -> None:
     p = bsub.add_parser("qlearn", help=QLEARN_HELP, description=QLEARN_DESCRIPTION)
-    add_maze(p, f"{MAZE_HELP} (default: %(default)s)")
+    add_maze(p)
     p.add_argument("--learners", type=int, default=30, help="learners in lockstep (default: %(default)s)")
     p.add_argument("--steps", type=int, default=3600, help="control steps timed (default: %(default)s)")
     add_seed(p, "seed of the learners' random numbers (default: %(default)s)")

@@ -17,13 +17,13 @@ from ..sim.game import Event
 from ..sim.maze import Maze, builtin_maze_names, load_maze
 from .open_game import asking_for_maze, maze_of, open_game
 from .options import (
-    MAZE_HELP,
     add_demos_dir,
     add_json,
     add_maze,
     check_output,
     command_group,
     default_demos_help,
+    maze_help,
     picture_file,
     print_json,
     print_skipped,
@@ -52,7 +52,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         description="List the usable games, sorted by maze and id. Unreadable files are "
         "skipped (and counted on stderr); `demos validate` says why.",
     )
-    add_maze(lp, "only this maze's games (a maze name)", default=None, metavar="M")
+    add_maze(lp, maze_help("every maze", ": only its games"), default=None, metavar="M")
     lp.add_argument(
         "--player",
         metavar="P",
@@ -70,7 +70,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "optionally draw the trajectory on the maze, hole falls and resets marked.",
     )
     sp.add_argument("game", metavar="ID", help="store id, or the path of a .npz game file")
-    add_maze(sp, f"{MAZE_HELP} (default: the maze the game names)", default=None, metavar="M")
+    add_maze(sp, maze_help("the maze the game names"), default=None, metavar="M")
     sp.add_argument(
         "--png", metavar="OUT.png", type=picture_file, help="write a top view of the trajectory on the maze"
     )
@@ -87,10 +87,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     vp.add_argument("paths", nargs="*", metavar="PATH", type=Path, help="game files or folders of them")
     add_maze(
-        vp,
-        f"{MAZE_HELP}: check the games against it (default: the built-in maze each game names)",
-        default=None,
-        metavar="M",
+        vp, maze_help("the built-in maze each game names", ": check the games against it"), default=None, metavar="M"
     )
     add_json(vp, "print {checked, ok, bad: [{path, reason}]} as JSON")
     vp.set_defaults(func=run_validate)
@@ -102,7 +99,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         description="Summarise the stored games of one maze. Times are on the game clock "
         "(play time plus the penalties), in seconds.",
     )
-    add_maze(tp, "maze name (default: %(default)s)", metavar="M")
+    add_maze(tp, metavar="M")
     tp.add_argument("--player", metavar="P", help="only this player (as for `demos list`)")
     add_json(tp, "print flat JSON: games, completed, hole_falls, resets, time_min, time_median, time_max, ...")
     tp.set_defaults(func=run_stats)
@@ -114,7 +111,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         description="Delete one stored game by id (asks first unless --yes).",
     )
     xp.add_argument("game", metavar="ID", help="store id")
-    add_maze(xp, "the maze's name, if the id is stored for several mazes", default=None, metavar="M")
+    add_maze(xp, maze_help("any maze", ": look the id up under it only"), default=None, metavar="M")
     xp.add_argument("--yes", "-y", action="store_true", help="do not ask for confirmation")
     xp.set_defaults(func=run_delete)
 
@@ -127,7 +124,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     rp.add_argument("game", metavar="ID", help="store id, or the path of a .npz game file")
     rp.add_argument("--html", metavar="OUT.html", required=True, type=Path, help="the page to write")
-    add_maze(rp, f"{MAZE_HELP} (default: the maze the game names)", default=None, metavar="M")
+    add_maze(rp, maze_help("the maze the game names"), default=None, metavar="M")
     rp.add_argument("--fps", type=float, default=30.0, help="frames per second in the page (default: %(default)s)")
     rp.set_defaults(func=run_replay)
 
@@ -159,14 +156,15 @@ def run_list(args: argparse.Namespace) -> int:
     store = DemoStore(args.demos_dir)
     if not store.root.exists():  # most likely a mistyped --demos-dir: say so rather than list nothing
         raise LabyrinthError(f"no demonstration database at {store.root}")
-    if args.maze:
-        store.folder(args.maze)  # a bad name is a user mistake, not an empty list
-    good, skipped = store.scan(args.maze, args.player)
+    maze = load_maze(args.maze) if args.maze else None  # a name or a file: the games filed under its name
+    if maze is not None:
+        store.folder(maze.name)  # a bad name is a user mistake, not an empty list
+    good, skipped = store.scan(maze, args.player)
     rows = [_row(e) for e in good]
     if args.json:
         print_json(rows)
     elif not rows:
-        what = f" for maze {args.maze!r}" if args.maze else ""
+        what = f" for maze {maze.name!r}" if maze else ""
         who = f" by {args.player}" if args.player else ""
         print(f"no games{what}{who} in {store.root}")
     else:
@@ -281,12 +279,13 @@ def run_validate(args: argparse.Namespace) -> int:
 
 
 # -- stats -------------------------------------------------------------------------------
-def demo_stats(store: DemoStore, maze: str, player: str | None = None) -> tuple[dict, list[BadFile]]:
-    """The summary `demos stats` prints (flat; times on the game clock in seconds), and the files skipped."""
+def demo_stats(store: DemoStore, maze: Maze, player: str | None = None) -> tuple[dict, list[BadFile]]:
+    """The summary `demos stats` prints (flat; times on the game clock in seconds), and the files skipped
+    (games not played on `maze`'s geometry among them)."""
     games, skipped = store.load_games(maze, player)
     if not games:
         who = f" by {player}" if player else ""
-        raise LabyrinthError(f"no usable games{who} for maze {maze!r} in {store.root}")
+        raise LabyrinthError(f"no usable games{who} for maze {maze.name!r} in {store.root}")
     results = [g.meta.result for g in games]
     times = [r.time for r in results]
     play = [r.play_time for r in results]
@@ -297,7 +296,7 @@ def demo_stats(store: DemoStore, maze: str, player: str | None = None) -> tuple[
             h.update(np.ascontiguousarray(g.arrays[key]).tobytes())
         digests.add(h.hexdigest())
     summary = {
-        "maze": maze,
+        "maze": maze.name,
         "maze_hash": games[0].meta.maze_hash,
         "games": len(games),
         "completed": sum(r.completed for r in results),
@@ -320,14 +319,15 @@ def demo_stats(store: DemoStore, maze: str, player: str | None = None) -> tuple[
 
 def run_stats(args: argparse.Namespace) -> int:
     store = DemoStore(args.demos_dir)
-    store.folder(args.maze)
-    s, skipped = demo_stats(store, args.maze, args.player)
+    maze = load_maze(args.maze)
+    folder = store.folder(maze.name)
+    s, skipped = demo_stats(store, maze, args.player)
     if args.json:
         print_json(s)
     else:
         print(
             f"{s['maze']}: {s['games']} games ({s['players']} player{'s' * (s['players'] != 1)}, "
-            f"{s['distinct_games']} distinct) in {store.folder(args.maze)}"
+            f"{s['distinct_games']} distinct) in {folder}"
         )
         print(
             f"  {s['completed']} completed, {s['games_without_failure']} without a fall or reset; "

@@ -68,7 +68,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 
 # -- experiment observe --------------------------------------------------------------------
 def _add_observe_options(p: argparse.ArgumentParser) -> None:
-    add_maze(p, "built-in maze name or maze file (default: %(default)s)")
+    add_maze(p)
     p.add_argument(
         "--demos",
         type=demo_counts,
@@ -171,7 +171,7 @@ def _add_compare(esub: argparse._SubParsersAction) -> None:
     p = esub.add_parser(
         "compare", help="learning curves: direct Q-learning vs primitives (Figure 7)", description=COMPARE_DESCRIPTION
     )
-    add_maze(p, "built-in maze name or maze file (default: %(default)s)")
+    add_maze(p)
     p.add_argument(
         "--learners",
         type=learner_names,

@@ -64,7 +64,7 @@ def add_commands(esub: argparse._SubParsersAction) -> None:
         help="learning from practice with 1..5 demonstrations (Figure 5, Figure 4 bottom, the learning curve)",
         description=PRACTICE_DESCRIPTION,
     )
-    add_maze(practice, "built-in maze name or maze file (default: %(default)s)")
+    add_maze(practice)
     practice.add_argument(
         "--demos",
         type=demo_counts,
@@ -87,7 +87,7 @@ def add_commands(esub: argparse._SubParsersAction) -> None:
         help="the distance weights varied, before and after practice (Figure 6)",
         description=WEIGHTS_DESCRIPTION,
     )
-    add_maze(weights, "built-in maze name or maze file (default: %(default)s)")
+    add_maze(weights)
     weights.add_argument("--demos", type=int, default=5, help="observed games per trial (default: %(default)s)")
     _add_practice_options(weights, "weight setting")
     _add_weight_lists(weights)

@@ -93,11 +93,18 @@ def require_at_least_one(args: argparse.Namespace, *names: str) -> None:
 
 
 # -- the shared options --------------------------------------------------------------------
+def maze_help(default: str = "%(default)s", purpose: str = "") -> str:
+    """The one `--maze` help text: what it takes, what it is for where that is not plain, and the default."""
+    return f"{MAZE_HELP}{purpose} (default: {default})"
+
+
 def add_maze(
-    p: argparse.ArgumentParser, help: str, default: str | None = DEFAULT_MAZE, metavar: str | None = None
+    p: argparse.ArgumentParser, help: str | None = None, default: str | None = DEFAULT_MAZE, metavar: str | None = None
 ) -> None:
-    """`--maze`: a built-in maze name or a maze file (commands that file games by maze take a name)."""
-    p.add_argument("--maze", default=default, metavar=metavar, help=help)
+    """`--maze`: a built-in maze name or a maze file, in every command (a command that files games by maze
+    reads the file's name and geometry); `help` defaults to `maze_help()` and must start with MAZE_HELP
+    (tests/cli/test_flag_consistency.py checks it)."""
+    p.add_argument("--maze", default=default, metavar=metavar, help=help or maze_help())
 
 
 def add_seed(p: argparse.ArgumentParser, help: str, metavar: str | None = None) -> None:

@@ -9,7 +9,7 @@ from ..errors import LabyrinthError
 from ..policies import make_policy, policy_help
 from ..sim.game import GameRules, run_game
 from ..sim.maze import load_maze
-from .options import MAZE_HELP, add_json, add_maze, add_seed, check_output, print_json, print_skipped
+from .options import add_json, add_maze, add_seed, check_output, print_json, print_skipped
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -19,7 +19,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         description="Play one game headless under the paper's rules (hole falls and 15 s without "
         "progress move the ball forward and add 10 s) and print its result.",
     )
-    add_maze(p, f"{MAZE_HELP} (default: %(default)s)")
+    add_maze(p)
     p.add_argument("--policy", default="constant:0,0", help=f"policy to play: {policy_help()} (default: %(default)s)")
     add_seed(p, "seed for the policy's random choices (default: %(default)s)")
     p.add_argument(

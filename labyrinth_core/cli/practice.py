@@ -30,7 +30,6 @@ from ..sessions.service import gone_owner, mark_orphans
 from ..sessions.store import GameRow, SessionRow, SessionStore, default_sessions_db
 from ..sim.maze import builtin_maze_names
 from .options import (
-    MAZE_HELP,
     add_demos_dir,
     add_json,
     add_maze,
@@ -97,7 +96,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "fit) and run it in the foreground. Ctrl-C pauses it after the game in progress (a second Ctrl-C: at "
         "once); `practice resume ID` goes on from its newest checkpoint.",
     )
-    add_maze(start, MAZE_HELP + " (default: %(default)s)")
+    add_maze(start)
     start.add_argument(
         "--learner",
         choices=LEARNERS,

@@ -11,7 +11,6 @@ from ..errors import LabyrinthError
 from ..sim.maze import load_maze
 from .open_game import open_game
 from .options import (
-    MAZE_HELP,
     add_demos_dir,
     add_json,
     add_maze,
@@ -19,6 +18,7 @@ from .options import (
     check_output,
     default_demos_help,
     file_on_the_path,
+    maze_help,
     picture_file,
     print_json,
     print_skipped,
@@ -51,7 +51,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "trajectory, the wall contacts as thick segments, and a symbol where each primitive starts.",
     )
     p.add_argument("game", metavar="GAME_OR_ID", help="a store id, or the path of a .npz game file")
-    add_maze(p, f"{MAZE_HELP} (default: the maze the game names)", default=None, metavar="M")
+    add_maze(p, maze_help("the maze the game names"), default=None, metavar="M")
     p.add_argument("--png", metavar="OUT.png", type=picture_file, help="write the Figure-3 picture here")
     add_json(p, "print the segmentation as JSON")
     p.add_argument("--full", action="store_true", help="with --json: include each instance's states and commands")
@@ -66,7 +66,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "(teacher games only; see labyrinth_core/segmentation/stats.py for the label mapping) and the time "
         "to segment one game.",
     )
-    add_maze(sp, "maze name (default: %(default)s)", metavar="M")
+    add_maze(sp, metavar="M")
     sp.add_argument("--player", metavar="P", help="only this player's games (teacher:7, teacher, human, ...)")
     add_json(sp, "print JSON: instances_per_type, coverage, agreement, agreement_one_to_one, ms_per_game, ...")
     sp.set_defaults(func=run_stats)

@@ -7,8 +7,8 @@ from pathlib import Path
 
 from ..demos.store import default_demos_dir
 from ..sessions.store import default_sessions_db
-from ..sim.maze import DEFAULT_MAZE
 from ..viz.replay import default_replays_dir
+from .options import add_maze, maze_help
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -19,9 +19,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default=8080,
         help="port to listen on, 0 for any free one; if it is busy the next free one is used (default: %(default)s)",
     )
-    p.add_argument(
-        "--maze", default=DEFAULT_MAZE, help="built-in maze name or maze JSON file to open (default: %(default)s)"
-    )
+    add_maze(p, maze_help(purpose=" to open"))
     p.add_argument(
         "--demos-dir",
         type=Path,

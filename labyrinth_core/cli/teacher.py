@@ -28,7 +28,6 @@ from ..sim.game import Game, run_game
 from ..sim.maze import Maze, load_maze
 from ..sim.progress import PathProgress
 from .options import (
-    MAZE_HELP,
     add_demos_dir,
     add_json,
     add_maze,
@@ -63,7 +62,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "files with those ids are replaced) and prints how many it played and kept. The same seed gives "
         "byte-identical files.",
     )
-    add_maze(p, f"{MAZE_HELP} (default: %(default)s)")
+    add_maze(p)
     p.add_argument("--games", type=int, default=50, metavar="N", help="games to keep (default: %(default)s)")
     add_seed(
         p, "seed of the whole run; game k is played with a seed derived from (S, k) (default: %(default)s)", metavar="S"

@@ -212,12 +212,15 @@ class DemoStore:
                 except GameFileError as exc:
                     yield BadFile(path, str(exc))
 
-    def scan(self, maze: str | None = None, player: str | None = None) -> Listing:
+    def scan(self, maze: Maze | str | None = None, player: str | None = None) -> Listing:
         """Every game file in the store (or one maze's folder): the usable entries (optionally
-        one player's, see `player_matches`) and every file skipped, with the reason."""
+        one player's, see `player_matches`) and every file skipped, with the reason. With a `Maze`
+        (a maze file, say), games not played on its geometry are skipped too, as in `load_games`."""
+        maze_obj = maze if isinstance(maze, Maze) else None
+        name = maze.name if isinstance(maze, Maze) else maze
         entries: list[DemoEntry] = []
         skipped: list[BadFile] = []
-        for found in self._walk(maze):
+        for found in self._walk(name, maze_obj):
             if isinstance(found, BadFile):
                 skipped.append(found)
             elif player_matches(found.meta.player, player):

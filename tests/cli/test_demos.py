@@ -215,7 +215,7 @@ def test_user_mistakes_exit_2_with_one_line(capsys, demos, tmp_path):
         ),
         (("demos", "show", str(demos.path_of("r1")), "--maze", "brio-easy"), "not on 'brio-easy'"),
         (("demos", "show", "r1", "--demos-dir", d, "--maze", "no-such-maze"), "no maze 'no-such-maze'"),
-        (("demos", "list", "--demos-dir", d, "--maze", "../up"), "cannot be a store folder"),
+        (("demos", "list", "--demos-dir", d, "--maze", "../up"), "no maze '../up'"),
         (("demos", "list", "--demos-dir", str(demos.path_of("r1"))), "is a file, not a folder"),
         (("demos", "stats", "--demos-dir", d, "--maze", "brio-hard"), "no usable games for maze 'brio-hard'"),
         (("demos", "delete", "nope", "--demos-dir", d, "--yes"), "no demonstration 'nope'"),
