@@ -15,10 +15,14 @@ from ..demos.store import BadFile
 from ..errors import LabyrinthError
 from .options import (
     add_demos_dir,
+    add_deprecated,
     add_json,
+    add_lockstep,
     add_maze,
     add_seed,
     command_group,
+    demo_counts,
+    one_count,
     print_json,
     print_skipped,
     require_at_least_one,
@@ -154,7 +158,10 @@ def run_sim(args: argparse.Namespace) -> int:
 def _add_agent_options(p: argparse.ArgumentParser) -> None:
     add_maze(p)
     p.add_argument(
-        "--demos", type=int, default=5, help="demonstrations the timed agent learns from (default: %(default)s)"
+        "--demos",
+        type=demo_counts,
+        default="5",
+        help="number of demonstrations the timed agent learns from (default: %(default)s)",
     )
     p.add_argument(
         "--games",
@@ -184,7 +191,8 @@ def _add_agent_options(p: argparse.ArgumentParser) -> None:
 def run_agent(args: argparse.Namespace) -> int:
     from ..experiments.bench_agent import bench_agent
 
-    require_at_least_one(args, "demos", "games", "memory")
+    args.demos = one_count(args.demos)
+    require_at_least_one(args, "games", "memory")
     if args.warm_games < 0:
         raise LabyrinthError(f"--warm-games must be 0 or more, got {args.warm_games}")
     demos_dir = None if args.demos_dir is None else str(args.demos_dir)
@@ -252,7 +260,7 @@ def run_lwpr(args: argparse.Namespace) -> int:
 # -- bench qlearn --------------------------------------------------------------------------
 QLEARN_HELP = "the direct Q-learners: learner steps per second on the batched simulator, learning included"
 QLEARN_DESCRIPTION = (
-    "30 direct Q-learners (learning/direct) play the first --steps control steps of a game in lockstep on the "
+    "--lockstep direct Q-learners (learning/direct; default 30) play the first --steps control steps of a game in lockstep on the "
     "batched simulator, on one core. Prints learner steps per second (learning and game protocol included), "
     "the batched simulator's own board-steps per second timed within the same run, their ratio, the table's "
     "cells and bytes per cell, and (from a second run) the shares of a step's time: Chipmunk, the simulator's "
@@ -263,7 +271,8 @@ QLEARN_DESCRIPTION = (
 def _add_qlearn(bsub: argparse._SubParsersAction) -> None:
     p = bsub.add_parser("qlearn", help=QLEARN_HELP, description=QLEARN_DESCRIPTION)
     add_maze(p)
-    p.add_argument("--learners", type=int, default=30, help="learners in lockstep (default: %(default)s)")
+    add_lockstep(p, "direct Q-learners that learn together on one batched simulator (default: %(default)s)")
+    add_deprecated(p, "--learners", "--lockstep")
     p.add_argument("--steps", type=int, default=3600, help="control steps timed (default: %(default)s)")
     add_seed(p, "seed of the learners' random numbers (default: %(default)s)")
     add_json(p, "print the figures as one JSON object")
@@ -273,8 +282,8 @@ def _add_qlearn(bsub: argparse._SubParsersAction) -> None:
 def run_qlearn(args: argparse.Namespace) -> int:
     from ..experiments.bench_qlearn import bench_qlearn
 
-    require_at_least_one(args, "learners", "steps")
-    f = bench_qlearn(args.maze, args.learners, args.steps, args.seed)
+    require_at_least_one(args, "lockstep", "steps")
+    f = bench_qlearn(args.maze, args.lockstep, args.steps, args.seed)
     if args.json:
         print_json(f)
         return 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import statistics
+import sys
 from collections import Counter
 from pathlib import Path
 
@@ -101,7 +102,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     add_maze(tp, metavar="M")
     tp.add_argument("--player", metavar="P", help="only this player (as for `demos list`)")
-    add_json(tp, "print flat JSON: games, completed, hole_falls, resets, time_min, time_median, time_max, ...")
+    add_json(
+        tp,
+        "print flat JSON: games, completed, hole_falls, resets, time_mean, time_std (over the games), time_min, "
+        "time_median, time_max, the same for play_time, ...",
+    )
     tp.set_defaults(func=run_stats)
 
     xp = dsub.add_parser(
@@ -113,6 +118,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     xp.add_argument("game", metavar="ID", help="store id")
     add_maze(xp, maze_help("any maze", ": look the id up under it only"), default=None, metavar="M")
     xp.add_argument("--yes", "-y", action="store_true", help="do not ask for confirmation")
+    add_json(xp, "print {id, maze, path, deleted} as JSON (the question, if asked, goes to stderr)")
     xp.set_defaults(func=run_delete)
 
     rp = dsub.add_parser(
@@ -126,6 +132,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     rp.add_argument("--html", metavar="OUT.html", required=True, type=Path, help="the page to write")
     add_maze(rp, maze_help("the maze the game names"), default=None, metavar="M")
     rp.add_argument("--fps", type=float, default=30.0, help="frames per second in the page (default: %(default)s)")
+    add_json(rp, "print {path, frames, seconds, bytes, fps} as JSON")
     rp.set_defaults(func=run_replay)
 
 
@@ -303,9 +310,13 @@ def demo_stats(store: DemoStore, maze: Maze, player: str | None = None) -> tuple
         "hole_falls": sum(r.hole_falls for r in results),
         "resets": sum(r.resets for r in results),
         "games_without_failure": sum(r.penalties == 0 for r in results),
+        "time_mean": statistics.fmean(times),
+        "time_std": statistics.pstdev(times),  # over the games, as the experiments' teacher_std_time
         "time_min": min(times),
         "time_median": statistics.median(times),
         "time_max": max(times),
+        "play_time_mean": statistics.fmean(play),
+        "play_time_std": statistics.pstdev(play),
         "play_time_min": min(play),
         "play_time_median": statistics.median(play),
         "play_time_max": max(play),
@@ -333,10 +344,11 @@ def run_stats(args: argparse.Namespace) -> int:
             f"  {s['completed']} completed, {s['games_without_failure']} without a fall or reset; "
             f"{s['hole_falls']} hole falls, {s['resets']} resets in all"
         )
-        print(
-            f"  time (penalties included): min {s['time_min']:.2f} s, median {s['time_median']:.2f} s, "
-            f"max {s['time_max']:.2f} s"
-        )
+        for key, what in (("time", "time (penalties included)"), ("play_time", "play time")):
+            print(
+                f"  {what}: mean {s[key + '_mean']:.2f} ± {s[key + '_std']:.2f} s (std over the games), "
+                f"min {s[key + '_min']:.2f} s, median {s[key + '_median']:.2f} s, max {s[key + '_max']:.2f} s"
+            )
     print_skipped(skipped, f"run `labyrinth demos validate --maze {args.maze}` for why")
     return 0
 
@@ -353,16 +365,27 @@ def run_delete(args: argparse.Namespace) -> int:
             what = f"{meta.player}, {meta.result.time:.2f} s, {meta.created}"
         except GameFileError:
             what = "unreadable file"
+        question = f"delete {path} ({what})? [y/N] "
         try:
-            answer = input(f"delete {path} ({what})? [y/N] ")
+            if args.json:  # stdout is the JSON's
+                print(question, end="", file=sys.stderr, flush=True)
+                question = ""
+            answer = input(question)
         except EOFError:
             answer = ""
         if answer.strip().lower() not in ("y", "yes"):
-            print("not deleted")
+            _say_deleted(args, path, False)
             return 1
     store.delete(args.game, path.parent.name)
-    print(f"deleted {path}")
+    _say_deleted(args, path, True)
     return 0
+
+
+def _say_deleted(args: argparse.Namespace, path: Path, deleted: bool) -> None:
+    if args.json:
+        print_json({"id": args.game, "maze": path.parent.name, "path": str(path), "deleted": deleted})
+    else:
+        print(f"deleted {path}" if deleted else "not deleted")
 
 
 # -- replay ------------------------------------------------------------------------------
@@ -376,6 +399,17 @@ def run_replay(args: argparse.Namespace) -> int:
     check_output("--html", args.html, args.demos_dir)
     game, maze = open_game(args.game, args.maze, DemoStore(args.demos_dir))
     info = write_replay_html(game, maze, args.html, fps=args.fps)
+    if args.json:
+        print_json(
+            {
+                "path": str(info.path),
+                "frames": info.frames,
+                "seconds": info.seconds,
+                "bytes": info.bytes,
+                "fps": args.fps,
+            }
+        )
+        return 0
     print(
         f"wrote {info.path}: {info.frames} frames, {info.seconds:.1f} s of play, {info.bytes / 1024:.0f} KiB "
         f"(open it in a browser; it plays offline)"

@@ -6,32 +6,36 @@ experiment_practice.py; the options they share in experiment_options.py."""
 from __future__ import annotations
 
 import argparse
+import math
 
 from ..errors import LabyrinthError
 from . import experiment_practice
 from .experiment_options import (
-    add_game_cap,
-    add_learner,
+    add_learner_settings,
+    add_out_and_jobs,
     add_resume_and_output,
     add_run_options,
-    demo_counts,
+    add_test_games,
     experiment_errors,
     game_cap,
     learner_config,
     overridden,
     progress_log,
     report,
-    results_folder,
 )
 from .options import (
     add_demos_dir,
-    add_executor,
-    add_json,
+    add_deprecated,
+    add_game_cap,
+    add_lockstep,
     add_maze,
+    add_practice_games,
     add_seed,
     check_output,
     command_group,
+    demo_counts,
     executor_of,
+    game_cap_of,
     print_json,
     require_at_least_one,
 )
@@ -40,10 +44,10 @@ OBSERVE_DESCRIPTION = (
     "For each number of demonstrations k and each trial, pick k games at random (seeded) from "
     "the database, learn from them (segment into primitives, memory, action generator) and play test games "
     "under the game protocol. Writes results.csv, summary.json, observe_bars.png and observe_games.png "
-    "into --out, prints mean ± std of the game time with penalties, hole falls and resets per k. "
+    "into --out, prints the game time with penalties (mean over test games ± std over the trials' means), hole "
+    "falls and resets per k. "
     "Finished trials are kept in --out/trials: run the same command again to resume, or with a larger --trials "
-    "or other --demos to add trials (refused if other settings or the demonstrations changed; --fresh, or its "
-    "alias --restart, starts again)."
+    "or other --demos to add trials (refused if other settings or the demonstrations changed; --restart starts again)."
 )
 
 
@@ -76,7 +80,8 @@ def _add_observe_options(p: argparse.ArgumentParser) -> None:
         help="numbers of demonstrations: N, A..B or A,B,C (default: %(default)s)",
     )
     p.add_argument("--trials", type=int, default=30, help="random picks of demonstrations per k (default: %(default)s)")
-    p.add_argument("--games", type=int, default=10, help="test games per trial (default: %(default)s)")
+    add_test_games(p, "test games per trial (default: %(default)s)")
+    add_deprecated(p, "--games", "--test-games")
     add_seed(p, "seed of every pick and test game (default: %(default)s)")
     add_run_options(p)
     p.add_argument(
@@ -87,7 +92,7 @@ def _add_observe_options(p: argparse.ArgumentParser) -> None:
     )
     add_game_cap(p, "a test game")
     p.add_argument("--neighbours", type=int, default=None, help="N experiences per subgoal, 2..6 (default: 4)")
-    add_learner(p)
+    add_learner_settings(p)
     p.add_argument(
         "--failure-avoidance",
         action="store_true",
@@ -101,8 +106,8 @@ def run_observe(args: argparse.Namespace) -> int:
     from ..experiments.observe import ObserveConfig, format_summary, run_experiment
     from ..viz.observe_figures import draw_observe_figures
 
-    require_at_least_one(args, "trials", "games", "jobs")
-    learner = learner_config(args.learner)
+    require_at_least_one(args, "trials", "test_games", "jobs")
+    learner = learner_config(args.learner_settings)
     if args.neighbours is not None:
         if not 2 <= args.neighbours <= 6:
             raise LabyrinthError(f"--neighbours must be 2..6, got {args.neighbours}")
@@ -116,7 +121,7 @@ def run_observe(args: argparse.Namespace) -> int:
         maze=args.maze,
         demos=args.demos,
         trials=args.trials,
-        games=args.games,
+        games=args.test_games,
         seed=args.seed,
         player=args.player,
         demos_dir=demos_dir,
@@ -130,7 +135,7 @@ def run_observe(args: argparse.Namespace) -> int:
             cfg,
             args.out,
             jobs=args.jobs,
-            fresh=args.fresh,
+            fresh=args.restart,
             progress=not args.no_progress,
             draw=draw_observe_figures,
             executor=executor_of(args),
@@ -146,23 +151,14 @@ COMPARE_DESCRIPTION = (
     "(DIRECT: observed 5 games) and the primitive learners (PRIMITIVES, PRIMITIVES2). Per learner and game: "
     "mean and std over trials of the game time with penalties, and its running average. Writes curves.csv, "
     "summary.json and fig7.png into --out. Each group of --lockstep trials learns together on one batched "
-    "simulator and saves a checkpoint every --checkpoint-minutes: run the same command again to resume."
+    "simulator and saves a checkpoint every --checkpoint-minutes: run the same command again to resume "
+    "(--restart starts again)."
 )
 
 
 def learner_names(text: str) -> list[str]:
     """`--learners`: a comma-separated list of learner names."""
     return [name.strip() for name in text.split(",") if name.strip()]
-
-
-def learner_games(text: str) -> dict[str, int]:
-    """`--games`: N for every learner, or NAME=N,NAME=N."""
-    try:
-        if "=" not in text:
-            return {"*": int(text)}
-        return {name.strip(): int(n) for name, n in (part.split("=") for part in text.split(","))}
-    except ValueError:
-        raise LabyrinthError(f"--games takes N or NAME=N,NAME=N (got {text!r})") from None
 
 
 def _add_compare(esub: argparse._SubParsersAction) -> None:
@@ -179,31 +175,24 @@ def _add_compare(esub: argparse._SubParsersAction) -> None:
         help=f"comma-separated, from {', '.join(LEARNERS)} (default: %(default)s)",
     )
     p.add_argument("--trials", type=int, default=30, help="trials per learner (default: %(default)s)")
-    p.add_argument(
-        "--games",
-        type=learner_games,
+    add_practice_games(
+        p,
+        "practice games per trial, the curve's length: N, or NAME=N,... (default: 20000 for the direct learners, "
+        "2000 for the primitive ones)",
         default=None,
-        help="games per trial: N, or NAME=N,... (default: 20000 for the direct learners, 2000 for the primitive ones)",
     )
+    add_deprecated(p, "--games", "--practice-games")
     add_seed(p, "seed of every trial (default: %(default)s)")
+    add_out_and_jobs(p)
+    add_lockstep(p, "trials that learn together on one batched simulator (default: %(default)s)")
+    add_game_cap(p)
     p.add_argument(
-        "--out", type=results_folder, required=True, help="folder for the results (created; reused to resume)"
-    )
-    p.add_argument("--jobs", type=int, default=2, help="parallel worker processes (default: %(default)s)")
-    add_executor(p)
-    p.add_argument(
-        "--lockstep",
-        type=int,
-        default=30,
-        help="trials that learn together on one batched simulator (default: %(default)s)",
-    )
-    p.add_argument(
-        "--max-seconds",
+        "--checkpoint-minutes",
         type=float,
-        default=3600.0,
-        help="game clock cap, far above any game (default: %(default)s; summary.json counts capped games)",
+        default=5.0,
+        metavar="M",
+        help="wall-clock minutes between checkpoints of a lockstep group (default: %(default)s)",
     )
-    p.add_argument("--checkpoint-minutes", type=float, default=5.0, help="between checkpoints (default: %(default)s)")
     p.add_argument(
         "--direct",
         metavar="JSON",
@@ -215,11 +204,7 @@ def _add_compare(esub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--player", help="direct-observed: use only these demonstrations (a player id, kind or prefix)")
     add_demos_dir(p, "demonstration database folder (default: the shipped demos/)")
-    p.add_argument(
-        "--fresh", action="store_true", help="discard finished groups and checkpoints in --out and start again"
-    )
-    p.add_argument("--no-progress", action="store_true", help="no progress bars")
-    add_json(p, "print summary.json instead of the table")
+    add_resume_and_output(p, "finished groups and checkpoints")
     p.set_defaults(func=run_compare_command)
 
 
@@ -231,13 +216,11 @@ def run_compare_command(args: argparse.Namespace) -> int:
     from ..viz.compare_figures import draw_compare_figure
 
     require_at_least_one(args, "trials", "jobs", "lockstep")
-    if not (args.max_seconds > 0 and args.checkpoint_minutes > 0):
-        raise LabyrinthError("--max-seconds and --checkpoint-minutes must be positive")
-    games = args.games or {}
-    if "*" in games:
-        games = {name: games["*"] for name in args.learners}
-    if any(n < 1 for n in games.values()):
-        raise LabyrinthError(f"--games must be at least 1 (got {games})")
+    if not 0 < args.checkpoint_minutes < math.inf:
+        raise LabyrinthError(f"--checkpoint-minutes must be a positive finite number, got {args.checkpoint_minutes}")
+    games = args.practice_games or {}
+    if isinstance(games, int):
+        games = {name: games for name in args.learners}
     try:
         cfg = CompareConfig(
             maze=args.maze,
@@ -246,7 +229,7 @@ def run_compare_command(args: argparse.Namespace) -> int:
             games=games,
             seed=args.seed,
             lockstep=args.lockstep,
-            max_game_seconds=args.max_seconds,
+            max_game_seconds=game_cap_of(args),
             player=args.player,
             direct=overridden(args.direct, DirectQConfig(), "--direct", '{"max_speed": 0.5}'),
             demos_dir=None if args.demos_dir is None else str(args.demos_dir),
@@ -259,7 +242,7 @@ def run_compare_command(args: argparse.Namespace) -> int:
         jobs=args.jobs,
         progress=not args.no_progress,
         draw=draw_compare_figure,
-        fresh=args.fresh,
+        fresh=args.restart,
         executor=executor_of(args),
         checkpoint_seconds=60 * args.checkpoint_minutes,
         log=progress_log(args),

@@ -17,7 +17,17 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 from ..demos.store import BadFile
 from ..errors import LabyrinthError
-from .options import add_demos_dir, add_executor, add_json, file_on_the_path, print_json, print_skipped
+from .options import (
+    add_demos_dir,
+    add_deprecated,
+    add_executor,
+    add_json,
+    add_no_progress,
+    add_restart,
+    file_on_the_path,
+    print_json,
+    print_skipped,
+)
 
 if TYPE_CHECKING:
     from pydantic import BaseModel
@@ -28,30 +38,6 @@ M = TypeVar("M", bound="BaseModel")
 
 
 # -- checking types ------------------------------------------------------------------------
-def demo_counts(text: str) -> list[int]:
-    """`--demos`: '5' -> [5]; '1..5' -> [1, 2, 3, 4, 5]; '1,3,5' -> [1, 3, 5]."""
-    try:
-        out: list[int] = []
-        for part in text.split(","):
-            lo, sep, hi = part.strip().partition("..")
-            if sep:
-                a, b = int(lo), int(hi)
-                if b < a:
-                    raise LabyrinthError(
-                        f"--demos range {part.strip()!r} is empty: write the smaller number first, e.g. {b}..{a}"
-                    )
-                out.extend(range(a, b + 1))
-            else:
-                out.append(int(lo))
-    except ValueError:
-        raise LabyrinthError(
-            f"--demos takes a number, a range like 1..5, or a list like 1,3,5 (got {text!r})"
-        ) from None
-    if any(k < 1 for k in out):
-        raise LabyrinthError(f"--demos must be at least 1 (got {text!r})")
-    return sorted(set(out))
-
-
 def results_folder(text: str) -> Path:
     """`--out`: a folder, or a path where one can be made."""
     out = Path(text)
@@ -127,58 +113,53 @@ def learner_config(text: str | None, base: LearnerConfig | None = None) -> Learn
     """`base` (default: the default learner settings) with the overrides of a JSON object (nested like LearnerConfig)."""
     from ..learning.config import LearnerConfig
 
-    return overridden(text, base or LearnerConfig(), "--learner", '{"metric": {"position": 50}}')
+    return overridden(text, base or LearnerConfig(), "--learner-settings", '{"metric": {"position": 50}}')
 
 
 # -- the shared options, in the order each experiment's --help lists them ---------------------
-def add_run_options(p: argparse.ArgumentParser) -> None:
-    """--out, --jobs, --executor/--ray-address, --player, --demos-dir: where the trials run and what they read."""
+def add_out_and_jobs(p: argparse.ArgumentParser) -> None:
+    """--out, --jobs, --executor/--ray-address: where an experiment's results go and its trials run."""
     p.add_argument(
         "--out", type=results_folder, required=True, help="folder for the results (created; reused to resume)"
     )
     p.add_argument("--jobs", type=int, default=2, help="parallel worker processes (default: %(default)s)")
     add_executor(p)
+
+
+def add_run_options(p: argparse.ArgumentParser) -> None:
+    """--out, --jobs, --executor/--ray-address, --player, --demos-dir: where the trials run and what they read."""
+    add_out_and_jobs(p)
     p.add_argument("--player", help="use only these demonstrations: a player id, a kind (teacher, human) or a prefix")
     add_demos_dir(p, "demonstration database folder (default: the shipped demos/)")
 
 
-def add_game_cap(p: argparse.ArgumentParser, games: str) -> None:
-    """`--max-seconds`: the experiments' cap on a game's clock, one no game should reach (see `game_cap`)."""
-    from ..experiments.observe import UNCAPPED_GAME_SECONDS
-
-    p.add_argument(
-        "--max-seconds",
-        type=float,
-        default=None,
-        help=f"give {games} up when its clock reaches this (default: {UNCAPPED_GAME_SECONDS:,.0f} s, far "
-        "above any game: the paper's games have no cap; summary.json counts the games that reached it)",
-    )
+def add_test_games(p: argparse.ArgumentParser, help: str) -> None:
+    """`--test-games`: the games that measure a trial's learner (learning frozen)."""
+    p.add_argument("--test-games", type=int, default=10, metavar="N", help=help)
 
 
 def game_cap(args: argparse.Namespace) -> dict[str, float]:
-    """The config field `--max-seconds` sets (none: the config's own default)."""
-    if args.max_seconds is None:
-        return {}
-    if not 0 < args.max_seconds < math.inf:  # an endless cap never ends an agent's game that goes nowhere
-        raise LabyrinthError(f"--max-seconds must be a positive finite number, got {args.max_seconds}")
-    return {"max_game_seconds": args.max_seconds}
+    """The config field `--max-seconds` sets (none: the config's own default, the same 3,600 s)."""
+    return {} if args.max_seconds is None else {"max_game_seconds": args.max_seconds}
 
 
-def add_learner(p: argparse.ArgumentParser) -> None:
+def add_learner_settings(p: argparse.ArgumentParser) -> None:
+    """`--learner-settings JSON` (old spelling `--learner`, which `practice start` uses for a learner's name)."""
     p.add_argument(
-        "--learner",
+        "--learner-settings",
         metavar="JSON",
         default=None,
         help='override learner settings, e.g. \'{"metric": {"velocity": 1}}\' or, for the paper\'s plain '
         'memory lookup, \'{"subgoal": {"progress_window": null}, "failure_scale": null}\' '
         "(see labyrinth_core/learning/config.py)",
     )
+    add_deprecated(p, "--learner", "--learner-settings")
 
 
-def add_resume_and_output(p: argparse.ArgumentParser) -> None:
-    """--fresh/--restart, --no-progress, --json: the last options of every resumable experiment."""
-    p.add_argument("--fresh", "--restart", action="store_true", help="discard finished trials in --out and start again")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+def add_resume_and_output(p: argparse.ArgumentParser, restarts: str = "finished trials") -> None:
+    """--restart, --no-progress, --json: the last options of every resumable experiment."""
+    add_restart(p, restarts)
+    add_no_progress(p)
     add_json(p, "print summary.json instead of the table")
 
 
@@ -196,7 +177,7 @@ def experiment_errors() -> Iterator[None]:
             f"--demos goes up to {exc.wanted} but the database has {exc.available} usable games"
         ) from None
     except ResumeRefused as exc:
-        raise LabyrinthError(f"{exc.problem}: use another --out, or --fresh to discard its trials") from None
+        raise LabyrinthError(f"{exc.problem}: use another --out, or --restart to discard its trials") from None
 
 
 def progress_log(args: argparse.Namespace) -> Callable[[str], None]:

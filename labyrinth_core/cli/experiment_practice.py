@@ -13,11 +13,10 @@ from typing import TYPE_CHECKING
 from ..errors import LabyrinthError
 from ..strict_json import parse_json
 from .experiment_options import (
-    add_game_cap,
-    add_learner,
+    add_learner_settings,
     add_resume_and_output,
     add_run_options,
-    demo_counts,
+    add_test_games,
     distance_weights,
     experiment_errors,
     game_cap,
@@ -27,7 +26,18 @@ from .experiment_options import (
     progress_log,
     report,
 )
-from .options import add_maze, add_seed, check_output, executor_of, require_at_least_one
+from .options import (
+    add_game_cap,
+    add_maze,
+    add_practice_games,
+    add_seed,
+    check_output,
+    demo_counts,
+    executor_of,
+    one_count,
+    one_game_count,
+    require_at_least_one,
+)
 
 if TYPE_CHECKING:
     from ..experiments.practice import PracticeConfig
@@ -35,7 +45,7 @@ if TYPE_CHECKING:
 
 RESUME = (
     "run the same command again to resume, or with a larger --trials or other --demos to add trials (refused "
-    "if other settings or the demonstrations changed; --fresh, or its alias --restart, starts again)."
+    "if other settings or the demonstrations changed; --restart starts again)."
 )
 
 PRACTICE_DESCRIPTION = (
@@ -88,7 +98,9 @@ def add_commands(esub: argparse._SubParsersAction) -> None:
         description=WEIGHTS_DESCRIPTION,
     )
     add_maze(weights)
-    weights.add_argument("--demos", type=int, default=5, help="observed games per trial (default: %(default)s)")
+    weights.add_argument(
+        "--demos", type=demo_counts, default="5", help="number of observed games per trial (default: %(default)s)"
+    )
     _add_practice_options(weights, "weight setting")
     _add_weight_lists(weights)
     add_run_options(weights)
@@ -101,14 +113,9 @@ def _add_practice_options(p: argparse.ArgumentParser, per: str) -> None:
     p.add_argument(
         "--trials", type=int, default=30, help=f"random picks of demonstrations per {per} (default: %(default)s)"
     )
-    p.add_argument(
-        "--practice-games", type=int, default=300, help="practice games per trial and learner (default: %(default)s)"
-    )
-    p.add_argument(
-        "--test-games",
-        type=int,
-        default=10,
-        help="test games per trial, of observation alone and of each learner (learning frozen) (default: %(default)s)",
+    add_practice_games(p, "practice games per trial and learner (default: %(default)s)")
+    add_test_games(
+        p, "test games per trial, of observation alone and of each learner (learning frozen) (default: %(default)s)"
     )
     p.add_argument(
         "--q",
@@ -150,9 +157,9 @@ def _add_weight_lists(p: argparse.ArgumentParser) -> None:
 
 
 def _add_finish(p: argparse.ArgumentParser) -> None:
-    """--max-seconds, --learner, --practice, --fresh/--restart, --no-progress, --json."""
+    """--max-seconds, --learner-settings, --practice, --restart, --no-progress, --json."""
     add_game_cap(p, "a game (practice or test)")
-    add_learner(p)
+    add_learner_settings(p)
     p.add_argument(
         "--practice",
         metavar="JSON",
@@ -184,7 +191,8 @@ def _practice_settings(args: argparse.Namespace, q: str) -> PracticeConfig:
 
 def _shared_fields(args: argparse.Namespace) -> dict:
     """The config fields both commands set alike, checked (counts, game cap, output) before any work."""
-    require_at_least_one(args, "trials", "practice_games", "test_games", "jobs")
+    args.practice_games = one_game_count(args.practice_games)
+    require_at_least_one(args, "trials", "test_games", "jobs")
     cap = game_cap(args)
     check_output("--out", args.out, args.demos_dir)
     return dict(
@@ -204,7 +212,7 @@ def _run_options(args: argparse.Namespace) -> dict:
     return {
         "jobs": args.jobs,
         "progress": not args.no_progress,
-        "fresh": args.fresh,
+        "fresh": args.restart,
         "log": progress_log(args),
         "executor": executor_of(args),
     }
@@ -214,7 +222,7 @@ def run_practice_command(args: argparse.Namespace) -> int:
     from ..experiments.practice import PracticeConfig, format_summary, run_practice
     from ..viz.practice_figures import draw_practice_figures
 
-    learner = learner_config(args.learner, PracticeConfig().learner)
+    learner = learner_config(args.learner_settings, PracticeConfig().learner)
     practised = _practice_settings(args, args.q)
     cfg = PracticeConfig(
         q=practised.q,
@@ -235,12 +243,11 @@ def run_weights_command(args: argparse.Namespace) -> int:
     from ..experiments.weights import WeightsConfig, format_weights_summary, run_weights
     from ..viz.practice_figures import draw_weights_figure
 
-    require_at_least_one(args, "demos")
-    learner = learner_config(args.learner, WeightsConfig().learner)
+    learner = learner_config(args.learner_settings, WeightsConfig().learner)
     shared = _shared_fields(args)
     practised = _practice_settings(args, args.q)  # as `practice` reads them
     cfg = WeightsConfig(
-        demos=args.demos,
+        demos=one_count(args.demos),
         q=practised.q,
         practice=practised.practice,
         position=args.position,

@@ -21,7 +21,12 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "about one grid cell wider than the ball counts as blocked. --margin finds the tight spots: it demands "
         "every gap be that much wider than the ball. Exit status 1 if any maze is blocked.",
     )
-    p.add_argument("mazes", nargs="*", metavar="NAME_OR_FILE", help="mazes to check (default: every built-in maze)")
+    p.add_argument(
+        "mazes",
+        nargs="*",
+        metavar="NAME_OR_FILE",
+        help="built-in maze names or maze JSON files to check (default: every built-in maze)",
+    )
     p.add_argument(
         "--margin",
         type=float,

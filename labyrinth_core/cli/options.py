@@ -18,6 +18,7 @@ skipped unreadable game files).
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from collections.abc import Iterator, Sequence
@@ -58,11 +59,83 @@ def seed(text: str) -> int:
     return value
 
 
+class DemoIds(list[str]):
+    """Demonstration ids given where counts were asked for (`practice start`'s old `--demos a,b,c`)."""
+
+
+class DemoCounts:
+    """`--demos`, a number of demonstrations everywhere: '5' -> [5]; '1..5' -> [1, 2, 3, 4, 5]; '1,3,5' ->
+    [1, 3, 5] (`one_count` for a command that runs one). `old_ids=True`: text that is not counts is taken
+    as ids, the old meaning of `practice start --demos`, with a deprecation note (`--demo-ids` is new)."""
+
+    def __init__(self, old_ids: bool = False) -> None:
+        self.old_ids = old_ids
+
+    def __call__(self, text: str) -> list[int]:
+        try:
+            return self._counts(text)
+        except LabyrinthError:
+            numbers = all(part.strip().isdigit() for part in text.split(","))
+            if not self.old_ids or numbers or ".." in text:  # counts out of range, or a mistyped range: no ids
+                raise
+        print("labyrinth: warning: --demos with ids is deprecated, use --demo-ids a,b,c", file=sys.stderr)
+        return DemoIds(demo_ids(text, "--demos"))
+
+    @staticmethod
+    def _counts(text: str) -> list[int]:
+        try:
+            out: list[int] = []
+            for part in text.split(","):
+                lo, sep, hi = part.strip().partition("..")
+                if sep:
+                    a, b = int(lo), int(hi)
+                    if b < a:
+                        raise LabyrinthError(
+                            f"--demos range {part.strip()!r} is empty: write the smaller number first, e.g. {b}..{a}"
+                        )
+                    out.extend(range(a, b + 1))
+                else:
+                    out.append(int(lo))
+        except ValueError:
+            raise LabyrinthError(
+                f"--demos takes a number, a range like 1..5, or a list like 1,3,5 (got {text!r})"
+            ) from None
+        if any(k < 1 for k in out):
+            raise LabyrinthError(f"--demos must be at least 1 (got {text!r})")
+        return sorted(set(out))
+
+
+demo_counts = DemoCounts()
+
+
+def one_count(counts: list[int], flag: str = "--demos") -> int:
+    """The one number of demonstrations a command that runs one k takes."""
+    if len(counts) != 1:
+        raise LabyrinthError(f"{flag} takes one number here, got {','.join(map(str, counts))}")
+    return counts[0]
+
+
+def demo_ids(text: str, flag: str = "--demo-ids") -> list[str]:
+    """`--demo-ids a,b,c`: exactly those demonstrations."""
+    ids = [part.strip() for part in text.split(",")]
+    if not text.strip() or any(not part for part in ids):
+        raise LabyrinthError(f"{flag} takes demonstration ids a,b,c, got {text!r}")
+    return ids
+
+
 def demos_dir(text: str) -> Path:
     """The root of a demonstration database: a folder, or a path where one will be made."""
     path = Path(text)
     if path.exists() and not path.is_dir():
         raise LabyrinthError(f"--demos-dir {path} is a file, not a folder")
+    return path
+
+
+def sessions_db(text: str) -> Path:
+    """`--sessions-db`: the practice sessions' SQLite file (made if missing), never a folder."""
+    path = Path(text)
+    if path.is_dir():
+        raise LabyrinthError(f"--sessions-db {path} is a folder: give the database's file name")
     return path
 
 
@@ -109,6 +182,116 @@ def add_maze(
 
 def add_seed(p: argparse.ArgumentParser, help: str, metavar: str | None = None) -> None:
     p.add_argument("--seed", type=seed, default=0, metavar=metavar, help=help)
+
+
+def game_seconds(text: str) -> float:
+    """`--max-seconds`: a cap on a game's clock; an endless one never ends an agent's game that goes nowhere."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise LabyrinthError(f"--max-seconds takes a number of seconds, got {text!r}") from None
+    if not 0 < value < math.inf:
+        raise LabyrinthError(f"--max-seconds must be a positive finite number, got {value:g}")
+    return value
+
+
+def add_game_cap(p: argparse.ArgumentParser, games: str = "a game") -> None:
+    """`--max-seconds` (None: the one default, `UNCAPPED_GAME_SECONDS`, see `game_cap_of`). Every command
+    that takes it says when a game reached it: in its text, its --json and (experiments) summary.json."""
+    from ..experiments.observe import UNCAPPED_GAME_SECONDS  # lazy: compiles the learners' numba kernels
+
+    p.add_argument(
+        "--max-seconds",
+        type=game_seconds,
+        default=None,
+        metavar="S",
+        help=f"give {games} up when its clock (penalties included) reaches S seconds; the games that reach it "
+        f"are counted in the report (default: {UNCAPPED_GAME_SECONDS:,.0f} s, far above any game: the paper's "
+        "games have no cap)",
+    )
+
+
+def game_cap_of(args: argparse.Namespace) -> float:
+    """The cap `--max-seconds` sets, or the one default every command shares."""
+    from ..experiments.observe import UNCAPPED_GAME_SECONDS  # lazy: compiles the learners' numba kernels
+
+    return UNCAPPED_GAME_SECONDS if args.max_seconds is None else args.max_seconds
+
+
+def practice_games(text: str) -> int | dict[str, int]:
+    """`--practice-games`: N (every learner), or NAME=N,NAME=N for a command that runs several learners."""
+    try:
+        if "=" not in text:
+            games: int | dict[str, int] = int(text)
+        else:
+            games = {name.strip(): int(n) for name, n in (part.split("=") for part in text.split(","))}
+    except ValueError:
+        raise LabyrinthError(f"--practice-games takes N or NAME=N,NAME=N (got {text!r})") from None
+    if isinstance(games, int) and games < 1:
+        raise LabyrinthError(f"--practice-games must be at least 1, got {games}")
+    if isinstance(games, dict) and min(games.values()) < 1:
+        raise LabyrinthError(f"--practice-games must be at least 1 for every learner (got {text!r})")
+    return games
+
+
+def one_game_count(games: int | dict[str, int], flag: str = "--practice-games") -> int:
+    """The one number of games a command with one learner takes (NAME=N is for `experiment compare`)."""
+    if isinstance(games, dict):
+        raise LabyrinthError(f"{flag} takes one number here (NAME=N is for experiment compare's several learners)")
+    return games
+
+
+def add_practice_games(p: argparse.ArgumentParser, help: str, default: int | None = 300) -> None:
+    """`--practice-games`: the games that practise (learning on), as against the --test-games that measure."""
+    p.add_argument("--practice-games", type=practice_games, default=default, metavar="N", help=help)
+
+
+def add_lockstep(p: argparse.ArgumentParser, help: str) -> None:
+    """`--lockstep`: how many learners share one batched simulator."""
+    p.add_argument("--lockstep", type=int, default=30, metavar="N", help=help)
+
+
+def add_no_progress(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--no-progress", action="store_true", help="no progress bar (on stderr)")
+
+
+def add_restart(p: argparse.ArgumentParser, what: str = "finished trials") -> None:
+    """`--restart` (old spelling `--fresh`): start a resumable run again from nothing."""
+    p.add_argument("--restart", action="store_true", help=f"discard the {what} in --out and start again")
+    add_deprecated(p, "--fresh", "--restart", nargs=0)
+
+
+# -- old spellings ---------------------------------------------------------------------------
+class DeprecatedAlias(argparse.Action):
+    """An old flag spelling: hidden from --help, it sets what the new flag sets and says so on stderr,
+    so scripts written for the old spelling keep working."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str, new: str, **kwargs: Any) -> None:
+        self.new = new
+        if kwargs.get("nargs") == 0:
+            kwargs.setdefault("const", True)
+        super().__init__(option_strings, dest, default=argparse.SUPPRESS, help=argparse.SUPPRESS, **kwargs)
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
+        print(f"labyrinth: warning: {option_string} is deprecated, use {self.new}", file=sys.stderr)
+        setattr(namespace, self.dest, self.const if self.nargs == 0 else values)
+
+
+def add_deprecated(p: argparse.ArgumentParser, old: str, new: str, **kwargs: Any) -> None:
+    """`old`, a deprecated spelling of the flag `new` already added to `p` (same dest unless `dest=`);
+    `type=` converts its value (the new flag's type unless given), `nargs=0` makes it a switch."""
+    target = next(a for a in p._actions if new in a.option_strings)
+    kwargs.setdefault("dest", target.dest)
+    if kwargs.get("nargs") != 0:
+        kwargs.setdefault("type", target.type)
+        kwargs.setdefault("metavar", target.metavar)
+    p.add_argument(old, action=DeprecatedAlias, new=new, **kwargs)
 
 
 def add_demos_dir(p: argparse.ArgumentParser, help: str, metavar: str | None = None) -> None:

@@ -29,19 +29,31 @@ from ..sessions.runner import new_session, run_session
 from ..sessions.service import gone_owner, mark_orphans
 from ..sessions.store import GameRow, SessionRow, SessionStore, default_sessions_db
 from ..sim.maze import builtin_maze_names
+from .experiment_options import one_of
 from .options import (
+    DemoCounts,
+    DemoIds,
     add_demos_dir,
+    add_deprecated,
+    add_game_cap,
     add_json,
     add_maze,
+    add_no_progress,
+    add_practice_games,
     add_seed,
     check_output,
     command_group,
     default_demos_help,
+    demo_ids,
+    one_count,
+    one_game_count,
     print_json,
+    sessions_db,
     writing,
 )
 
 RECENT_GAMES = 10  # `list`'s mean is over the last this many games
+SESSION_JSON = "id, state, reason, maze, learner, q, games_done, games, recent_mean, capped_games, created, demo_ids"
 GAME_FIELDS = ("game", "time", "completed", "hole_falls", "resets", "primitives", "wall_s")
 
 DESCRIPTION = (
@@ -53,24 +65,6 @@ DESCRIPTION = (
 
 
 # -- options ---------------------------------------------------------------------------------
-def sessions_db(text: str) -> Path:
-    path = Path(text)
-    if path.is_dir():
-        raise LabyrinthError(f"--sessions-db {path} is a folder: give the database's file name")
-    return path
-
-
-def demos_choice(text: str) -> int | list[str]:
-    """`--demos 5`: k at random; `--demos a,b,c`: exactly those ids."""
-    text = text.strip()
-    if text.isdigit():
-        return int(text)
-    ids = [part.strip() for part in text.split(",")]
-    if not text or any(not part for part in ids):
-        raise LabyrinthError(f"--demos must be a number k or demonstration ids a,b,c, got {text!r}")
-    return ids
-
-
 def _add_db(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--sessions-db",
@@ -107,39 +101,43 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     start.add_argument(
         "--q",
-        choices=["tables", "lwpr"],
+        type=one_of("--q", ("tables", "lwpr")),
         default="tables",
-        help="the primitive learners' Q representation (direct learners: tables) (default: %(default)s)",
+        metavar="tables|lwpr",
+        help="how each experience's Q is held, for the primitive learners: local tables or LWPR (direct "
+        "learners: tables) (default: %(default)s)",
     )
     start.add_argument(
         "--demos",
-        type=demos_choice,
-        default=5,
-        metavar="K_OR_IDS",
-        help="K demonstrations picked at random (seeded by --seed), or ids a,b,c (default: %(default)s)",
+        type=DemoCounts(old_ids=True),
+        default=None,
+        metavar="K",
+        help="number of demonstrations, picked at random (seeded by --seed) (default: 5)",
     )
-    start.add_argument("--games", type=int, default=300, help="practice games (default: %(default)s)")
+    start.add_argument(
+        "--demo-ids", type=demo_ids, default=None, metavar="ID,ID,...", help="exactly these demonstrations"
+    )
+    add_practice_games(start, "practice games (default: %(default)s)")
+    add_deprecated(start, "--games", "--practice-games")
     add_seed(start, "seed of the demonstrations' pick and of every game (default: %(default)s)")
     add_demos_dir(start, default_demos_help("demonstration database"))
     start.add_argument("--player", default=None, help="pick only this player's demonstrations (e.g. teacher)")
     start.add_argument(
-        "--checkpoint-every",
+        "--checkpoint-games",
         type=int,
         default=5,
+        metavar="N",
         help="games between checkpoints of the learner (default: %(default)s)",
     )
-    start.add_argument(
-        "--max-seconds",
-        type=float,
-        default=None,
-        help="cap on each game's clock, seconds (default: none, the game protocol's rules)",
-    )
+    add_deprecated(start, "--checkpoint-every", "--checkpoint-games")
+    add_game_cap(start)
     start.add_argument(
         "--detach",
         action="store_true",
         help="only queue the session: a running `labyrinth serve` on the database starts it",
     )
-    start.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_no_progress(start)
+    add_json(start, f"print the session as JSON when it stops or is queued: {SESSION_JSON}")
     _add_db(start)
     start.set_defaults(func=run_start)
 
@@ -172,7 +170,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "running elsewhere, or done, is refused. Ctrl-C pauses as in `start`.",
     )
     _add_id(resume, "to resume")
-    resume.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_no_progress(resume)
+    add_json(resume, f"print the session as JSON when it stops: {SESSION_JSON}")
     _add_db(resume)
     resume.set_defaults(func=run_resume)
 
@@ -183,6 +182,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "in a server, stops after the game in progress, checkpointed.",
     )
     _add_id(stop, "to stop")
+    add_json(stop, f"print the session as JSON: {SESSION_JSON}, stopping (true while its game finishes)")
     _add_db(stop)
     stop.set_defaults(func=run_stop)
 
@@ -193,6 +193,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     _add_id(export, "to export")
     export.add_argument("--csv", required=True, metavar="OUT", help="the CSV file to write (atomically)")
+    add_json(export, "print {id, csv, games} as JSON")
     _add_db(export)
     export.set_defaults(func=run_export)
 
@@ -224,6 +225,12 @@ def _recent_mean(store: SessionStore, row: SessionRow) -> float | None:
 
 def _fmt(value: float | None, digits: int = 1) -> str:
     return "-" if value is None else f"{value:.{digits}f}"
+
+
+def _say(args: argparse.Namespace) -> Callable[[str], None]:
+    """Where a running session's lines go: stdout, or stderr when stdout is --json."""
+    out = sys.stderr if args.json else sys.stdout
+    return lambda line: print(line, file=out, flush=True)
 
 
 def _describe(sid: int, config: SessionConfig, demo_ids: list[str]) -> str:
@@ -297,7 +304,26 @@ def _run_here(store: SessionStore, sid: int, progress: bool, db: Path) -> Sessio
             ) from None
 
 
-def _report(row: SessionRow, db: Path) -> None:
+def _capped(store: SessionStore, row: SessionRow) -> int:
+    """Games that reached the --max-seconds cap (a game ends at the goal or there)."""
+    return sum(not g.completed for g in store.games(row.id))
+
+
+def _session_json(store: SessionStore, row: SessionRow) -> dict[str, Any]:
+    return {**_summary(store, row), "capped_games": _capped(store, row), "demo_ids": row.demo_ids}
+
+
+def _report(store: SessionStore, row: SessionRow, db: Path, as_json: bool) -> None:
+    """The session after it ran here: as JSON, or one line (and one more if games reached the cap)."""
+    if as_json:
+        print_json(_session_json(store, row))
+        return
+    capped = _capped(store, row)
+    if capped:
+        print(
+            f"{capped} game{'s' * (capped != 1)} reached the --max-seconds cap of {row.config.max_game_seconds:g} s "
+            "without reaching the goal"
+        )
     games = f"{row.games_done} of {row.config.games} games"
     if row.state == "done":
         print(f"session {row.id} {'stopped' if row.reason == 'stopped' else 'done'}: {games}")
@@ -317,13 +343,21 @@ def run_start(args: argparse.Namespace) -> None:
         "maze": _absolute_maze(args.maze),
         "learner": args.learner,
         "q": args.q,
-        "games": args.games,
+        "games": one_game_count(args.practice_games),
         "seed": args.seed,
-        "checkpoint_every": args.checkpoint_every,
+        "checkpoint_every": args.checkpoint_games,
         "player": args.player,
         "demos_dir": None if args.demos_dir is None else str(args.demos_dir.resolve()),
     }
-    fields.update({"demo_ids": args.demos} if isinstance(args.demos, list) else {"demos": args.demos})
+    ids = args.demo_ids
+    if isinstance(args.demos, DemoIds):  # the old `--demos a,b,c`
+        ids, args.demos = (args.demos if ids is None else ids), None
+    if ids is not None and args.demos is not None:
+        raise LabyrinthError("give --demos (a number picked at random) or --demo-ids, not both")
+    if ids is not None:
+        fields["demo_ids"] = ids
+    elif args.demos is not None:
+        fields["demos"] = one_count(args.demos)
     if args.max_seconds is not None:
         fields["max_game_seconds"] = args.max_seconds
     config = session_config(**fields)
@@ -331,14 +365,18 @@ def run_start(args: argparse.Namespace) -> None:
     with closing(SessionStore(db)) as store:
         sid = new_session(store, config)
         row = store.get(sid)
-        print(_describe(sid, config, row.demo_ids), flush=True)
+        say = _say(args)
+        say(_describe(sid, config, row.demo_ids))
         if args.detach:
+            if args.json:
+                print_json(_session_json(store, row))
+                return
             print(
                 f"queued: a running `labyrinth serve{_db_flag(db)}` starts it (or: labyrinth practice resume "
                 f"{sid}{_db_flag(db)})"
             )
             return
-        _report(_run_here(store, sid, not args.no_progress, db), db)
+        _report(store, _run_here(store, sid, not args.no_progress, db), db, args.json)
 
 
 def run_resume(args: argparse.Namespace) -> None:
@@ -352,8 +390,8 @@ def run_resume(args: argparse.Namespace) -> None:
             )
         if row.state == "done":
             raise LabyrinthError(f"session {row.id} is done ({row.games_done} games): nothing to resume")
-        print(_describe(row.id, row.config, row.demo_ids), flush=True)
-        _report(_run_here(store, row.id, not args.no_progress, db), db)
+        _say(args)(_describe(row.id, row.config, row.demo_ids))
+        _report(store, _run_here(store, row.id, not args.no_progress, db), db, args.json)
 
 
 def run_stop(args: argparse.Namespace) -> None:
@@ -363,6 +401,9 @@ def run_stop(args: argparse.Namespace) -> None:
         if before.state == "running" and gone_owner(before.owner) is not None:
             mark_orphans(store)
         row = store.request(args.id, "stop")
+        if args.json:
+            print_json({**_session_json(store, row), "stopping": row.state == "running"})
+            return
     if row.state == "running":
         print(f"session {row.id} stops after the game in progress ({row.owner} runs it)")
     else:
@@ -434,7 +475,7 @@ def run_show(args: argparse.Namespace) -> None:
     print(_describe(row.id, c, row.demo_ids))
     print(f"state: {row.state}" + (f" ({row.reason})" if row.reason else "") + f"; created {row.created}")
     print(
-        f"games: {row.games_done} of {c.games}; checkpoint every {c.checkpoint_every}; teacher's mean "
+        f"games: {row.games_done} of {c.games}; a checkpoint every {c.checkpoint_every} games; teacher's mean "
         f"{_fmt(row.teacher_mean)} s"
     )
     if games:
@@ -459,4 +500,7 @@ def run_export(args: argparse.Namespace) -> None:
         writer.writerow({k: ("" if v is None else v) for k, v in _game_dict(g).items()})
     with writing("--csv", args.csv):
         atomic_write_text(args.csv, buf.getvalue())
-    print(f"wrote {args.csv}: {len(games)} games of session {row.id}")
+    if args.json:
+        print_json({"id": row.id, "csv": str(args.csv), "games": len(games)})
+    else:
+        print(f"wrote {args.csv}: {len(games)} games of session {row.id}")

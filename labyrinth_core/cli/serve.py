@@ -5,10 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..demos.store import default_demos_dir
 from ..sessions.store import default_sessions_db
 from ..viz.replay import default_replays_dir
-from .options import add_maze, maze_help
+from .options import add_demos_dir, add_maze, default_demos_help, maze_help, sessions_db
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -20,12 +19,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="port to listen on, 0 for any free one; if it is busy the next free one is used (default: %(default)s)",
     )
     add_maze(p, maze_help(purpose=" to open"))
-    p.add_argument(
-        "--demos-dir",
-        type=Path,
-        default=None,
-        help=f"demonstration store to list and save into (default: {default_demos_dir()})",
-    )
+    add_demos_dir(p, default_demos_help("demonstration database to list and save into"))
     p.add_argument(
         "--mazes-dir",
         type=Path,
@@ -48,7 +42,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--sessions-db",
-        type=Path,
+        type=sessions_db,
         default=None,
         metavar="FILE",
         help=f"the practice sessions' SQLite database (default: {default_sessions_db()}); "

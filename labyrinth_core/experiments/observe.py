@@ -403,15 +403,16 @@ def results_csv(records: dict[tuple[int, int], dict]) -> str:
 
 
 def format_summary(summary: dict) -> str:
-    lines = [f"learning from observation on {summary['maze']}: game time with penalties (mean ± std over test games)"]
+    title = f"learning from observation on {summary['maze']}: test game time with penalties"
+    lines = [f"{title} (mean ± std over trial means)"]
     lines.append(f"{'demos':>5}  {'time (s)':>15}  {'hole falls':>10}  {'resets':>7}  {'capped':>6}")
     for k, s in summary["by_demos"].items():
         lines.append(
-            f"{k:>5}  {s['mean_time']:7.1f} ± {s['std_time']:5.1f}  {s['mean_falls']:10.2f}  "
+            f"{k:>5}  {s['mean_time']:7.1f} ± {s['std_trial_means']:5.1f}  {s['mean_falls']:10.2f}  "
             f"{s['mean_resets']:7.2f}  {s['capped_games']:>3}/{s['games']}"
         )
     lines.append(
         f"teacher (database of {summary['database_games']}): {summary['teacher_mean_time']:.1f} ± "
-        f"{summary['teacher_std_time']:.1f} s"
+        f"{summary['teacher_std_time']:.1f} s (std over its games)"
     )
     return "\n".join(lines)

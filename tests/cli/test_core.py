@@ -55,7 +55,8 @@ def test_mazes_show_draws_a_png(capsys, tmp_path):
 def test_play_json_and_game_file(capsys, tmp_path):
     out_file = tmp_path / "game.npz"
     argv = ["play", "--maze", "brio-easy", "--policy", "random", "--seed", "3", "--max-seconds", "8", "--json"]
-    code, out, _ = run(capsys, *argv, "--out", str(out_file))
+    code, out, err = run(capsys, *argv, "--npz", str(out_file))
+    assert err == ""
     result = json.loads(out)
     assert code == 0
     assert {
@@ -79,7 +80,13 @@ def test_play_json_and_game_file(capsys, tmp_path):
     code, again, _ = run(capsys, *argv)
     assert json.loads(again) == result
     code, text, _ = run(capsys, "play", "--maze", "brio-easy", "--max-seconds", "1")
-    assert code == 0 and "gave up" in text
+    assert code == 0 and "gave up at the --max-seconds cap of 1 s" in text
+    code, out, err = run(capsys, "play", "--maze", "brio-easy", "--max-seconds", "1", "--json")
+    assert json.loads(out)["capped"] is True and json.loads(out)["max_seconds"] == 1.0
+    # The old spelling of --npz still writes the file, with a note on stderr.
+    old_file = tmp_path / "old.npz"
+    code, _, err = run(capsys, "play", "--maze", "brio-easy", "--max-seconds", "1", "--out", str(old_file))
+    assert code == 0 and old_file.is_file() and err == "labyrinth: warning: --out is deprecated, use --npz\n"
 
 
 def test_bench_sim_json_contract(capsys):

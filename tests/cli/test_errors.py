@@ -64,7 +64,7 @@ def test_serve_accepts_local_hosts_and_rejects_a_replays_dir_that_is_a_file(tmp_
 def test_a_game_file_under_a_file_is_not_reported_as_already_existing(capsys, tmp_path):
     a_file = tmp_path / "a_file"
     a_file.write_text("x")
-    line = one_line_error(capsys, "play", "--max-seconds", "1", "--out", str(a_file / "game.npz"))
+    line = one_line_error(capsys, "play", "--max-seconds", "1", "--npz", str(a_file / "game.npz"))
     assert "cannot write" in line and "a folder on the path is a file" in line and "already exists" not in line
 
 

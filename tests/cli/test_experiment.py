@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from labyrinth_core.cli.experiment_options import demo_counts
 from labyrinth_core.cli.main import main
+from labyrinth_core.cli.options import demo_counts
 from labyrinth_core.demos.store import default_demos_dir
 from labyrinth_core.errors import LabyrinthError
 
@@ -21,8 +21,8 @@ def test_observe_options_are_checked(tmp_path: Path, capsys: pytest.CaptureFixtu
             demo_counts(bad)
     out = str(tmp_path / "o")
     for extra in (
-        ["--learner", '{"metric": {"velocity": -1}}'],
-        ["--learner", "[1"],
+        ["--learner-settings", '{"metric": {"velocity": -1}}'],
+        ["--learner-settings", "[1"],
         ["--neighbours", "9"],
         ["--trials", "0"],
         ["--demos", "60"],
@@ -47,7 +47,7 @@ def test_observe_options_are_checked(tmp_path: Path, capsys: pytest.CaptureFixtu
                     "1",
                     "--trials",
                     "1",
-                    "--games",
+                    "--test-games",
                     "1",
                 ]
             )
@@ -76,7 +76,7 @@ def _observe(capsys: pytest.CaptureFixture, db: Path, out: Path, *extra: str) ->
             "1",
             "--trials",
             "2",
-            "--games",
+            "--test-games",
             "1",
             "--max-seconds",
             "3",
@@ -108,9 +108,10 @@ def test_observe_resumes_only_on_the_same_demonstrations(tmp_path: Path, capsys:
     code, err = _observe(capsys, db, out)
     assert code == 2 and err.count("\n") == 1 and err.startswith(f"labyrinth: error: {out} holds trials made on"), err
     assert "1 added (brio-medium/copy-0)" in err and err.rstrip().endswith(
-        "use another --out, or --fresh to discard its trials"
+        "use another --out, or --restart to discard its trials"
     )
-    assert _observe(capsys, db, out, "--restart") == (0, "")  # --restart is --fresh
+    assert _observe(capsys, db, out, "--fresh") == (0, "labyrinth: warning: --fresh is deprecated, use --restart\n")
+    assert _observe(capsys, db, out, "--restart") == (0, "")
     assert json.loads((out / "summary.json").read_text())["database_games"] == 3
 
 
@@ -131,9 +132,9 @@ def test_observe_refuses_a_cap_that_never_ends_a_game(capsys: pytest.CaptureFixt
 
 
 def test_learner_json_that_nests_too_deeply_is_one_line(capsys: pytest.CaptureFixture, tmp_path: Path) -> None:
-    assert main(["experiment", "observe", "--out", str(tmp_path / "o"), "--learner", "[" * 100_000]) == 2
+    assert main(["experiment", "observe", "--out", str(tmp_path / "o"), "--learner-settings", "[" * 100_000]) == 2
     err = capsys.readouterr().err
-    assert err == "labyrinth: error: --learner is not valid JSON: nested too deeply\n"
+    assert err == "labyrinth: error: --learner-settings is not valid JSON: nested too deeply\n"
 
 
 def test_observe_keeps_failure_avoidance_only_when_asked(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
@@ -170,7 +171,7 @@ def test_compare_takes_the_direct_learners_settings_as_json(tmp_path: Path, caps
                 "direct",
                 "--trials",
                 "1",
-                "--games",
+                "--practice-games",
                 "1",
                 "--max-seconds",
                 "2",

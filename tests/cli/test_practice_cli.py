@@ -64,7 +64,7 @@ def test_practice_writes_its_results_and_resumes(
     assert executor.units == 2 and {p.name: p.stat().st_mtime_ns for p in (out / "trials").glob("*.json")} == stamps
     line = one_line_error(capsys, *_practice(out, "--reward", "direct"))
     assert line.startswith(f"labyrinth: error: {out} holds an experiment with other settings") and line.endswith(
-        "use another --out, or --fresh to discard its trials"
+        "use another --out, or --restart to discard its trials"
     )
     line = one_line_error(capsys, *_practice(out, "--practice", '{"beta": 10000}'))  # other practice settings too
     assert "holds an experiment with other settings" in line
@@ -122,13 +122,14 @@ def test_weights_writes_figure_6_and_reads_the_options_as_practice_does(
         ("weights", ["--tilt", "1,x"], "--tilt takes comma-separated weights"),
         ("weights", ["--position", "nan"], "--position: a distance weight must be a finite number"),
         ("practice", ["--demos", "0"], "--demos must be at least 1"),
-        ("weights", ["--demos", "0"], "--demos must be at least 1, got 0"),
+        ("weights", ["--demos", "0"], "--demos must be at least 1"),
+        ("weights", ["--demos", "1..3"], "--demos takes one number here, got 1,2,3"),
         ("practice", ["--demos", "1,60"], "--demos goes up to 60 but the database has "),
         ("weights", ["--demos", "60"], "--demos goes up to 60 but the database has "),
         ("practice", ["--practice-games", "0"], "--practice-games must be at least 1, got 0"),
         ("weights", ["--test-games", "0"], "--test-games must be at least 1, got 0"),
         ("practice", ["--max-seconds", "inf"], "--max-seconds must be a positive finite number"),
-        ("weights", ["--learner", '{"metric": {"tilt": -1}}'], "--learner: metric.tilt:"),
+        ("weights", ["--learner-settings", '{"metric": {"tilt": -1}}'], "--learner-settings: metric.tilt:"),
         ("practice", ["--ray-address", "127.0.0.1:1"], "--ray-address needs --executor ray"),
         ("practice", ["--practice", '{"scale": "v1"}'], "--practice: set scale with --scale, not in --practice"),
         ("weights", ["--practice", '{"reward": {"kind": "direct"}}'], "set reward with --reward"),
@@ -151,7 +152,7 @@ def test_each_mistake_is_one_line_naming_its_flag(
 
 def test_both_commands_explain_themselves(capsys: pytest.CaptureFixture) -> None:
     for command, flags in (
-        ("practice", ["--practice-games", "--q tables|lwpr|both", "--figure-demos", "--fresh"]),
+        ("practice", ["--practice-games", "--q tables|lwpr|both", "--figure-demos", "--restart"]),
         ("weights", ["--position W,W,...", "--velocity", "--tilt", "(default: 1,10,100,1000)"]),
     ):
         with pytest.raises(SystemExit) as exit_:

@@ -24,7 +24,7 @@ from tests.cli.test_core import one_line_error
 
 ROOT = Path(__file__).resolve().parents[2]
 TIMEOUT = 90.0  # generous: the machine is shared; a healthy run takes seconds
-TINY = ["--maze", "brio-easy", "--demos", "1", "--checkpoint-every", "2", "--no-progress"]
+TINY = ["--maze", "brio-easy", "--demos", "1", "--checkpoint-games", "2", "--no-progress"]
 
 
 def _practice(db: Path, *argv: str) -> list[str]:
@@ -71,7 +71,7 @@ def _games_done(db: Path, sid: int) -> int:
 
 def test_start_list_show_export_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     db = tmp_path / "runs" / "sessions.sqlite"  # its folders are made
-    assert main(_practice(db, "start", *TINY, "--games", "3")) == 0
+    assert main(_practice(db, "start", *TINY, "--practice-games", "3")) == 0
     out = capsys.readouterr().out
     assert out.startswith("session 1: primitives (tables) on brio-easy, 3 games, seed 0, demonstrations ")
     assert out.endswith("session 1 done: 3 of 3 games\n")
@@ -114,7 +114,7 @@ def test_detach_queues_stop_ends_and_what_cannot_be_done_is_refused(
 ) -> None:
     db = tmp_path / "s.sqlite"
     ids = "teacher-0-000,teacher-0-001"
-    assert main(_practice(db, "start", *TINY[:2], "--demos", ids, "--games", "2", "--detach")) == 0
+    assert main(_practice(db, "start", *TINY[:2], "--demo-ids", ids, "--practice-games", "2", "--detach")) == 0
     out = capsys.readouterr().out
     assert "demonstrations teacher-0-000, teacher-0-001" in out and "queued:" in out
     assert _row(db, 1).state == "queued" and _row(db, 1).demo_ids == ids.split(",")
@@ -152,7 +152,7 @@ def test_a_maze_file_and_demonstrations_folder_are_kept_as_absolute_paths(
                 "demos",
                 "--demos",
                 "1",
-                "--games",
+                "--practice-games",
                 "1",
                 "--detach",
                 "--sessions-db",
@@ -176,7 +176,7 @@ def test_a_session_that_fails_in_the_foreground_is_one_line_saying_how_to_resume
 
     db = tmp_path / "s.sqlite"
     monkeypatch.setattr(runner, "make_learner", broken)
-    assert main(_practice(db, "start", *TINY, "--games", "2")) == 2
+    assert main(_practice(db, "start", *TINY, "--practice-games", "2")) == 2
     out, err = capsys.readouterr()
     assert out.startswith("session 1: primitives") and out.count("\n") == 1  # what it was, then the error
     assert err == (
@@ -190,20 +190,22 @@ def test_a_session_that_fails_in_the_foreground_is_one_line_saying_how_to_resume
 @pytest.mark.parametrize(
     "argv,message",
     [
-        (["--demos", "0"], "no demonstrations"),
-        (["--demos", "a,,b"], "--demos must be a number k or demonstration ids"),
-        (["--demos", "no-such-game"], "no completed demonstration 'no-such-game'"),
+        (["--demos", "0"], "--demos must be at least 1"),
+        (["--demo-ids", "a,,b"], "--demo-ids takes demonstration ids a,b,c"),
+        (["--demo-ids", "no-such-game"], "no completed demonstration 'no-such-game'"),
+        (["--demos", "1", "--demo-ids", "teacher-0-000"], "give --demos (a number picked at random) or --demo-ids"),
+        (["--demos", "1..2"], "--demos takes one number here, got 1,2"),
         (["--demos", "60"], "asked for 60 demonstrations"),
         (["--learner", "direct", "--q", "lwpr"], "q must be tables"),
         (["--maze", "no-such-maze"], "the maze does not load"),
-        (["--games", "0"], "games"),
+        (["--practice-games", "0"], "--practice-games must be at least 1, got 0"),
     ],
 )
 def test_each_mistake_is_one_line_and_queues_nothing(
     tmp_path: Path, capsys: pytest.CaptureFixture, argv: list[str], message: str
 ) -> None:
     db = tmp_path / "s.sqlite"
-    base = ["--maze", "brio-easy", "--demos", "1", "--games", "2"]
+    base = ["--maze", "brio-easy", "--practice-games", "2"]
     assert message in one_line_error(capsys, *_practice(db, "start", *base, *argv))
     if db.exists():
         with SessionStore(db) as store:
@@ -216,7 +218,7 @@ def test_an_unusable_database_is_one_line(tmp_path: Path, capsys: pytest.Capture
     newer = tmp_path / "newer.sqlite"
     with sqlite3.connect(newer) as db:
         db.execute("PRAGMA user_version = 3")
-    for command in (["list"], ["show", "1"], ["resume", "1"], ["start", *TINY, "--games", "1"]):
+    for command in (["list"], ["show", "1"], ["resume", "1"], ["start", *TINY, "--practice-games", "1"]):
         assert str(corrupt) in one_line_error(capsys, *_practice(corrupt, *command))
         assert "newer labyrinth (schema 3 > 1)" in one_line_error(capsys, *_practice(newer, *command))
     assert corrupt.read_bytes() == b"this is not a database" * 100  # nothing lost
@@ -226,7 +228,7 @@ def test_an_unusable_database_is_one_line(tmp_path: Path, capsys: pytest.Capture
 def test_list_names_an_unreadable_session_and_lists_the_rest(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     db = tmp_path / "s.sqlite"
     for _ in range(2):
-        assert main(_practice(db, "start", *TINY, "--games", "1", "--detach")) == 0
+        assert main(_practice(db, "start", *TINY, "--practice-games", "1", "--detach")) == 0
     with sqlite3.connect(db) as raw:  # as a newer program, or a damaged file, might leave it
         raw.execute("""UPDATE sessions SET config = '{"maze": "brio-easy", "games": -4}' WHERE id = 1""")
     capsys.readouterr()
@@ -256,7 +258,7 @@ def test_ctrl_c_pauses_after_the_game_and_resume_goes_on_to_the_end(
 ) -> None:
     db = tmp_path / "s.sqlite"
     games = 14
-    child = _spawn(db, "start", *TINY, "--games", str(games))
+    child = _spawn(db, "start", *TINY, "--practice-games", str(games))
     _until_games(db, 1, 2, child)
     child.send_signal(signal.SIGINT)
     out, err = child.communicate(timeout=TIMEOUT)
@@ -283,7 +285,9 @@ def test_a_second_ctrl_c_stops_mid_game_and_resume_replays_from_the_checkpoint(
     # the direct learner's uncapped games take a few tenths of a second on brio-easy: both Ctrl-Cs, sent
     # as soon as the first game's checkpoint is in, land inside the second game (seed 3: the longest
     # second game of seeds 0-8, 447 s of game time, ≈ 27,000 steps)
-    child = _spawn(db, "start", *TINY, "--learner", "direct", "--games", "2", "--checkpoint-every", "1", "--seed", "3")
+    child = _spawn(
+        db, "start", *TINY, "--learner", "direct", "--practice-games", "2", "--checkpoint-games", "1", "--seed", "3"
+    )
     _until_games(db, 1, 1, child)
     deadline = time.monotonic() + TIMEOUT
     while True:  # past the first game's checkpoint, into the second game
@@ -318,7 +322,9 @@ def _paused_after_one_game_then_resumed(
 def test_sigterm_pauses_a_foreground_session_and_says_so(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     db = tmp_path / "s.sqlite"
     # as the second Ctrl-C above: seed 3's long second game is where the signal lands
-    child = _spawn(db, "start", *TINY, "--learner", "direct", "--games", "2", "--checkpoint-every", "1", "--seed", "3")
+    child = _spawn(
+        db, "start", *TINY, "--learner", "direct", "--practice-games", "2", "--checkpoint-games", "1", "--seed", "3"
+    )
     _until_games(db, 1, 1, child)
     child.send_signal(signal.SIGTERM)
     _paused_after_one_game_then_resumed(child, db, capsys, "terminated (SIGTERM)")
@@ -329,7 +335,7 @@ def test_a_killed_foreground_session_is_failed_by_list_and_resumed(
 ) -> None:
     db = tmp_path / "s.sqlite"
     games = 14
-    child = _spawn(db, "start", *TINY, "--games", str(games))
+    child = _spawn(db, "start", *TINY, "--practice-games", str(games))
     _until_games(db, 1, 3, child)
     child.send_signal(signal.SIGKILL)
     child.communicate(timeout=TIMEOUT)

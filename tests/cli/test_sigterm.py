@@ -48,7 +48,7 @@ def test_sigterm_stops_an_experiment_and_its_workers_and_the_same_command_resume
         "1",
         "--trials",
         "10",
-        "--games",
+        "--test-games",
         "2",
         "--seed",
         "4",

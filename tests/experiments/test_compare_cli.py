@@ -25,7 +25,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path: Path, capsys: pytest.Capture
     for extra, words in [
         (["--learners", "direct,sideways"], "unknown learner 'sideways'"),
         (["--learners", "direct", "--executor", "ray", "--ray-address", f"127.0.0.1:{port}"], "does not answer"),
-        (["--learners", "direct", "--games", "direct=x"], "--games takes N or NAME=N"),
+        (["--learners", "direct", "--practice-games", "direct=x"], "--practice-games takes N or NAME=N"),
         (["--learners", "direct", "--trials", "0"], "--trials must be at least 1"),
     ]:
         assert main(_compare(tmp_path / "out", *extra)) == 2, extra
@@ -38,17 +38,17 @@ def test_a_tiny_run_prints_its_table_and_refuses_a_folder_of_other_settings(
     tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:
     out = tmp_path / "out"
-    assert main(_compare(out, "--learners", "direct", "--games", "2", "--jobs", "1")) == 0
+    assert main(_compare(out, "--learners", "direct", "--practice-games", "2", "--jobs", "1")) == 0
     text = capsys.readouterr().out
     assert "direct" in text and "teacher's mean" in text and (out / "fig7.png").exists()
-    assert main(_compare(out, "--learners", "direct", "--games", "2", "--jobs", "1", "--json")) == 0
+    assert main(_compare(out, "--learners", "direct", "--practice-games", "2", "--jobs", "1", "--json")) == 0
     assert json.loads(capsys.readouterr().out)["learners"]["direct"]["games"] == 2
-    assert main(_compare(out, "--learners", "direct", "--games", "3", "--jobs", "1")) == 2
+    assert main(_compare(out, "--learners", "direct", "--practice-games", "3", "--jobs", "1")) == 2
     assert "other settings" in capsys.readouterr().err
 
 
 def test_bench_qlearn_prints_its_figures(capsys: pytest.CaptureFixture) -> None:
-    assert main(["bench", "qlearn", "--learners", "3", "--steps", "120", "--json"]) == 0
+    assert main(["bench", "qlearn", "--lockstep", "3", "--steps", "120", "--json"]) == 0
     f = json.loads(capsys.readouterr().out)
     assert {"learn_steps_per_s", "sim_steps_per_s", "ratio", "table_cells", "bytes_per_cell"} <= set(f)
     assert f["learn_steps"] == 360 and f["table_cells"] > 0 and 0 < f["ratio"] <= 1.5

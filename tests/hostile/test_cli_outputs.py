@@ -65,7 +65,7 @@ def test_no_output_flag_writes_into_the_database(capsys, db, tmp_path):
                 "1",
                 "--trials",
                 "1",
-                "--games",
+                "--test-games",
                 "1",
             ],
         ),
@@ -81,8 +81,8 @@ def test_commands_without_demos_dir_guard_the_shipped_database(capsys):
     shipped = default_demos_dir()
     targets = [shipped / "brio-medium" / "hostile-test-out.npz", shipped / "hostile-test-maze.png"]
     try:
-        line = one_line_error(capsys, "play", "--max-seconds", "1", "--out", str(targets[0]))
-        assert "--out " in line and "inside the demonstration database" in line
+        line = one_line_error(capsys, "play", "--max-seconds", "1", "--npz", str(targets[0]))
+        assert "--npz " in line and "inside the demonstration database" in line
         line = one_line_error(capsys, "mazes", "show", "brio-easy", "--png", str(targets[1]))
         assert "--png " in line and "inside the demonstration database" in line
     finally:

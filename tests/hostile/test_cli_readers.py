@@ -92,7 +92,7 @@ def test_observe_skips_and_records_the_skipped_files(capsys, hostile_db, tmp_pat
         "1",
         "--trials",
         "1",
-        "--games",
+        "--test-games",
         "1",
         "--max-seconds",
         "3",

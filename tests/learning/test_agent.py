@@ -126,7 +126,7 @@ def test_observe_experiment_cli_writes_summary_and_resumes(tmp_path: Path, capsy
         "1..2",
         "--trials",
         "2",
-        "--games",
+        "--test-games",
         "1",
         "--seed",
         "3",
