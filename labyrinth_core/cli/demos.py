@@ -44,7 +44,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "ACTION",
     )
     common = argparse.ArgumentParser(add_help=False)  # every action's first option
-    add_demos_dir(common, default_demos_help("root of the database"), metavar="D")
+    add_demos_dir(common, default_demos_help("root of the demonstration database"), metavar="D")
 
     lp = dsub.add_parser(
         "list",
@@ -73,7 +73,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     sp.add_argument("game", metavar="ID", help="store id, or the path of a .npz game file")
     add_maze(sp, maze_help("the maze the game names"), default=None, metavar="M")
     sp.add_argument(
-        "--png", metavar="OUT.png", type=picture_file, help="write a top view of the trajectory on the maze"
+        "--png", metavar="OUT.png", type=picture_file, help="write a top-view picture of the trajectory on the maze"
     )
     add_json(sp, "print the metadata as JSON")
     sp.set_defaults(func=run_show)

@@ -79,7 +79,12 @@ def _add_observe_options(p: argparse.ArgumentParser) -> None:
         default="1..5",
         help="numbers of demonstrations: N, A..B or A,B,C (default: %(default)s)",
     )
-    p.add_argument("--trials", type=int, default=30, help="random picks of demonstrations per k (default: %(default)s)")
+    p.add_argument(
+        "--trials",
+        type=int,
+        default=30,
+        help="trials per k, each a random pick of demonstrations (default: %(default)s)",
+    )
     add_test_games(p, "test games per trial (default: %(default)s)")
     add_deprecated(p, "--games", "--test-games")
     add_seed(p, "seed of every pick and test game (default: %(default)s)")

@@ -99,7 +99,10 @@ def add_commands(esub: argparse._SubParsersAction) -> None:
     )
     add_maze(weights)
     weights.add_argument(
-        "--demos", type=demo_counts, default="5", help="number of observed games per trial (default: %(default)s)"
+        "--demos",
+        type=demo_counts,
+        default="5",
+        help="number of demonstrations observed per trial (default: %(default)s)",
     )
     _add_practice_options(weights, "weight setting")
     _add_weight_lists(weights)
@@ -111,7 +114,10 @@ def add_commands(esub: argparse._SubParsersAction) -> None:
 def _add_practice_options(p: argparse.ArgumentParser, per: str) -> None:
     """--trials, --practice-games, --test-games, --q, --scale, --reward, --seed."""
     p.add_argument(
-        "--trials", type=int, default=30, help=f"random picks of demonstrations per {per} (default: %(default)s)"
+        "--trials",
+        type=int,
+        default=30,
+        help=f"trials per {per}, each a random pick of demonstrations (default: %(default)s)",
     )
     add_practice_games(p, "practice games per trial and learner (default: %(default)s)")
     add_test_games(

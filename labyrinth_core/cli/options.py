@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Any
 from ..demos.store import BadFile, DemoStore, default_demos_dir, describe_skipped
 from ..errors import LabyrinthError
 from ..files import not_regular_reason
-from ..sim.maze import DEFAULT_MAZE
+from ..sim.maze import DEFAULT_MAZE, load_maze
 from ..strict_json import dumps_json
 
 if TYPE_CHECKING:
@@ -171,13 +171,20 @@ def maze_help(default: str = "%(default)s", purpose: str = "") -> str:
     return f"{MAZE_HELP}{purpose} (default: {default})"
 
 
+def maze_name_or_file(text: str) -> str:
+    """`--maze`: a built-in maze name or a maze JSON file, checked (it loads) before any work; the text is kept
+    (a command or config loads it again: maze files are small)."""
+    load_maze(text)
+    return text
+
+
 def add_maze(
     p: argparse.ArgumentParser, help: str | None = None, default: str | None = DEFAULT_MAZE, metavar: str | None = None
 ) -> None:
     """`--maze`: a built-in maze name or a maze file, in every command (a command that files games by maze
     reads the file's name and geometry); `help` defaults to `maze_help()` and must start with MAZE_HELP
     (tests/cli/test_flag_consistency.py checks it)."""
-    p.add_argument("--maze", default=default, metavar=metavar, help=help or maze_help())
+    p.add_argument("--maze", type=maze_name_or_file, default=default, metavar=metavar, help=help or maze_help())
 
 
 def add_seed(p: argparse.ArgumentParser, help: str, metavar: str | None = None) -> None:
@@ -322,7 +329,7 @@ def add_executor(p: argparse.ArgumentParser) -> None:
         "--ray-address",
         metavar="HOST:PORT",
         default=None,
-        help="with --executor ray: the cluster's head (default: start a local Ray with --jobs CPUs)",
+        help="with --executor ray: the Ray cluster's head (default: start a local Ray with --jobs CPUs)",
     )
 
 

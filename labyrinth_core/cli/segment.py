@@ -29,7 +29,7 @@ from .options import (
 def add_commands(sub: argparse._SubParsersAction) -> None:
     # Both commands lead with the same options: --demos-dir, then the camera noise and its seed.
     demos_dir = argparse.ArgumentParser(add_help=False)
-    add_demos_dir(demos_dir, default_demos_help("root of the game database"), metavar="D")
+    add_demos_dir(demos_dir, default_demos_help("root of the demonstration database"), metavar="D")
     noise = argparse.ArgumentParser(add_help=False)
     noise.add_argument(
         "--noise-mm",

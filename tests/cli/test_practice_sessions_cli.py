@@ -197,7 +197,7 @@ def test_a_session_that_fails_in_the_foreground_is_one_line_saying_how_to_resume
         (["--demos", "1..2"], "--demos takes one number here, got 1,2"),
         (["--demos", "60"], "asked for 60 demonstrations"),
         (["--learner", "direct", "--q", "lwpr"], "q must be tables"),
-        (["--maze", "no-such-maze"], "the maze does not load"),
+        (["--maze", "no-such-maze"], "no maze 'no-such-maze': not a built-in"),
         (["--practice-games", "0"], "--practice-games must be at least 1, got 0"),
     ],
 )
