@@ -6,6 +6,7 @@ import io
 import json
 import statistics
 
+import numpy as np
 import pytest
 
 from labyrinth_core import BoardState, Game, GameRules, load_maze, run_game
@@ -15,7 +16,17 @@ from labyrinth_core.demos.store import DemoStore
 from labyrinth_core.policies import RandomPolicy
 
 CREATED = "2025-01-31T12:00:00+00:00"
-STATS_KEYS = {"games", "completed", "hole_falls", "resets", "time_min", "time_median", "time_max"}
+STATS_KEYS = {
+    "games",
+    "completed",
+    "hole_falls",
+    "resets",
+    "time_mean",
+    "time_std",
+    "time_min",
+    "time_median",
+    "time_max",
+}
 
 
 @pytest.fixture(scope="module")
@@ -161,6 +172,9 @@ def test_stats_json_contract(capsys, demos):
     assert s["hole_falls"] == sum(r.hole_falls for r in results) > 0
     assert s["resets"] == sum(r.resets for r in results)
     assert (s["time_min"], s["time_median"], s["time_max"]) == (min(times), statistics.median(times), max(times))
+    assert s["time_mean"] == pytest.approx(sum(times) / 3) and s["time_std"] == pytest.approx(float(np.std(times)))
+    play = [r.play_time for r in results]
+    assert s["play_time_mean"] == pytest.approx(sum(play) / 3) and s["play_time_std"] == pytest.approx(np.std(play))
     assert s["distinct_games"] == 3
     code, out, _ = run(
         capsys,
@@ -177,6 +191,20 @@ def test_stats_json_contract(capsys, demos):
     assert json.loads(out)["games"] == 1
     code, out, _ = run(capsys, "demos", "stats", "--maze", "brio-medium", "--demos-dir", str(demos.root))
     assert code == 0 and "3 games" in out and "1 completed" in out and "median" in out
+    line = next(x for x in out.splitlines() if "time (penalties included)" in x)
+    mean, std = sum(times) / 3, float(np.std(times))
+    assert f"mean {mean:.2f} ± {std:.2f} s (std over the games), min {min(times):.2f} s" in line
+
+
+def test_stats_and_list_take_a_maze_file(capsys, demos, tmp_path):
+    maze = tmp_path / "medium-copy.json"
+    maze.write_text(load_maze("brio-medium").to_json())
+    d = str(demos.root)
+    by_name = json.loads(run(capsys, "demos", "stats", "--maze", "brio-medium", "--demos-dir", d, "--json")[1])
+    code, out, err = run(capsys, "demos", "stats", "--maze", str(maze), "--demos-dir", d, "--json")
+    assert code == 0 and err == "" and json.loads(out) == by_name
+    code, out, err = run(capsys, "demos", "list", "--maze", str(maze), "--demos-dir", d, "--json")
+    assert code == 0 and err == "" and [r["id"] for r in json.loads(out)] == ["goal", "r1", "r2"]
 
 
 def test_delete_with_yes_and_with_prompt(capsys, demos, monkeypatch):
@@ -191,8 +219,14 @@ def test_delete_with_yes_and_with_prompt(capsys, demos, monkeypatch):
     monkeypatch.setattr("sys.stdin", io.StringIO("y\n"))
     code, out, _ = run(capsys, "demos", "delete", "r2", "--demos-dir", d)
     assert code == 0 and "deleted" in out and not path.exists()
-    code, out, _ = run(capsys, "demos", "delete", "r1", "--demos-dir", d, "--yes")
-    assert code == 0 and not (demos.root / "brio-medium" / "r1.npz").exists()
+    r1 = demos.root / "brio-medium" / "r1.npz"
+    monkeypatch.setattr("sys.stdin", io.StringIO("n\n"))  # --json: the question on stderr, the answer as JSON
+    code, out, err = run(capsys, "demos", "delete", "r1", "--demos-dir", d, "--json")
+    assert code == 1 and err.startswith(f"delete {r1} (") and r1.exists()
+    assert json.loads(out) == {"id": "r1", "maze": "brio-medium", "path": str(r1), "deleted": False}
+    code, out, err = run(capsys, "demos", "delete", "r1", "--demos-dir", d, "--yes", "--json")
+    assert code == 0 and err == "" and not r1.exists()
+    assert json.loads(out) == {"id": "r1", "maze": "brio-medium", "path": str(r1), "deleted": True}
     assert [e.id for e in demos.list()] == ["easy", "goal"]
 
 
@@ -201,6 +235,12 @@ def test_replay_command(capsys, demos, tmp_path):
     code, out, _ = run(capsys, "demos", "replay", "goal", "--demos-dir", str(demos.root), "--html", str(out_html))
     assert code == 0 and f"wrote {out_html}" in out
     assert "__VISER_EMBED_DATA__" in out_html.read_text()
+    code, out, _ = run(
+        capsys, "demos", "replay", "goal", "--demos-dir", str(demos.root), "--html", str(out_html), "--json"
+    )
+    info = json.loads(out)
+    assert code == 0 and info["path"] == str(out_html) and info["fps"] == 30.0
+    assert info["frames"] > 0 and info["seconds"] > 0 and info["bytes"] == out_html.stat().st_size
 
 
 def test_user_mistakes_exit_2_with_one_line(capsys, demos, tmp_path):

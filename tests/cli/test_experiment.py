@@ -188,3 +188,20 @@ def test_compare_takes_the_direct_learners_settings_as_json(tmp_path: Path, caps
     )
     config = json.loads((out / "config.json").read_text())
     assert config["config"]["direct"]["hole_ends_lookahead"] is False
+
+
+def test_observe_table_gives_the_std_over_trial_means_and_says_so() -> None:
+    from labyrinth_core.experiments.observe import format_summary
+
+    row = {"mean_time": 40.0, "std_time": 9.5, "std_trial_means": 2.25, "mean_falls": 0.5, "mean_resets": 0.1}
+    summary = {
+        "maze": "brio-easy",
+        "by_demos": {"1": {**row, "capped_games": 0, "games": 20}},
+        "database_games": 50,
+        "teacher_mean_time": 23.0,
+        "teacher_std_time": 1.25,
+    }
+    lines = format_summary(summary).splitlines()
+    assert lines[0].endswith("(mean ± std over trial means)")
+    assert lines[2].split()[:4] == ["1", "40.0", "±", "2.2"]  # the trials' spread, not the games' 9.5
+    assert lines[-1].endswith("23.0 ± 1.2 s (std over its games)")

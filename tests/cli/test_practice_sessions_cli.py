@@ -350,3 +350,34 @@ def test_a_killed_foreground_session_is_failed_by_list_and_resumed(
     assert capsys.readouterr().out.endswith(f"session 1 done: {games} of {games} games\n")
     with SessionStore(db) as store:
         assert [g.game for g in store.games(1)] == list(range(games))
+
+
+def test_start_resume_stop_export_print_json(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    db = tmp_path / "s.sqlite"
+    keys = {"id", "state", "reason", "maze", "learner", "games_done", "games", "capped_games", "demo_ids"}
+    assert main(_practice(db, "start", *TINY, "--practice-games", "1", "--detach", "--json")) == 0
+    out, err = capsys.readouterr()
+    queued = json.loads(out)  # stdout is the JSON alone; what the session is went to stderr
+    assert keys <= set(queued) and (queued["id"], queued["state"], queued["games_done"]) == (1, "queued", 0)
+    assert err.startswith("session 1: primitives (tables) on brio-easy, 1 game")
+    assert main(_practice(db, "resume", "1", "--json")) == 0
+    done = json.loads(capsys.readouterr().out)
+    assert (done["state"], done["games_done"], done["games"]) == ("done", 1, 1) and done["capped_games"] in (0, 1)
+    assert done["demo_ids"] == queued["demo_ids"] and len(done["demo_ids"]) == 1
+    out_csv = tmp_path / "games.csv"
+    assert main(_practice(db, "export", "1", "--csv", str(out_csv), "--json")) == 0
+    assert json.loads(capsys.readouterr().out) == {"id": 1, "csv": str(out_csv), "games": 1}
+    assert main(_practice(db, "start", *TINY, "--practice-games", "1", "--detach")) == 0
+    capsys.readouterr()
+    assert main(_practice(db, "stop", "2", "--json")) == 0
+    stopped = json.loads(capsys.readouterr().out)
+    assert (stopped["id"], stopped["state"], stopped["reason"], stopped["stopping"]) == (2, "done", "stopped", False)
+
+
+def test_a_capped_game_is_said(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    db = tmp_path / "s.sqlite"
+    assert main(_practice(db, "start", *TINY, "--practice-games", "1", "--max-seconds", "0.5")) == 0
+    out = capsys.readouterr().out
+    assert "1 game reached the --max-seconds cap of 0.5 s without reaching the goal" in out
+    assert main(_practice(db, "show", "1", "--json")) == 0
+    assert json.loads(capsys.readouterr().out)["config"]["max_game_seconds"] == 0.5
