@@ -14,6 +14,7 @@ from .options import (
     add_demos_dir,
     add_json,
     add_maze,
+    add_no_progress,
     add_seed,
     check_output,
     default_demos_help,
@@ -68,6 +69,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     add_maze(sp, metavar="M")
     sp.add_argument("--player", metavar="P", help="only this player's games (teacher:7, teacher, human, ...)")
+    add_no_progress(sp)
     add_json(sp, "print JSON: instances_per_type, coverage, agreement, agreement_one_to_one, ms_per_game, ...")
     sp.set_defaults(func=run_stats)
 
@@ -148,7 +150,7 @@ def run_stats(args: argparse.Namespace) -> int:
     if not games:
         who = f" by {args.player}" if args.player else ""
         raise LabyrinthError(f"no games for maze {maze.name!r}{who} in {store.root}")
-    bar = tqdm(games, desc="segmenting", unit="game", disable=None, leave=False)
+    bar = tqdm(games, desc="segmenting", unit="game", disable=True if args.no_progress else None, leave=False)
     stats = segment_many(games, maze, noise, args.seed, progress=bar)
     if args.json:
         print_json(stats.model_dump())

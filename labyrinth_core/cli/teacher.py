@@ -31,6 +31,7 @@ from .options import (
     add_demos_dir,
     add_json,
     add_maze,
+    add_no_progress,
     add_seed,
     default_demos_help,
     print_json,
@@ -75,6 +76,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         metavar="K",
         help="stop after playing K games even if fewer than N were kept (default: 10 x N)",
     )
+    add_no_progress(p)
     add_json(p, "print the summary as JSON")
     p.set_defaults(func=run)
 
@@ -157,7 +159,7 @@ def run(args: argparse.Namespace) -> int:
     maze = load_maze(args.maze)
     store = DemoStore(args.demos_dir)
     store.folder(maze.name)  # a maze name that cannot be a folder fails here, before any play
-    summary = play(maze, args.games, args.seed, attempts, store, progress_bar=not args.json)
+    summary = play(maze, args.games, args.seed, attempts, store, progress_bar=not (args.json or args.no_progress))
     if args.json:
         print_json(summary)
     else:

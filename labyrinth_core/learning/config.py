@@ -62,7 +62,7 @@ class ActionConfig(_Strict):
     # hole at the far end). There both components of each 2-D input share one scale. In a Guide's
     # frame (+x toward the subgoal) the offset across that line is the error the player steers
     # against, small because the player kept it small: each component keeps its own scale. Measured
-    # with `labyrinth experiment observe --demos 5 --trials 30 --games 3 --seed 7`, time x the
+    # with `labyrinth experiment observe --demos 5 --trials 30 --test-games 3 --seed 7`, time x the
     # teacher's ("component" / "vector" / "walls"): brio-medium 0.99 / 1.01 / 1.03, brio-easy
     # 1.35 / 1.14 / 1.20, spiral 4.29 / 1.09 / 1.11, slalom 4.19 / 5.88 / 3.56.
     scaling: Literal["walls", "vector", "component"] = Field(

@@ -65,7 +65,7 @@ class SegmenterConfig(BaseModel):
     # rebound: the wall's doing, not the primitive's. The action generator takes the subgoal's velocity as
     # an input, and taught to reach a rebound it braked the ball short of the wall (a Guide on switchback
     # stopped it 2 mm above the wall it was sent to, swung it back up into the hole beside it). Measured by
-    # `labyrinth experiment observe --demos 5 --trials 30 --games 10 --seed 0` (next_start -> arrival):
+    # `labyrinth experiment observe --demos 5 --trials 30 --test-games 10 --seed 0` (next_start -> arrival):
     # switchback 26.3 -> 20.3 s and 0.58 -> 0.08 falls a game, rooms 22.9 -> 19.3 s and 0.21 -> 0.06,
     # brio-medium 25.4 -> 23.4 s, brio-easy 27.5 -> 23.4 s; no board worse.
     subgoal_velocity: Literal["arrival", "next_start"] = Field(

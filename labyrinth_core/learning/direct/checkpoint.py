@@ -41,7 +41,7 @@ def load_checkpoint(path: Path, fingerprint: str, runs: Sequence[LearnerRun], ta
         with np.load(path, allow_pickle=False) as z:
             if str(z["fingerprint"]) != fingerprint:
                 raise CheckpointError(
-                    f"the checkpoint {path} was made with other settings: use another folder, or --fresh to discard it"
+                    f"the checkpoint {path} was made with other settings: use another folder, or --restart to discard it"
                 )
             for b, run in enumerate(runs):
                 n = len(z[f"time{b}"])
