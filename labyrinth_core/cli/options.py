@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..demos.store import BadFile, DemoStore, default_demos_dir, describe_skipped
 from ..errors import LabyrinthError
+from ..experiments.observe import UNCAPPED_GAME_SECONDS
 from ..files import not_regular_reason
 from ..sim.maze import DEFAULT_MAZE, load_maze
 from ..strict_json import dumps_json
@@ -205,23 +206,18 @@ def game_seconds(text: str) -> float:
 def add_game_cap(p: argparse.ArgumentParser, games: str = "a game") -> None:
     """`--max-seconds` (None: the one default, `UNCAPPED_GAME_SECONDS`, see `game_cap_of`). Every command
     that takes it says when a game reached it: in its text, its --json and (experiments) summary.json."""
-    from ..experiments.observe import UNCAPPED_GAME_SECONDS  # lazy: compiles the learners' numba kernels
-
     p.add_argument(
         "--max-seconds",
         type=game_seconds,
         default=None,
         metavar="S",
-        help=f"give {games} up when its clock (penalties included) reaches S seconds; the games that reach it "
-        f"are counted in the report (default: {UNCAPPED_GAME_SECONDS:,.0f} s, far above any game: the paper's "
-        "games have no cap)",
+        help=f"give {games} up when its clock (penalties included) reaches S seconds; the report says how many "
+        f"games did (default: {UNCAPPED_GAME_SECONDS:,.0f} s, far above any game: the paper's games have no cap)",
     )
 
 
 def game_cap_of(args: argparse.Namespace) -> float:
     """The cap `--max-seconds` sets, or the one default every command shares."""
-    from ..experiments.observe import UNCAPPED_GAME_SECONDS  # lazy: compiles the learners' numba kernels
-
     return UNCAPPED_GAME_SECONDS if args.max_seconds is None else args.max_seconds
 
 
