@@ -146,6 +146,11 @@ def test_the_old_meanings_of_the_issue_are_gone() -> None:
             assert "--restart" in visible, command
 
 
+def test_every_command_that_reports_takes_json() -> None:
+    without = [c for c, p in LEAVES if not any("--json" in a.option_strings for a in _options(p))]
+    assert without == ["serve"]  # the web app: it serves pages, it reports nothing
+
+
 def test_every_maze_option_takes_a_name_or_a_file() -> None:
     mazes = [(c, a) for c, p in LEAVES for a in _options(p) if "--maze" in a.option_strings]
     assert len(mazes) >= 19
