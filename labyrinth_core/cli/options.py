@@ -9,6 +9,10 @@ groups whose commands all lead with the same options (`demos`: --demos-dir; `seg
 one `labyrinth: error: ...` line rather than argparse's usage block. A value argparse cannot
 convert at all (`--seed x`) stays argparse's own usage error; both exit 2.
 
+A flag has one name and one meaning in every command (tests/cli/test_flag_consistency.py walks the
+parser tree to keep it so); an old spelling stays as a hidden `DeprecatedAlias` that sets the new flag
+and says so in one stderr line, so scripts written for it keep working.
+
 Outputs and reports every command treats alike are here too: `check_output` (never into the
 demonstration database, never onto a device), `writing` (a failed write names its flag),
 `print_json` (standard JSON only) and `print_skipped` (the one stderr line of a reader that
@@ -72,7 +76,7 @@ class DemoCounts:
     def __init__(self, old_ids: bool = False) -> None:
         self.old_ids = old_ids
 
-    def __call__(self, text: str) -> list[int]:
+    def __call__(self, text: str) -> list[int] | DemoIds:
         try:
             return self._counts(text)
         except LabyrinthError:
