@@ -349,15 +349,15 @@ def run_start(args: argparse.Namespace) -> None:
         "player": args.player,
         "demos_dir": None if args.demos_dir is None else str(args.demos_dir.resolve()),
     }
-    ids = args.demo_ids
-    if isinstance(args.demos, DemoIds):  # the old `--demos a,b,c`
-        ids, args.demos = (args.demos if ids is None else ids), None
-    if ids is not None and args.demos is not None:
+    demos, ids = args.demos, args.demo_ids
+    if isinstance(demos, DemoIds) and ids is None:  # the old `--demos a,b,c`
+        demos, ids = None, demos
+    if ids is not None and demos is not None:
         raise LabyrinthError("give --demos (a number picked at random) or --demo-ids, not both")
     if ids is not None:
         fields["demo_ids"] = ids
-    elif args.demos is not None:
-        fields["demos"] = one_count(args.demos)
+    elif demos is not None:
+        fields["demos"] = one_count(demos)
     if args.max_seconds is not None:
         fields["max_game_seconds"] = args.max_seconds
     config = session_config(**fields)

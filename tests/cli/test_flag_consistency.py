@@ -228,3 +228,14 @@ def test_maze_files_work_where_they_used_to_fail(capsys: pytest.CaptureFixture, 
     capsys.readouterr()
     assert main(["play", "--maze", str(maze), "--max-seconds", "1", "--json"]) == 0
     assert '"maze": "brio-easy"' in capsys.readouterr().out
+
+
+def test_old_demo_ids_and_new_ones_together_are_refused(capsys: pytest.CaptureFixture, tmp_path: Path) -> None:
+    db = tmp_path / "s.sqlite"
+    argv = ["practice", "start", "--demos", "teacher-0-000", "--demo-ids", "teacher-0-001", "--sessions-db", str(db)]
+    assert main(argv) == 2
+    assert capsys.readouterr().err.splitlines() == [
+        "labyrinth: warning: --demos with ids is deprecated, use --demo-ids a,b,c",
+        "labyrinth: error: give --demos (a number picked at random) or --demo-ids, not both",
+    ]
+    assert not db.exists()
