@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import statistics
+import sys
 from collections import Counter
 from pathlib import Path
 
@@ -17,13 +18,13 @@ from ..sim.game import Event
 from ..sim.maze import Maze, builtin_maze_names, load_maze
 from .open_game import asking_for_maze, maze_of, open_game
 from .options import (
-    MAZE_HELP,
     add_demos_dir,
     add_json,
     add_maze,
     check_output,
     command_group,
     default_demos_help,
+    maze_help,
     picture_file,
     print_json,
     print_skipped,
@@ -43,7 +44,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "ACTION",
     )
     common = argparse.ArgumentParser(add_help=False)  # every action's first option
-    add_demos_dir(common, default_demos_help("root of the database"), metavar="D")
+    add_demos_dir(common, default_demos_help("root of the demonstration database"), metavar="D")
 
     lp = dsub.add_parser(
         "list",
@@ -52,7 +53,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         description="List the usable games, sorted by maze and id. Unreadable files are "
         "skipped (and counted on stderr); `demos validate` says why.",
     )
-    add_maze(lp, "only this maze's games (a maze name)", default=None, metavar="M")
+    add_maze(lp, maze_help("every maze", ": only its games"), default=None, metavar="M")
     lp.add_argument(
         "--player",
         metavar="P",
@@ -70,9 +71,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "optionally draw the trajectory on the maze, hole falls and resets marked.",
     )
     sp.add_argument("game", metavar="ID", help="store id, or the path of a .npz game file")
-    add_maze(sp, f"{MAZE_HELP} (default: the maze the game names)", default=None, metavar="M")
+    add_maze(sp, maze_help("the maze the game names"), default=None, metavar="M")
     sp.add_argument(
-        "--png", metavar="OUT.png", type=picture_file, help="write a top view of the trajectory on the maze"
+        "--png", metavar="OUT.png", type=picture_file, help="write a top-view picture of the trajectory on the maze"
     )
     add_json(sp, "print the metadata as JSON")
     sp.set_defaults(func=run_show)
@@ -87,10 +88,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     vp.add_argument("paths", nargs="*", metavar="PATH", type=Path, help="game files or folders of them")
     add_maze(
-        vp,
-        f"{MAZE_HELP}: check the games against it (default: the built-in maze each game names)",
-        default=None,
-        metavar="M",
+        vp, maze_help("the built-in maze each game names", ": check the games against it"), default=None, metavar="M"
     )
     add_json(vp, "print {checked, ok, bad: [{path, reason}]} as JSON")
     vp.set_defaults(func=run_validate)
@@ -102,9 +100,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         description="Summarise the stored games of one maze. Times are on the game clock "
         "(play time plus the penalties), in seconds.",
     )
-    add_maze(tp, "maze name (default: %(default)s)", metavar="M")
+    add_maze(tp, metavar="M")
     tp.add_argument("--player", metavar="P", help="only this player (as for `demos list`)")
-    add_json(tp, "print flat JSON: games, completed, hole_falls, resets, time_min, time_median, time_max, ...")
+    add_json(
+        tp,
+        "print flat JSON: games, completed, hole_falls, resets, time_mean, time_std (over the games), time_min, "
+        "time_median, time_max, the same for play_time, ...",
+    )
     tp.set_defaults(func=run_stats)
 
     xp = dsub.add_parser(
@@ -114,8 +116,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         description="Delete one stored game by id (asks first unless --yes).",
     )
     xp.add_argument("game", metavar="ID", help="store id")
-    add_maze(xp, "the maze's name, if the id is stored for several mazes", default=None, metavar="M")
+    add_maze(xp, maze_help("any maze", ": look the id up under it only"), default=None, metavar="M")
     xp.add_argument("--yes", "-y", action="store_true", help="do not ask for confirmation")
+    add_json(xp, "print {id, maze, path, deleted} as JSON (the question, if asked, goes to stderr)")
     xp.set_defaults(func=run_delete)
 
     rp = dsub.add_parser(
@@ -127,8 +130,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     rp.add_argument("game", metavar="ID", help="store id, or the path of a .npz game file")
     rp.add_argument("--html", metavar="OUT.html", required=True, type=Path, help="the page to write")
-    add_maze(rp, f"{MAZE_HELP} (default: the maze the game names)", default=None, metavar="M")
+    add_maze(rp, maze_help("the maze the game names"), default=None, metavar="M")
     rp.add_argument("--fps", type=float, default=30.0, help="frames per second in the page (default: %(default)s)")
+    add_json(rp, "print {path, frames, seconds, bytes, fps} as JSON")
     rp.set_defaults(func=run_replay)
 
 
@@ -159,14 +163,15 @@ def run_list(args: argparse.Namespace) -> int:
     store = DemoStore(args.demos_dir)
     if not store.root.exists():  # most likely a mistyped --demos-dir: say so rather than list nothing
         raise LabyrinthError(f"no demonstration database at {store.root}")
-    if args.maze:
-        store.folder(args.maze)  # a bad name is a user mistake, not an empty list
-    good, skipped = store.scan(args.maze, args.player)
+    maze = load_maze(args.maze) if args.maze else None  # a name or a file: the games filed under its name
+    if maze is not None:
+        store.folder(maze.name)  # a bad name is a user mistake, not an empty list
+    good, skipped = store.scan(maze, args.player)
     rows = [_row(e) for e in good]
     if args.json:
         print_json(rows)
     elif not rows:
-        what = f" for maze {args.maze!r}" if args.maze else ""
+        what = f" for maze {maze.name!r}" if maze else ""
         who = f" by {args.player}" if args.player else ""
         print(f"no games{what}{who} in {store.root}")
     else:
@@ -281,12 +286,13 @@ def run_validate(args: argparse.Namespace) -> int:
 
 
 # -- stats -------------------------------------------------------------------------------
-def demo_stats(store: DemoStore, maze: str, player: str | None = None) -> tuple[dict, list[BadFile]]:
-    """The summary `demos stats` prints (flat; times on the game clock in seconds), and the files skipped."""
+def demo_stats(store: DemoStore, maze: Maze, player: str | None = None) -> tuple[dict, list[BadFile]]:
+    """The summary `demos stats` prints (flat; times on the game clock in seconds), and the files skipped
+    (games not played on `maze`'s geometry among them)."""
     games, skipped = store.load_games(maze, player)
     if not games:
         who = f" by {player}" if player else ""
-        raise LabyrinthError(f"no usable games{who} for maze {maze!r} in {store.root}")
+        raise LabyrinthError(f"no usable games{who} for maze {maze.name!r} in {store.root}")
     results = [g.meta.result for g in games]
     times = [r.time for r in results]
     play = [r.play_time for r in results]
@@ -297,16 +303,20 @@ def demo_stats(store: DemoStore, maze: str, player: str | None = None) -> tuple[
             h.update(np.ascontiguousarray(g.arrays[key]).tobytes())
         digests.add(h.hexdigest())
     summary = {
-        "maze": maze,
+        "maze": maze.name,
         "maze_hash": games[0].meta.maze_hash,
         "games": len(games),
         "completed": sum(r.completed for r in results),
         "hole_falls": sum(r.hole_falls for r in results),
         "resets": sum(r.resets for r in results),
         "games_without_failure": sum(r.penalties == 0 for r in results),
+        "time_mean": statistics.fmean(times),
+        "time_std": statistics.pstdev(times),  # over the games, as the experiments' teacher_std_time
         "time_min": min(times),
         "time_median": statistics.median(times),
         "time_max": max(times),
+        "play_time_mean": statistics.fmean(play),
+        "play_time_std": statistics.pstdev(play),
         "play_time_min": min(play),
         "play_time_median": statistics.median(play),
         "play_time_max": max(play),
@@ -320,23 +330,25 @@ def demo_stats(store: DemoStore, maze: str, player: str | None = None) -> tuple[
 
 def run_stats(args: argparse.Namespace) -> int:
     store = DemoStore(args.demos_dir)
-    store.folder(args.maze)
-    s, skipped = demo_stats(store, args.maze, args.player)
+    maze = load_maze(args.maze)
+    folder = store.folder(maze.name)
+    s, skipped = demo_stats(store, maze, args.player)
     if args.json:
         print_json(s)
     else:
         print(
             f"{s['maze']}: {s['games']} games ({s['players']} player{'s' * (s['players'] != 1)}, "
-            f"{s['distinct_games']} distinct) in {store.folder(args.maze)}"
+            f"{s['distinct_games']} distinct) in {folder}"
         )
         print(
             f"  {s['completed']} completed, {s['games_without_failure']} without a fall or reset; "
             f"{s['hole_falls']} hole falls, {s['resets']} resets in all"
         )
-        print(
-            f"  time (penalties included): min {s['time_min']:.2f} s, median {s['time_median']:.2f} s, "
-            f"max {s['time_max']:.2f} s"
-        )
+        for key, what in (("time", "time (penalties included)"), ("play_time", "play time")):
+            print(
+                f"  {what}: mean {s[key + '_mean']:.2f} ± {s[key + '_std']:.2f} s (std over the games), "
+                f"min {s[key + '_min']:.2f} s, median {s[key + '_median']:.2f} s, max {s[key + '_max']:.2f} s"
+            )
     print_skipped(skipped, f"run `labyrinth demos validate --maze {args.maze}` for why")
     return 0
 
@@ -353,16 +365,27 @@ def run_delete(args: argparse.Namespace) -> int:
             what = f"{meta.player}, {meta.result.time:.2f} s, {meta.created}"
         except GameFileError:
             what = "unreadable file"
+        question = f"delete {path} ({what})? [y/N] "
         try:
-            answer = input(f"delete {path} ({what})? [y/N] ")
+            if args.json:  # stdout is the JSON's
+                print(question, end="", file=sys.stderr, flush=True)
+                question = ""
+            answer = input(question)
         except EOFError:
             answer = ""
         if answer.strip().lower() not in ("y", "yes"):
-            print("not deleted")
+            _say_deleted(args, path, False)
             return 1
     store.delete(args.game, path.parent.name)
-    print(f"deleted {path}")
+    _say_deleted(args, path, True)
     return 0
+
+
+def _say_deleted(args: argparse.Namespace, path: Path, deleted: bool) -> None:
+    if args.json:
+        print_json({"id": args.game, "maze": path.parent.name, "path": str(path), "deleted": deleted})
+    else:
+        print(f"deleted {path}" if deleted else "not deleted")
 
 
 # -- replay ------------------------------------------------------------------------------
@@ -376,6 +399,17 @@ def run_replay(args: argparse.Namespace) -> int:
     check_output("--html", args.html, args.demos_dir)
     game, maze = open_game(args.game, args.maze, DemoStore(args.demos_dir))
     info = write_replay_html(game, maze, args.html, fps=args.fps)
+    if args.json:
+        print_json(
+            {
+                "path": str(info.path),
+                "frames": info.frames,
+                "seconds": info.seconds,
+                "bytes": info.bytes,
+                "fps": args.fps,
+            }
+        )
+        return 0
     print(
         f"wrote {info.path}: {info.frames} frames, {info.seconds:.1f} s of play, {info.bytes / 1024:.0f} KiB "
         f"(open it in a browser; it plays offline)"

@@ -28,10 +28,10 @@ from ..sim.game import Game, run_game
 from ..sim.maze import Maze, load_maze
 from ..sim.progress import PathProgress
 from .options import (
-    MAZE_HELP,
     add_demos_dir,
     add_json,
     add_maze,
+    add_no_progress,
     add_seed,
     default_demos_help,
     print_json,
@@ -63,7 +63,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "files with those ids are replaced) and prints how many it played and kept. The same seed gives "
         "byte-identical files.",
     )
-    add_maze(p, f"{MAZE_HELP} (default: %(default)s)")
+    add_maze(p)
     p.add_argument("--games", type=int, default=50, metavar="N", help="games to keep (default: %(default)s)")
     add_seed(
         p, "seed of the whole run; game k is played with a seed derived from (S, k) (default: %(default)s)", metavar="S"
@@ -76,6 +76,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         metavar="K",
         help="stop after playing K games even if fewer than N were kept (default: 10 x N)",
     )
+    add_no_progress(p)
     add_json(p, "print the summary as JSON")
     p.set_defaults(func=run)
 
@@ -158,7 +159,7 @@ def run(args: argparse.Namespace) -> int:
     maze = load_maze(args.maze)
     store = DemoStore(args.demos_dir)
     store.folder(maze.name)  # a maze name that cannot be a folder fails here, before any play
-    summary = play(maze, args.games, args.seed, attempts, store, progress_bar=not args.json)
+    summary = play(maze, args.games, args.seed, attempts, store, progress_bar=not (args.json or args.no_progress))
     if args.json:
         print_json(summary)
     else:

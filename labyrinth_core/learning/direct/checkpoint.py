@@ -97,8 +97,8 @@ def load_checkpoint(path: Path, fingerprint: str, runs: Sequence[LearnerRun], ta
             with np.load(fh, allow_pickle=False) as z:
                 if "fingerprint" not in z.files or str(z["fingerprint"]) != fingerprint:
                     raise CheckpointError(
-                        f"the checkpoint {path} was made with other settings: use another folder, or --fresh to "
-                        "discard it"
+                        f"the checkpoint {path} was made with other settings: use another folder, or --restart "
+                        "to discard it"
                     )
                 arrays = {name: z[name] for name in z.files}
     except CheckpointError:
