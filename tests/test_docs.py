@@ -30,6 +30,7 @@ _FENCE = re.compile(r"^\s*(```|~~~)")
 _HEADING = re.compile(r"^(#{1,6})\s+(.*?)\s*#*\s*$")
 _LINK = re.compile(r"!?\[(?:[^\[\]]|\[[^\]]*\])*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")
 _INLINE_CODE = re.compile(r"(`+)(.+?)\1")
+_INLINE_CODE_SPAN = re.compile(r"(`+)(.+?)\1", re.DOTALL)  # a code span may wrap a line
 _SHELL_OPERATORS = {"|", "||", "&&", ";", ">", ">>", "<", "&", "2>", "2>&1"}
 
 
@@ -87,20 +88,27 @@ def anchors(text: str) -> set[str]:
     return out
 
 
+def _links(text: str) -> list[tuple[int, str]]:
+    """(line number, target) of every link and image outside code, also those whose text wraps a line."""
+    lines = dict(_prose_lines(text))
+    prose = "\n".join(lines.get(n, "") for n in range(1, len(text.splitlines()) + 1))  # code blocks blanked
+    prose = _INLINE_CODE_SPAN.sub(lambda m: "\n" * m.group(0).count("\n"), prose)  # code spans too, lines kept
+    return [(prose.count("\n", 0, m.start()) + 1, m.group(1)) for m in _LINK.finditer(prose)]
+
+
 def broken_links(page: Path) -> list[str]:
     """Each relative link on the page whose file does not exist or whose #anchor is no heading there."""
     problems = []
-    for number, line in _prose_lines(page.read_text()):
-        for target in _LINK.findall(_INLINE_CODE.sub("", line)):
-            if re.match(r"^[a-z][a-z0-9+.-]*:", target, re.IGNORECASE):  # http:, https:, mailto:, ...
-                continue
-            path_part, _, anchor = target.partition("#")
-            linked = (page.parent / path_part).resolve() if path_part else page
-            where = f"{page.name}:{number}: {target}"
-            if not linked.exists():
-                problems.append(f"{where} (no such file)")
-            elif anchor and (linked.suffix != ".md" or anchor not in anchors(linked.read_text())):
-                problems.append(f"{where} (no heading #{anchor})")
+    for number, target in _links(page.read_text()):
+        if re.match(r"^[a-z][a-z0-9+.-]*:", target, re.IGNORECASE):  # http:, https:, mailto:, ...
+            continue
+        path_part, _, anchor = target.partition("#")
+        linked = (page.parent / path_part).resolve() if path_part else page
+        where = f"{page.name}:{number}: {target}"
+        if not linked.exists():
+            problems.append(f"{where} (no such file)")
+        elif anchor and (linked.suffix != ".md" or anchor not in anchors(linked.read_text())):
+            problems.append(f"{where} (no heading #{anchor})")
     return problems
 
 
@@ -133,6 +141,8 @@ def parse_error(words: list[str]) -> str | None:
         with contextlib.redirect_stderr(stderr), contextlib.redirect_stdout(io.StringIO()):
             build_parser().parse_args(words)
     except SystemExit as exc:
+        if exc.code == 0:  # --help, --version
+            return None
         lines = stderr.getvalue().strip().splitlines()
         return lines[-1] if lines else f"exit {exc.code}"
     except LabyrinthError as exc:  # a checking type's complaint (a bad value)
@@ -178,12 +188,14 @@ def test_readme_is_the_front_door():
 
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
 def test_every_relative_link_resolves(page):
-    assert broken_links(page) == []
+    problems = broken_links(page)
+    assert not problems, "\n".join(problems)
 
 
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
 def test_every_shown_command_parses(page):
-    assert unparsable_commands(page) == []
+    problems = unparsable_commands(page)
+    assert not problems, "\n".join(problems)
 
 
 def test_some_commands_are_shown_and_checked():
@@ -194,7 +206,8 @@ def test_some_commands_are_shown_and_checked():
 def test_architecture_names_every_package():
     real = packages(ROOT)
     assert "labyrinth_core/learning/practice/" in real and "app/practice/" in real  # the walk sees subpackages
-    assert unnamed_packages(ARCHITECTURE.read_text(), real) == []
+    missing = unnamed_packages(ARCHITECTURE.read_text(), real)
+    assert not missing, f"docs/architecture.md does not name: {', '.join(missing)}"
 
 
 # --- each check fails on a page made to fail it --------------------------------------------------
@@ -221,7 +234,8 @@ def test_broken_links_are_found(tmp_path):
         "[fine](other.md) [fine](other.md#a-section) ![fine](pic.png) [fine](#here) [web](https://example.org/x)\n"
         "[gone](missing.md) and ![gone](img/none.png)\n"
         "[no anchor](other.md#no-section) [no anchor here](#nowhere)\n"
-        "`[in code](missing.md)` is not a link\n"
+        "`[in code](missing.md)` is not a link, nor is `a span that wraps\n[a line](missing.md)`\n"
+        "a link whose [text wraps\na line](gone.md)\n"
         "```\n[in a block](missing.md)\n```\n"
     )
     assert broken_links(page) == [
@@ -229,6 +243,7 @@ def test_broken_links_are_found(tmp_path):
         "page.md:3: img/none.png (no such file)",
         "page.md:4: other.md#no-section (no heading #no-section)",
         "page.md:4: #nowhere (no heading #nowhere)",
+        "page.md:7: gone.md (no such file)",
     ]
 
 
@@ -255,6 +270,8 @@ def test_bad_commands_are_found(tmp_path):
         "labyrinth no-such-command\n"
         "labyrinth play --seed seven \\\n"
         "    --max-seconds 60\n"
+        "labyrinth --help   # help exits 0: that parses\n"
+        "labyrinth experiment observe --maze brio-easy --demos 5   # a required --out missing\n"
         "```\n"
     )
     problems = unparsable_commands(page)
@@ -262,9 +279,11 @@ def test_bad_commands_are_found(tmp_path):
         "page.md:4: labyrinth mazes list --no-such-flag",
         "page.md:5: labyrinth no-such-command",
         "page.md:6: labyrinth play --seed seven --max-seconds 60",
+        "page.md:9: labyrinth experiment observe --maze brio-easy --demos 5   # a required --out missing",
     ]
     assert "unrecognized arguments: --no-such-flag" in problems[0]
     assert "invalid choice" in problems[1]
+    assert "required: --out" in problems[3]
 
 
 def test_a_missing_package_is_found(tmp_path):
