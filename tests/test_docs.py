@@ -7,6 +7,7 @@ fake page that must fail it, so that none of them can pass by finding nothing.
 from __future__ import annotations
 
 import contextlib
+import importlib
 import io
 import re
 import shlex
@@ -31,6 +32,8 @@ _HEADING = re.compile(r"^(#{1,6})\s+(.*?)\s*#*\s*$")
 _LINK = re.compile(r"!?\[(?:[^\[\]]|\[[^\]]*\])*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")
 _INLINE_CODE = re.compile(r"(`+)(.+?)\1")
 _INLINE_CODE_SPAN = re.compile(r"(`+)(.+?)\1", re.DOTALL)  # a code span may wrap a line
+_DOTTED = re.compile(r"\blabyrinth_core(?:\.[A-Za-z_]\w*)+")
+_FROM_IMPORT = re.compile(r"^\s*from\s+(labyrinth_core(?:\.\w+)*)\s+import\s+([\w\s,]+?)\s*(?:#.*)?$")
 _SHELL_OPERATORS = {"|", "||", "&&", ";", ">", ">>", "<", "&", "2>", "2>&1"}
 
 
@@ -163,6 +166,37 @@ def unparsable_commands(page: Path) -> list[str]:
     return problems
 
 
+def resolves(dotted: str) -> bool:
+    """Whether `labyrinth_core.a.b` names a module or an attribute of one (a missing optional dependency aside)."""
+    parts = dotted.split(".")
+    for cut in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:cut]))
+        except ModuleNotFoundError as exc:
+            if exc.name and not exc.name.startswith("labyrinth_core"):
+                return True  # the module exists; an optional extra (gymnasium, ray) is not installed
+            continue
+        for attribute in parts[cut:]:
+            if not hasattr(obj, attribute):
+                return False
+            obj = getattr(obj, attribute)
+        return True
+    return False
+
+
+def unresolvable_names(page: Path) -> list[str]:
+    """Each `labyrinth_core....` name on the page, and each name a code block imports from it, that does not exist."""
+    text = page.read_text()
+    named = [(n, m.group(0)) for n, line in enumerate(text.splitlines(), 1) for m in _DOTTED.finditer(line)]
+    for number, line in _code_lines(text):
+        match = _FROM_IMPORT.match(line)
+        if match:
+            named += [
+                (number, f"{match.group(1)}.{name.strip()}") for name in match.group(2).split(",") if name.strip()
+            ]
+    return [f"{page.name}:{number}: {name}" for number, name in named if not resolves(name.rstrip("."))]
+
+
 def packages(root: Path, tops: tuple[str, ...] = PACKAGE_ROOTS) -> list[str]:
     """Every package (a folder with an __init__.py) under the given top-level packages, as `a/b/`."""
     found = []
@@ -195,6 +229,12 @@ def test_every_relative_link_resolves(page):
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
 def test_every_shown_command_parses(page):
     problems = unparsable_commands(page)
+    assert not problems, "\n".join(problems)
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
+def test_every_named_module_and_name_exists(page):
+    problems = unresolvable_names(page)
     assert not problems, "\n".join(problems)
 
 
@@ -284,6 +324,23 @@ def test_bad_commands_are_found(tmp_path):
     assert "unrecognized arguments: --no-such-flag" in problems[0]
     assert "invalid choice" in problems[1]
     assert "required: --out" in problems[3]
+
+
+def test_moved_modules_and_names_are_found(tmp_path):
+    page = tmp_path / "page.md"
+    page.write_text(
+        "`labyrinth_core.sim.physics.BoardSim` and `labyrinth_core.PhysicsConfig` are there;\n"
+        "`labyrinth_core.physics.BoardSim` moved, `labyrinth_core.sim.maze.no_such_name` never was.\n"
+        "```python\n"
+        "from labyrinth_core import load_maze, run_game  # both exist\n"
+        "from labyrinth_core.sim.physics import BoardSim, Gone\n"
+        "```\n"
+    )
+    assert unresolvable_names(page) == [
+        "page.md:2: labyrinth_core.physics.BoardSim",
+        "page.md:2: labyrinth_core.sim.maze.no_such_name",
+        "page.md:5: labyrinth_core.sim.physics.Gone",
+    ]
 
 
 def test_a_missing_package_is_found(tmp_path):
