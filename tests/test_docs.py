@@ -25,6 +25,7 @@ DOCS = ROOT / "docs"
 ARCHITECTURE = DOCS / "architecture.md"
 PAGES = [README, *sorted(DOCS.glob("*.md"))]
 PACKAGE_ROOTS = ("labyrinth_core", "app")
+SOURCE_ROOTS = ("labyrinth_core", "app", "tools", "tests")
 README_MAX_LINES = 300
 
 _FENCE = re.compile(r"^\s*(```|~~~)")
@@ -34,6 +35,7 @@ _INLINE_CODE = re.compile(r"(`+)(.+?)\1")
 _INLINE_CODE_SPAN = re.compile(r"(`+)(.+?)\1", re.DOTALL)  # a code span may wrap a line
 _DOTTED = re.compile(r"\blabyrinth_core(?:\.[A-Za-z_]\w*)+")
 _FROM_IMPORT = re.compile(r"^\s*from\s+(labyrinth_core(?:\.\w+)*)\s+import\s+([\w\s,]+?)\s*(?:#.*)?$")
+_SOURCE_FILE = re.compile(r"^[\w./-]+\.py$")
 _SHELL_OPERATORS = {"|", "||", "&&", ";", ">", ">>", "<", "&", "2>", "2>&1"}
 
 
@@ -197,6 +199,18 @@ def unresolvable_names(page: Path) -> list[str]:
     return [f"{page.name}:{number}: {name}" for number, name in named if not resolves(name.rstrip("."))]
 
 
+def missing_source_files(page: Path, root: Path = ROOT) -> list[str]:
+    """Each `file.py` or `dir/file.py` in a code span on the page that is no source file of the project."""
+    sources = {f.relative_to(root).as_posix() for top in SOURCE_ROOTS for f in (root / top).rglob("*.py")}
+    problems = []
+    for number, line in enumerate(page.read_text().splitlines(), 1):
+        for match in _INLINE_CODE.finditer(line):
+            name = match.group(2).strip()
+            if _SOURCE_FILE.match(name) and not any(s == name or s.endswith("/" + name) for s in sources):
+                problems.append(f"{page.name}:{number}: {name}")
+    return problems
+
+
 def packages(root: Path, tops: tuple[str, ...] = PACKAGE_ROOTS) -> list[str]:
     """Every package (a folder with an __init__.py) under the given top-level packages, as `a/b/`."""
     found = []
@@ -235,6 +249,12 @@ def test_every_shown_command_parses(page):
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
 def test_every_named_module_and_name_exists(page):
     problems = unresolvable_names(page)
+    assert not problems, "\n".join(problems)
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
+def test_every_named_source_file_exists(page):
+    problems = missing_source_files(page)
     assert not problems, "\n".join(problems)
 
 
@@ -341,6 +361,19 @@ def test_moved_modules_and_names_are_found(tmp_path):
         "page.md:2: labyrinth_core.sim.maze.no_such_name",
         "page.md:5: labyrinth_core.sim.physics.Gone",
     ]
+
+
+def test_moved_source_files_are_found(tmp_path):
+    (tmp_path / "labyrinth_core" / "sim").mkdir(parents=True)
+    (tmp_path / "labyrinth_core" / "sim" / "physics.py").write_text("")
+    (tmp_path / "tools").mkdir()
+    (tmp_path / "tools" / "latency.py").write_text("")
+    page = tmp_path / "page.md"
+    page.write_text(
+        "`labyrinth_core/sim/physics.py`, `sim/physics.py`, `physics.py` and `tools/latency.py` are there;\n"
+        "`labyrinth_core/physics.py` moved, `ysics.py` is no file's name, `summary.json` is no source.\n"
+    )
+    assert missing_source_files(page, tmp_path) == ["page.md:2: labyrinth_core/physics.py", "page.md:2: ysics.py"]
 
 
 def test_a_missing_package_is_found(tmp_path):
