@@ -1,6 +1,9 @@
-"""The README and docs/ stay true: links resolve, shown commands parse, the architecture page names every package.
+"""The README and docs/ stay true to the project they describe.
 
-Each check is a small function over a document's text, run on the real pages and on a tiny
+Every relative link resolves (the file, and an #anchor as GitHub slugs headings); every `labyrinth ...`
+line in a code block parses with today's CLI; every `labyrinth_core.a.b` name and every `file.py` a
+page names exists; docs/architecture.md names every package of labyrinth_core and app; the README
+stays a front door of at most 300 lines. Each check is a small function over a document's text, run on the real pages and on a tiny
 fake page that must fail it, so that none of them can pass by finding nothing.
 """
 
