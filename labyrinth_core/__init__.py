@@ -1,6 +1,6 @@
 """labyrinth: learning from observation and practice using primitives, on a simulated marble maze.
 
-The library, in layers that only import downward (README, "Architecture"): `sim` (mazes,
+The library, in layers that only import downward (docs/architecture.md): `sim` (mazes,
 physics, the game), `demos` (game files, the database, the scripted teacher), `policies`,
 `segmentation`, `learning`, `experiments`, `viz` (pictures) and `cli`. The names below are the
 public API; the simulator's are imported at once, the rest when first used, so that

@@ -18,8 +18,6 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 TREES = ("labyrinth_core", "app")
-# Circles another branch removes: the lead empties this at merge (sessions direct <-> learners).
-KNOWN: set[frozenset[str]] = {frozenset({"labyrinth_core.sessions.direct", "labyrinth_core.sessions.learners"})}
 
 
 def modules(root: Path, trees: tuple[str, ...]) -> dict[str, Path]:
@@ -112,15 +110,8 @@ def cycles(graph: Mapping[str, set[str]]) -> list[frozenset[str]]:
 
 
 def test_no_import_circle_in_the_library_or_the_app() -> None:
-    found = set(cycles(import_graph(ROOT, TREES)))
-    new = [sorted(c) for c in found - KNOWN]
-    assert not new, f"import circles: {new}"
-
-
-def test_every_known_circle_is_still_one() -> None:
-    """An entry of KNOWN that no longer is a circle goes from the list."""
-    found = set(cycles(import_graph(ROOT, TREES)))
-    assert KNOWN <= found, f"no longer circles, drop them from KNOWN: {[sorted(c) for c in KNOWN - found]}"
+    found = cycles(import_graph(ROOT, TREES))
+    assert not found, f"import circles: {[sorted(c) for c in found]}"
 
 
 def _write(root: Path, files: dict[str, str]) -> None:

@@ -1,6 +1,6 @@
 """The library's layers point only down, and nothing in it imports the app.
 
-Ranks follow the README's Architecture section: a module may import its own room and the
+Ranks follow docs/architecture.md: a module may import its own room and the
 rooms below it, at module level or inside a function alike. Only `cli.serve` may import `app`
 (lazily, when the user asks for the web app).
 """

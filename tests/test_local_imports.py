@@ -15,8 +15,6 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 TREES = ("labyrinth_core", "app")
-# Folders other branches are sweeping: the lead empties this at merge.
-NOT_YET: tuple[str, ...] = ("labyrinth_core/cli/", "labyrinth_core/sessions/")
 
 
 def local_imports(source: str) -> list[tuple[int, int]]:
@@ -56,12 +54,7 @@ def unexplained(source: str) -> list[int]:
 
 
 def _files() -> list[Path]:
-    out = []
-    for tree in TREES:
-        for path in sorted((ROOT / tree).rglob("*.py")):
-            if not path.relative_to(ROOT).as_posix().startswith(NOT_YET):
-                out.append(path)
-    return out
+    return [path for tree in TREES for path in sorted((ROOT / tree).rglob("*.py"))]
 
 
 @pytest.mark.parametrize("path", _files(), ids=lambda p: p.relative_to(ROOT).as_posix())

@@ -13,6 +13,7 @@ import sys
 
 from ..demos.store import BadFile
 from ..errors import LabyrinthError
+from ..sim.maze import load_maze
 from .options import (
     add_demos_dir,
     add_deprecated,
@@ -118,8 +119,9 @@ def _add_sim_options(p: argparse.ArgumentParser) -> None:
 
 
 def run_sim(args: argparse.Namespace) -> int:
-    from ..experiments.bench_sim import measure_sim
-    from ..sim.maze import load_maze
+    from ..experiments.bench_sim import (
+        measure_sim,  # lazy: the learning stack (numba kernels) loads only for the command that runs
+    )
 
     require_at_least_one(args, "rounds")
     if not (args.round_seconds > 0 and math.isfinite(args.round_seconds)):
@@ -190,7 +192,9 @@ def _add_agent_options(p: argparse.ArgumentParser) -> None:
 
 
 def run_agent(args: argparse.Namespace) -> int:
-    from ..experiments.bench_agent import bench_agent
+    from ..experiments.bench_agent import (
+        bench_agent,  # lazy: the learning stack (numba kernels) loads only for the command that runs
+    )
 
     args.demos = one_count(args.demos)
     require_at_least_one(args, "games", "memory")
@@ -237,7 +241,9 @@ def run_agent(args: argparse.Namespace) -> int:
 
 # -- bench lwpr ----------------------------------------------------------------------------
 def run_lwpr(args: argparse.Namespace) -> int:
-    from ..experiments.bench_lwpr import bench_lwpr
+    from ..experiments.bench_lwpr import (
+        bench_lwpr,  # lazy: the learning stack (numba kernels) loads only for the command that runs
+    )
 
     f = bench_lwpr(args.seed)
     if args.json:
@@ -281,7 +287,9 @@ def _add_qlearn(bsub: argparse._SubParsersAction) -> None:
 
 
 def run_qlearn(args: argparse.Namespace) -> int:
-    from ..experiments.bench_qlearn import bench_qlearn
+    from ..experiments.bench_qlearn import (
+        bench_qlearn,  # lazy: the learning stack (numba kernels) loads only for the command that runs
+    )
 
     require_at_least_one(args, "lockstep", "steps")
     f = bench_qlearn(args.maze, args.lockstep, args.steps, args.seed)
@@ -318,7 +326,9 @@ def _add_gym(bsub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--round-steps", type=int, default=300, help="vector steps in one timed round (default: %(default)s)"
     )
-    p.add_argument("--rounds", type=int, default=7, help="timed rounds; the best counts (default: %(default)s)")
+    p.add_argument(
+        "--rounds", type=int, default=15, help="timed rounds per figure; the best counts (default: %(default)s)"
+    )
     add_seed(p, "seed of the resets and of the random actions (default: %(default)s)")
     p.add_argument(
         "--wall-clock",

@@ -197,7 +197,7 @@ def run_show(args: argparse.Namespace) -> int:
     game, maze = open_game(args.game, args.maze, DemoStore(args.demos_dir))
     m, r = game.meta, game.meta.result
     if args.png:
-        from ..viz.game_picture import draw_game_png
+        from ..viz.game_picture import draw_game_png  # lazy: matplotlib loads only to draw
 
         with writing("--png", args.png):
             out = draw_game_png(game, maze, args.png)
@@ -390,7 +390,7 @@ def _say_deleted(args: argparse.Namespace, path: Path, deleted: bool) -> None:
 
 # -- replay ------------------------------------------------------------------------------
 def run_replay(args: argparse.Namespace) -> int:
-    from ..viz.replay import write_replay_html
+    from ..viz.replay import write_replay_html  # lazy: matplotlib loads only to draw
 
     if not args.fps > 0 or args.fps > 240:
         raise LabyrinthError(f"--fps must be in (0, 240], got {args.fps}")

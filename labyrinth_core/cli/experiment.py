@@ -8,6 +8,8 @@ from __future__ import annotations
 import argparse
 import math
 
+from pydantic import ValidationError
+
 from ..errors import LabyrinthError
 from . import experiment_practice
 from .experiment_options import (
@@ -108,8 +110,12 @@ def _add_observe_options(p: argparse.ArgumentParser) -> None:
 
 
 def run_observe(args: argparse.Namespace) -> int:
-    from ..experiments.observe import ObserveConfig, format_summary, run_experiment
-    from ..viz.observe_figures import draw_observe_figures
+    from ..experiments.observe import (  # lazy: the learning stack (numba kernels) loads only for the command that runs
+        ObserveConfig,
+        format_summary,
+        run_experiment,
+    )
+    from ..viz.observe_figures import draw_observe_figures  # lazy: matplotlib loads only to draw
 
     require_at_least_one(args, "trials", "test_games", "jobs")
     learner = learner_config(args.learner_settings)
@@ -167,7 +173,10 @@ def learner_names(text: str) -> list[str]:
 
 
 def _add_compare(esub: argparse._SubParsersAction) -> None:
-    from ..experiments.compare import LEARNERS, PAPER_LEARNERS
+    from ..experiments.compare import (  # lazy: the learning stack (numba kernels) loads only for the command that runs
+        LEARNERS,
+        PAPER_LEARNERS,
+    )
 
     p = esub.add_parser(
         "compare", help="learning curves: direct Q-learning vs primitives (Figure 7)", description=COMPARE_DESCRIPTION
@@ -214,11 +223,17 @@ def _add_compare(esub: argparse._SubParsersAction) -> None:
 
 
 def run_compare_command(args: argparse.Namespace) -> int:
-    from pydantic import ValidationError
 
-    from ..experiments.compare import CompareConfig, format_summary, run_compare, teacher_mean_time
-    from ..learning.direct.config import DirectQConfig
-    from ..viz.compare_figures import draw_compare_figure
+    from ..experiments.compare import (  # lazy: the learning stack (numba kernels) loads only for the command that runs
+        CompareConfig,
+        format_summary,
+        run_compare,
+        teacher_mean_time,
+    )
+    from ..learning.direct.config import (
+        DirectQConfig,  # lazy: the learning stack (numba kernels) loads only for the command that runs
+    )
+    from ..viz.compare_figures import draw_compare_figure  # lazy: matplotlib loads only to draw
 
     require_at_least_one(args, "trials", "jobs", "lockstep")
     if not 0 < args.checkpoint_minutes < math.inf:

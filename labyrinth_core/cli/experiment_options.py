@@ -15,8 +15,12 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
 
+from pydantic import ValidationError
+
 from ..demos.store import BadFile
 from ..errors import LabyrinthError
+from ..experiments.trials import ResumeRefused
+from ..strict_json import parse_json
 from .options import (
     add_demos_dir,
     add_deprecated,
@@ -79,9 +83,6 @@ def distance_weights(flag: str) -> Callable[[str], list[float]]:
 def overridden(text: str | None, base: M, flag: str, example: str) -> M:
     """`base` (a pydantic model) with the overrides of `flag`'s JSON object, nested like the model;
     a clear error naming `flag` for bad JSON or a value the model refuses."""
-    from pydantic import ValidationError
-
-    from ..strict_json import parse_json
 
     if not text:
         return base
@@ -111,7 +112,9 @@ def overridden(text: str | None, base: M, flag: str, example: str) -> M:
 
 def learner_config(text: str | None, base: LearnerConfig | None = None) -> LearnerConfig:
     """`base` (default: the default learner settings) with the overrides of a JSON object (nested like LearnerConfig)."""
-    from ..learning.config import LearnerConfig
+    from ..learning.config import (
+        LearnerConfig,  # lazy: the learning stack (numba kernels) loads only for the command that runs
+    )
 
     return overridden(text, base or LearnerConfig(), "--learner-settings", '{"metric": {"position": 50}}')
 
@@ -167,8 +170,9 @@ def add_resume_and_output(p: argparse.ArgumentParser, restarts: str = "finished 
 @contextmanager
 def experiment_errors() -> Iterator[None]:
     """What a running experiment refuses, as one line naming the flag to change."""
-    from ..experiments.observe import TooFewDemonstrations
-    from ..experiments.trials import ResumeRefused
+    from ..experiments.observe import (
+        TooFewDemonstrations,  # lazy: the learning stack (numba kernels) loads only for the command that runs
+    )
 
     try:
         yield

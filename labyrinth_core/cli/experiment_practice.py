@@ -10,7 +10,9 @@ from __future__ import annotations
 import argparse
 from typing import TYPE_CHECKING
 
+from ..demos.store import DemoStore
 from ..errors import LabyrinthError
+from ..sim.maze import load_maze
 from ..strict_json import parse_json
 from .experiment_options import (
     add_learner_settings,
@@ -149,7 +151,10 @@ def _add_practice_options(p: argparse.ArgumentParser, per: str) -> None:
 
 
 def _add_weight_lists(p: argparse.ArgumentParser) -> None:
-    from ..experiments.weights import DIMENSIONS, WeightsConfig
+    from ..experiments.weights import (  # lazy: the learning stack (numba kernels) loads only for the command that runs
+        DIMENSIONS,
+        WeightsConfig,
+    )
 
     defaults = WeightsConfig()
     for dim in DIMENSIONS:
@@ -182,8 +187,12 @@ _PRACTICE_FLAGS = {"q": "--q", "scale": "--scale"}
 
 def _practice_settings(args: argparse.Namespace, q: str) -> PracticeConfig:
     """--q, --scale, --reward and --practice, as one PracticeConfig (its q and practice fields)."""
-    from ..experiments.practice import PracticeConfig
-    from ..learning.practice.config import PracticeLearnerConfig
+    from ..experiments.practice import (
+        PracticeConfig,  # lazy: the learning stack (numba kernels) loads only for the command that runs
+    )
+    from ..learning.practice.config import (
+        PracticeLearnerConfig,  # lazy: the learning stack (numba kernels) loads only for the command that runs
+    )
 
     base = overridden(args.practice, PracticeLearnerConfig(), "--practice", '{"beta": 10000}')
     if args.practice:  # a key that one of the flags sets would be overwritten by the flag's default
@@ -225,8 +234,12 @@ def _run_options(args: argparse.Namespace) -> dict:
 
 
 def run_practice_command(args: argparse.Namespace) -> int:
-    from ..experiments.practice import PracticeConfig, format_summary, run_practice
-    from ..viz.practice_figures import draw_practice_figures
+    from ..experiments.practice import (  # lazy: the learning stack (numba kernels) loads only for the command that runs
+        PracticeConfig,
+        format_summary,
+        run_practice,
+    )
+    from ..viz.practice_figures import draw_practice_figures  # lazy: matplotlib loads only to draw
 
     learner = learner_config(args.learner_settings, PracticeConfig().learner)
     practised = _practice_settings(args, args.q)
@@ -246,8 +259,12 @@ def run_practice_command(args: argparse.Namespace) -> int:
 
 
 def run_weights_command(args: argparse.Namespace) -> int:
-    from ..experiments.weights import WeightsConfig, format_weights_summary, run_weights
-    from ..viz.practice_figures import draw_weights_figure
+    from ..experiments.weights import (  # lazy: the learning stack (numba kernels) loads only for the command that runs
+        WeightsConfig,
+        format_weights_summary,
+        run_weights,
+    )
+    from ..viz.practice_figures import draw_weights_figure  # lazy: matplotlib loads only to draw
 
     learner = learner_config(args.learner_settings, WeightsConfig().learner)
     shared = _shared_fields(args)
@@ -277,10 +294,12 @@ def run_weights_command(args: argparse.Namespace) -> int:
 def _check_database(cfg: WeightsConfig) -> None:
     """Refuse a database too small for --demos before the first setting starts (each setting's experiment
     would too, but only after the line saying that it starts)."""
-    from ..demos.store import DemoStore
-    from ..experiments.observe import TooFewDemonstrations
-    from ..learning.build import database_listing
-    from ..sim.maze import load_maze
+    from ..experiments.observe import (
+        TooFewDemonstrations,  # lazy: the learning stack (numba kernels) loads only for the command that runs
+    )
+    from ..learning.build import (
+        database_listing,  # lazy: the learning stack (numba kernels) loads only for the command that runs
+    )
 
     entries, _ = database_listing(DemoStore(cfg.demos_dir), load_maze(cfg.maze), cfg.player)
     if cfg.demos > len(entries):

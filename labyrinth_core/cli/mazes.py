@@ -50,7 +50,7 @@ def run_list(args: argparse.Namespace) -> int:
 def run_show(args: argparse.Namespace) -> int:
     summary = _summary(args.maze)
     if args.png:
-        from ..viz.maze_picture import save_maze_png
+        from ..viz.maze_picture import save_maze_png  # lazy: matplotlib loads only to draw
 
         check_output("--png", args.png)  # the shipped database: this command has no --demos-dir
         with writing("--png", args.png):  # a folder, a path under a file, a folder we cannot write

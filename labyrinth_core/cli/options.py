@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 from ..demos.store import BadFile, DemoStore, default_demos_dir, describe_skipped
 from ..errors import LabyrinthError
 from ..experiments.config import UNCAPPED_GAME_SECONDS
+from ..experiments.executors import make_executor
 from ..files import not_regular_reason
 from ..sim.maze import DEFAULT_MAZE, load_maze
 from ..strict_json import dumps_json
@@ -146,7 +147,7 @@ def sessions_db(text: str) -> Path:
 
 def picture_file(text: str) -> str:
     """`--png`: a file name whose suffix names a format the pictures can be written in (none: PNG)."""
-    from ..viz.maze_picture import picture_format_problem
+    from ..viz.maze_picture import picture_format_problem  # lazy: matplotlib loads only to draw
 
     problem = picture_format_problem(Path(text))
     if problem:
@@ -335,7 +336,6 @@ def add_executor(p: argparse.ArgumentParser) -> None:
 
 def executor_of(args: argparse.Namespace) -> Executor:
     """The executor `add_executor`'s options name; a --ray-address that does not answer fails here, in seconds."""
-    from ..experiments.executors import make_executor
 
     return make_executor(args.executor, args.jobs, args.ray_address)
 

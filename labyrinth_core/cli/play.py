@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from ..demos.gamefile import GameMeta, save_game
 from ..policies import make_policy, policy_help
 from ..sim.game import GameRules, run_game
 from ..sim.maze import load_maze
@@ -47,8 +48,6 @@ def run(args: argparse.Namespace) -> int:
     game = run_game(maze, policy, seed=args.seed, rules=GameRules(max_game_seconds=cap))
     result = game.result()
     if args.npz:
-        from ..demos.gamefile import GameMeta, save_game
-
         save_game(args.npz, game, GameMeta.for_game(game, player=f"policy:{args.policy}:{args.seed}"))
     if args.json:
         print_json(

@@ -6,6 +6,8 @@ import argparse
 import math
 from pathlib import Path
 
+from tqdm import tqdm
+
 from ..demos.store import DemoStore
 from ..errors import LabyrinthError
 from ..sim.maze import load_maze
@@ -94,7 +96,10 @@ def _check_png(path: str | None, demos_dir: Path | None) -> None:
 
 
 def run_segment(args: argparse.Namespace) -> int:
-    from ..segmentation import observe_with_noise, segment_game
+    from ..segmentation import (  # lazy: the learning stack (numba kernels) loads only for the command that runs
+        observe_with_noise,
+        segment_game,
+    )
 
     noise = _noise_m(args)
     _check_png(args.png, args.demos_dir)
@@ -103,7 +108,7 @@ def run_segment(args: argparse.Namespace) -> int:
     seg = segment_game(arrays, maze, game_id=game.id)
     out = None
     if args.png:
-        from ..viz.figure3 import save_figure3
+        from ..viz.figure3 import save_figure3  # lazy: matplotlib loads only to draw
 
         title = f"{game.id or Path(args.game).name} on {maze.name}" + (f", {args.noise_mm:g} mm noise" if noise else "")
         with writing("--png", args.png):
@@ -138,9 +143,10 @@ def run_segment(args: argparse.Namespace) -> int:
 
 
 def run_stats(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
 
-    from ..segmentation.stats import segment_many
+    from ..segmentation.stats import (
+        segment_many,  # lazy: the learning stack (numba kernels) loads only for the command that runs
+    )
 
     noise = _noise_m(args)
     maze = load_maze(args.maze)

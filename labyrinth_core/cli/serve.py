@@ -79,7 +79,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.config import config_from_args
-    from app.server import serve
+    from app.config import (
+        config_from_args,  # lazy: the app (viser) loads only to serve; the library never imports it at the top
+    )
+    from app.server import serve  # lazy: the app (viser) loads only to serve; the library never imports it at the top
 
     return serve(config_from_args(args))

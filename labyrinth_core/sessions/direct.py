@@ -64,7 +64,10 @@ class DirectSessionLearner:
         if self._ready:
             return
         if REGISTRY[self.config.learner].observed:
-            from ..learning.direct.observed import game_transitions, pretrain
+            from ..learning.direct.observed import (  # lazy: the learning stack (numba kernels) loads only when a session plays
+                game_transitions,
+                pretrain,
+            )
 
             w = self.world
             games = [

@@ -23,7 +23,7 @@ import numpy as np
 from ..experiments.practice import _PRACTICE_KEY as PRACTICE_SEED_KEY
 from ..experiments.trials import trial_seeds
 from ..learning.agent import PrimitiveAgent
-from ..sim.game import Policy
+from ..sim.game import Game, Policy
 from .config import SessionConfig
 from .direct import DirectSessionLearner
 from .store import GameRow
@@ -60,8 +60,13 @@ class PrimitiveSessionLearner:
     """The agent learned from observing the demonstrations, practising with a `PracticeLearner`."""
 
     def __init__(self, config: SessionConfig, demo_ids: list[str], world: SessionWorld | None = None) -> None:
-        from ..learning.build import agent_from_instances, observed_instances
-        from ..learning.practice.learner import PracticeLearner
+        from ..learning.build import (  # lazy: the learning stack (numba kernels) loads only when a session plays
+            agent_from_instances,
+            observed_instances,
+        )
+        from ..learning.practice.learner import (
+            PracticeLearner,  # lazy: the learning stack (numba kernels) loads only when a session plays
+        )
 
         self.config = config
         self.world = w = world or session_world(config)
@@ -78,8 +83,9 @@ class PrimitiveSessionLearner:
         self.learner = PracticeLearner.attach(self.agent, config.practice)
 
     def play(self, game: int) -> tuple[GameRow, dict[str, np.ndarray] | None]:
-        from ..learning.practice.loop import play_game
-        from ..sim.game import Game
+        from ..learning.practice.loop import (
+            play_game,  # lazy: the learning stack (numba kernels) loads only when a session plays
+        )
 
         w = self.world
         t0 = time.perf_counter()
@@ -107,7 +113,9 @@ class PrimitiveSessionLearner:
         return arrays, {"format": STATE_FORMAT, "learner": self.config.learner, "practice": meta}
 
     def load(self, arrays: dict[str, np.ndarray], meta: dict) -> None:
-        from ..learning.practice.learner import PracticeLearner
+        from ..learning.practice.learner import (
+            PracticeLearner,  # lazy: the learning stack (numba kernels) loads only when a session plays
+        )
 
         check_meta(meta, self.config.learner)
         self.learner = PracticeLearner.from_state(self.agent, arrays, meta["practice"])
@@ -118,7 +126,9 @@ class PrimitiveSessionLearner:
 
     def experience_scales(self) -> tuple[np.ndarray, np.ndarray]:
         """(positions (n, 2), practice's distance factor of each experience at its own stored state)."""
-        from ..learning.practice.scaling import distance_scale
+        from ..learning.practice.scaling import (
+            distance_scale,  # lazy: the learning stack (numba kernels) loads only when a session plays
+        )
 
         memory, learner = self.agent.memory, self.learner
         n = len(memory)

@@ -38,7 +38,10 @@ def default_owner() -> str:
 
 def _entries(store: DemoStore, maze: Maze, player: str | None) -> list[DemoEntry]:
     """The maze's completed demonstrations ([] when there are none)."""
-    from ..learning.build import LearningError, database
+    from ..learning.build import (  # lazy: the learning stack (numba kernels) loads only when a session plays
+        LearningError,
+        database,
+    )
 
     try:
         return database(store, maze, player)
@@ -49,7 +52,7 @@ def _entries(store: DemoStore, maze: Maze, player: str | None) -> list[DemoEntry
 def pick_demo_ids(config: SessionConfig, maze: Maze) -> list[str]:
     """The session's demonstrations: every id of `demo_ids` checked, or k at random (seeded: the
     picks of trial 0 of `experiment practice` with k demonstrations and the same seed)."""
-    from ..learning.build import pick_demos
+    from ..learning.build import pick_demos  # lazy: the learning stack (numba kernels) loads only when a session plays
 
     store = DemoStore(config.demos_dir)
     entries = _entries(store, maze, config.player)

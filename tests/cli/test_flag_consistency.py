@@ -41,6 +41,7 @@ NOUNS = {
     "--practice-games": "practice games",
     "--q": "Q is held",
     "--ray-address": "Ray cluster",
+    "--rounds": "timed rounds",
     "--restart": "start again",
     "--reward": "reward",
     "--scale": "Q scales",
@@ -48,6 +49,7 @@ NOUNS = {
     "--sessions-db": "database",
     "--test-games": "test games",
     "--trials": "trials per",
+    "--wall-clock": "wall clock",
 }
 
 # Flags whose default is each command's own size or choice (the meaning is the same), and why.
