@@ -32,12 +32,15 @@ from tqdm import tqdm
 from ..demos.atomic import atomic_write_text
 from ..demos.store import DemoStore
 from ..learning.build import database, pick_demos
+from ..learning.config import LearnerConfig
 from ..learning.direct.cells import StateCells
 from ..learning.direct.checkpoint import load_checkpoint, save_checkpoint
 from ..learning.direct.config import DirectQConfig
 from ..learning.direct.lockstep import LearnerRun, LockstepStats, play_curves
 from ..learning.direct.observed import game_transitions, pretrain
 from ..learning.direct.table import QTable
+from ..learning.practice.config import PracticeLearnerConfig
+from ..learning.presets import DEFAULT_PRESET, PresetName
 from ..learning.registry import PRACTICE_LEARNERS, REGISTRY, LearnerEntry
 from ..settings_history import SettingsBefore, drop_before
 from ..sim.batched_game import BatchedGame
@@ -76,6 +79,16 @@ class CompareConfig(ExperimentConfig):
     observed_games: int = Field(5, ge=1, description="demonstrations for direct-observed")
     running_window: int = Field(20, ge=1, description="games in the running average")
     direct: DirectQConfig = Field(default_factory=DirectQConfig)
+    preset: PresetName = Field(
+        DEFAULT_PRESET, description="the preset `learner` and `practice` started from (learning.presets)"
+    )
+    learner: LearnerConfig | None = Field(
+        None, description="the primitive learners' observation settings (None: the practice experiment's default)"
+    )
+    practice: PracticeLearnerConfig | None = Field(
+        None,
+        description="the primitive learners' practice settings (None: the default; q, scale, reward kind set per learner)",
+    )
 
     @field_validator("learners")
     @classmethod
@@ -108,7 +121,12 @@ class CompareConfig(ExperimentConfig):
 
 
 # settings added since folders were made, and the value of each that behaves as the code did before it
-COMPARE_SETTINGS_BEFORE: SettingsBefore = {("direct", "reset_reward"): None}
+COMPARE_SETTINGS_BEFORE: SettingsBefore = {
+    ("direct", "reset_reward"): None,
+    ("preset",): DEFAULT_PRESET,
+    ("learner",): None,
+    ("practice",): None,
+}
 
 
 class CompareUnit(NamedTuple):
@@ -133,7 +151,7 @@ def _worker_context(cfg: CompareConfig) -> dict:
 def _observed_transitions(cfg: CompareConfig, ctx: dict, trial: int, cells: StateCells) -> list[Transitions]:
     maze = ctx["maze"]
     store = DemoStore(cfg.demos_dir)
-    entries = ctx.setdefault("entries", database(store, maze, cfg.player))
+    entries = ctx.setdefault("entries", database(store, maze, cfg.player, _failed_games(cfg)))
     rng, _ = trial_seeds(cfg.seed, (LEARNERS["direct-observed"].key, trial), 0)
     return [
         game_transitions(store.load(e.id, maze), maze, cells, cfg.direct, ctx["progress"])
@@ -206,9 +224,19 @@ def _run_direct_group(
     }
 
 
+def _failed_games(cfg: CompareConfig) -> bool:
+    """Whether the database admits demonstrations with failures (the preset's learner says)."""
+    return True if cfg.learner is None else cfg.learner.learn_from_failed_games
+
+
 def _practice_config(cfg: CompareConfig, learner: str) -> PracticeConfig:
     """The practice experiment that one trial of `primitives` (the paper's reward) or `primitives2`
     (the direct learner's reward) is: observe `observed_games` demonstrations, then practise."""
+    chosen: dict = {"preset": cfg.preset}
+    if cfg.learner is not None:
+        chosen["learner"] = cfg.learner
+    if cfg.practice is not None:
+        chosen["practice"] = cfg.practice
     return PracticeConfig.from_options(
         q="tables",
         scale="v2",
@@ -223,6 +251,7 @@ def _practice_config(cfg: CompareConfig, learner: str) -> PracticeConfig:
         demos_dir=cfg.demos_dir,
         max_game_seconds=cfg.max_game_seconds,
         figure_after=cfg.games_of(learner),  # no Figure-4 games
+        **chosen,
     )
 
 
@@ -516,5 +545,5 @@ def format_summary(summary: dict, teacher_mean: float | None = None) -> str:
 
 def teacher_mean_time(cfg: CompareConfig) -> float:
     """The mean game time of the demonstrations (the figure's line)."""
-    entries = database(DemoStore(cfg.demos_dir), load_maze(cfg.maze), cfg.player)
+    entries = database(DemoStore(cfg.demos_dir), load_maze(cfg.maze), cfg.player, _failed_games(cfg))
     return float(np.mean([e.meta.result.time for e in entries]))

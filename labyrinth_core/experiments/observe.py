@@ -31,6 +31,8 @@ from ..errors import GameFileError
 from ..learning.build import agent_from_instances, database, database_listing, observed_instances, pick_demos
 from ..learning.config import LearnerConfig
 from ..learning.practice.loop import play_game
+from ..learning.presets import DEFAULT_PRESET, PresetName
+from ..settings_history import SettingsBefore, drop_before
 from ..sim.game import Game, GameResult, GameRules
 from ..sim.maze import load_maze
 from ..sim.physics import PhysicsConfig
@@ -50,6 +52,7 @@ class ObserveConfig(ExperimentConfig):
     demos: DemoCounts = Field(default_factory=lambda: [1, 2, 3, 4, 5])
     games: int = Field(10, ge=1, description="test games per trial")
     figure_demos: int = Field(3, ge=1, description="k of the trial drawn in the Figure-4 picture")
+    preset: PresetName = Field(DEFAULT_PRESET, description="the preset `learner` started from (learning.presets)")
     learner: LearnerConfig = Field(default_factory=LearnerConfig)
     failure_avoidance: bool = Field(
         False,
@@ -61,7 +64,13 @@ class ObserveConfig(ExperimentConfig):
         # A trial's numbers depend on (seed, k, trial) alone: more trials, or other numbers of
         # demonstrations, later extend the folder.
         keep = self.model_dump(mode="json", exclude={"trials", "demos", "figure_demos"})
+        # a setting added since, at its value before, is left out: folders made before it still resume
+        drop_before(keep, OBSERVE_SETTINGS_BEFORE)
         return hashlib.sha256(dumps_json(keep, sort_keys=True).encode()).hexdigest()[:16]
+
+
+# settings added since folders were made, and the value of each that behaves as the code did before it
+OBSERVE_SETTINGS_BEFORE: SettingsBefore = {("preset",): DEFAULT_PRESET, ("learner", "learn_from_failed_games"): True}
 
 
 class TooFewDemonstrations(ExperimentError):
@@ -117,7 +126,7 @@ def worker_context(cfg: ObserveConfig) -> dict:
             key=cfg.fingerprint(),
             maze=maze,
             store=store,
-            entries=database(store, maze, cfg.player),
+            entries=database(store, maze, cfg.player, cfg.learner.learn_from_failed_games),
             instances={},
             progress=PathProgress(maze),
         )
@@ -216,7 +225,7 @@ def open_experiment(
     fingerprint()) checked against its demos and jobs, the files skipped, and its results folder,
     whose trial files must fit `record`."""
     maze = load_maze(cfg.maze)
-    entries, skipped = database_listing(DemoStore(cfg.demos_dir), maze, cfg.player)
+    entries, skipped = database_listing(DemoStore(cfg.demos_dir), maze, cfg.player, cfg.learner.learn_from_failed_games)
     if max(cfg.demos) > len(entries):
         raise TooFewDemonstrations(max(cfg.demos), len(entries))
     check_jobs(jobs)

@@ -39,6 +39,8 @@ from ..learning.practice.checkpoint import save_checkpoint
 from ..learning.practice.config import PracticeLearnerConfig, RewardConfig
 from ..learning.practice.learner import PracticeLearner
 from ..learning.practice.loop import play_game
+from ..learning.presets import DEFAULT_PRESET, PresetName
+from ..settings_history import SettingsBefore, drop_before
 from ..sim.game import Game, GameResult, GameRules
 from ..sim.physics import PhysicsConfig
 from ..strict_json import dumps_json
@@ -79,6 +81,9 @@ class PracticeConfig(ExperimentConfig):
     figure_demos: int = Field(3, ge=1, description="k of the trial drawn in Figure 4's bottom panel")
     figure_after: int = Field(30, ge=0, description="practice games before Figure 4's test games")
     figure_games: int = Field(10, ge=1, description="test games in Figure 4's bottom panel")
+    preset: PresetName = Field(
+        DEFAULT_PRESET, description="the preset `learner` and `practice` started from (learning.presets)"
+    )
     learner: LearnerConfig = Field(default_factory=lambda: LearnerConfig(failure_scale=None))
     practice: PracticeLearnerConfig = Field(default_factory=PracticeLearnerConfig)
 
@@ -105,6 +110,8 @@ class PracticeConfig(ExperimentConfig):
         # left out: a folder run again with more trials, or more k (`--demos 5`, then `--demos 1..5`),
         # keeps the units it has and runs only the new ones.
         keep = self.model_dump(mode="json", exclude={"trials", "demos", "figure_demos", "figure_after", "figure_games"})
+        # a setting added since, at its value before, is left out: folders made before it still resume
+        drop_before(keep, PRACTICE_SETTINGS_BEFORE)
         return hashlib.sha256(dumps_json(keep, sort_keys=True).encode()).hexdigest()[:16]
 
     def parts(self) -> list[str]:
@@ -112,6 +119,14 @@ class PracticeConfig(ExperimentConfig):
 
     def learner_for(self, part: str) -> PracticeLearnerConfig:
         return self.practice.model_copy(update={"q": part})
+
+
+# settings added since folders were made, and the value of each that behaves as the code did before it
+PRACTICE_SETTINGS_BEFORE: SettingsBefore = {
+    ("preset",): DEFAULT_PRESET,
+    ("learner", "learn_from_failed_games"): True,
+    ("practice", "reward", "direct_corner_restart"): True,
+}
 
 
 class PracticeGame(GameResult):

@@ -16,6 +16,7 @@ from pydantic import Field
 from ..demos.atomic import atomic_write_text
 from ..learning.config import LearnerConfig, MetricConfig
 from ..learning.practice.config import PracticeLearnerConfig
+from ..learning.presets import DEFAULT_PRESET, PresetName
 from ..strict_json import dumps_json
 from .config import ExperimentConfig
 from .errors import ExperimentError
@@ -46,6 +47,9 @@ class WeightsConfig(ExperimentConfig):
     position: list[float] = Field(default_factory=lambda: [1.0, 10.0, 100.0, 1000.0], min_length=1)
     velocity: list[float] = Field(default_factory=lambda: [0.1, 1.0, 10.0, 100.0], min_length=1)
     tilt: list[float] = Field(default_factory=lambda: [0.1, 1.0, 10.0, 100.0], min_length=1)
+    preset: PresetName = Field(
+        DEFAULT_PRESET, description="the preset `learner` and `practice` started from (learning.presets)"
+    )
     learner: LearnerConfig = Field(default_factory=lambda: LearnerConfig(failure_scale=None))
     practice: PracticeLearnerConfig = Field(default_factory=PracticeLearnerConfig)
 
@@ -70,6 +74,7 @@ class WeightsConfig(ExperimentConfig):
             demos_dir=self.demos_dir,
             max_game_seconds=self.max_game_seconds,
             figure_after=self.practice_games,  # no Figure-4 games here
+            preset=self.preset,
             learner=self.learner.model_copy(update={"metric": metric}),
             practice=self.practice,
         )

@@ -87,7 +87,9 @@ class PracticeHook(Protocol):
 
     def new_game(self) -> None: ...
 
-    candidates: int  # experiences of each type, nearest by the observed distance, that practice re-ranks
+    candidates: (
+        int | None
+    )  # experiences of each type, nearest by the observed distance, that practice re-ranks (None: all)
 
     def scale(self, query: np.ndarray, experiences: np.ndarray) -> np.ndarray:
         """The distance multipliers of these experiences at `query`."""
@@ -248,7 +250,8 @@ class PrimitiveAgent:
             sg.progress_window,
             self._avoid,
             functools.partial(practice.scale, state),
-            max(practice.candidates, sg.neighbours),
+            # None: every experience is re-ranked (the paper)
+            len(self.memory) if practice.candidates is None else max(practice.candidates, sg.neighbours),
         )
 
     def _begin(self, s: tuple[float, ...]) -> None:

@@ -81,17 +81,21 @@ def pick_demos(entries: Sequence[DemoEntry], k: int, rng: np.random.Generator) -
     return [entries[int(i)] for i in sorted(idx)]
 
 
-def database_listing(store: DemoStore, maze: Maze, player: str | None = None) -> Listing:
-    """The maze's completed demonstrations (optionally one player's, or a prefix like 'teacher:'),
-    and the unreadable files skipped on the way (for the caller to report)."""
+def database_listing(store: DemoStore, maze: Maze, player: str | None = None, failed_games: bool = True) -> Listing:
+    """The maze's completed demonstrations (optionally one player's, or a prefix like 'teacher:';
+    without `failed_games`, only those with no hole fall or reset), and the unreadable files skipped
+    on the way (for the caller to report)."""
     found, skipped = store.scan(maze.name, player=player)
     entries = [e for e in found if e.meta.result.completed and e.meta.maze_hash == maze.geometry_hash()]
+    if not failed_games:
+        entries = [e for e in entries if e.meta.result.penalties == 0]
     if not entries:
         who = f" by {player!r}" if player else ""
-        raise LearningError(f"no completed demonstrations{who} for maze {maze.name!r} in {store.root}")
+        what = "completed" if failed_games else "failure-free completed"
+        raise LearningError(f"no {what} demonstrations{who} for maze {maze.name!r} in {store.root}")
     return Listing(entries, skipped)
 
 
-def database(store: DemoStore, maze: Maze, player: str | None = None) -> list[DemoEntry]:
+def database(store: DemoStore, maze: Maze, player: str | None = None, failed_games: bool = True) -> list[DemoEntry]:
     """The entries of `database_listing`, for callers that do not report skipped files."""
-    return database_listing(store, maze, player).entries
+    return database_listing(store, maze, player, failed_games).entries

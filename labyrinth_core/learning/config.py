@@ -117,3 +117,8 @@ class LearnerConfig(StrictModel):
     command_noise: float = Field(
         0.002, ge=0, le=0.05, description="rad: seeded noise on every command, so test games differ as a hand's do"
     )
+    learn_from_failed_games: bool = Field(
+        True,
+        description="the database admits completed demonstrations that fell into a hole or were reset (their "
+        "failed primitives are left out either way); False: only games with no failures, as the paper's",
+    )

@@ -17,6 +17,7 @@ from ..experiments.config import UNCAPPED_GAME_SECONDS
 from ..learning.config import LearnerConfig
 from ..learning.direct.config import DirectQConfig
 from ..learning.practice.config import PracticeLearnerConfig
+from ..learning.presets import DEFAULT_PRESET, PresetName
 from ..learning.registry import PRACTICE_LEARNERS, Q_METHODS, REGISTRY, learners_help, practice_settings
 from ..sim.maze import DEFAULT_MAZE
 
@@ -50,6 +51,9 @@ class SessionConfig(BaseModel):
     player: str | None = Field(None, description="use only this player's demonstrations (e.g. 'teacher')")
     checkpoint_every: int = Field(5, ge=1, description="games between checkpoints of the learner")
     max_game_seconds: float = Field(UNCAPPED_GAME_SECONDS, gt=0, description="cap on a game's clock (s)")
+    preset: PresetName = Field(
+        DEFAULT_PRESET, description="the preset `observation` and `practice` started from (learning.presets)"
+    )
     observation: LearnerConfig = Field(default_factory=lambda: LearnerConfig(failure_scale=None))
     practice: PracticeLearnerConfig = Field(default_factory=PracticeLearnerConfig)
     direct: DirectQConfig = Field(default_factory=DirectQConfig)

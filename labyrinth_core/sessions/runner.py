@@ -21,6 +21,7 @@ from ..demos.store import DemoEntry, DemoStore
 from ..errors import LabyrinthError, interruption_reason, one_line
 from ..experiments.trials import trial_seeds
 from ..learning.agent import PrimitiveAgent
+from ..settings_history import SettingsBefore, fill_before
 from ..sim.game import Policy
 from ..sim.maze import Maze, load_maze
 from .config import SessionConfig, SessionConfigError
@@ -36,15 +37,16 @@ def default_owner() -> str:
 # --- queueing --------------------------------------------------------------------------------------
 
 
-def _entries(store: DemoStore, maze: Maze, player: str | None) -> list[DemoEntry]:
-    """The maze's completed demonstrations ([] when there are none)."""
+def _entries(store: DemoStore, maze: Maze, player: str | None, failed_games: bool = True) -> list[DemoEntry]:
+    """The maze's completed demonstrations (without `failed_games`, only those with no failure; [] when there
+    are none)."""
     from ..learning.build import (  # lazy: the learning stack (numba kernels) loads only when a session plays
         LearningError,
         database,
     )
 
     try:
-        return database(store, maze, player)
+        return database(store, maze, player, failed_games)
     except LearningError:
         return []
 
@@ -55,7 +57,7 @@ def pick_demo_ids(config: SessionConfig, maze: Maze) -> list[str]:
     from ..learning.build import pick_demos  # lazy: the learning stack (numba kernels) loads only when a session plays
 
     store = DemoStore(config.demos_dir)
-    entries = _entries(store, maze, config.player)
+    entries = _entries(store, maze, config.player, config.observation.learn_from_failed_games)
     who = f" by {config.player!r}" if config.player else ""
     if config.demo_ids is not None:
         known = {e.id for e in entries}
@@ -108,6 +110,11 @@ def _claim(store: SessionStore, sid: int, owner: str) -> SessionRow:
 # The settings a checkpoint's learner state depends on: the state is refused for a session whose row now says
 # otherwise (a tampered or hand-edited database). Games and checkpoint_every only say how long to go on.
 _MADE_FOR = ("maze", "learner", "q", "seed", "demos_dir", "player", "observation", "practice", "direct")
+# settings added since checkpoints were made, at the value that behaves as the code did before them
+MADE_FOR_BEFORE: SettingsBefore = {
+    ("observation", "learn_from_failed_games"): True,
+    ("practice", "reward", "direct_corner_restart"): True,
+}
 
 
 def made_for(row: SessionRow) -> dict:
@@ -134,6 +141,7 @@ def _load_newest(store: SessionStore, row: SessionRow, learner: SessionLearner) 
         )
     saved_for = ck.meta.get("made_for")  # absent in checkpoints written before it was recorded
     if isinstance(saved_for, dict):
+        fill_before(saved_for, MADE_FOR_BEFORE)
         now = made_for(row)
         changed = [key for key in now if key in saved_for and saved_for[key] != now[key]]
         if changed:

@@ -49,6 +49,11 @@ class RewardConfig(BaseModel):
     corner_speed: float = Field(
         0.02, gt=0, description="m/s: a ball against two walls slower than this is stable in the corner"
     )
+    direct_corner_restart: bool = Field(
+        True,
+        description="under the direct reward (PRIMITIVES2) learning still stops and restarts at a corner, as "
+        "under the paper's; False: the corner is nothing special there, as the paper's PRIMITIVES2 removes it",
+    )
 
 
 class LwprQConfig(BaseModel):
@@ -110,13 +115,14 @@ class PracticeLearnerConfig(BaseModel):
         "must move its Q a long way; the games' command noise is small, so one outcome is a fair sample",
     )
     gamma: float = Field(0.8, ge=0, le=1, description="discount of Eq. 5 (the paper: typically 0.8)")
-    candidates: int = Field(
+    candidates: int | None = Field(
         8,
         ge=1,
         le=64,
         description="the experiences of each primitive type nearest to the query by the observed distance "
         "(Eq. 1) are the ones practice re-ranks; the others keep out of the lookup, so an experience from "
-        "elsewhere on the board never looks near because its Q is still C (at least N: practice starts neutral)",
+        "elsewhere on the board never looks near because its Q is still C (at least N: practice starts neutral). "
+        "None: every experience's distance is scaled, as in the paper",
     )
     edges: CellEdges = Field(default_factory=CellEdges)
     lwpr: LwprQConfig = Field(default_factory=LwprQConfig)

@@ -89,7 +89,7 @@ class PracticeLearner:
         self.reward.new_game()
 
     @property
-    def candidates(self) -> int:
+    def candidates(self) -> int | None:
         return self.config.candidates
 
     def scale(self, query: np.ndarray, experiences: np.ndarray) -> np.ndarray:

@@ -130,5 +130,6 @@ class RewardModel:
                 terms["hole"] = PAPER["hole"]
             if outcome.goal:
                 terms["goal"] = PAPER["goal"]
-        restart = outcome.moved or outcome.goal or corner is not None
+        corner_restart = corner is not None and (self.config.kind == "paper" or self.config.direct_corner_restart)
+        restart = outcome.moved or outcome.goal or corner_restart
         return Scored(float(sum(terms.values())), terms, restart)
