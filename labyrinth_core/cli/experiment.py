@@ -15,6 +15,7 @@ from . import experiment_practice
 from .experiment_options import (
     add_learner_settings,
     add_out_and_jobs,
+    add_preset,
     add_resume_and_output,
     add_run_options,
     add_test_games,
@@ -22,6 +23,7 @@ from .experiment_options import (
     game_cap,
     learner_config,
     overridden,
+    preset_of,
     progress_log,
     report,
 )
@@ -99,6 +101,7 @@ def _add_observe_options(p: argparse.ArgumentParser) -> None:
     )
     add_game_cap(p, "a test game")
     p.add_argument("--neighbours", type=int, default=None, help="N experiences per subgoal, 2..6 (default: 4)")
+    add_preset(p)
     add_learner_settings(p)
     p.add_argument(
         "--failure-avoidance",
@@ -118,7 +121,7 @@ def run_observe(args: argparse.Namespace) -> int:
     from ..viz.observe_figures import draw_observe_figures  # lazy: matplotlib loads only to draw
 
     require_at_least_one(args, "trials", "test_games", "jobs")
-    learner = learner_config(args.learner_settings)
+    learner = learner_config(args.learner_settings, preset_of(args).learner)
     if args.neighbours is not None:
         if not 2 <= args.neighbours <= 6:
             raise LabyrinthError(f"--neighbours must be 2..6, got {args.neighbours}")
@@ -137,6 +140,7 @@ def run_observe(args: argparse.Namespace) -> int:
         player=args.player,
         demos_dir=demos_dir,
         figure_demos=max(1, args.figure_demos),
+        preset=args.preset,
         learner=learner,
         failure_avoidance=args.failure_avoidance,
         **cap,
@@ -218,6 +222,7 @@ def _add_compare(esub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--player", help="direct-observed: use only these demonstrations (a player id, kind or prefix)")
     add_demos_dir(p, "demonstration database folder (default: the shipped demos/)")
+    add_preset(p)
     add_resume_and_output(p, "finished groups and checkpoints")
     p.set_defaults(func=run_compare_command)
 
@@ -241,6 +246,13 @@ def run_compare_command(args: argparse.Namespace) -> int:
     games = args.practice_games or {}
     if isinstance(games, int):
         games = {name: games for name in args.learners}
+    chosen = preset_of(args)
+    # the default preset's settings are the practice experiment's defaults: left unset, as before presets
+    resolved = (
+        {}
+        if args.preset == "default"
+        else {"learner": chosen.learner.model_copy(update={"failure_scale": None}), "practice": chosen.practice}
+    )
     try:
         cfg = CompareConfig(
             maze=args.maze,
@@ -253,6 +265,8 @@ def run_compare_command(args: argparse.Namespace) -> int:
             player=args.player,
             direct=overridden(args.direct, DirectQConfig(), "--direct", '{"max_speed": 0.5}'),
             demos_dir=None if args.demos_dir is None else str(args.demos_dir),
+            preset=args.preset,
+            **resolved,
         )
     except ValidationError as err:
         raise LabyrinthError(err.errors()[0]["msg"].removeprefix("Value error, ")) from None

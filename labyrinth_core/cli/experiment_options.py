@@ -37,8 +37,12 @@ if TYPE_CHECKING:
     from pydantic import BaseModel
 
     from ..learning.config import LearnerConfig
+    from ..learning.presets import Preset
 
 M = TypeVar("M", bound="BaseModel")
+
+# learning.presets.PRESETS, spelled here so that --help loads no learning stack (a test keeps them equal)
+PRESET_NAMES = ("default", "paper")
 
 
 # -- checking types ------------------------------------------------------------------------
@@ -157,6 +161,27 @@ def add_learner_settings(p: argparse.ArgumentParser) -> None:
         "(see labyrinth_core/learning/config.py)",
     )
     add_deprecated(p, "--learner", "--learner-settings")
+
+
+def add_preset(p: argparse.ArgumentParser) -> None:
+    """`--preset default|paper`: the named settings every other learner option starts from."""
+    p.add_argument(
+        "--preset",
+        type=one_of("--preset", PRESET_NAMES),
+        default="default",
+        metavar="|".join(PRESET_NAMES),
+        help="the learner settings preset the other options start from: default (this code's choices, not the "
+        "paper's method) or paper (the paper's method; docs/paper-preset.md) (default: %(default)s)",
+    )
+
+
+def preset_of(args: argparse.Namespace) -> Preset:
+    """The preset `--preset` names, resolved."""
+    from ..learning.presets import (
+        preset,  # lazy: the learning stack (numba kernels) loads only for the command that runs
+    )
+
+    return preset(args.preset)
 
 
 def add_resume_and_output(p: argparse.ArgumentParser, restarts: str = "finished trials") -> None:

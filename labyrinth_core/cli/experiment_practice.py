@@ -16,6 +16,7 @@ from ..sim.maze import load_maze
 from ..strict_json import parse_json
 from .experiment_options import (
     add_learner_settings,
+    add_preset,
     add_resume_and_output,
     add_run_options,
     add_test_games,
@@ -25,6 +26,7 @@ from .experiment_options import (
     learner_config,
     one_of,
     overridden,
+    preset_of,
     progress_log,
     report,
 )
@@ -44,6 +46,7 @@ from .options import (
 if TYPE_CHECKING:
     from ..experiments.practice import PracticeConfig
     from ..experiments.weights import WeightsConfig
+    from ..learning.config import LearnerConfig
 
 RESUME = (
     "run the same command again to resume, or with a larger --trials or other --demos to add trials (refused "
@@ -170,6 +173,7 @@ def _add_weight_lists(p: argparse.ArgumentParser) -> None:
 def _add_finish(p: argparse.ArgumentParser) -> None:
     """--max-seconds, --learner-settings, --practice, --restart, --no-progress, --json."""
     add_game_cap(p, "a game (practice or test)")
+    add_preset(p)
     add_learner_settings(p)
     p.add_argument(
         "--practice",
@@ -190,11 +194,8 @@ def _practice_settings(args: argparse.Namespace, q: str) -> PracticeConfig:
     from ..experiments.practice import (
         PracticeConfig,  # lazy: the learning stack (numba kernels) loads only for the command that runs
     )
-    from ..learning.practice.config import (
-        PracticeLearnerConfig,  # lazy: the learning stack (numba kernels) loads only for the command that runs
-    )
 
-    base = overridden(args.practice, PracticeLearnerConfig(), "--practice", '{"beta": 10000}')
+    base = overridden(args.practice, preset_of(args).practice, "--practice", '{"beta": 10000}')
     if args.practice:  # a key that one of the flags sets would be overwritten by the flag's default
         given = parse_json(args.practice)
         flags = [flag for key, flag in _PRACTICE_FLAGS.items() if key in given]
@@ -202,6 +203,11 @@ def _practice_settings(args: argparse.Namespace, q: str) -> PracticeConfig:
         if flags:
             raise LabyrinthError(f"--practice: set {flags[0].lstrip('-')} with {flags[0]}, not in --practice")
     return PracticeConfig.from_options(q=q, scale=args.scale, reward=args.reward, practice=base)
+
+
+def _preset_learner(args: argparse.Namespace) -> LearnerConfig:
+    """The observation learner of --preset as practice runs it: within-game failure avoidance off."""
+    return preset_of(args).learner.model_copy(update={"failure_scale": None})
 
 
 def _shared_fields(args: argparse.Namespace) -> dict:
@@ -241,13 +247,14 @@ def run_practice_command(args: argparse.Namespace) -> int:
     )
     from ..viz.practice_figures import draw_practice_figures  # lazy: matplotlib loads only to draw
 
-    learner = learner_config(args.learner_settings, PracticeConfig().learner)
+    learner = learner_config(args.learner_settings, _preset_learner(args))
     practised = _practice_settings(args, args.q)
     cfg = PracticeConfig(
         q=practised.q,
         practice=practised.practice,
         demos=args.demos,
         figure_demos=max(1, args.figure_demos),
+        preset=args.preset,
         learner=learner,
         **_shared_fields(args),
     )
@@ -266,7 +273,7 @@ def run_weights_command(args: argparse.Namespace) -> int:
     )
     from ..viz.practice_figures import draw_weights_figure  # lazy: matplotlib loads only to draw
 
-    learner = learner_config(args.learner_settings, WeightsConfig().learner)
+    learner = learner_config(args.learner_settings, _preset_learner(args))
     shared = _shared_fields(args)
     practised = _practice_settings(args, args.q)  # as `practice` reads them
     cfg = WeightsConfig(
@@ -276,6 +283,7 @@ def run_weights_command(args: argparse.Namespace) -> int:
         position=args.position,
         velocity=args.velocity,
         tilt=args.tilt,
+        preset=args.preset,
         learner=learner,
         **shared,
     )
@@ -301,6 +309,8 @@ def _check_database(cfg: WeightsConfig) -> None:
         database_listing,  # lazy: the learning stack (numba kernels) loads only for the command that runs
     )
 
-    entries, _ = database_listing(DemoStore(cfg.demos_dir), load_maze(cfg.maze), cfg.player)
+    entries, _ = database_listing(
+        DemoStore(cfg.demos_dir), load_maze(cfg.maze), cfg.player, cfg.learner.learn_from_failed_games
+    )
     if cfg.demos > len(entries):
         raise TooFewDemonstrations(cfg.demos, len(entries))

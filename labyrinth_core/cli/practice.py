@@ -31,7 +31,7 @@ from ..sessions.runner import new_session, run_session
 from ..sessions.service import gone_owner, mark_orphans
 from ..sessions.store import GameRow, SessionRow, SessionStore, default_sessions_db
 from ..sim.maze import builtin_maze_names
-from .experiment_options import one_of
+from .experiment_options import add_preset, one_of, preset_of
 from .options import (
     DemoCounts,
     DemoIds,
@@ -119,6 +119,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     add_practice_games(start, "practice games (default: %(default)s)")
     add_deprecated(start, "--games", "--practice-games")
+    add_preset(start)
     add_seed(start, "seed of the demonstrations' pick and of every game (default: %(default)s)")
     add_demos_dir(start, default_demos_help("demonstration database"))
     start.add_argument("--player", default=None, help="pick only this player's demonstrations (e.g. teacher)")
@@ -348,7 +349,12 @@ def run_start(args: argparse.Namespace) -> None:
         "checkpoint_every": args.checkpoint_games,
         "player": args.player,
         "demos_dir": None if args.demos_dir is None else str(args.demos_dir.resolve()),
+        "preset": args.preset,
     }
+    if args.preset != "default":  # the default preset's settings are the session's defaults
+        chosen = preset_of(args)
+        fields["observation"] = chosen.learner.model_copy(update={"failure_scale": None}).model_dump()
+        fields["practice"] = chosen.practice.model_dump()
     demos, ids = args.demos, args.demo_ids
     if isinstance(demos, DemoIds) and ids is None:  # the old `--demos a,b,c`
         demos, ids = None, demos

@@ -39,6 +39,7 @@ NOUNS = {
     "--png": "picture",
     "--practice": "practice settings",
     "--practice-games": "practice games",
+    "--preset": "settings preset",
     "--q": "Q is held",
     "--ray-address": "Ray cluster",
     "--rounds": "timed rounds",
