@@ -125,6 +125,7 @@ class PracticeConfig(ExperimentConfig):
 PRACTICE_SETTINGS_BEFORE: SettingsBefore = {
     ("preset",): DEFAULT_PRESET,
     ("learner", "learn_from_failed_games"): True,
+    ("practice", "reward", "corner_stall_is_failure"): True,
     ("practice", "reward", "direct_corner_restart"): True,
 }
 

@@ -56,7 +56,7 @@ def _paper() -> Preset:
         subgoal=SubgoalConfig(progress_window=None),
         # learning from observation has no memory of the game's own failures
         failure_scale=None,
-        # the paper's simulated games add no noise to the commands
+        # the paper adds no noise to the commands (its games differ by the hardware's, or its simulator's, own)
         command_noise=0.0,
         # "a database of 50 human games with no failures"
         learn_from_failed_games=False,
@@ -64,8 +64,10 @@ def _paper() -> Preset:
     practice = PracticeLearnerConfig(
         # Eq. 3/4 scale "the distance" of every stored experience
         candidates=None,
-        # PRIMITIVES2 removes the corner reward, the timeout and the no-progress penalty: no corner restart
-        reward=RewardConfig(direct_corner_restart=False),
+        # every arrival in a corner restarts learning ("Subsequent visits to the same corner will also reset
+        # learning"); PRIMITIVES2 removes the corner reward, the timeout and the no-progress penalty: no
+        # corner restart there
+        reward=RewardConfig(corner_stall_is_failure=False, direct_corner_restart=False),
     )
     return Preset(
         name="paper",

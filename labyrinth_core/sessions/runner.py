@@ -113,6 +113,7 @@ _MADE_FOR = ("maze", "learner", "q", "seed", "demos_dir", "player", "observation
 # settings added since checkpoints were made, at the value that behaves as the code did before them
 MADE_FOR_BEFORE: SettingsBefore = {
     ("observation", "learn_from_failed_games"): True,
+    ("practice", "reward", "corner_stall_is_failure"): True,
     ("practice", "reward", "direct_corner_restart"): True,
 }
 

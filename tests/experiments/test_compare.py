@@ -92,6 +92,8 @@ def test_a_folder_made_before_a_direct_setting_was_added_still_resumes() -> None
     before = TINY.model_dump(mode="json", exclude={"running_window"})
     before["games"] = {n: TINY.games_of(n) for n in TINY.learners}
     del before["direct"]["reset_reward"]
+    for added_since in ("preset", "learner", "practice"):  # the presets' fields (issue 28), at their defaults
+        del before[added_since]
     assert TINY.fingerprint() == hashlib.sha256(dumps_json(before, sort_keys=True).encode()).hexdigest()[:16]
     # the setting used is another experiment
     other = TINY.model_copy(update={"direct": DirectQConfig(reset_reward=-1000.0)})

@@ -49,6 +49,12 @@ class RewardConfig(BaseModel):
     corner_speed: float = Field(
         0.02, gt=0, description="m/s: a ball against two walls slower than this is stable in the corner"
     )
+    corner_stall_is_failure: bool = Field(
+        True,
+        description="a primitive that starts and ends at rest in the same corner rolled into nothing: scored "
+        "without the corner, learning goes on (see reward.py); False: every arrival in a corner restarts "
+        "learning, as the paper says of repeat visits",
+    )
     direct_corner_restart: bool = Field(
         True,
         description="under the direct reward (PRIMITIVES2) learning still stops and restarts at a corner, as "

@@ -106,7 +106,7 @@ class RewardModel:
         # capped the penalty of a primitive that stalls in a corner at one primitive's -70,000,
         # a distance scale of at most exp(4.5) = 90: measured on brio-medium, too little to move
         # the choice off an experience 150 times nearer than any other type's.)
-        if corner is not None and self.corner(outcome.start) == corner:
+        if self.config.corner_stall_is_failure and corner is not None and self.corner(outcome.start) == corner:
             corner = None
         first_corner = corner is not None and corner not in self._visited
         if corner is not None:
