@@ -254,6 +254,7 @@ def run_practice_command(args: argparse.Namespace) -> int:
         practice=practised.practice,
         demos=args.demos,
         figure_demos=max(1, args.figure_demos),
+        figure_scale=preset_of(args).figure_scale,
         preset=args.preset,
         learner=learner,
         **_shared_fields(args),

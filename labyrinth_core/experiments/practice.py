@@ -81,6 +81,12 @@ class PracticeConfig(ExperimentConfig):
     figure_demos: int = Field(3, ge=1, description="k of the trial drawn in Figure 4's bottom panel")
     figure_after: int = Field(30, ge=0, description="practice games before Figure 4's test games")
     figure_games: int = Field(10, ge=1, description="test games in Figure 4's bottom panel")
+    figure_scale: Literal["v1", "v2"] | None = Field(
+        None,
+        description="Figure 4's bottom panel: None, the run's first practised learner after figure_after games "
+        "(with practice.scale); 'v1' or 'v2', a learner of its own, tables with that version of the scale, "
+        "practised figure_after games (the paper's panel: version 1 and tables); it is not in the bars",
+    )
     preset: PresetName = Field(
         DEFAULT_PRESET, description="the preset `learner` and `practice` started from (learning.presets)"
     )
@@ -109,7 +115,9 @@ class PracticeConfig(ExperimentConfig):
         # A unit's numbers depend on (seed, k, trial) alone, so the trial count and the k asked are
         # left out: a folder run again with more trials, or more k (`--demos 5`, then `--demos 1..5`),
         # keeps the units it has and runs only the new ones.
-        keep = self.model_dump(mode="json", exclude={"trials", "demos", "figure_demos", "figure_after", "figure_games"})
+        keep = self.model_dump(
+            mode="json", exclude={"trials", "demos", "figure_demos", "figure_after", "figure_games", "figure_scale"}
+        )
         # a setting added since, at its value before, is left out: folders made before it still resume
         drop_before(keep, PRACTICE_SETTINGS_BEFORE)
         return hashlib.sha256(dumps_json(keep, sort_keys=True).encode()).hexdigest()[:16]
@@ -118,7 +126,13 @@ class PracticeConfig(ExperimentConfig):
         return ["observe", *self.q]
 
     def learner_for(self, part: str) -> PracticeLearnerConfig:
+        if part.startswith("figure-"):  # Figure 4's own learner: tables, its version of the scale
+            return self.practice.model_copy(update={"q": "tables", "scale": part.removeprefix("figure-")})
         return self.practice.model_copy(update={"q": part})
+
+    def figure_part(self) -> str:
+        """The unit whose learner plays Figure 4's bottom panel: the first practised one, or its own."""
+        return self.q[0] if self.figure_scale is None else f"figure-{self.figure_scale}"
 
 
 # settings added since folders were made, and the value of each that behaves as the code did before it
@@ -148,7 +162,7 @@ class PracticeRecord(BaseModel):
 
     demos: int
     trial: int
-    part: Literal["observe", "tables", "lwpr"]
+    part: Literal["observe", "tables", "lwpr", "figure-v1", "figure-v2"]
     demo_ids: list[str]
     instances: int
     games: list[GameRecord]
@@ -163,7 +177,7 @@ class PracticeRecord(BaseModel):
 class PracticeTrial(NamedTuple):
     demos: int
     trial: int
-    part: str  # observe, tables or lwpr
+    part: str  # observe, tables, lwpr, or figure-v1 / figure-v2 (Figure 4's own learner)
     out: Path  # the experiment's folder (checkpoints/, figure/)
     figure: bool  # this unit also plays Figure 4's test games
 
@@ -193,11 +207,14 @@ def run_part(cfg: PracticeConfig, spec: PracticeTrial) -> dict:
     rules = GameRules(max_game_seconds=cfg.max_game_seconds)
     record = {"demos": k, "trial": t, "part": part, "demo_ids": made.demo_ids, "instances": made.instances}
     t0 = time.perf_counter()
+    figure_only = part.startswith("figure-")
     if part != "observe":
         learner = PracticeLearner.attach(agent, cfg.learner_for(part))
         practice_seeds = trial_seeds(cfg.seed, (k, t, _PRACTICE_KEY), cfg.practice_games)[1]
         rows = []
         for j, s in enumerate(practice_seeds):
+            if figure_only and j == cfg.figure_after:
+                break  # Figure 4's own learner: the panel's games below, then no more practice
             if spec.figure and j == cfg.figure_after:
                 learner.learning = False
                 _, fig_seeds = trial_seeds(cfg.seed, (k, t, _PRACTICE_KEY + 1), cfg.figure_games)
@@ -213,6 +230,12 @@ def run_part(cfg: PracticeConfig, spec: PracticeTrial) -> dict:
         record["practice"] = rows
         learner.learning = False
         record["updates"] = learner.updates
+        if figure_only:
+            _, fig_seeds = trial_seeds(cfg.seed, (k, t, _PRACTICE_KEY + 1), cfg.figure_games)
+            record["figure"] = play_test_games(
+                ctx, agent, fig_seeds, rules, physics, functools.partial(figure_game, spec.out)
+            )
+            return {**record, "games": [], "test_wall_s": 0.0, "practice_wall_s": round(time.perf_counter() - t0, 3)}
         save_checkpoint(learner, spec.out / "checkpoints" / trial_name(k, t, part))
     t1, c1 = time.perf_counter(), time.thread_time()
     record["games"] = play_test_games(ctx, agent, made.test_seeds, rules, physics)
@@ -243,21 +266,28 @@ def run_practice(
     out = Path(out)
     entries, skipped, folder = open_experiment(cfg, out, jobs, fresh, PracticeRecord)
     fig_k = cfg.figure_demos if cfg.figure_demos in cfg.demos else max(cfg.demos)
-    fig_part = cfg.q[0]
+    fig_part = cfg.figure_part()
     fig_wanted = cfg.figure_after < cfg.practice_games
     records: dict[tuple[int, int, str], dict] = {}
     todo: list[PracticeTrial] = []
     for k in cfg.demos:
         for t in range(cfg.trials):
-            for part in cfg.parts():
+            own_figure = fig_wanted and cfg.figure_scale is not None and (k, t) == (fig_k, 0)
+            for part in [*cfg.parts(), *([fig_part] if own_figure else [])]:
                 fig = fig_wanted and (k, t, part) == (fig_k, 0, fig_part)
                 rec = folder.load(trial_name(k, t, part))
-                if rec is not None and len(rec["games"]) != cfg.test_games:
+                own = part.startswith("figure-")  # Figure 4's own learner plays the panel's games only
+                if rec is not None and (
+                    len(rec["games"]) != (0 if own else cfg.test_games)
+                    or (own and len(rec["figure"] or []) != cfg.figure_games)
+                ):
                     rec = None
                 if rec is not None and not (fig and not figure_game(out, 0).exists()):
                     records[(k, t, part)] = rec
                     continue
                 todo.append(PracticeTrial(k, t, part, out, fig))
+    # Figure 4's own learner is in no bar, table or results.csv: only in the summary's figure4
+    figure_records = {key: records.pop(key) for key in list(records) if key[2].startswith("figure-")}
     if records and todo:
         log(f"resuming: {len(records)} of {len(records) + len(todo)} units already done")
     # The practised units take ~30 times longer than the observation ones: start them first.
@@ -265,7 +295,8 @@ def run_practice(
 
     def keep(rec: dict) -> None:
         folder.save(trial_name(rec["demos"], rec["trial"], rec["part"]), rec)
-        records[(rec["demos"], rec["trial"], rec["part"])] = rec
+        into = figure_records if rec["part"].startswith("figure-") else records
+        into[(rec["demos"], rec["trial"], rec["part"])] = rec
 
     run_trials(
         todo,
@@ -276,7 +307,7 @@ def run_practice(
         desc="practice units",
         executor=executor,
     )
-    summary = summarise(cfg, records, entries, skipped)
+    summary = summarise(cfg, {**records, **figure_records}, entries, skipped)
     folder.write_text("results.csv", results_csv(records))
     folder.write_text("summary.json", dumps_json(summary, indent=1) + "\n")
     if draw is not None:
@@ -344,7 +375,8 @@ def summarise(
 
     test_rate, practice_rate = rate(["observe"]), rate(cfg.q)
     fig_k = cfg.figure_demos if cfg.figure_demos in cfg.demos else max(cfg.demos)
-    fig = records.get((fig_k, 0, cfg.q[0]), {}).get("figure")
+    fig = records.get((fig_k, 0, cfg.figure_part()), {}).get("figure")
+    fig_learner = cfg.q[0] if cfg.figure_scale is None else f"tables, scale {cfg.figure_scale}"
     return {
         "format": SUMMARY_FORMAT,
         "experiment": "practice",
@@ -363,7 +395,7 @@ def summarise(
         ),
         "figure4": None
         if fig is None
-        else {"demos": fig_k, "learner": cfg.q[0], "after_practice_games": cfg.figure_after, "games": fig},
+        else {"demos": fig_k, "learner": fig_learner, "after_practice_games": cfg.figure_after, "games": fig},
         # what a practice game costs per game second over an observation agent's test game, over the whole run
         "speed": {
             "clock": "cpu" if clock else "wall",

@@ -35,6 +35,11 @@ class Preset(BaseModel):
     description: str
     learner: LearnerConfig = Field(description="the observation learner (segmentation, memory, subgoals, actions)")
     practice: PracticeLearnerConfig = Field(description="learning from practice (Q values, scale, reward)")
+    figure_scale: Literal["v1", "v2"] | None = Field(
+        None,
+        description="Figure 4's bottom panel (experiment practice's figure_scale): None, the run's first practised "
+        "learner; 'v1' or 'v2', a tables learner of its own with that version of the scale",
+    )
 
 
 def _default() -> Preset:
@@ -73,13 +78,16 @@ def _paper() -> Preset:
         name="paper",
         description="the paper's method wherever it is specific: one memory entry per observed primitive, "
         "Eq. 2 over the whole memory, no command noise, no within-game failure memory, a database without "
-        "failed games, practice scaling every experience's distance (version 2, tables, as in Figure 5). "
+        "failed games, practice scaling every experience's distance (version 2, as in Figure 5). "
         "Where the paper gives no value the default's is kept: the kernel width s = 4 of K(d) = exp(-d^2/s) "
         "over Eq. 1's d, C = 20,000, alpha = 0.5, the table cells' edges, the segmenter's thresholds and the "
-        "action generator. Wall geometry while playing and Figure 4's scale version are not switches yet "
-        "(docs/paper-preset.md)",
+        "action generator. Figure 4's bottom panel is a tables learner with version 1, as the paper's. Wall "
+        "geometry while playing is not a switch yet (docs/paper-preset.md)",
         learner=learner,
         practice=practice,
+        # "Figure 4 shows individual games ... after learning from practice (using version 1 of the distance
+        # function scale factor and tables ...)"
+        figure_scale="v1",
     )
 
 

@@ -53,6 +53,25 @@ def test_practice_experiment_writes_figure_5_and_the_curve_and_resumes(tmp_path:
     assert {p.name: p.stat().st_mtime_ns for p in (tmp_path / "trials").glob("*.json")} == stamp
 
 
+def test_figure_4_can_have_a_learner_of_its_own_with_version_1(tmp_path: Path) -> None:
+    """figure_scale (the paper preset's v1): the panel's games come from a tables learner with that scale,
+    practised figure_after games, which is in no bar and no row of results.csv; the bars are unchanged."""
+    base = PracticeConfig.from_options(q="tables", **{**TINY, "practice_games": 2, "test_games": 1, "figure_games": 1})
+    own = base.model_copy(update={"figure_scale": "v1"})
+    assert own.fingerprint() == base.fingerprint()  # a figure setting, like figure_after
+    shared = run_practice(base, tmp_path / "shared", jobs=1, progress=False, log=lambda _: None)
+    alone = run_practice(own, tmp_path / "own", jobs=1, progress=False, log=lambda _: None)
+    assert alone["by_demos"] == shared["by_demos"]
+    assert alone["figure4"]["learner"] == "tables, scale v1" and shared["figure4"]["learner"] == "tables"
+    assert alone["figure4"]["games"] != shared["figure4"]["games"]  # another learner played them
+    assert (tmp_path / "own" / "trials" / "k1-t0-figure-v1.json").exists()
+    assert (tmp_path / "own" / "results.csv").read_text() == (tmp_path / "shared" / "results.csv").read_text()
+    stamp = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "own" / "trials").glob("*.json")}
+    again = run_practice(own, tmp_path / "own", jobs=1, progress=False, log=lambda _: None)
+    assert again["figure4"] == alone["figure4"]  # resumed: nothing played again
+    assert {p.name: p.stat().st_mtime_ns for p in (tmp_path / "own" / "trials").glob("*.json")} == stamp
+
+
 def test_a_folder_grows_by_trials_and_the_grown_run_equals_a_fresh_one(tmp_path: Path) -> None:
     small = PracticeConfig.from_options(q="tables", **{**TINY, "practice_games": 2, "test_games": 1})
     big = small.model_copy(update={"trials": 2})

@@ -110,11 +110,13 @@ def test_the_paper_preset_is_pinned_field_by_field() -> None:
     assert paper.name == "paper"
     assert paper.learner.model_dump(mode="json") == PAPER_LEARNER
     assert paper.practice.model_dump(mode="json") == PAPER_PRACTICE
+    assert paper.figure_scale == "v1"  # Figure 4's bottom panel: version 1 and tables
 
 
 def test_the_default_preset_is_todays_default() -> None:
     default = preset("default")
     assert default.learner == LearnerConfig() and default.practice == PracticeLearnerConfig()
+    assert default.figure_scale is None and PracticeConfig().figure_scale is None
 
 
 def test_the_paper_preset_differs_from_the_default_only_in_its_switches() -> None:
