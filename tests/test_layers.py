@@ -20,6 +20,7 @@ RANKS = {
     "files": 0,
     "strict_json": 0,
     "settings_history": 0,
+    "npz_bytes": 0,
     "sim": 1,
     "demos": 2,
     "policies": 3,

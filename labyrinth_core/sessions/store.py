@@ -28,9 +28,9 @@ from pydantic import ValidationError
 
 from ..errors import one_line
 from ..files import describe_size, not_regular_reason
+from ..npz_bytes import pack_arrays, unpack_arrays
 from ..settings_history import SettingsBefore, fill_before
 from ..strict_json import parse_json
-from .arrays import pack_arrays, unpack_arrays
 from .config import SESSION_STATES, SessionConfig, SessionState, validation_message
 from .errors import SessionDatabaseError
 from .rows import Checkpoint, GameRow, Request, SessionListing, SessionRow, UnreadableSession

@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from app.quiet_logs import WEBSOCKETS_LOGGER, quiet_failed_handshakes
+from app.quiet_logs import WEBSOCKETS_LOGGER, FailedHandshakeFilter, quiet_failed_handshakes
 
 
 def _connect_and_close(port: int) -> None:
@@ -29,7 +29,8 @@ def test_a_failed_handshake_is_one_debug_line_and_other_records_pass(server, cap
     caplog.set_level(logging.DEBUG)
     quiet_failed_handshakes()
     quiet_failed_handshakes()  # installed once
-    assert len(logging.getLogger(WEBSOCKETS_LOGGER).filters) == 1
+    ours = [f for f in logging.getLogger(WEBSOCKETS_LOGGER).filters if isinstance(f, FailedHandshakeFilter)]
+    assert len(ours) == 1
     _connect_and_close(server.get_port())
     (line,) = _wait_for(caplog, "closed before its WebSocket handshake")
     assert line.levelno == logging.DEBUG and line.exc_info is None
@@ -43,7 +44,7 @@ def test_a_failed_handshake_is_one_debug_line_and_other_records_pass(server, cap
 def test_without_the_filter_websockets_logs_a_traceback(server, caplog) -> None:
     """The filter is what quiets it: websockets on its own logs the error with its exception."""
     logger = logging.getLogger(WEBSOCKETS_LOGGER)
-    kept = list(logger.filters)
+    kept = [f for f in logger.filters if isinstance(f, FailedHandshakeFilter)]
     for f in kept:
         logger.removeFilter(f)
     try:

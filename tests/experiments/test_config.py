@@ -7,6 +7,7 @@ import pytest
 from pydantic import ValidationError
 
 from labyrinth_core.cli.main import build_parser
+from labyrinth_core.cli.options import game_cap_of
 from labyrinth_core.experiments.compare import CompareConfig
 from labyrinth_core.experiments.config import UNCAPPED_GAME_SECONDS, ExperimentConfig
 from labyrinth_core.experiments.observe import ObserveConfig
@@ -80,8 +81,9 @@ def test_every_experiment_has_the_shared_fields_with_the_same_bounds(config):
             config(**{field: bad})
 
 
-def test_the_commands_and_sessions_default_to_the_same_game_cap():
-    top = next(a for a in build_parser()._actions if a.dest == "command").choices
-    experiment = next(a for a in top["experiment"]._actions if a.dest == "experiment_command").choices
-    cap = next(a for a in experiment["compare"]._actions if a.dest == "max_seconds")
-    assert cap.default == UNCAPPED_GAME_SECONDS == SessionConfig().max_game_seconds
+@pytest.mark.parametrize(
+    "command", [["experiment", "compare", "--out", "x"], ["experiment", "observe", "--out", "x"], ["play"]]
+)
+def test_the_commands_and_sessions_default_to_the_same_game_cap(command):
+    args = build_parser().parse_args(command)
+    assert game_cap_of(args) == UNCAPPED_GAME_SECONDS == SessionConfig().max_game_seconds

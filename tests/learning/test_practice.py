@@ -3,6 +3,8 @@ hand on a tiny memory, and checkpoints."""
 
 from __future__ import annotations
 
+import io
+import os
 from pathlib import Path
 
 import numpy as np
@@ -311,6 +313,33 @@ def test_checkpoint_round_trip_is_exact(tmp_path: Path, shipped_demos: list[Game
     assert a == b
     with np.load(tmp_path / "learner.npz", allow_pickle=False) as z:  # plain arrays, no pickled objects
         assert {"q.keys", "q.q", "memory_scale"} <= set(z.files)
+
+
+@pytest.mark.parametrize("damage", ["fifo", "missing", "pickled", "not npz", "settings not json"])
+def test_a_damaged_checkpoint_is_one_line_and_never_waits(
+    tmp_path: Path, shipped_demos: list[GameFile], damage: str
+) -> None:
+    agent = agent_from_games(MEDIUM, shipped_demos[:1], LearnerConfig(failure_scale=None))
+    save_checkpoint(PracticeLearner.attach(agent), tmp_path / "learner")
+    npz, js = tmp_path / "learner.npz", tmp_path / "learner.json"
+    if damage == "fifo":
+        npz.unlink()
+        os.mkfifo(npz)  # np.load would wait for a writer for ever
+    elif damage == "missing":
+        js.unlink()
+    elif damage == "pickled":
+        buf = io.BytesIO()
+        np.savez(buf, q=np.array([{"a": 1}], dtype=object), allow_pickle=True)
+        npz.write_bytes(buf.getvalue())
+    elif damage == "not npz":
+        npz.write_bytes(b"\x80\x04 a pickle, not a zip")
+    else:
+        js.write_text("{not json")
+    fresh = agent_from_games(MEDIUM, shipped_demos[:1], LearnerConfig(failure_scale=None))
+    with pytest.raises(PracticeError) as caught:
+        load_checkpoint(fresh, tmp_path / "learner")
+    message = str(caught.value)
+    assert "\n" not in message and "allow_pickle" not in message and str(tmp_path) in message
 
 
 def test_a_short_practice_run_improves_on_its_own_observation_run() -> None:

@@ -10,7 +10,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ...demos.atomic import atomic_write_bytes, atomic_write_text
+from ...errors import one_line
+from ...files import read_regular_file
+from ...npz_bytes import unpack_arrays
+from ...strict_json import parse_json
+from .errors import PracticeError
 from .learner import PracticeLearner
+
+MAX_CHECKPOINT_BYTES = 1 << 30  # a learner's tables and memory scales: far below this
 
 if TYPE_CHECKING:
     from ..agent import PrimitiveAgent
@@ -28,6 +35,14 @@ def save_checkpoint(learner: PracticeLearner, path: Path) -> tuple[Path, Path]:
 
 
 def load_checkpoint(agent: PrimitiveAgent, path: Path) -> PracticeLearner:
-    with np.load(path.with_suffix(".npz"), allow_pickle=False) as z:
-        arrays = {k: z[k] for k in z.files}
-    return PracticeLearner.from_state(agent, arrays, json.loads(path.with_suffix(".json").read_text()))
+    """The learner saved at `path` (.npz and .json), into `agent`; PracticeError in one line if either file is
+    missing, not a regular file (a FIFO is refused, not waited on), over its limit, or does not load."""
+    npz, js = path.with_suffix(".npz"), path.with_suffix(".json")
+    raw = read_regular_file(npz, MAX_CHECKPOINT_BYTES, "practice checkpoint", PracticeError)
+    meta = read_regular_file(js, MAX_CHECKPOINT_BYTES, "practice checkpoint's settings", PracticeError)
+    try:
+        arrays = unpack_arrays(raw, MAX_CHECKPOINT_BYTES)
+        state = parse_json(meta)
+    except ValueError as exc:
+        raise PracticeError(f"{path}: the practice checkpoint does not load: {one_line(exc)}") from None
+    return PracticeLearner.from_state(agent, arrays, state)

@@ -17,8 +17,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ..errors import one_line
-from ..files import describe_size
+from .errors import one_line
+from .files import describe_size
 
 
 def pack_arrays(arrays: Mapping[str, np.ndarray]) -> bytes:
