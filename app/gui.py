@@ -73,3 +73,17 @@ def speed_label(speed: float) -> str:
 
 def parse_speed(label: str) -> float:
     return float(label.rstrip("×"))
+
+
+def whole_number(text: object, what: str, low: int, high: int) -> int:
+    """A text box's whole number from `low` to `high`; ValueError naming `what` and the text otherwise.
+
+    The Practice form takes its numbers in text boxes, not viser's number boxes: those clamp a value
+    past their bounds and drop the characters they do not take ("1e12" becomes 112) without a word."""
+    digits = str(text).strip().replace(",", "").replace("_", "")
+    if not (digits.isascii() and digits.isdigit()) or len(digits) > 15:
+        raise ValueError(f"{what} must be a whole number from {low:,} to {high:,} (got {str(text)[:40]!r})")
+    number = int(digits)
+    if not low <= number <= high:
+        raise ValueError(f"{what} must be from {low:,} to {high:,} (got {number:,})")
+    return number

@@ -16,12 +16,12 @@ from typing import Any, Protocol, get_args
 import numpy as np
 import viser
 
-from app.gui import TwoWayInput, from_user
+from app.gui import TwoWayInput, from_user, whole_number
 from app.practice.curve import CURVE_SCALES, curve_axes, curve_series, overlay_series
 from app.text import escape_markdown
 from app.watch.panel import checkbox_label
 from labyrinth_core.demos.store import DemoEntry
-from labyrinth_core.sessions.config import LearnerName, QName
+from labyrinth_core.sessions.config import MAX_SESSION_GAMES, LearnerName, QName
 from labyrinth_core.sessions.store import SessionRow, UnreadableSession
 
 
@@ -46,6 +46,8 @@ tab: closing this page does not stop them.
 RANDOM, CHOSEN = "k at random", "the ones ticked below"
 NO_SESSION = "(no sessions yet)"
 LISTED = 12  # sessions shown in the list (all of them are in the menu)
+MAX_K = 50  # demonstrations a session may learn from when they are picked at random
+MAX_SEED = 2**31 - 1
 
 
 def session_label(row: SessionRow) -> str:
@@ -108,13 +110,10 @@ class DemoPicker:
         self._boxes: dict[str, viser.GuiCheckboxHandle] = {}
         self._ticked: set[str] = set()
         self.mode = gui.add_dropdown("Learn from", (RANDOM, CHOSEN), initial_value=RANDOM)
-        self.k = gui.add_number(
+        self.k = gui.add_text(
             "k (demonstrations)",
-            5,
-            min=1,
-            max=50,
-            step=1,
-            hint="how many of this maze's demonstrations to pick at random (seeded)",
+            "5",
+            hint=f"how many of this maze's demonstrations to pick at random (seeded), 1 to {MAX_K}",
         )
         self.folder = gui.add_folder("Demonstrations to practise from", expand_by_default=False)
         with self.folder:
@@ -206,10 +205,8 @@ class PracticePanel:
                 hint="how the primitive learners keep their Q values (the direct learners use tables)",
             )
             self.picker = DemoPicker(gui)
-            self.seed = gui.add_number(
-                "Seed", 0, min=0, max=2**31 - 1, step=1, hint="seeds the pick of demonstrations and every practice game"
-            )
-            self.games = gui.add_number("Games", 300, min=1, max=100_000, step=1, hint="practice games to play")
+            self.seed = gui.add_text("Seed", "0", hint="seeds the pick of demonstrations and every practice game")
+            self.games = gui.add_text("Games", "300", hint=f"practice games to play, 1 to {MAX_SESSION_GAMES:,}")
             self.start_button = gui.add_button("Start", icon="player-play", color="green")
             self.start_button.on_click(lambda e: self._start())
         self.message = gui.add_markdown("", visible=False)
@@ -270,8 +267,8 @@ class PracticePanel:
     def _start(self) -> None:
         try:
             choice = self.choice()
-        except (ValueError, TypeError) as exc:  # a number box holding something that is not a whole number
-            self.show_message(f"k, the seed and the number of games must be whole numbers ({type(exc).__name__})")
+        except ValueError as exc:  # a box holding something that is not a whole number in its range
+            self.show_message(str(exc))
             return
         self.feature.start(choice)
 
@@ -280,13 +277,13 @@ class PracticePanel:
         fields: dict[str, Any] = {
             "learner": self.learner.value,
             "q": self.q.value,
-            "seed": int(self.seed.value),
-            "games": int(self.games.value),
+            "seed": whole_number(self.seed.value, "The seed", 0, MAX_SEED),
+            "games": whole_number(self.games.value, "Games", 1, MAX_SESSION_GAMES),
         }
         if self.picker.chosen():
             fields |= {"demos": None, "demo_ids": self.picker.ticked()}
         else:
-            fields |= {"demos": int(self.picker.k.value), "demo_ids": None}
+            fields |= {"demos": whole_number(self.picker.k.value, "k", 1, MAX_K), "demo_ids": None}
         return fields
 
     def _pick_session(self, label: str) -> None:

@@ -67,7 +67,7 @@ def number_box(page: Any, label: str) -> Any:
 
 
 def type_number(page: Any, label: str, value: int, handle: Any) -> None:
-    """Type `value` into the number box and wait until the server holds it. viser's page sends every
+    """Type `value` into the box (a text box: the form checks its numbers itself) and wait until the server holds it. viser's page sends every
     input through one ~50 ms throttle that keeps only the newest message of a burst, so a second box
     typed within 50 ms of the first (a test types that fast; no person does) drops the first one."""
     box = number_box(page, label)
@@ -75,7 +75,7 @@ def type_number(page: Any, label: str, value: int, handle: Any) -> None:
         box.fill(str(value))
         box.press("Enter")
         try:
-            wait_for(lambda: handle.value == value, 2, f"{label} = {value} on the server")
+            wait_for(lambda: handle.value == str(value), 2, f"{label} = {value} on the server")
             return
         except TimeoutError:
             if attempt == 2:

@@ -210,9 +210,9 @@ def test_start_opens_the_session_and_its_curve_grows_as_games_finish(server, hub
     feature, tab = make_feature(server, hub, demos)
     other, _ = make_feature(server, hub, demos)  # a second tab of the same server
     panel = feature.panel
-    panel.picker.k.value = 2
-    panel.games.value = 4
-    panel.seed.value = 7
+    panel.picker.k.value = "2"
+    panel.games.value = "4"
+    panel.seed.value = "7"
     feature.start(panel.choice())
     assert not panel.message.visible
     (sid,) = [r.id for r in hub.rows()]
@@ -270,9 +270,9 @@ def test_start_opens_the_session_and_its_curve_grows_as_games_finish(server, hub
 def test_compare_overlays_and_the_baseline_reuses_maze_demonstrations_and_seed(server, hub, demos):
     feature, _ = make_feature(server, hub, demos)
     panel = feature.panel
-    panel.picker.k.value = 2
-    panel.games.value = 3
-    panel.seed.value = 4
+    panel.picker.k.value = "2"
+    panel.games.value = "3"
+    panel.seed.value = "4"
     feature.start(panel.choice())
     first = feature.selected
     feature.against_baseline()
@@ -316,9 +316,9 @@ def test_a_damaged_game_row_is_named_in_the_page_and_the_other_sessions_still_sh
 
     feature, _ = make_feature(server, hub, demos)
     panel = feature.panel
-    panel.picker.k.value = 2
+    panel.picker.k.value = "2"
     feature.start(panel.choice())
-    panel.seed.value = 1
+    panel.seed.value = "1"
     feature.start(panel.choice())
     first, second = sorted(r.id for r in hub.rows())
     store = SessionStore(hub.db_path)
@@ -337,8 +337,32 @@ def test_a_damaged_game_row_is_named_in_the_page_and_the_other_sessions_still_sh
 
 def test_the_same_settings_twice_are_refused_in_the_page(server, hub, demos):
     feature, _ = make_feature(server, hub, demos)
-    feature.panel.picker.k.value = 2
+    feature.panel.picker.k.value = "2"
     feature.start(feature.panel.choice())
     feature.start(feature.panel.choice())  # a second quick click on Start
     assert "with the same settings is already queued" in feature.panel.message.content
     assert len(hub.rows()) == 1
+
+
+@pytest.mark.parametrize(
+    "box,typed,message",
+    [
+        ("games", "1e12", "Games must be a whole number from 1 to 100,000 (got '1e12')"),
+        ("games", "100001", "Games must be from 1 to 100,000 (got 100,001)"),
+        ("k", "999", "k must be from 1 to 50 (got 999)"),
+        ("seed", "-3", "The seed must be a whole number"),
+        ("seed", "7.5", "The seed must be a whole number"),
+    ],
+)
+def test_a_number_out_of_range_or_mistyped_is_told_not_clamped(server, hub, demos, box, typed, message):
+    feature, _ = make_feature(server, hub, demos)
+    panel = feature.panel
+    panel.picker.k.value = "2"
+    handle = panel.picker.k if box == "k" else getattr(panel, box)
+    handle.value = typed
+    panel._start()
+    assert panel.message.visible and message in panel.message.content, panel.message.content
+    assert hub.rows() == []
+    handle.value = "1,000" if box == "games" else "2"  # separators are fine
+    panel._start()
+    assert len(hub.rows()) == 1 and not panel.message.visible
