@@ -19,7 +19,7 @@ from types import FrameType
 
 from .. import __version__
 from ..errors import LabyrinthError, Terminated
-from . import bench, demos, experiment, maze_check, mazes, play, practice, segment, serve, teacher
+from . import bench, demos, evaluate, experiment, maze_check, mazes, play, practice, segment, serve, teacher
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -36,6 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     mazes.add_commands(sub)
     play.add_commands(sub)
+    evaluate.add_commands(sub)
     bench.add_commands(sub)
     demos.add_commands(sub)
     teacher.add_commands(sub)

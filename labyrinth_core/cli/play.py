@@ -8,6 +8,7 @@ from ..demos.gamefile import GameMeta, save_game
 from ..policies import make_policy, policy_help
 from ..sim.game import GameRules, run_game
 from ..sim.maze import load_maze
+from .evaluate import check_maze
 from .options import (
     add_deprecated,
     add_game_cap,
@@ -44,6 +45,7 @@ def run(args: argparse.Namespace) -> int:
         check_output("--npz", args.npz)  # the shipped database: `play` has no --demos-dir
     maze = load_maze(args.maze)
     policy = make_policy(args.policy)
+    check_maze(policy, maze)
     print_skipped(getattr(policy, "skipped_files", []))  # what the agent policy could not read
     game = run_game(maze, policy, seed=args.seed, rules=GameRules(max_game_seconds=cap))
     result = game.result()

@@ -204,6 +204,13 @@ def _db(args: argparse.Namespace) -> Path:
     return args.sessions_db if args.sessions_db is not None else default_sessions_db()
 
 
+def _existing(db: Path) -> SessionStore:
+    """The sessions database at `db`, opened only if it exists: a command that reads never creates one."""
+    if not db.exists() and not db.is_symlink():
+        raise LabyrinthError(f"no sessions database at {db}: `labyrinth practice start` makes one")
+    return SessionStore(db)
+
+
 def _db_flag(db: Path) -> str:
     """What to add to a suggested command so it names the same database."""
     return "" if db == default_sessions_db() else f" --sessions-db {db}"
@@ -387,7 +394,7 @@ def run_start(args: argparse.Namespace) -> None:
 
 def run_resume(args: argparse.Namespace) -> None:
     db = _db(args)
-    with closing(SessionStore(db)) as store:
+    with closing(_existing(db)) as store:
         mark_orphans(store)
         row = store.get(args.id)
         if row.state == "running":
@@ -402,7 +409,7 @@ def run_resume(args: argparse.Namespace) -> None:
 
 def run_stop(args: argparse.Namespace) -> None:
     db = _db(args)
-    with closing(SessionStore(db)) as store:
+    with closing(_existing(db)) as store:
         before = store.get(args.id)
         if before.state == "running" and gone_owner(before.owner) is not None:
             mark_orphans(store)
@@ -437,6 +444,12 @@ def _summary_of_row(row: SessionRow) -> dict[str, Any]:
 
 
 def run_list(args: argparse.Namespace) -> None:
+    if not _db(args).exists() and not _db(args).is_symlink():  # nothing to list, and nothing made
+        if args.json:
+            print_json([])
+        else:
+            print(f"no practice sessions in {_db(args)} (no database yet)")
+        return
     with closing(SessionStore(_db(args))) as store:
         mark_orphans(store)
         listing = store.scan()  # the rows that load, and each one that does not with why
@@ -469,7 +482,7 @@ def _game_dict(game: GameRow) -> dict[str, Any]:
 
 
 def run_show(args: argparse.Namespace) -> None:
-    with closing(SessionStore(_db(args))) as store:
+    with closing(_existing(_db(args))) as store:
         mark_orphans(store)
         row = store.get(args.id)
         games = store.games(row.id)
@@ -497,9 +510,9 @@ def run_show(args: argparse.Namespace) -> None:
     )
     if games:
         print(f"{'game':>5}  {'time (s)':>8}  {'done':<4}  {'falls':>5}  {'resets':>6}  {'prims':>5}")
-        for g in games:
+        for g in games:  # numbered from 1, as the app numbers them (the JSON and CSV keep the 0-based field)
             print(
-                f"{g.game:>5}  {g.time:>8.1f}  {'yes' if g.completed else 'no':<4}  {g.hole_falls:>5}  "
+                f"{g.game + 1:>5}  {g.time:>8.1f}  {'yes' if g.completed else 'no':<4}  {g.hole_falls:>5}  "
                 f"{g.resets:>6}  {'-' if g.primitives is None else g.primitives:>5}"
             )
         print(f"mean {_mean([g.time for g in games]):.1f} s over {len(games)} games")
@@ -507,7 +520,7 @@ def run_show(args: argparse.Namespace) -> None:
 
 def run_export(args: argparse.Namespace) -> None:
     check_output("--csv", args.csv)
-    with closing(SessionStore(_db(args))) as store:
+    with closing(_existing(_db(args))) as store:
         row = store.get(args.id)
         games = store.games(row.id)
     buf = io.StringIO()

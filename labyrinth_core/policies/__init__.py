@@ -37,6 +37,10 @@ POLICIES: dict[str, PolicyEntry] = {
         "labyrinth_core.learning.policy:make_agent_policy",
         "agent[:k=N,seed=S,demos=ID+ID,maze=M,dir=D]  the agent learned from N demonstrations",
     ),
+    "session": PolicyEntry(
+        "labyrinth_core.sessions.policy:make_session_policy",
+        "session:N[,db=FILE]  practice session N's player at its newest checkpoint, learning frozen",
+    ),
 }
 
 

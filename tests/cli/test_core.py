@@ -141,6 +141,7 @@ def test_one_parser_tree_lists_every_command_in_a_fixed_order():
     assert list(commands) == [
         "mazes",
         "play",
+        "eval",
         "bench",
         "demos",
         "teacher",

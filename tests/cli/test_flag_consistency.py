@@ -37,6 +37,7 @@ NOUNS = {
     "--out": "folder",
     "--player": "player",
     "--png": "picture",
+    "--policy": "policy to play",
     "--practice": "practice settings",
     "--practice-games": "practice games",
     "--preset": "settings preset",
