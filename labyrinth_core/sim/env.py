@@ -33,6 +33,7 @@ import numpy as np
 from .game import Event, Game, GameRules
 from .maze import DEFAULT_MAZE, Maze, load_maze
 from .physics import BoardState, PhysicsConfig
+from .raster import TopView
 
 try:  # the optional extra `gym`
     import gymnasium as _gym
@@ -107,16 +108,20 @@ _Base: Any = _gym.Env if _gym is not None else object
 class LabyrinthEnv(_Base):
     """One Labyrinth game per episode; see the module docstring for the spaces and reward."""
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": [], "render_fps": 60}
-    render_mode = None
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 60}  # the control rate
 
     def __init__(
         self,
         maze: Maze | str = DEFAULT_MAZE,
         rules: GameRules | None = None,
         physics: PhysicsConfig | None = None,
+        render_mode: str | None = None,
     ) -> None:
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        self.render_mode = render_mode
         self.maze = load_maze(maze) if isinstance(maze, str) else maze
+        self._view: TopView | None = None  # drawn on the first render
         self.game = Game(self.maze, rules, physics, record=False)
         self.observation_space, self.action_space = env_spaces(self.maze, self.game.sim.config)
         self._s = self.game.last_arc_length  # progress where the ball is now
@@ -164,8 +169,13 @@ class LabyrinthEnv(_Base):
             info["result"] = game.result().model_dump()
         return self._obs(), reward, terminated, truncated, info
 
-    def render(self) -> None:
-        return None
+    def render(self) -> np.ndarray | None:
+        """With render_mode "rgb_array": the board from above with the ball, uint8 (H, W, 3); else None."""
+        if self.render_mode != "rgb_array":
+            return None
+        if self._view is None:
+            self._view = TopView(self.maze)
+        return self._view.frame(self.game.sim.position)
 
     def close(self) -> None:
         pass

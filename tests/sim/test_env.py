@@ -14,6 +14,7 @@ from gymnasium.utils.env_checker import check_env
 from labyrinth_core.sim.env import ENV_ID, REWARD_HOLE, LabyrinthEnv, step_reward
 from labyrinth_core.sim.game import Event, GameRules
 from labyrinth_core.sim.physics import BoardState
+from labyrinth_core.sim.raster import BALL, HOLE
 from tests.helpers import corridor
 
 
@@ -22,9 +23,37 @@ def test_passes_the_gymnasium_checker_without_a_warning():
     assert isinstance(env, gym.Env)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        check_env(env, skip_render_check=True)
+        check_env(env, skip_render_check=True)  # rendering: checked through gymnasium.make below
     assert env.observation_space.shape == (6,) and env.action_space.shape == (2,)
     assert env.action_space.high.tolist() == [0.14, 0.14]
+
+
+def test_rgb_array_renders_the_board_from_above_with_the_ball_where_it_is():
+    env = gym.make(ENV_ID, maze="brio-easy", render_mode="rgb_array")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)  # rendering checked too
+    assert env.metadata["render_fps"] == 60
+    env.reset(seed=0)
+    first = env.render()
+    maze = env.unwrapped.maze
+    assert first.dtype == np.uint8 and first.shape == (
+        round(maze.field_size[1] * 1600),
+        round(maze.field_size[0] * 1600),
+        3,
+    )
+    x, y = env.unwrapped.game.sim.position
+    row, col = int((maze.field_size[1] - y) * 1600), int(x * 1600)
+    assert tuple(first[row, col]) == BALL
+    for _ in range(60):
+        env.step(np.array([0.05, 0.05]))
+    moved = env.render()
+    assert tuple(moved[row, col]) != BALL and (moved == np.array(BALL)).all(axis=2).sum() > 20
+    hole = maze.holes[0].centre
+    assert tuple(first[int((maze.field_size[1] - hole[1]) * 1600), int(hole[0] * 1600)]) == HOLE
+    assert LabyrinthEnv("brio-easy").render() is None  # no render_mode: nothing drawn
+    with pytest.raises(ValueError, match="render_mode must be None or one of"):
+        LabyrinthEnv("brio-easy", render_mode="human")
 
 
 def test_registered_with_gymnasium():
