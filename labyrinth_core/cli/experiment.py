@@ -11,7 +11,7 @@ import math
 from pydantic import ValidationError
 
 from ..errors import LabyrinthError
-from . import experiment_practice
+from . import experiment_ablation, experiment_practice
 from .experiment_options import (
     add_learner_settings,
     add_out_and_jobs,
@@ -72,6 +72,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     observe.set_defaults(func=run_observe)
     experiment_practice.add_commands(esub)
     _add_compare(esub)
+    experiment_ablation.add_commands(esub)
 
 
 # -- experiment observe --------------------------------------------------------------------

@@ -152,7 +152,7 @@ def test_one_parser_tree_lists_every_command_in_a_fixed_order():
         "serve",
     ]
     assert list(_subcommands(commands["bench"])) == ["sim", "agent", "lwpr", "qlearn", "gym"]
-    assert list(_subcommands(commands["experiment"])) == ["observe", "practice", "weights", "compare"]
+    assert list(_subcommands(commands["experiment"])) == ["observe", "practice", "weights", "compare", "ablation"]
     assert list(_subcommands(commands["demos"])) == ["list", "show", "validate", "stats", "delete", "replay"]
     # Every parser built is the same tree: nothing is registered on the side.
     assert build_parser().format_help() == build_parser().format_help()

@@ -60,6 +60,7 @@ OWN_DEFAULTS = {
     "--practice-games": "compare's curves default per learner (20000 direct, 2000 primitive); the rest 300",
     "--q": "an experiment compares both Q representations; a session runs one",
     "--maze": "a command reading stored games defaults to the maze each game names",
+    "--trials": "the paper's figures run 30 per k; issue 28's ablation 10 per variant",
 }
 
 
