@@ -33,7 +33,8 @@ from ..strict_json import dumps_json
 from .config import ExperimentConfig
 from .errors import ExperimentError
 from .executors import Executor
-from .practice import Learner, PracticeConfig, run_practice
+from .observe import open_experiment
+from .practice import Learner, PracticeConfig, PracticeRecord, run_practice
 
 SUMMARY_FORMAT = 1
 
@@ -183,6 +184,9 @@ def run_ablation(
     if out.exists() and not out.is_dir():
         raise ExperimentError(f"the results folder {out} exists and is not a folder")
     variants = cfg.variants()
+    if not fresh:  # a variant's folder made with other settings refuses the resume before any variant runs
+        for v in variants:
+            open_experiment(v.practice, out / v.folder, jobs, False, PracticeRecord)
     results: dict[str, dict] = {}
     bar = tqdm(total=len(variants), desc="ablation variants", unit="variant", disable=not progress)
     try:
