@@ -12,11 +12,13 @@ from pathlib import Path
 
 import pytest
 
-from labyrinth_core.cli import experiment_ablation
-from labyrinth_core.cli.main import main
+from labyrinth_core.cli import experiment_ablation, experiment_practice
+from labyrinth_core.cli.experiment_options import learner_config
+from labyrinth_core.cli.main import build_parser, main
 from labyrinth_core.experiments import ablation
 from labyrinth_core.experiments.ablation import AblationConfig, standard_error
 from labyrinth_core.experiments.executors import LocalExecutor
+from labyrinth_core.experiments.practice import PracticeConfig
 from labyrinth_core.learning.presets import preset
 from tests.cli.test_core import one_line_error
 
@@ -64,6 +66,24 @@ def test_a_variant_flips_one_switch_of_its_preset_as_run() -> None:
     # failure memory is off in every experiment: both variants turn it on, at the default preset's value
     assert variants["default--failure_scale"].value == variants["paper--failure_scale"].value == 10.0
     assert variants["paper--failure_scale"].practice.learner.failure_scale == 10.0
+
+
+@pytest.mark.parametrize("name", ["default", "paper"])
+def test_a_preset_variant_is_the_practice_experiment_of_that_preset(name: str) -> None:
+    """Same fingerprint as `experiment practice --preset NAME --demos 5 --q tables`: such a folder resumes as it."""
+    args = build_parser().parse_args(
+        ["experiment", "practice", "--demos", "5", "--q", "tables", "--out", "o", "--preset", name]
+    )
+    practised = experiment_practice._practice_settings(args, args.q)
+    command = PracticeConfig(
+        q=practised.q,
+        practice=practised.practice,
+        demos=args.demos,
+        preset=name,
+        learner=learner_config(None, experiment_practice._preset_learner(args)),
+    )
+    variant = next(v for v in AblationConfig().variants() if v.folder == name)
+    assert variant.practice.fingerprint() == command.fingerprint()
 
 
 def test_ablation_writes_its_table_from_the_variants_and_resumes(
