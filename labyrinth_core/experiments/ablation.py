@@ -277,6 +277,10 @@ def ablation_csv(rows: list[dict]) -> str:
     return buf.getvalue()
 
 
+def _diff(d: float) -> str:
+    return f"{round(d, 1) or 0.0:+.1f}"  # a difference that rounds to zero is +0.0, not -0.0
+
+
 def _mean_se(p: dict) -> str:
     return f"{p['mean_time']:.1f}" + ("" if p["se"] is None else f" ± {p['se']:.1f}")
 
@@ -304,7 +308,7 @@ def ablation_markdown(summary: dict) -> str:
         o, p = r["observe"], r["practice"]
         lines.append(
             f"| {r['departure'] or '(preset)'} | {_variant(r)} | {_mean_se(o)} | {o['x_teacher']:.2f} | "
-            f"{o['diff']:+.1f} | {_mean_se(p)} | {p['x_teacher']:.2f} | {p['diff']:+.1f} |"
+            f"{_diff(o['diff'])} | {_mean_se(p)} | {p['x_teacher']:.2f} | {_diff(p['diff'])} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -320,8 +324,8 @@ def format_ablation(summary: dict) -> str:
     for r in summary["rows"]:
         o, p = r["observe"], r["practice"]
         lines.append(
-            f"{_variant(r):<52} observe {_mean_se(o):>13} ×{o['x_teacher']:5.2f} {o['diff']:+7.1f}   "
-            f"practice {_mean_se(p):>13} ×{p['x_teacher']:5.2f} {p['diff']:+7.1f}"
+            f"{_variant(r):<52} observe {_mean_se(o):>13} ×{o['x_teacher']:5.2f} {_diff(o['diff']):>7}   "
+            f"practice {_mean_se(p):>13} ×{p['x_teacher']:5.2f} {_diff(p['diff']):>7}"
         )
     lines.append(f"games that reached the cap: {summary['capped_games']}")
     return "\n".join(lines)

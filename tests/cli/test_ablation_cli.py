@@ -112,7 +112,10 @@ def test_ablation_writes_its_table_from_the_variants_and_resumes(
             diff = own[part]["mean_time"] - base[part]["mean_time"]
             assert float(row[f"{label}_diff"]) == pytest.approx(diff, abs=5e-4)
             assert row[f"{label}_se"] == ""  # one trial: no standard error
-            assert f"{own[part]['mean_time']:.1f} | {own[part]['mean_time'] / teacher:.2f} | {diff:+.1f}" in markdown
+            assert (
+                f"{own[part]['mean_time']:.1f} | {own[part]['mean_time'] / teacher:.2f} | {round(diff, 1) or 0.0:+.1f}"
+                in markdown
+            )
     # again, as JSON: every variant read back, no unit played again
     stamps = {p: p.stat().st_mtime_ns for p in out.glob("*/trials/*.json")}
     assert len(stamps) == 8
