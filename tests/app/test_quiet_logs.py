@@ -42,9 +42,11 @@ def test_a_failed_handshake_is_one_debug_line_and_other_records_pass(server, cap
 
 
 def test_without_the_filter_websockets_logs_a_traceback(server, caplog) -> None:
-    """The filter is what quiets it: websockets on its own logs the error with its exception."""
+    """The filter is what quiets it: websockets on its own logs the error with its exception. (viser adds a
+    filter of its own too, but only once a first HTTP request has been served: a connect-and-close before
+    any page load is logged in full. Both are taken off here, and put back.)"""
     logger = logging.getLogger(WEBSOCKETS_LOGGER)
-    kept = [f for f in logger.filters if isinstance(f, FailedHandshakeFilter)]
+    kept = list(logger.filters)
     for f in kept:
         logger.removeFilter(f)
     try:
