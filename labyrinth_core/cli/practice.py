@@ -25,13 +25,13 @@ from tqdm import tqdm
 from ..demos.atomic import atomic_write_text
 from ..errors import LabyrinthError, interruption_reason, one_line
 from ..learning.registry import learners_help
-from ..sessions.config import LEARNERS, SessionConfig, session_config
+from ..sessions.config import LEARNERS, SessionConfig, preset_fields, session_config
 from ..sessions.errors import SessionDatabaseError
 from ..sessions.runner import new_session, run_session
 from ..sessions.service import gone_owner, mark_orphans
 from ..sessions.store import GameRow, SessionRow, SessionStore, default_sessions_db
 from ..sim.maze import builtin_maze_names
-from .experiment_options import add_preset, one_of, preset_of
+from .experiment_options import add_preset, one_of
 from .options import (
     DemoCounts,
     DemoIds,
@@ -349,12 +349,8 @@ def run_start(args: argparse.Namespace) -> None:
         "checkpoint_every": args.checkpoint_games,
         "player": args.player,
         "demos_dir": None if args.demos_dir is None else str(args.demos_dir.resolve()),
-        "preset": args.preset,
+        **preset_fields(args.preset),
     }
-    if args.preset != "default":  # the default preset's settings are the session's defaults
-        chosen = preset_of(args)
-        fields["observation"] = chosen.learner.model_copy(update={"failure_scale": None}).model_dump()
-        fields["practice"] = chosen.practice.model_dump()
     demos, ids = args.demos, args.demo_ids
     if isinstance(demos, DemoIds) and ids is None:  # the old `--demos a,b,c`
         demos, ids = None, demos

@@ -17,7 +17,7 @@ from ..experiments.config import UNCAPPED_GAME_SECONDS
 from ..learning.config import LearnerConfig
 from ..learning.direct.config import DirectQConfig
 from ..learning.practice.config import PracticeLearnerConfig
-from ..learning.presets import DEFAULT_PRESET, PresetName
+from ..learning.presets import DEFAULT_PRESET, PresetName, preset
 from ..learning.registry import PRACTICE_LEARNERS, Q_METHODS, REGISTRY, learners_help, practice_settings
 from ..sim.maze import DEFAULT_MAZE
 
@@ -131,3 +131,15 @@ def session_config(**fields: Any) -> SessionConfig:
         return SessionConfig.model_validate(fields)
     except ValidationError as err:
         raise SessionConfigError(f"session settings: {validation_message(err)}") from None
+
+
+def preset_fields(name: str) -> dict[str, Any]:
+    """The SessionConfig fields preset `name` sets: `preset`, `observation` (the preset's
+    learner with within-game failure memory off, as every practice run has it) and `practice`.
+    UnknownPreset (one line) for a name that is not a preset."""
+    chosen = preset(name)
+    return {
+        "preset": chosen.name,
+        "observation": chosen.learner.model_copy(update={"failure_scale": None}).model_dump(),
+        "practice": chosen.practice.model_dump(),
+    }

@@ -59,19 +59,20 @@ def pick_demo_ids(config: SessionConfig, maze: Maze) -> list[str]:
     store = DemoStore(config.demos_dir)
     entries = _entries(store, maze, config.player, config.observation.learn_from_failed_games)
     who = f" by {config.player!r}" if config.player else ""
+    # the paper preset's database holds only games without a failure: say so when a pick is refused for it
+    what = "completed" if config.observation.learn_from_failed_games else "failure-free completed"
     if config.demo_ids is not None:
         known = {e.id for e in entries}
         missing = [i for i in config.demo_ids if i not in known]
         if missing:
             raise SessionConfigError(
-                f"no completed demonstration {missing[0]!r}{who} for maze {maze.name!r} in {store.root}"
+                f"no {what} demonstration {missing[0]!r}{who} for maze {maze.name!r} in {store.root}"
             )
         return list(config.demo_ids)
     k = config.demos or 0
     if len(entries) < k:
         raise SessionConfigError(
-            f"asked for {k} demonstrations but {store.root} has {len(entries)} completed "
-            f"ones{who} for maze {maze.name!r}"
+            f"asked for {k} demonstrations but {store.root} has {len(entries)} {what} ones{who} for maze {maze.name!r}"
         )
     rng, _ = trial_seeds(config.seed, (k, 0), 0)
     return [e.id for e in pick_demos(entries, k, rng)]
