@@ -21,7 +21,8 @@ from app.practice.curve import SessionCurve, overlay
 from app.practice.panel import PracticePanel, session_label, status_text
 from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.errors import LabyrinthError
-from labyrinth_core.sessions.config import SessionConfig, session_config
+from labyrinth_core.learning.presets import DEFAULT_PRESET
+from labyrinth_core.sessions.config import SessionConfig, preset_fields, session_config
 from labyrinth_core.sessions.store import SessionRow
 
 UPDATE_HZ = 4  # panel redraws a second at most: a curve that grows a point per game needs no more
@@ -145,9 +146,13 @@ class PracticeFeature:
 
     # --- from the panel -------------------------------------------------------------------
     def start(self, fields: dict[str, Any]) -> None:
-        """Queue a session on the tab's maze; bad input is told in the page and nothing is queued."""
+        """Queue a session on the tab's maze, its learners set by the preset `fields` names (the default
+        if none); bad input is told in the page and nothing is queued."""
+        chosen = dict(fields)
+        name = chosen.pop("preset", DEFAULT_PRESET)
         try:
-            config = session_config(maze=self.tab.maze_label, demos_dir=str(self.tab.library.store.root), **fields)
+            chosen |= preset_fields(name)
+            config = session_config(maze=self.tab.maze_label, demos_dir=str(self.tab.library.store.root), **chosen)
         except LabyrinthError as exc:
             self.panel.show_message(str(exc))
             return

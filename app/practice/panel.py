@@ -18,6 +18,7 @@ import viser
 
 from app.gui import TwoWayInput, from_user, whole_number
 from app.practice.curve import CURVE_SCALES, curve_axes, curve_series, overlay_series
+from app.presets import add_preset_dropdown, preset_note
 from app.text import escape_markdown
 from app.watch.panel import checkbox_label
 from labyrinth_core.demos.store import DemoEntry
@@ -51,11 +52,12 @@ MAX_SEED = 2**31 - 1
 
 
 def session_label(row: SessionRow) -> str:
-    """'#3 · primitives · tables · brio-medium · seed 0': a session in the menus (plain text)."""
+    """'#3 · primitives · tables · brio-medium · seed 0' (and ' · paper preset' when it is not the default):
+    a session in the menus (plain text)."""
     c = row.config
     maze = Path(c.maze).stem if c.maze.endswith(".json") else c.maze
     q = f" · {c.q}" if c.learner.startswith("primitives") else ""
-    return f"#{row.id} · {c.learner}{q} · {maze} · seed {c.seed}"
+    return f"#{row.id} · {c.learner}{q} · {maze} · seed {c.seed}{preset_note(c.preset)}"
 
 
 def ordinal(n: int) -> str:
@@ -204,6 +206,7 @@ class PracticePanel:
                 initial_value="tables",
                 hint="how the primitive learners keep their Q values (the direct learners use tables)",
             )
+            self.preset = add_preset_dropdown(gui)
             self.picker = DemoPicker(gui)
             self.seed = gui.add_text("Seed", "0", hint="seeds the pick of demonstrations and every practice game")
             self.games = gui.add_text("Games", "300", hint=f"practice games to play, 1 to {MAX_SESSION_GAMES:,}")
@@ -277,6 +280,7 @@ class PracticePanel:
         fields: dict[str, Any] = {
             "learner": self.learner.value,
             "q": self.q.value,
+            "preset": self.preset.value,
             "seed": whole_number(self.seed.value, "The seed", 0, MAX_SEED),
             "games": whole_number(self.games.value, "Games", 1, MAX_SESSION_GAMES),
         }

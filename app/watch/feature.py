@@ -16,6 +16,7 @@ from collections.abc import Callable
 
 from app.host import GuiClock, TabHost
 from app.notices import AGENT_TITLES, tell
+from app.presets import preset_note
 from app.text import escape_markdown
 from app.watch.marks import AgentMarks
 from app.watch.panel import WatchPanel
@@ -101,16 +102,18 @@ class WatchFeature:
         generation = self._begin()
         n = len(demos)
         ids = ", ".join(escape_markdown(e.id) for e in demos)
-        panel.show_status(f"**Learning** from {n} demonstration{'s' * (n != 1)}: {ids} …")
+        with_preset = f" with the {choice.preset} preset" if preset_note(choice.preset) else ""
+        panel.show_status(f"**Learning** from {n} demonstration{'s' * (n != 1)}{with_preset}: {ids} …")
         self._load_and_play(
             generation,
             maze,
             lambda: WatchRun.play(
                 maze,
-                self.builder.build(maze, demos),  # segments the games and fits the action generator
+                self.builder.build(maze, demos, choice.learner),  # segments the games and fits the action generator
                 [e.id for e in demos],
                 seed=choice.seed,
                 speed=panel.speed_value(),
+                preset=choice.preset,
             ),
         )
 

@@ -13,6 +13,7 @@ from typing import Protocol
 import viser
 
 from app.gui import from_user, parse_speed, speed_label
+from app.presets import add_preset_dropdown
 from app.text import escape_markdown
 from app.watch.practised import OBSERVATION, session_label
 from app.watch.run import WATCH_SPEEDS, WatchChoice
@@ -66,6 +67,7 @@ class WatchPanel:
             "player at its newest checkpoint (sessions on this maze)",
         )
         self.agent.on_update(from_user(lambda e: self._agent_changed()))
+        self.preset = add_preset_dropdown(gui)
         self.mode = gui.add_dropdown("Learn from", (RANDOM, CHOSEN), initial_value=RANDOM)
         self.k = gui.add_number(
             "k (demonstrations)",
@@ -100,6 +102,7 @@ class WatchPanel:
             k=int(self.k.value),
             seed=int(self.seed.value),
             ids=ids,
+            preset=self.preset.value,
         )
 
     def session(self) -> int | None:
@@ -108,8 +111,8 @@ class WatchPanel:
 
     def _agent_changed(self) -> None:
         from_observation = self.session() is None
-        for widget in (self.mode, self.k, self.picker):
-            widget.visible = from_observation  # a practised agent's demonstrations are its session's
+        for widget in (self.preset, self.mode, self.k, self.picker):
+            widget.visible = from_observation  # a practised agent's settings and demonstrations are its session's
 
     def _watch(self) -> None:
         sid = self.session()

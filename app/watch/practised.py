@@ -14,6 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from app.presets import preset_note
 from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.learning.agent import PrimitiveAgent
 from labyrinth_core.learning.build import LearningError
@@ -28,9 +29,9 @@ OBSERVATION = REGISTRY[PLAYABLE["agent"]].label  # "learned from observation"
 
 
 def learner_text(row: SessionRow) -> str:
-    """'primitives (tables)' or 'direct': what practised, in a few words."""
+    """'primitives (tables)', 'primitives (tables) · paper preset' or 'direct': what practised, in a few words."""
     c = row.config
-    return f"{c.learner} ({c.q})" if c.is_primitive else c.learner
+    return f"{c.learner} ({c.q}){preset_note(c.preset)}" if c.is_primitive else c.learner
 
 
 def session_label(row: SessionRow) -> str:

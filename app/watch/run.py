@@ -20,13 +20,16 @@ from pydantic import BaseModel, ConfigDict, Field
 from app.gui import speed_label
 from app.mazes import shared_progress
 from app.pacing import WallClockPacer
+from app.presets import preset_note
 from app.recording import DemoLibrary
 from app.text import escape_markdown
 from app.watch.practised import PolicyRun, Practised, learner_text
 from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.learning.agent import PrimitiveAgent
 from labyrinth_core.learning.build import LearningError, agent_from_games, pick_demos
+from labyrinth_core.learning.config import LearnerConfig
 from labyrinth_core.learning.live import AgentFrame, AgentRun
+from labyrinth_core.learning.presets import DEFAULT_PRESET, PresetName, preset
 from labyrinth_core.sim.game import GameResult
 from labyrinth_core.sim.maze import Maze
 from labyrinth_core.sim.notices import Notice, describe_result
@@ -43,12 +46,20 @@ class WatchChoice(BaseModel):
     k: int = Field(5, ge=1, description="how many demonstrations at random")
     seed: int = Field(0, ge=0, description="seed of the random pick and of the agent's command noise")
     ids: tuple[str, ...] = ()
+    preset: PresetName = Field(DEFAULT_PRESET, description="the learner settings preset (learning.presets)")
+
+    @property
+    def learner(self) -> LearnerConfig:
+        """The observation learner's settings: the preset's."""
+        return preset(self.preset).learner
 
 
 def choose_demos(entries: list[DemoEntry], choice: WatchChoice) -> list[DemoEntry]:
-    """The demonstrations to learn from; LearningError says why there are none."""
+    """The demonstrations to learn from; LearningError says why there are none. A preset whose database
+    holds no game with a failure (the paper's) neither picks nor takes one."""
     if not entries:
         raise LearningError("no demonstrations for this maze yet: play a game and save it first")
+    clean_only = not choice.learner.learn_from_failed_games
     if choice.mode == "chosen":
         if not choice.ids:
             raise LearningError("tick at least one demonstration to learn from (or pick 'k at random')")
@@ -56,19 +67,27 @@ def choose_demos(entries: list[DemoEntry], choice: WatchChoice) -> list[DemoEntr
         missing = [i for i in choice.ids if i not in by_id]
         if missing:
             raise LearningError(f"demonstration {missing[0]} is no longer in the database")
+        failed = [i for i in choice.ids if clean_only and by_id[i].meta.result.penalties > 0]
+        if failed:
+            raise LearningError(
+                f"demonstration {failed[0]} has falls or resets: the {choice.preset} preset learns only from "
+                "games without any (untick it, or pick the default preset)"
+            )
         return [by_id[i] for i in choice.ids]
     done = sorted((e for e in entries if e.meta.result.completed), key=lambda e: e.id)  # by id: the seed decides
     if not done:
         raise LearningError("none of this maze's demonstrations reached the goal: tick the ones to learn from")
+    what = "that reached the goal"
+    if clean_only:
+        done = [e for e in done if e.meta.result.penalties == 0]
+        what = f"that reached the goal without a fall or reset (all the {choice.preset} preset learns from)"
     if choice.k > len(done):
-        raise LearningError(
-            f"asked for {choice.k} demonstrations at random but this maze has {len(done)} that reached the goal"
-        )
+        raise LearningError(f"asked for {choice.k} demonstrations at random but this maze has {len(done)} {what}")
     return pick_demos(done, choice.k, np.random.default_rng(choice.seed))
 
 
 class AgentBuilder:
-    """Builds agents for one tab; the last one is kept (by maze geometry and demonstration ids)."""
+    """Builds agents for one tab; the last one is kept (by maze geometry, demonstration ids and settings)."""
 
     def __init__(self, library: DemoLibrary) -> None:
         self.library = library
@@ -76,13 +95,15 @@ class AgentBuilder:
         self._last: tuple[tuple, PrimitiveAgent] | None = None
         self.builds = 0
 
-    def build(self, maze: Maze, demos: list[DemoEntry]) -> PrimitiveAgent:
-        key = (maze.geometry_hash(), tuple(e.id for e in demos))
+    def build(self, maze: Maze, demos: list[DemoEntry], config: LearnerConfig | None = None) -> PrimitiveAgent:
+        """The agent that learned from `demos` with `config` (None: LearnerConfig's defaults)."""
+        config = LearnerConfig() if config is None else config
+        key = (maze.geometry_hash(), tuple(e.id for e in demos), config.model_dump_json())
         with self._lock:
             if self._last is not None and self._last[0] == key:
                 return self._last[1]
         games = [self.library.load(e.id, maze) for e in demos]
-        agent = agent_from_games(maze, games, name=f"agent:observe:{len(demos)}")
+        agent = agent_from_games(maze, games, config, name=f"agent:observe:{len(demos)}")
         with self._lock:
             self._last = (key, agent)
             self.builds += 1
@@ -93,19 +114,33 @@ class WatchRun:
     """The agent's game (`labyrinth_core.learning.live.AgentRun`) stepped on the wall clock at
     `speed` times real time; the tab's loop and the GUI's threads may call it at once."""
 
-    def __init__(self, agent_run: AgentRun, speed: float = 1.0, practised: Practised | None = None) -> None:
+    def __init__(
+        self,
+        agent_run: AgentRun,
+        speed: float = 1.0,
+        practised: Practised | None = None,
+        preset: PresetName = DEFAULT_PRESET,
+    ) -> None:
         self.agent_run = agent_run
         self.practised = practised  # the practice session it comes from; None: learned from observation only
+        self.preset = preset  # the settings it learned from observation with (a practised one: its session's)
         self.lock = threading.RLock()
         self._pacer = WallClockPacer()
         self.set_speed(speed)
 
     @classmethod
     def play(
-        cls, maze: Maze, agent: PrimitiveAgent, demo_ids: list[str], seed: int = 0, speed: float = 1.0
+        cls,
+        maze: Maze,
+        agent: PrimitiveAgent,
+        demo_ids: list[str],
+        seed: int = 0,
+        speed: float = 1.0,
+        preset: PresetName = DEFAULT_PRESET,
     ) -> WatchRun:
-        """A fresh game of `agent` on `maze` (with the path-progress table every tab shares)."""
-        return cls(AgentRun(maze, agent, demo_ids, seed, progress=shared_progress(maze)), speed)
+        """A fresh game of `agent` (built with `preset`'s settings) on `maze` (with the path-progress table
+        every tab shares)."""
+        return cls(AgentRun(maze, agent, demo_ids, seed, progress=shared_progress(maze)), speed, preset=preset)
 
     @classmethod
     def play_practised(cls, maze: Maze, practised: Practised, seed: int = 0, speed: float = 1.0) -> WatchRun:
@@ -176,7 +211,7 @@ def watch_text(watched: WatchRun, fr: AgentFrame) -> str:
     learned = f"{len(ids)} demonstration{'s' * (len(ids) != 1)} ({shown})"
     p = watched.practised
     if p is None:
-        source = f"learned from {learned}: {len(run.agent.memory)} experiences in memory"
+        source = f"learned from {learned}{preset_note(watched.preset)}: {len(run.agent.memory)} experiences in memory"
     else:
         at = (
             f"{p.games} practice game{'s' * (p.games != 1)} at its newest checkpoint"
