@@ -16,11 +16,13 @@ from app.play.session import Phase
 from app.practice.curve import RUNNING_WINDOW, SessionCurve, curve_series, overlay
 from app.practice.feature import PracticeFeature, baseline_config
 from app.practice.panel import CHOSEN, ordinal, session_label, session_list, status_text
+from app.presets import PRESET_HINT
 from app.recording import DemoLibrary
 from app.sessions import SessionHub
 from labyrinth_core.demos.store import DemoStore
 from labyrinth_core.experiments.compare import running_mean
-from labyrinth_core.sessions.config import session_config
+from labyrinth_core.learning.presets import DEFAULT_PRESET, PRESETS, preset
+from labyrinth_core.sessions.config import SessionConfig, session_config
 from labyrinth_core.sessions.store import GameRow, SessionRow, SessionStore, UnreadableSession
 from tests.app.conftest import REPO
 
@@ -366,3 +368,29 @@ def test_a_number_out_of_range_or_mistyped_is_told_not_clamped(server, hub, demo
     handle.value = "1,000" if box == "games" else "2"  # separators are fine
     panel._start()
     assert len(hub.rows()) == 1 and not panel.message.visible
+
+
+def test_the_paper_preset_queues_a_session_with_the_papers_settings_and_labels_it(server, hub, demos):
+    feature, _ = make_feature(server, hub, demos)
+    panel = feature.panel
+    assert panel.preset.options == PRESETS and panel.preset.value == DEFAULT_PRESET
+    assert panel.preset.hint == PRESET_HINT and "paper: the paper's method, every departure" in PRESET_HINT
+    panel.picker.k.value = "2"
+    feature.start(panel.choice())
+    panel.preset.value = "paper"
+    feature.start(panel.choice())
+    assert not panel.message.visible
+    default, paper = sorted(hub.rows(), key=lambda r: r.id)
+    chosen = preset("paper")
+    assert paper.config.preset == "paper" and paper.config.demos == 2 and paper.config.maze == MAZE
+    assert paper.config.observation == chosen.learner and paper.config.practice == chosen.practice
+    # the default preset's session is the session it was before presets
+    assert (
+        default.config == SessionConfig(maze=MAZE, demos=2, demos_dir=str(demos)) and default.config.preset == "default"
+    )
+    assert session_label(paper) == f"#{paper.id} · primitives · tables · {MAZE} · seed 0 · paper preset"
+    assert session_label(default) == f"#{default.id} · primitives · tables · {MAZE} · seed 0"
+    assert panel.session.value == session_label(paper) and "paper preset" in panel.listing.content
+    # under paper a ticked game must be one without a failure: the refusal says so
+    feature.start({**panel.choice(), "demos": None, "demo_ids": ["teacher-0-042"]})
+    assert "no failure-free completed demonstration 'teacher-0-042'" in panel.message.content
