@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 
 from app.practice.panel import session_label
+from labyrinth_core.learning.presets import DEFAULT_PRESET, preset
 from labyrinth_core.sessions.store import SessionStore
 from tests.app.conftest import REPO, SMALL
 from tools.browser import (
@@ -87,7 +88,9 @@ def choose(page: Any, menu: str, option: str) -> None:
     page.get_by_role("option", name=option, exact=True).click()
 
 
-def start_session(page: Any, tab: Any, learner: str, games: int, k: int = 2, seed: int = 0) -> int:
+def start_session(
+    page: Any, tab: Any, learner: str, games: int, k: int = 2, seed: int = 0, preset: str = DEFAULT_PRESET
+) -> int:
     """Fill the Practice tab's form and press Start; returns the new session's id."""
     page.get_by_role("tab", name="Practice").click()
     before = {r.id for r in tab.sessions.rows()}
@@ -95,10 +98,21 @@ def start_session(page: Any, tab: Any, learner: str, games: int, k: int = 2, see
     if panel.learner.value != learner:
         choose(page, "Learner", learner)
         wait_for(lambda: panel.learner.value == learner, 5, "the learner on the server")
+    if panel.preset.value != preset:
+        choose(page, "Preset", preset)  # Watch's Preset menu is in a hidden panel: only this one is offered
+        wait_for(lambda: panel.preset.value == preset, 5, "the preset on the server")
     type_number(page, "k (demonstrations)", k, panel.picker.k)
     type_number(page, "Seed", seed, panel.seed)
     type_number(page, "Games", games, panel.games)
-    wanted = {"learner": learner, "q": "tables", "seed": seed, "games": games, "demos": k, "demo_ids": None}
+    wanted = {
+        "learner": learner,
+        "q": "tables",
+        "preset": preset,
+        "seed": seed,
+        "games": games,
+        "demos": k,
+        "demo_ids": None,
+    }
     wait_for(lambda: panel.choice() == wanted, 5, "the form")
     page.get_by_role("button", name="Start", exact=True).click()
     new = wait_for(lambda: {r.id for r in tab.sessions.rows()} - before, 10, "the session to be queued")
@@ -259,3 +273,19 @@ def test_quick_start_clicks_queue_one_session_and_say_why(ctx, pages, make_app, 
     wait_for(lambda: "with the same settings is already" in text_of(page), 20, "the page to say why")
     assert [r.id for r in SessionStore(app.sessions.db_path).list()] == [sid]
     app.sessions.service.stop_session(sid)
+
+
+def test_a_session_practises_with_the_preset_picked_in_the_page(ctx, pages, make_app, demos):
+    """Pick paper in the Practice tab's Preset menu and Start: the session queued and played has the
+    paper preset's settings, and the page names the preset beside it."""
+    app = make_app(maze=MAZE, demos_dir=demos)
+    page, tab = open_page(ctx, pages, app, SMALL)
+    sid = start_session(page, tab, "primitives", games=1, preset="paper")
+    row = tab.sessions.row(sid)
+    paper = preset("paper")
+    assert row.config.preset == "paper"
+    assert row.config.observation == paper.learner and row.config.practice == paper.practice
+    wait_for(lambda: session_label(row) in text_of(page), 10, "the session's label in the page")
+    assert session_label(row).endswith(" · paper preset")
+    wait_for(lambda: tab.sessions.row(sid).state == "done", 180, "the paper session's game")
+    wait_for(lambda: curve_points(tab) == 1, 10, "its game on the curve")
