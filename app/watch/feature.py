@@ -16,7 +16,6 @@ from collections.abc import Callable
 
 from app.host import GuiClock, TabHost
 from app.notices import AGENT_TITLES, tell
-from app.presets import preset_note
 from app.text import escape_markdown
 from app.watch.marks import AgentMarks
 from app.watch.panel import WatchPanel
@@ -24,6 +23,7 @@ from app.watch.practised import load_practised, sessions_on
 from app.watch.run import AgentBuilder, WatchChoice, WatchRun, choose_demos, watch_text
 from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.errors import LabyrinthError
+from labyrinth_core.learning.presets import DEFAULT_PRESET
 from labyrinth_core.sim.maze import Maze
 
 PATH_COVER = "agent"
@@ -102,7 +102,7 @@ class WatchFeature:
         generation = self._begin()
         n = len(demos)
         ids = ", ".join(escape_markdown(e.id) for e in demos)
-        with_preset = f" with the {choice.preset} preset" if preset_note(choice.preset) else ""
+        with_preset = "" if choice.preset == DEFAULT_PRESET else f" with the {choice.preset} preset"
         panel.show_status(f"**Learning** from {n} demonstration{'s' * (n != 1)}{with_preset}: {ids} …")
         self._load_and_play(
             generation,

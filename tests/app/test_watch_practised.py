@@ -143,6 +143,7 @@ def test_the_agent_menu_lists_sessions_and_keeps_the_one_picked(server, store, s
     panel._agent_changed()
     assert panel.session() == sessions.direct
     assert not panel.mode.visible and not panel.k.visible and not panel.picker.visible and panel.seed.visible
+    assert not panel.preset.visible  # a practised agent's settings are its session's
     panel.seed.value = 7
     panel._watch()
     assert feature.calls == [("session", sessions.direct, 7)]
@@ -153,6 +154,7 @@ def test_the_agent_menu_lists_sessions_and_keeps_the_one_picked(server, store, s
     # it is gone (another maze, say): back to the agent learned from observation
     panel.show_sessions([rows[0]])
     assert panel.session() is None and panel.agent.value == OBSERVATION and panel.mode.visible and panel.k.visible
+    assert panel.preset.visible
     panel._watch()
     assert feature.calls[-1] == ("observation", 2)
 

@@ -14,12 +14,15 @@ from app.presets import PRESET_HINT
 from app.recording import DemoLibrary
 from app.sessions import SessionHub
 from app.watch.feature import WatchFeature
+from app.watch.practised import learner_text
 from app.watch.run import WatchChoice, choose_demos, watch_text
 from labyrinth_core.demos.store import DemoEntry, DemoStore
 from labyrinth_core.errors import LabyrinthError
 from labyrinth_core.learning.build import agent_from_games
 from labyrinth_core.learning.config import LearnerConfig
 from labyrinth_core.learning.presets import DEFAULT_PRESET, PRESETS, preset
+from labyrinth_core.sessions.config import preset_fields, session_config
+from labyrinth_core.sessions.store import SessionRow
 from labyrinth_core.sim.maze import Maze
 from labyrinth_core.viz.scene import BoardScene, build_board_scene
 from tests.app.conftest import GAMES, copy_shipped
@@ -99,7 +102,7 @@ def test_watch_builds_its_agent_with_the_chosen_presets_settings(server, library
     default_run = feature.run
     assert default_run is not None and tab.holder is feature and not panel.message.visible
     assert default_run.agent_run.agent.config == LearnerConfig() == preset("default").learner
-    assert "preset" not in watch_text(default_run, default_run.frame())
+    assert "preset" not in watch_text(default_run, default_run.frame()) and "preset" not in panel.status.content
 
     panel.preset.value = "paper"
     panel._watch()
@@ -107,6 +110,7 @@ def test_watch_builds_its_agent_with_the_chosen_presets_settings(server, library
     assert run is not default_run and feature.builder.builds == 2  # another preset: another agent, not the kept one
     paper = preset("paper").learner
     assert run.agent_run.agent.config == paper and run.preset == "paper"
+    assert panel.status.content.startswith("**Learning** from 2 demonstrations with the paper preset: ")
     games = [library.load(game_id, maze) for game_id in GAMES]
     assert len(run.agent_run.agent.memory) == len(agent_from_games(maze, games, paper).memory)
     assert len(run.agent_run.agent.memory) != len(default_run.agent_run.agent.memory)  # the switches changed it
@@ -114,3 +118,13 @@ def test_watch_builds_its_agent_with_the_chosen_presets_settings(server, library
     panel._watch()  # the same preset again: the kept agent
     assert feature.builder.builds == 2 and feature.run.agent_run.agent is run.agent_run.agent
     feature.close()
+
+
+def test_a_practised_agent_of_the_paper_preset_is_named_with_it():
+    def row(name: str, learner: str = "primitives") -> SessionRow:
+        config = session_config(learner=learner, **preset_fields(name))
+        return SessionRow(id=1, created="2026-01-01T00:00:00Z", config=config, state="done", demo_ids=["a"])
+
+    assert learner_text(row("paper")) == "primitives (tables) · paper preset"
+    assert learner_text(row("default")) == "primitives (tables)"
+    assert learner_text(row("paper", "direct")) == "direct"  # the presets set no direct learner's settings
