@@ -23,6 +23,7 @@ from app.watch.practised import load_practised, sessions_on
 from app.watch.run import AgentBuilder, WatchChoice, WatchRun, choose_demos, watch_text
 from labyrinth_core.demos.store import DemoEntry
 from labyrinth_core.errors import LabyrinthError
+from labyrinth_core.learning.presets import DEFAULT_PRESET
 from labyrinth_core.sim.maze import Maze
 
 PATH_COVER = "agent"
@@ -101,16 +102,18 @@ class WatchFeature:
         generation = self._begin()
         n = len(demos)
         ids = ", ".join(escape_markdown(e.id) for e in demos)
-        panel.show_status(f"**Learning** from {n} demonstration{'s' * (n != 1)}: {ids} …")
+        with_preset = "" if choice.preset == DEFAULT_PRESET else f" with the {choice.preset} preset"
+        panel.show_status(f"**Learning** from {n} demonstration{'s' * (n != 1)}{with_preset}: {ids} …")
         self._load_and_play(
             generation,
             maze,
             lambda: WatchRun.play(
                 maze,
-                self.builder.build(maze, demos),  # segments the games and fits the action generator
+                self.builder.build(maze, demos, choice.learner),  # segments the games and fits the action generator
                 [e.id for e in demos],
                 seed=choice.seed,
                 speed=panel.speed_value(),
+                preset=choice.preset,
             ),
         )
 
