@@ -75,6 +75,10 @@ def parse_speed(label: str) -> float:
     return float(label.rstrip("×"))
 
 
+MAX_K = 50  # demonstrations an agent may learn from when they are picked at random
+MAX_SEED = 2**31 - 1
+
+
 def whole_number(text: object, what: str, low: int, high: int) -> int:
     """A text box's whole number from `low` to `high`; ValueError naming `what` and the text otherwise.
 

@@ -16,7 +16,7 @@ from typing import Any, Protocol, get_args
 import numpy as np
 import viser
 
-from app.gui import TwoWayInput, from_user, whole_number
+from app.gui import MAX_K, MAX_SEED, TwoWayInput, from_user, whole_number
 from app.practice.curve import CURVE_SCALES, curve_axes, curve_series, overlay_series
 from app.presets import add_preset_dropdown, preset_note
 from app.text import escape_markdown
@@ -47,8 +47,6 @@ tab: closing this page does not stop them.
 RANDOM, CHOSEN = "k at random", "the ones ticked below"
 NO_SESSION = "(no sessions yet)"
 LISTED = 12  # sessions shown in the list (all of them are in the menu)
-MAX_K = 50  # demonstrations a session may learn from when they are picked at random
-MAX_SEED = 2**31 - 1
 
 
 def session_label(row: SessionRow) -> str:

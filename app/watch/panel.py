@@ -12,7 +12,7 @@ from typing import Protocol
 
 import viser
 
-from app.gui import from_user, parse_speed, speed_label
+from app.gui import MAX_K, MAX_SEED, from_user, parse_speed, speed_label, whole_number
 from app.presets import add_preset_dropdown
 from app.text import escape_markdown
 from app.watch.practised import OBSERVATION, session_label
@@ -69,17 +69,13 @@ class WatchPanel:
         self.agent.on_update(from_user(lambda e: self._agent_changed()))
         self.preset = add_preset_dropdown(gui)
         self.mode = gui.add_dropdown("Learn from", (RANDOM, CHOSEN), initial_value=RANDOM)
-        self.k = gui.add_number(
+        # Text boxes the panel checks itself (whole_number): viser's number boxes clamp and drop characters silently.
+        self.k = gui.add_text(
             "k (demonstrations)",
-            2,
-            min=1,
-            max=50,
-            step=1,
-            hint="how many of this maze's finished demonstrations to pick at random",
+            "2",
+            hint=f"how many of this maze's finished demonstrations to pick at random, 1 to {MAX_K}",
         )
-        self.seed = gui.add_number(
-            "Seed", 0, min=0, max=2**31 - 1, step=1, hint="seeds the random pick and the agent's command noise"
-        )
+        self.seed = gui.add_text("Seed", "0", hint="seeds the random pick and the agent's command noise")
         self.picker = gui.add_folder("Demonstrations to learn from", expand_by_default=False)
         with self.picker:
             self.none = gui.add_markdown("No demonstrations for this maze yet.")
@@ -99,8 +95,8 @@ class WatchPanel:
         ids = tuple(i for i, box in self._boxes.items() if box.value)
         return WatchChoice(
             mode="chosen" if self.mode.value == CHOSEN else "random",
-            k=int(self.k.value),
-            seed=int(self.seed.value),
+            k=whole_number(self.k.value, "k", 1, MAX_K),
+            seed=whole_number(self.seed.value, "The seed", 0, MAX_SEED),
             ids=ids,
             preset=self.preset.value,
         )
@@ -118,16 +114,16 @@ class WatchPanel:
         sid = self.session()
         if sid is not None:
             try:
-                seed = int(self.seed.value)
-            except (ValueError, TypeError) as exc:
-                self.show_message(f"the seed must be a whole number of at least 0 ({type(exc).__name__})")
+                seed = whole_number(self.seed.value, "The seed", 0, MAX_SEED)
+            except ValueError as exc:
+                self.show_message(str(exc))
                 return
             self.feature.watch_session(sid, seed)
             return
         try:
             choice = self.choice()
-        except (ValueError, TypeError) as exc:  # k or the seed out of range or empty (the boxes take any typing)
-            self.show_message(f"k must be a whole number of at least 1, and the seed at least 0 ({type(exc).__name__})")
+        except ValueError as exc:  # k or the seed not a whole number in its range: said, nothing started
+            self.show_message(str(exc))
             return
         self.feature.watch(choice)
 

@@ -144,7 +144,7 @@ def test_the_agent_menu_lists_sessions_and_keeps_the_one_picked(server, store, s
     assert panel.session() == sessions.direct
     assert not panel.mode.visible and not panel.k.visible and not panel.picker.visible and panel.seed.visible
     assert not panel.preset.visible  # a practised agent's settings are its session's
-    panel.seed.value = 7
+    panel.seed.value = "7"
     panel._watch()
     assert feature.calls == [("session", sessions.direct, 7)]
     # the session's state changes (its label with it): still the one picked

@@ -128,3 +128,27 @@ def test_a_practised_agent_of_the_paper_preset_is_named_with_it():
     assert learner_text(row("paper")) == "primitives (tables) · paper preset"
     assert learner_text(row("default")) == "primitives (tables)"
     assert learner_text(row("paper", "direct")) == "direct"  # the presets set no direct learner's settings
+
+
+@pytest.mark.parametrize(
+    "box,typed,message",
+    [
+        ("k", "999", "k must be from 1 to 50 (got 999)"),
+        ("k", "1e2", "k must be a whole number from 1 to 50 (got '1e2')"),
+        ("seed", "-1", "The seed must be a whole number"),
+    ],
+)
+def test_a_mistyped_or_out_of_range_k_or_seed_is_told_and_nothing_starts(
+    server, library, hub, maze, box, typed, message
+):
+    tab = WatchTab(server, library, hub, maze)
+    feature = WatchFeature(tab)
+    panel = feature.panel
+    feature.show_demos(library.entries(maze))
+    getattr(panel, box).value = typed
+    panel._watch()
+    assert feature.run is None and panel.message.visible and message in panel.message.content, panel.message.content
+    getattr(panel, box).value = "1"
+    panel._watch()
+    assert feature.run is not None and not panel.message.visible
+    feature.close()
