@@ -30,7 +30,7 @@ from tqdm import tqdm
 from ..demos.atomic import atomic_write_text
 from ..learning.presets import PRESETS, Preset, PresetName, preset
 from ..strict_json import dumps_json
-from .config import ExperimentConfig
+from .config import PRACTICE_DUMP_ORDER, ExperimentConfig
 from .errors import ExperimentError
 from .executors import Executor
 from .observe import open_experiment
@@ -82,18 +82,7 @@ class Variant(NamedTuple):
 
 
 class AblationConfig(ExperimentConfig):
-    dump_order = (
-        "maze",
-        "demos",
-        "trials",
-        "practice_games",
-        "test_games",
-        "q",
-        "seed",
-        "player",
-        "demos_dir",
-        "max_game_seconds",
-    )
+    dump_order = PRACTICE_DUMP_ORDER
 
     trials: int = Field(10, ge=1, description="trials per variant")
     demos: int = Field(5, ge=1, description="observed games per trial (k)")

@@ -27,11 +27,27 @@ DemoCounts = Annotated[list[int], Field(min_length=1, description="the numbers o
 """`demos` of the experiments that try several k (observe, practice)."""
 
 
+# The saved key order of the experiments that practise (practice, weights, ablation): as the files
+# written before the shared base had them.
+PRACTICE_DUMP_ORDER = (
+    "maze",
+    "demos",
+    "trials",
+    "practice_games",
+    "test_games",
+    "q",
+    "seed",
+    "player",
+    "demos_dir",
+    "max_game_seconds",
+)
+
+
 class ExperimentConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     # the order of the fields in the config's saved files (model_dump), as before this base existed
-    dump_order: ClassVar[tuple[str, ...]] = ()
+    dump_order: ClassVar[tuple[str, ...]] = ()  # the saved keys that come first, in this order
 
     maze: str = Field(DEFAULT_MAZE, description="a built-in maze name or a maze file path")
     trials: int = Field(DEFAULT_TRIALS, ge=1, description="trials per setting")

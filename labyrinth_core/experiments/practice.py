@@ -44,7 +44,7 @@ from ..settings_history import SettingsBefore, drop_before
 from ..sim.game import Game, GameResult, GameRules
 from ..sim.physics import PhysicsConfig
 from ..strict_json import dumps_json
-from .config import DemoCounts, ExperimentConfig
+from .config import PRACTICE_DUMP_ORDER, DemoCounts, ExperimentConfig
 from .errors import ExperimentError
 from .executors import Executor
 from .observe import GameRecord, open_experiment, play_test_games, trial_agent, worker_context
@@ -57,18 +57,7 @@ _PRACTICE_KEY = 1  # trial_seeds key suffix of the practice games' seeds (the te
 
 
 class PracticeConfig(ExperimentConfig):
-    dump_order = (
-        "maze",
-        "demos",
-        "trials",
-        "practice_games",
-        "test_games",
-        "q",
-        "seed",
-        "player",
-        "demos_dir",
-        "max_game_seconds",
-    )
+    dump_order = PRACTICE_DUMP_ORDER
 
     demos: DemoCounts = Field(default_factory=lambda: [1, 2, 3, 4, 5])
     practice_games: int = Field(300, ge=1, description="practice games per trial and learner")

@@ -18,7 +18,7 @@ from ..learning.config import LearnerConfig, MetricConfig
 from ..learning.practice.config import PracticeLearnerConfig
 from ..learning.presets import DEFAULT_PRESET, PresetName
 from ..strict_json import dumps_json
-from .config import ExperimentConfig
+from .config import PRACTICE_DUMP_ORDER, ExperimentConfig
 from .errors import ExperimentError
 from .executors import Executor
 from .practice import Learner, PracticeConfig, run_practice
@@ -27,18 +27,7 @@ DIMENSIONS = ("position", "velocity", "tilt")
 
 
 class WeightsConfig(ExperimentConfig):
-    dump_order = (
-        "maze",
-        "demos",
-        "trials",
-        "practice_games",
-        "test_games",
-        "q",
-        "seed",
-        "player",
-        "demos_dir",
-        "max_game_seconds",
-    )
+    dump_order = PRACTICE_DUMP_ORDER
 
     demos: int = Field(5, ge=1, description="observed games per trial")
     practice_games: int = Field(300, ge=1)
